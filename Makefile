@@ -1,0 +1,64 @@
+# chatter_monitor: set-up, test and demo targets. `make test` works from a fresh clone.
+
+VENV ?= .venv
+PYTHON3 ?= python3
+PY = $(VENV)/bin/python
+VENV_ABS := $(abspath $(VENV))
+
+# ROS 2 environment for every recipe. DDS discovery stays on loopback and in a domain of its
+# own, so nothing reaches the machine's network interfaces or other people's ROS graphs.
+export ROS_AUTOMATIC_DISCOVERY_RANGE = LOCALHOST
+ROS_DOMAIN_ID ?= 61
+export ROS_DOMAIN_ID
+export RMW_IMPLEMENTATION = rmw_fastrtps_cpp
+# The venv is the ament prefix: ament_index_python finds the package (and its executables under
+# lib/chatter_monitor/) there, as `ros2 run` would in a colcon install space.
+export AMENT_PREFIX_PATH := $(VENV_ABS)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PATH))
+# The ROS wheels re-exec Python once to set LD_LIBRARY_PATH, guarded by this variable; never
+# inherit the guard from a caller that ran another environment's Python.
+unexport _ROS_WHEELS_BOOTSTRAP_COMPLETE
+
+STAMP = $(VENV)/.installed
+LAYOUT_STAMP = $(VENV)/.ament_layout
+CONFIG_FILES := $(shell find config -type f 2>/dev/null)
+
+.PHONY: venv demo test lint bench figures clean distclean
+
+venv: $(STAMP) $(LAYOUT_STAMP)
+
+# Editable install: code edits take effect without re-running this.
+$(STAMP): setup.py setup.cfg package.xml requirements.txt tools/install_ament_layout.py
+	test -x $(PY) || $(PYTHON3) -m venv $(VENV)
+	$(PY) -m pip install -r requirements.txt
+	$(PY) -m pip install -e .
+	$(PY) tools/install_ament_layout.py
+	touch $@ && touch -r $@ $(LAYOUT_STAMP)
+
+# Re-lay the ament symlinks (cheap) when config files come or go, without a pip reinstall.
+$(LAYOUT_STAMP): $(STAMP) $(wildcard config) $(CONFIG_FILES)
+	$(PY) tools/install_ament_layout.py
+	touch $@
+
+demo: venv
+	$(VENV)/bin/chatter_analyze --operating-point examples/operating_points/region_start.yaml
+	$(VENV)/bin/chatter_analyze --operating-point examples/operating_points/region_end.yaml
+
+test: venv
+	$(PY) -m ruff check .
+	$(PY) -m pytest -q test
+
+lint: venv
+	$(PY) -m ruff check .
+
+bench: venv
+	$(PY) -m chatter_monitor.bench
+
+figures: venv
+	$(PY) -m chatter_monitor.validation
+
+clean:
+	rm -rf build install log *.egg-info .pytest_cache .ruff_cache .hypothesis
+	find $(CURDIR) -path $(VENV_ABS) -prune -o -type d -name __pycache__ -prune -exec rm -rf {} +
+
+distclean: clean
+	rm -rf $(VENV) out

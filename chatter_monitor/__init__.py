@@ -1,0 +1,1 @@
+"""Online chatter-risk monitor for racing motorcycles (ROS 2 ament_python package)."""

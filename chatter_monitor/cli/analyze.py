@@ -1,0 +1,96 @@
+"""``chatter_analyze``: the chatter-risk report for one operating point.
+
+    chatter_analyze --operating-point OP.yaml [--params P.yaml] [--json]
+
+Exit status: 0 report printed, 2 bad input (the message names the file and the key).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from typing import Any
+
+from chatter_monitor.model import (
+    MODE_NAMES,
+    ModelError,
+    analyse,
+    load_operating_point,
+    load_parameters,
+    reference_parameters_path,
+)
+
+__all__ = ["EXIT_BAD_INPUT", "EXIT_OK", "main"]
+
+EXIT_OK = 0
+EXIT_BAD_INPUT = 2
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="chatter_analyze",
+        description="Chatter risk of a racing motorcycle's rear driveline at one operating "
+                    "point (the paper's 3-DOF model, linearised).",
+        epilog="Exit status: 0 report printed; 2 bad input file or value.",
+    )
+    parser.add_argument("--operating-point", required=True, metavar="OP.yaml",
+                        help="operating point: speed, roll, swingarm_angle (optional), fx, fy, "
+                             "fz, yaw_rate, lateral_speed (optional); SAE axes, SI units")
+    parser.add_argument("--params", metavar="P.yaml", default=None,
+                        help="motorcycle parameter file (default: the bundled reference set)")
+    parser.add_argument("--json", action="store_true", help="print the report as JSON")
+    return parser
+
+
+def _human(report: dict[str, Any], op_path: str, params_path: str) -> str:
+    op, eq = report["operating_point"], report["equilibrium"]
+    verdict = "STABLE" if report["stable"] else "UNSTABLE: the driveline can chatter"
+    lines = [
+        f"chatter_analyze: {op_path}",
+        f"  parameters      {params_path}",
+        f"  operating point {op['speed'] * 3.6:.1f} km/h,"
+        f" roll {math.degrees(op['roll']):.1f} deg,"
+        f" swingarm {math.degrees(eq['swingarm_angle']):.2f} deg,"
+        f" Fx {op['fx']:.1f} N, Fy {op['fy']:.1f} N, Fz {op['fz']:.1f} N",
+        f"  equilibrium     slips sigma_x {eq['sigma_x']:+.5f}, sigma_y {eq['sigma_y']:+.5f};"
+        f" wheel {eq['wheel_speed']:.1f} rad/s; chain {eq['chain_branch']},"
+        f" stretch {eq['chain_stretch'] * 1e6:.1f} um, angle {math.degrees(eq['chain_angle']):.2f}"
+        " deg",
+        "",
+        f"  {'mode':<10} {'freq (Hz)':>9} {'damping':>9} {'Re (1/s)':>9}   "
+        f"{'|alpha|':>7} {'|theta|':>7} {'|phi|':>7}",
+    ]
+    for name in MODE_NAMES:
+        m = report["modes"][name]
+        v = m["eigenvector"]
+        lines.append(f"  {name:<10} {m['frequency_hz']:9.2f} {m['damping_ratio']:+9.4f} "
+                     f"{m['real_part']:+9.3f}   "
+                     f"{v['alpha']:7.2f} {v['theta']:7.2f} {v['phi']:7.2f}")
+    lines += ["", f"  verdict: {verdict}"]
+    lines += [f"  warning: {w}" for w in report["warnings"]]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command; returns the exit status."""
+    args = _parser().parse_args(argv)
+    params_path = args.params or str(reference_parameters_path())
+    try:
+        params = load_parameters(params_path)
+        op = load_operating_point(args.operating_point)
+        report = analyse(op, params).to_dict()
+    except ModelError as err:
+        print(f"chatter_analyze: error: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    report["parameters"] = params_path
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        print(_human(report, args.operating_point, params_path))
+    return EXIT_OK
+
+
+if __name__ == "__main__":
+    sys.exit(main())

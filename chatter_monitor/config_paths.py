@@ -1,0 +1,37 @@
+"""Where the bundled configuration files are, in a source tree and when installed."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+__all__ = ["config_dir", "config_file"]
+
+_SOURCE_CONFIG = Path(__file__).resolve().parent.parent / "config"
+
+
+def config_dir() -> Path:
+    """The ``config/`` folder: the source tree's, else ``share/chatter_monitor/config``.
+
+    The source tree wins so that an editable install reads the files being edited; an
+    installed package (colcon or pip) finds its copy under the prefix's ``share``.
+    """
+    if _SOURCE_CONFIG.is_dir():
+        return _SOURCE_CONFIG
+    for prefix in (Path(sys.prefix), *_ament_prefixes()):
+        candidate = prefix / "share" / "chatter_monitor" / "config"
+        if candidate.is_dir():
+            return candidate
+    raise FileNotFoundError("chatter_monitor config/ folder not found in the source tree or "
+                            "under share/chatter_monitor of any install prefix")
+
+
+def _ament_prefixes() -> list[Path]:
+    import os
+
+    return [Path(p) for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+
+
+def config_file(name: str) -> Path:
+    """Path of one bundled configuration file."""
+    return config_dir() / name

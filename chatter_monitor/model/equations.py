@@ -1,0 +1,231 @@
+"""The nonlinear 3-DOF model, eqs (1)-(14): generalised forces, slips and accelerations.
+
+Coordinates q = (alpha, theta, phi): swingarm angle, wheel angle, roll. theta is measured
+relative to the rolling frame and against the steady rotation the front sprocket imposes
+(the drivetrain has infinite inertia), so the wheel's spin speed is omega_s + theta_dot
+and the equations are autonomous. The frame moves at the stationary V_fx, V_fy, Omega_fz.
+
+Every function here is built from numpy ufuncs only: it broadcasts over arrays and accepts
+complex arguments, which is how ``linear.py`` differentiates it exactly (complex step).
+The inertial terms M_cent, M_cor and M_gyro are dropped as in the paper, except the
+gyroscopic term of eq (2).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+
+from chatter_monitor.model import geometry
+from chatter_monitor.model.tyre import tyre_forces
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike, NDArray
+
+    from chatter_monitor.model.parameters import MotorcycleParameters
+
+__all__ = [
+    "ForceSources",
+    "SteadyInputs",
+    "accelerations",
+    "contact_forces",
+    "generalised_forces",
+    "mass_diagonal",
+    "slips",
+    "tyre_levers",
+]
+
+
+@dataclass(frozen=True)
+class SteadyInputs:
+    """What the model holds constant during the motion: frame motion, preloads, chain."""
+
+    V_fx: float
+    """frame forward speed (m/s)"""
+    V_fy: float
+    """frame lateral speed (m/s)"""
+    Omega_fz: float
+    """frame yaw rate (rad/s)"""
+    omega_s: float
+    """steady wheel spin speed imposed through the chain (rad/s)"""
+    z_f: float
+    """height of the roll joint F above the ground (m)"""
+    delta: float
+    """chain activation: +1 engine braking, -1 drive"""
+    l_fc: float
+    """free chain length, on the same constant as geometry.chain_length (m)"""
+    alpha_s0: float
+    """suspension spring preload angle (rad)"""
+    phi_f0: float
+    """roll spring preload angle (rad)"""
+    M_brake: float = 0.0
+    """rear brake moment (N m)"""
+
+
+class ForceSources(NamedTuple):
+    """Generalised forces (Q_alpha, Q_theta, Q_phi) of eqs (1)-(3), by physical source."""
+
+    gravity: NDArray
+    suspension: NDArray
+    """springs and dampers at S and F"""
+    chain: NDArray
+    normal: NDArray
+    """the tyre's normal force F_z through F_R and the roll lever"""
+    tangential: NDArray
+    """the tyre's F_x and F_y"""
+    gyro: NDArray
+    brake: NDArray
+
+    def total(self) -> NDArray:
+        """Sum over the sources."""
+        return sum(self[1:], start=self[0])  # type: ignore[no-any-return]
+
+
+def mass_diagonal(alpha: ArrayLike, p: MotorcycleParameters) -> NDArray:
+    """(J_alpha, J_why, J_phi): the model's diagonal inertia, eqs (A13), (A14)."""
+    # eq (A13)
+    j_alpha = p.J_say + p.l_sa**2 * (p.m_sa * p.eta_sa**2 + p.m_wh)
+    # eq (A14)
+    j_phi = p.J_fxx + p.J_whx + p.J_sax * np.cos(alpha) ** 2 + p.J_saz * np.sin(alpha) ** 2
+    alpha = np.asarray(alpha)
+    return np.stack(np.broadcast_arrays(j_alpha + 0 * alpha, p.J_why + 0 * alpha, j_phi))
+
+
+def slips(
+    alpha: ArrayLike, phi: ArrayLike, alpha_d: ArrayLike, theta_d: ArrayLike,
+    phi_d: ArrayLike, u: SteadyInputs, p: MotorcycleParameters,
+) -> tuple[NDArray, NDArray]:
+    """Theoretical slips (sigma_x, sigma_y) at the contact point (paper section 2.2).
+
+    The paper prints only their linearisation, eqs (12)-(13). The contact point's speed
+    is the frame's transport speed at C plus the axle's motion from alpha_dot and the
+    wheel body's roll rate; the rolling speed is R_R omega. The phi_dot lever equals z_f
+    exactly because C lies on the ground, z_f below F.
+    """
+    l_r = geometry.toroid_centre_depth(alpha, p)
+    # contact point velocity, frame axes; eq (12)-(13)'s alpha_dot, phi_dot levers
+    v_cx = u.V_fx + u.Omega_fz * l_r * np.sin(phi) + p.l_sa * np.sin(alpha) * alpha_d
+    v_cy = (
+        u.V_fy
+        - u.Omega_fz * (p.x_f + p.l_sa * np.cos(alpha))
+        - p.l_sa * np.cos(alpha) * np.sin(phi) * alpha_d
+        - u.z_f * phi_d
+    )
+    z = geometry.penetration(alpha, phi, u.z_f, p)
+    v_r = geometry.rolling_radius(z, phi, p) * (u.omega_s + theta_d)
+    return (v_cx - v_r) / v_r, v_cy / v_r
+
+
+def contact_forces(
+    q: tuple[ArrayLike, ArrayLike, ArrayLike],
+    qd: tuple[ArrayLike, ArrayLike, ArrayLike],
+    u: SteadyInputs,
+    p: MotorcycleParameters,
+    *,
+    unilateral: bool = False,
+) -> tuple[NDArray, NDArray, NDArray]:
+    """Ground forces (F_x, F_y, F_z) on the tyre in SAE axes, eqs (11) and the tyre model.
+
+    With ``unilateral`` the tyre leaves the ground when z < 0 (F = 0), as a simulation
+    needs; the default is the smooth bilateral law the linearisation differentiates.
+    """
+    alpha, _theta, phi = q
+    alpha_d, theta_d, phi_d = qd
+    z = geometry.penetration(alpha, phi, u.z_f, p)
+    if unilateral:
+        z = np.maximum(z, 0.0)
+    # eq (11)
+    fz = -p.k_z * z
+    sigma_x, sigma_y = slips(alpha, phi, alpha_d, theta_d, phi_d, u, p)
+    if unilateral:
+        # no load, no force; keep the Magic Formula away from its 0/0 at zero load
+        safe_fz = np.where(fz < 0.0, fz, -1.0)
+        fx, fy = tyre_forces(sigma_x, sigma_y, safe_fz, phi, p.tyre)
+        fx, fy = np.where(fz < 0.0, fx, 0.0), np.where(fz < 0.0, fy, 0.0)
+    else:
+        fx, fy = tyre_forces(sigma_x, sigma_y, fz, phi, p.tyre)
+    return fx, fy, fz
+
+
+def tyre_levers(
+    alpha: ArrayLike, phi: ArrayLike, u: SteadyInputs, p: MotorcycleParameters
+) -> NDArray:
+    """The 3x3 map B(q) from (F_x, F_y, F_z) to (Q_alpha, Q_theta, Q_phi), eqs (1)-(5).
+
+    Row alpha: l_sa sin(alpha) F_x - l_sa cos(alpha) F_R with F_R of eq (4);
+    row theta: -R_c F_x with R_c of eq (5); row phi: -z_f F_y - L_R sin(phi) F_z, eq (3).
+    Shape (3, 3, ...) broadcast over the inputs.
+    """
+    alpha, phi = np.broadcast_arrays(np.asarray(alpha), np.asarray(phi))
+    zero = 0.0 * alpha
+    z = geometry.penetration(alpha, phi, u.z_f, p)
+    r_c = geometry.loaded_radius(z, phi, p)
+    l_r = geometry.toroid_centre_depth(alpha, p)
+    s_a, c_a, s_p, c_p = np.sin(alpha), np.cos(alpha), np.sin(phi), np.cos(phi)
+    # eq (1) with F_R = sin(phi) F_y - cos(phi) F_z, eq (4)
+    row_alpha = [p.l_sa * s_a, -p.l_sa * c_a * s_p, p.l_sa * c_a * c_p]
+    # eq (2) with R_c of eq (5)
+    row_theta = [-r_c, zero, zero]
+    # eq (3): (h_f + l_sa sin(alpha) + R_t - rho_t) is L_R(alpha) of eq (14)
+    row_phi = [zero, zero - u.z_f, -l_r * s_p]
+    return np.array([np.broadcast_arrays(*row) for row in (row_alpha, row_theta, row_phi)])
+
+
+def generalised_forces(
+    q: tuple[ArrayLike, ArrayLike, ArrayLike],
+    qd: tuple[ArrayLike, ArrayLike, ArrayLike],
+    u: SteadyInputs,
+    p: MotorcycleParameters,
+    *,
+    unilateral: bool = False,
+) -> ForceSources:
+    """Right-hand sides of eqs (1)-(3), split by source. Arrays broadcast; complex allowed."""
+    alpha, theta, phi = (np.asarray(x) for x in q)
+    alpha_d, _theta_d, phi_d = (np.asarray(x) for x in qd)
+    zero = 0.0 * (alpha + theta + phi + alpha_d + phi_d)
+    m_a = p.m_wh + p.eta_sa * p.m_sa
+    # eq (1) and eq (3), gravity terms
+    gravity = np.array([
+        p.l_sa * np.cos(alpha) * np.cos(phi) * m_a * p.g + zero,
+        zero,
+        -np.sin(phi) * (p.h_f * (p.m_wh + p.m_sa + p.eta_fr * p.m_fr)
+                        + p.l_sa * np.sin(alpha) * m_a) * p.g,
+    ])
+    # eq (1) k_s, c_s; eq (3) k_f, c_f
+    suspension = np.array([
+        -p.k_s * (alpha - u.alpha_s0) - p.c_s * alpha_d,
+        zero,
+        -p.k_f * (phi - u.phi_f0) - p.c_f * phi_d,
+    ])
+    # eq (1) and (2) chain terms: Q = -k_c (l_c - l_fc) dl_c/dq, with eq (1)'s lever
+    stretch = geometry.chain_length(alpha, theta, u.delta, p) - u.l_fc
+    psi = geometry.chain_angle(alpha, u.delta, p)
+    chain = np.array([
+        -p.l_sa * np.sin(psi) * p.k_c * stretch,
+        -u.delta * p.r_c * p.k_c * stretch,
+        zero,
+    ])
+    fx, fy, fz = contact_forces((alpha, theta, phi), qd, u, p, unilateral=unilateral)
+    levers = tyre_levers(alpha, phi, u, p)
+    normal = levers[:, 2] * fz
+    tangential = levers[:, 0] * fx + levers[:, 1] * fy
+    # eq (2), the gyroscopic term the paper keeps
+    gyro = np.array([zero, -p.J_why * np.cos(phi) * u.Omega_fz * phi_d, zero])
+    # eq (1) and (2), brake moment
+    brake = np.array([zero - u.M_brake, zero - u.M_brake, zero])
+    return ForceSources(gravity, suspension, chain, normal, tangential, gyro, brake)
+
+
+def accelerations(
+    q: tuple[ArrayLike, ArrayLike, ArrayLike],
+    qd: tuple[ArrayLike, ArrayLike, ArrayLike],
+    u: SteadyInputs,
+    p: MotorcycleParameters,
+    *,
+    unilateral: bool = False,
+) -> NDArray:
+    """(alpha_dd, theta_dd, phi_dd) from eqs (1)-(3)."""
+    forces = generalised_forces(q, qd, u, p, unilateral=unilateral).total()
+    return forces / mass_diagonal(q[0], p)

@@ -1,0 +1,123 @@
+"""The operating point: what the bike's sensors say about the quasistatic state.
+
+In the paper's SAE convention and SI units: speed V_fx (m/s), roll phi (rad, positive right
+side down), swingarm angle alpha (rad, optional: eq (19) from Fz when absent), the ground's
+force on the rear tyre Fx, Fy, Fz (N; Fz < 0 under load, Fx < 0 braking), and optionally
+yaw rate Omega_fz (rad/s), lateral speed V_fy (m/s), wheel spin speed omega (rad/s) and
+rear brake moment (N m).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from chatter_monitor.model.errors import OperatingPointError
+
+__all__ = ["OperatingPoint", "load_operating_point", "operating_point_from_mapping"]
+
+_MAX_ROLL = math.radians(70.0)
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    """One quasistatic operating point (SAE axes, SI units)."""
+
+    speed: float
+    """V_fx: forward speed of the frame (m/s)."""
+    roll: float
+    """phi0: roll angle (rad), positive right side down."""
+    fx: float
+    """F_x0: longitudinal ground force on the rear tyre (N), negative braking."""
+    fy: float
+    """F_y0: lateral ground force on the rear tyre (N), positive to the right."""
+    fz: float
+    """F_z0: normal ground force on the rear tyre (N), negative under load."""
+    swingarm_angle: float | None = None
+    """alpha0 (rad), positive with the axle below the pivot; None: eq (19) from fz."""
+    yaw_rate: float | None = None
+    """Omega_fz (rad/s), positive turning right; None: steady turn, g tan(phi) / V_fx."""
+    lateral_speed: float | None = None
+    """V_fy (m/s); None: derived from the lateral slip. Given: checked against it."""
+    wheel_speed: float | None = None
+    """omega0, rear wheel spin speed (rad/s); None: from the slip. Given: checked."""
+    brake_moment: float = 0.0
+    """M_brake, rear brake moment (N m); the paper's region has none."""
+
+    def replace(self, **changes: float | None) -> OperatingPoint:
+        """A copy with some fields changed."""
+        return dataclasses.replace(self, **changes)  # type: ignore[arg-type]
+
+    def validate(self) -> None:
+        """Raise OperatingPointError naming the field if a value cannot be analysed."""
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if value is not None and not math.isfinite(value):
+                raise OperatingPointError(f"operating point: '{f.name}' must be finite, "
+                                          f"got {value!r}")
+        if self.speed <= 0.0:
+            raise OperatingPointError(f"operating point: 'speed' must be positive (forward "
+                                      f"motion), got {self.speed!r} m/s")
+        if abs(self.roll) >= _MAX_ROLL:
+            raise OperatingPointError(f"operating point: 'roll' {self.roll!r} rad is beyond "
+                                      f"+-70 deg, outside the model's range")
+        if self.fz >= 0.0:
+            raise OperatingPointError(f"operating point: 'fz' must be negative (the ground "
+                                      f"pushing up, SAE z down), got {self.fz!r} N: "
+                                      f"no contact")
+        if self.swingarm_angle is not None and abs(self.swingarm_angle) >= math.pi / 2:
+            raise OperatingPointError(f"operating point: 'swingarm_angle' "
+                                      f"{self.swingarm_angle!r} rad is not a swingarm angle")
+        if self.wheel_speed is not None and self.wheel_speed <= 0.0:
+            raise OperatingPointError(f"operating point: 'wheel_speed' must be positive, "
+                                      f"got {self.wheel_speed!r} rad/s")
+
+
+_REQUIRED = ("speed", "roll", "fx", "fy", "fz")
+_OPTIONAL = ("swingarm_angle", "yaw_rate", "lateral_speed", "wheel_speed", "brake_moment")
+
+
+def operating_point_from_mapping(data: object, where: str = "<mapping>") -> OperatingPoint:
+    """Build and validate an operating point from a parsed mapping."""
+    if not isinstance(data, Mapping):
+        raise OperatingPointError(f"{where}: expected a mapping of operating point values, "
+                                  f"got {type(data).__name__}")
+    missing = [k for k in _REQUIRED if k not in data]
+    if missing:
+        raise OperatingPointError(f"{where}: missing key(s): {', '.join(missing)}")
+    unknown = [str(k) for k in data if k not in _REQUIRED + _OPTIONAL]
+    if unknown:
+        raise OperatingPointError(f"{where}: unknown key(s): {', '.join(unknown)} "
+                                  f"(known: {', '.join(_REQUIRED + _OPTIONAL)})")
+    values: dict[str, float | None] = {}
+    for key, raw in data.items():
+        if raw is None and key in _OPTIONAL:
+            values[str(key)] = None
+            continue
+        if isinstance(raw, bool) or not isinstance(raw, int | float):
+            raise OperatingPointError(f"{where}: key '{key}': expected a number, got {raw!r}")
+        values[str(key)] = float(raw)
+    op = OperatingPoint(**values)  # type: ignore[arg-type]
+    try:
+        op.validate()
+    except OperatingPointError as err:
+        raise OperatingPointError(f"{where}: {err}") from err
+    return op
+
+
+def load_operating_point(path: str | Path) -> OperatingPoint:
+    """Load an operating point YAML file (keys as the OperatingPoint fields)."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except OSError as err:
+        raise OperatingPointError(f"{path}: cannot read operating point file: "
+                                  f"{err.strerror}") from err
+    except yaml.YAMLError as err:
+        raise OperatingPointError(f"{path}: not valid YAML: {err}") from err
+    return operating_point_from_mapping(data, where=str(path))

@@ -1,0 +1,49 @@
+"""A braking region: a named sequence of operating points (paper section 2.4, Fig 3)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from chatter_monitor.model.errors import OperatingPointError
+from chatter_monitor.model.operating_point import OperatingPoint, operating_point_from_mapping
+
+__all__ = ["Region", "load_region", "reference_region_path"]
+
+
+@dataclass(frozen=True)
+class Region:
+    """Operating points in the order the manoeuvre passes them."""
+
+    name: str
+    points: tuple[OperatingPoint, ...]
+
+
+def reference_region_path() -> Path:
+    """Path of the bundled ``config/reference_braking_region.yaml``."""
+    from chatter_monitor.config_paths import config_file
+
+    return config_file("reference_braking_region.yaml")
+
+
+def load_region(path: str | Path) -> Region:
+    """Load a region file: ``name`` and ``points``, a list of operating point mappings."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except OSError as err:
+        raise OperatingPointError(f"{path}: cannot read region file: {err.strerror}") from err
+    except yaml.YAMLError as err:
+        raise OperatingPointError(f"{path}: not valid YAML: {err}") from err
+    if not isinstance(data, Mapping) or not isinstance(data.get("points"), list):
+        raise OperatingPointError(f"{path}: expected a mapping with a 'points' list")
+    points = tuple(
+        operating_point_from_mapping(item, where=f"{path}: points[{i}]")
+        for i, item in enumerate(data["points"])
+    )
+    if not points:
+        raise OperatingPointError(f"{path}: 'points' is empty")
+    return Region(name=str(data.get("name", path.stem)), points=points)

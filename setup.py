@@ -1,0 +1,43 @@
+"""Build script for the chatter_monitor ament_python package (colcon and pip)."""
+
+from glob import glob
+from pathlib import Path
+
+from setuptools import find_packages, setup
+
+package_name = 'chatter_monitor'
+
+
+def _config_data_files() -> list[tuple[str, list[str]]]:
+    """Install every file under ``config/`` into ``share/<pkg>/config``, keeping sub-folders."""
+    by_dir: dict[str, list[str]] = {}
+    for name in sorted(glob('config/**/*', recursive=True)):
+        path = Path(name)
+        if path.is_file():
+            target = Path('share', package_name) / path.parent
+            by_dir.setdefault(target.as_posix(), []).append(path.as_posix())
+    return sorted(by_dir.items())
+
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'test.*']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        *_config_data_files(),
+    ],
+    install_requires=['numpy', 'scipy', 'pyyaml', 'matplotlib'],
+    python_requires='>=3.10',
+    zip_safe=True,
+    maintainer='chatter_monitor team',
+    maintainer_email='team@chatter-monitor.invalid',
+    description='Online chatter-risk monitor for racing motorcycles (3-DOF rear driveline model).',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'chatter_analyze = chatter_monitor.cli.analyze:main',
+        ],
+    },
+)

@@ -1,0 +1,90 @@
+"""chatter_analyze --operating-point, run as the installed executable `ros2 run` resolves."""
+
+import json
+import subprocess
+from pathlib import Path
+
+import pytest
+import yaml
+from ament_index_python.packages import get_package_prefix
+
+from chatter_monitor.model import (
+    analyse,
+    load_operating_point,
+    load_parameters,
+    reference_parameters_path,
+)
+
+REPO = Path(__file__).resolve().parents[2]
+EXAMPLES = REPO / "examples" / "operating_points"
+
+
+def _run(*args: str) -> subprocess.CompletedProcess:
+    prefix = Path(get_package_prefix("chatter_monitor"))
+    exe = prefix / "lib" / "chatter_monitor" / "chatter_analyze"
+    return subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=60,
+                          check=False)
+
+
+def test_json_report_has_the_documented_keys_and_the_cores_numbers():
+    op_file = EXAMPLES / "region_start.yaml"
+    result = _run("--operating-point", str(op_file), "--json")
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["stable"] is True
+    direct = analyse(load_operating_point(op_file), load_parameters(reference_parameters_path()))
+    for name in ("bounce", "rear_hop", "driveline"):
+        mode = report["modes"][name]
+        assert set(mode) >= {"frequency_hz", "damping_ratio", "real_part", "eigenvector"}
+        assert set(mode["eigenvector"]) == {"alpha", "theta", "phi"}
+        expected = direct.modes.by_name(name)
+        assert mode["frequency_hz"] == pytest.approx(expected.frequency_hz, rel=1e-12)
+        assert mode["real_part"] == pytest.approx(expected.real_part, rel=1e-12)
+
+
+def test_end_of_the_region_is_reported_unstable():
+    result = _run("--operating-point", str(EXAMPLES / "region_end.yaml"), "--json")
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["stable"] is False
+    assert report["modes"]["driveline"]["real_part"] > 0.0
+
+
+def test_human_readable_report_names_modes_and_verdict():
+    result = _run("--operating-point", str(EXAMPLES / "region_end.yaml"))
+    assert result.returncode == 0, result.stderr
+    for word in ("bounce", "rear_hop", "driveline", "UNSTABLE"):
+        assert word in result.stdout
+
+
+def test_bad_operating_point_file_names_the_key_and_exits_2(tmp_path):
+    data = yaml.safe_load((EXAMPLES / "region_start.yaml").read_text())
+    del data["fz"]
+    bad = tmp_path / "op.yaml"
+    bad.write_text(yaml.safe_dump(data))
+    result = _run("--operating-point", str(bad))
+    assert result.returncode == 2
+    assert "fz" in result.stderr
+    assert str(bad) in result.stderr
+    data["fz"] = "heavy"
+    bad.write_text(yaml.safe_dump(data))
+    result = _run("--operating-point", str(bad))
+    assert result.returncode == 2
+    assert "'fz'" in result.stderr
+
+
+def test_bad_parameter_file_names_the_key_and_exits_2(tmp_path):
+    data = yaml.safe_load(reference_parameters_path().read_text())
+    data["k_c"] = -1.0
+    bad = tmp_path / "bike.yaml"
+    bad.write_text(yaml.safe_dump(data))
+    result = _run("--operating-point", str(EXAMPLES / "region_start.yaml"), "--params", str(bad))
+    assert result.returncode == 2
+    assert "k_c" in result.stderr
+    assert "-1.0" in result.stderr
+
+
+def test_missing_file_exits_2():
+    result = _run("--operating-point", "/nonexistent/op.yaml")
+    assert result.returncode == 2
+    assert "cannot read" in result.stderr
