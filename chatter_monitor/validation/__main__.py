@@ -1,0 +1,28 @@
+"""Write every validation figure: ``python -m chatter_monitor.validation [OUT_DIR]``."""
+
+from __future__ import annotations
+
+import importlib
+import pkgutil
+import sys
+from pathlib import Path
+
+import chatter_monitor.validation as package
+
+DEFAULT_OUT = Path(__file__).resolve().parents[2] / "docs" / "figures"
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Make each ``fig*`` module's figure in OUT_DIR (default: docs/figures)."""
+    args = sys.argv[1:] if argv is None else argv
+    out_dir = Path(args[0]) if args else DEFAULT_OUT
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for info in sorted(pkgutil.iter_modules(package.__path__), key=lambda m: m.name):
+        if info.name.startswith("fig"):
+            module = importlib.import_module(f"{package.__name__}.{info.name}")
+            print(f"{info.name}: {module.make(out_dir)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

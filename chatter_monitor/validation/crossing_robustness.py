@@ -1,0 +1,65 @@
+"""How robust the reference region's crossing is, one change at a time.
+
+``python -m chatter_monitor.validation.crossing_robustness`` prints where (as a fraction
+of the region) the driveline real part crosses zero, for the reference set and for one
+change at a time (docs/validation.md's table).
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from chatter_monitor.model import (
+    MotorcycleParameters,
+    OperatingPoint,
+    analyse_sequence,
+    load_parameters,
+    load_region,
+    reference_parameters_path,
+    reference_region_path,
+)
+
+
+def crossing_fraction(points: list[OperatingPoint], p: MotorcycleParameters) -> float | None:
+    """Where the driveline first turns unstable, 0..1 along the points, linearly interpolated.
+
+    None when it does not cross from stable to unstable inside the sequence.
+    """
+    real = [r.modes.driveline.real_part for r in analyse_sequence(points, p)]
+    where = np.linspace(0.0, 1.0, len(real))
+    for i in range(1, len(real)):
+        if real[i - 1] < 0.0 <= real[i]:
+            return float(where[i - 1] + (where[i] - where[i - 1]) * -real[i - 1]
+                         / (real[i] - real[i - 1]))
+    return None
+
+
+def main() -> int:
+    """Print the table."""
+    p = load_parameters(reference_parameters_path())
+    points = list(load_region(reference_region_path()).points)
+    cases: list[tuple[str, list[OperatingPoint], MotorcycleParameters]] = [
+        ("reference", points, p)]
+    cases += [(f"fx = {fx:.0f} N", [op.replace(fx=fx) for op in points], p)
+              for fx in (-36.0, -39.0, -45.0, -49.0)]
+    cases += [
+        ("c_s x 0.8", points, p.replace(c_s=0.8 * p.c_s)),
+        ("c_s x 1.2", points, p.replace(c_s=1.2 * p.c_s)),
+        ("eta = 0.2", points, p.replace(eta=0.2)),
+        ("eta = 0.4", points, p.replace(eta=0.4)),
+        ("kx_camber = 0", points, p.replace(**{"tyre.kx_camber": 0.0})),
+        ("kx_camber = 1.0", points, p.replace(**{"tyre.kx_camber": 1.0})),
+        ("k_c x 1.1", points, p.replace(k_c=1.1 * p.k_c)),
+        ("J_why x 0.9", points, p.replace(J_why=0.9 * p.J_why)),
+        ("r_c, r_p x 1.1", points, p.replace(r_c=1.1 * p.r_c, r_p=1.1 * p.r_p)),
+    ]
+    for label, pts, params in cases:
+        where = crossing_fraction(pts, params)
+        print(f"{label:<18} {'no crossing' if where is None else f'{100 * where:5.1f} %'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
