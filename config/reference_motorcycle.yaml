@@ -1,17 +1,18 @@
 # Reference parameter set: a 1000 cc racing motorcycle's rear, for the paper's 3-DOF model.
 # SI units (m, kg, s, rad, N). The paper gives no numbers (its data are confidential); each
 # value is a typical published magnitude or a calibration, as its comment says. Any value may
-# carry an uncertainty, e.g. `k_c: {value: 760.0e3, sd: 76.0e3}`.
+# carry an uncertainty, `k_c: {value: 760.0e+3, sd: 76.0e+3}`: the chatter risk propagates the
+# standard deviations given here (those of the values least known) to the driveline.
 # Calibrated (docs/validation.md): k_c for a ~19 Hz driveline, beta_p for psi ~ 4.5 deg, the
 # tyre's camber laws and c_s so that the reference region starts stable and turns unstable.
 g: 9.81                 # standard gravity
-m_wh: 14.0              # rear wheel, tyre, sprocket, disc: 12-16 kg on superbikes
-J_why: 0.60             # wheel spin inertia: 0.5-0.8 kg m^2 for a 17 in rear with a 200/55 tyre
+m_wh: {value: 14.0, sd: 0.5}      # rear wheel, tyre, sprocket, disc: 12-16 kg on superbikes
+J_why: {value: 0.60, sd: 0.03}    # wheel spin inertia: 0.5-0.8 kg m^2 for a 17 in rear with a 200/55 tyre
 J_whx: 0.35             # wheel inertia about a diameter: about half the spin inertia (ring)
 R_r: 0.315              # 200/55 ZR17 outer radius: (17 in rim + 2 x 110 mm sidewall) / 2
 rho_r: 0.085            # crown (toroid) radius of a 200 mm rear: about 0.4 of the width
-k_z: 180.0e3            # radial stiffness of a racing rear at race pressure: 120-250 kN/m
-eta: 0.30               # a third of the deflection lowers the rolling radius (radial tyres)
+k_z: {value: 180.0e+3, sd: 18.0e+3}  # sd: pressure and temperature; radial stiffness of a racing rear at race pressure: 120-250 kN/m
+eta: {value: 0.30, sd: 0.05}      # a third of the deflection lowers the rolling radius (radial tyres)
 m_sa: 7.0               # aluminium superbike swingarm: 5-9 kg
 eta_sa: 0.45            # centre of mass a little ahead of mid-length (pivot end is heavier)
 J_say: 0.20             # m l^2 / 12 for 7 kg over 0.58 m
@@ -25,10 +26,10 @@ x_f: 0.13               # F 0.13 m ahead of S: F near the main mass centre, ~0.7
 h_f: 0.35               # F 0.35 m above S: F at the main mass centre height (~0.78 m)
 z_f_upright: 0.78       # F's height at zero roll under a light rear load, used by eq (19)
 k_s: 6.73e3             # 20 kN/m wheel rate x l_sa^2 (suspension wheel rate 15-30 kN/m)
-c_s: 505.0              # 1.5 kN s/m wheel damping x l_sa^2 (1.5-4 kN s/m), the low end
+c_s: {value: 505.0, sd: 75.0}     # sd 15 %: clicker setting and oil temperature; 1.5 kN s/m wheel damping x l_sa^2 (1.5-4 kN s/m), the low end
 k_f: 5.0e3              # roll restraint of the rolling frame (only sets the bounce pseudo-mode)
 c_f: 300.0              # roll damping: keeps the bounce pseudo-mode well damped
-k_c: 760.0e3            # equivalent driveline stiffness (chain + cush drive), set for ~19 Hz
+k_c: {value: 760.0e+3, sd: 76.0e+3}  # sd 10 %: calibrated, not measured; equivalent driveline stiffness (chain + cush drive), set for ~19 Hz
 r_c: 0.105              # 42-tooth 520 rear sprocket: p / (2 sin(pi/42)), p = 15.875 mm
 r_p: 0.0405             # 16-tooth front sprocket
 l_p: 0.080              # front sprocket 80 mm from the swingarm pivot
@@ -39,8 +40,8 @@ tyre:
   mu_y0: 1.35           # peak lateral friction
   mu_load: -0.05        # mild degressive friction with load
   mu_camber: 0.30       # mu / (1 + 0.3 camber^2): friction falls 6 % by 26 deg
-  kx0: 20.0             # longitudinal slip stiffness 15-25 x Fz
-  kx_camber: 1.65       # K_x / (1 + 1.65 camber^2): -23 % from 8 to 26 deg (narrower patch, MODEL_NOTES 8)
+  kx0: {value: 20.0, sd: 2.0}     # sd 10 %: wear and temperature; longitudinal slip stiffness 15-25 x Fz
+  kx_camber: {value: 1.65, sd: 0.4}  # sd 25 %: the least known value; K_x / (1 + 1.65 camber^2): -23 % from 8 to 26 deg (narrower patch, MODEL_NOTES 8)
   c_x: 1.6              # Pacejka's typical longitudinal shape factor
   e_x: 0.0              # no curvature before the peak
   ky0: 13.0             # cornering stiffness ~13 x Fz per rad

@@ -16,11 +16,13 @@ from typing import Any
 from chatter_monitor.model import (
     MODE_NAMES,
     ModelError,
-    analyse,
     load_operating_point,
     load_parameters,
     reference_parameters_path,
 )
+from chatter_monitor.model.assessment import assess
+
+_SHOWN_SENSITIVITIES = 8
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_OK", "main"]
 
@@ -68,9 +70,45 @@ def _human(report: dict[str, Any], op_path: str, params_path: str) -> str:
         lines.append(f"  {name:<10} {m['frequency_hz']:9.2f} {m['damping_ratio']:+9.4f} "
                      f"{m['real_part']:+9.3f}   "
                      f"{v['alpha']:7.2f} {v['theta']:7.2f} {v['phi']:7.2f}")
+    lines += _margins(report)
     lines += ["", f"  verdict: {verdict}"]
     lines += [f"  warning: {w}" for w in report["warnings"]]
     return "\n".join(lines)
+
+
+def _margins(report: dict[str, Any]) -> list[str]:
+    drive = report["modes"]["driveline"]
+    risk = report["risk"]
+    lo, hi = risk["real_part_band"]
+    crit = report["critical_speed"]
+    if crit is None:
+        where = report["critical_speed_search"]
+        low, high = where["speed_range"]
+        crit_line = (f"none in {low * 3.6:.0f}-{high * 3.6:.0f} km/h "
+                     f"({where['result'].replace('_', ' ')})")
+    else:
+        crit_line = (f"{crit * 3.6:.1f} km/h ({crit:.2f} m/s); margin "
+                     f"{report['speed_margin'] * 3.6:+.1f} km/h")
+    energy = report["energy"]
+    lines = [
+        "",
+        f"  Routh-Hurwitz   {'stable' if report['routh_hurwitz_stable'] else 'NOT stable'}",
+        f"  critical speed  {crit_line}",
+        f"  driveline       damping ratio {drive['damping_ratio']:+.4f}, real part "
+        f"{drive['real_part']:+.3f} 1/s",
+        f"  chatter risk    {100 * report['chatter_risk']:.1f} % (real part "
+        f"{risk['real_part']:+.3f} +- {risk['real_part_sd']:.3f} 1/s; "
+        f"{100 * risk['coverage']:.0f} % band {lo:+.3f} .. {hi:+.3f})",
+        f"  energy flow     Fx vs Vsx {energy['phase_x_deg']:+.1f} deg (slip part "
+        f"{energy['phase_x_slip_deg']:+.1f}, load part {energy['phase_x_load_deg']:+.1f}); "
+        f"Fy vs Vsy {energy['phase_y_deg']:+.1f} deg",
+        "",
+        "  sensitivity of the driveline real part to +1 % of each parameter (largest first):",
+    ]
+    for name, value in list(report["sensitivities"].items())[:_SHOWN_SENSITIVITIES]:
+        advice = "decrease" if value > 0.0 else "increase"
+        lines.append(f"    {name:<16} {value / 100:+.5f} 1/s   {advice} it to stabilise")
+    return lines
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -80,7 +118,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         params = load_parameters(params_path)
         op = load_operating_point(args.operating_point)
-        report = analyse(op, params).to_dict()
+        report = assess(op, params).to_dict()
     except ModelError as err:
         print(f"chatter_analyze: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT

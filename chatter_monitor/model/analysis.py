@@ -11,6 +11,8 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 from chatter_monitor.model.equilibrium import (
     Equilibrium,
     inconsistent_measurements,
@@ -23,7 +25,7 @@ if TYPE_CHECKING:
     from chatter_monitor.model.operating_point import OperatingPoint
     from chatter_monitor.model.parameters import MotorcycleParameters
 
-__all__ = ["PointReport", "analyse", "analyse_sequence"]
+__all__ = ["PointReport", "analyse", "analyse_sequence", "onset_fraction"]
 
 
 @dataclass(frozen=True)
@@ -101,3 +103,17 @@ def analyse_sequence(ops: Iterable[OperatingPoint], p: MotorcycleParameters) -> 
     for op in ops:
         out.append(analyse(op, p, previous=out[-1].modes if out else None))
     return out
+
+
+def onset_fraction(points: list[OperatingPoint], p: MotorcycleParameters) -> float | None:
+    """Where the driveline first turns unstable, 0..1 along the points, linearly interpolated.
+
+    None when it does not cross from stable to unstable inside the sequence.
+    """
+    real = [r.modes.driveline.real_part for r in analyse_sequence(points, p)]
+    where = np.linspace(0.0, 1.0, len(real))
+    for i in range(1, len(real)):
+        if real[i - 1] < 0.0 <= real[i]:
+            return float(where[i - 1] + (where[i] - where[i - 1]) * -real[i - 1]
+                         / (real[i] - real[i - 1]))
+    return None

@@ -9,31 +9,15 @@ from __future__ import annotations
 
 import sys
 
-import numpy as np
-
 from chatter_monitor.model import (
     MotorcycleParameters,
     OperatingPoint,
-    analyse_sequence,
     load_parameters,
     load_region,
     reference_parameters_path,
     reference_region_path,
 )
-
-
-def crossing_fraction(points: list[OperatingPoint], p: MotorcycleParameters) -> float | None:
-    """Where the driveline first turns unstable, 0..1 along the points, linearly interpolated.
-
-    None when it does not cross from stable to unstable inside the sequence.
-    """
-    real = [r.modes.driveline.real_part for r in analyse_sequence(points, p)]
-    where = np.linspace(0.0, 1.0, len(real))
-    for i in range(1, len(real)):
-        if real[i - 1] < 0.0 <= real[i]:
-            return float(where[i - 1] + (where[i] - where[i - 1]) * -real[i - 1]
-                         / (real[i] - real[i - 1]))
-    return None
+from chatter_monitor.model.analysis import onset_fraction
 
 
 def main() -> int:
@@ -56,7 +40,7 @@ def main() -> int:
         ("r_c, r_p x 1.1", points, p.replace(r_c=1.1 * p.r_c, r_p=1.1 * p.r_p)),
     ]
     for label, pts, params in cases:
-        where = crossing_fraction(pts, params)
+        where = onset_fraction(pts, params)
         print(f"{label:<18} {'no crossing' if where is None else f'{100 * where:5.1f} %'}")
     return 0
 

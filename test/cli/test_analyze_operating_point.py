@@ -88,3 +88,32 @@ def test_missing_file_exits_2():
     result = _run("--operating-point", "/nonexistent/op.yaml")
     assert result.returncode == 2
     assert "cannot read" in result.stderr
+
+
+def test_json_report_has_the_analyses_keys():
+    result = _run("--operating-point", str(EXAMPLES / "region_end.yaml"), "--json")
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["routh_hurwitz_stable"] is False
+    assert report["critical_speed"] < report["operating_point"]["speed"]
+    assert report["speed_margin"] == pytest.approx(
+        report["critical_speed"] - report["operating_point"]["speed"])
+    values = list(report["sensitivities"].values())
+    assert [abs(v) for v in values] == sorted((abs(v) for v in values), reverse=True)
+    assert {"phase_x_deg", "phase_y_deg"} <= set(report["energy"])
+    assert 0.5 < report["chatter_risk"] <= 1.0
+    lo, hi = report["risk"]["real_part_band"]
+    assert lo < report["modes"]["driveline"]["real_part"] < hi
+
+
+def test_no_crossing_gives_a_null_critical_speed(tmp_path):
+    op = tmp_path / "loaded.yaml"
+    op.write_text("speed: 40.0\nroll: 0.0\nfx: -900.0\nfy: 0.0\nfz: -1500.0\n")
+    result = _run("--operating-point", str(op), "--json")
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["critical_speed"] is None
+    assert report["speed_margin"] is None
+    assert report["critical_speed_search"]["result"] == "stable_throughout"
+    human = _run("--operating-point", str(op)).stdout
+    assert "none in" in human

@@ -22,7 +22,8 @@ def _write(tmp_path: Path, data: dict) -> Path:
 def test_reference_set_loads_with_every_value_finite(params):
     for name in MotorcycleParameters.scalar_names():
         assert math.isfinite(params.value(name)), name
-    assert params.sd == {}
+    assert set(params.sd) >= {"k_c", "c_s", "tyre.kx0"}
+    assert all(0.0 < sd < 0.3 * abs(params.value(k)) for k, sd in params.sd.items())
 
 
 def test_every_reference_value_has_a_comment_giving_its_source():
@@ -83,11 +84,14 @@ def test_toroid_larger_than_tyre_is_non_physical(tmp_path):
 
 def test_uncertainty_is_kept_apart_from_the_value(tmp_path):
     data = _reference_mapping()
-    data["k_c"] = {"value": 760e3, "sd": 76e3}
-    data["tyre"]["kx0"] = {"value": 20.0, "sd": 2.0}
+    data["k_c"] = {"value": 760e3, "sd": 50e3}
+    data["tyre"]["kx0"] = 20.0
+    data["r_c"] = {"value": 0.105}
     p = load_parameters(_write(tmp_path, data))
-    assert p.k_c == 760e3
-    assert p.sd == {"k_c": 76e3, "tyre.kx0": 2.0}
+    assert (p.k_c, p.tyre.kx0, p.r_c) == (760e3, 20.0, 0.105)
+    assert p.sd["k_c"] == 50e3
+    assert "tyre.kx0" not in p.sd
+    assert "r_c" not in p.sd
 
 
 def test_negative_uncertainty_is_rejected(tmp_path):

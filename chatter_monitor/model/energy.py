@@ -1,0 +1,84 @@
+"""Energy flow into the driveline mode, eqs (21)-(24) (paper section 3.3, Fig 6).
+
+In a harmonic motion along the mode, the tyre's oscillating forces F_x, F_y do work on the
+system at the rate F_x V_sx + F_y V_sy, where V_sx = a . q' and V_sy = b . q' are the
+contact point's oscillating virtual velocities, a and b the levers of F_x and F_y in eqs
+(1)-(3) (eq (24)). Over a cycle the mean power is |F||V| cos(offset) / 2: energy flows in
+when the phase offset between force and velocity lies within +-90 deg and is dissipated
+outside. F_x is split into its slip part (C_sigma_x,x sigma_x + C_sigma_y,x sigma_y, the
+camber part C_phi,x phi with it) and its normal-load part (C_Fz,x F_z): the paper finds
+the slip part dissipative (180 deg) and the normal-load part carrying the instability.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from chatter_monitor.model.equations import slips, tyre_levers
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
+
+    from chatter_monitor.model.analysis import PointReport
+    from chatter_monitor.model.parameters import MotorcycleParameters
+
+__all__ = ["EnergyFlow", "driveline_energy_flow"]
+
+_H = 1e-30
+
+
+@dataclass(frozen=True)
+class EnergyFlow:
+    """Phases (deg, force relative to velocity, in (-180, 180]) and mean powers (relative)."""
+
+    phase_x_deg: float
+    """F_x against V_sx"""
+    phase_y_deg: float
+    """F_y against V_sy"""
+    phase_x_slip_deg: float
+    """the slip part of F_x against V_sx"""
+    phase_x_load_deg: float
+    """the normal-load part of F_x against V_sx"""
+    power_x: float
+    """mean power of F_x into the mode, per unit |V_sx|^2 (N s/m); > 0 feeds it"""
+    power_y: float
+    """the same for F_y"""
+
+
+def _phase_deg(force: complex, velocity: complex) -> float:
+    return math.degrees(float(np.angle(force / velocity)))
+
+
+def driveline_energy_flow(report: PointReport, p: MotorcycleParameters) -> EnergyFlow:
+    """The energy analysis of eq (24) for the driveline mode of ``report``."""
+    eq, lm = report.equilibrium, report.linear
+    lam = report.modes.driveline.eigenvalue
+    values, vectors = np.linalg.eig(lm.A)
+    x = vectors[:, int(np.argmin(np.abs(values - lam)))]  # (q, q') along the mode
+    qd = x[3:]
+    levers = np.real(tyre_levers(eq.alpha0, eq.phi0, eq.inputs, p))
+    # eq (24): V_sx = a . q', V_sy = b . q' with a, b the levers of F_x, F_y
+    v_sx, v_sy = levers[:, 0] @ qd, levers[:, 1] @ qd
+    f_x, f_y = lm.force_rows["fx"] @ x, lm.force_rows["fy"] @ x
+    f_z = lm.force_rows["fz"] @ x
+    load_part = eq.gradients.c_fz_x * f_z
+    return EnergyFlow(
+        phase_x_deg=_phase_deg(f_x, v_sx),
+        phase_y_deg=_phase_deg(f_y, v_sy),
+        phase_x_slip_deg=_phase_deg(f_x - load_part, v_sx),
+        phase_x_load_deg=_phase_deg(load_part, v_sx),
+        power_x=float(np.real(f_x * np.conj(v_sx))) / (2.0 * abs(v_sx) ** 2),
+        power_y=float(np.real(f_y * np.conj(v_sy))) / (2.0 * abs(v_sy) ** 2),
+    )
+
+
+def slip_rows(report: PointReport, p: MotorcycleParameters) -> NDArray:
+    """d(sigma_x, sigma_y)/d(alpha, theta, phi, alpha', theta', phi'): (2, 6), for Fig 6."""
+    eq = report.equilibrium
+    x = np.array([eq.alpha0, 0.0, eq.phi0, 0.0, 0.0, 0.0])[:, None] + 1j * _H * np.eye(6)
+    sx, sy = slips(x[0], x[2], x[3], x[4], x[5], eq.inputs, p)
+    return np.imag(np.array([sx, sy])) / _H

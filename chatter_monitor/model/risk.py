@@ -1,0 +1,167 @@
+"""Chatter risk: the driveline verdict with the parameters' uncertainty propagated.
+
+Near the stability boundary the sign of the driveline real part is only as good as the
+parameters. With the standard deviations a parameter file gives (``p.sd``, keyed ``k_c``
+or ``tyre.kx0``), the real part's uncertainty follows to first order from the
+eigenvalue sensitivities of eqs (25)-(26) (:mod:`chatter_monitor.model.sensitivity`),
+the parameters taken as independent::
+
+    var(Re lambda) = sum_i (dRe(lambda)/dtau_i * sd_i)^2
+
+and the chatter risk is P(Re lambda > 0) under the normal approximation,
+``Phi(mu / s)`` with ``mu`` the nominal real part and ``s`` its propagated standard
+deviation. Both approximations (linear in the parameters, normal) hold while the sds are
+small enough that Re(lambda) is nearly linear over a few sds; the tests check them against
+a Monte Carlo run of the full model.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from chatter_monitor.model.analysis import analyse
+from chatter_monitor.model.errors import ParameterError
+from chatter_monitor.model.sensitivity import DrivelineSensitivity, driveline_sensitivity
+
+if TYPE_CHECKING:
+    from chatter_monitor.model.modes import ModeSet
+    from chatter_monitor.model.operating_point import OperatingPoint
+    from chatter_monitor.model.parameters import MotorcycleParameters
+
+__all__ = ["RiskReport", "chatter_risk", "normal_quantile"]
+
+_SQRT2 = math.sqrt(2.0)
+
+
+def _normal_cdf(x: float) -> float:
+    """Phi(x), the standard normal distribution function."""
+    return 0.5 * math.erfc(-x / _SQRT2)
+
+
+def normal_quantile(prob: float) -> float:
+    """Phi^-1(prob), the standard normal quantile (0 < prob < 1)."""
+    from scipy.special import ndtri
+
+    if not 0.0 < prob < 1.0:
+        raise ValueError(f"probability must be in (0, 1), got {prob!r}")
+    return float(ndtri(prob))
+
+
+@dataclass(frozen=True)
+class RiskReport:
+    """The driveline real part as a distribution, and the probability that it is positive."""
+
+    real_part: float
+    """mu: the nominal driveline real part Re(lambda) (1/s)"""
+    real_part_sd: float
+    """s: its first-order standard deviation from the parameters' sds (1/s)"""
+    chatter_risk: float
+    """P(Re lambda > 0) = Phi(mu / s); 0 or 1 by the sign of mu when s = 0"""
+    band: tuple[float, float]
+    """the real part's central interval, ``coverage`` wide: mu -+ z s (1/s)"""
+    coverage: float
+    """probability the band covers (default 0.90: the 5-95 % interval)"""
+    terms: dict[str, float]
+    """per uncertain parameter, dRe/dtau_i * sd_i: its signed share of s (1/s)"""
+    contributions: dict[str, float]
+    """per uncertain parameter, its fraction of var(Re), largest first (sums to 1)"""
+
+    @property
+    def margin(self) -> float:
+        """-mu / s: the nominal real part's distance from the boundary in sds (inf if s = 0)."""
+        if self.real_part_sd == 0.0:
+            return math.copysign(math.inf, -self.real_part) if self.real_part != 0.0 else 0.0
+        return -self.real_part / self.real_part_sd
+
+    def dominant(self, n: int = 5) -> list[tuple[str, float]]:
+        """The ``n`` parameters that carry most of the variance: (name, fraction)."""
+        return list(self.contributions.items())[:n]
+
+
+def chatter_risk(
+    op: OperatingPoint,
+    p: MotorcycleParameters,
+    sensitivities: DrivelineSensitivity | None = None,
+    *,
+    coverage: float = 0.90,
+    previous: ModeSet | None = None,
+) -> RiskReport:
+    """The chatter risk at an operating point from the parameters' standard deviations.
+
+    Parameters
+    ----------
+    op
+        The measured operating point.
+    p
+        The parameter set; ``p.sd`` maps parameter names (``k_c``, ``tyre.kx0``) to their
+        standard deviations. The parameters are taken as independent.
+    sensitivities
+        Eq (25) sensitivities already computed at ``op`` with ``p``
+        (:func:`~chatter_monitor.model.sensitivity.driveline_sensitivity`); any uncertain
+        parameter missing from it is differentiated here. Default: computed here for the
+        uncertain parameters only.
+    coverage
+        Probability of the reported band of the real part (0.90: the 5-95 % interval).
+    previous
+        Modes of a neighbouring operating point, to track the driveline label.
+
+    Returns
+    -------
+    RiskReport
+        With no standard deviation given (or all zero, or none that reaches the driveline
+        mode) the real part's sd is 0, the band collapses to the nominal real part and the
+        risk is 1 if the real part is positive and 0 otherwise: the plain verdict.
+
+    Raises
+    ------
+    ParameterError
+        A standard deviation is negative, non-finite or names an unknown parameter.
+    ModelError
+        The operating point cannot be analysed.
+    """
+    if not 0.0 < coverage < 1.0:
+        raise ValueError(f"coverage must be in (0, 1), got {coverage!r}")
+    known = set(p.scalar_names())
+    for name, sd in p.sd.items():
+        if name not in known:
+            raise ParameterError(f"risk: standard deviation for unknown parameter '{name}'")
+        if not (math.isfinite(sd) and sd >= 0.0):
+            raise ParameterError(f"risk: standard deviation of '{name}' must be finite and "
+                                 f">= 0, got {sd!r}")
+    uncertain = {n: float(sd) for n, sd in p.sd.items() if sd > 0.0}
+
+    if not uncertain and sensitivities is None:
+        real_part = analyse(op, p, previous=previous).modes.driveline.real_part
+        derivatives: dict[str, float] = {}
+    else:
+        have = sensitivities.parameters if sensitivities is not None else {}
+        missing = [n for n in uncertain if n not in have]
+        if sensitivities is None or missing:
+            # a zero-valued parameter is stepped on the scale of its sd
+            extra = driveline_sensitivity(op, p, missing, step_scales=uncertain,
+                                          previous=previous)
+            real_part = extra.real_part
+            have = {**have, **extra.parameters}
+        if sensitivities is not None:
+            real_part = sensitivities.real_part
+        derivatives = {n: have[n].real_derivative for n in uncertain}  # eq (26)
+
+    # first-order propagation, independent parameters
+    terms = {n: derivatives[n] * uncertain[n] for n in uncertain}
+    variance = math.fsum(t * t for t in terms.values())
+    sd_re = math.sqrt(variance)
+    if sd_re > 0.0:
+        risk = _normal_cdf(real_part / sd_re)
+        contributions = {n: terms[n] ** 2 / variance
+                         for n in sorted(terms, key=lambda k: terms[k] ** 2, reverse=True)}
+    else:
+        risk = 1.0 if real_part > 0.0 else 0.0
+        contributions = {}
+    half = normal_quantile(0.5 + 0.5 * coverage) * sd_re
+    return RiskReport(
+        real_part=real_part, real_part_sd=sd_re, chatter_risk=risk,
+        band=(real_part - half, real_part + half), coverage=coverage,
+        terms=terms, contributions=contributions,
+    )

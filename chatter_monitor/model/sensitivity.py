@@ -1,0 +1,328 @@
+"""Eigenvalue sensitivity of the driveline mode to the model parameters (paper section 3.4).
+
+For the driveline eigenvalue lambda of the 6x6 state matrix A, eq (25) gives its derivative
+with respect to a parameter tau from the right and left eigenvectors x, y (normalised so
+that y^T x = 1)::
+
+    d lambda / d tau = y^T (dA/dtau) x                                         (25)
+
+Its real part (eq (26)) is the sensitivity of the stability boundary; scaled by |tau| it
+is the change of Re(lambda) per unit *fractional* change of the parameter,
+``|tau| Re(d lambda/d tau)`` in 1/s, so parameters of any unit can be ranked together
+(the paper's Fig 7). A positive value means an increase of the parameter destabilises, so
+the stabilising direction is a decrease (and vice versa).
+
+What "the model's stability at this measured state" depends on: the operating point (speed,
+roll, swingarm angle, tyre forces) is held and the equilibrium is re-solved with the changed
+parameter; the slips, preloads and chain stretch follow. dA/dtau is therefore a central
+finite difference of A(tau) = linearise(solve_equilibrium(op, p(tau))).A with a relative
+step (the equilibrium's tyre inverse is an iterative solve, so complex-step differentiation
+through it is not available). The default step 1e-5 balances truncation (O(h^2): results
+with h = 1e-4 differ by <~3e-8 1/s in the scaled sensitivity) against rounding and the
+tolerance of the equilibrium's tyre inverse (h = 1e-6 differs by <~3e-8 1/s, h = 1e-8 by
+~1e-5 1/s); against central differences of the eigenvalue itself (re-analysing with the
+parameter changed) the scaled sensitivities agree to < 1e-8 1/s
+(``test/model/test_sensitivity.py``).
+
+Cost: two equilibria and linearisations per parameter, ~0.55 ms each: ~50 ms for the 46
+nonzero parameters of the reference set at one operating point.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+import scipy.linalg
+
+from chatter_monitor.model.analysis import analyse
+from chatter_monitor.model.equilibrium import solve_equilibrium
+from chatter_monitor.model.errors import ModelError, ParameterError
+from chatter_monitor.model.linear import linearise
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
+
+    from chatter_monitor.model.modes import ModeSet
+    from chatter_monitor.model.operating_point import OperatingPoint
+    from chatter_monitor.model.parameters import MotorcycleParameters
+
+__all__ = [
+    "DEFAULT_RELATIVE_STEP",
+    "DrivelineSensitivity",
+    "ParameterSensitivity",
+    "driveline_sensitivities",
+    "driveline_sensitivity",
+    "eigenvalue_derivatives",
+    "largest_first",
+    "stabilising_directions",
+    "state_matrix",
+    "state_matrix_derivative",
+]
+
+DEFAULT_RELATIVE_STEP = 1e-5
+"""Central-difference step of dA/dtau, relative to |tau| (or to ``step_scales``)."""
+
+# y^T x / (|y| |x|) below this: lambda is (nearly) defective and eq (25) does not apply
+_MIN_EIGENVECTOR_PRODUCT = 1e-10
+
+
+@dataclass(frozen=True)
+class ParameterSensitivity:
+    """The driveline eigenvalue's sensitivity to one parameter."""
+
+    name: str
+    """parameter name, ``tyre.<name>`` for the tyre's"""
+    value: float
+    """the parameter's nominal value tau (SI)"""
+    derivative: complex
+    """d lambda / d tau of eq (25) (1/s per unit of the parameter)"""
+
+    @property
+    def real_derivative(self) -> float:
+        """Re(d lambda / d tau), eq (26): d Re(lambda) / d tau (1/s per unit of tau)."""
+        return float(self.derivative.real)
+
+    @property
+    def scaled(self) -> float:
+        """|tau| Re(d lambda / d tau) (1/s per unit fractional change of tau).
+
+        Positive: increasing the parameter destabilises the driveline mode.
+        """
+        return abs(self.value) * float(self.derivative.real)
+
+    @property
+    def scaled_frequency(self) -> float:
+        """|tau| Im(d lambda / d tau) / 2 pi: frequency change per fractional change (Hz)."""
+        return abs(self.value) * float(self.derivative.imag) / (2.0 * math.pi)
+
+    @property
+    def stabilising_direction(self) -> int:
+        """-1: decrease the parameter to stabilise; +1: increase it; 0: no first-order effect.
+
+        Taken from the sign of the derivative itself, so it is defined also for a parameter
+        whose nominal value is zero (where :attr:`scaled` is 0).
+        """
+        d = self.real_derivative
+        return 0 if d == 0.0 else (-1 if d > 0.0 else 1)
+
+
+@dataclass(frozen=True)
+class DrivelineSensitivity:
+    """Eq (25)-(26) sensitivities of the driveline eigenvalue at one operating point."""
+
+    eigenvalue: complex
+    """the driveline eigenvalue (Im >= 0) (1/s)"""
+    parameters: dict[str, ParameterSensitivity]
+    """per parameter, in ``MotorcycleParameters.scalar_names()`` order"""
+
+    @property
+    def real_part(self) -> float:
+        """Re(lambda) (1/s): positive means the driveline mode grows."""
+        return float(self.eigenvalue.real)
+
+    def scaled(self) -> dict[str, float]:
+        """Map name -> |tau| Re(d lambda / d tau) (1/s per unit fractional change)."""
+        return {n: s.scaled for n, s in self.parameters.items()}
+
+    def largest(self, n: int | None = None) -> list[ParameterSensitivity]:
+        """The ``n`` (default all) largest scaled sensitivities by magnitude, largest first."""
+        ranked = sorted(self.parameters.values(), key=lambda s: abs(s.scaled), reverse=True)
+        return ranked if n is None else ranked[:n]
+
+    def stabilising(self, n: int | None = None) -> list[tuple[str, int, float]]:
+        """The ``n`` most effective stabilising changes, largest first.
+
+        Returns
+        -------
+        list of (name, direction, gain)
+            ``direction`` is -1 (decrease) or +1 (increase); ``gain`` = |scaled| is the
+            decrease of Re(lambda) (1/s) per unit fractional change in that direction.
+            Parameters without a first-order effect are left out.
+        """
+        return [(s.name, s.stabilising_direction, abs(s.scaled))
+                for s in self.largest(n) if s.stabilising_direction != 0 and s.scaled != 0.0]
+
+
+def state_matrix(op: OperatingPoint, p: MotorcycleParameters) -> NDArray:
+    """A(p): the 6x6 state matrix at the operating point, equilibrium re-solved for ``p``."""
+    return linearise(solve_equilibrium(op, p), p).A
+
+
+def _check_names(names: Iterable[str], p: MotorcycleParameters) -> list[str]:
+    known = set(p.scalar_names())
+    names = list(names)
+    unknown = [n for n in names if n not in known]
+    if unknown:
+        raise ParameterError(f"sensitivity: unknown parameter(s): {', '.join(unknown)}")
+    return names
+
+
+def _step(value: float, rel_step: float, scale: float | None) -> float:
+    """The finite-difference step: ``rel_step`` times |value|, or times ``scale`` at 0."""
+    base = abs(value) if value != 0.0 else (scale if scale and scale > 0.0 else 1.0)
+    return rel_step * base
+
+
+def state_matrix_derivative(
+    op: OperatingPoint,
+    p: MotorcycleParameters,
+    name: str,
+    rel_step: float = DEFAULT_RELATIVE_STEP,
+    scale: float | None = None,
+) -> NDArray:
+    """dA/dtau by a central difference, the operating point held (module docstring).
+
+    Parameters
+    ----------
+    op
+        The operating point; its measured state is held.
+    p
+        The parameter set.
+    name
+        The parameter tau (``tyre.<name>`` for the tyre's).
+    rel_step
+        Step relative to |tau|.
+    scale
+        The step's base when tau = 0 (default 1 in the parameter's unit).
+
+    Returns
+    -------
+    NDArray
+        (6, 6) real matrix dA/dtau.
+    """
+    _check_names([name], p)
+    tau = p.value(name)
+    h = _step(tau, rel_step, scale)
+    a_plus = state_matrix(op, p.replace(**{name: tau + h}))
+    a_minus = state_matrix(op, p.replace(**{name: tau - h}))
+    return (a_plus - a_minus) / (2.0 * h)
+
+
+def eigenvalue_derivatives(
+    a: NDArray, d_a: NDArray, target: complex
+) -> tuple[complex, NDArray]:
+    """Eq (25) for the eigenvalue of ``a`` nearest ``target``, for a stack of dA/dtau.
+
+    Parameters
+    ----------
+    a
+        (n, n) matrix.
+    d_a
+        (k, n, n) derivatives of ``a`` with respect to k parameters.
+    target
+        Picks the eigenvalue (the nearest to it).
+
+    Returns
+    -------
+    eigenvalue : complex
+        The eigenvalue lambda of ``a``.
+    derivatives : NDArray
+        (k,) complex d lambda / d tau_j = y^T (dA/dtau_j) x with y^T x = 1.
+
+    Raises
+    ------
+    ModelError
+        The eigenvalue is (nearly) defective, so that y^T x ~ 0 and eq (25) fails.
+    """
+    values, left, right = scipy.linalg.eig(a, left=True, right=True)
+    i = int(np.argmin(np.abs(values - target)))
+    x = right[:, i]
+    # scipy's left eigenvectors satisfy vl^H a = lambda vl^H, so y = conj(vl) has y^T a = lambda y^T
+    y = np.conj(left[:, i])
+    yx = complex(y @ x)
+    if abs(yx) < _MIN_EIGENVECTOR_PRODUCT * np.linalg.norm(x) * np.linalg.norm(y):
+        raise ModelError(f"sensitivity: eigenvalue {values[i]:.6g} is (nearly) defective "
+                         f"(y^T x = {yx:.3g}); eq (25) does not apply")
+    # eq (25), with the normalisation y^T x = 1 applied as a division
+    derivatives = np.einsum("i,kij,j->k", y, np.asarray(d_a), x) / yx
+    return complex(values[i]), derivatives
+
+
+def driveline_sensitivity(
+    op: OperatingPoint,
+    p: MotorcycleParameters,
+    names: Iterable[str] | None = None,
+    *,
+    rel_step: float = DEFAULT_RELATIVE_STEP,
+    step_scales: Mapping[str, float] | None = None,
+    previous: ModeSet | None = None,
+) -> DrivelineSensitivity:
+    """Eq (25)-(26) sensitivities of the driveline eigenvalue at an operating point.
+
+    Parameters
+    ----------
+    op
+        The measured operating point (held while a parameter changes).
+    p
+        The parameter set.
+    names
+        Parameters to differentiate; default every scalar parameter (the tyre's as
+        ``tyre.<name>``) whose value is nonzero (for a zero value the scaled sensitivity
+        |tau| Re(lambda') is 0 by definition).
+    rel_step
+        Central-difference step of dA/dtau relative to |tau|.
+    step_scales
+        Per parameter, the step's base where its value is 0 (e.g. its standard deviation).
+    previous
+        Modes of a neighbouring operating point, so that the driveline label is tracked
+        (see :func:`chatter_monitor.model.analysis.analyse`).
+
+    Returns
+    -------
+    DrivelineSensitivity
+        The eigenvalue and, per parameter, the complex d lambda / d tau.
+
+    Raises
+    ------
+    ParameterError
+        An unknown parameter name.
+    ModelError
+        The operating point cannot be analysed (also with a parameter changed), or the
+        driveline eigenvalue is defective.
+    """
+    if names is None:
+        names = [n for n in p.scalar_names() if p.value(n) != 0.0]
+    names = _check_names(names, p)
+    scales = step_scales or {}
+    report = analyse(op, p, previous=previous)
+    d_a = np.zeros((len(names), 6, 6))
+    for k, name in enumerate(names):
+        d_a[k] = state_matrix_derivative(op, p, name, rel_step, scales.get(name))
+    eigenvalue, derivatives = eigenvalue_derivatives(
+        report.linear.A, d_a, report.modes.driveline.eigenvalue)
+    return DrivelineSensitivity(
+        eigenvalue=eigenvalue,
+        parameters={n: ParameterSensitivity(n, p.value(n), complex(d))
+                    for n, d in zip(names, derivatives, strict=True)},
+    )
+
+
+def driveline_sensitivities(
+    op: OperatingPoint, p: MotorcycleParameters, names: Iterable[str] | None = None
+) -> dict[str, float]:
+    """Map name -> |tau| Re(d lambda / d tau) of the driveline mode, eqs (25)-(26) (1/s).
+
+    The change of the driveline real part per unit fractional change of each parameter;
+    positive means an increase destabilises. See :func:`driveline_sensitivity`.
+    """
+    return driveline_sensitivity(op, p, names).scaled()
+
+
+def largest_first(sensitivities: Mapping[str, float], n: int | None = None
+                  ) -> list[tuple[str, float]]:
+    """(name, value) pairs sorted by |value|, largest first, the first ``n`` (default all)."""
+    ranked = sorted(sensitivities.items(), key=lambda kv: abs(kv[1]), reverse=True)
+    return ranked if n is None else ranked[:n]
+
+
+def stabilising_directions(sensitivities: Mapping[str, float]) -> dict[str, int]:
+    """Map name -> -1 (decrease stabilises), +1 (increase stabilises) or 0 (no effect).
+
+    A positive scaled sensitivity means stability decreases with an increase of the
+    parameter (paper section 3.4), so the stabilising direction is the opposite sign.
+    """
+    return {n: (0 if s == 0.0 else (-1 if s > 0.0 else 1)) for n, s in sensitivities.items()}
