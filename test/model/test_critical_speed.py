@@ -1,3 +1,5 @@
+import itertools
+
 import pytest
 
 from chatter_monitor.model import OperatingPoint, analyse
@@ -24,7 +26,7 @@ def test_speed_margin_sign_matches_the_verdict(params, region):
 
 def test_critical_speed_falls_as_roll_rises_along_the_region(params, region):
     speeds = [critical_speed(op, params).speed for op in region.points]
-    assert all(b < a for a, b in zip(speeds, speeds[1:], strict=False))
+    assert all(b < a for a, b in itertools.pairwise(speeds))
 
 
 def test_no_crossing_in_range_is_reported_not_guessed(params):
