@@ -8,7 +8,7 @@ and the equations are autonomous. The frame moves at the stationary V_fx, V_fy, 
 Every function here is built from numpy ufuncs only: it broadcasts over arrays and accepts
 complex arguments, which is how ``linear.py`` differentiates it exactly (complex step).
 The inertial terms M_cent, M_cor and M_gyro are dropped as in the paper, except the
-gyroscopic term of eq (2).
+gyroscopic term of eq (2), whose sign is derived here (docs/model.md).
 """
 
 from __future__ import annotations
@@ -211,8 +211,9 @@ def generalised_forces(
     levers = tyre_levers(alpha, phi, u, p)
     normal = levers[:, 2] * fz
     tangential = levers[:, 0] * fx + levers[:, 1] * fy
-    # eq (2), the gyroscopic term the paper keeps
-    gyro = np.array([zero, -p.J_why * np.cos(phi) * u.Omega_fz * phi_d, zero])
+    # eq (2)'s gyroscopic term, with the sign the SAE axes give (docs/model.md): the wheel's
+    # spin about its axle is omega_s + theta' - Omega_fz sin(phi)
+    gyro = np.array([zero, p.J_why * np.cos(phi) * u.Omega_fz * phi_d, zero])
     # eq (1) and (2), brake moment
     brake = np.array([zero - u.M_brake, zero - u.M_brake, zero])
     return ForceSources(gravity, suspension, chain, normal, tangential, gyro, brake)

@@ -21,10 +21,11 @@ that reading:
 * the chain term of eqs (1), (2) keeps its form, delta r_c theta in eq (7), because the
   front sprocket turns at omega_s(t) r_c / r_p and its angle is the same integral;
 * the wheel spins at omega_s(t) + theta' relative to the frame (the slips use that);
-* the wheel's spin about its axle is omega_s + theta' + Omega_fz sin(phi) in the sign
-  convention of eq (2)'s gyroscopic term: -J_why cos(phi) Omega_fz phi' is -J_why times
+* the wheel's spin about its axle is omega_s + theta' - Omega_fz sin(phi) (SAE axes: the
+  frame's yaw rate has the component Omega_fz sin(phi) along the rolled axle, and theta
+  turns about -y); eq (2)'s gyroscopic term +J_why cos(phi) Omega_fz phi' is J_why times
   the rate of Omega_fz sin(phi) at constant Omega_fz. The rate of the whole spin, times
-  J_why, is what eq (2) balances, so eq (2) gains -J_why (d omega_s/dt + sin(phi)
+  J_why, is what eq (2) balances, so eq (2) gains -J_why (d omega_s/dt - sin(phi)
   d Omega_fz/dt) on its right-hand side. Both vanish for constant inputs, and the
   equilibria and the linearisation are unchanged.
 
@@ -214,12 +215,12 @@ class SimulationInputs:
         return SteadyInputs(**{f.name: float(getattr(self, f.name)(t)) for f in fields(self)})
 
     def spin_rate_term(self, t: float, phi: float) -> float:
-        """The rate term d omega_s/dt + sin(phi) d Omega_fz/dt at t (1/s^2), module doc.
+        """The rate term d omega_s/dt - sin(phi) d Omega_fz/dt at t (1/s^2), module doc.
 
         eq (2) gains -J_why times this: the wheel's inertia resists the change of the
         imposed spin and of the frame's yaw rate component about the axle.
         """
-        return _rate(self.omega_s, t) + math.sin(phi) * _rate(self.Omega_fz, t)
+        return _rate(self.omega_s, t) - math.sin(phi) * _rate(self.Omega_fz, t)
 
     def sampled(self, t: ArrayLike) -> SteadyInputs:
         """The steady inputs at each time of ``t``: a SteadyInputs whose fields are arrays.

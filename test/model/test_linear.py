@@ -135,9 +135,10 @@ def test_tyre_stiffness_alpha_column_is_eq_17(crossing):
 
 def test_terms_the_paper_drops_are_kept_and_small(crossing, params):
     eq, lm, nm, _ = crossing
-    # the gyroscopic coupling of eq (2), which eq (17)'s C leaves out
+    # the gyroscopic coupling of eq (2), which eq (17)'s C leaves out (its sign derived
+    # for SAE axes: +J_why cos(phi) Omega_fz phi' on eq (2)'s right-hand side)
     assert_allclose(lm.damping["gyro"][1, 2],
-                    params.J_why * math.cos(eq.phi0) * eq.inputs.Omega_fz, rtol=1e-12)
+                    -params.J_why * math.cos(eq.phi0) * eq.inputs.Omega_fz, rtol=1e-12)
     # the stationary tyre forces' stiffness: nonzero, but "numerically insignificant"
     stationary = nm.stiffness["normal_stationary"] + nm.stiffness["tangential_stationary"]
     assert np.abs(stationary).max() > 0.0
