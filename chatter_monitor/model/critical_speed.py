@@ -47,6 +47,7 @@ DEFAULT_SPEED_RANGE = (5.0, 150.0)
 """Speeds searched (m/s): 18 to 540 km/h, every speed a motorcycle reaches."""
 _SAMPLES = 30
 _XTOL = 1e-3  # m/s
+_WARM_BRACKET = 2.0  # m/s: a braking region's speed moves far less in one cycle
 
 
 class Crossing(enum.Enum):
@@ -89,15 +90,23 @@ def critical_speed(
     op: OperatingPoint,
     p: MotorcycleParameters,
     speed_range: tuple[float, float] = DEFAULT_SPEED_RANGE,
+    guess: float | None = None,
 ) -> CriticalSpeed:
     """Find the speed at which the driveline turns unstable, holding the rest of ``op``.
 
     Speeds at which the equilibrium cannot be solved (e.g. the tyre cannot give the forces)
-    are skipped; a crossing is only ever taken between two solved samples.
+    are skipped; a crossing is only ever taken between two solved samples. With ``guess``
+    (the previous cycle's critical speed, as the node runs it) a bracket of +-2 m/s around
+    it is tried first, three evaluations instead of thirty; if it holds no stable-to-
+    unstable crossing the full range is searched.
     """
     lo, hi = speed_range
     if not 0.0 < lo < hi:
         raise ValueError(f"speed range must satisfy 0 < low < high, got {speed_range!r}")
+    if guess is not None and lo < guess < hi:
+        warm = _warm_crossing(op, p, guess, lo, hi)
+        if warm is not None:
+            return CriticalSpeed(Crossing.FOUND, warm, speed_range, op.speed)
     speeds = np.linspace(lo, hi, _SAMPLES)
     real: list[float] = []
     solved: list[float] = []
@@ -113,6 +122,20 @@ def critical_speed(
     crossing = (Crossing.UNSTABLE_THROUGHOUT if real and all(r >= 0.0 for r in real)
                 else Crossing.STABLE_THROUGHOUT)
     return CriticalSpeed(crossing, None, speed_range, op.speed)
+
+
+def _warm_crossing(
+    op: OperatingPoint, p: MotorcycleParameters, guess: float, lo: float, hi: float
+) -> float | None:
+    """The crossing inside guess +- 2 m/s, or None if that bracket does not hold one."""
+    a, b = max(lo, guess - _WARM_BRACKET), min(hi, guess + _WARM_BRACKET)
+    try:
+        f_a, f_b = driveline_real_part(op, p, a), driveline_real_part(op, p, b)
+    except ModelError:
+        return None
+    if not f_a < 0.0 <= f_b:
+        return None
+    return float(brentq(lambda v: driveline_real_part(op, p, v), a, b, xtol=_XTOL))
 
 
 def _first_crossing(

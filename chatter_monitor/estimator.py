@@ -1,0 +1,178 @@
+"""The operating-point estimator: each input's slow part, its age, and quasistatic checks.
+
+It says whether the inputs vary slowly enough for the frozen-time verdict to hold. It sits
+between the message adapters and the model. Each channel is low-passed by a cascade of
+first-order sections on the samples' own time stamps (irregular rates are fine): four
+sections at 2 Hz attenuate the 17-22 Hz chatter band by more than 70 dB, so chatter in the
+signals does not leak into the operating point (paper section 2.4, MODEL_NOTES 7). The
+price is a group delay of about 0.3 s, small next to the seconds a braking region lasts.
+
+The quasistatic check: frozen-time eigenvalues hold where the operating point varies slowly
+compared with the mode (Rosenbrock, paper section 2.4). Each channel's filtered rate of
+change, over a horizon of ``quasistatic_horizon`` seconds (about ten driveline periods),
+must stay below ``quasistatic_tolerance`` of the channel's scale.
+
+Time is whatever the caller's clock says (ns): bag time offline, the node's clock (sim time
+with a replay) online. No ROS here.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from chatter_monitor.model.operating_point import OperatingPoint
+
+__all__ = [
+    "CHANNELS",
+    "REQUIRED_CHANNELS",
+    "Estimate",
+    "EstimatorSettings",
+    "LowPass",
+    "OperatingPointEstimator",
+]
+
+CHANNELS = ("speed", "roll", "yaw_rate", "swingarm_angle", "fx", "fy", "fz", "wheel_speed")
+"""Quantities the estimator tracks (SAE, SI)."""
+REQUIRED_CHANNELS = ("speed", "roll", "swingarm_angle", "fx", "fy", "fz")
+"""Those without which there is no operating point."""
+
+# scales below which a channel's rate is judged against the floor, not its value
+_SCALE_FLOOR = {"speed": 10.0, "roll": 0.1, "yaw_rate": 0.1, "swingarm_angle": 0.05,
+                "fx": 100.0, "fy": 100.0, "fz": 100.0, "wheel_speed": 30.0}
+
+
+@dataclass(frozen=True)
+class EstimatorSettings:
+    """Filter and quasistatic-check settings."""
+
+    cutoff_hz: float = 2.0
+    """corner frequency of each low-pass section (Hz)"""
+    order: int = 4
+    """number of first-order sections"""
+    quasistatic_horizon: float = 0.5
+    """time over which the operating point must stay nearly constant (s)"""
+    quasistatic_tolerance: float = 0.2
+    """largest relative change over the horizon that still counts as quasistatic"""
+    reset_after_jump_back: float = 1.0
+    """a stamp this much older than the channel's last one restarts the estimator (s)"""
+
+
+class LowPass:
+    """A cascade of first-order low-pass sections on time-stamped samples, and its rate."""
+
+    def __init__(self, cutoff_hz: float, order: int) -> None:
+        self._tau = 1.0 / (2.0 * math.pi * cutoff_hz)
+        self._order = order
+        self._stages: list[float] | None = None
+        self.last_ns: int | None = None
+        self.rate = 0.0
+        """d(output)/dt (unit/s), itself low-passed by one section"""
+
+    @property
+    def value(self) -> float | None:
+        """The filtered value, None before the first sample."""
+        return None if self._stages is None else self._stages[-1]
+
+    def reset(self) -> None:
+        """Forget everything."""
+        self._stages, self.last_ns, self.rate = None, None, 0.0
+
+    def update(self, stamp_ns: int, x: float) -> None:
+        """Feed one sample; a sample not newer than the last one is the caller's to handle."""
+        if self._stages is None or self.last_ns is None:
+            self._stages = [x] * self._order  # start settled on the first sample
+            self.last_ns = stamp_ns
+            return
+        dt = (stamp_ns - self.last_ns) * 1e-9
+        self.last_ns = stamp_ns
+        a = 1.0 - math.exp(-dt / self._tau)
+        previous = self._stages[-1]
+        value = x
+        for i in range(self._order):
+            self._stages[i] += a * (value - self._stages[i])
+            value = self._stages[i]
+        if dt > 0.0:
+            self.rate += a * ((value - previous) / dt - self.rate)
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """The estimator's view at one instant."""
+
+    op: OperatingPoint | None
+    """the slow operating point, None while a required channel has no data"""
+    ages: dict[str, float | None]
+    """seconds since each channel's last sample (None: never seen)"""
+    quasistatic: bool
+    """every channel varies slowly enough for the frozen-time verdict"""
+    fastest: str | None
+    """the channel that changes fastest relative to its scale"""
+    relative_change: float
+    """its relative change over the horizon"""
+    missing: tuple[str, ...] = field(default=())
+    """required channels never seen"""
+
+
+class OperatingPointEstimator:
+    """Keeps the slow operating point up to date from adapter samples."""
+
+    def __init__(self, settings: EstimatorSettings | None = None) -> None:
+        self.settings = settings or EstimatorSettings()
+        self._filters = {c: LowPass(self.settings.cutoff_hz, self.settings.order)
+                         for c in CHANNELS}
+        self.rejected_out_of_order = 0
+        """samples dropped because they were older than their channel's last one"""
+        self.resets = 0
+        """times the estimator restarted because time jumped back (a looping bag)"""
+
+    def reset(self) -> None:
+        """Forget every channel (time jumped back)."""
+        for f in self._filters.values():
+            f.reset()
+
+    def update(self, channel: str, stamp_ns: int, value: float) -> bool:
+        """Feed one sample of one channel. Returns False if it was rejected.
+
+        Non-finite values are rejected (the caller reports them). A stamp older than the
+        channel's last by more than ``reset_after_jump_back`` restarts the whole estimator
+        (time went back: a bag looping, a replay restarted); a slightly older or equal one
+        is dropped as out of order.
+        """
+        f = self._filters[channel]
+        if not math.isfinite(value):
+            return False
+        if f.last_ns is not None and stamp_ns <= f.last_ns:
+            if (f.last_ns - stamp_ns) * 1e-9 > self.settings.reset_after_jump_back:
+                self.reset()
+                self.resets += 1
+            else:
+                self.rejected_out_of_order += 1
+                return False
+        f.update(stamp_ns, value)
+        return True
+
+    def estimate(self, now_ns: int) -> Estimate:
+        """The operating point as of ``now_ns``."""
+        ages = {c: (None if f.last_ns is None else (now_ns - f.last_ns) * 1e-9)
+                for c, f in self._filters.items()}
+        missing = tuple(c for c in REQUIRED_CHANNELS if self._filters[c].value is None)
+        fastest, worst = None, 0.0
+        for c, f in self._filters.items():
+            if f.value is None:
+                continue
+            scale = max(abs(f.value), _SCALE_FLOOR[c])
+            change = abs(f.rate) * self.settings.quasistatic_horizon / scale
+            if change > worst:
+                fastest, worst = c, change
+        op = None
+        if not missing:
+            v = {c: self._filters[c].value for c in CHANNELS}
+            op = OperatingPoint(
+                speed=v["speed"], roll=v["roll"], swingarm_angle=v["swingarm_angle"],
+                fx=v["fx"], fy=v["fy"], fz=v["fz"], yaw_rate=v["yaw_rate"],
+                wheel_speed=v["wheel_speed"],
+            )  # type: ignore[arg-type]
+        quasistatic = worst <= self.settings.quasistatic_tolerance
+        return Estimate(op=op, ages=ages, quasistatic=quasistatic, fastest=fastest,
+                        relative_change=worst, missing=missing)

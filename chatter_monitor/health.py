@@ -1,0 +1,122 @@
+"""Diagnostic levels from cycle results, with thresholds and hysteresis (no ROS).
+
+The ROS diagnostics convention (diagnostic_msgs/DiagnosticStatus): OK, WARN, ERROR, STALE.
+
+- STALE: a required input is older than its timeout (or was never received);
+- ERROR: the driveline is unstable (real part > 0): chatter can grow;
+- WARN: the speed margin, the driveline damping ratio or the chatter risk is past its
+  threshold, or the cycle could not be analysed (no contact, bad input, solver failure),
+  or the operating point varies too fast for the frozen-time verdict;
+- OK otherwise.
+
+Hysteresis: a condition that raised the level clears only once its figure is past the
+threshold by the hysteresis band, so a figure hovering on a threshold does not make the
+level flicker. The node and the offline analysis use this same class.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from collections.abc import Mapping
+
+    from chatter_monitor.online import CycleResult
+
+__all__ = ["HealthMonitor", "Level", "Thresholds"]
+
+
+class Level(enum.IntEnum):
+    """diagnostic_msgs/DiagnosticStatus levels, same byte values."""
+
+    OK = 0
+    WARN = 1
+    ERROR = 2
+    STALE = 3
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    """Where WARN and ERROR start, and the bands that clear them."""
+
+    warn_speed_margin: float = 10.0
+    """WARN when the speed margin falls below this (m/s)"""
+    warn_damping_ratio: float = 0.005
+    """WARN when the driveline damping ratio falls below this"""
+    warn_chatter_risk: float = 0.2
+    """WARN when the chatter risk rises above this"""
+    error_real_part: float = 0.0
+    """ERROR when the driveline real part rises above this (1/s)"""
+    hysteresis_speed_margin: float = 2.0
+    """m/s"""
+    hysteresis_damping_ratio: float = 0.001
+    hysteresis_chatter_risk: float = 0.05
+    hysteresis_real_part: float = 0.05
+    """1/s"""
+
+
+class HealthMonitor:
+    """Turns each cycle's result and the inputs' ages into a level and a message."""
+
+    def __init__(self, thresholds: Thresholds | None = None) -> None:
+        self.thresholds = thresholds or Thresholds()
+        self._active: set[str] = set()
+        self.level = Level.STALE
+        self.message = "no data yet"
+
+    def _latch(self, name: str, raised: bool, cleared: bool) -> bool:
+        """Hysteresis: set when ``raised``, keep until ``cleared``."""
+        if raised:
+            self._active.add(name)
+        elif cleared:
+            self._active.discard(name)
+        return name in self._active
+
+    def update(
+        self,
+        result: CycleResult,
+        ages: Mapping[str, float | None],
+        timeouts: Mapping[str, float],
+    ) -> tuple[Level, str]:
+        """The level and its message for this cycle; ``ages`` and ``timeouts`` in s."""
+        stale = [name for name, timeout in timeouts.items()
+                 if ages.get(name) is None or ages[name] > timeout]  # type: ignore[operator]
+        if stale:
+            self.level = Level.STALE
+            self.message = "no recent data on " + ", ".join(
+                f"{n} ({'never' if ages.get(n) is None else f'{ages[n]:.2f} s old'})"
+                for n in stale)
+            return self.level, self.message
+        t = self.thresholds
+        if not result.analysed:
+            self.level, self.message = Level.WARN, f"{result.status}: {result.reason}"
+            return self.level, self.message
+        unstable = self._latch("unstable", result.real_part > t.error_real_part,
+                               result.real_part < t.error_real_part - t.hysteresis_real_part)
+        margin = result.speed_margin
+        low_margin = self._latch(
+            "margin", not math.isnan(margin) and margin < t.warn_speed_margin,
+            math.isnan(margin) or margin > t.warn_speed_margin + t.hysteresis_speed_margin)
+        low_damping = self._latch(
+            "damping", result.damping_ratio < t.warn_damping_ratio,
+            result.damping_ratio > t.warn_damping_ratio + t.hysteresis_damping_ratio)
+        risky = self._latch("risk", result.chatter_risk > t.warn_chatter_risk,
+                            result.chatter_risk < t.warn_chatter_risk - t.hysteresis_chatter_risk)
+        if unstable:
+            self.level = Level.ERROR
+            self.message = (f"driveline unstable: grows at {result.real_part:+.2f} 1/s at "
+                            f"{result.frequency_hz:.1f} Hz (chatter)")
+        elif low_margin or low_damping or risky or result.status != "ok":
+            reasons = [text for flag, text in (
+                (low_margin, f"speed margin {margin:.1f} m/s"),
+                (low_damping, f"driveline damping ratio {result.damping_ratio:.4f}"),
+                (risky, f"chatter risk {100 * result.chatter_risk:.0f} %"),
+                (result.status != "ok", result.reason),
+            ) if flag]
+            self.level, self.message = Level.WARN, "; ".join(reasons)
+        else:
+            self.level, self.message = Level.OK, "driveline stable"
+        return self.level, self.message

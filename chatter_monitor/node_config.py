@@ -1,0 +1,261 @@
+"""The node's parameters: one schema for the live node and the offline bag analysis.
+
+Every parameter of ``chatter_monitor_node`` is declared here once, with its default, range
+and description; the node declares its ROS parameters from this table, and the offline
+tools read the same ``config/chatter_monitor.yaml`` (ROS 2 parameter-file layout,
+``<node name or /**>: ros__parameters: ...``) through :func:`load_node_config`, so the two
+cannot drift apart. No ROS import here.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from chatter_monitor.estimator import EstimatorSettings
+from chatter_monitor.health import Thresholds
+
+__all__ = [
+    "INPUT_ROLES",
+    "PARAMETERS",
+    "InputConfig",
+    "NodeConfig",
+    "ParameterSpec",
+    "config_from_values",
+    "load_node_config",
+]
+
+INPUT_ROLES = ("speed", "roll", "suspension", "tyre_force", "wheel_speed")
+"""The node's inputs; ``wheel_speed`` is optional (empty topic: not subscribed)."""
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """One parameter: name, default, description and (for numbers) its range."""
+
+    name: str
+    default: Any
+    description: str
+    lo: float | None = None
+    hi: float | None = None
+    choices: tuple[str, ...] | None = None
+
+
+def _inputs() -> list[ParameterSpec]:
+    defaults = {
+        "speed": ("/vehicle/speed", "geometry_msgs/msg/TwistStamped", 0.5),
+        "roll": ("/vehicle/imu", "sensor_msgs/msg/Imu", 0.5),
+        "suspension": ("/rear_suspension/joint_states", "sensor_msgs/msg/JointState", 0.5),
+        "tyre_force": ("/rear_tyre/wrench", "geometry_msgs/msg/WrenchStamped", 0.5),
+        "wheel_speed": ("", "sensor_msgs/msg/JointState", 0.5),
+    }
+    out: list[ParameterSpec] = []
+    for role, (topic, type_name, timeout) in defaults.items():
+        out += [
+            ParameterSpec(f"inputs.{role}.topic", topic,
+                          f"topic of the {role} input" + (" (empty: not used)"
+                                                          if role == "wheel_speed" else "")),
+            ParameterSpec(f"inputs.{role}.type", type_name,
+                          f"message type of the {role} input (see msg_adapters)"),
+            ParameterSpec(f"inputs.{role}.timeout", timeout,
+                          f"the {role} input is STALE when older than this (s)", 0.01, 60.0),
+        ]
+    out += [
+        ParameterSpec("inputs.suspension.joint", "swingarm",
+                      "JointState joint whose position is the swingarm angle"),
+        ParameterSpec("inputs.suspension.offset", 0.0,
+                      "added to the measured angle to give the paper's alpha (rad)", -1.6, 1.6),
+        ParameterSpec("inputs.suspension.sign", 1.0,
+                      "multiplies the measured angle (+1 or -1) before the offset", -1.0, 1.0),
+        ParameterSpec("inputs.wheel_speed.joint", "rear_wheel",
+                      "JointState joint whose velocity is the rear wheel's spin (rad/s)"),
+    ]
+    return out
+
+
+PARAMETERS: tuple[ParameterSpec, ...] = (
+    ParameterSpec("motorcycle_params", "",
+                  "motorcycle parameter file (YAML); empty: the bundled reference set"),
+    ParameterSpec("rate_hz", 50.0, "analysis cycles per second", 1.0, 500.0),
+    ParameterSpec("diagnostics_period", 1.0,
+                  "seconds between /diagnostics messages (and at once on a level change)",
+                  0.05, 60.0),
+    ParameterSpec("hardware_id", "rear_driveline", "hardware_id of the diagnostic status"),
+    ParameterSpec("qos.reliability", "best_effort",
+                  "input QoS reliability: best_effort (sensor data) or reliable",
+                  choices=("best_effort", "reliable")),
+    ParameterSpec("qos.depth", 10, "input QoS history depth", 1, 10000),
+    *_inputs(),
+    ParameterSpec("estimator.cutoff_hz", 2.0,
+                  "corner of each low-pass section that keeps the slow part (Hz)", 0.05, 8.0),
+    ParameterSpec("estimator.order", 4, "number of low-pass sections", 1, 8),
+    ParameterSpec("estimator.quasistatic_horizon", 0.5,
+                  "time over which the operating point must stay nearly constant (s)",
+                  0.05, 10.0),
+    ParameterSpec("estimator.quasistatic_tolerance", 0.2,
+                  "largest relative change over the horizon still quasistatic", 0.001, 10.0),
+    ParameterSpec("analysis.risk_every", 10,
+                  "cycles between refreshes of the risk's standard deviation", 1, 10000),
+    ParameterSpec("analysis.speed_min", 5.0, "lowest speed of the critical-speed search (m/s)",
+                  0.5, 100.0),
+    ParameterSpec("analysis.speed_max", 150.0,
+                  "highest speed of the critical-speed search (m/s)", 1.0, 200.0),
+    ParameterSpec("thresholds.warn_speed_margin", 10.0,
+                  "WARN below this speed margin (m/s)", -100.0, 100.0),
+    ParameterSpec("thresholds.warn_damping_ratio", 0.005,
+                  "WARN below this driveline damping ratio", -1.0, 1.0),
+    ParameterSpec("thresholds.warn_chatter_risk", 0.2,
+                  "WARN above this chatter risk (probability)", 0.0, 1.0),
+    ParameterSpec("thresholds.error_real_part", 0.0,
+                  "ERROR above this driveline real part (1/s)", -10.0, 10.0),
+    ParameterSpec("thresholds.hysteresis_speed_margin", 2.0,
+                  "band that clears a speed-margin WARN (m/s)", 0.0, 100.0),
+    ParameterSpec("thresholds.hysteresis_damping_ratio", 0.001,
+                  "band that clears a damping WARN", 0.0, 1.0),
+    ParameterSpec("thresholds.hysteresis_chatter_risk", 0.05,
+                  "band that clears a risk WARN", 0.0, 1.0),
+    ParameterSpec("thresholds.hysteresis_real_part", 0.05,
+                  "band that clears an ERROR (1/s)", 0.0, 10.0),
+)
+"""Every parameter of chatter_monitor_node."""
+
+_BY_NAME = {spec.name: spec for spec in PARAMETERS}
+
+
+@dataclass(frozen=True)
+class InputConfig:
+    """One input topic."""
+
+    role: str
+    topic: str
+    type_name: str
+    timeout: float
+    options: Mapping[str, Any]
+    """adapter options (joint, offset, sign)"""
+
+
+@dataclass(frozen=True)
+class NodeConfig:
+    """The validated parameter values."""
+
+    values: Mapping[str, Any]
+
+    def __getitem__(self, name: str) -> Any:
+        return self.values[name]
+
+    @property
+    def inputs(self) -> tuple[InputConfig, ...]:
+        """The subscribed inputs (wheel speed only when its topic is set)."""
+        out = []
+        for role in INPUT_ROLES:
+            topic = self.values[f"inputs.{role}.topic"]
+            if not topic:
+                continue
+            options = {k.rsplit(".", 1)[1]: v for k, v in self.values.items()
+                       if k.startswith(f"inputs.{role}.")
+                       and k.rsplit(".", 1)[1] in ("joint", "offset", "sign")}
+            out.append(InputConfig(role, topic, self.values[f"inputs.{role}.type"],
+                                   self.values[f"inputs.{role}.timeout"], options))
+        return tuple(out)
+
+    @property
+    def estimator(self) -> EstimatorSettings:
+        """The estimator's settings."""
+        v = self.values
+        return EstimatorSettings(
+            cutoff_hz=v["estimator.cutoff_hz"], order=int(v["estimator.order"]),
+            quasistatic_horizon=v["estimator.quasistatic_horizon"],
+            quasistatic_tolerance=v["estimator.quasistatic_tolerance"])
+
+    @property
+    def thresholds(self) -> Thresholds:
+        """The health levels' thresholds and hysteresis."""
+        return Thresholds(**{k.split(".", 1)[1]: float(v) for k, v in self.values.items()
+                             if k.startswith("thresholds.")})
+
+    @property
+    def speed_range(self) -> tuple[float, float]:
+        """The critical-speed search range (m/s)."""
+        return (float(self.values["analysis.speed_min"]),
+                float(self.values["analysis.speed_max"]))
+
+
+def check_value(name: str, value: Any) -> str | None:
+    """Why ``value`` is not acceptable for parameter ``name``; None if it is."""
+    spec = _BY_NAME.get(name)
+    if spec is None:
+        return f"unknown parameter '{name}'"
+    if isinstance(spec.default, str):
+        if not isinstance(value, str):
+            return f"'{name}' must be a string, got {value!r}"
+        if spec.choices and value not in spec.choices:
+            return f"'{name}' must be one of {', '.join(spec.choices)}, got {value!r}"
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return f"'{name}' must be a number, got {value!r}"
+    if isinstance(spec.default, int) and not isinstance(value, int):
+        return f"'{name}' must be an integer, got {value!r}"
+    if not math.isfinite(value):
+        return f"'{name}' must be finite, got {value!r}"
+    if spec.lo is not None and spec.hi is not None and not spec.lo <= value <= spec.hi:
+        return f"'{name}' = {value!r} is outside [{spec.lo:g}, {spec.hi:g}]"
+    return None
+
+
+def config_from_values(values: Mapping[str, Any], where: str = "parameters") -> NodeConfig:
+    """Defaults overlaid with ``values``; ValueError naming the parameter if one is bad."""
+    merged = {spec.name: spec.default for spec in PARAMETERS}
+    for name, value in values.items():
+        problem = check_value(name, value)
+        if problem is not None:
+            raise ValueError(f"{where}: {problem}")
+        merged[name] = float(value) if isinstance(merged[name], float) else value
+    if merged["analysis.speed_min"] >= merged["analysis.speed_max"]:
+        raise ValueError(f"{where}: 'analysis.speed_min' must be below 'analysis.speed_max'")
+    return NodeConfig(merged)
+
+
+def _flatten(data: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in data.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            out.update(_flatten(value, name + "."))
+        else:
+            out[name] = value
+    return out
+
+
+def load_node_config(path: str | Path | None = None,
+                     node_name: str = "chatter_monitor") -> NodeConfig:
+    """Read a ROS 2 parameter file the way the node would (defaults for what it omits).
+
+    ``None`` reads the bundled ``config/chatter_monitor.yaml``. Parameters come from the
+    ``/**`` section and then the ``node_name`` (or ``/node_name``) section.
+    """
+    from chatter_monitor.config_paths import config_file
+
+    path = Path(path) if path is not None else config_file("chatter_monitor.yaml")
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+    except OSError as err:
+        raise ValueError(f"{path}: cannot read node parameter file: {err.strerror}") from err
+    except yaml.YAMLError as err:
+        raise ValueError(f"{path}: not valid YAML: {err}") from err
+    if not isinstance(data, Mapping):
+        raise ValueError(f"{path}: expected a ROS 2 parameter file (a mapping)")
+    values: dict[str, Any] = {}
+    for section in ("/**", node_name, f"/{node_name}"):
+        block = data.get(section)
+        if isinstance(block, Mapping):
+            params = block.get("ros__parameters")
+            if not isinstance(params, Mapping):
+                raise ValueError(f"{path}: section '{section}' has no 'ros__parameters'")
+            values.update(_flatten(params))
+    values.pop("use_sim_time", None)  # a ROS built-in, not ours
+    return config_from_values(values, where=str(path))

@@ -1,0 +1,137 @@
+"""One analysis cycle, as the node and the offline tool both run it.
+
+estimate -> operating point -> equilibrium -> linear model -> modes -> critical speed ->
+risk. The critical speed is warm-started from the previous cycle's; the risk's standard
+deviation (the slow part: ~16 linearisations) is refreshed every ``risk_every`` cycles and
+the probability recomputed every cycle from the current real part. Every failure becomes a
+status with a reason, never an exception and never an unexplained NaN.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from chatter_monitor.model.analysis import PointReport, analyse
+from chatter_monitor.model.critical_speed import DEFAULT_SPEED_RANGE, Crossing, critical_speed
+from chatter_monitor.model.errors import (
+    EquilibriumError,
+    ModelError,
+    OperatingPointError,
+)
+from chatter_monitor.model.risk import chatter_risk
+
+if TYPE_CHECKING:
+    from chatter_monitor.estimator import Estimate
+    from chatter_monitor.model.modes import ModeSet
+    from chatter_monitor.model.operating_point import OperatingPoint
+    from chatter_monitor.model.parameters import MotorcycleParameters
+
+__all__ = ["STATUSES", "CycleResult", "OnlineAnalyzer"]
+
+STATUSES = ("ok", "no_contact", "invalid_input", "not_quasistatic", "solver_failed")
+"""What a cycle's ``status`` may be; every status other than ok has a ``reason``."""
+
+_NAN = math.nan
+
+
+@dataclass(frozen=True)
+class CycleResult:
+    """One cycle's figures. NaN figures always come with a status saying why."""
+
+    status: str
+    reason: str
+    frequency_hz: float = _NAN
+    """driveline damped frequency (Hz)"""
+    damping_ratio: float = _NAN
+    """driveline damping ratio"""
+    real_part: float = _NAN
+    """driveline real part (1/s)"""
+    critical_speed: float = _NAN
+    """m/s; NaN when no crossing in the searched range (see ``crossing``)"""
+    speed_margin: float = _NAN
+    """critical minus current speed (m/s)"""
+    chatter_risk: float = _NAN
+    """probability that the driveline is unstable"""
+    crossing: str = ""
+    """the critical-speed search's result (critical_speed.Crossing value)"""
+    report: PointReport | None = field(default=None, repr=False)
+    """the full model report, when the model could be solved"""
+
+    @property
+    def analysed(self) -> bool:
+        """The model was solved this cycle (figures are numbers)."""
+        return self.report is not None
+
+
+class OnlineAnalyzer:
+    """Runs the cycle, keeping what warm-starts the next one (modes, critical speed, risk)."""
+
+    def __init__(
+        self,
+        p: MotorcycleParameters,
+        *,
+        risk_every: int = 10,
+        speed_range: tuple[float, float] = DEFAULT_SPEED_RANGE,
+    ) -> None:
+        self.params = p
+        self.risk_every = max(1, risk_every)
+        self.speed_range = speed_range
+        self._modes: ModeSet | None = None
+        self._critical: float | None = None
+        self._risk_sd: float | None = None
+        self._cycles = 0
+
+    def set_parameters(self, p: MotorcycleParameters) -> None:
+        """Use a new parameter set from the next cycle on (warm starts are dropped)."""
+        self.params = p
+        self._modes, self._critical, self._risk_sd = None, None, None
+
+    def cycle(self, estimate: Estimate) -> CycleResult:
+        """Analyse the estimator's current operating point."""
+        self._cycles += 1
+        op = estimate.op
+        if op is None:
+            return CycleResult("invalid_input", "no data yet on " + ", ".join(estimate.missing))
+        if op.fz >= 0.0:
+            return CycleResult("no_contact", f"rear wheel unloaded (Fz = {op.fz:+.1f} N): no "
+                                             "contact, no driveline mode to judge")
+        try:
+            report = analyse(op, self.params, previous=self._modes)
+        except OperatingPointError as err:
+            return CycleResult("invalid_input", str(err))
+        except (EquilibriumError, ModelError, ArithmeticError, ValueError,
+                np.linalg.LinAlgError) as err:
+            return CycleResult("solver_failed", str(err))
+        self._modes = report.modes
+        drive = report.modes.driveline
+        crit = critical_speed(op, self.params, self.speed_range, guess=self._critical)
+        self._critical = crit.speed if crit.crossing is Crossing.FOUND else None
+        risk = self._risk(op, drive.real_part)
+        status, reason = "ok", ""
+        if not estimate.quasistatic:
+            status = "not_quasistatic"
+            reason = (f"{estimate.fastest} changes by {100 * estimate.relative_change:.0f} % "
+                      "over the quasistatic horizon: the frozen-time verdict may not hold")
+        return CycleResult(
+            status=status, reason=reason, frequency_hz=drive.frequency_hz,
+            damping_ratio=drive.damping_ratio, real_part=drive.real_part,
+            critical_speed=_NAN if crit.speed is None else crit.speed,
+            speed_margin=_NAN if crit.speed_margin is None else crit.speed_margin,
+            chatter_risk=risk, crossing=crit.crossing.value, report=report,
+        )
+
+    def _risk(self, op: OperatingPoint, real_part: float) -> float:
+        """P(Re > 0) with the current real part and the last refreshed standard deviation."""
+        if self._risk_sd is None or self._cycles % self.risk_every == 0:
+            try:
+                self._risk_sd = chatter_risk(op, self.params, previous=self._modes).real_part_sd
+            except ModelError:
+                self._risk_sd = 0.0
+        sd = self._risk_sd
+        if sd == 0.0:
+            return 1.0 if real_part > 0.0 else 0.0
+        return 0.5 * math.erfc(-real_part / (sd * math.sqrt(2.0)))
