@@ -1,0 +1,81 @@
+import math
+
+import pytest
+
+from chatter_monitor.estimator import Estimate
+from chatter_monitor.model import analyse
+from chatter_monitor.model.critical_speed import critical_speed
+from chatter_monitor.online import STATUSES, OnlineAnalyzer
+
+
+def _estimate(op, quasistatic=True):
+    return Estimate(op=op, ages={}, quasistatic=quasistatic, fastest="roll",
+                    relative_change=0.0 if quasistatic else 0.9)
+
+
+@pytest.fixture(scope="module")
+def params():
+    from chatter_monitor.model import load_parameters, reference_parameters_path
+
+    return load_parameters(reference_parameters_path())
+
+
+@pytest.fixture(scope="module")
+def region():
+    from chatter_monitor.model import load_region, reference_region_path
+
+    return load_region(reference_region_path())
+
+
+def test_cycle_gives_the_cores_numbers(params, region):
+    analyzer = OnlineAnalyzer(params)
+    for op in region.points:
+        result = analyzer.cycle(_estimate(op))
+        direct = analyse(op, params).modes.driveline
+        assert result.status == "ok"
+        assert result.real_part == pytest.approx(direct.real_part, rel=1e-9)
+        assert result.frequency_hz == pytest.approx(direct.frequency_hz, rel=1e-12)
+        crit = critical_speed(op, params)
+        # warm-started from the previous point's critical speed: the same root
+        assert result.critical_speed == pytest.approx(crit.speed, abs=2e-3)
+        assert result.speed_margin == pytest.approx(crit.speed - op.speed, abs=2e-3)
+        assert 0.0 <= result.chatter_risk <= 1.0
+
+
+def test_risk_rises_with_the_real_part(params, region):
+    analyzer = OnlineAnalyzer(params)
+    risks = [analyzer.cycle(_estimate(op)).chatter_risk for op in region.points]
+    assert risks[0] < 0.5 < risks[-1]
+
+
+def test_every_failure_is_a_status_with_a_reason(params, region):
+    analyzer = OnlineAnalyzer(params)
+    op = region.points[0]
+    cases = {
+        "invalid_input": _estimate(op.replace(speed=-1.0)),
+        "no_contact": _estimate(op.replace(fz=5.0)),
+        "solver_failed": _estimate(op.replace(fx=-1e4)),
+        "not_quasistatic": _estimate(op, quasistatic=False),
+    }
+    for status, estimate in cases.items():
+        result = analyzer.cycle(estimate)
+        assert result.status == status
+        assert result.status in STATUSES
+        assert result.reason
+        if status != "not_quasistatic":
+            assert math.isnan(result.real_part)
+            assert not result.analysed
+    missing = Estimate(op=None, ages={}, quasistatic=True, fastest=None, relative_change=0.0,
+                       missing=("roll",))
+    result = analyzer.cycle(missing)
+    assert result.status == "invalid_input"
+    assert "roll" in result.reason
+
+
+def test_new_parameters_take_effect_at_the_next_cycle(params, region):
+    analyzer = OnlineAnalyzer(params)
+    op = region.points[-1]
+    before = analyzer.cycle(_estimate(op)).real_part
+    analyzer.set_parameters(params.replace(k_c=1.3 * params.k_c))
+    after = analyzer.cycle(_estimate(op)).real_part
+    assert after < before
