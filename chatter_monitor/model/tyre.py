@@ -551,10 +551,29 @@ def inverse_slips(fx: float, fy: float, fz: float, camber: float, p: TyreParamet
         t *= 0.5
     else:
         raise fail("no starting point on the rising branch")
+    def polished(sx: float, sy: float, rx: float, ry: float, a11: float, a12: float,
+                 a21: float, a22: float) -> tuple[float, float]:
+        """One more Newton step past the tolerance, kept if it lowers the residual.
+
+        Newton converges quadratically here, so the step takes the residual to rounding:
+        what finite differences through the equilibrium (the sensitivities) need.
+        """
+        det = a11 * a22 - a12 * a21
+        if det == 0.0 or not math.isfinite(det):
+            return sx, sy
+        sx_new = sx + (a12 * ry - a22 * rx) / det
+        sy_new = sy + (a21 * rx - a11 * ry) / det
+        if 1.0 + sx_new <= 0.0:
+            return sx, sy
+        rx_n, ry_n, *_ = evaluate(sx_new, sy_new)
+        if rx_n * rx_n + ry_n * ry_n < rx * rx + ry * ry:
+            return sx_new, sy_new
+        return sx, sy
+
     norm2 = rx * rx + ry * ry
     for _ in range(max_iterations):
         if norm2 <= f_tol * f_tol:
-            return sx, sy
+            return polished(sx, sy, rx, ry, a11, a12, a21, a22)
         det = a11 * a22 - a12 * a21
         if not (det != 0.0 and math.isfinite(det)):
             raise fail(f"singular Jacobian at sigma_x={sx:.6g}, sigma_y={sy:.6g} (at the "
@@ -581,7 +600,7 @@ def inverse_slips(fx: float, fy: float, fz: float, camber: float, p: TyreParamet
         sx, sy, norm2 = sx_new, sy_new, norm2_new
         rx, ry, a11, a12, a21, a22 = rx_n, ry_n, b11, b12, b21, b22
     if norm2 <= f_tol * f_tol:
-        return sx, sy
+        return polished(sx, sy, rx, ry, a11, a12, a21, a22)
     raise fail(f"did not converge in {max_iterations} iterations (residual "
                f"{math.sqrt(norm2):.3g} N > {f_tol:.3g} N); the forces are probably beyond "
                "the combined-slip grip")
