@@ -12,10 +12,6 @@ from numpy.testing import assert_allclose
 from chatter_monitor.model import (
     analyse,
     linearise,
-    load_parameters,
-    load_region,
-    reference_parameters_path,
-    reference_region_path,
 )
 from chatter_monitor.model.simulate import (
     STATE_NAMES,
@@ -30,16 +26,6 @@ from chatter_monitor.model.simulate import (
 )
 
 DT = 1e-3  # output sampling (s)
-
-
-@pytest.fixture(scope="module")
-def params():
-    return load_parameters(reference_parameters_path())
-
-
-@pytest.fixture(scope="module")
-def region():
-    return load_region(reference_region_path())
 
 
 def _period(report) -> float:

@@ -13,20 +13,6 @@ def _estimate(op, quasistatic=True):
                     relative_change=0.0 if quasistatic else 0.9)
 
 
-@pytest.fixture(scope="module")
-def params():
-    from chatter_monitor.model import load_parameters, reference_parameters_path
-
-    return load_parameters(reference_parameters_path())
-
-
-@pytest.fixture(scope="module")
-def region():
-    from chatter_monitor.model import load_region, reference_region_path
-
-    return load_region(reference_region_path())
-
-
 def test_cycle_gives_the_cores_numbers(params, region):
     analyzer = OnlineAnalyzer(params)
     for op in region.points:
