@@ -1,0 +1,118 @@
+rosbag2_bagfile_information:
+  compression_format: ''
+  compression_mode: ''
+  custom_data:
+    chatter_monitor.setup: "session: braking_turn_stable\nmanoeuvre: {name: braking_turn,
+      file: config/manoeuvres/braking_turn.yaml, sha256: dabb56a78a1da13d2d0f1f781562423971da6cb273998cae7419245cd10763d7,\n\
+      \  description: 'Straight under engine braking (268 -> 264 km/h, rear unloading
+      from 600 N), turn-in (roll\n    0 -> 8 deg), the reference braking region (260
+      -> 220 km/h, roll 8 -> 26 deg, Fz -155 -> -113 N, Fx\n    -42 N) over 5.5 s,
+      then 4 s of the corner at 220 km/h and 26 deg.'}\nparameters:\n  file: reference\n\
+      \  sha256: 04922bdbef9ca507be64715964f3c76845d98cc050c440d32c89132f2474c173\n\
+      \  changes: {c_s: 1000.0}\nseed: 1\nstart_time_ns: 1700000000000000000\nduration_s:
+      11.5\nwaypoint_times_s: [0.0, 1.2, 2.0, 2.55, 3.1, 3.65, 4.2, 4.75, 5.3, 5.85,
+      6.4, 6.95, 7.5, 11.5]\nprediction:\n  unstable: false\n  onset: null\n  unstable_intervals_s:
+      []\n  max_real_part_per_s: -0.4171\n  time_of_max_s: 7.6\n  frequency_range_hz:
+      [18.718, 18.793]\n  waypoint_real_part_per_s: [-12.8295, -6.9822, -2.2979, -1.9745,
+      -1.8212, -1.6599, -1.4921, -1.3191,\n    -1.1422, -0.9627, -0.7814, -0.5993,
+      -0.4254, -0.4171]\nsimulation: {model: 'nonlinear eqs (1)-(3), unilateral tyre
+      contact; inputs: the moving equilibrium of\n    the path (waypoints linear in
+      time, corners rounded over 0.2 s) on a 10 ms grid', integrator: 'scipy\n   \
+      \ solve_ivp RK45, rtol 1e-8, atol 1e-10, max_step 1 ms, 0.5 s segments'}\ntopics:\n\
+      \  speed:\n    topic: /vehicle/speed\n    type: geometry_msgs/msg/TwistStamped\n\
+      \    rate_hz: 100.0\n    latency_s: 0.005\n    noise:\n      speed: {noise_sd:
+      0.05, resolution: 0.01}\n  imu:\n    topic: /vehicle/imu\n    type: sensor_msgs/msg/Imu\n\
+      \    rate_hz: 200.0\n    latency_s: 0.002\n    noise:\n      roll: {noise_sd:
+      0.005, resolution: 0.0001}\n      roll_rate: {noise_sd: 0.002, resolution: 0.0001}\n\
+      \      yaw_rate: {noise_sd: 0.002, resolution: 0.0001}\n      acceleration:
+      {noise_sd: 0.05, resolution: 0.005}\n  suspension:\n    topic: /rear_suspension/joint_states\n\
+      \    type: sensor_msgs/msg/JointState\n    rate_hz: 500.0\n    latency_s: 0.001\n\
+      \    noise:\n      swingarm_angle: {noise_sd: 2.0e-05, resolution: 2.0e-05}\n\
+      \      swingarm_rate: {noise_sd: 0.005, resolution: 0.0001}\n      wheel_angle:
+      {noise_sd: 0.0, resolution: 0.0015339807878856412}\n      wheel_speed: {noise_sd:
+      0.02, resolution: 0.01}\n  wrench:\n    topic: /rear_tyre/wrench\n    type:
+      geometry_msgs/msg/WrenchStamped\n    rate_hz: 500.0\n    latency_s: 0.001\n\
+      \    noise:\n      fx: {noise_sd: 2.0, resolution: 0.1}\n      fy: {noise_sd:
+      2.0, resolution: 0.1}\n      fz: {noise_sd: 2.0, resolution: 0.1}\n  ground_truth_state:
+      {topic: /ground_truth/joint_states, type: sensor_msgs/msg/JointState, rate_hz:
+      500.0,\n    latency_s: 0.0}\n  ground_truth_operating_point: {topic: /ground_truth/operating_point,
+      type: std_msgs/msg/Float64MultiArray,\n    rate_hz: 50.0, latency_s: 0.0, fields:
+      'speed,roll,swingarm_angle,fx,fy,fz,yaw_rate', convention: 'SAE\n      (x forward,
+      y right, z down), SI'}\n  setup: {topic: /session/setup, type: std_msgs/msg/String,
+      messages: 1}\nframes: REP-103 (x forward, y left, z up) on the sensor topics;
+      SAE on /ground_truth/operating_point;\n  the paper's alpha, theta, phi on /ground_truth/joint_states\n\
+      software: {chatter_monitor: 0.1.0, rosbags: 0.11.9}\n"
+  duration:
+    nanoseconds: 11505000000
+  files:
+  - duration:
+      nanoseconds: 11505000000
+    message_count: 21282
+    path: braking_turn_stable.mcap
+    starting_time:
+      nanoseconds_since_epoch: 1700000000000000000
+  message_count: 21282
+  relative_file_paths:
+  - braking_turn_stable.mcap
+  ros_distro: rosbags
+  starting_time:
+    nanoseconds_since_epoch: 1700000000000000000
+  storage_identifier: mcap
+  topics_with_message_count:
+  - message_count: 1151
+    topic_metadata:
+      name: /vehicle/speed
+      offered_qos_profiles: ''
+      serialization_format: cdr
+      type: geometry_msgs/msg/TwistStamped
+      type_description_hash: 
+        RIHS01_5f0fcd4f81d5d06ad9b4c4c63e3ea51b82d6ae4d0558f1d475229b1121db6f64
+  - message_count: 2301
+    topic_metadata:
+      name: /vehicle/imu
+      offered_qos_profiles: ''
+      serialization_format: cdr
+      type: sensor_msgs/msg/Imu
+      type_description_hash: 
+        RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b
+  - message_count: 5751
+    topic_metadata:
+      name: /rear_suspension/joint_states
+      offered_qos_profiles: ''
+      serialization_format: cdr
+      type: sensor_msgs/msg/JointState
+      type_description_hash: 
+        RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
+  - message_count: 5751
+    topic_metadata:
+      name: /rear_tyre/wrench
+      offered_qos_profiles: ''
+      serialization_format: cdr
+      type: geometry_msgs/msg/WrenchStamped
+      type_description_hash: 
+        RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
+  - message_count: 5751
+    topic_metadata:
+      name: /ground_truth/joint_states
+      offered_qos_profiles: ''
+      serialization_format: cdr
+      type: sensor_msgs/msg/JointState
+      type_description_hash: 
+        RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
+  - message_count: 576
+    topic_metadata:
+      name: /ground_truth/operating_point
+      offered_qos_profiles: ''
+      serialization_format: cdr
+      type: std_msgs/msg/Float64MultiArray
+      type_description_hash: 
+        RIHS01_1025ddc6b9552d191f89ef1a8d2f60f3d373e28b283d8891ddcc974e8c55397f
+  - message_count: 1
+    topic_metadata:
+      name: /session/setup
+      offered_qos_profiles: ''
+      serialization_format: cdr
+      type: std_msgs/msg/String
+      type_description_hash: 
+        RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
+  version: 8

@@ -1,0 +1,116 @@
+rosbag2_bagfile_information:
+  compression_format: ''
+  compression_mode: ''
+  custom_data:
+    chatter_monitor.setup: "session: straight_braking\nmanoeuvre: {name: straight_braking,
+      file: config/manoeuvres/straight_braking.yaml, sha256: 7056c0e608d0fb908270f2097f7e9f61e087594b6904ac792afb1319a4995dbb,\n\
+      \  description: 'Straight-line braking at zero roll: 290 -> 125 km/h in 7 s,
+      the rear unloading from 650\n    N to 160 N under engine braking (Fx -30 ->
+      -42 N), then loading again as the brake is eased.'}\nparameters:\n  file: reference\n\
+      \  sha256: 04922bdbef9ca507be64715964f3c76845d98cc050c440d32c89132f2474c173\n\
+      \  changes: {}\nseed: 3\nstart_time_ns: 1700000000000000000\nduration_s: 7.0\n\
+      waypoint_times_s: [0.0, 0.8, 2.0, 5.0, 6.0, 7.0]\nprediction:\n  unstable: false\n\
+      \  onset: null\n  unstable_intervals_s: []\n  max_real_part_per_s: -2.449\n\
+      \  time_of_max_s: 2.1\n  frequency_range_hz: [18.663, 18.778]\n  waypoint_real_part_per_s:
+      [-12.9698, -8.384, -2.6123, -3.3651, -8.0231, -18.0778]\nsimulation: {model:
+      'nonlinear eqs (1)-(3), unilateral tyre contact; inputs: the moving equilibrium
+      of\n    the path (waypoints linear in time, corners rounded over 0.2 s) on a
+      10 ms grid', integrator: 'scipy\n    solve_ivp RK45, rtol 1e-8, atol 1e-10,
+      max_step 1 ms, 0.5 s segments'}\ntopics:\n  speed:\n    topic: /vehicle/speed\n\
+      \    type: geometry_msgs/msg/TwistStamped\n    rate_hz: 100.0\n    latency_s:
+      0.005\n    noise:\n      speed: {noise_sd: 0.05, resolution: 0.01}\n  imu:\n\
+      \    topic: /vehicle/imu\n    type: sensor_msgs/msg/Imu\n    rate_hz: 200.0\n\
+      \    latency_s: 0.002\n    noise:\n      roll: {noise_sd: 0.005, resolution:
+      0.0001}\n      roll_rate: {noise_sd: 0.002, resolution: 0.0001}\n      yaw_rate:
+      {noise_sd: 0.002, resolution: 0.0001}\n      acceleration: {noise_sd: 0.05,
+      resolution: 0.005}\n  suspension:\n    topic: /rear_suspension/joint_states\n\
+      \    type: sensor_msgs/msg/JointState\n    rate_hz: 500.0\n    latency_s: 0.001\n\
+      \    noise:\n      swingarm_angle: {noise_sd: 2.0e-05, resolution: 2.0e-05}\n\
+      \      swingarm_rate: {noise_sd: 0.005, resolution: 0.0001}\n      wheel_angle:
+      {noise_sd: 0.0, resolution: 0.0015339807878856412}\n      wheel_speed: {noise_sd:
+      0.02, resolution: 0.01}\n  wrench:\n    topic: /rear_tyre/wrench\n    type:
+      geometry_msgs/msg/WrenchStamped\n    rate_hz: 500.0\n    latency_s: 0.001\n\
+      \    noise:\n      fx: {noise_sd: 2.0, resolution: 0.1}\n      fy: {noise_sd:
+      2.0, resolution: 0.1}\n      fz: {noise_sd: 2.0, resolution: 0.1}\n  ground_truth_state:
+      {topic: /ground_truth/joint_states, type: sensor_msgs/msg/JointState, rate_hz:
+      500.0,\n    latency_s: 0.0}\n  ground_truth_operating_point: {topic: /ground_truth/operating_point,
+      type: std_msgs/msg/Float64MultiArray,\n    rate_hz: 50.0, latency_s: 0.0, fields:
+      'speed,roll,swingarm_angle,fx,fy,fz,yaw_rate', convention: 'SAE\n      (x forward,
+      y right, z down), SI'}\n  setup: {topic: /session/setup, type: std_msgs/msg/String,
+      messages: 1}\nframes: REP-103 (x forward, y left, z up) on the sensor topics;
+      SAE on /ground_truth/operating_point;\n  the paper's alpha, theta, phi on /ground_truth/joint_states\n\
+      software: {chatter_monitor: 0.1.0, rosbags: 0.11.9}\n"
+  duration:
+    nanoseconds: 7005000000
+  files:
+  - duration:
+      nanoseconds: 7005000000
+    message_count: 12957
+    path: straight_braking.mcap
+    starting_time:
+      nanoseconds_since_epoch: 1700000000000000000
+  message_count: 12957
+  relative_file_paths:
+  - straight_braking.mcap
+  ros_distro: rosbags
+  starting_time:
+    nanoseconds_since_epoch: 1700000000000000000
+  storage_identifier: mcap
+  topics_with_message_count:
+  - message_count: 701
+    topic_metadata:
+      name: /vehicle/speed
+      offered_qos_profiles: ''
+      serialization_format: cdr
+      type: geometry_msgs/msg/TwistStamped
+      type_description_hash: 
+        RIHS01_5f0fcd4f81d5d06ad9b4c4c63e3ea51b82d6ae4d0558f1d475229b1121db6f64
+  - message_count: 1401
+    topic_metadata:
+      name: /vehicle/imu
+      offered_qos_profiles: ''
+      serialization_format: cdr
+      type: sensor_msgs/msg/Imu
+      type_description_hash: 
+        RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b
+  - message_count: 3501
+    topic_metadata:
+      name: /rear_suspension/joint_states
+      offered_qos_profiles: ''
+      serialization_format: cdr
+      type: sensor_msgs/msg/JointState
+      type_description_hash: 
+        RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
+  - message_count: 3501
+    topic_metadata:
+      name: /rear_tyre/wrench
+      offered_qos_profiles: ''
+      serialization_format: cdr
+      type: geometry_msgs/msg/WrenchStamped
+      type_description_hash: 
+        RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
+  - message_count: 3501
+    topic_metadata:
+      name: /ground_truth/joint_states
+      offered_qos_profiles: ''
+      serialization_format: cdr
+      type: sensor_msgs/msg/JointState
+      type_description_hash: 
+        RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
+  - message_count: 351
+    topic_metadata:
+      name: /ground_truth/operating_point
+      offered_qos_profiles: ''
+      serialization_format: cdr
+      type: std_msgs/msg/Float64MultiArray
+      type_description_hash: 
+        RIHS01_1025ddc6b9552d191f89ef1a8d2f60f3d373e28b283d8891ddcc974e8c55397f
+  - message_count: 1
+    topic_metadata:
+      name: /session/setup
+      offered_qos_profiles: ''
+      serialization_format: cdr
+      type: std_msgs/msg/String
+      type_description_hash: 
+        RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
+  version: 8

@@ -1,0 +1,207 @@
+"""Driving the nonlinear simulator through a manoeuvre.
+
+Each waypoint's operating point is solved for its quasistatic equilibrium with the
+session's parameters (the chain branch delta must be the same at every one). The waypoints
+make the manoeuvre's path (:mod:`~chatter_monitor.sessions.path`: linear in time between
+them, corners rounded over 0.2 s), and the inputs of eqs (1)-(3) are those that hold the
+path's motion, a moving equilibrium (:mod:`~chatter_monitor.sessions.tracking`). The motion
+starts in the path's state at time 0 and is integrated nonlinearly, with unilateral tyre
+contact, over the whole session. Nothing is added to the result: where the setup is
+unstable, the driveline oscillation grows out of the small transients the manoeuvre itself
+excites, and the tyre leaving the ground bounds it into a limit cycle.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from chatter_monitor.model import Equilibrium, ModelError, solve_equilibrium
+from chatter_monitor.model.simulate import (
+    Constant,
+    PiecewiseLinear,
+    SimulationInputs,
+    SimulationResult,
+    simulate,
+)
+from chatter_monitor.sessions.errors import ManoeuvreError, SimulationError
+from chatter_monitor.sessions.path import ManoeuvrePath
+from chatter_monitor.sessions.tracking import path_state, tracking_inputs
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike, NDArray
+
+    from chatter_monitor.model import MotorcycleParameters
+    from chatter_monitor.sessions.manoeuvre import Manoeuvre
+
+__all__ = [
+    "Progress",
+    "manoeuvre_inputs",
+    "manoeuvre_path",
+    "simulate_manoeuvre",
+    "waypoint_equilibria",
+    "wheel_angle",
+]
+
+#: Seconds of simulated time per integration segment (one progress report each).
+_SEGMENT_S = 0.5
+
+Progress = Callable[[float, float], None]
+"""Called with (simulated seconds done, seconds in all) as the integration goes on."""
+
+
+def waypoint_equilibria(m: Manoeuvre, p: MotorcycleParameters) -> tuple[Equilibrium, ...]:
+    """The quasistatic equilibrium of every waypoint with the parameters ``p``.
+
+    Raises
+    ------
+    ManoeuvreError
+        A waypoint has no equilibrium (e.g. forces the tyre cannot give), or the chain's
+        loaded branch differs between waypoints (the drive moment R_c Fx + M_brake changes
+        sign: a switch between engine braking and drive is not modelled). Names the file and
+        the waypoint.
+    """
+    out: list[Equilibrium] = []
+    for i, w in enumerate(m.waypoints):
+        try:
+            out.append(solve_equilibrium(w.op, p))
+        except ModelError as err:
+            raise ManoeuvreError(f"{m.source}: waypoints[{i}]: {err}") from err
+    for i, eq in enumerate(out):
+        if eq.inputs.delta != out[0].inputs.delta:
+            raise ManoeuvreError(
+                f"{m.source}: waypoints[{i}]: the chain's loaded branch changes (delta "
+                f"{out[0].inputs.delta:+g} at waypoints[0], {eq.inputs.delta:+g} here): keep "
+                f"fx (and brake_moment) of one sign through the manoeuvre")
+    return tuple(out)
+
+
+def manoeuvre_path(m: Manoeuvre, equilibria: Sequence[Equilibrium]) -> ManoeuvrePath:
+    """The manoeuvre's path through its waypoints' equilibria."""
+    return ManoeuvrePath(m.times, equilibria)
+
+
+def manoeuvre_inputs(
+    m: Manoeuvre, path: ManoeuvrePath, p: MotorcycleParameters
+) -> SimulationInputs:
+    """The inputs that hold the path's motion over the session (tracking inputs).
+
+    Raises
+    ------
+    ManoeuvreError
+        The tyre cannot give the path's forces somewhere (names the file).
+    """
+    try:
+        return tracking_inputs(path, p, m.duration)
+    except ManoeuvreError as err:
+        raise ManoeuvreError(f"{m.source}: {err}") from err
+
+
+def wheel_angle(inputs: SimulationInputs, result: SimulationResult) -> NDArray:
+    """The rear wheel's angle relative to the frame (rad), 0 at the start.
+
+    theta is measured against the rotation the drivetrain imposes, so the wheel's angle is
+    integral(omega_s dt) + theta - theta(0); omega_s is piecewise linear, so the integral is
+    exact (trapezoids between the knots and the sample times).
+    """
+    omega_s = inputs.omega_s
+    if not isinstance(omega_s, PiecewiseLinear | Constant):
+        raise TypeError("wheel_angle: omega_s must be PiecewiseLinear or Constant")
+    t = result.t
+    if isinstance(omega_s, Constant):
+        spun = omega_s.value * (t - t[0])
+    else:
+        grid = np.union1d(t, [k for k in omega_s.times if t[0] < k < t[-1]])
+        values = np.interp(grid, omega_s.times, omega_s.values)
+        cumulative = np.concatenate([[0.0], np.cumsum(np.diff(grid) * 0.5
+                                                      * (values[1:] + values[:-1]))])
+        spun = cumulative[np.searchsorted(grid, t)]
+    return spun + result.theta - result.theta[0]
+
+
+def _concatenate(parts: Sequence[SimulationResult], wall: float) -> SimulationResult:
+    def cat(name: str) -> NDArray:
+        return np.concatenate([getattr(r, name) for r in parts], axis=-1)
+
+    return SimulationResult(
+        t=cat("t"), x=cat("x"), fx=cat("fx"), fy=cat("fy"), fz=cat("fz"),
+        sigma_x=cat("sigma_x"), sigma_y=cat("sigma_y"), z=cat("z"),
+        wheel_speed=cat("wheel_speed"), inputs=parts[0].inputs,
+        unilateral=parts[0].unilateral, nfev=sum(r.nfev for r in parts), wall_time=wall,
+    )
+
+
+def _trim(r: SimulationResult, keep: NDArray) -> SimulationResult:
+    return SimulationResult(
+        t=r.t[keep], x=r.x[:, keep], fx=r.fx[keep], fy=r.fy[keep], fz=r.fz[keep],
+        sigma_x=r.sigma_x[keep], sigma_y=r.sigma_y[keep], z=r.z[keep],
+        wheel_speed=r.wheel_speed[keep], inputs=r.inputs, unilateral=r.unilateral,
+        nfev=r.nfev, wall_time=r.wall_time,
+    )
+
+
+def simulate_manoeuvre(
+    path: ManoeuvrePath,
+    inputs: SimulationInputs,
+    p: MotorcycleParameters,
+    t_eval: ArrayLike,
+    duration: float,
+    progress: Progress | None = None,
+) -> SimulationResult:
+    """Integrate eqs (1)-(3) from the path's state at time 0 over (0, duration).
+
+    The integration runs in segments of 0.5 s (each starts from the state the previous one
+    ended in), so that ``progress`` can be told how far it is; the result is deterministic.
+
+    Parameters
+    ----------
+    path
+        The manoeuvre's path; the motion starts in its state (alpha, 0, phi) with its rates.
+    inputs
+        The inputs (:func:`manoeuvre_inputs`).
+    p
+        The session's parameters.
+    t_eval
+        Output times (s), increasing, within [0, duration].
+    duration
+        Simulated time (s).
+    progress
+        Called after each segment with (seconds done, duration).
+
+    Returns
+    -------
+    SimulationResult
+        The trajectory at ``t_eval`` (unilateral contact, RK45, 1 ms largest step).
+
+    Raises
+    ------
+    SimulationError
+        The integration failed.
+    """
+    t_eval = np.asarray(t_eval, dtype=float)
+    if t_eval.size == 0 or t_eval[0] < 0.0 or t_eval[-1] > duration:
+        raise ValueError("simulate_manoeuvre: t_eval must be non-empty and within "
+                         "[0, duration]")
+    edges = np.append(np.arange(0.0, duration, _SEGMENT_S), duration)
+    edges = edges[np.concatenate([[True], np.diff(edges) > 1e-9])]
+    state = path_state(path, 0.0)
+    parts: list[SimulationResult] = []
+    wall = 0.0
+    for a, b in itertools.pairwise(edges):
+        last = b == edges[-1]
+        inside = (t_eval >= a) & ((t_eval <= b) if last else (t_eval < b))
+        times = np.union1d(t_eval[inside], [b])
+        try:
+            part = simulate(state, (float(a), float(b)), inputs, p, t_eval=times,
+                            unilateral=True)
+        except ModelError as err:
+            raise SimulationError(f"simulating {a:.2f}-{b:.2f} s: {err}") from err
+        wall += part.wall_time
+        state = part.x[:, -1].copy()
+        parts.append(_trim(part, np.isin(part.t, t_eval[inside])))
+        if progress is not None:
+            progress(float(b), float(duration))
+    return _concatenate(parts, wall)

@@ -1,0 +1,39 @@
+"""Errors raised while making a session.
+
+A small hierarchy: callers catch ``SessionError`` for everything a session can refuse, and
+tell a bad manoeuvre file (bad input, names the file and the key) from an output folder that
+is in the way and from a failure while simulating or writing.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "BagWriteError",
+    "ManoeuvreError",
+    "OutputExistsError",
+    "SessionError",
+    "SimulationError",
+]
+
+
+class SessionError(Exception):
+    """Base class of every error the sessions package raises on purpose."""
+
+
+class ManoeuvreError(SessionError):
+    """A manoeuvre file, or a setup it names, is missing, malformed or non-physical.
+
+    The message names the file, the key and the offending value.
+    """
+
+
+class OutputExistsError(SessionError):
+    """The output bag folder exists and may not (or cannot safely) be replaced."""
+
+
+class BagWriteError(SessionError):
+    """The bag could not be written (the storage library refused or the disk failed)."""
+
+
+class SimulationError(SessionError):
+    """The time integration of the manoeuvre failed."""

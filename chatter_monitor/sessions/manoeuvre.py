@@ -1,0 +1,329 @@
+"""The manoeuvre file: waypoints of the quasistatic operating point in time, and the setup.
+
+A manoeuvre is what the rider does (speed, roll, the rear's load as the bike pitches under
+braking, the engine-braking force through the chain) as waypoints in time; between them
+every quantity changes linearly (the path's corners rounded over 0.2 s, see
+:mod:`~chatter_monitor.sessions.path`). The setup says which motorcycle rides it: a parameter file
+and changes to it. A YAML file, SAE axes (x forward, y right, z down) and SI units, as the
+operating point files::
+
+    name: braking_turn
+    description: straight, braking into a corner while roll builds, the corner
+    seed: 1                      # the sensor noise; --seed overrides
+    start_time_s: 1700000000     # header stamp of the first sample (s since the epoch)
+    duration: 11.5               # s; default: the last waypoint's time
+    setup:
+      params: reference          # or a parameter file, relative to this file
+      changes: {c_s: 350.0}      # parameter name -> value (``tyre.kx0`` for the tyre's)
+    waypoints:                   # the first at time 0, times increasing
+      - {time: 0.0, speed: 74.44, roll: 0.0, swingarm_angle: 0.2269,
+         fx: -42.0, fy: 0.0, fz: -600.0}
+      - ...
+    sensors: {...}               # optional, see chatter_monitor.sessions.sensors
+
+Waypoint keys are the operating point's (``chatter_analyze --operating-point``): ``time``
+(s), ``speed`` (m/s), ``roll`` (rad), ``swingarm_angle`` (rad; optional, absent or null:
+eq (19) from ``fz``), ``fx`` (N: the engine-braking force the chain carries, < 0; it sets
+the chain stretch), ``fy``, ``fz`` (N, < 0 under load), ``yaw_rate`` (rad/s; optional,
+absent: the steady turn's) and ``brake_moment`` (N m, optional, default 0).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import yaml
+
+from chatter_monitor.model import (
+    MotorcycleParameters,
+    OperatingPoint,
+    OperatingPointError,
+    ParameterError,
+    operating_point_from_mapping,
+    reference_parameters_path,
+)
+from chatter_monitor.model.parameters import parameters_from_mapping
+from chatter_monitor.sessions import _fields
+from chatter_monitor.sessions.errors import ManoeuvreError
+from chatter_monitor.sessions.sensors import (
+    DEFAULT_SENSORS,
+    SensorSuite,
+    sensor_suite_from_mapping,
+)
+
+__all__ = [
+    "DEFAULT_START_TIME_S",
+    "REFERENCE",
+    "Manoeuvre",
+    "Setup",
+    "Waypoint",
+    "describe_changes",
+    "load_manoeuvre",
+    "load_setup_parameters",
+    "manoeuvre_from_mapping",
+]
+
+#: ``setup.params`` naming the bundled reference parameter set.
+REFERENCE = "reference"
+#: Header stamp of a session's first sample unless the file says otherwise: a fixed
+#: instant (2023-11-14 22:13:20 UTC), so that a bag depends on its inputs only.
+DEFAULT_START_TIME_S = 1_700_000_000
+
+_TOP_KEYS = ("name", "description", "seed", "start_time_s", "duration", "setup", "waypoints",
+             "sensors")
+_WAYPOINT_KEYS = ("time", "speed", "roll", "swingarm_angle", "fx", "fy", "fz", "yaw_rate",
+                  "brake_moment")
+_MAX_DURATION_S = 600.0
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """The operating point the manoeuvre passes at one instant."""
+
+    time: float
+    """seconds from the session's start"""
+    op: OperatingPoint
+    """the quasistatic operating point (SAE, SI)"""
+
+
+@dataclass(frozen=True)
+class Setup:
+    """Which motorcycle rides the manoeuvre."""
+
+    params: str
+    """``reference`` or the parameter file as written (in the file or on the command line)"""
+    params_path: Path
+    """the parameter file it resolves to"""
+    changes: Mapping[str, float] = field(default_factory=dict)
+    """parameter name -> value replacing the file's (``tyre.<name>`` for the tyre's)"""
+
+    def __post_init__(self) -> None:
+        """Freeze the changes."""
+        object.__setattr__(self, "changes", MappingProxyType(dict(self.changes)))
+
+    def with_params(self, params: str, params_path: Path) -> Setup:
+        """The same changes applied to another parameter file."""
+        return Setup(params, params_path, self.changes)
+
+    def with_changes(self, changes: Mapping[str, float]) -> Setup:
+        """These changes added to (or replacing) the setup's own."""
+        return Setup(self.params, self.params_path, {**self.changes, **changes})
+
+
+@dataclass(frozen=True)
+class Manoeuvre:
+    """A validated manoeuvre file."""
+
+    name: str
+    """the manoeuvre's name"""
+    description: str
+    """what it is, in words"""
+    source: str
+    """where it was read from (for messages and the session record)"""
+    sha256: str
+    """hash of the file's bytes ("" when built from a mapping)"""
+    seed: int
+    """seed of the sensor noise"""
+    start_time_ns: int
+    """header stamp of the first sample (ns since the Unix epoch)"""
+    duration: float
+    """session length (s); beyond the last waypoint the operating point is held"""
+    setup: Setup
+    """the motorcycle"""
+    waypoints: tuple[Waypoint, ...]
+    """at least two; the first at time 0, times increasing"""
+    sensors: SensorSuite = DEFAULT_SENSORS
+    """the sensor models"""
+
+    @property
+    def times(self) -> tuple[float, ...]:
+        """The waypoints' times (s)."""
+        return tuple(w.time for w in self.waypoints)
+
+    @property
+    def operating_points(self) -> tuple[OperatingPoint, ...]:
+        """The waypoints' operating points."""
+        return tuple(w.op for w in self.waypoints)
+
+
+def _waypoint(where: str, index: int, raw: object) -> Waypoint:
+    key = f"waypoints[{index}]"
+    data = _fields.mapping(where, key, raw)
+    _fields.check_keys(where, key, data, _WAYPOINT_KEYS, required=("time",))
+    time = _fields.number(where, f"{key}.time", data["time"], lo=0.0, hi=_MAX_DURATION_S)
+    try:
+        op = operating_point_from_mapping({k: v for k, v in data.items() if k != "time"},
+                                          where=f"{where}: {key}")
+    except OperatingPointError as err:
+        raise ManoeuvreError(str(err)) from err
+    return Waypoint(time, op)
+
+
+def _waypoints(where: str, raw: object) -> tuple[Waypoint, ...]:
+    if not isinstance(raw, list) or len(raw) < 2:
+        raise _fields.fail(where, "waypoints", f"expected a list of at least two waypoints, "
+                                               f"got {raw!r:.60}")
+    points = tuple(_waypoint(where, i, item) for i, item in enumerate(raw))
+    if points[0].time != 0.0:
+        raise _fields.fail(where, "waypoints[0].time",
+                           f"the first waypoint must be at time 0, got {points[0].time!r}")
+    for i, (a, b) in enumerate(itertools.pairwise(points), start=1):
+        if b.time <= a.time:
+            raise _fields.fail(where, f"waypoints[{i}].time",
+                               f"times must increase, got {b.time!r} after {a.time!r}")
+    return points
+
+
+def _setup(where: str, raw: object, base_dir: Path) -> Setup:
+    data = _fields.mapping(where, "setup", raw)
+    _fields.check_keys(where, "setup", data, ("params", "changes"))
+    params = _fields.text(where, "setup.params", data.get("params", REFERENCE))
+    path = reference_parameters_path() if params == REFERENCE else base_dir / params
+    known = MotorcycleParameters.scalar_names()
+    changes: dict[str, float] = {}
+    for name, value in _fields.optional_mapping(where, "setup.changes",
+                                                data.get("changes")).items():
+        key = f"setup.changes.{name}"
+        if name not in known:
+            raise _fields.fail(where, key, "not a motorcycle parameter (see "
+                                           "config/reference_motorcycle.yaml for the names)")
+        changes[name] = _fields.number(where, key, value)
+    return Setup(params, path, changes)
+
+
+def manoeuvre_from_mapping(
+    data: object, where: str = "<mapping>", base_dir: Path | None = None, sha256: str = ""
+) -> Manoeuvre:
+    """Validate a parsed manoeuvre document.
+
+    Parameters
+    ----------
+    data
+        The parsed YAML.
+    where
+        Where it came from, for messages (the file's path).
+    base_dir
+        What a relative ``setup.params`` is relative to (default: the working folder).
+    sha256
+        Hash of the file's bytes, kept for the session record.
+
+    Raises
+    ------
+    ManoeuvreError
+        A missing, unknown, non-numeric or non-physical key (names ``where`` and the key).
+    """
+    if data is None:
+        raise ManoeuvreError(f"{where}: empty manoeuvre file")
+    if not isinstance(data, Mapping):
+        raise ManoeuvreError(f"{where}: expected a mapping of manoeuvre keys "
+                             f"({', '.join(_TOP_KEYS)}), got {type(data).__name__}")
+    doc = _fields.mapping(where, "(top level)", data)
+    _fields.check_keys(where, "", doc, _TOP_KEYS, required=("setup", "waypoints"))
+    waypoints = _waypoints(where, doc["waypoints"])
+    default_name = Path(where).stem if where != "<mapping>" else "manoeuvre"
+    name = _fields.text(where, "name", doc.get("name", default_name))
+    description = doc.get("description", "")
+    if not isinstance(description, str):
+        raise _fields.fail(where, "description", f"expected a string, got {description!r:.60}")
+    duration = _fields.number(where, "duration", doc.get("duration", waypoints[-1].time),
+                              lo=0.0, hi=_MAX_DURATION_S, lo_open=True)
+    start_s = _fields.integer(where, "start_time_s",
+                              doc.get("start_time_s", DEFAULT_START_TIME_S), hi=2**32)
+    return Manoeuvre(
+        name=name,
+        description=description.strip(),
+        source=where,
+        sha256=sha256,
+        seed=_fields.integer(where, "seed", doc.get("seed", 0)),
+        start_time_ns=start_s * 1_000_000_000,
+        duration=duration,
+        setup=_setup(where, doc["setup"], base_dir or Path()),
+        waypoints=waypoints,
+        sensors=sensor_suite_from_mapping(doc.get("sensors"), where),
+    )
+
+
+def load_manoeuvre(path: str | Path) -> Manoeuvre:
+    """Load and validate a manoeuvre file (a relative ``setup.params`` is the file's sibling).
+
+    Raises
+    ------
+    ManoeuvreError
+        The file cannot be read, is not YAML, or a key is wrong (names the file and the key).
+    """
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except OSError as err:
+        raise ManoeuvreError(f"{path}: cannot read manoeuvre file: {err.strerror}") from err
+    try:
+        data = yaml.safe_load(raw.decode("utf-8"))
+    except (UnicodeDecodeError, yaml.YAMLError) as err:
+        raise ManoeuvreError(f"{path}: not valid YAML: {err}") from err
+    return manoeuvre_from_mapping(data, where=str(path), base_dir=path.parent,
+                                  sha256=hashlib.sha256(raw).hexdigest())
+
+
+def _set_change(doc: dict[str, Any], name: str, value: float) -> None:
+    """Put one change into a parsed parameter document, keeping a ``{value, sd}`` form."""
+    section, key = (doc.setdefault("tyre", {}), name[5:]) if name.startswith("tyre.") \
+        else (doc, name)
+    if not isinstance(section, dict):  # a malformed file: let the validator say so
+        return
+    old = section.get(key)
+    section[key] = {**old, "value": value} if isinstance(old, dict) else value
+
+
+def load_setup_parameters(setup: Setup, where: str) -> MotorcycleParameters:
+    """The parameter set of a setup: its file, validated, with the changes applied.
+
+    The changes go into the parsed file before validation, so a change is held to the same
+    physical ranges and consistency rules as a value in the file.
+
+    Parameters
+    ----------
+    setup
+        The setup.
+    where
+        The manoeuvre file, for messages about the changes.
+
+    Raises
+    ------
+    ParameterError
+        The parameter file is unreadable or invalid (names the file and the key).
+    ManoeuvreError
+        A change makes the set non-physical (names the manoeuvre file, the parameter file
+        and the key).
+    """
+    path = setup.params_path
+    try:
+        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except OSError as err:
+        raise ParameterError(f"{path}: cannot read parameter file (setup.params of {where}): "
+                             f"{err.strerror}") from err
+    except yaml.YAMLError as err:
+        raise ParameterError(f"{path}: not valid YAML: {err}") from err
+    parameters_from_mapping(doc, where=str(path))  # the file alone must be valid
+    if not setup.changes:
+        return parameters_from_mapping(doc, where=str(path))
+    changed = dict(doc)
+    if isinstance(changed.get("tyre"), Mapping):
+        changed["tyre"] = dict(changed["tyre"])
+    for name, value in setup.changes.items():
+        _set_change(changed, name, value)
+    try:
+        return parameters_from_mapping(changed, where=f"{path} with the changes of {where}")
+    except ParameterError as err:
+        raise ManoeuvreError(f"{where}: key 'setup.changes': {err}") from err
+
+
+def describe_changes(changes: Mapping[str, float]) -> str:
+    """``c_s = 350, k_c = 1e+06`` (or ``none``)."""
+    return ", ".join(f"{k} = {v:g}" for k, v in changes.items()) or "none"
+

@@ -1,0 +1,142 @@
+"""The manoeuvre's path: the operating point in time, with its rates and accelerations.
+
+Between waypoints every quantity changes linearly in time; a real motorcycle cannot turn a
+corner of such a path (roll rate or swingarm rate changing at once), so the path rounds
+each corner over +-0.1 s: it is the piecewise-linear interpolation averaged over a moving
+window of 0.2 s. The result is continuous with a continuous first derivative (quadratic
+blends inside the windows, the linear segments outside them untouched), and its value,
+rate and acceleration are exact closed forms:
+
+    g(t) = (F(t + h) - F(t - h)) / 2h,  g'(t) = (f(t + h) - f(t - h)) / 2h,
+    g''(t) = (f'(t + h) - f'(t - h)) / 2h,
+
+with f the piecewise-linear interpolation (held beyond the end waypoints), F its integral
+and h = 0.1 s. This path is the session's true quasistatic operating point (the
+``/ground_truth/operating_point`` topic), what the inputs are made to follow, and what the
+prediction analyses.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from numpy.typing import ArrayLike, NDArray
+
+    from chatter_monitor.model import Equilibrium
+
+__all__ = ["BLEND_HALF_WIDTH_S", "OPERATING_POINT_FIELDS", "PATH_FIELDS", "ManoeuvrePath"]
+
+#: The true operating point's fields (SAE, SI): forward speed, roll, swingarm angle, the
+#: three ground forces on the rear tyre, yaw rate.
+OPERATING_POINT_FIELDS = ("speed", "roll", "swingarm_angle", "fx", "fy", "fz", "yaw_rate")
+#: The path's fields: the operating point's and the rear brake moment.
+PATH_FIELDS = (*OPERATING_POINT_FIELDS, "brake_moment")
+#: Half the width of the window that rounds the path's corners (s).
+BLEND_HALF_WIDTH_S = 0.1
+
+
+class ManoeuvrePath:
+    """The operating point along a manoeuvre, rounded at the waypoints.
+
+    Parameters
+    ----------
+    times
+        The waypoints' times (s), increasing.
+    equilibria
+        Their equilibria: the swingarm angle and yaw rate are the equilibria's (eq (19) or
+        the steady turn where the waypoint left them out).
+    half_width
+        Half the width of the rounding window (s); 0 keeps the corners.
+    """
+
+    def __init__(
+        self,
+        times: Sequence[float],
+        equilibria: Sequence[Equilibrium],
+        half_width: float = BLEND_HALF_WIDTH_S,
+    ) -> None:
+        """Tabulate the waypoints' values."""
+        self.times = np.asarray(times, dtype=float)
+        if self.times.ndim != 1 or self.times.size != len(equilibria) or self.times.size < 1:
+            raise ValueError("ManoeuvrePath: need as many times as equilibria, at least one")
+        if np.any(np.diff(self.times) <= 0.0):
+            raise ValueError("ManoeuvrePath: times must increase")
+        if half_width < 0.0:
+            raise ValueError("ManoeuvrePath: half_width must be >= 0")
+        self.half_width = float(half_width)
+        self.knots = np.array([[eq.op.speed, eq.phi0, eq.alpha0, eq.op.fx, eq.op.fy, eq.op.fz,
+                                eq.inputs.Omega_fz, eq.op.brake_moment] for eq in equilibria])
+        """waypoint values, shape (waypoints, 8), columns in PATH_FIELDS order"""
+        slopes = np.diff(self.knots, axis=0) / np.diff(self.times)[:, None]
+        self._slopes = np.vstack([np.zeros((1, self.knots.shape[1])), slopes,
+                                  np.zeros((1, self.knots.shape[1]))])
+        segment_areas = 0.5 * (self.knots[1:] + self.knots[:-1]) * np.diff(self.times)[:, None]
+        self._cumulative = np.vstack([np.zeros((1, self.knots.shape[1])),
+                                      np.cumsum(segment_areas, axis=0)])
+
+    def _linear(self, t: NDArray) -> NDArray:
+        """f(t), the piecewise-linear interpolation, shape (n, 8)."""
+        return np.column_stack([np.interp(t, self.times, self.knots[:, j])
+                                for j in range(self.knots.shape[1])])
+
+    def _slope(self, t: NDArray) -> NDArray:
+        """f'(t), the slope of the segment holding t (right-hand at a knot), shape (n, 8)."""
+        return self._slopes[np.searchsorted(self.times, t, side="right")]
+
+    def _integral(self, t: NDArray) -> NDArray:
+        """F(t) = integral of f from the first waypoint to t, shape (n, 8)."""
+        i = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, self.times.size - 1)
+        start = self.times[i]
+        f_start = self.knots[i]
+        # within segment i the value is f_start + slope (s - start); beyond the ends, held
+        slope = np.where((t >= self.times[0])[:, None], self._slopes[i + 1], 0.0)
+        slope = np.where((t >= self.times[-1])[:, None], 0.0, slope)
+        dt = (t - start)[:, None]
+        return self._cumulative[i] + f_start * dt + 0.5 * slope * dt**2
+
+    def values(self, t: ArrayLike) -> NDArray:
+        """The path at times t, shape (n, 8), columns in PATH_FIELDS order."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        h = self.half_width
+        if h == 0.0:
+            return self._linear(t)
+        return (self._integral(t + h) - self._integral(t - h)) / (2.0 * h)
+
+    def rates(self, t: ArrayLike) -> NDArray:
+        """Its time derivative at t (units per second), shape (n, 8)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        h = self.half_width
+        if h == 0.0:
+            return self._slope(t)
+        return (self._linear(t + h) - self._linear(t - h)) / (2.0 * h)
+
+    def accelerations(self, t: ArrayLike) -> NDArray:
+        """Its second time derivative at t (units per second squared), shape (n, 8).
+
+        Zero on the linear segments, constant inside each rounding window (and zero
+        everywhere when the corners are kept).
+        """
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        h = self.half_width
+        if h == 0.0:
+            return np.zeros((t.size, self.knots.shape[1]))
+        return (self._slope(t + h) - self._slope(t - h)) / (2.0 * h)
+
+    def operating_points(self, t: ArrayLike) -> NDArray:
+        """The true operating point at t, shape (n, 7), OPERATING_POINT_FIELDS order."""
+        return self.values(t)[:, : len(OPERATING_POINT_FIELDS)]
+
+    def column(self, name: str) -> int:
+        """The column of a field."""
+        return PATH_FIELDS.index(name)
+
+    def corners(self) -> NDArray:
+        """Where the path's acceleration changes: each waypoint +- the half width (s)."""
+        h = self.half_width
+        inner = self.times if h == 0.0 else np.concatenate([self.times - h, self.times + h])
+        return np.unique(inner)

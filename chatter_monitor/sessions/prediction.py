@@ -1,0 +1,149 @@
+"""What the linear model predicts along a manoeuvre: the driveline's real part and onset.
+
+The operating point is taken along the session's path (the ground-truth operating point)
+on a grid of 0.05 s plus the waypoints, and each one is analysed as
+``chatter_analyze`` does (equilibrium, exact linearisation, tracked modes). The onset is the
+first instant the driveline's real part crosses zero from below, interpolated linearly
+between grid points, with the speed and roll there.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from chatter_monitor.model import OperatingPoint, analyse_sequence
+from chatter_monitor.sessions.path import OPERATING_POINT_FIELDS
+
+if TYPE_CHECKING:
+
+    from numpy.typing import NDArray
+
+    from chatter_monitor.model import MotorcycleParameters
+    from chatter_monitor.sessions.path import ManoeuvrePath
+
+__all__ = ["Onset", "Prediction", "predict"]
+
+_GRID_S = 0.05
+
+
+@dataclass(frozen=True)
+class Onset:
+    """Where the driveline turns unstable."""
+
+    time: float
+    """seconds from the session's start"""
+    speed: float
+    """forward speed there (m/s)"""
+    roll: float
+    """roll angle there (rad)"""
+
+    def to_dict(self) -> dict[str, float]:
+        """Plain values, with km/h and deg alongside (rounded for the record)."""
+        return {"time_s": round(self.time, 4), "speed_mps": round(self.speed, 4),
+                "speed_kmh": round(self.speed * 3.6, 2), "roll_rad": round(self.roll, 5),
+                "roll_deg": round(math.degrees(self.roll), 3)}
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """The linear driveline along a session."""
+
+    times: NDArray
+    """grid times (s), shape (n,)"""
+    real_part: NDArray
+    """driveline real part (1/s, > 0 grows) at each grid time, shape (n,)"""
+    frequency_hz: NDArray
+    """driveline damped frequency (Hz), shape (n,)"""
+    waypoint_real_part: tuple[float, ...]
+    """the driveline real part at each waypoint's time (1/s), on the path (whose corners
+    are rounded: within 0.1 s of a corner it is not quite the waypoint's)"""
+    onset: Onset | None
+    """the first stable-to-unstable crossing (the start if unstable there), or None"""
+    unstable_intervals: tuple[tuple[float, float], ...]
+    """(start, end) seconds where the real part is positive"""
+
+    @property
+    def max_real_part(self) -> float:
+        """The largest real part along the session (1/s)."""
+        return float(np.max(self.real_part))
+
+    @property
+    def time_of_max(self) -> float:
+        """Where it is largest (s): the first grid time within 1e-6 1/s of the largest."""
+        return float(self.times[np.flatnonzero(self.real_part >= self.max_real_part - 1e-6)[0]])
+
+    def to_dict(self) -> dict[str, Any]:
+        """The record written into the session's setup (rounded: 1e-4 1/s, 1 ms)."""
+        return {
+            "unstable": bool(np.any(self.real_part > 0.0)),
+            "onset": None if self.onset is None else self.onset.to_dict(),
+            "unstable_intervals_s": [[round(a, 4), round(b, 4)]
+                                     for a, b in self.unstable_intervals],
+            "max_real_part_per_s": round(self.max_real_part, 4),
+            "time_of_max_s": round(self.time_of_max, 4),
+            "frequency_range_hz": [round(float(np.min(self.frequency_hz)), 3),
+                                   round(float(np.max(self.frequency_hz)), 3)],
+            "waypoint_real_part_per_s": [round(r, 4) for r in self.waypoint_real_part],
+        }
+
+
+def _crossings(t: NDArray, re: NDArray) -> list[tuple[float, bool]]:
+    """(time, rising) of each zero crossing, linear between grid points."""
+    out = []
+    for i, (a, b) in enumerate(itertools.pairwise(re)):
+        if (a < 0.0) != (b < 0.0):
+            out.append((float(t[i] + (t[i + 1] - t[i]) * -a / (b - a)), bool(a < 0.0)))
+    return out
+
+
+def _operating_point(row: NDArray) -> OperatingPoint:
+    values = dict(zip(OPERATING_POINT_FIELDS, (float(v) for v in row), strict=True))
+    return OperatingPoint(**values)
+
+
+def predict(
+    path: ManoeuvrePath,
+    p: MotorcycleParameters,
+    duration: float,
+) -> Prediction:
+    """The driveline's real part along a manoeuvre and where it turns unstable.
+
+    Parameters
+    ----------
+    path
+        The manoeuvre's path (its waypoints' equilibria with the session's parameters).
+    p
+        The session's parameters.
+    duration
+        The session's length (s).
+
+    Returns
+    -------
+    Prediction
+        On a 0.05 s grid over [0, duration] plus the waypoints.
+    """
+    times = [float(t) for t in path.times if t <= duration]
+    grid = np.unique(np.round(np.concatenate([np.arange(0.0, duration, _GRID_S), [duration],
+                                              times]), 9))
+    rows = path.operating_points(grid)
+    reports = analyse_sequence([_operating_point(r) for r in rows], p)
+    re = np.array([r.modes.driveline.real_part for r in reports])
+    freq = np.array([r.modes.driveline.frequency_hz for r in reports])
+    at_waypoints = tuple(float(re[np.searchsorted(grid, round(t, 9))]) for t in times)
+    crossings = _crossings(grid, re)
+    onset = None
+    # a session that starts unstable has its onset at the start
+    rising = ([float(grid[0])] if re[0] > 0.0 else []) + [t for t, up in crossings if up]
+    if rising:
+        row = path.operating_points(rising[0])[0]
+        onset = Onset(rising[0], float(row[0]), float(row[1]))
+    starts = rising
+    ends = [t for t, up in crossings if not up] + ([float(grid[-1])] if re[-1] > 0.0 else [])
+    return Prediction(times=grid, real_part=re, frequency_hz=freq,
+                      waypoint_real_part=at_waypoints, onset=onset,
+                      unstable_intervals=tuple(zip(starts, ends, strict=True)))

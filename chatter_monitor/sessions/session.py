@@ -1,0 +1,219 @@
+"""Making a session: manoeuvre and setup in, a rosbag2 MCAP bag out.
+
+manoeuvre file -> parameters with the setup's changes -> waypoint equilibria -> the path
+(the true operating point) -> the inputs that hold its motion -> the linear prediction along
+it -> the nonlinear simulation -> sensor readings -> the bag, with the setup recorded on
+``/session/setup`` and in metadata.yaml's ``custom_data``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import yaml
+
+from chatter_monitor.sessions.bag import BagSummary, prepare_output, write_bag
+from chatter_monitor.sessions.drive import (
+    manoeuvre_inputs,
+    manoeuvre_path,
+    simulate_manoeuvre,
+    waypoint_equilibria,
+)
+from chatter_monitor.sessions.manoeuvre import load_setup_parameters
+from chatter_monitor.sessions.messages import (
+    GROUND_TRUTH_OPERATING_POINT,
+    GROUND_TRUTH_STATE,
+    IMU,
+    OPERATING_POINT_LABEL,
+    SESSION_SETUP,
+    SPEED,
+    SUSPENSION,
+    TOPICS,
+    WRENCH,
+    MessageFactory,
+)
+from chatter_monitor.sessions.prediction import Prediction, predict
+from chatter_monitor.sessions.recording import record_session, sample_grid
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Mapping
+
+    from chatter_monitor.sessions.manoeuvre import Manoeuvre, Setup
+    from chatter_monitor.sessions.sensors import SensorSuite
+
+__all__ = ["SETUP_CUSTOM_DATA_KEY", "SessionResult", "make_session", "session_setup"]
+
+#: The metadata.yaml ``custom_data`` key holding the setup (the same YAML as /session/setup).
+SETUP_CUSTOM_DATA_KEY = "chatter_monitor.setup"
+
+
+@dataclass(frozen=True)
+class SessionResult:
+    """A session that was made."""
+
+    bag: BagSummary
+    """the bag written"""
+    setup: Setup
+    """the setup simulated"""
+    seed: int
+    """the noise seed used"""
+    prediction: Prediction
+    """the linear driveline along the session"""
+    setup_text: str
+    """the YAML recorded on /session/setup"""
+    simulation_wall_s: float
+    """seconds the integration took"""
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _package_version(name: str) -> str:
+    try:
+        return version(name)
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def _topics_record(sensors: SensorSuite) -> dict[str, Any]:
+    def sensor(topic: str, msgtype: str, rate: float, latency: float) -> dict[str, Any]:
+        return {"topic": topic, "type": msgtype, "rate_hz": rate, "latency_s": latency}
+
+    out = {
+        name: {**sensor(t.name, t.msgtype, s.rate_hz, s.latency_s),
+               "noise": {q: {"noise_sd": v.noise_sd, "resolution": v.resolution}
+                         for q, v in s.quantities.items()}}
+        for name, t, s in (("speed", SPEED, sensors.speed), ("imu", IMU, sensors.imu),
+                           ("suspension", SUSPENSION, sensors.suspension),
+                           ("wrench", WRENCH, sensors.wrench))
+    }
+    gt = sensors.ground_truth
+    out["ground_truth_state"] = sensor(GROUND_TRUTH_STATE.name, GROUND_TRUTH_STATE.msgtype,
+                                       gt.state_rate_hz, 0.0)
+    out["ground_truth_operating_point"] = {
+        **sensor(GROUND_TRUTH_OPERATING_POINT.name, GROUND_TRUTH_OPERATING_POINT.msgtype,
+                 gt.operating_point_rate_hz, 0.0),
+        "fields": OPERATING_POINT_LABEL, "convention": "SAE (x forward, y right, z down), SI"}
+    out["setup"] = {"topic": SESSION_SETUP.name, "type": SESSION_SETUP.msgtype,
+                    "messages": 1}
+    return out
+
+
+def session_setup(
+    name: str, m: Manoeuvre, setup: Setup, seed: int, prediction: Prediction
+) -> dict[str, Any]:
+    """The setup record of a session (what /session/setup and custom_data carry).
+
+    Paths are as written (in the manoeuvre file or on the command line), never made
+    absolute, so that the record, and the bag, do not depend on where the tree lives.
+    """
+    return {
+        "session": name,
+        "manoeuvre": {"name": m.name, "file": m.source, "sha256": m.sha256,
+                      "description": m.description},
+        "parameters": {"file": setup.params, "sha256": _sha256(setup.params_path),
+                       "changes": dict(setup.changes)},
+        "seed": seed,
+        "start_time_ns": m.start_time_ns,
+        "duration_s": m.duration,
+        "waypoint_times_s": list(m.times),
+        "prediction": prediction.to_dict(),
+        "simulation": {
+            "model": "nonlinear eqs (1)-(3), unilateral tyre contact; inputs: the moving "
+                     "equilibrium of the path (waypoints linear in time, corners rounded over "
+                     "0.2 s) on a 10 ms grid",
+            "integrator": "scipy solve_ivp RK45, rtol 1e-8, atol 1e-10, max_step 1 ms, "
+                          "0.5 s segments",
+        },
+        "topics": _topics_record(m.sensors),
+        "frames": "REP-103 (x forward, y left, z up) on the sensor topics; SAE on "
+                  "/ground_truth/operating_point; the paper's alpha, theta, phi on "
+                  "/ground_truth/joint_states",
+        "software": {"chatter_monitor": _package_version("chatter_monitor"),
+                     "rosbags": _package_version("rosbags")},
+    }
+
+
+def _dump(record: Mapping[str, Any]) -> str:
+    return yaml.safe_dump(dict(record), sort_keys=False, default_flow_style=None, width=100)
+
+
+def make_session(
+    m: Manoeuvre,
+    out: Path,
+    *,
+    seed: int | None = None,
+    params: str | None = None,
+    changes: Mapping[str, float] | None = None,
+    force: bool = False,
+    progress: Callable[[str, float, float], None] | None = None,
+) -> SessionResult:
+    """Simulate a manoeuvre and write it as a rosbag2 MCAP bag.
+
+    Parameters
+    ----------
+    m
+        The manoeuvre.
+    out
+        The bag folder to create (its name is the session's name).
+    seed
+        The noise seed (default: the manoeuvre's).
+    params
+        A parameter file replacing the setup's (its changes still apply).
+    changes
+        Parameter changes added to the setup's (replacing those of the same name).
+    force
+        Replace an existing bag at ``out``.
+    progress
+        Called with (stage, done, total): ``simulate`` in simulated seconds, then
+        ``write`` (0, 1) and (1, 1).
+
+    Raises
+    ------
+    ManoeuvreError, ModelError
+        Bad input: the setup, a waypoint or a change (names the file and the key).
+    OutputExistsError
+        ``out`` is in the way.
+    SimulationError
+        The integration failed.
+    BagWriteError
+        The bag could not be written.
+    """
+    out = Path(out)
+    setup = m.setup
+    if params is not None:
+        setup = setup.with_params(params, Path(params))
+    if changes:
+        setup = setup.with_changes(changes)
+    seed = m.seed if seed is None else seed
+    p = load_setup_parameters(setup, m.source)
+    prepare_output(out, force=force)  # refuse before the long part
+
+    path = manoeuvre_path(m, waypoint_equilibria(m, p))
+    inputs = manoeuvre_inputs(m, path, p)
+    prediction = predict(path, p, m.duration)
+    grid = sample_grid(m.sensors, m.duration)
+
+    def simulated(done: float, total: float) -> None:
+        if progress is not None:
+            progress("simulate", done, total)
+
+    result = simulate_manoeuvre(path, inputs, p, grid.times, m.duration, simulated)
+    if progress is not None:
+        progress("write", 0.0, 1.0)
+    setup_text = _dump(session_setup(out.name, m, setup, seed, prediction))
+    factory = MessageFactory()
+    records = record_session(grid=grid, result=result, inputs=inputs, path=path, p=p,
+                             sensors=m.sensors, seed=seed,
+                             start_ns=m.start_time_ns, setup_text=setup_text, factory=factory)
+    bag = write_bag(out, TOPICS, records, factory.typestore,
+                    custom_data={SETUP_CUSTOM_DATA_KEY: setup_text}, force=force)
+    if progress is not None:
+        progress("write", 1.0, 1.0)
+    return SessionResult(bag=bag, setup=setup, seed=seed, prediction=prediction,
+                         setup_text=setup_text, simulation_wall_s=result.wall_time)
