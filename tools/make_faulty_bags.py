@@ -1,0 +1,132 @@
+"""Make damaged copies of a bundled session for the robustness tests (never committed).
+
+    python tools/make_faulty_bags.py SOURCE_BAG OUT_DIR
+
+writes, under OUT_DIR, one rosbag2 folder per fault:
+
+- ``truncated``: the .mcap cut in the middle of its second chunk (no summary, no index);
+- ``bad_crc``: the second chunk's uncompressed-data CRC flipped (the data decompresses,
+  the check fails);
+- ``no_metadata``: the .mcap without its metadata.yaml;
+- ``empty``: a bag with the topics but no messages;
+- ``unknown_topics``: the bag plus a topic of a type no adapter knows (std_msgs/msg/String
+  on /pit/notes);
+- ``partial_inputs``: the bag without the IMU topic (no roll).
+
+Offsets come from the MCAP summary's chunk index (the mcap library), so the damage lands
+where it is meant to; rewritten bags are written with rosbags.
+"""
+
+from __future__ import annotations
+
+import shutil
+import sys
+from pathlib import Path
+
+from mcap.reader import make_reader
+from rosbags.highlevel import AnyReader
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
+
+# Chunk record: opcode (1), record length (8), message start and end time (8 + 8),
+# uncompressed size (8), then the uncompressed CRC (4)
+_CRC_OFFSET = 1 + 8 + 8 + 8 + 8
+
+
+def _mcap_file(bag: Path) -> Path:
+    files = sorted(bag.glob("*.mcap"))
+    if len(files) != 1:
+        raise SystemExit(f"{bag}: expected one .mcap file, found {len(files)}")
+    return files[0]
+
+
+def _chunks(path: Path) -> list[tuple[int, int]]:
+    """(start offset, length) of every chunk, from the summary's chunk index."""
+    with path.open("rb") as f:
+        summary = make_reader(f).get_summary()
+    if summary is None or not summary.chunk_indexes:
+        raise SystemExit(f"{path}: no chunk index to damage")
+    return sorted((c.chunk_start_offset, c.chunk_length) for c in summary.chunk_indexes)
+
+
+def _copy(source: Path, target: Path) -> Path:
+    if target.exists():
+        shutil.rmtree(target)
+    shutil.copytree(source, target)
+    return _mcap_file(target)
+
+
+def truncated(source: Path, target: Path) -> None:
+    """Cut the .mcap inside its second chunk."""
+    path = _copy(source, target)
+    start, length = _chunks(path)[1]
+    with path.open("r+b") as f:
+        f.truncate(start + length // 2)
+
+
+def bad_crc(source: Path, target: Path) -> None:
+    """Flip the second chunk's CRC."""
+    path = _copy(source, target)
+    start, _ = _chunks(path)[1]
+    with path.open("r+b") as f:
+        f.seek(start + _CRC_OFFSET)
+        crc = bytearray(f.read(4))
+        crc[0] ^= 0xFF
+        f.seek(start + _CRC_OFFSET)
+        f.write(crc)
+
+
+def no_metadata(source: Path, target: Path) -> None:
+    """The storage file alone."""
+    _copy(source, target)
+    (target / "metadata.yaml").unlink()
+
+
+def _rewrite(source: Path, target: Path, keep: set[str] | None, extra: bool,
+             messages: bool = True) -> None:
+    """Copy a bag through rosbags, keeping some topics and optionally adding foreign ones."""
+    if target.exists():
+        shutil.rmtree(target)
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with AnyReader([source], default_typestore=store) as reader, \
+            Writer(target, version=8, storage_plugin=StoragePlugin.MCAP) as writer:
+        out = {}
+        for conn in reader.connections:
+            if keep is None or conn.topic in keep:
+                out[conn.id] = writer.add_connection(conn.topic, conn.msgtype, typestore=store)
+        if extra:
+            notes = writer.add_connection("/pit/notes", "std_msgs/msg/String", typestore=store)
+            string = store.types["std_msgs/msg/String"]
+            for i in range(5):
+                data = store.serialize_cdr(string(data=f"lap {i}"), "std_msgs/msg/String")
+                writer.write(notes, reader.start_time + i * 1_000_000_000, data)
+        if not messages:
+            return
+        for conn, stamp, raw in reader.messages():
+            if conn.id in out:
+                writer.write(out[conn.id], stamp, raw)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Write every damaged copy."""
+    args = sys.argv[1:] if argv is None else argv
+    if len(args) != 2:
+        print(__doc__, file=sys.stderr)
+        return 2
+    source, out = Path(args[0]), Path(args[1])
+    out.mkdir(parents=True, exist_ok=True)
+    truncated(source, out / "truncated")
+    bad_crc(source, out / "bad_crc")
+    no_metadata(source, out / "no_metadata")
+    _rewrite(source, out / "empty", keep=None, extra=False, messages=False)
+    _rewrite(source, out / "unknown_topics", keep=None, extra=True)
+    with AnyReader([source]) as reader:
+        inputs = {c.topic for c in reader.connections} - {"/vehicle/imu"}
+    _rewrite(source, out / "partial_inputs", keep=inputs, extra=False)
+    for fault in sorted(p.name for p in out.iterdir()):
+        print(out / fault)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
