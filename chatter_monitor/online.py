@@ -1,10 +1,12 @@
 """One analysis cycle, as the node and the offline tool both run it.
 
 estimate -> operating point -> equilibrium -> linear model -> modes -> critical speed ->
-risk. The critical speed is warm-started from the previous cycle's; the risk's standard
-deviation (the slow part: ~16 linearisations) is refreshed every ``risk_every`` cycles and
-the probability recomputed every cycle from the current real part. Every failure becomes a
-status with a reason, never an exception and never an unexplained NaN.
+risk, on the fast path (:mod:`chatter_monitor.model.fast`: the reference analysis' numbers
+to rounding, in tens of microseconds). The tyre inverse, the mode labels and the critical
+speed are warm-started from the previous cycle's; the risk's standard deviation (the slow
+part: ~16 linearisations) is refreshed every ``risk_every`` cycles and the probability
+recomputed every cycle from the current real part. Every failure becomes a status with a
+reason, never an exception and never an unexplained NaN.
 """
 
 from __future__ import annotations
@@ -15,19 +17,17 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from chatter_monitor.model.analysis import PointReport, analyse
-from chatter_monitor.model.critical_speed import DEFAULT_SPEED_RANGE, Crossing, critical_speed
+from chatter_monitor.model.analysis import PointReport
+from chatter_monitor.model.critical_speed import DEFAULT_SPEED_RANGE, Crossing
 from chatter_monitor.model.errors import (
     EquilibriumError,
     ModelError,
     OperatingPointError,
 )
-from chatter_monitor.model.risk import chatter_risk
+from chatter_monitor.model.fast import FastModel, FastPoint
 
 if TYPE_CHECKING:
     from chatter_monitor.estimator import Estimate
-    from chatter_monitor.model.modes import ModeSet
-    from chatter_monitor.model.operating_point import OperatingPoint
     from chatter_monitor.model.parameters import MotorcycleParameters
 
 __all__ = ["STATUSES", "CycleResult", "OnlineAnalyzer"]
@@ -80,15 +80,18 @@ class OnlineAnalyzer:
         self.params = p
         self.risk_every = max(1, risk_every)
         self.speed_range = speed_range
-        self._modes: ModeSet | None = None
+        self._fast = FastModel(p)
+        self._point: FastPoint | None = None
         self._critical: float | None = None
+        self._slope: float | None = None
         self._risk_sd: float | None = None
         self._cycles = 0
 
     def set_parameters(self, p: MotorcycleParameters) -> None:
         """Use a new parameter set from the next cycle on (warm starts are dropped)."""
         self.params = p
-        self._modes, self._critical, self._risk_sd = None, None, None
+        self._fast = FastModel(p)
+        self._point, self._critical, self._slope, self._risk_sd = None, None, None, None
 
     def cycle(self, estimate: Estimate) -> CycleResult:
         """Analyse the estimator's current operating point."""
@@ -100,17 +103,19 @@ class OnlineAnalyzer:
             return CycleResult("no_contact", f"rear wheel unloaded (Fz = {op.fz:+.1f} N): no "
                                              "contact, no driveline mode to judge")
         try:
-            report = analyse(op, self.params, previous=self._modes)
+            point = self._fast.analyse(op, previous=self._point)
         except OperatingPointError as err:
             return CycleResult("invalid_input", str(err))
         except (EquilibriumError, ModelError, ArithmeticError, ValueError,
                 np.linalg.LinAlgError) as err:
             return CycleResult("solver_failed", str(err))
-        self._modes = report.modes
-        drive = report.modes.driveline
-        crit = critical_speed(op, self.params, self.speed_range, guess=self._critical)
+        self._point = point
+        report = point.report  # built on first use
+        drive = point  # the driveline figures, as report.modes.driveline gives them
+        crit, self._slope = self._fast.warm_critical_speed(
+            point, self.speed_range, guess=self._critical, slope=self._slope)
         self._critical = crit.speed if crit.crossing is Crossing.FOUND else None
-        risk = self._risk(op, drive.real_part)
+        risk = self._risk(point, drive.real_part)
         status, reason = "ok", ""
         if not estimate.quasistatic:
             status = "not_quasistatic"
@@ -124,12 +129,14 @@ class OnlineAnalyzer:
             chatter_risk=risk, crossing=crit.crossing.value, report=report,
         )
 
-    def _risk(self, op: OperatingPoint, real_part: float) -> float:
+    def _risk(self, point: FastPoint, real_part: float) -> float:
         """P(Re > 0) with the current real part and the last refreshed standard deviation."""
         if self._risk_sd is None or self._cycles % self.risk_every == 0:
             try:
-                self._risk_sd = chatter_risk(op, self.params, previous=self._modes).real_part_sd
-            except ModelError:
+                # risk.chatter_risk(op, p, previous=modes).real_part_sd on the fast path
+                self._risk_sd = self._fast.real_part_sd(point)
+            except (ModelError, ArithmeticError, ValueError, np.linalg.LinAlgError):
+                # the verdict stands without a band: the risk falls back to 0 or 1
                 self._risk_sd = 0.0
         sd = self._risk_sd
         if sd == 0.0:

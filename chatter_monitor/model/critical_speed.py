@@ -25,11 +25,7 @@ import enum
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-import numpy as np
-from scipy.optimize import brentq
-
 from chatter_monitor.model.analysis import analyse
-from chatter_monitor.model.errors import ModelError
 
 if TYPE_CHECKING:
     from chatter_monitor.model.operating_point import OperatingPoint
@@ -45,9 +41,6 @@ __all__ = [
 
 DEFAULT_SPEED_RANGE = (5.0, 150.0)
 """Speeds searched (m/s): 18 to 540 km/h, every speed a motorcycle reaches."""
-_SAMPLES = 30
-_XTOL = 1e-3  # m/s
-_WARM_BRACKET = 2.0  # m/s: a braking region's speed moves far less in one cycle
 
 
 class Crossing(enum.Enum):
@@ -95,58 +88,14 @@ def critical_speed(
     """Find the speed at which the driveline turns unstable, holding the rest of ``op``.
 
     Speeds at which the equilibrium cannot be solved (e.g. the tyre cannot give the forces)
-    are skipped; a crossing is only ever taken between two solved samples. With ``guess``
-    (the previous cycle's critical speed, as the node runs it) a bracket of +-2 m/s around
-    it is tried first, three evaluations instead of thirty; if it holds no stable-to-
-    unstable crossing the full range is searched.
+    are skipped; a crossing is only ever taken between two solved samples, and refined to
+    1e-6 m/s. With ``guess`` (the previous cycle's critical speed, as the node runs it) a
+    secant from it inside +-2 m/s is tried first, three evaluations instead of thirty, then
+    that bracket; if neither holds a stable-to-unstable crossing the full range is searched.
+
+    The real part is evaluated on the fast path (:mod:`chatter_monitor.model.fast`):
+    :func:`driveline_real_part`'s numbers to rounding, re-solving only what the speed changes.
     """
-    lo, hi = speed_range
-    if not 0.0 < lo < hi:
-        raise ValueError(f"speed range must satisfy 0 < low < high, got {speed_range!r}")
-    if guess is not None and lo < guess < hi:
-        warm = _warm_crossing(op, p, guess, lo, hi)
-        if warm is not None:
-            return CriticalSpeed(Crossing.FOUND, warm, speed_range, op.speed)
-    speeds = np.linspace(lo, hi, _SAMPLES)
-    real: list[float] = []
-    solved: list[float] = []
-    for v in speeds:
-        try:
-            real.append(driveline_real_part(op, p, float(v)))
-            solved.append(float(v))
-        except ModelError:
-            continue
-    found = _first_crossing(op, p, solved, real)
-    if found is not None:
-        return CriticalSpeed(found[0], found[1], speed_range, op.speed)
-    crossing = (Crossing.UNSTABLE_THROUGHOUT if real and all(r >= 0.0 for r in real)
-                else Crossing.STABLE_THROUGHOUT)
-    return CriticalSpeed(crossing, None, speed_range, op.speed)
+    from chatter_monitor.model.fast import FastModel  # fast.py builds on this module's types
 
-
-def _warm_crossing(
-    op: OperatingPoint, p: MotorcycleParameters, guess: float, lo: float, hi: float
-) -> float | None:
-    """The crossing inside guess +- 2 m/s, or None if that bracket does not hold one."""
-    a, b = max(lo, guess - _WARM_BRACKET), min(hi, guess + _WARM_BRACKET)
-    try:
-        f_a, f_b = driveline_real_part(op, p, a), driveline_real_part(op, p, b)
-    except ModelError:
-        return None
-    if not f_a < 0.0 <= f_b:
-        return None
-    return float(brentq(lambda v: driveline_real_part(op, p, v), a, b, xtol=_XTOL))
-
-
-def _first_crossing(
-    op: OperatingPoint, p: MotorcycleParameters, speeds: list[float], real: list[float]
-) -> tuple[Crossing, float] | None:
-    """Refine the first stable->unstable sign change, else the first unstable->stable one."""
-    changes = [i for i in range(1, len(real)) if (real[i - 1] < 0.0) != (real[i] < 0.0)]
-    if not changes:
-        return None
-    rising = [i for i in changes if real[i - 1] < 0.0]
-    i = rising[0] if rising else changes[0]
-    root = brentq(lambda v: driveline_real_part(op, p, v), speeds[i - 1], speeds[i],
-                  xtol=_XTOL)
-    return (Crossing.FOUND if rising else Crossing.UNSTABLE_BELOW), float(root)
+    return FastModel(p).critical_speed(op, speed_range, guess)

@@ -1,0 +1,26 @@
+"""``make bench``: the performance figures of issue 6, measured side by side in one process.
+
+Each figure is measured next to the floor that bounds it, in the same run (the machine is
+shared and noisy: medians, and ratios to floors timed alongside, not single timings). The
+command prints a table and ends with one JSON line holding every figure.
+
+The bench is made of parts, one module each (``chatter_monitor.bench.<part>``), listed in
+:data:`PARTS`. A part module has
+
+- ``TITLE``: one line saying what it measures;
+- ``KEYS``: the headline figures it fills (always present in the JSON line, null when the
+  part cannot run);
+- ``ROWS``: the table rows, :class:`~chatter_monitor.bench.common.Row`;
+- ``run(settings) -> dict``: the figures (the ``KEYS`` and any others, JSON values), or
+  :class:`~chatter_monitor.bench.common.PartUnavailable` with the reason it cannot run yet.
+
+Run ``python -m chatter_monitor.bench --help`` for the options (``--quick`` for a smoke
+run, ``--parts`` to run some of them).
+"""
+
+from chatter_monitor.bench.common import PartUnavailable, Row, Settings
+
+__all__ = ["PARTS", "PartUnavailable", "Row", "Settings"]
+
+PARTS = ("online", "batched", "bag", "node")
+"""The parts, in the order they run."""

@@ -1,0 +1,134 @@
+"""What the bench parts share: settings, table rows, timing helpers, the test trajectory."""
+
+from __future__ import annotations
+
+import math
+import statistics
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from chatter_monitor.model.operating_point import OperatingPoint
+    from chatter_monitor.model.parameters import MotorcycleParameters
+
+__all__ = [
+    "PartUnavailable",
+    "Row",
+    "Settings",
+    "interleaved",
+    "median",
+    "percentile",
+    "reference_inputs",
+    "trajectory",
+]
+
+
+class PartUnavailable(Exception):  # noqa: N818 - it is a reason, not an error
+    """A part cannot run here yet; the message says why (its figures are reported null)."""
+
+
+@dataclass(frozen=True)
+class Settings:
+    """How long the parts measure."""
+
+    quick: bool = False
+    """a smoke run: a few repetitions of everything (figures are not meaningful)"""
+    rate_hz: float = 100.0
+    """the node's analysis rate the online figures are judged at"""
+
+    def scale(self, full: int, quick: int) -> int:
+        """A repetition count: ``full`` normally, ``quick`` in a smoke run."""
+        return quick if self.quick else full
+
+
+@dataclass(frozen=True)
+class Row:
+    """One table row: a figure, how to print it, and its goal."""
+
+    key: str
+    label: str
+    unit: str = ""
+    goal: str = ""
+    """e.g. "<= 5": compared with the figure (empty: no goal)"""
+
+    def met(self, value: Any) -> bool | None:
+        """Whether ``value`` meets the goal (None without a goal or a value)."""
+        if not self.goal or value is None or isinstance(value, bool | str):
+            return None
+        op, _, bound = self.goal.partition(" ")
+        limit = float(bound)
+        return {"<=": value <= limit, "<": value < limit, ">=": value >= limit,
+                ">": value > limit, "==": value == limit}[op]
+
+
+def median(values: Sequence[float]) -> float:
+    """The median (NaN of nothing)."""
+    return statistics.median(values) if values else math.nan
+
+
+def percentile(values: Sequence[float], q: float) -> float:
+    """The ``q`` percentile (0-100), linear between order statistics."""
+    if not values:
+        return math.nan
+    ordered = sorted(values)
+    pos = (len(ordered) - 1) * q / 100.0
+    lo = math.floor(pos)
+    hi = min(lo + 1, len(ordered) - 1)
+    return ordered[lo] + (ordered[hi] - ordered[lo]) * (pos - lo)
+
+
+def interleaved(cases: dict[str, Callable[[], object]], rounds: int,
+                number: int = 1) -> dict[str, list[float]]:
+    """Time each case ``number`` times per round, the cases in turn, for ``rounds`` rounds.
+
+    Returns per case the seconds per call of every round. Interleaving puts every case in
+    the same conditions (load, frequency, caches) as the others, round by round.
+    """
+    out: dict[str, list[float]] = {k: [] for k in cases}
+    clock = time.perf_counter
+    for _ in range(rounds):
+        for name, fn in cases.items():
+            t0 = clock()
+            for _ in range(number):
+                fn()
+            out[name].append((clock() - t0) / number)
+    return out
+
+
+def reference_inputs() -> tuple[MotorcycleParameters, list[OperatingPoint]]:
+    """The bundled reference parameters and braking region."""
+    from chatter_monitor.model import (
+        load_parameters,
+        load_region,
+        reference_parameters_path,
+        reference_region_path,
+    )
+
+    return (load_parameters(reference_parameters_path()),
+            list(load_region(reference_region_path()).points))
+
+
+def trajectory(points: Sequence[OperatingPoint], rate_hz: float = 100.0,
+               duration_s: float = 1.2) -> list[OperatingPoint]:
+    """The operating points a node sees at ``rate_hz`` while the bike passes ``points``.
+
+    The reference region (260 -> 220 km/h braking into a turn) lasts about 1.2 s; its
+    points are interpolated linearly, every field, one per cycle.
+    """
+    n = max(2, round(rate_hz * duration_s))
+    out = []
+    last = len(points) - 1
+    for i in range(n):
+        x = last * i / (n - 1)
+        k = min(int(x), last - 1)
+        t = x - k
+        a, b = points[k], points[k + 1]
+        fields: dict[str, float | None] = {}
+        for name in ("speed", "roll", "fx", "fy", "fz", "swingarm_angle", "yaw_rate",
+                     "lateral_speed", "wheel_speed", "brake_moment"):
+            va, vb = getattr(a, name), getattr(b, name)
+            fields[name] = None if va is None or vb is None else va + t * (vb - va)
+        out.append(a.replace(**fields))
+    return out

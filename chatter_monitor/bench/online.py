@@ -1,0 +1,294 @@
+"""Issue 6, item 1: one operating point on the online path, and the node's whole cycle.
+
+Floor: a bare ``numpy.linalg.eigvals`` of one 6x6 state matrix, timed in the same run two
+ways, and each figure is set against the floor timed the same way:
+
+- *steady*: in a tight loop of its own (caches hot for it alone; the usual way of timing a
+  call), in rounds alternating with a tight loop of the path over the trajectory;
+- *interleaved*: one eigvals call, then one step of the path, cycle after cycle (every
+  call in the conditions the node's cycle gives it).
+
+The headline ratios are the larger (stricter) of the two. The path is
+:meth:`FastModel.analyse` (operating point -> equilibrium -> linear model -> eigenvalues ->
+mode labels -> margins) with the previous cycle's point (warm start, tracked labels); the
+full cycle is :meth:`OnlineAnalyzer.cycle` (plus the critical speed warm-started from the
+previous cycle and the risk, its standard deviation refreshed every ``risk_every``
+cycles), judged amortised over blocks of ``risk_every`` cycles: the refresh included. The
+operating points are the reference braking region at 100 Hz (1.2 s, 120 cycles). The
+reference path (:func:`~chatter_monitor.model.analysis.analyse`) and the cycle before the
+fast path are timed too: the "before" figures.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from chatter_monitor.bench.common import (
+    Row,
+    Settings,
+    interleaved,
+    median,
+    percentile,
+    reference_inputs,
+    trajectory,
+)
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+__all__ = ["KEYS", "ROWS", "TITLE", "run"]
+
+TITLE = "online path: one operating point, and the node's cycle (issue 6 item 1)"
+KEYS = ("online_ratio", "online_full_ratio")
+ROWS = (
+    Row("floor_eigvals_6x6_us", "floor: bare eigvals of one 6x6 (steady)", "us"),
+    Row("floor_eigvals_6x6_interleaved_us", "floor: bare eigvals of one 6x6 (interleaved)",
+        "us"),
+    Row("online_point_us", "one operating point, fast path (steady)", "us"),
+    Row("online_point_interleaved_us", "one operating point, fast path (interleaved)", "us"),
+    Row("online_ratio", "one point / eigvals floor (stricter of the two)", "x", "<= 5"),
+    Row("online_ratio_steady", "  steady", "x"),
+    Row("online_ratio_interleaved", "  interleaved", "x"),
+    Row("online_cycle_median_us", "node cycle (point + critical speed + risk), median", "us"),
+    Row("online_cycle_amortised_us", "node cycle, amortised with the risk refresh", "us"),
+    Row("online_cycle_p99_us", "node cycle, p99 (risk refresh or full search)", "us"),
+    Row("online_full_ratio", "node cycle amortised / eigvals floor (stricter)", "x", "<= 25"),
+    Row("online_share_at_100hz_percent", "share of the 10 ms period at rate_hz 100", "%",
+        "< 5"),
+    Row("online_critical_evaluations", "real-part evaluations per warm critical speed", ""),
+    Row("online_max_rel_diff_reference", "max relative difference to the reference path", "",
+        "<= 1e-9"),
+    Row("reference_point_us", "before: one point, reference path (analysis.analyse)", "us"),
+    Row("reference_ratio", "before: reference point / eigvals floor", "x"),
+    Row("reference_cycle_us", "before: the cycle on the reference path, amortised", "us"),
+    Row("speedup_point", "speed-up of one point (reference / fast)", "x"),
+    Row("speedup_cycle", "speed-up of the cycle (before / now)", "x"),
+)
+
+
+def run(settings: Settings | None = None) -> dict[str, Any]:
+    """Measure the online figures (see the module docstring)."""
+    from chatter_monitor.estimator import Estimate
+    from chatter_monitor.model.fast import FastModel
+    from chatter_monitor.online import OnlineAnalyzer
+
+    settings = settings or Settings()
+    p, region = reference_inputs()
+    traj = trajectory(region, settings.rate_hz)
+    estimates = [Estimate(op=op, ages={}, quasistatic=True, fastest="roll",
+                          relative_change=0.0) for op in traj]
+    model = FastModel(p)
+    a = np.ascontiguousarray(model.analyse(traj[len(traj) // 2]).state_matrix())
+    eigvals = np.linalg.eigvals
+    out: dict[str, Any] = {}
+
+    # one point, steady: tight loops of the floor and of the path, alternating by rounds
+    state: dict[str, Any] = {"prev": model.analyse(traj[-1])}
+
+    def path_pass() -> None:
+        prev = state["prev"]
+        for op in traj:
+            prev = model.analyse(op, prev)
+        state["prev"] = prev
+
+    def floor_pass() -> None:
+        for _ in traj:
+            eigvals(a)
+
+    path_pass()
+    rounds = settings.scale(25, 2)
+    tight = interleaved({"floor": floor_pass, "path": path_pass}, rounds)
+    floor = median(tight["floor"]) / len(traj)
+    point = median(tight["path"]) / len(traj)
+
+    # one point, interleaved call by call
+    per_floor: list[float] = []
+    per_point: list[float] = []
+    clock = _clock()
+    prev = state["prev"]
+    for _ in range(settings.scale(10, 1)):
+        for op in traj:
+            t0 = clock()
+            eigvals(a)
+            t1 = clock()
+            prev = model.analyse(op, prev)
+            t2 = clock()
+            per_floor.append(t1 - t0)
+            per_point.append(t2 - t1)
+    floor_i, point_i = median(per_floor), median(per_point)
+    out.update(
+        floor_eigvals_6x6_us=floor * 1e6, floor_eigvals_6x6_interleaved_us=floor_i * 1e6,
+        online_point_us=point * 1e6, online_point_interleaved_us=point_i * 1e6,
+        online_ratio_steady=point / floor, online_ratio_interleaved=point_i / floor_i,
+    )
+    out["online_ratio"] = max(out["online_ratio_steady"], out["online_ratio_interleaved"])
+
+    # the node's cycle, interleaved with the floor, in blocks of risk_every cycles
+    analyzer = OnlineAnalyzer(p)
+    cycles, blocks, floors = _time_cycles(analyzer.cycle, estimates, analyzer.risk_every,
+                                          settings.scale(8, 1), a)
+    amortised = median(blocks)
+    out.update(
+        online_cycle_median_us=median(cycles) * 1e6, online_cycle_amortised_us=amortised * 1e6,
+        online_cycle_p99_us=percentile(cycles, 99) * 1e6,
+        online_full_ratio_steady=amortised / floor,
+        online_full_ratio_interleaved=amortised / median(floors),
+        online_share_at_100hz_percent=100.0 * amortised * settings.rate_hz,
+        online_critical_evaluations=_critical_evaluations(model, traj),
+        online_max_rel_diff_reference=_max_rel_diff(model, p, region),
+    )
+    out["online_full_ratio"] = max(out["online_full_ratio_steady"],
+                                   out["online_full_ratio_interleaved"])
+
+    # before: the reference path and the cycle it ran
+    ref = _reference_timings(p, traj, estimates, settings, a)
+    out.update(ref)
+    out["reference_ratio"] = ref["reference_point_us"] / (floor * 1e6)
+    out["speedup_point"] = ref["reference_point_us"] / out["online_point_us"]
+    out["speedup_cycle"] = ref["reference_cycle_us"] / out["online_cycle_amortised_us"]
+    return out
+
+
+def _clock() -> Callable[[], float]:
+    import time
+
+    return time.perf_counter
+
+
+def _time_cycles(cycle: Callable[[Any], object], estimates: list[Any], block: int,
+                 passes: int, a: np.ndarray) -> tuple[list[float], list[float], list[float]]:
+    """Per-cycle times, per-block mean cycle times, and the floor timed between cycles."""
+    clock = _clock()
+    eigvals = np.linalg.eigvals
+    for e in estimates[:block]:  # warm starts in place, as a running node has them
+        cycle(e)
+    cycles: list[float] = []
+    blocks: list[float] = []
+    floors: list[float] = []
+    for _ in range(passes):
+        for i in range(0, len(estimates) - block + 1, block):
+            total = 0.0
+            for e in estimates[i:i + block]:
+                t0 = clock()
+                eigvals(a)
+                t1 = clock()
+                cycle(e)
+                t2 = clock()
+                floors.append(t1 - t0)
+                cycles.append(t2 - t1)
+                total += t2 - t1
+            blocks.append(total / block)
+    return cycles, blocks, floors
+
+
+def _critical_evaluations(model: Any, traj: list[Any]) -> float:
+    """Mean real-part evaluations of the warm-started critical speed along the trajectory."""
+    from chatter_monitor.model.fast import FastPoint
+
+    count = [0]
+    original = FastPoint.real_part_at
+
+    def counting(self: FastPoint, speed: float) -> float:
+        count[0] += 1
+        return original(self, speed)
+
+    prev, guess, slope = None, None, None
+    counts = []
+    FastPoint.real_part_at = counting  # type: ignore[method-assign]
+    try:
+        for op in traj:
+            point = model.analyse(op, prev)
+            count[0] = 0
+            crit, slope = model.warm_critical_speed(point, guess=guess, slope=slope)
+            if guess is not None:
+                counts.append(count[0])
+            guess = crit.speed
+            prev = point
+    finally:
+        FastPoint.real_part_at = original  # type: ignore[method-assign]
+    return float(np.mean(counts)) if counts else math.nan
+
+
+def _max_rel_diff(model: Any, p: Any, region: list[Any]) -> float:
+    """Largest relative difference of the three modes' eigenvalues to the reference path."""
+    from chatter_monitor.model import analyse
+    from chatter_monitor.model.modes import MODE_NAMES
+
+    worst = 0.0
+    prev_fast, prev_ref = None, None
+    for op in region:
+        fast = model.analyse(op, prev_fast)
+        ref = analyse(op, p, previous=prev_ref)
+        for k, name in enumerate(MODE_NAMES):
+            theirs = ref.modes.by_name(name).eigenvalue
+            worst = max(worst, abs(fast.modes[k][0] - theirs) / abs(theirs),
+                        abs(fast.modes[k][0].real - theirs.real) / abs(theirs.real))
+        prev_fast, prev_ref = fast, ref.modes
+    return worst
+
+
+def _reference_timings(p: Any, traj: list[Any], estimates: list[Any], settings: Settings,
+                       a: np.ndarray) -> dict[str, float]:
+    """The reference path's point and the cycle the node ran before the fast path."""
+    from chatter_monitor.model import analyse
+
+    clock = _clock()
+    n = settings.scale(len(traj), 5)
+    prev = None
+    times = []
+    for op in traj[:n]:
+        t0 = clock()
+        report = analyse(op, p, previous=prev)
+        times.append(clock() - t0)
+        prev = report.modes
+    cycle = _ReferenceCycle(p)
+    _, blocks, _ = _time_cycles(cycle, estimates[:max(n, 10)], 10, 1, a)
+    return {"reference_point_us": median(times) * 1e6,
+            "reference_cycle_us": median(blocks) * 1e6}
+
+
+class _ReferenceCycle:
+    """The cycle as online.py ran it before the fast path: the "before" figure.
+
+    The reference analyse, the bracketed Brent critical speed warm-started +-2 m/s (full
+    search otherwise), chatter_risk's standard deviation every 10 cycles.
+    """
+
+    def __init__(self, p: Any) -> None:
+        self.p = p
+        self.modes: Any = None
+        self.critical: float | None = None
+        self.sd: float | None = None
+        self.n = 0
+
+    def __call__(self, estimate: Any) -> None:
+        from scipy.optimize import brentq
+
+        from chatter_monitor.model import analyse
+        from chatter_monitor.model.critical_speed import driveline_real_part
+        from chatter_monitor.model.risk import chatter_risk
+
+        self.n += 1
+        op, p = estimate.op, self.p
+        report = analyse(op, p, previous=self.modes)
+        self.modes = report.modes
+        root = None
+        if self.critical is not None:
+            a, b = self.critical - 2.0, self.critical + 2.0
+            f_a, f_b = driveline_real_part(op, p, a), driveline_real_part(op, p, b)
+            if f_a < 0.0 <= f_b:
+                root = brentq(lambda v: driveline_real_part(op, p, v), a, b, xtol=1e-3)
+        if root is None:
+            speeds = np.linspace(5.0, 150.0, 30)
+            real = [driveline_real_part(op, p, float(v)) for v in speeds]
+            for i in range(1, len(real)):
+                if real[i - 1] < 0.0 <= real[i]:
+                    root = brentq(lambda v: driveline_real_part(op, p, v), speeds[i - 1],
+                                  speeds[i], xtol=1e-3)
+                    break
+        self.critical = root
+        if self.sd is None or self.n % 10 == 0:
+            self.sd = chatter_risk(op, p, previous=self.modes).real_part_sd

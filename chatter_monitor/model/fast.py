@@ -1,0 +1,882 @@
+"""The online fast path: one operating point to labelled modes in tens of microseconds.
+
+The same analysis as :func:`chatter_monitor.model.analysis.analyse` (operating point ->
+equilibrium -> linear model -> eigenvalues -> mode labels), and the critical speed and the
+risk's standard deviation on top, computed on Python floats:
+
+- the equilibrium in ``math`` arithmetic, the tyre inverse warm-started from the previous
+  cycle's slips (a Newton step predicted from its Jacobian, plus the previous prediction's
+  miss: two tyre evaluations a cycle; the reference
+  :func:`~chatter_monitor.model.tyre.inverse_slips` takes over whenever the fast Newton
+  leaves its happy path, so the answer and the errors are the reference's);
+- the linear model from the closed-form derivatives of :mod:`.fast_kernels` (equal to the
+  reference ``linearise`` to rounding), written straight into the 6x6 state matrix;
+- one LAPACK ``dgeev`` call (eigenvalues and right eigenvectors) and the labels without an
+  assignment solver when the choice is clear (each mode's best candidate is a different one);
+- the critical speed re-evaluating only the speed-dependent part of the linear model, warm-
+  started from the previous cycle's root by a Newton step on its slope, then secant steps
+  (three evaluations a cycle);
+- the risk's standard deviation by eq (25) on central differences of the fast state matrix,
+  as :mod:`chatter_monitor.model.sensitivity` does with the reference one.
+
+The full :class:`~chatter_monitor.model.analysis.PointReport` (equilibrium, linear model by
+source, mode set) is built only when asked for (:attr:`FastPoint.report`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import TYPE_CHECKING, Any, NamedTuple
+
+import numpy as np
+from scipy.linalg import lapack
+from scipy.optimize import brentq, linear_sum_assignment
+
+from chatter_monitor.model import geometry
+from chatter_monitor.model.analysis import PointReport
+from chatter_monitor.model.critical_speed import DEFAULT_SPEED_RANGE, CriticalSpeed, Crossing
+from chatter_monitor.model.equations import SteadyInputs
+from chatter_monitor.model.equilibrium import Equilibrium
+from chatter_monitor.model.errors import EquilibriumError, ModelError, ParameterError
+from chatter_monitor.model.fast_kernels import (
+    SCALAR,
+    Kinematic,
+    Static,
+    TyreEvaluation,
+    constants,
+    parameter_values,
+)
+from chatter_monitor.model.linear import LinearModel
+from chatter_monitor.model.modes import MODE_NAMES, Mode, ModeSet
+from chatter_monitor.model.sensitivity import DEFAULT_RELATIVE_STEP
+from chatter_monitor.model.tyre import TyreGradients, inverse_slips
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from numpy.typing import NDArray
+
+    from chatter_monitor.model.operating_point import OperatingPoint
+    from chatter_monitor.model.parameters import MotorcycleParameters
+
+__all__ = [
+    "FastModel",
+    "FastPoint",
+    "FastReport",
+    "Warm",
+    "analyse",
+    "critical_speed",
+]
+
+_dgeev = lapack.dgeev
+_HALF_PI = 0.5 * math.pi
+_MAX_ROLL = math.radians(70.0)  # operating_point._MAX_ROLL
+_TWO_PI = 2.0 * math.pi
+_INVERSE_TOL = 1e-9  # tyre.inverse_slips' default: |residual| <= tol * max(load, 1 N)
+_NEWTON_ITERATIONS = 8
+# a residual this small relative to the tolerance needs no polishing step (it would move the
+# slips by ~1e-12 of themselves)
+_ROUNDING = 1e-4
+# the dominant coordinate of each mode, in MODE_NAMES order (modes._DOMINANT)
+_DOMINANT = (2, 0, 1)
+# critical speed (critical_speed.py): samples of the full search, the warm bracket
+_SAMPLES = 30
+_WARM_BRACKET = 2.0  # m/s
+_SECANT_STEP = 0.05  # m/s: the second point of the warm secant
+_SECANT_TOL = 1e-4  # m/s: the last step; the root is far closer (superlinear)
+_BRENT_XTOL = 1e-6  # m/s
+_MIN_EIGENVECTOR_PRODUCT = 1e-10  # sensitivity._MIN_EIGENVECTOR_PRODUCT
+
+_K = SCALAR
+_Shape = tuple[complex, complex, complex]
+_Modes = tuple[tuple[complex, _Shape, float], ...]
+"""Per mode in MODE_NAMES order: its eigenvalue, eq (15) shape (largest component 1) and
+the shape's squared norm."""
+
+
+# ---------------------------------------------------------------------------------------------
+# The tyre inverse
+# ---------------------------------------------------------------------------------------------
+
+
+def _tyre_at(c: Any, fz: float, camber: float, sx: float, sy: float) -> TyreEvaluation:
+    return _K.tyre(c.tyre, _K.tyre_coefficients(c.tyre, fz, camber), sx, sy)
+
+
+class Warm(NamedTuple):
+    """A previous tyre-inverse solution, to start the next one from."""
+
+    fz: float
+    camber: float
+    sx: float
+    sy: float
+    tyre: TyreEvaluation
+    """the tyre there: its gradients predict the next solution"""
+    correction: tuple[float, float] = (0.0, 0.0)
+    """how far that prediction missed last time (added to the next: second order)"""
+
+
+def _inverse(
+    c: Any, fx: float, fy: float, fz: float, camber: float, warm: Warm | None,
+) -> tuple[float, float, TyreEvaluation, tuple[float, float]]:
+    """The slips that give (fx, fy) at (fz, camber), the tyre there, and the prediction miss.
+
+    Newton from ``warm`` (a previous solution, whose gradients predict a first step, plus
+    the miss of the prediction before it) or from the linear guess. Every iterate must stay
+    on the rising branch and inside the combined-slip envelope (det J > 0) with the residual
+    falling; otherwise the reference :func:`~.tyre.inverse_slips` solves it (and raises its
+    errors). The region holds one preimage, so both find the same root; it is polished one
+    Newton step past the tolerance, as the reference does.
+    """
+    t = c.tyre
+    co = _K.tyre_coefficients(t, fz, camber)
+    if co.mu_scale > 0.0 and co.b_x > 0.0 and co.b_y > 0.0 and co.load > 0.0:
+        f_tol = _INVERSE_TOL * max(co.load, 1.0)
+        if warm is not None:
+            te = warm.tyre
+            # a Newton step from the previous solution, predicted from its gradients
+            rx = te.fx + te.c_fz_x * (fz - warm.fz) + te.c_phi_x * (camber - warm.camber) - fx
+            ry = te.fy + te.c_fz_y * (fz - warm.fz) + te.c_phi_y * (camber - warm.camber) - fy
+            a11, a12, a21, a22 = te.c_sx_x, te.c_sy_x, te.c_sx_y, te.c_sy_y
+            det = a11 * a22 - a12 * a21
+            sx = warm.sx + (a12 * ry - a22 * rx) / det
+            sy = warm.sy + (a21 * rx - a11 * ry) / det
+            dx, dy = warm.correction
+            solved = _newton(t, co, fx, fy, sx + dx, sy + dy, f_tol)
+            if solved is None and (dx or dy):
+                solved = _newton(t, co, fx, fy, sx, sy, f_tol)
+        else:
+            kappa = fx / (co.b_x * t.c_x * co.d_x)
+            alpha = 0.0
+            cos_g = math.cos(co.theta_gamma)
+            if cos_g > 0.0:
+                alpha = (fy - co.d_y * math.sin(co.theta_gamma)) / (co.b_y * t.c_y * co.d_y
+                                                                    * cos_g)
+            sx = -kappa / (1.0 + kappa) if kappa > -1.0 else math.nan
+            sy = -math.tan(alpha) / (1.0 + kappa) if abs(alpha) < _HALF_PI else math.nan
+            solved = _newton(t, co, fx, fy, sx, sy, f_tol)
+            if solved is not None:
+                return (*solved, (0.0, 0.0))
+        if solved is not None:
+            return (*solved, (solved[0] - sx, solved[1] - sy))
+    sx, sy = inverse_slips(fx, fy, fz, camber, t)
+    return sx, sy, _tyre_at(c, fz, camber, sx, sy), (0.0, 0.0)
+
+
+def _newton(t: Any, co: Any, fx: float, fy: float, sx: float, sy: float, f_tol: float,
+            ) -> tuple[float, float, TyreEvaluation] | None:
+    """Plain Newton on the happy path; None as soon as it leaves it."""
+    tyre = _K.tyre
+    round_tol = f_tol * _ROUNDING
+    norm2_prev = math.inf
+    for _ in range(_NEWTON_ITERATIONS):
+        if not 1.0 + sx > 0.0:  # also catches NaN
+            return None
+        te = tyre(t, co, sx, sy)
+        # on the rising branch of both sines, inside the envelope (det J > 0)
+        a11, a12, a21, a22 = te.c_sx_x, te.c_sy_x, te.c_sx_y, te.c_sy_y
+        det = a11 * a22 - a12 * a21
+        if not (det > 0.0 and -_HALF_PI < te.theta_x < _HALF_PI
+                and -_HALF_PI < te.theta_y < _HALF_PI and -_HALF_PI < te.alpha_slip < _HALF_PI):
+            return None
+        rx, ry = te.fx - fx, te.fy - fy
+        norm2 = rx * rx + ry * ry
+        if not norm2 < norm2_prev:
+            return None
+        sx_new = sx + (a12 * ry - a22 * rx) / det
+        sy_new = sy + (a21 * rx - a11 * ry) / det
+        if norm2 <= f_tol * f_tol:
+            if norm2 <= round_tol * round_tol:
+                return sx, sy, te  # already at rounding: a polishing step moves nothing
+            # tyre.inverse_slips' polishing step: kept if it lowers the residual
+            if 1.0 + sx_new <= 0.0:
+                return sx, sy, te
+            te_new = tyre(t, co, sx_new, sy_new)
+            rx_n, ry_n = te_new.fx - fx, te_new.fy - fy
+            if rx_n * rx_n + ry_n * ry_n < norm2:
+                return sx_new, sy_new, te_new
+            return sx, sy, te
+        sx, sy, norm2_prev = sx_new, sy_new, norm2
+    return None
+
+
+# ---------------------------------------------------------------------------------------------
+# Modes
+# ---------------------------------------------------------------------------------------------
+
+
+def _state_matrix(
+    j_alpha: float, j_why: float, j_phi: float, c: Any, s: Static, k: Kinematic,
+) -> NDArray:
+    """The 6x6 [[0, I], [-M^-1 K, -M^-1 C]], Fortran order, built from its 36 entries."""
+    i0, i1, i2 = -1.0 / j_alpha, -1.0 / j_why, -1.0 / j_phi
+    entries = [
+        0.0, 0.0, 0.0, (s.K00 + k.tan00) * i0, (s.K10 + k.tan10) * i1, (s.K20 + k.tan20) * i2,
+        0.0, 0.0, 0.0, s.K01 * i0, s.K11 * i1, 0.0,
+        0.0, 0.0, 0.0, (s.K02 + k.tan02) * i0, (s.K12 + k.tan12) * i1, (s.K22 + k.tan22) * i2,
+        1.0, 0.0, 0.0, (c.c_s + k.ctan00) * i0, k.ctan10 * i1, k.ctan20 * i2,
+        0.0, 1.0, 0.0, k.ctan01 * i0, k.ctan11 * i1, k.ctan21 * i2,
+        0.0, 0.0, 1.0, k.ctan02 * i0, (k.ctan12 + k.gyro12) * i1, (c.c_f + k.ctan22) * i2,
+    ]
+    if not math.isfinite(sum(entries)):  # NaN or inf anywhere (numpy.linalg.eig's check)
+        raise np.linalg.LinAlgError("Array must not contain infs or NaNs")
+    return np.array(entries).reshape(6, 6, order="F")
+
+
+def _eigen(a: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+    """(wr, wi, vr) of LAPACK dgeev; ``a`` is overwritten."""
+    wr, wi, _, vr, info = _dgeev(a, compute_vl=0, overwrite_a=1)
+    if info != 0:
+        raise np.linalg.LinAlgError("Eigenvalues did not converge")
+    return wr, wi, vr
+
+
+def _candidates(wr: NDArray, wi: NDArray, vr: NDArray, scale: tuple[float, float, float],
+                ) -> tuple[list[complex], list[_Shape], list[float], list[tuple[float, ...]]]:
+    """Eigenvalues with Im >= 0 and their eq (15) shapes (largest component 1, modes.py).
+
+    Also the shapes' squared norms and each coordinate's share of the norm.
+    """
+    re, im, (r0, r1, r2) = wr.tolist(), wi.tolist(), vr[:3].tolist()
+    l0, l1, l2 = scale
+    values: list[complex] = []
+    shapes: list[_Shape] = []
+    norms: list[float] = []
+    shares: list[tuple[float, ...]] = []
+    for j in range(6):
+        w = im[j]
+        if w > 0.0:
+            s0 = l0 * complex(r0[j], r0[j + 1])
+            s1 = l1 * complex(r1[j], r1[j + 1])
+            s2 = l2 * complex(r2[j], r2[j + 1])
+        elif w == 0.0:
+            s0, s1, s2 = complex(l0 * r0[j]), complex(l1 * r1[j]), complex(l2 * r2[j])
+        else:
+            continue
+        a0, a1, a2 = abs(s0), abs(s1), abs(s2)
+        # modes._normalise: argmax takes the first of equal magnitudes
+        if a0 >= a1 and a0 >= a2:
+            top, big = s0, a0
+        elif a1 >= a2:
+            top, big = s1, a1
+        else:
+            top, big = s2, a2
+        m0, m1, m2 = a0 / big, a1 / big, a2 / big
+        n2 = m0 * m0 + m1 * m1 + m2 * m2
+        inv = 1.0 / math.sqrt(n2)
+        values.append(complex(re[j], w))
+        shapes.append((s0 / top, s1 / top, s2 / top))
+        norms.append(n2)
+        shares.append((m0 * inv, m1 * inv, m2 * inv))
+    return values, shapes, norms, shares
+
+
+def _assign(cost: list[list[float]]) -> list[int]:
+    """The candidate of each mode minimising the summed cost (modes.modal_analysis).
+
+    Each mode's cheapest candidate, when they are all different, is the optimum; otherwise
+    scipy's assignment solver decides, as the reference does.
+    """
+    best = [row.index(min(row)) for row in cost]
+    if len(set(best)) == len(best):
+        return best
+    rows, cols = linear_sum_assignment(np.array(cost))
+    out = [0, 0, 0]
+    for r, col in zip(rows.tolist(), cols.tolist(), strict=True):
+        out[r] = col
+    return out
+
+
+def _tracking_cost(values: list[complex], shapes: list[_Shape], norms: list[float],
+                   previous: _Modes, shortcut: bool) -> list[list[float]]:
+    """1 - MAC of the eigenvectors plus the relative eigenvalue jump (modes._tracking_cost).
+
+    With ``shortcut``, a row's costs other than its nearest candidate's are left infinite
+    when every other candidate's jump alone exceeds that cost (MAC <= 1): its minimum is
+    then known, and it is all the caller needs when the rows' minima differ.
+    """
+    cost = []
+    for lam_p, (p0, p1, p2), pn in previous:
+        q0, q1, q2 = p0.conjugate(), p1.conjugate(), p2.conjugate()
+        inv = 1.0 / max(abs(lam_p), 1.0)
+        jumps = [abs(v - lam_p) * inv for v in values]
+        if shortcut:
+            ordered = sorted(jumps)
+            near = jumps.index(ordered[0])
+            a, b, c = shapes[near]
+            d = abs(a * q0 + b * q1 + c * q2)
+            best = 1.0 - d * d / (norms[near] * pn) + ordered[0]
+            if ordered[1] > best:
+                row = [math.inf] * len(values)
+                row[near] = best
+                cost.append(row)
+                continue
+        row = []
+        for (a, b, c), n, j in zip(shapes, norms, jumps, strict=True):
+            d = abs(a * q0 + b * q1 + c * q2)
+            row.append(1.0 - d * d / (n * pn) + j)
+        cost.append(row)
+    return cost
+
+
+def _label(values: list[complex], shapes: list[_Shape], norms: list[float],
+           shares: list[tuple[float, ...]], previous: _Modes | None) -> _Modes:
+    """Pick the bounce, rear hop and driveline candidates (modes.modal_analysis)."""
+    if previous is None:
+        # each mode takes the candidate in which its coordinate dominates most
+        cost = [[-sh[d] for sh in shares] for d in _DOMINANT]
+    else:
+        cost = _tracking_cost(values, shapes, norms, previous, shortcut=True)
+        best = [row.index(min(row)) for row in cost]
+        if len(set(best)) == len(best):
+            return tuple((values[k], shapes[k], norms[k]) for k in best)
+        cost = _tracking_cost(values, shapes, norms, previous, shortcut=False)
+    chosen = _assign(cost)
+    return tuple((values[k], shapes[k], norms[k]) for k in chosen)
+
+
+# ---------------------------------------------------------------------------------------------
+# One operating point
+# ---------------------------------------------------------------------------------------------
+
+
+class _Parts(NamedTuple):
+    """The equilibrium and linear model of a point, as FastPoint keeps them."""
+
+    alpha0: float
+    z0: float
+    sx: float
+    sy: float
+    te: TyreEvaluation
+    r_c0: float
+    r_r0: float
+    delta: float
+    s: Static
+    kin: Kinematic
+    yaw_given: float | None
+    scale: tuple[float, float, float]
+    correction: tuple[float, float]
+
+
+class FastPoint:
+    """One analysed operating point: the numbers, and the full report on demand."""
+
+    __slots__ = (
+        "_report", "alpha0", "c", "correction", "delta", "eigenvalues_im", "eigenvalues_re", "kin",
+        "model", "modes", "op", "r_c0", "r_r0", "s", "scale", "sx", "sy", "te", "yaw_given",
+        "z0",
+    )
+
+    def __init__(self, model: FastModel, c: Any, op: OperatingPoint, parts: _Parts,
+                 wr: NDArray, wi: NDArray, modes: _Modes) -> None:
+        self.model, self.c, self.op = model, c, op
+        (self.alpha0, self.z0, self.sx, self.sy, self.te, self.r_c0, self.r_r0, self.delta,
+         self.s, self.kin, self.yaw_given, self.scale, self.correction) = parts
+        self.eigenvalues_re, self.eigenvalues_im, self.modes = wr, wi, modes
+        self._report: FastReport | None = None
+
+    # driveline figures, as modes.Mode reports them
+    @property
+    def driveline(self) -> complex:
+        """The driveline eigenvalue (Im >= 0) (1/s)."""
+        return self.modes[2][0]
+
+    @property
+    def real_part(self) -> float:
+        """Driveline Re(lambda) (1/s)."""
+        return self.modes[2][0].real
+
+    @property
+    def frequency_hz(self) -> float:
+        """Driveline damped frequency (Hz)."""
+        return abs(self.modes[2][0].imag) / _TWO_PI
+
+    @property
+    def damping_ratio(self) -> float:
+        """Driveline damping ratio -Re / |lambda|."""
+        lam = self.modes[2][0]
+        magnitude = abs(lam)
+        return -lam.real / magnitude if magnitude > 0.0 else 1.0
+
+    @property
+    def stable(self) -> bool:
+        """Every eigenvalue in the left half-plane."""
+        return max(self.eigenvalues_re.tolist()) < 0.0
+
+    @property
+    def report(self) -> FastReport:
+        """The :class:`PointReport` of this point (built on first use)."""
+        if self._report is None:
+            self._report = FastReport(self)
+        return self._report
+
+    def state_matrix(self) -> NDArray:
+        """The 6x6 state matrix (a new array)."""
+        c, s = self.c, self.s
+        return _state_matrix(c.J_alpha, c.J_why, s.J_phi, c, s, self.kin)
+
+    def real_part_at(self, speed: float) -> float:
+        """The driveline real part with the speed moved (critical_speed.driveline_real_part).
+
+        The forces fix the slips, load and camber, so only the speed-dependent part of the
+        linear model is re-evaluated; the modes are labelled afresh, as the reference does.
+
+        Raises
+        ------
+        EquilibriumError
+            The rolling speed is not positive at this speed.
+        """
+        c, s = self.c, self.s
+        yaw = self.yaw_given if self.yaw_given is not None else (
+            c.g * math.tan(self.op.roll) / speed)
+        kin = _K.kinematic(c, s, speed, yaw, self.sx, self.sy, self.te)
+        _check_rolling(kin, speed, yaw, s, self.sx)
+        wr, wi, vr = _eigen(_state_matrix(c.J_alpha, c.J_why, s.J_phi, c, s, kin))
+        return _label(*_candidates(wr, wi, vr, self.scale), None)[2][0].real
+
+    # what the lazy report is built from
+    def mode_set(self) -> ModeSet:
+        """The labelled modes as :class:`~.modes.ModeSet`."""
+        modes = {name: Mode(name, lam, np.array(shape, dtype=complex))
+                 for name, (lam, shape, _) in zip(MODE_NAMES, self.modes, strict=True)}
+        return ModeSet(eigenvalues=self.eigenvalues_re + 1j * self.eigenvalues_im, **modes)
+
+    def equilibrium(self) -> Equilibrium:
+        """The :class:`~.equilibrium.Equilibrium` (preloads and all)."""
+        c, s, k, te, op = self.c, self.s, self.kin, self.te, self.op
+        res0, res2 = _residual(c, s, te, op.brake_moment)
+        delta = self.delta
+        l_fc = s.l_tc - delta * c.rpc * (self.alpha0 + math.asin(s.sin_psi)) - s.stretch
+        inputs = SteadyInputs(
+            V_fx=op.speed, V_fy=k.v_fy, Omega_fz=k.yaw_rate, omega_s=k.omega, z_f=s.z_f,
+            delta=delta, l_fc=l_fc, alpha_s0=self.alpha0 - res0 / c.k_s,
+            phi_f0=op.roll - res2 / c.k_f, M_brake=op.brake_moment)
+        consistency: dict[str, float] = {}
+        if op.wheel_speed is not None:
+            consistency["wheel_speed"] = op.wheel_speed / k.omega - 1.0
+        if op.lateral_speed is not None:
+            consistency["lateral_speed"] = (op.lateral_speed - k.v_fy) / op.speed
+        return Equilibrium(
+            op=op, alpha0=self.alpha0, phi0=op.roll, inputs=inputs, sigma_x0=self.sx,
+            sigma_y0=self.sy, omega0=k.omega, z0=self.z0, R_c0=self.r_c0, R_R0=self.r_r0,
+            L_R0=s.L_R, psi0=math.asin(s.sin_psi), chain_stretch=s.stretch,
+            gradients=TyreGradients(
+                c_sx_x=te.c_sx_x, c_sy_x=te.c_sy_x, c_fz_x=te.c_fz_x, c_phi_x=te.c_phi_x,
+                c_sx_y=te.c_sx_y, c_sy_y=te.c_sy_y, c_fz_y=te.c_fz_y, c_phi_y=te.c_phi_y),
+            consistency=consistency,
+        )
+
+    def linear(self) -> LinearModel:
+        """The :class:`~.linear.LinearModel`, by source as the reference keeps it."""
+        c, s, k = self.c, self.s, self.kin
+        a = np.array
+
+        def kmat(e00: float = 0.0, e01: float = 0.0, e02: float = 0.0, e10: float = 0.0,
+                 e11: float = 0.0, e12: float = 0.0, e20: float = 0.0, e21: float = 0.0,
+                 e22: float = 0.0) -> NDArray:
+            return a([[e00, e01, e02], [e10, e11, e12], [e20, e21, e22]], dtype=float)
+
+        stiffness = {
+            "suspension": kmat(e00=c.k_s, e22=c.k_f),
+            "gravity": kmat(e00=s.grav00, e02=s.grav02, e20=s.grav20, e22=s.grav22),
+            "normal": kmat(e00=s.norm00, e02=s.norm02, e20=s.norm20, e22=s.norm22),
+            "normal_stationary": kmat(e00=s.nstat00, e02=s.nstat02, e20=s.nstat20,
+                                      e22=s.nstat22),
+            "chain": kmat(e00=s.chain00, e01=s.chain01, e10=s.chain10, e11=s.chain11),
+            "tangential": kmat(e00=k.tan00, e02=k.tan02, e10=k.tan10, e12=k.tan12,
+                               e20=k.tan20, e22=k.tan22),
+            "tangential_stationary": kmat(e00=s.tstat00, e02=s.tstat02, e10=s.tstat10,
+                                          e12=s.tstat12),
+        }
+        damping = {
+            "suspension": kmat(e00=c.c_s, e22=c.c_f),
+            "tangential": kmat(k.ctan00, k.ctan01, k.ctan02, k.ctan10, k.ctan11, k.ctan12,
+                               k.ctan20, k.ctan21, k.ctan22),
+            "gyro": kmat(e12=k.gyro12),
+        }
+        fz_row = (-c.k_z * s.dz_a, 0.0, -c.k_z * s.dz_p, 0.0, 0.0, 0.0)
+        return LinearModel(
+            M=np.diag([c.J_alpha, c.J_why, s.J_phi]),
+            C=sum(damping.values(), start=np.zeros((3, 3))),
+            K=sum(stiffness.values(), start=np.zeros((3, 3))),
+            stiffness=stiffness, damping=damping,
+            force_rows={"fx": a(k.dfx, dtype=float), "fy": a(k.dfy, dtype=float),
+                        "fz": a(fz_row, dtype=float)},
+        )
+
+
+def _residual(c: Any, s: Static, te: TyreEvaluation, brake: float) -> tuple[float, float]:
+    """Eqs (1) and (3) at rest with the springs at their preload angles: what they balance."""
+    l_sa, sa, ca, sp, cp = c.l_sa, s.sa, s.ca, s.sp, s.cp
+    res0 = (l_sa * ca * cp * c.m_a * c.g - l_sa * s.sin_psi * c.k_c * s.stretch
+            + l_sa * ca * cp * s.fz0 + l_sa * sa * te.fx - l_sa * ca * sp * te.fy - brake)
+    res2 = (-sp * (c.h_f * c.m_t + l_sa * sa * c.m_a) * c.g - s.L_R * sp * s.fz0
+            - s.z_f * te.fy)
+    return res0, res2
+
+
+def _plainly_valid(op: OperatingPoint) -> bool:
+    """OperatingPoint.validate's checks, true when it would pass (it says why otherwise)."""
+    isfinite = math.isfinite
+    sa, yaw, vy, ws = op.swingarm_angle, op.yaw_rate, op.lateral_speed, op.wheel_speed
+    return (0.0 < op.speed < math.inf and abs(op.roll) < _MAX_ROLL and -math.inf < op.fz < 0.0
+            and isfinite(op.fx) and isfinite(op.fy) and isfinite(op.brake_moment)
+            and (sa is None or abs(sa) < _HALF_PI) and (yaw is None or isfinite(yaw))
+            and (vy is None or isfinite(vy)) and (ws is None or 0.0 < ws < math.inf))
+
+
+def _check_rolling(kin: Kinematic, speed: float, yaw: float, s: Static, sx: float) -> None:
+    if not kin.v_r > 0.0:
+        v_cx0 = speed + yaw * s.L_R * s.sp
+        raise EquilibriumError(f"equilibrium: rolling speed {kin.v_r:.4g} m/s is not positive "
+                               f"(contact point speed {v_cx0:.4g} m/s, slip {sx:.4g})")
+
+
+class FastReport(PointReport):
+    """The :class:`PointReport` of a :class:`FastPoint`, each part built on first use.
+
+    Behaves as a ``PointReport`` (the same attributes, ``stable``, ``to_dict``); it is
+    built from its point, so ``dataclasses.replace`` does not apply to it.
+    """
+
+    def __init__(self, point: FastPoint) -> None:
+        object.__setattr__(self, "_point", point)
+        object.__setattr__(self, "_parts", {})
+
+    def _part(self, name: str) -> Any:
+        parts: dict[str, Any] = self.__dict__["_parts"]
+        if name not in parts:
+            parts[name] = getattr(self.__dict__["_point"], _BUILDERS[name])()
+        return parts[name]
+
+    @property  # type: ignore[override]
+    def equilibrium(self) -> Equilibrium:
+        """The equilibrium."""
+        return self._part("equilibrium")  # type: ignore[no-any-return]
+
+    @property  # type: ignore[override]
+    def linear(self) -> LinearModel:
+        """The linear model."""
+        return self._part("linear")  # type: ignore[no-any-return]
+
+    @property  # type: ignore[override]
+    def modes(self) -> ModeSet:
+        """The labelled modes."""
+        return self._part("modes")  # type: ignore[no-any-return]
+
+    def __repr__(self) -> str:
+        return f"FastReport(op={self.__dict__['_point'].op!r})"
+
+
+_BUILDERS = {"equilibrium": "equilibrium", "linear": "linear", "modes": "mode_set"}
+
+
+class FastModel:
+    """The fast path for one parameter set.
+
+    Parameters
+    ----------
+    p
+        The parameter set (its constants are computed once here).
+    """
+
+    def __init__(self, p: MotorcycleParameters) -> None:
+        self.params = p
+        self._values = parameter_values(p)
+        self._known = frozenset(p.scalar_names())
+        self.c = constants(p, self._values)
+
+    def analyse(
+        self, op: OperatingPoint, previous: FastPoint | ModeSet | None = None,
+    ) -> FastPoint:
+        """Analyse one operating point, as :func:`~.analysis.analyse` does.
+
+        ``previous`` makes the labels follow its modes (tracking); a :class:`FastPoint` of
+        the same parameter set also warm-starts the tyre inverse.
+
+        Raises
+        ------
+        OperatingPointError, EquilibriumError
+            As :func:`~.equilibrium.solve_equilibrium`.
+        numpy.linalg.LinAlgError
+            The eigenvalue solver failed.
+        """
+        warm = None
+        labels: _Modes | None = None
+        if isinstance(previous, FastPoint):
+            labels = previous.modes
+            warm = Warm(previous.op.fz, previous.op.roll, previous.sx, previous.sy, previous.te,
+                        previous.correction)
+        elif previous is not None:
+            labels = tuple(
+                (m.eigenvalue, tuple(complex(x) for x in m.eigenvector),
+                 float(np.sum(np.abs(m.eigenvector) ** 2)))
+                for m in previous)  # type: ignore[misc]
+        return self._solve(op, self.c, warm, labels)
+
+    def _solve(self, op: OperatingPoint, c: Any,
+               warm: Warm | None, labels: _Modes | None) -> FastPoint:
+        """The equilibrium (solve_equilibrium), linear model and labelled modes."""
+        parts = self._linear(op, c, warm, None)
+        s = parts.s
+        wr, wi, vr = _eigen(_state_matrix(c.J_alpha, c.J_why, s.J_phi, c, s, parts.kin))
+        modes = _label(*_candidates(wr, wi, vr, parts.scale), labels)
+        return FastPoint(self, c, op, parts, wr, wi, modes)
+
+    def _linear(self, op: OperatingPoint, c: Any,
+                warm: Warm | None,
+                slips: tuple[float, float, TyreEvaluation, tuple[float, float]] | None,
+                validated: bool = False) -> _Parts:
+        """The equilibrium and the linear model's parts (solve_equilibrium, linearise)."""
+        if not (validated or _plainly_valid(op)):
+            op.validate()  # raises, naming the field
+        phi = op.roll
+        cp = math.cos(phi)
+        z0 = -op.fz / c.k_z  # eq (11)
+        if op.swingarm_angle is None:
+            z_f = c.rho_r + (c.z_f_upright - c.rho_r) * cp
+            sin_a = ((z0 - c.rho_r + z_f) / cp - c.h_f - c.R_r + c.rho_r) / c.l_sa  # eq (19)
+            if not -1.0 < sin_a < 1.0:
+                geometry.swingarm_angle_from_load(op.fz, phi, z_f, self.params)  # raises
+            alpha0 = math.asin(sin_a)
+        else:
+            alpha0 = op.swingarm_angle
+            z_f = cp * (c.h_f + c.l_sa * math.sin(alpha0) + c.r_off) + c.rho_r - z0
+        if slips is None:
+            try:
+                slips = _inverse(c, op.fx, op.fy, op.fz, phi, warm)
+            except ModelError as err:  # the reference's TyreInverseError
+                raise EquilibriumError(f"equilibrium: {err}") from err
+        sx, sy, te, correction = slips
+        yaw_given = op.yaw_rate
+        yaw = yaw_given if yaw_given is not None else c.g * math.tan(phi) / op.speed
+        r_c0 = c.r_off + cp * (c.rho_r - z0)  # eq (5)
+        r_r0 = c.r_off + cp * (c.rho_r - c.eta * z0)
+        # eq (20): the loaded branch keeps the stretch positive
+        drive_moment = r_c0 * op.fx + op.brake_moment
+        delta = 1.0 if drive_moment <= 0.0 else -1.0
+        stretch = -drive_moment / (delta * c.r_c * c.k_c)
+        s = _K.static(c, alpha0, phi, z_f, delta, stretch, te)
+        kin = _K.kinematic(c, s, op.speed, yaw, sx, sy, te)
+        _check_rolling(kin, op.speed, yaw, s, sx)
+        if c.k_f == 0.0 and abs(_residual(c, s, te, op.brake_moment)[1]) > 1e-9:
+            raise EquilibriumError("equilibrium: the roll moment does not balance and k_f = 0 "
+                                   "leaves nothing to balance it")
+        # eq (15)'s lengths: l_a, R_R0, l_f
+        return _Parts(alpha0, z0, sx, sy, te, r_c0, r_r0, delta, s, kin, yaw_given,
+                      (c.l_sa * s.ca, r_r0, s.L_R * cp), correction)
+
+    # -- critical speed --------------------------------------------------------------------
+
+    def critical_speed(
+        self, point: FastPoint | OperatingPoint,
+        speed_range: tuple[float, float] = DEFAULT_SPEED_RANGE, guess: float | None = None,
+    ) -> CriticalSpeed:
+        """:func:`~.critical_speed.critical_speed` of a point (see :func:`critical_speed`)."""
+        return self.warm_critical_speed(point, speed_range, guess)[0]
+
+    def warm_critical_speed(
+        self, point: FastPoint | OperatingPoint,
+        speed_range: tuple[float, float] = DEFAULT_SPEED_RANGE, guess: float | None = None,
+        slope: float | None = None,
+    ) -> tuple[CriticalSpeed, float | None]:
+        """The critical speed, warm-started from last cycle's root and slope, and the slope.
+
+        ``guess`` is last cycle's critical speed, ``slope`` the driveline real part's speed
+        derivative there (what this returns, for the next cycle; None when the search did
+        not measure it).
+        """
+        lo, hi = speed_range
+        if not 0.0 < lo < hi:
+            raise ValueError(f"speed range must satisfy 0 < low < high, got {speed_range!r}")
+        if isinstance(point, FastPoint):
+            op = point.op
+            f: Callable[[float], float] = point.real_part_at
+        else:
+            op = point
+            try:
+                f = self._solve(op, self.c, None, None).real_part_at
+            except ModelError as err:
+                f = _failing(err)  # every speed fails, as the reference finds
+        if guess is not None and lo < guess < hi:
+            warm = _warm_crossing(f, guess, lo, hi, slope)
+            if warm is not None:
+                return CriticalSpeed(Crossing.FOUND, warm[0], speed_range, op.speed), warm[1]
+        return _full_search(f, speed_range, op.speed), None
+
+    # -- the risk's standard deviation -----------------------------------------------------
+
+    def real_part_sd(
+        self, point: FastPoint, rel_step: float = DEFAULT_RELATIVE_STEP,
+    ) -> float:
+        """The driveline real part's first-order sd (risk.chatter_risk's ``real_part_sd``).
+
+        Eq (25) on central differences of the state matrix with the equilibrium re-solved for
+        each uncertain parameter (``p.sd``), as ``sensitivity.driveline_sensitivity`` does;
+        the driveline is ``point``'s (its labels).
+
+        Raises
+        ------
+        ParameterError
+            A standard deviation is negative, non-finite or names an unknown parameter.
+        ModelError
+            The point cannot be analysed with a parameter changed, or the driveline
+            eigenvalue is defective.
+        """
+        p = self.params
+        known = self._known
+        for name, sd in p.sd.items():
+            if name not in known:
+                raise ParameterError(f"risk: standard deviation for unknown parameter "
+                                     f"'{name}'")
+            if not (math.isfinite(sd) and sd >= 0.0):
+                raise ParameterError(f"risk: standard deviation of '{name}' must be finite "
+                                     f"and >= 0, got {sd!r}")
+        uncertain = [(n, float(sd)) for n, sd in p.sd.items() if sd > 0.0]
+        if not uncertain:
+            return 0.0
+        # right and left eigenvectors of the driveline eigenvalue (sensitivity.py)
+        wr, wi, vl, vr, info = _dgeev(point.state_matrix(), overwrite_a=1)
+        if info != 0:
+            raise np.linalg.LinAlgError("Eigenvalues did not converge")
+        values = wr + 1j * wi
+        i = int(np.argmin(np.abs(values - point.driveline)))
+        x, y = _vector(vr, wi, i), np.conj(_vector(vl, wi, i))
+        yx = complex(y @ x)
+        if abs(yx) < _MIN_EIGENVECTOR_PRODUCT * np.linalg.norm(x) * np.linalg.norm(y):
+            raise ModelError(f"sensitivity: eigenvalue {values[i]:.6g} is (nearly) defective "
+                             f"(y^T x = {yx:.3g}); eq (25) does not apply")
+        terms = []
+        for name, sd in uncertain:
+            tau = p.value(name)
+            h = rel_step * (abs(tau) if tau != 0.0 else sd)
+            d_a = (self._perturbed(point, name, tau + h)
+                   - self._perturbed(point, name, tau - h)) / (2.0 * h)
+            terms.append((complex(y @ d_a @ x) / yx).real * sd)
+        return math.sqrt(math.fsum(t * t for t in terms))
+
+    def _perturbed(self, point: FastPoint, name: str, value: float) -> NDArray:
+        """The state matrix at ``point.op`` with one parameter set to ``value``."""
+        p = self.params
+        op = point.op
+        if name.startswith("tyre."):
+            c = constants(p, self._values, dataclasses.replace(p.tyre, **{name[5:]: value}))
+            try:
+                slips = _inverse(c, op.fx, op.fy, op.fz, op.roll,
+                             Warm(op.fz, op.roll, point.sx, point.sy, point.te))
+            except ModelError as err:
+                raise EquilibriumError(f"equilibrium: {err}") from err
+        else:
+            # the slips, and the tyre there, do not depend on the other parameters
+            c = constants(p, {**self._values, name: value})
+            slips = (point.sx, point.sy, point.te, (0.0, 0.0))
+        parts = self._linear(op, c, None, slips, validated=True)
+        s = parts.s
+        return _state_matrix(c.J_alpha, c.J_why, s.J_phi, c, s, parts.kin)
+
+
+def _vector(v: NDArray, wi: NDArray, i: int) -> NDArray:
+    """Eigenvector ``i`` from dgeev's real packing of complex pairs."""
+    if wi[i] > 0.0:
+        return v[:, i] + 1j * v[:, i + 1]
+    if wi[i] < 0.0:
+        return v[:, i - 1] - 1j * v[:, i]
+    return v[:, i].astype(complex)
+
+
+def _failing(err: ModelError) -> Callable[[float], float]:
+    def f(_speed: float) -> float:
+        raise err
+    return f
+
+
+def _warm_crossing(f: Callable[[float], float], guess: float, lo: float, hi: float,
+                   slope: float | None = None) -> tuple[float, float | None] | None:
+    """The crossing near ``guess`` and the real part's slope there, or None.
+
+    A secant from last cycle's root, its first step a Newton step on last cycle's slope
+    (``slope``, dRe/dV) when there is one; it must stay inside guess +- 2 m/s with a rising
+    real part (stable below, unstable above): two or three evaluations. If it does not
+    converge there, the bracket +- 2 m/s is tried, as critical_speed.py always did.
+    """
+    a, b = max(lo, guess - _WARM_BRACKET), min(hi, guess + _WARM_BRACKET)
+    try:
+        x0, f0 = guess, f(guess)
+        if f0 == 0.0:
+            return guess, slope
+        step = -f0 / slope if slope is not None and slope > 0.0 else math.nan
+        if not 1e-9 < abs(step) < _WARM_BRACKET:
+            step = _SECANT_STEP if f0 < 0.0 else -_SECANT_STEP
+        x1 = guess + step
+        f1 = f(x1)
+        for _ in range(8):
+            if f1 == f0:
+                break
+            slope = (f1 - f0) / (x1 - x0)
+            if not slope > 0.0:
+                break
+            x2 = x1 - f1 / slope
+            if not a < x2 < b:
+                break
+            if abs(x2 - x1) < _SECANT_TOL:
+                return x2, slope
+            x0, f0, x1, f1 = x1, f1, x2, f(x2)
+    except ModelError:
+        pass
+    try:
+        f_a, f_b = f(a), f(b)
+    except ModelError:
+        return None
+    if not f_a < 0.0 <= f_b:
+        return None
+    return float(brentq(f, a, b, xtol=_BRENT_XTOL)), None
+
+
+def _full_search(f: Callable[[float], float], speed_range: tuple[float, float],
+                 current_speed: float) -> CriticalSpeed:
+    """critical_speed.py's bracketed search over the range, on the fast evaluation."""
+    lo, hi = speed_range
+    real: list[float] = []
+    solved: list[float] = []
+    for v in np.linspace(lo, hi, _SAMPLES).tolist():
+        try:
+            real.append(f(v))
+            solved.append(v)
+        except ModelError:
+            continue
+    changes = [i for i in range(1, len(real)) if (real[i - 1] < 0.0) != (real[i] < 0.0)]
+    if changes:
+        rising = [i for i in changes if real[i - 1] < 0.0]
+        i = rising[0] if rising else changes[0]
+        root = float(brentq(f, solved[i - 1], solved[i], xtol=_BRENT_XTOL))
+        return CriticalSpeed(Crossing.FOUND if rising else Crossing.UNSTABLE_BELOW, root,
+                             speed_range, current_speed)
+    crossing = (Crossing.UNSTABLE_THROUGHOUT if real and all(r >= 0.0 for r in real)
+                else Crossing.STABLE_THROUGHOUT)
+    return CriticalSpeed(crossing, None, speed_range, current_speed)
+
+
+# ---------------------------------------------------------------------------------------------
+# Module-level conveniences
+# ---------------------------------------------------------------------------------------------
+
+
+def analyse(op: OperatingPoint, p: MotorcycleParameters,
+            previous: FastPoint | ModeSet | None = None) -> FastReport:
+    """:func:`~.analysis.analyse` on the fast path (the same numbers, to rounding)."""
+    return FastModel(p).analyse(op, previous).report
+
+
+def critical_speed(
+    op: OperatingPoint, p: MotorcycleParameters,
+    speed_range: tuple[float, float] = DEFAULT_SPEED_RANGE, guess: float | None = None,
+) -> CriticalSpeed:
+    """:func:`~.critical_speed.critical_speed` on the fast path.
+
+    The same search: the real part sampled at 30 speeds over the range, the first stable-to-
+    unstable sign change refined by Brent's method (to 1e-6 m/s), or, with ``guess``, a
+    secant from it inside guess +- 2 m/s first.
+    """
+    return FastModel(p).critical_speed(op, speed_range, guess)
+

@@ -1,0 +1,106 @@
+"""Smoke tests of ``make bench`` (no timing assertions: the figures are the bench's job)."""
+
+import itertools
+import json
+import subprocess
+import sys
+
+import pytest
+
+from chatter_monitor import bench
+from chatter_monitor.bench import runner
+from chatter_monitor.bench.common import PartUnavailable, Row, Settings, trajectory
+
+REQUIRED = (
+    "online_ratio", "online_full_ratio", "batched_ratio_to_eigvals",
+    "bag_ratio_to_rosbags_read", "bag_realtime_factor", "bag_memory_ratio_30_to_1",
+    "node_messages_lost", "node_missed_cycles", "node_latency_p99_ms",
+    "node_cpu_ratio_to_bare", "node_rss_growth_mb",
+)
+
+
+def _last_json(text):
+    lines = [ln for ln in text.splitlines() if ln.strip()]
+    return json.loads(lines[-1])
+
+
+def test_quick_run_ends_with_one_json_line_holding_every_figure(capsys):
+    assert runner.main(["--quick"]) == 0
+    out = capsys.readouterr().out
+    record = _last_json(out)
+    for key in REQUIRED:
+        assert key in record
+    for key in ("online_ratio", "online_full_ratio", "batched_ratio_to_eigvals",
+                "online_share_at_100hz_percent"):
+        assert record[key] > 0.0
+    # the parts not written yet are null, with the reason
+    assert set(record["unavailable"]) == {"bag", "node"}
+    assert all(record["unavailable"].values())
+    assert record["bag_ratio_to_rosbags_read"] is None
+    assert record["node_latency_p99_ms"] is None
+    assert isinstance(record["goals_met"], dict)
+    assert "of the cycle period" in out
+    assert "online path" in out  # the table
+
+
+def test_every_part_declares_its_figures_and_rows():
+    keys = set()
+    for name in bench.PARTS:
+        module = runner._load(name)
+        assert module.TITLE
+        assert module.KEYS
+        assert {r.key for r in module.ROWS} >= set(module.KEYS)
+        assert callable(module.run)
+        keys |= set(module.KEYS)
+    assert keys >= set(REQUIRED)
+
+
+def test_a_failing_part_is_reported_and_the_others_still_run(monkeypatch, capsys):
+    from chatter_monitor.bench import bag
+
+    def broken(settings=None):
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(bag, "run", broken)
+    assert runner.main(["--quick", "--parts", "bag,node"]) == 1
+    record = _last_json(capsys.readouterr().out)
+    assert record["unavailable"]["bag"] == "failed: RuntimeError: boom"
+    assert record["bag_realtime_factor"] is None
+    assert "node" in record["unavailable"]
+
+
+def test_unknown_parts_are_refused():
+    with pytest.raises(SystemExit):
+        runner.main(["--parts", "online,nope"])
+
+
+def test_part_unavailable_carries_its_reason():
+    figures, missing, _ = runner.collect(["node"], Settings(quick=True))
+    assert figures["node_rss_growth_mb"] is None
+    assert "live node" in missing["node"]
+    assert issubclass(PartUnavailable, Exception)
+
+
+def test_goal_rows():
+    assert Row("x", "x", goal="<= 5").met(4.9) is True
+    assert Row("x", "x", goal="<= 5").met(5.1) is False
+    assert Row("x", "x", goal=">= 0.7").met(0.69) is False
+    assert Row("x", "x", goal="== 0").met(0) is True
+    assert Row("x", "x").met(1.0) is None
+    assert Row("x", "x", goal="< 5").met(None) is None
+
+
+def test_trajectory_interpolates_the_region_cycle_by_cycle(params, region):
+    traj = trajectory(region.points, rate_hz=100.0)
+    assert len(traj) == 120
+    assert traj[0] == region.points[0]
+    assert traj[-1].speed == pytest.approx(region.points[-1].speed)
+    speeds = [op.speed for op in traj]
+    assert all(b <= a for a, b in itertools.pairwise(speeds))
+
+
+def test_python_m_runs_the_bench():
+    done = subprocess.run([sys.executable, "-m", "chatter_monitor.bench", "--quick", "--parts",
+                           "node"], capture_output=True, text=True, timeout=300, check=False)
+    assert done.returncode == 0, done.stderr
+    assert _last_json(done.stdout)["node_messages_lost"] is None
