@@ -89,7 +89,13 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("qos.reliability", "best_effort",
                   "input QoS reliability: best_effort (sensor data) or reliable",
                   choices=("best_effort", "reliable")),
-    ParameterSpec("qos.depth", 10, "input QoS history depth", 1, 10000),
+    ParameterSpec("qos.depth", 100,
+                  "input QoS history depth (keep last): holds the samples that arrive while "
+                  "a cycle runs (100: 1 kHz inputs lose none)", 1, 10000),
+    ParameterSpec("executor", "auto",
+                  "auto (the EventsExecutor if it runs callbacks here, else single-threaded), "
+                  "events or single_threaded",
+                  choices=("auto", "events", "single_threaded")),
     *_inputs(),
     ParameterSpec("estimator.cutoff_hz", 2.0,
                   "corner of each low-pass section that keeps the slow part (Hz)", 0.05, 8.0),

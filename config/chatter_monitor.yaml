@@ -9,7 +9,8 @@
     hardware_id: "rear_driveline"  # hardware_id of the diagnostic status
     qos:
       reliability: "best_effort"  # input QoS reliability: best_effort (sensor data) or reliable
-      depth: 10  # input QoS history depth
+      depth: 100  # input QoS history depth (keep last): holds the samples that arrive while a cycle runs (100: 1 kHz inputs lose none)
+    executor: "auto"  # auto (the EventsExecutor if it runs callbacks here, else single-threaded), events or single_threaded
     inputs:
       speed:
         topic: "/vehicle/speed"  # topic of the speed input

@@ -30,9 +30,20 @@ IMPORT_FOR_DEPEND = {
     'python3-scipy': 'scipy',
     'python3-yaml': 'yaml',
     'python3-matplotlib': 'matplotlib',
+    'rcl_interfaces': 'rcl_interfaces.msg',
+    'rosgraph_msgs': 'rosgraph_msgs.msg',
+    'python3-tqdm': 'tqdm',
+    'python3-rosbags-pip': 'rosbags.rosbag2',
+    'python3-mcap-pip': 'mcap.reader',
+    'python3-mcap-ros2-support-pip': 'mcap_ros2.reader',
 }
 # rosdep key -> PyPI distribution, for the python3-* keys.
-PYPI_FOR_DEPEND = {'python3-yaml': 'pyyaml'}
+PYPI_FOR_DEPEND = {
+    'python3-yaml': 'pyyaml',
+    'python3-rosbags-pip': 'rosbags',
+    'python3-mcap-pip': 'mcap',
+    'python3-mcap-ros2-support-pip': 'mcap-ros2-support',
+}
 
 
 def setup_py_keywords() -> dict:

@@ -1,0 +1,118 @@
+"""Which executor spins the node, and the loop that spins it.
+
+rclpy's ``EventsExecutor`` keeps up with several 1 kHz inputs where the single-threaded
+executor drops messages (the README's measurement, "The node"), but this
+wheel's has a defect: ``spin()`` and ``spin_until_future_complete(timeout_sec=None)`` never
+run callbacks (they busy-loop), while ``spin_once(timeout_sec=...)`` in a loop works. So the
+node never calls ``spin()``: :func:`spin_until` calls ``spin_once`` with a finite timeout until
+asked to stop, and :func:`make_executor` first checks that the EventsExecutor really runs a
+callback that way, falling back to ``SingleThreadedExecutor`` when it is missing (an rclpy
+without ``rclpy.experimental``), fails to build, or does not run the check's timer.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import TYPE_CHECKING, NamedTuple
+
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import Executor, SingleThreadedExecutor
+
+if TYPE_CHECKING:
+    import threading
+    from collections.abc import Callable
+
+    from rclpy.context import Context
+    from rclpy.node import Node
+
+__all__ = [
+    "EXECUTOR_CHOICES",
+    "ExecutorChoice",
+    "make_executor",
+    "runs_callbacks",
+    "spin_until",
+]
+
+EXECUTOR_CHOICES = ("auto", "events", "single_threaded")
+"""Values of the ``executor`` parameter."""
+
+SPIN_TIMEOUT_S = 0.1
+"""Longest wait of one ``spin_once``: how soon a stop request is seen."""
+
+
+class ExecutorChoice(NamedTuple):
+    """The executor the node spins with, and why."""
+
+    executor: Executor
+    name: str
+    """``events`` or ``single_threaded``"""
+    reason: str
+
+
+def _new_events_executor(context: Context) -> Executor:
+    """Build the EventsExecutor; ImportError where this rclpy has none."""
+    from rclpy.experimental import EventsExecutor
+
+    return EventsExecutor(context=context)
+
+
+def runs_callbacks(executor: Executor, node: Node, timeout_s: float = 2.0) -> bool:
+    """Whether ``spin_once(timeout_sec=...)`` on ``executor`` runs ``node``'s callbacks.
+
+    A steady-clock timer (so sim time does not hold it back) must fire within
+    ``timeout_s``. The node must already be added to the executor.
+    """
+    fired: list[bool] = []
+    timer = node.create_timer(0.001, lambda: fired.append(True),
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+    try:
+        deadline = time.monotonic() + timeout_s
+        while not fired and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+    except RuntimeError:  # the C++ executor refused something: treat it as broken
+        return False
+    finally:
+        node.destroy_timer(timer)
+    return bool(fired)
+
+
+def make_executor(
+    node: Node,
+    choice: str = "auto",
+    events_factory: Callable[[Context], Executor] = _new_events_executor,
+) -> ExecutorChoice:
+    """The executor for ``node``, with ``node`` added to it.
+
+    ``choice``: ``events`` or ``auto`` try the EventsExecutor and keep it if
+    :func:`runs_callbacks`; otherwise (or with ``single_threaded``) a SingleThreadedExecutor.
+    ``events_factory`` is for tests.
+    """
+    if choice not in EXECUTOR_CHOICES:
+        raise ValueError(f"executor must be one of {', '.join(EXECUTOR_CHOICES)}, "
+                         f"got {choice!r}")
+    context = node.context
+    if choice == "single_threaded":
+        reason = "asked for by the executor parameter"
+    else:
+        try:
+            events = events_factory(context)
+        except (ImportError, AttributeError, RuntimeError) as err:
+            reason = f"the EventsExecutor is unavailable ({type(err).__name__}: {err})"
+        else:
+            events.add_node(node)
+            if runs_callbacks(events, node):
+                return ExecutorChoice(events, "events",
+                                      "spin_once(timeout) ran the check's callback")
+            events.remove_node(node)
+            events.shutdown(timeout_sec=1.0)
+            reason = "the EventsExecutor did not run a callback within 2 s"
+    single = SingleThreadedExecutor(context=context)
+    single.add_node(node)
+    return ExecutorChoice(single, "single_threaded", reason)
+
+
+def spin_until(executor: Executor, stop: threading.Event,
+               timeout_s: float = SPIN_TIMEOUT_S) -> None:
+    """Spin with ``spin_once(timeout_sec=timeout_s)`` until ``stop`` is set (or shutdown)."""
+    while not stop.is_set() and executor.context.ok():
+        executor.spin_once(timeout_sec=timeout_s)

@@ -1,0 +1,365 @@
+"""``chatter_monitor_node``: live chatter risk from a motorcycle's ROS topics.
+
+inputs (one subscription per role, :class:`chatter_monitor.inputs.InputDispatcher` turning
+each message into estimator samples) -> :class:`~chatter_monitor.estimator.OperatingPointEstimator`
+-> a timer at ``rate_hz`` running :meth:`chatter_monitor.online.OnlineAnalyzer.cycle` ->
+std_msgs/Float64 figures every cycle and a diagnostic_msgs/DiagnosticArray on
+``/diagnostics`` every ``diagnostics_period`` and at once on a level change. All time is the
+node's clock, so with ``use_sim_time`` and a replay's ``/clock`` the ages, the timers and the
+rates follow bag time.
+
+Exit status: 0 stopped by SIGINT or SIGTERM (or a ROS shutdown); 2 it could not start: a bad
+parameter, a message type with no adapter, a missing or invalid motorcycle parameter file
+(the message names the file and the key).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import signal
+import sys
+import threading
+import time
+from functools import partial
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.logging import get_logger
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rclpy.utilities import remove_ros_args
+from std_msgs.msg import Float64
+
+from chatter_monitor.health import HealthMonitor, Level
+from chatter_monitor.inputs import InputDispatcher
+from chatter_monitor.model import ParameterError, load_parameters, reference_parameters_path
+from chatter_monitor.node_config import PARAMETERS, NodeConfig, check_value, config_from_values
+from chatter_monitor.online import OnlineAnalyzer
+from chatter_monitor.ros.diagnostics import RateMeter, diagnostic_array, driveline_key_values
+from chatter_monitor.ros.errors import NodeConfigError
+from chatter_monitor.ros.executor import make_executor, spin_until
+from chatter_monitor.ros.parameters import PARAMETER_NAMES, declare_parameters
+from msg_adapters import AdapterError, normalise_type_name
+
+if TYPE_CHECKING:
+    from rclpy.parameter import Parameter
+    from rclpy.publisher import Publisher
+
+    from chatter_monitor.estimator import Estimate
+    from chatter_monitor.model import MotorcycleParameters
+    from chatter_monitor.online import CycleResult
+
+__all__ = ["FIGURE_TOPICS", "NODE_NAME", "ChatterMonitorNode", "main", "message_class"]
+
+NODE_NAME = "chatter_monitor"
+
+FIGURE_TOPICS = (
+    ("~/driveline/frequency_hz", "frequency_hz"),
+    ("~/driveline/damping_ratio", "damping_ratio"),
+    ("~/driveline/real_part", "real_part"),
+    ("~/critical_speed", "critical_speed"),
+    ("~/speed_margin", "speed_margin"),
+    ("~/chatter_risk", "chatter_risk"),
+)
+"""Published every cycle as std_msgs/Float64: topic -> CycleResult field (NaN: see status)."""
+
+_MAX_LOGGED_ERRORS = 100
+_RATE_WINDOW = 0.9
+"""rates are taken over at least this fraction of diagnostics_period"""
+
+
+def message_class(type_name: str) -> type:
+    """The rclpy message class of ``pkg/msg/Name`` (or ``pkg/Name``)."""
+    parts = normalise_type_name(type_name).split("/")
+    if len(parts) != 3 or parts[1] != "msg" or not all(parts):
+        raise NodeConfigError(f"message type '{type_name}' is not of the form pkg/msg/Name")
+    try:
+        return getattr(importlib.import_module(f"{parts[0]}.msg"), parts[2])
+    except (ImportError, AttributeError) as err:
+        raise NodeConfigError(f"message type '{type_name}' cannot be imported: {err}") from err
+
+
+def input_qos(reliability: str, depth: int) -> QoSProfile:
+    """The inputs' QoS: sensor data (best effort, volatile, keep last) unless told otherwise."""
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=int(depth),
+        reliability=(ReliabilityPolicy.RELIABLE if reliability == "reliable"
+                     else ReliabilityPolicy.BEST_EFFORT),
+        durability=DurabilityPolicy.VOLATILE)
+
+
+def load_motorcycle(value: str) -> tuple[MotorcycleParameters, Path]:
+    """The motorcycle parameters of the ``motorcycle_params`` value ('' = the reference set).
+
+    Raises ParameterError naming the file and the key.
+    """
+    path = Path(value).expanduser() if value else reference_parameters_path()
+    return load_parameters(path), path
+
+
+class ChatterMonitorNode(Node):
+    """The node: subscriptions, estimator, analysis timer, figures and diagnostics.
+
+    Raises NodeConfigError (after destroying itself) when it cannot start with its
+    parameters.
+    """
+
+    def __init__(self, **node_kwargs: Any) -> None:
+        super().__init__(NODE_NAME, **node_kwargs)
+        try:
+            self._setup()
+        except NodeConfigError:
+            self.destroy_node()
+            raise
+
+    # -- set-up ---------------------------------------------------------------------------
+
+    def _setup(self) -> None:
+        values = declare_parameters(self)
+        try:
+            self._config = config_from_values(values)
+        except ValueError as err:
+            raise NodeConfigError(str(err)) from err
+        try:
+            params, self._motorcycle_path = load_motorcycle(self._config["motorcycle_params"])
+        except ParameterError as err:
+            raise NodeConfigError(f"motorcycle parameters: {err}") from err
+        try:
+            self._dispatcher = InputDispatcher(self._config)
+        except AdapterError as err:
+            raise NodeConfigError(f"inputs: {err}") from err
+        classes = {i.role: message_class(i.type_name) for i in self._config.inputs}
+
+        self._analyzer = OnlineAnalyzer(params, risk_every=int(self._config["analysis.risk_every"]),
+                                        speed_range=self._config.speed_range)
+        self._health = HealthMonitor(self._config.thresholds)
+        self._level: Level | None = None
+        self._estimate: Estimate | None = None
+        self._result: CycleResult | None = None
+        self._ages: dict[str, float | None] = dict.fromkeys(self._dispatcher.timeouts())
+        self._cycles = 0
+        self._cycle_ms = float("nan")
+        self._cycle_ms_max = 0.0
+        window = _RATE_WINDOW * self._config["diagnostics_period"]
+        self._cycle_meter = RateMeter(window)
+        self._input_meters = {role: RateMeter(window) for role in self._ages}
+        self._logged_errors: set[tuple[str, str]] = set()
+        self.executor_name = "not spinning yet"
+        """set by main() once the executor is chosen (shown in the diagnostics)"""
+
+        self._figure_publishers: list[tuple[str, Publisher]] = [
+            (field, self.create_publisher(Float64, topic, 10)) for topic, field in FIGURE_TOPICS]
+        self._diagnostics_publisher = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        qos = input_qos(self._config["qos.reliability"], self._config["qos.depth"])
+        self._subscriptions_by_role = {
+            i.role: self.create_subscription(classes[i.role], i.topic,
+                                             partial(self._on_message, i.role), qos)
+            for i in self._config.inputs}
+        self._cycle_timer = self.create_timer(1.0 / self._config["rate_hz"], self._on_cycle)
+        self._diagnostics_timer = self.create_timer(self._config["diagnostics_period"],
+                                                    self._on_diagnostics_timer)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        inputs = ", ".join(f"{i.role} <- {i.topic} ({normalise_type_name(i.type_name)})"
+                           for i in self._config.inputs)
+        self.get_logger().info(
+            f"inputs: {inputs}; {self._config['qos.reliability']} QoS, depth "
+            f"{self._config['qos.depth']}; {self._config['rate_hz']:g} cycles/s; motorcycle "
+            f"parameters {self._motorcycle_path}")
+
+    @property
+    def config(self) -> NodeConfig:
+        """The parameter values in force."""
+        return self._config
+
+    @property
+    def motorcycle_path(self) -> Path:
+        """The motorcycle parameter file in use."""
+        return self._motorcycle_path
+
+    # -- inputs ---------------------------------------------------------------------------
+
+    def _on_message(self, role: str, msg: Any) -> None:
+        result = self._dispatcher.feed(role, msg, self.get_clock().now().nanoseconds)
+        if result.note:
+            self.get_logger().info(result.note)
+        if result.error:
+            key = (role, result.error)
+            if key not in self._logged_errors and len(self._logged_errors) < _MAX_LOGGED_ERRORS:
+                self._logged_errors.add(key)
+                self.get_logger().warning(f"{role} input unreadable (said once): {result.error}")
+        if result.reset:
+            self.get_logger().info(f"time went back on the {role} input: the estimator "
+                                   "restarted (a replay looping?)")
+
+    # -- the cycle ------------------------------------------------------------------------
+
+    def _on_cycle(self) -> None:
+        start = time.perf_counter()
+        now_ns = self.get_clock().now().nanoseconds
+        estimate = self._dispatcher.estimator.estimate(now_ns)
+        result = self._analyzer.cycle(estimate)
+        ages = self._dispatcher.ages(estimate)
+        level, message = self._health.update(result, ages, self._dispatcher.timeouts())
+        for field, publisher in self._figure_publishers:
+            publisher.publish(Float64(data=float(getattr(result, field))))
+        self._estimate, self._result, self._ages = estimate, result, ages
+        self._cycles += 1
+        self._cycle_ms = (time.perf_counter() - start) * 1e3
+        self._cycle_ms_max = max(self._cycle_ms_max, self._cycle_ms)
+        if level != self._level:
+            self._level = level
+            self._log_level(level, message)
+            self._publish_diagnostics()
+
+    def _log_level(self, level: Level, message: str) -> None:
+        """Log a level change (rclpy wants one call site per severity)."""
+        text = f"{level.name}: {message}"
+        if level == Level.OK:
+            self.get_logger().info(text)
+        elif level == Level.ERROR:
+            self.get_logger().error(text)
+        else:
+            self.get_logger().warning(text)
+
+    # -- diagnostics ----------------------------------------------------------------------
+
+    def _on_diagnostics_timer(self) -> None:
+        now_ns = self.get_clock().now().nanoseconds
+        self._cycle_meter.update(self._cycles, now_ns)
+        for role, meter in self._input_meters.items():
+            meter.update(self._dispatcher.received.get(role, 0), now_ns)
+        self._publish_diagnostics()
+        self._cycle_ms_max = 0.0
+
+    def _publish_diagnostics(self) -> None:
+        d = self._dispatcher
+        extra = {
+            "analysis cycle rate (Hz)": repr(self._cycle_meter.rate_hz),
+            "analysis cycle time (ms)": repr(self._cycle_ms),
+            "analysis cycle time max (ms)": repr(self._cycle_ms_max),
+            "analysis cycles": str(self._cycles),
+            "motorcycle parameters": str(self._motorcycle_path),
+            "executor": self.executor_name,
+            "estimator resets": str(d.estimator.resets),
+            "estimator out-of-order samples": str(d.estimator.rejected_out_of_order),
+        }
+        for role in self._input_meters:
+            extra[f"{role} input messages"] = str(d.received.get(role, 0))
+            extra[f"{role} input unreadable messages"] = str(d.unreadable.get(role, 0))
+            extra[f"{role} input rejected messages"] = str(d.rejected.get(role, 0))
+        rates = {role: meter.rate_hz for role, meter in self._input_meters.items()}
+        key_values = driveline_key_values(self._result, self._estimate, self._ages, rates, extra)
+        self._diagnostics_publisher.publish(diagnostic_array(
+            self.get_clock().now().to_msg(), self._health.level, self._health.message,
+            self._config["hardware_id"], key_values))
+
+    # -- parameters -----------------------------------------------------------------------
+
+    def _on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
+        """Validate a change as a whole; apply it only if every value is good."""
+        changes = {p.name: p.value for p in parameters if p.name in PARAMETER_NAMES}
+        if not changes:
+            return SetParametersResult(successful=True)
+        for name, value in changes.items():
+            problem = check_value(name, value)
+            if problem is not None:
+                return SetParametersResult(successful=False, reason=problem)
+        try:
+            config = config_from_values({**self._config.values, **changes})
+        except ValueError as err:
+            return SetParametersResult(successful=False, reason=str(err))
+        loaded = None
+        if "motorcycle_params" in changes:  # the same path again reloads the file
+            try:
+                loaded = load_motorcycle(config["motorcycle_params"])
+            except ParameterError as err:
+                return SetParametersResult(successful=False, reason=str(err))
+        self._apply(config, loaded)
+        self.get_logger().info("parameters changed: " + ", ".join(
+            f"{name} = {value!r}" for name, value in changes.items()))
+        return SetParametersResult(successful=True)
+
+    def _apply(self, config: NodeConfig,
+               loaded: tuple[MotorcycleParameters, Path] | None) -> None:
+        old, self._config = self._config, config
+        if loaded is not None:
+            self._analyzer.set_parameters(loaded[0])
+            self._motorcycle_path = loaded[1]
+            self.get_logger().info(f"motorcycle parameters loaded from {loaded[1]}")
+        self._analyzer.risk_every = max(1, int(config["analysis.risk_every"]))
+        self._analyzer.speed_range = config.speed_range
+        self._health.thresholds = config.thresholds
+        if config.inputs != old.inputs:  # timeouts or adapter options
+            kept = self._dispatcher
+            self._dispatcher = InputDispatcher(config, estimator=kept.estimator)
+            for counter in ("received", "unreadable", "rejected", "receive_time_stamped"):
+                setattr(self._dispatcher, counter, getattr(kept, counter))
+        if config["rate_hz"] != old["rate_hz"]:
+            self._cycle_timer.timer_period_ns = round(1e9 / config["rate_hz"])
+        if config["diagnostics_period"] != old["diagnostics_period"]:
+            self._diagnostics_timer.timer_period_ns = round(1e9 * config["diagnostics_period"])
+            for meter in (self._cycle_meter, *self._input_meters.values()):
+                meter.min_window_s = _RATE_WINDOW * config["diagnostics_period"]
+
+
+def _argument_parser() -> argparse.ArgumentParser:
+    lines = [f"  {s.name} (default {s.default!r}): {s.description}" for s in PARAMETERS]
+    return argparse.ArgumentParser(
+        prog="chatter_monitor_node",
+        usage="chatter_monitor_node [-h] [--ros-args -p NAME:=VALUE ... --params-file FILE]",
+        description="Online chatter-risk monitor: subscribes to the motorcycle's speed, IMU, "
+                    "rear suspension and rear tyre force, publishes the driveline mode's "
+                    "figures and /diagnostics.",
+        epilog="parameters (ROS 2, e.g. --ros-args --params-file config/chatter_monitor.yaml):\n"
+               + "\n".join(lines),
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Run the node until SIGINT or SIGTERM; return the exit status (0, or 2: cannot start)."""
+    argv = list(sys.argv if args is None else args)
+    _argument_parser().parse_args(remove_ros_args(args=argv)[1:])
+    stop = threading.Event()
+    received: list[int] = []
+
+    def request_stop(signum: int, frame: object) -> None:
+        received.append(signum)
+        stop.set()
+
+    previous = {s: signal.signal(s, request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        try:
+            node = ChatterMonitorNode()
+        except NodeConfigError as err:
+            get_logger(NODE_NAME).fatal(f"cannot start: {err}")
+            return 2
+        choice = None
+        try:
+            choice = make_executor(node, node.config["executor"])
+            node.executor_name = choice.name
+            node.get_logger().info(f"spinning with the {choice.name} executor: {choice.reason}")
+            spin_until(choice.executor, stop)
+            if received:
+                node.get_logger().info(f"{signal.Signals(received[0]).name}: stopping")
+        except ExternalShutdownException:
+            pass
+        finally:
+            if choice is not None:
+                choice.executor.shutdown(timeout_sec=1.0)
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
