@@ -22,7 +22,7 @@ STAMP = $(VENV)/.installed
 LAYOUT_STAMP = $(VENV)/.ament_layout
 CONFIG_FILES := $(shell find config -type f 2>/dev/null)
 
-.PHONY: venv demo test lint bench figures clean distclean
+.PHONY: venv demo test lint bench figures bags clean distclean
 
 venv: $(STAMP) $(LAYOUT_STAMP)
 
@@ -39,9 +39,14 @@ $(LAYOUT_STAMP): $(STAMP) $(wildcard config) $(CONFIG_FILES)
 	$(PY) tools/install_ament_layout.py
 	touch $@
 
+# The one-point report at both ends of the reference region; then the chatter session
+# analysed offline (report in out/demo/braking_turn_chatter) and its first 5 s replayed, at half
+# speed, through a live chatter_monitor_node running on sim time, which is ended after it.
 demo: venv
 	$(VENV)/bin/chatter_analyze --operating-point examples/operating_points/region_start.yaml
 	$(VENV)/bin/chatter_analyze --operating-point examples/operating_points/region_end.yaml
+	$(VENV)/bin/chatter_analyze bags/braking_turn_chatter --out out/demo/braking_turn_chatter
+	$(PY) -m chatter_monitor.bag.demo out/demo/braking_turn_chatter --duration 5 --rate 0.5
 
 test: venv
 	$(PY) -m ruff check .
@@ -55,6 +60,17 @@ bench: venv
 
 figures: venv
 	$(PY) -m chatter_monitor.validation
+
+# The bundled sessions (bags/README.md), regenerated bit for bit from the manoeuvre files and
+# their seeds: braking_turn with the chatter setup and with the stabilising change, and
+# straight_braking. About a minute.
+bags: venv
+	$(VENV)/bin/chatter_simulate config/manoeuvres/braking_turn.yaml \
+	    --out bags/braking_turn_chatter --force
+	$(VENV)/bin/chatter_simulate config/manoeuvres/braking_turn.yaml --change c_s=1000 \
+	    --out bags/braking_turn_stable --force
+	$(VENV)/bin/chatter_simulate config/manoeuvres/straight_braking.yaml \
+	    --out bags/straight_braking --force
 
 clean:
 	rm -rf build install log *.egg-info .pytest_cache .ruff_cache .hypothesis

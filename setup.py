@@ -28,7 +28,8 @@ setup(
         ('share/' + package_name, ['package.xml']),
         *_config_data_files(),
     ],
-    install_requires=['numpy', 'scipy', 'pyyaml', 'matplotlib'],
+    install_requires=['numpy', 'scipy', 'pyyaml', 'matplotlib', 'tqdm', 'rosbags', 'mcap',
+                      'mcap-ros2-support'],
     python_requires='>=3.10',
     zip_safe=True,
     maintainer='chatter_monitor team',
@@ -38,6 +39,9 @@ setup(
     entry_points={
         'console_scripts': [
             'chatter_analyze = chatter_monitor.cli.analyze:main',
+            'chatter_replay = chatter_monitor.cli.replay:main',
+            'chatter_simulate = chatter_monitor.cli.simulate:main',
+            'chatter_monitor_node = chatter_monitor.ros.node:main',
         ],
     },
 )

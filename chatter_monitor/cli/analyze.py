@@ -1,8 +1,14 @@
-"""``chatter_analyze``: the chatter-risk report for one operating point.
+"""``chatter_analyze``: the chatter-risk report for one operating point, or for sessions.
 
     chatter_analyze --operating-point OP.yaml [--params P.yaml] [--json]
+    chatter_analyze BAG [BAG ...] [--out DIR] [--params P.yaml] [--config C.yaml] [--jobs N]
 
-Exit status: 0 report printed, 2 bad input (the message names the file and the key).
+The first prints the model's report for one operating point. The second analyses bags
+(or folders of bags) offline as the node would have, live (:mod:`chatter_monitor.bag`),
+each into a report folder, several in parallel, and prints a summary table.
+
+Exit status: 0 report(s) written; 2 bad input or usage (the message names the file and the
+key); 3 (bags) a bag broke off or was damaged: reported up to where it could be read.
 """
 
 from __future__ import annotations
@@ -24,25 +30,44 @@ from chatter_monitor.model.assessment import assess
 
 _SHOWN_SENSITIVITIES = 8
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_OK", "main"]
+__all__ = ["EXIT_BAD_INPUT", "EXIT_INCOMPLETE", "EXIT_OK", "main"]
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
+EXIT_INCOMPLETE = 3
 
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="chatter_analyze",
         description="Chatter risk of a racing motorcycle's rear driveline at one operating "
-                    "point (the paper's 3-DOF model, linearised).",
-        epilog="Exit status: 0 report printed; 2 bad input file or value.",
+                    "point (the paper's 3-DOF model, linearised), or along recorded sessions "
+                    "(bags), analysed offline exactly as chatter_monitor_node would live.",
+        usage="%(prog)s --operating-point OP.yaml [--params P.yaml] [--json]\n"
+              "       %(prog)s BAG [BAG ...] [--out DIR] [--params P.yaml] [--config C.yaml] "
+              "[--jobs N] [--json]",
+        epilog="Exit status: 0 report printed (written); 2 bad input file, value or usage; "
+               "3 a bag broke off or was damaged (reported up to the break).",
     )
-    parser.add_argument("--operating-point", required=True, metavar="OP.yaml",
+    parser.add_argument("bags", nargs="*", metavar="BAG",
+                        help="rosbag2 folders (or .mcap files, or folders of bags) to analyse")
+    parser.add_argument("--operating-point", metavar="OP.yaml", default=None,
                         help="operating point: speed, roll, swingarm_angle (optional), fx, fy, "
                              "fz, yaw_rate, lateral_speed (optional); SAE axes, SI units")
     parser.add_argument("--params", metavar="P.yaml", default=None,
-                        help="motorcycle parameter file (default: the bundled reference set)")
-    parser.add_argument("--json", action="store_true", help="print the report as JSON")
+                        help="motorcycle parameter file (default: the node parameter file's "
+                             "motorcycle_params, else the bundled reference set)")
+    parser.add_argument("--json", action="store_true",
+                        help="print the report (bags: the headlines) as JSON")
+    parser.add_argument("--out", metavar="DIR", default=None,
+                        help="bags: report folder (one bag: DIR itself, default out/<bag>; "
+                             "several: DIR/<bag> each, default out/)")
+    parser.add_argument("--config", metavar="C.yaml", default=None,
+                        help="bags: the node's parameter file (default: the bundled "
+                             "config/chatter_monitor.yaml): topics, types, rate, thresholds")
+    parser.add_argument("--jobs", type=int, default=None, metavar="N",
+                        help="bags: analyse N at once in parallel processes (default: one per "
+                             "core)")
     return parser
 
 
@@ -113,7 +138,19 @@ def _margins(report: dict[str, Any]) -> list[str]:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command; returns the exit status."""
-    args = _parser().parse_args(argv)
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if args.operating_point is not None and args.bags:
+        parser.error("give either --operating-point or bags, not both")
+    if args.operating_point is None:
+        if not args.bags:
+            parser.error("give --operating-point OP.yaml or one or more bags")
+        from chatter_monitor.bag.command import run_bags
+
+        return run_bags(args)
+    for name in ("out", "config", "jobs"):
+        if getattr(args, name) is not None:
+            parser.error(f"--{name} applies to bags, not to --operating-point")
     params_path = args.params or str(reference_parameters_path())
     try:
         params = load_parameters(params_path)

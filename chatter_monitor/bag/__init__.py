@@ -1,0 +1,50 @@
+"""Session bags: read them, analyse them offline as the node would, and report.
+
+Layers, bottom up: ``errors``; ``reader`` (rosbags: metadata, raw messages in log-time
+order, decoding); ``pipeline`` (the node's dispatcher, estimator, cycle and health at the
+node's rate in bag time); ``chatter`` (the observed 17-22 Hz band power and onset
+detector); ``report``, ``figures`` and ``results`` (summary.json, timeline.csv, PNGs, the
+results bag); ``analysis`` (one bag end to end) and ``runner`` (several in parallel);
+``playback`` (what a replay publishes when: the ROS-free half of ``chatter_replay``).
+Nothing here imports rclpy but ``live`` (a bag through the running node, for ``demo`` and
+the tests), and that only when called; ``results`` uses the node's ROS-free diagnostics
+key-values (:mod:`chatter_monitor.ros.diagnostics`, which loads diagnostic_msgs).
+"""
+
+from chatter_monitor.bag.analysis import (
+    EXIT_BAD_INPUT,
+    EXIT_INCOMPLETE,
+    EXIT_OK,
+    BagOutcome,
+    analyse_bag,
+    observe_run,
+)
+from chatter_monitor.bag.chatter import DetectorSettings, ObservedChatter, observe_chatter
+from chatter_monitor.bag.errors import BagError, BagInputError, IncompleteBagError
+from chatter_monitor.bag.pipeline import AnalysisSettings, SessionRun, run_session
+from chatter_monitor.bag.reader import BagInfo, BagMessage, BagReader, find_bags
+from chatter_monitor.bag.runner import analyse_bags, combined_table
+
+__all__ = [
+    "EXIT_BAD_INPUT",
+    "EXIT_INCOMPLETE",
+    "EXIT_OK",
+    "AnalysisSettings",
+    "BagError",
+    "BagInfo",
+    "BagInputError",
+    "BagMessage",
+    "BagOutcome",
+    "BagReader",
+    "DetectorSettings",
+    "IncompleteBagError",
+    "ObservedChatter",
+    "SessionRun",
+    "analyse_bag",
+    "analyse_bags",
+    "combined_table",
+    "find_bags",
+    "observe_chatter",
+    "observe_run",
+    "run_session",
+]

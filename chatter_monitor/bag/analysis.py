@@ -1,0 +1,171 @@
+"""One bag, end to end: run the pipeline, observe the chatter, write the report.
+
+:func:`analyse_bag` writes into ``out_dir``: ``summary.json``, ``timeline.csv``, the
+figures (:mod:`chatter_monitor.bag.figures`) and the results bag ``results/`` (MCAP:
+``results/results.mcap``), and returns a small picklable :class:`BagOutcome` (the
+headline) that the parallel runner collects.
+"""
+
+from __future__ import annotations
+
+import shutil
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import yaml
+
+from chatter_monitor.bag.chatter import DetectorSettings, observe_chatter
+from chatter_monitor.bag.errors import BagError, BagInputError, IncompleteBagError
+from chatter_monitor.bag.figures import write_figures
+from chatter_monitor.bag.pipeline import AnalysisSettings, run_session
+from chatter_monitor.bag.report import summarise, write_summary, write_timeline
+from chatter_monitor.bag.results import ResultsWriter
+from chatter_monitor.model import ModelError, load_parameters
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from chatter_monitor.bag.chatter import ObservedChatter
+    from chatter_monitor.bag.pipeline import ParameterChoice, SessionRun
+
+__all__ = [
+    "EXIT_BAD_INPUT",
+    "EXIT_INCOMPLETE",
+    "EXIT_OK",
+    "BagOutcome",
+    "analyse_bag",
+    "observe_run",
+    "write_parameters",
+]
+
+EXIT_OK = 0
+"""every bag read completely and reported"""
+EXIT_BAD_INPUT = 2
+"""bad usage or input: not a bag, unreadable parameter file, topics missing"""
+EXIT_INCOMPLETE = 3
+"""a bag broke off or was damaged: reported up to where it could be read"""
+
+RESULTS_DIR = "results"
+PARAMETERS_FILE = "motorcycle_parameters.yaml"
+
+
+@dataclass
+class BagOutcome:
+    """What the runner reports for one bag (picklable)."""
+
+    bag: str
+    out_dir: str
+    exit_code: int
+    error: str | None = None
+    headline: dict[str, Any] = field(default_factory=dict)
+    """predicted/observed onset, lead time, minimum margin, cycles, durations"""
+
+
+def observe_run(run: SessionRun, settings: DetectorSettings | None = None) -> ObservedChatter:
+    """The observed-chatter detector on a run's raw signals (times in s since the start)."""
+    t0 = run.info.start_ns
+    return observe_chatter({name: ((s.t_ns - t0) * 1e-9, s.values, s.unit)
+                            for name, s in run.signals.items()}, settings)
+
+
+def write_parameters(path: Path, choice: ParameterChoice) -> bool:
+    """Write the parameter set a bag was analysed with as a parameter file.
+
+    The source file with the setup's changes applied (comments are not kept), so that the
+    node can be run with the same (``motorcycle_params``). Written only if it reads back
+    to exactly the same parameters; returns whether it was.
+    """
+    try:
+        data = yaml.safe_load(Path(choice.file).read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError):
+        return False
+    if not isinstance(data, dict):
+        return False
+    for name, value in choice.changes.items():
+        section, key = (data.setdefault("tyre", {}), name[5:]) if name.startswith(
+            "tyre.") else (data, name)
+        old = section.get(key)
+        section[key] = {**old, "value": value} if isinstance(old, dict) else value
+    text = ("# The motorcycle parameters chatter_analyze used: "
+            f"{choice.file}" + (f" with {choice.changes}" if choice.changes else "") + "\n"
+            + yaml.safe_dump(data, sort_keys=False))
+    path.write_text(text, encoding="utf-8")
+    try:
+        same = load_parameters(path) == choice.params
+    except ModelError:
+        same = False
+    if not same:
+        path.unlink()
+    return same
+
+
+def _prepare(out_dir: Path) -> Path:
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise BagInputError(f"{out_dir}: cannot create the report folder: {err}") from err
+    results = out_dir / RESULTS_DIR
+    if results.exists():
+        if not (results / "metadata.yaml").is_file():
+            raise BagInputError(f"{results} exists and is not a results bag: not overwriting")
+        shutil.rmtree(results)
+    return results
+
+
+def _headline(summary: dict[str, Any]) -> dict[str, Any]:
+    pred = summary["prediction"]
+    margin = pred["min_speed_margin"]
+    return {
+        "bag": summary["bag"]["name"],
+        "duration_s": summary["bag"]["duration_s"],
+        "cycles": summary["cycles"]["count"],
+        "complete": summary["complete"],
+        "predicted_onset_s": summary["comparison"]["predicted_onset_s"],
+        "observed_onset_s": summary["comparison"]["observed_onset_s"],
+        "lead_time_s": summary["comparison"]["lead_time_s"],
+        "first_warn_s": pred["first_warn_s"],
+        "min_speed_margin": None if margin is None else margin["value"],
+        "min_speed_margin_time_s": None if margin is None else margin["time_s"],
+        "max_real_part": None if pred["max_real_part"] is None else pred["max_real_part"][
+            "value"],
+        "verdict": summary["comparison"]["verdict"],
+        "wall_time_s": summary["wall_time_s"],
+    }
+
+
+def analyse_bag(
+    bag: str | Path,
+    out_dir: str | Path,
+    settings: AnalysisSettings,
+    *,
+    detector: DetectorSettings | None = None,
+    progress: Callable[[int], None] | None = None,
+    figures: bool = True,
+) -> BagOutcome:
+    """Analyse ``bag`` into ``out_dir``; never raises for a bad bag (the outcome says)."""
+    bag, out_dir = Path(bag), Path(out_dir)
+    try:
+        results = _prepare(out_dir)
+        with ResultsWriter(results, settings.config) as writer:
+            run = run_session(bag, settings, sink=writer, progress=progress)
+        observed = observe_run(run, detector)
+        outputs = {"summary": "summary.json", "timeline": "timeline.csv",
+                   "results": f"{RESULTS_DIR}/{writer.mcap_path.name}"}
+        if write_parameters(out_dir / PARAMETERS_FILE, run.parameters):
+            outputs["motorcycle_parameters"] = PARAMETERS_FILE
+        write_timeline(out_dir / "timeline.csv", run, observed)
+        if figures:
+            for p in write_figures(run, observed, out_dir):
+                outputs[p.stem] = p.name
+        summary = summarise(run, observed, outputs)
+        summary["results_counts"] = writer.counts
+        write_summary(out_dir / "summary.json", summary)
+    except BagInputError as err:
+        shutil.rmtree(out_dir / RESULTS_DIR, ignore_errors=True)
+        return BagOutcome(str(bag), str(out_dir), EXIT_BAD_INPUT, str(err))
+    except (IncompleteBagError, BagError) as err:
+        return BagOutcome(str(bag), str(out_dir), EXIT_INCOMPLETE, str(err))
+    code = EXIT_OK if run.complete else EXIT_INCOMPLETE
+    return BagOutcome(str(bag), str(out_dir), code,
+                      None if run.complete else "; ".join(run.problems), _headline(summary))

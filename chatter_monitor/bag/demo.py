@@ -1,0 +1,90 @@
+"""``make demo``'s session part: a bag's report headline, then the bag through the live node.
+
+    python -m chatter_monitor.bag.demo REPORT_DIR [--duration S] [--rate R]
+
+Reads the report ``chatter_analyze BAG --out REPORT_DIR`` wrote, prints where it is and its
+headline (predicted onset, observed onset, lead time), then replays the first ``--duration``
+seconds of the bag into a fresh ``chatter_monitor_node`` (use_sim_time, the motorcycle
+parameters the report used) and prints the level changes the node published, beside the
+offline analysis's. The node is ended when the replay is (SIGINT). The ROS environment
+(ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE) is the caller's: the Makefile exports it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from chatter_monitor.bag.live import LiveDiagnostic, run_live
+
+__all__ = ["main"]
+
+_LEVELS = ("OK", "WARN", "ERROR", "STALE")
+
+
+def _s(x: float | None) -> str:
+    return "none" if x is None else f"{x:.2f} s"
+
+
+def _headline(summary: dict[str, Any], report: Path) -> str:
+    c = summary["comparison"]
+    lead = c["lead_time_s"]
+    return "\n".join([
+        f"session report: {report / 'summary.json'}",
+        f"  bag             {summary['bag']['path']} ({summary['bag']['duration_s']:.1f} s)",
+        f"  figures         {', '.join(str(report / f) for f in ('modes.png', 'critical_speed.png', 'observed_chatter.png'))}",  # noqa: E501
+        f"  results bag     {report / summary['outputs'].get('results', 'results')}",
+        f"  predicted onset {_s(c['predicted_onset_s'])} (the driveline turns unstable)",
+        f"  observed onset  {_s(c['observed_onset_s'])} (17-22 Hz band power)",
+        f"  lead time       {'n/a' if lead is None else f'{lead:+.2f} s'}   ({c['verdict']})",
+    ])
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print the headline, run the live node on the bag, print its level changes."""
+    parser = argparse.ArgumentParser(prog="python -m chatter_monitor.bag.demo",
+                                     description=__doc__.split("\n")[0])
+    parser.add_argument("report", type=Path, help="folder chatter_analyze wrote")
+    parser.add_argument("--duration", type=float, default=5.0,
+                        help="bag seconds to replay (default 5)")
+    parser.add_argument("--rate", type=float, default=0.5,
+                        help="replay rate (default 0.5: room for the node on 2 cores)")
+    args = parser.parse_args(argv)
+    try:
+        summary = json.loads((args.report / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError) as err:
+        print(f"demo: cannot read {args.report / 'summary.json'}: {err}", file=sys.stderr)
+        return 2
+    print(_headline(summary, args.report))
+    t0 = int(summary["bag"]["start_time_ns"])
+    params = summary["outputs"].get("motorcycle_parameters")
+    print(f"\nreplaying {args.duration:g} s of the bag at x{args.rate:g} into "
+          "chatter_monitor_node (use_sim_time) ...", flush=True)
+    last: list[int] = []
+
+    def show(d: LiveDiagnostic) -> None:
+        if not last or d.level != last[-1]:
+            last.append(d.level)
+            print(f"  node  {(d.t_ns - t0) * 1e-9:6.2f} s  {_LEVELS[d.level]:<5} {d.message}",
+                  flush=True)
+
+    run = run_live(summary["bag"]["path"],
+                   params_file=None if params is None else args.report / params,
+                   rate=args.rate, duration_s=args.duration, on_diagnostic=show)
+    print("offline analysis, same span:")
+    for c in summary["level_changes"]:
+        if c["time_s"] <= args.duration:
+            print(f"  bag   {c['time_s']:6.2f} s  {c['to']:<5} {c['message']}")
+    if run.node_exit not in (0, None) or run.replay_exit not in (0, None):
+        print(f"demo: node exit {run.node_exit}, replay exit {run.replay_exit}\n"
+              f"{run.node_log[-2000:]}\n{run.replay_output[-2000:]}", file=sys.stderr)
+        return 1
+    print("node stopped.")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

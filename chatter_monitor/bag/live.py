@@ -1,0 +1,196 @@
+"""A bag replayed through the live node, and what the node published.
+
+Starts ``chatter_monitor_node`` with sim time, plays the bag into it with
+``chatter_replay``, and records the node's /diagnostics.
+
+Both are the installed executables, run as subprocesses the way ``ros2 run`` would find
+them (``<package prefix>/lib/chatter_monitor/``); this process listens with rclpy (the only
+module of :mod:`chatter_monitor.bag` that imports it, and only inside :func:`run_live`).
+The node runs with ``use_sim_time`` and reliable inputs deep enough that none is dropped, so
+what it computes can be compared with the offline analysis message for message. Every
+process started is ended (SIGINT, then SIGKILL after a grace period).
+
+Used by ``make demo`` (``python -m chatter_monitor.bag.demo``) and by the replay tests.
+"""
+
+from __future__ import annotations
+
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, NamedTuple
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Sequence
+
+__all__ = ["LiveDiagnostic", "LiveRun", "executable", "run_live", "stop_process"]
+
+_NODE = "chatter_monitor_node"
+_REPLAY = "chatter_replay"
+INPUT_TOPICS = ("/vehicle/speed", "/vehicle/imu", "/rear_suspension/joint_states",
+                "/rear_tyre/wrench")
+
+
+class LiveDiagnostic(NamedTuple):
+    """One /diagnostics message from the node."""
+
+    t_ns: int
+    """header stamp: the node's (sim) clock"""
+    level: int
+    message: str
+    values: dict[str, str]
+
+
+@dataclass
+class LiveRun:
+    """What the node published while the bag played."""
+
+    diagnostics: list[LiveDiagnostic] = field(default_factory=list)
+    node_log: str = ""
+    replay_output: str = ""
+    replay_exit: int | None = None
+    node_exit: int | None = None
+
+    def level_changes(self) -> list[LiveDiagnostic]:
+        """The diagnostics whose level differs from the previous one's (the first too)."""
+        out: list[LiveDiagnostic] = []
+        for d in self.diagnostics:
+            if not out or d.level != out[-1].level:
+                out.append(d)
+        return out
+
+
+def executable(name: str) -> Path:
+    """An installed executable of the package, where ``ros2 run`` would look first.
+
+    The ament prefix's ``lib/chatter_monitor/`` (``AMENT_PREFIX_PATH``), else this Python's
+    prefix's (the venv), else the PATH.
+    """
+    prefixes = []
+    try:
+        from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+
+        prefixes.append(Path(get_package_prefix("chatter_monitor")))
+    except (ImportError, PackageNotFoundError, OSError):  # OSError: no AMENT_PREFIX_PATH
+        pass
+    prefixes.append(Path(sys.prefix))
+    for prefix in prefixes:
+        candidate = prefix / "lib" / "chatter_monitor" / name
+        if candidate.exists():
+            return candidate
+    found = shutil.which(name)
+    if found is None:
+        raise FileNotFoundError(f"{name} is not installed (make venv)")
+    return Path(found)
+
+
+def stop_process(proc: subprocess.Popen[Any], grace_s: float = 5.0) -> int:
+    """SIGINT, then SIGKILL if it has not ended after ``grace_s``; returns its exit code."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=grace_s)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=grace_s)
+    return int(proc.returncode)
+
+
+def run_live(
+    bag: str | Path,
+    *,
+    params_file: str | Path | None = None,
+    rate: float = 0.5,
+    start_s: float = 0.0,
+    duration_s: float | None = None,
+    node_args: Sequence[str] = (),
+    replay_args: Sequence[str] = (),
+    timeout_s: float = 180.0,
+    on_diagnostic: Callable[[LiveDiagnostic], None] | None = None,
+) -> LiveRun:
+    """Play ``bag`` into a fresh node and return what it published on /diagnostics.
+
+    The environment's ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE apply to all three
+    processes. ``params_file`` is the node's ``motorcycle_params``. ``rate`` < 1 leaves
+    the node time to keep up on a small machine (sim time makes its figures the same).
+    ``node_args`` are more ROS arguments of the node (``-p name:=value``), ``replay_args``
+    more options of chatter_replay (``--loop``); a replay still running after
+    ``timeout_s`` is stopped (SIGINT), which is how a looping one ends.
+    """
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    run = LiveRun()
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node_out = tempfile.TemporaryFile("w+")  # noqa: SIM115 (closed below)
+    replay_out = tempfile.TemporaryFile("w+")  # noqa: SIM115
+    node_proc: subprocess.Popen[str] | None = None
+    try:
+        listener = rclpy.create_node("chatter_live_listener", context=context)
+
+        def on_msg(msg: Any) -> None:
+            st = msg.status[0]
+            level = st.level[0] if isinstance(st.level, (bytes, bytearray)) else int(st.level)
+            d = LiveDiagnostic(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec,
+                               int(level), st.message, {kv.key: kv.value for kv in st.values})
+            run.diagnostics.append(d)
+            if on_diagnostic is not None:
+                on_diagnostic(d)
+
+        listener.create_subscription(
+            DiagnosticArray, "/diagnostics", on_msg,
+            QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
+                       reliability=ReliabilityPolicy.RELIABLE))
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(listener)
+        cmd = [str(executable(_NODE)), "--ros-args", "-p", "use_sim_time:=true",
+               "-p", "qos.reliability:=reliable", "-p", "qos.depth:=1000"]
+        if params_file is not None:
+            cmd += ["-p", f"motorcycle_params:={params_file}"]
+        cmd += list(node_args)
+        node_proc = subprocess.Popen(cmd, stdout=node_out, stderr=subprocess.STDOUT, text=True)
+        deadline = time.monotonic() + min(60.0, timeout_s)
+        ready = False
+        while not ready and node_proc.poll() is None and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.1)
+            ready = (all(listener.count_subscribers(t) >= 1 for t in INPUT_TOPICS)
+                     and listener.count_publishers("/diagnostics") >= 1)
+        if ready:
+            replay_cmd = [str(executable(_REPLAY)), str(bag), "--rate", repr(rate),
+                          "--start", repr(start_s), "--wait-for", *INPUT_TOPICS, "/clock",
+                          "--delay", "0.5"]
+            if duration_s is not None:
+                replay_cmd += ["--duration", repr(duration_s)]
+            replay_cmd += list(replay_args)
+            replay = subprocess.Popen(replay_cmd, stdout=replay_out, stderr=subprocess.STDOUT,
+                                      text=True)
+            try:
+                end = time.monotonic() + timeout_s
+                while replay.poll() is None and time.monotonic() < end:
+                    executor.spin_once(timeout_sec=0.05)
+            finally:
+                run.replay_exit = stop_process(replay)
+            settle = time.monotonic() + 1.5  # the last cycles' diagnostics
+            while time.monotonic() < settle:
+                executor.spin_once(timeout_sec=0.05)
+        elif node_proc.poll() is None:
+            raise TimeoutError(f"{_NODE} did not subscribe to its inputs within 60 s")
+        executor.shutdown()
+        listener.destroy_node()
+    finally:
+        if node_proc is not None:
+            run.node_exit = stop_process(node_proc)
+        for f, attr in ((node_out, "node_log"), (replay_out, "replay_output")):
+            f.seek(0)
+            setattr(run, attr, f.read())
+            f.close()
+        rclpy.try_shutdown(context=context)
+    return run

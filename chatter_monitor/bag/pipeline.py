@@ -1,0 +1,528 @@
+"""The offline analysis: the node's inputs, estimator, cycle and health, run on a bag.
+
+Exactly what ``chatter_monitor_node`` runs, in bag time: messages are fed in log-time
+order through :class:`chatter_monitor.inputs.InputDispatcher` (header stamp, else the log
+time as the receive time), and at each cycle instant t_k = t0 + k / rate_hz (t0 the bag's
+first log time, k = 1, 2, ...) the estimator's estimate, the
+:class:`chatter_monitor.online.OnlineAnalyzer` cycle and the
+:class:`chatter_monitor.health.HealthMonitor` level are computed, as the node's timer does.
+A cycle at t_k runs before the messages logged at t_k or later (a replay publishes /clock
+before each message). The topics, types, rate, estimator settings and thresholds all come
+from the node's parameter file.
+
+Along the way it keeps what the report needs: one row per cycle, the level changes, the
+raw (high-rate) suspension, wheel-speed and Fz signals for the observed-chatter detector,
+the ground-truth operating point if the bag has one, and the session's setup. It streams:
+one message at a time, never the whole bag.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from array import array
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
+
+import numpy as np
+import yaml
+
+from chatter_monitor.bag.errors import BagInputError, IncompleteBagError
+from chatter_monitor.bag.reader import BagReader
+from chatter_monitor.health import HealthMonitor, Level
+from chatter_monitor.inputs import InputDispatcher
+from chatter_monitor.model import MODE_NAMES, ModelError, load_parameters, reference_parameters_path
+from chatter_monitor.node_config import load_node_config
+from chatter_monitor.online import OnlineAnalyzer
+from msg_adapters import AdapterError, adapter_for, normalise_type_name
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from numpy.typing import NDArray
+
+    from chatter_monitor.bag.reader import BagInfo
+    from chatter_monitor.estimator import Estimate
+    from chatter_monitor.model import MotorcycleParameters
+    from chatter_monitor.node_config import NodeConfig
+    from chatter_monitor.online import CycleResult
+
+__all__ = [
+    "CYCLE_FIELDS",
+    "GROUND_TRUTH_TOPIC",
+    "OP_FIELDS",
+    "SETUP_CUSTOM_DATA_KEY",
+    "SETUP_TOPIC",
+    "AnalysisSettings",
+    "CycleRow",
+    "CycleSink",
+    "GroundTruth",
+    "LevelChange",
+    "ParameterChoice",
+    "SessionRun",
+    "Signal",
+    "read_setup",
+    "run_session",
+]
+
+SETUP_TOPIC = "/session/setup"
+"""std_msgs/String: the simulated (or ridden) setup as YAML."""
+GROUND_TRUTH_TOPIC = "/ground_truth/operating_point"
+"""std_msgs/Float64MultiArray; layout.dim[0].label lists the fields, comma-separated."""
+
+OP_FIELDS = ("speed", "roll", "yaw_rate", "swingarm_angle", "fx", "fy", "fz", "wheel_speed")
+"""The estimated operating point's fields in a row (SAE, SI; NaN when unknown)."""
+
+_MODE_FIELDS = tuple(f"{m}_{q}" for m in MODE_NAMES
+                     for q in ("frequency_hz", "damping_ratio", "real_part"))
+
+CYCLE_FIELDS = ("t_ns", "level", "status", "quasistatic", *OP_FIELDS, *_MODE_FIELDS,
+                "critical_speed", "speed_margin", "chatter_risk", "crossing")
+"""The fields of :class:`CycleRow`, in order."""
+
+_PROGRESS_EVERY = 2000  # messages between progress calls
+
+
+class CycleRow(NamedTuple):
+    """One cycle (NaN where the cycle could not give a figure)."""
+
+    t_ns: int
+    level: int
+    status: str
+    quasistatic: bool
+    speed: float
+    roll: float
+    yaw_rate: float
+    swingarm_angle: float
+    fx: float
+    fy: float
+    fz: float
+    wheel_speed: float
+    bounce_frequency_hz: float
+    bounce_damping_ratio: float
+    bounce_real_part: float
+    rear_hop_frequency_hz: float
+    rear_hop_damping_ratio: float
+    rear_hop_real_part: float
+    driveline_frequency_hz: float
+    driveline_damping_ratio: float
+    driveline_real_part: float
+    critical_speed: float
+    speed_margin: float
+    chatter_risk: float
+    crossing: str
+
+
+class LevelChange(NamedTuple):
+    """The health level changed at this cycle."""
+
+    t_ns: int
+    before: Level | None
+    """None at the first cycle"""
+    after: Level
+    message: str
+
+
+class Signal(NamedTuple):
+    """A raw input signal, as sampled (for the observed-chatter detector)."""
+
+    t_ns: NDArray
+    values: NDArray
+    unit: str
+
+
+class GroundTruth(NamedTuple):
+    """The bag's true operating point: labels and one row per message."""
+
+    t_ns: NDArray
+    labels: tuple[str, ...]
+    values: NDArray
+    """shape (n, len(labels))"""
+
+
+class CycleSink(Protocol):
+    """Something told about every cycle (the results-bag writer)."""
+
+    def cycle(self, t_ns: int, estimate: Estimate, result: CycleResult, level: Level,
+              message: str, changed: bool, dispatcher: InputDispatcher) -> None:
+        """One cycle's estimate, result and level; ``changed``: the level just changed."""
+
+
+SETUP_CUSTOM_DATA_KEY = "chatter_monitor.setup"
+"""The rosbag2 metadata custom_data key chatter_simulate records the setup under (YAML)."""
+
+
+class ParameterChoice(NamedTuple):
+    """The motorcycle parameters a bag is analysed with, and where they came from."""
+
+    params: MotorcycleParameters
+    source: str
+    """'--params', 'bag setup', 'node parameter file' or 'reference'"""
+    file: str
+    changes: dict[str, float]
+    """changes applied on top of the file (a bag setup's)"""
+
+
+def _load_params(path: str | Path, where: str) -> MotorcycleParameters:
+    try:
+        return load_parameters(path)
+    except (ModelError, OSError) as err:
+        raise BagInputError(f"{where}: {err}") from err
+
+
+@dataclass(frozen=True)
+class AnalysisSettings:
+    """What the analysis runs with: the node's parameters, and which motorcycle's.
+
+    The motorcycle parameters, first found: ``params_path`` (``--params``); the bag's
+    setup (``parameters: {file, changes}`` in its /session/setup or metadata, as
+    chatter_simulate records it) unless ``use_setup`` is off; the node parameter file's
+    ``motorcycle_params``; the bundled reference set.
+    """
+
+    config: NodeConfig
+    config_path: str
+    params_path: str | None = None
+    use_setup: bool = True
+
+    @classmethod
+    def load(cls, config_path: str | Path | None = None,
+             params_path: str | Path | None = None, *,
+             use_setup: bool = True) -> AnalysisSettings:
+        """Read the node's parameter file and check the motorcycle file if one is given.
+
+        BagInputError naming the file if either cannot be used.
+        """
+        try:
+            config = load_node_config(config_path)
+        except ValueError as err:
+            raise BagInputError(str(err)) from err
+        from chatter_monitor.config_paths import config_file
+
+        cfg_name = str(config_path) if config_path else str(config_file("chatter_monitor.yaml"))
+        if params_path is not None:
+            _load_params(params_path, str(params_path))
+        if config["motorcycle_params"]:
+            _load_params(config["motorcycle_params"], f"{cfg_name}: motorcycle_params")
+        return cls(config, cfg_name, None if params_path is None else str(params_path),
+                   use_setup)
+
+    def parameters_for(self, setup: Any, bag_dir: Path) -> ParameterChoice:
+        """The motorcycle parameters for a bag with this setup (see the class)."""
+        if self.params_path is not None:
+            return ParameterChoice(_load_params(self.params_path, self.params_path),
+                                   "--params", self.params_path, {})
+        spec = setup.get("parameters") if isinstance(setup, dict) else None
+        if self.use_setup and isinstance(spec, dict) and "file" in spec:
+            name = str(spec["file"])
+            path = Path(name)
+            if name == "reference":
+                path = reference_parameters_path()
+            elif not path.is_absolute() and not path.exists():
+                path = bag_dir / path
+            changes = spec.get("changes") or {}
+            if not isinstance(changes, dict):
+                raise BagInputError(f"{bag_dir}: setup parameters.changes is not a mapping")
+            where = f"{bag_dir}: setup parameters {name}"
+            p = _load_params(path, where)
+            try:
+                p = p.replace(**{str(k): float(v) for k, v in changes.items()})
+            except (TypeError, ValueError) as err:
+                raise BagInputError(f"{where}: changes {changes}: {err}") from err
+            return ParameterChoice(p, "bag setup", str(path),
+                                   {str(k): float(v) for k, v in changes.items()})
+        if self.config["motorcycle_params"]:
+            path = self.config["motorcycle_params"]
+            return ParameterChoice(_load_params(path, path), "node parameter file", path, {})
+        ref = reference_parameters_path()
+        return ParameterChoice(_load_params(ref, str(ref)), "reference", str(ref), {})
+
+
+@dataclass
+class SessionRun:
+    """Everything the analysis of one bag produced."""
+
+    info: BagInfo
+    settings: AnalysisSettings
+    parameters: ParameterChoice
+    rows: list[CycleRow] = field(default_factory=list)
+    level_changes: list[LevelChange] = field(default_factory=list)
+    read_counts: dict[str, int] = field(default_factory=dict)
+    """messages read per topic"""
+    signals: dict[str, Signal] = field(default_factory=dict)
+    """raw swingarm_angle, wheel_speed and fz samples"""
+    ground_truth: GroundTruth | None = None
+    setup: Any = None
+    """the setup as read (YAML), None if the bag says nothing"""
+    setup_source: str | None = None
+    """'/session/setup' or 'metadata custom_data'"""
+    input_stats: dict[str, dict[str, int]] = field(default_factory=dict)
+    """per role: received, unreadable, rejected, receive_time_stamped"""
+    estimator_resets: int = 0
+    out_of_order: int = 0
+    notes: list[str] = field(default_factory=list)
+    """things said once (inputs without header stamps, first adapter errors)"""
+    problems: list[str] = field(default_factory=list)
+    """why the bag could not be read completely"""
+    wall_time_s: float = 0.0
+
+    @property
+    def complete(self) -> bool:
+        """The whole bag was read and decoded."""
+        return not self.problems
+
+    @property
+    def rate_hz(self) -> float:
+        """The cycle rate (Hz)."""
+        return float(self.settings.config["rate_hz"])
+
+    def column(self, name: str) -> NDArray:
+        """One field over the cycles as an array (float, or object for strings)."""
+        i = CYCLE_FIELDS.index(name)
+        values = [r[i] for r in self.rows]
+        if name in ("status", "crossing"):
+            return np.asarray(values, dtype=object)
+        if name == "quasistatic":
+            return np.asarray(values, dtype=bool)
+        if name == "t_ns":
+            return np.asarray(values, dtype=np.int64)
+        return np.asarray(values, dtype=float)
+
+    def times_s(self) -> NDArray:
+        """Cycle times, seconds since the bag's first message."""
+        return (self.column("t_ns") - self.info.start_ns) * 1e-9
+
+
+def _row(t_ns: int, estimate: Estimate, result: CycleResult, level: Level) -> CycleRow:
+    nan = math.nan
+    op = estimate.op
+    op_values = [nan] * len(OP_FIELDS)
+    if op is not None:
+        op_values = [nan if getattr(op, f) is None else float(getattr(op, f))
+                     for f in OP_FIELDS]
+    modes: list[float] = [nan] * len(_MODE_FIELDS)
+    if result.report is not None:
+        modes = []
+        for name in MODE_NAMES:
+            m = result.report.modes.by_name(name)
+            modes += [m.frequency_hz, m.damping_ratio, m.real_part]
+    return CycleRow(t_ns, int(level), result.status, bool(estimate.quasistatic), *op_values,
+                    *modes, result.critical_speed, result.speed_margin, result.chatter_risk,
+                    result.crossing)
+
+
+def _check_topics(info: BagInfo, dispatcher: InputDispatcher) -> None:
+    """BagInputError unless every configured input topic is in the bag with its type."""
+    problems = []
+    for inp in dispatcher.inputs:
+        topic = info.topics.get(inp.topic)
+        if topic is None:
+            problems.append(f"no topic {inp.topic} ({inp.role} input)")
+        elif normalise_type_name(topic.msgtype) != normalise_type_name(inp.type_name):
+            problems.append(f"{inp.topic} ({inp.role}) is {topic.msgtype}, the parameter file "
+                            f"says {inp.type_name}")
+    if problems:
+        have = ", ".join(f"{t.name} ({t.msgtype})" for t in info.topics.values()) or "none"
+        raise BagInputError(f"{info.path}: " + "; ".join(problems)
+                            + f". The bag has: {have}. Set inputs.<role>.topic/type in the "
+                              "node's parameter file (--config).")
+
+
+class _SignalTap:
+    """Collects the raw signals the observed-chatter detector reads."""
+
+    def __init__(self, config: NodeConfig, dispatcher: InputDispatcher) -> None:
+        self.t: dict[str, array] = {}
+        self.x: dict[str, array] = {}
+        self.units = {"swingarm_angle": "rad", "wheel_speed": "rad/s", "fz": "N"}
+        for name in self.units:
+            self.t[name], self.x[name] = array("q"), array("d")
+        self.wheel_from_suspension = None
+        self.wheel_options: dict[str, Any] = {}
+        has_wheel = any(i.role == "wheel_speed" for i in dispatcher.inputs)
+        susp = next((i for i in dispatcher.inputs if i.role == "suspension"), None)
+        if not has_wheel and susp is not None:
+            try:  # the wheel spin is often in the suspension's JointState
+                self.wheel_from_suspension = adapter_for("wheel_speed", susp.type_name)
+                self.wheel_options = {"joint": config["inputs.wheel_speed.joint"]}
+            except AdapterError:
+                self.wheel_from_suspension = None
+        self.wheel_misses = 0
+
+    def add(self, name: str, t_ns: int, value: float) -> None:
+        self.t[name].append(t_ns)
+        self.x[name].append(value)
+
+    def suspension_message(self, msg: Any, log_ns: int) -> None:
+        if self.wheel_from_suspension is None:
+            return
+        try:
+            stamp, w = self.wheel_from_suspension(msg, self.wheel_options)
+        except (AdapterError, IndexError, TypeError, ValueError):
+            self.wheel_misses += 1
+            return
+        self.add("wheel_speed", log_ns if stamp is None else stamp, float(w))
+
+    def signals(self) -> dict[str, Signal]:
+        return {name: Signal(np.frombuffer(self.t[name], dtype=np.int64).copy(),
+                             np.frombuffer(self.x[name], dtype=float).copy(), unit)
+                for name, unit in self.units.items() if len(self.t[name])}
+
+
+def _ground_truth_labels(msg: Any) -> tuple[str, ...]:
+    dims = list(getattr(getattr(msg, "layout", None), "dim", []) or [])
+    if not dims:
+        return ()
+    return tuple(s.strip() for s in str(dims[0].label).split(",") if s.strip())
+
+
+def _parse_setup(text: str) -> Any:
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+
+
+def read_setup(bag: BagReader) -> tuple[Any, str | None]:
+    """The session's setup and where it was found.
+
+    From the metadata's custom_data (chatter_simulate's key), else the first /session/setup
+    message, else any custom_data; (None, None) when the bag says nothing.
+    """
+    custom = bag.info.custom_data
+    if SETUP_CUSTOM_DATA_KEY in custom:
+        return _parse_setup(custom[SETUP_CUSTOM_DATA_KEY]), "metadata custom_data"
+    if SETUP_TOPIC in bag.info.topics:
+        for m in bag.messages({SETUP_TOPIC}):
+            return _parse_setup(str(bag.decode(m).data)), SETUP_TOPIC
+    if custom:
+        return {k: _parse_setup(v) for k, v in custom.items()}, "metadata custom_data"
+    return None, None
+
+
+def run_session(
+    path: str | Path,
+    settings: AnalysisSettings,
+    *,
+    sink: CycleSink | None = None,
+    progress: Callable[[int], None] | None = None,
+) -> SessionRun:
+    """Analyse one bag as the node would have, live.
+
+    ``progress(n)`` is called with the number of messages read so far, every few
+    thousand. BagInputError if the bag cannot be used (nothing analysed); a bag that
+    breaks off is analysed up to the break and its run's ``problems`` say so.
+    """
+    wall0 = time.perf_counter()
+    config = settings.config
+    try:
+        dispatcher = InputDispatcher(config)
+    except AdapterError as err:
+        raise BagInputError(f"{settings.config_path}: {err}") from err
+    health = HealthMonitor(config.thresholds)
+    timeouts = dispatcher.timeouts()
+    period_ns = round(1e9 / float(config["rate_hz"]))
+    tap = _SignalTap(config, dispatcher)
+
+    with BagReader(path) as bag:
+        info = bag.info
+        if info.message_count == 0:
+            raise BagInputError(f"{info.path}: the bag holds no messages")
+        _check_topics(info, dispatcher)
+        setup, setup_source = read_setup(bag)
+        choice = settings.parameters_for(setup, info.path if info.path.is_dir()
+                                         else info.path.parent)
+        analyzer = OnlineAnalyzer(choice.params,
+                                  risk_every=int(config["analysis.risk_every"]),
+                                  speed_range=config.speed_range)
+        run = SessionRun(info=info, settings=settings, parameters=choice, setup=setup,
+                         setup_source=setup_source)
+        gt_t: list[int] = []
+        gt_rows: list[list[float]] = []
+        gt_labels: tuple[str, ...] = ()
+        decode = {*dispatcher.topics, GROUND_TRUTH_TOPIC}
+        susp_topic = next((i.topic for i in dispatcher.inputs if i.role == "suspension"), None)
+        counts = dict.fromkeys(info.topics, 0)
+        previous: Level | None = None
+        next_cycle = info.start_ns + period_ns
+        n_read, last_log = 0, info.start_ns
+
+        def do_cycle(t_ns: int) -> None:
+            nonlocal previous
+            estimate = dispatcher.estimator.estimate(t_ns)
+            result = analyzer.cycle(estimate)
+            level, message = health.update(result, dispatcher.ages(estimate), timeouts)
+            changed = level != previous
+            if changed:
+                run.level_changes.append(LevelChange(t_ns, previous, level, message))
+                previous = level
+            run.rows.append(_row(t_ns, estimate, result, level))
+            if sink is not None:
+                sink.cycle(t_ns, estimate, result, level, message, changed, dispatcher)
+
+        try:
+            for m in bag.messages():
+                n_read += 1
+                last_log = m.log_time_ns
+                counts[m.topic] = counts.get(m.topic, 0) + 1
+                if progress is not None and n_read % _PROGRESS_EVERY == 0:
+                    progress(n_read)
+                while next_cycle <= m.log_time_ns:
+                    do_cycle(next_cycle)
+                    next_cycle += period_ns
+                if m.topic not in decode:
+                    continue
+                try:
+                    msg = bag.decode(m)
+                except IncompleteBagError as err:
+                    if len(run.problems) < 10:
+                        run.problems.append(str(err))
+                    continue
+                if m.topic == GROUND_TRUTH_TOPIC:
+                    labels = _ground_truth_labels(msg) or gt_labels
+                    data = [float(v) for v in msg.data]
+                    if labels and len(data) == len(labels) and (not gt_labels
+                                                                  or labels == gt_labels):
+                        gt_labels = labels
+                        gt_t.append(m.log_time_ns)
+                        gt_rows.append(data)
+                    continue
+                for inp in dispatcher.inputs_on(m.topic):
+                    fed = dispatcher.feed(inp.role, msg, m.log_time_ns)
+                    if fed.note:
+                        run.notes.append(fed.note)
+                    if fed.error and dispatcher.unreadable[inp.role] == 1:
+                        run.notes.append(f"first unreadable message: {fed.error}")
+                    for channel, value in fed.samples:
+                        if channel in tap.units and fed.stamp_ns is not None:
+                            tap.add(channel, fed.stamp_ns, value)
+                if m.topic == susp_topic:
+                    tap.suspension_message(msg, m.log_time_ns)
+        except IncompleteBagError as err:
+            run.problems.append(str(err))
+        while next_cycle <= last_log:  # up to the last message read
+            do_cycle(next_cycle)
+            next_cycle += period_ns
+        if progress is not None:
+            progress(n_read)
+
+    run.read_counts = counts
+    short = {t: (counts.get(t, 0), ti.count) for t, ti in info.topics.items()
+             if counts.get(t, 0) < ti.count}
+    if short and not run.problems:
+        run.problems.append("fewer messages than the metadata lists: " + ", ".join(
+            f"{t} {got}/{want}" for t, (got, want) in short.items()))
+    run.signals = tap.signals()
+    if gt_t:
+        run.ground_truth = GroundTruth(np.asarray(gt_t, dtype=np.int64), gt_labels,
+                                       np.asarray(gt_rows, dtype=float))
+    run.input_stats = {role: {"received": dispatcher.received[role],
+                              "unreadable": dispatcher.unreadable[role],
+                              "rejected": dispatcher.rejected[role],
+                              "receive_time_stamped": dispatcher.receive_time_stamped[role]}
+                       for role in dispatcher.received}
+    run.estimator_resets = dispatcher.estimator.resets
+    run.out_of_order = dispatcher.estimator.rejected_out_of_order
+    run.wall_time_s = time.perf_counter() - wall0
+    return run

@@ -1,0 +1,320 @@
+"""The session report: ``summary.json`` and ``timeline.csv``, from a run and the observation.
+
+:func:`summarise` sets what the model predicted (the cycles at ERROR: the driveline
+unstable) against what the data show (:mod:`chatter_monitor.bag.chatter`), with the lead
+time of the prediction; the margins along the session; the critical speed against roll;
+and, when the bag has a ground truth, how far the estimated operating point is from it.
+Times are seconds since the bag's first message (``*_s``); absolute ones are ns (``*_ns``).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from chatter_monitor.bag.chatter import intervals_above
+from chatter_monitor.bag.pipeline import CYCLE_FIELDS, OP_FIELDS
+from chatter_monitor.health import Level
+from chatter_monitor.model import MODE_NAMES
+
+if TYPE_CHECKING:
+    from pathlib import Path
+
+    from numpy.typing import NDArray
+
+    from chatter_monitor.bag.chatter import ObservedChatter
+    from chatter_monitor.bag.pipeline import SessionRun
+
+__all__ = [
+    "GROUND_TRUTH_FIELDS",
+    "SUMMARY_VERSION",
+    "TIMELINE_COLUMNS",
+    "ground_truth_errors",
+    "predicted_intervals",
+    "summarise",
+    "timeline_columns",
+    "write_summary",
+    "write_timeline",
+]
+
+SUMMARY_VERSION = 1
+GROUND_TRUTH_FIELDS = ("speed", "roll", "swingarm_angle", "fx", "fy", "fz", "yaw_rate")
+"""Operating-point fields compared with the ground truth when the bag has it."""
+
+_MODE_COLUMNS = tuple(f"{m}_{q}" for m in MODE_NAMES
+                      for q in ("frequency_hz", "damping_ratio", "real_part"))
+TIMELINE_COLUMNS = ("time_s", "t_ns", "level", "status", "quasistatic", *OP_FIELDS,
+                    *_MODE_COLUMNS, "critical_speed", "speed_margin", "chatter_risk",
+                    "crossing")
+"""timeline.csv's fixed columns; then ``observed_<signal>_amplitude`` per observed signal
+and ``true_<field>`` per ground-truth field, when there are any."""
+
+_SETTLE_S = 1.0  # s after the first estimate before comparing with the ground truth
+
+
+def _t(x: float | None) -> float | None:
+    return None if x is None else round(float(x), 4)
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
+def predicted_intervals(run: SessionRun) -> tuple[tuple[float, float], ...]:
+    """Cycles at ERROR (the model says the driveline is unstable), as intervals (s)."""
+    if not run.rows:
+        return ()
+    t = run.times_s()
+    return intervals_above(t, run.column("level") == int(Level.ERROR), 0.0,
+                           1.5 / run.rate_hz)
+
+
+def _extreme(run: SessionRun, t: NDArray, name: str, largest: bool) -> dict[str, Any] | None:
+    x = run.column(name)
+    ok = np.isfinite(x)
+    if not np.any(ok):
+        return None
+    idx = np.flatnonzero(ok)
+    k = int(idx[np.argmax(x[ok])] if largest else idx[np.argmin(x[ok])])
+    row = run.rows[k]
+    return {"value": float(x[k]), "time_s": _t(t[k]), "speed": _finite(row.speed),
+            "roll_deg": _finite(math.degrees(row.roll)), "fz": _finite(row.fz),
+            "level": Level(row.level).name}
+
+
+def _critical_speed_vs_roll(run: SessionRun, bin_deg: float = 1.0) -> list[dict[str, Any]]:
+    roll = np.degrees(run.column("roll"))
+    crit = run.column("critical_speed")
+    speed = run.column("speed")
+    ok = np.isfinite(roll) & np.isfinite(crit)
+    if not np.any(ok):
+        return []
+    bins = np.round(roll[ok] / bin_deg) * bin_deg
+    out = []
+    for b in np.unique(bins):
+        sel = bins == b
+        out.append({"roll_deg": float(b), "critical_speed": float(np.median(crit[ok][sel])),
+                    "critical_speed_min": float(np.min(crit[ok][sel])),
+                    "speed": float(np.median(speed[ok][sel])), "cycles": int(sel.sum())})
+    return out
+
+
+def _ground_truth_at(run: SessionRun) -> dict[str, NDArray]:
+    gt = run.ground_truth
+    if gt is None or not run.rows:
+        return {}
+    t = run.column("t_ns").astype(float)
+    out = {}
+    for j, label in enumerate(gt.labels):
+        inside = (t >= gt.t_ns[0]) & (t <= gt.t_ns[-1])
+        v = np.interp(t, gt.t_ns.astype(float), gt.values[:, j])
+        out[label] = np.where(inside, v, np.nan)
+    return out
+
+
+def ground_truth_errors(run: SessionRun, delay_s: float = 0.0) -> dict[str, Any] | None:
+    """Estimated minus true operating point over the session, per field.
+
+    Compared at the cycles whose estimate exists, from ``_SETTLE_S`` after the first one;
+    ``delay_s`` compares each estimate with the truth that long before (the estimator's
+    low-pass delay). None without a ground truth.
+    """
+    gt = run.ground_truth
+    if gt is None or not run.rows:
+        return None
+    t_ns = run.column("t_ns").astype(float)
+    have = np.isfinite(run.column("speed"))
+    if not np.any(have):
+        return None
+    first = t_ns[np.flatnonzero(have)[0]]
+    use = have & (t_ns >= first + _SETTLE_S * 1e9) & (t_ns - delay_s * 1e9 >= gt.t_ns[0]) & (
+        t_ns <= gt.t_ns[-1])
+    fields: dict[str, Any] = {}
+    for j, label in enumerate(gt.labels):
+        if label not in GROUND_TRUTH_FIELDS or not np.any(use):
+            continue
+        truth = np.interp(t_ns[use] - delay_s * 1e9, gt.t_ns.astype(float), gt.values[:, j])
+        err = run.column(label)[use] - truth
+        err = err[np.isfinite(err)]
+        if err.size == 0:
+            continue
+        fields[label] = {"mean": float(np.mean(err)), "rms": float(np.sqrt(np.mean(err ** 2))),
+                         "max_abs": float(np.max(np.abs(err))),
+                         "true_range": [float(np.min(truth)), float(np.max(truth))]}
+    return {"cycles_compared": int(np.count_nonzero(use)), "delay_s": delay_s,
+            "fields": fields}
+
+
+def _estimator_delay_s(run: SessionRun) -> float:
+    """The estimator's low-frequency group delay: order sections of time constant tau."""
+    s = run.settings.config.estimator
+    return s.order / (2.0 * math.pi * s.cutoff_hz)
+
+
+def _observed(observed: ObservedChatter) -> dict[str, Any]:
+    st = observed.settings
+    signals = {}
+    for name, sc in observed.signals.items():
+        signals[name] = {
+            "unit": sc.unit, "sample_rate_hz": round(sc.sample_rate_hz, 3),
+            "onset_s": _t(sc.onset_s), "intervals_s": [[_t(a), _t(b)] for a, b in sc.intervals],
+            "transients_s": [[_t(a), _t(b)] for a, b in sc.transients],
+            "quiet_level": sc.quiet_level, "threshold": sc.threshold,
+            "peak_amplitude": sc.peak_amplitude, "peak_time_s": _t(sc.peak_time_s),
+        }
+    growth = None
+    if observed.growth is not None:
+        g = observed.growth
+        growth = {"signal": g.signal, "window_s": [_t(g.window_s[0]), _t(g.window_s[1])],
+                  "frequency_hz": g.frequency_hz, "growth_rate": g.growth_rate}
+    return {
+        "onset_s": _t(observed.onset_s),
+        "intervals_s": [[_t(a), _t(b)] for a, b in observed.intervals],
+        "signals": signals, "skipped_signals": observed.skipped, "growth": growth,
+        "detector": {"band_hz": list(st.band_hz), "window_s": st.window_s,
+                     "quiet_window_s": st.quiet_window_s,
+                     "threshold_ratio": st.threshold_ratio,
+                     "min_duration_s": st.min_duration_s, "sustain_ratio": st.sustain_ratio,
+                     "min_signals": st.min_signals},
+    }
+
+
+def _verdict(predicted: float | None, observed: float | None) -> str:
+    if predicted is None and observed is None:
+        return "no instability predicted, no chatter observed"
+    if predicted is None:
+        return "chatter observed, not predicted"
+    if observed is None:
+        return "instability predicted, no chatter observed"
+    return ("predicted before it was observed" if predicted <= observed
+            else "observed before it was predicted")
+
+
+def _at(run: SessionRun, t_s: float | None, name: str) -> float | None:
+    if t_s is None or not run.rows:
+        return None
+    t = run.times_s()
+    k = int(np.clip(np.searchsorted(t, t_s), 0, len(t) - 1))
+    return _finite(run.column(name)[k])
+
+
+def summarise(run: SessionRun, observed: ObservedChatter,
+              outputs: dict[str, str] | None = None) -> dict[str, Any]:
+    """The summary as a JSON-ready dict (keys: README, 'Sessions')."""
+    info = run.info
+    t = run.times_s() if run.rows else np.zeros(0)
+    levels = run.column("level") if run.rows else np.zeros(0)
+    unstable = predicted_intervals(run)
+    onset_pred = unstable[0][0] if unstable else None
+    warn = np.flatnonzero(levels == int(Level.WARN))
+    first_warn = float(t[warn[0]]) if warn.size else None
+    onset_obs = observed.onset_s
+    lead = None if onset_pred is None or onset_obs is None else onset_obs - onset_pred
+    statuses: dict[str, int] = {}
+    for row in run.rows:
+        statuses[row.status] = statuses.get(row.status, 0) + 1
+    delay = _estimator_delay_s(run)
+    return {
+        "summary_version": SUMMARY_VERSION,
+        "bag": {"path": str(info.path), "name": info.name, "storage": info.storage,
+                "start_time_ns": info.start_ns, "duration_s": round(info.duration_s, 6),
+                "message_count": info.message_count},
+        "complete": run.complete,
+        "problems": run.problems,
+        "setup": run.setup, "setup_source": run.setup_source,
+        "config": {"node_parameters": run.settings.config_path,
+                   "motorcycle_parameters": {"source": run.parameters.source,
+                                             "file": run.parameters.file,
+                                             "changes": run.parameters.changes},
+                   "rate_hz": run.rate_hz},
+        "messages": {name: {"type": ti.msgtype, "read": run.read_counts.get(name, 0),
+                            "in_metadata": ti.count} for name, ti in info.topics.items()},
+        "inputs": run.input_stats,
+        "cycles": {"count": len(run.rows), "statuses": statuses,
+                   "levels": {lv.name: int(np.count_nonzero(levels == int(lv))) for lv in Level},
+                   "estimator_resets": run.estimator_resets,
+                   "out_of_order_samples": run.out_of_order},
+        "prediction": {
+            "onset_s": _t(onset_pred),
+            "unstable_intervals_s": [[_t(a), _t(b)] for a, b in unstable],
+            "first_warn_s": _t(first_warn),
+            "driveline_frequency_hz_at_onset": _at(run, onset_pred, "driveline_frequency_hz"),
+            "driveline_real_part_at_observed_onset": _at(run, onset_obs, "driveline_real_part"),
+            "min_speed_margin": _extreme(run, t, "speed_margin", largest=False),
+            "min_damping_ratio": _extreme(run, t, "driveline_damping_ratio", largest=False),
+            "max_real_part": _extreme(run, t, "driveline_real_part", largest=True),
+            "max_chatter_risk": _extreme(run, t, "chatter_risk", largest=True),
+        },
+        "critical_speed_vs_roll": _critical_speed_vs_roll(run),
+        "observed": _observed(observed),
+        "comparison": {"predicted_onset_s": _t(onset_pred), "observed_onset_s": _t(onset_obs),
+                       "lead_time_s": _t(lead),
+                       "warn_lead_time_s": _t(None if first_warn is None or onset_obs is None
+                                              else onset_obs - first_warn),
+                       "verdict": _verdict(onset_pred, onset_obs)},
+        "level_changes": [{"time_s": _t((c.t_ns - info.start_ns) * 1e-9), "t_ns": c.t_ns,
+                           "from": None if c.before is None else c.before.name,
+                           "to": c.after.name, "message": c.message}
+                          for c in run.level_changes],
+        "ground_truth": None if run.ground_truth is None else {
+            "errors": ground_truth_errors(run),
+            "errors_delay_compensated": ground_truth_errors(run, delay),
+        },
+        "notes": run.notes,
+        "outputs": outputs or {},
+        "wall_time_s": round(run.wall_time_s, 3),
+    }
+
+
+def timeline_columns(run: SessionRun, observed: ObservedChatter) -> dict[str, NDArray]:
+    """timeline.csv's columns as arrays, in order."""
+    t = run.times_s()
+    cols: dict[str, NDArray] = {"time_s": t}
+    for name in CYCLE_FIELDS:
+        cols[name] = run.column(name)
+    cols["level"] = np.asarray([Level(int(v)).name for v in cols["level"]], dtype=object)
+    for name, sc in observed.signals.items():
+        cols[f"observed_{name}_amplitude"] = np.interp(t, sc.t_s, sc.amplitude,
+                                                       left=np.nan, right=np.nan)
+    for label, values in _ground_truth_at(run).items():
+        cols[f"true_{label}"] = values
+    return {k: cols[k] for k in (*TIMELINE_COLUMNS, *[c for c in cols
+                                                       if c not in TIMELINE_COLUMNS])}
+
+
+def _cell(v: Any) -> str:
+    if isinstance(v, (bool, np.bool_)):
+        return "true" if v else "false"
+    if isinstance(v, (float, np.floating)):
+        return "" if not math.isfinite(v) else f"{float(v):.9g}"
+    return str(v)
+
+
+def write_timeline(path: Path, run: SessionRun, observed: ObservedChatter) -> None:
+    """One row per cycle; empty cells where a figure is NaN."""
+    cols = timeline_columns(run, observed)
+    names = list(cols)
+    with path.open("w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f)
+        w.writerow(names)
+        for i in range(len(run.rows)):
+            w.writerow([_cell(cols[n][i]) for n in names])
+
+
+def write_summary(path: Path, summary: dict[str, Any]) -> None:
+    """summary.json (NaN written as null)."""
+    def clean(x: Any) -> Any:
+        if isinstance(x, float):
+            return x if math.isfinite(x) else None
+        if isinstance(x, dict):
+            return {str(k): clean(v) for k, v in x.items()}
+        if isinstance(x, (list, tuple)):
+            return [clean(v) for v in x]
+        if isinstance(x, np.generic):
+            return clean(x.item())
+        return x
+    path.write_text(json.dumps(clean(summary), indent=2, default=str) + "\n", encoding="utf-8")

@@ -1,0 +1,140 @@
+"""The results bag: what the node would have published, stamped in bag time.
+
+A rosbag2 folder with MCAP storage (``results/metadata.yaml`` and ``results/results.mcap``,
+which Foxglove and PlotJuggler open): every cycle, std_msgs/Float64 on the node's output
+topics (``/chatter_monitor/driveline/frequency_hz`` ...), and diagnostic_msgs/DiagnosticArray
+on ``/diagnostics`` every ``diagnostics_period`` and at once on a level change, as the node
+publishes them, with the node's own key-values
+(:func:`chatter_monitor.ros.diagnostics.driveline_key_values`; only the node's run-time
+facts, executor and cycle timing, are left out). Log times and header stamps are the cycle
+instants (bag time).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
+
+from chatter_monitor.ros.diagnostics import STATUS_NAME, RateMeter, driveline_key_values
+
+if TYPE_CHECKING:
+    from types import TracebackType
+
+    from chatter_monitor.estimator import Estimate
+    from chatter_monitor.health import Level
+    from chatter_monitor.inputs import InputDispatcher
+    from chatter_monitor.node_config import NodeConfig
+    from chatter_monitor.online import CycleResult
+
+__all__ = [
+    "DIAGNOSTICS_TOPIC",
+    "FIGURE_TOPICS",
+    "NODE_NAME",
+    "STATUS_NAME",
+    "ResultsWriter",
+]
+
+NODE_NAME = "chatter_monitor"
+"""The node's name: its private topics are /chatter_monitor/..."""
+DIAGNOSTICS_TOPIC = "/diagnostics"
+FIGURE_TOPICS = {
+    f"/{NODE_NAME}/driveline/frequency_hz": "frequency_hz",
+    f"/{NODE_NAME}/driveline/damping_ratio": "damping_ratio",
+    f"/{NODE_NAME}/driveline/real_part": "real_part",
+    f"/{NODE_NAME}/critical_speed": "critical_speed",
+    f"/{NODE_NAME}/speed_margin": "speed_margin",
+    f"/{NODE_NAME}/chatter_risk": "chatter_risk",
+}
+"""The node's std_msgs/Float64 outputs -> the CycleResult field each carries."""
+
+class ResultsWriter:
+    """Writes the node's outputs for each cycle; use as a context manager.
+
+    A :class:`chatter_monitor.bag.pipeline.CycleSink`.
+
+    Parameters
+    ----------
+    path
+        the results bag's folder, e.g. ``OUT/results`` (must not exist); the MCAP file is
+        ``OUT/results/results.mcap``.
+    config
+        the node's parameters: ``diagnostics_period`` and ``hardware_id``.
+    """
+
+    def __init__(self, path: str | Path, config: NodeConfig) -> None:
+        self.path = Path(path)
+        self.period_ns = round(float(config["diagnostics_period"]) * 1e9)
+        self.hardware_id = str(config["hardware_id"])
+        self._ts = get_typestore(Stores.ROS2_JAZZY)
+        self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self._conns: dict[str, Any] = {}
+        self._last_diag: int | None = None
+        self._cycles = 0
+        self._meters: dict[str, RateMeter] = {}
+        self.counts: dict[str, int] = {}
+
+    @property
+    def mcap_path(self) -> Path:
+        """The MCAP file inside the results folder."""
+        return self.path / f"{self.path.name}.mcap"
+
+    def __enter__(self) -> ResultsWriter:
+        self._writer.open()
+        for topic in FIGURE_TOPICS:
+            self._conns[topic] = self._writer.add_connection(
+                topic, "std_msgs/msg/Float64", typestore=self._ts)
+        self._conns[DIAGNOSTICS_TOPIC] = self._writer.add_connection(
+            DIAGNOSTICS_TOPIC, "diagnostic_msgs/msg/DiagnosticArray", typestore=self._ts)
+        self.counts = dict.fromkeys(self._conns, 0)
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self._writer.close()
+
+    def _write(self, topic: str, t_ns: int, msg: Any, msgtype: str) -> None:
+        self._writer.write(self._conns[topic], t_ns, self._ts.serialize_cdr(msg, msgtype))
+        self.counts[topic] += 1
+
+    def cycle(self, t_ns: int, estimate: Estimate, result: CycleResult, level: Level,
+              message: str, changed: bool, dispatcher: InputDispatcher) -> None:
+        """Write one cycle's outputs."""
+        self._cycles += 1
+        types = self._ts.types
+        float64 = types["std_msgs/msg/Float64"]
+        for topic, attr in FIGURE_TOPICS.items():
+            self._write(topic, t_ns, float64(data=float(getattr(result, attr))),
+                        "std_msgs/msg/Float64")
+        periodic = self._last_diag is None or t_ns - self._last_diag >= self.period_ns
+        if not (changed or periodic):
+            return
+        self._last_diag = t_ns
+        if periodic:  # the node's meters read on its diagnostics timer
+            for role, count in dispatcher.received.items():
+                self._meters.setdefault(role, RateMeter()).update(count, t_ns)
+        ages = dispatcher.ages(estimate)
+        rates = {role: self._meters[role].rate_hz if role in self._meters else math.nan
+                 for role in ages}
+        extra = {"analysis cycles": str(self._cycles),
+                 "estimator resets": str(dispatcher.estimator.resets),
+                 "estimator out-of-order samples":
+                     str(dispatcher.estimator.rejected_out_of_order)}
+        for role in ages:
+            extra[f"{role} input messages"] = str(dispatcher.received.get(role, 0))
+            extra[f"{role} input unreadable messages"] = str(dispatcher.unreadable.get(role, 0))
+            extra[f"{role} input rejected messages"] = str(dispatcher.rejected.get(role, 0))
+        values = driveline_key_values(result, estimate, ages, rates, extra)
+        stamp = types["builtin_interfaces/msg/Time"](sec=t_ns // 1_000_000_000,
+                                                     nanosec=t_ns % 1_000_000_000)
+        kv = types["diagnostic_msgs/msg/KeyValue"]
+        status = types["diagnostic_msgs/msg/DiagnosticStatus"](
+            level=int(level), name=STATUS_NAME, message=message,
+            hardware_id=self.hardware_id,
+            values=[kv(key=k, value=v) for k, v in values])
+        array = types["diagnostic_msgs/msg/DiagnosticArray"](
+            header=types["std_msgs/msg/Header"](stamp=stamp, frame_id=""), status=[status])
+        self._write(DIAGNOSTICS_TOPIC, t_ns, array, "diagnostic_msgs/msg/DiagnosticArray")

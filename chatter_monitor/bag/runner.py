@@ -1,0 +1,203 @@
+"""Several bags at once: one process per bag (concurrent.futures), one progress bar.
+
+:func:`analyse_bags` analyses each bag into its own folder, in parallel worker processes
+(``spawn``: nothing of the parent's state is inherited), while the parent draws one
+progress bar over the messages of all the bags (workers report through a queue), and
+returns the outcomes in the order given. :func:`combined_table` is the summary table
+printed and written as ``sessions.csv``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import multiprocessing
+import os
+import queue
+import sys
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from chatter_monitor.bag.analysis import EXIT_BAD_INPUT, BagOutcome, analyse_bag
+from chatter_monitor.bag.errors import BagError, BagInputError
+from chatter_monitor.bag.reader import BagReader
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Iterator, Sequence
+
+    from chatter_monitor.bag.pipeline import AnalysisSettings
+
+__all__ = ["COMBINED_COLUMNS", "Progress", "analyse_bags", "combined_table",
+           "write_combined"]
+
+COMBINED_COLUMNS = ("bag", "exit", "duration_s", "cycles", "predicted_onset_s",
+                    "observed_onset_s", "lead_time_s", "first_warn_s", "min_speed_margin",
+                    "max_real_part", "verdict", "wall_time_s")
+"""Columns of the combined table (sessions.csv)."""
+
+
+class Progress:
+    """A progress bar over messages read (tqdm on a terminal; silent otherwise)."""
+
+    def __init__(self, total: int, description: str, enabled: bool | None = None) -> None:
+        self._bar: Any = None
+        if enabled is None:
+            enabled = sys.stderr.isatty()
+        if enabled:
+            try:
+                from tqdm import tqdm
+            except ImportError:  # the bar is a convenience: without tqdm, go without
+                return
+            self._bar = tqdm(total=total, desc=description, unit="msg", unit_scale=True,
+                             dynamic_ncols=True, leave=False, file=sys.stderr)
+
+    def update_to(self, n: int) -> None:
+        """Messages read so far."""
+        if self._bar is not None:
+            self._bar.update(n - self._bar.n)
+
+    def add(self, n: int) -> None:
+        """Messages read since the last call."""
+        if self._bar is not None:
+            self._bar.update(n)
+
+    @contextlib.contextmanager
+    def cleared(self) -> Iterator[None]:
+        """Take the bar off the terminal while something else prints, then redraw it."""
+        if self._bar is None:
+            yield
+            return
+        from tqdm import tqdm
+
+        with tqdm.external_write_mode(file=sys.stdout):
+            yield
+
+    def close(self) -> None:
+        """Take the bar off the terminal."""
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+
+
+def _message_count(bag: Path) -> int:
+    try:
+        with BagReader(bag) as reader:
+            return reader.info.message_count
+    except BagError:  # reported when the bag itself is analysed
+        return 0
+
+
+def _worker(bag: str, out_dir: str, settings: AnalysisSettings, index: int,
+            progress_queue: Any) -> BagOutcome:
+    last = [0]
+
+    def report(n: int) -> None:
+        progress_queue.put((index, n - last[0]))
+        last[0] = n
+
+    return analyse_bag(bag, out_dir, settings, progress=report)
+
+
+def analyse_bags(
+    bags: Sequence[Path],
+    out_dirs: Sequence[Path],
+    settings: AnalysisSettings,
+    *,
+    jobs: int | None = None,
+    show_progress: bool | None = None,
+    on_done: Callable[[BagOutcome], None] | None = None,
+) -> list[BagOutcome]:
+    """Analyse each bag into its folder; several at once in worker processes.
+
+    One bag (or ``jobs == 1``) runs in this process. ``on_done`` is called as each
+    finishes.
+    """
+    counts = [_message_count(b) for b in bags]
+    bar = Progress(sum(counts), "chatter_analyze", show_progress)
+    jobs = max(1, min(len(bags), jobs or os.cpu_count() or 1))
+    outcomes: list[BagOutcome | None] = [None] * len(bags)
+    try:
+        if jobs == 1:
+            for i, (bag, out) in enumerate(zip(bags, out_dirs, strict=True)):
+                done = sum(counts[:i])
+                outcomes[i] = analyse_bag(bag, out, settings,
+                                          progress=lambda n, d=done: bar.update_to(d + n))
+                if on_done is not None:
+                    with bar.cleared():
+                        on_done(outcomes[i])  # type: ignore[arg-type]
+        else:
+            ctx = multiprocessing.get_context("spawn")
+            with ctx.Manager() as manager, ProcessPoolExecutor(jobs, mp_context=ctx) as pool:
+                q = manager.Queue()
+                futures: dict[Future[BagOutcome], int] = {
+                    pool.submit(_worker, str(b), str(o), settings, i, q): i
+                    for i, (b, o) in enumerate(zip(bags, out_dirs, strict=True))}
+                pending = set(futures)
+                while pending:
+                    finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+                    _drain(q, bar)
+                    for fut in finished:
+                        i = futures[fut]
+                        try:
+                            outcomes[i] = fut.result()
+                        except BagInputError as err:  # raised before the bag was opened
+                            outcomes[i] = BagOutcome(str(bags[i]), str(out_dirs[i]),
+                                                     EXIT_BAD_INPUT, str(err))
+                        if on_done is not None:
+                            with bar.cleared():
+                                on_done(outcomes[i])  # type: ignore[arg-type]
+                _drain(q, bar)
+    finally:
+        bar.close()
+    return [o for o in outcomes if o is not None]
+
+
+def _drain(q: Any, bar: Progress) -> None:
+    while True:
+        try:
+            _, n = q.get_nowait()
+        except queue.Empty:
+            return
+        bar.add(n)
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.2f}"
+    return str(v)
+
+
+def _row(o: BagOutcome) -> dict[str, Any]:
+    h = o.headline
+    row = {c: h.get(c) for c in COMBINED_COLUMNS}
+    row["bag"] = h.get("bag") or Path(o.bag).name
+    row["exit"] = o.exit_code
+    if o.error and not h:
+        row["verdict"] = o.error
+    return row
+
+
+def combined_table(outcomes: Sequence[BagOutcome]) -> str:
+    """The combined summary as a fixed-width text table."""
+    rows = [[_fmt(v) for v in _row(o).values()] for o in outcomes]
+    heads = list(COMBINED_COLUMNS)
+    widths = [max(len(h), *(len(r[j]) for r in rows)) if rows else len(h)
+              for j, h in enumerate(heads)]
+    widths[-1] = len(heads[-1])  # the verdict, last and unpadded: it may be long
+
+    def line(cells: Sequence[str]) -> str:
+        return "  ".join(c.ljust(w) if j < len(cells) - 1 else c
+                         for j, (c, w) in enumerate(zip(cells, widths, strict=True))).rstrip()
+    return "\n".join([line(heads), line(["-" * w for w in widths]), *(line(r) for r in rows)])
+
+
+def write_combined(path: Path, outcomes: Sequence[BagOutcome]) -> None:
+    """sessions.csv: one row per bag, COMBINED_COLUMNS."""
+    with path.open("w", newline="", encoding="utf-8") as f:
+        w = csv.DictWriter(f, fieldnames=list(COMBINED_COLUMNS))
+        w.writeheader()
+        for o in outcomes:
+            w.writerow({k: ("" if v is None else v) for k, v in _row(o).items()})

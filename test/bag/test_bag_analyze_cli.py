@@ -1,0 +1,90 @@
+"""chatter_analyze BAG ..., run as the installed executable `ros2 run` resolves."""
+
+import csv
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+from ament_index_python.packages import get_package_prefix
+from synthetic_bag import write_session
+
+
+def run(*args, cwd=None):
+    prefix = Path(get_package_prefix("chatter_monitor"))
+    exe = prefix / "lib" / "chatter_monitor" / "chatter_analyze"
+    return subprocess.run([str(exe), *map(str, args)], capture_output=True, text=True,
+                          timeout=300, check=False, cwd=cwd)
+
+
+def test_one_bag_writes_the_report_and_prints_its_headline(tmp_path, quiet_bag):
+    result = run(quiet_bag, "--out", tmp_path / "r")
+    assert result.returncode == 0, result.stderr
+    assert "predicted onset" in result.stdout
+    assert "observed onset" in result.stdout
+    for name in ("summary.json", "timeline.csv", "modes.png", "critical_speed.png",
+                 "observed_chatter.png", "results/results.mcap", "results/metadata.yaml",
+                 "motorcycle_parameters.yaml"):
+        assert (tmp_path / "r" / name).is_file(), name
+
+
+def test_a_folder_of_bags_is_analysed_in_parallel_with_a_combined_table(tmp_path, quiet_bag,
+                                                                        chatter_bag):
+    folder = tmp_path / "sessions"
+    folder.mkdir()
+    shutil.copytree(quiet_bag, folder / "quiet")
+    shutil.copytree(chatter_bag, folder / "painted_chatter")
+    result = run(folder, "--out", tmp_path / "all", "--jobs", "2", "--json")
+    assert result.returncode == 0, result.stderr
+    headlines = {h["bag"]: h for h in json.loads(result.stdout)}
+    assert set(headlines) == {"quiet", "painted_chatter"}
+    assert headlines["painted_chatter"]["observed_onset_s"] is not None
+    for name in headlines:
+        assert (tmp_path / "all" / name / "summary.json").is_file()
+    with (tmp_path / "all" / "sessions.csv").open() as f:
+        table = {r["bag"]: r for r in csv.DictReader(f)}
+    assert set(table) == {"quiet", "painted_chatter"}
+    assert table["quiet"]["exit"] == "0"
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["{tmp}/nothing_here"], "no such file"),
+    (["--operating-point", "op.yaml", "{bag}"], "not both"),
+    ([], "--operating-point OP.yaml or one or more bags"),
+    (["{bag}", "--config", "{tmp}/missing.yaml"], "missing.yaml"),
+    (["{bag}", "--jobs", "0"], "--jobs"),
+])
+def test_bad_usage_or_input_exits_2_naming_the_problem(tmp_path, quiet_bag, args, message):
+    args = [a.format(tmp=tmp_path, bag=quiet_bag) for a in args]
+    result = run(*args, "--out", tmp_path / "o") if args else run()
+    assert result.returncode == 2
+    assert message in result.stderr
+
+
+def test_a_bag_without_the_configured_topics_exits_2(tmp_path, quiet_bag):
+    cfg = tmp_path / "node.yaml"
+    cfg.write_text('/**:\n  ros__parameters:\n    inputs:\n      roll:\n        topic: "/imu"\n')
+    result = run(quiet_bag, "--config", cfg, "--out", tmp_path / "o")
+    assert result.returncode == 2
+    assert "/imu" in result.stderr
+
+
+def test_a_cut_short_bag_exits_3_and_the_others_are_still_reported(tmp_path, quiet_bag):
+    cut = write_session(tmp_path / "cut", duration=1.0)
+    mcap = cut / "cut.mcap"
+    mcap.write_bytes(mcap.read_bytes()[: mcap.stat().st_size // 2])
+    result = run(quiet_bag, cut, "--out", tmp_path / "o", "--jobs", "2")
+    assert result.returncode == 3, result.stderr
+    assert "cut short" in result.stderr
+    assert "lead_time_s" in result.stdout
+    assert "sessions.csv" in result.stdout
+    assert (tmp_path / "o" / "quiet" / "summary.json").is_file()
+
+
+def test_the_one_point_command_is_unchanged(tmp_path):
+    repo = Path(__file__).resolve().parents[2]
+    result = run("--operating-point", repo / "examples/operating_points/region_end.yaml",
+                 "--json")
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)["stable"] is False

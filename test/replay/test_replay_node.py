@@ -1,0 +1,117 @@
+"""braking_turn_chatter replayed into the running node and analysed offline agree.
+
+The node (installed executable, use_sim_time, reliable inputs so that none is lost) hears
+the bag from chatter_replay at half speed (room for it on a 2-core machine; in sim time
+the speed does not change what it computes); its /diagnostics are compared with the
+offline analysis of the same bag with the same motorcycle parameters: the same level
+changes within one cycle, and the same driveline figures within 1 %.
+"""
+
+import bisect
+import itertools
+import math
+
+import pytest
+
+from chatter_monitor.bag import AnalysisSettings, run_session
+from chatter_monitor.bag.analysis import write_parameters
+from chatter_monitor.bag.live import executable, run_live
+
+CYCLE_NS = 20_000_000  # 50 Hz
+FIGURES = {"driveline frequency (Hz)": "driveline_frequency_hz",
+           "driveline damping ratio (-)": "driveline_damping_ratio",
+           "driveline real part (1/s)": "driveline_real_part"}
+
+
+@pytest.fixture(scope="module")
+def offline(bag, tmp_path_factory):
+    """The offline run, and its motorcycle parameters (the bag's setup) as a file."""
+    run = run_session(bag, AnalysisSettings.load())
+    params = tmp_path_factory.mktemp("offline") / "motorcycle_parameters.yaml"
+    assert write_parameters(params, run.parameters)  # reads back as the very same set
+    return run, params
+
+
+@pytest.fixture(scope="module")
+def live(bag, offline, monkeypatch_module):
+    try:
+        executable("chatter_monitor_node")
+    except FileNotFoundError:
+        pytest.skip("chatter_monitor_node is not installed")
+    _, params = offline
+    run = run_live(bag, params_file=params, rate=0.5, timeout_s=120.0)
+    assert run.replay_exit == 0, run.replay_output
+    assert run.node_exit == 0, run.node_log[-3000:]
+    return run
+
+
+@pytest.fixture(scope="module")
+def monkeypatch_module():
+    mp = pytest.MonkeyPatch()
+    mp.setenv("ROS_DOMAIN_ID", "48")
+    mp.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    yield mp
+    mp.undo()
+
+
+def test_the_same_level_changes_within_one_cycle(offline, live):
+    run, _ = offline
+    expected = [(c.t_ns, int(c.after)) for c in run.level_changes]
+    # the node's first status is STALE before any input: the offline run starts at the
+    # first cycle, which already has data
+    got = [(d.t_ns, d.level) for d in live.level_changes() if d.t_ns >= run.rows[0].t_ns]
+    assert [lv for _, lv in got] == [lv for _, lv in expected], (got, expected)
+    for (t_live, _), (t_off, _) in zip(got, expected, strict=True):
+        assert abs(t_live - t_off) <= CYCLE_NS, (t_live - t_off) / 1e6
+
+
+def test_the_same_driveline_figures_within_one_percent(offline, live):
+    run, _ = offline
+    rows = run.rows
+    times = [r.t_ns for r in rows]
+    compared = 0
+    for d in live.diagnostics:
+        values = {k: float(d.values[k]) for k in FIGURES if k in d.values}
+        if len(values) < len(FIGURES) or any(math.isnan(v) for v in values.values()):
+            continue
+        # The status carries the node's last cycle's figures. That cycle ran at the node's
+        # clock when its timer callback ran: the scheduled instant t_k or, when the callback
+        # ran late, a little after it (the stamp says when), so its figures lie between those
+        # of the offline cycles around the stamp; within 1 % of them.
+        k = bisect.bisect_right(times, d.t_ns) - 1
+        around = [rows[i] for i in (k - 1, k, k + 1) if 0 <= i < len(rows)]
+        for key, col in FIGURES.items():
+            near = [getattr(r, col) for r in around]
+            tol = 0.01 * abs(values[key]) + 1e-12
+            assert min(near) - tol <= values[key] <= max(near) + tol, (
+                key, d.t_ns, values[key], [(r.t_ns, getattr(r, col)) for r in around])
+        compared += 1
+    assert compared >= 10  # one a second over the 11 s bag, and the level changes
+
+
+def test_the_node_heard_every_message(bag, live):
+    from chatter_monitor.bag import BagReader
+
+    last = live.diagnostics[-1]
+    with BagReader(bag) as reader:
+        logged = {t: sum(1 for m in reader.messages({t}) if m.log_time_ns <= last.t_ns)
+                  for t in ("/rear_tyre/wrench", "/vehicle/speed")}
+    # all those logged up to the last status's stamp, but the few still in flight
+    for role, topic in (("tyre_force", "/rear_tyre/wrench"), ("speed", "/vehicle/speed")):
+        received = int(last.values[f"{role} input messages"])
+        assert logged[topic] - 5 <= received <= logged[topic], role
+
+
+def test_a_looping_replay_restarts_the_node_estimator(bag, offline, monkeypatch_module):
+    _, params = offline
+    run = run_live(bag, params_file=params, rate=1.0, duration_s=2.0,
+                   replay_args=["--loop"], timeout_s=7.0)
+    assert run.node_exit == 0, run.node_log[-3000:]
+    assert run.replay_exit == 0, run.replay_output  # a looping replay ends on SIGINT
+    resets = [int(d.values["estimator resets"]) for d in run.diagnostics
+              if "estimator resets" in d.values]
+    assert max(resets) >= 1, run.node_log[-3000:]
+    after = [d for d in run.diagnostics if int(d.values.get("estimator resets", 0)) >= 1]
+    assert any(d.level != 3 for d in after)  # back to a verdict after the restart, not STALE
+    stamps = [d.t_ns for d in run.diagnostics]
+    assert any(b < a for a, b in itertools.pairwise(stamps))  # time went back
