@@ -13,7 +13,11 @@ change, over a horizon of ``quasistatic_horizon`` seconds (about ten driveline p
 must stay below ``quasistatic_tolerance`` of the channel's scale.
 
 Time is whatever the caller's clock says (ns): bag time offline, the node's clock (sim time
-with a replay) online. No ROS here.
+with a replay) online. Time going back (a bag looping, a replay restarted) restarts the
+estimator once per jump: on a sample stamped well before its channel's last one, or, via
+:meth:`OperatingPointEstimator.follow_clock`, on the caller's clock going back past the
+samples held. Samples left over from before the jump (other topics' messages still in
+flight) are dropped, not taken for a new timeline. No ROS here.
 """
 
 from __future__ import annotations
@@ -112,6 +116,8 @@ class Estimate:
     """its relative change over the horizon"""
     missing: tuple[str, ...] = field(default=())
     """required channels never seen"""
+    now_ns: int | None = None
+    """the clock reading the ages are taken at"""
 
 
 class OperatingPointEstimator:
@@ -125,11 +131,50 @@ class OperatingPointEstimator:
         """samples dropped because they were older than their channel's last one"""
         self.resets = 0
         """times the estimator restarted because time jumped back (a looping bag)"""
+        self.last_reset = ""
+        """why it last restarted ('' never)"""
+        self.last_rejection = ""
+        """why the last rejected sample was rejected ('' none yet)"""
+        self._head_ns: int | None = None  # newest stamp taken since the last restart
+        self._old_head_ns: int | None = None  # the newest before it
+        self._clock_ns: int | None = None  # the caller's clock at the last follow_clock
+
+    @property
+    def head_ns(self) -> int | None:
+        """The newest stamp taken since the last restart (None: none yet)."""
+        return self._head_ns
 
     def reset(self) -> None:
-        """Forget every channel (time jumped back)."""
+        """Forget every channel."""
         for f in self._filters.values():
             f.reset()
+        self._head_ns = self._old_head_ns = None
+
+    def _restart(self, to_ns: int, why: str) -> None:
+        """Time went back to ``to_ns``: forget everything, count it, remember why."""
+        old = self._head_ns
+        self.reset()
+        self._old_head_ns, self._head_ns = old, to_ns
+        self.resets += 1
+        self.last_reset = why
+
+    def follow_clock(self, now_ns: int) -> bool:
+        """Tell the estimator the caller's clock; True if it restarted on this reading.
+
+        A clock that went back by more than ``reset_after_jump_back`` while the samples held
+        are that much ahead of it (a replay's /clock looping before its messages do) restarts
+        the estimator, as a sample stamped back in time would. A clock going back to where
+        the samples already are (they looped first) restarts nothing.
+        """
+        previous, self._clock_ns = self._clock_ns, now_ns
+        jump_ns = self.settings.reset_after_jump_back * 1e9
+        head = self._head_ns
+        if previous is None or head is None or previous - now_ns <= jump_ns \
+                or head - now_ns <= jump_ns:
+            return False
+        self._restart(now_ns, f"the clock went back {(previous - now_ns) * 1e-9:.3f} s, "
+                              f"{(head - now_ns) * 1e-9:.3f} s before the newest sample")
+        return True
 
     def update(self, channel: str, stamp_ns: int, value: float) -> bool:
         """Feed one sample of one channel. Returns False if it was rejected.
@@ -137,19 +182,40 @@ class OperatingPointEstimator:
         Non-finite values are rejected (the caller reports them). A stamp older than the
         channel's last by more than ``reset_after_jump_back`` restarts the whole estimator
         (time went back: a bag looping, a replay restarted); a slightly older or equal one
-        is dropped as out of order.
+        is dropped as out of order, and so is, after a restart, a sample on a channel not yet
+        restarted that lies that much ahead of the new time but not past the old time by as
+        much: one left over from before the jump. ``last_rejection`` says why.
         """
         f = self._filters[channel]
         if not math.isfinite(value):
+            self.last_rejection = f"{channel} = {value!r}: not a finite number"
             return False
-        if f.last_ns is not None and stamp_ns <= f.last_ns:
-            if (f.last_ns - stamp_ns) * 1e-9 > self.settings.reset_after_jump_back:
-                self.reset()
-                self.resets += 1
+        last = f.last_ns
+        jump_s = self.settings.reset_after_jump_back
+        if last is None:
+            old, head = self._old_head_ns, self._head_ns
+            if old is not None and head is not None and \
+                    (stamp_ns - head) * 1e-9 > jump_s and (stamp_ns - old) * 1e-9 <= jump_s:
+                self.rejected_out_of_order += 1
+                self.last_rejection = (f"{channel} stamped {(stamp_ns - head) * 1e-9:.3f} s "
+                                       "ahead of the time the estimator restarted at: left "
+                                       "over from before time went back")
+                return False
+        elif stamp_ns <= last:
+            back_s = (last - stamp_ns) * 1e-9
+            if back_s > jump_s:
+                self._restart(stamp_ns, f"{channel} stamped {back_s:.3f} s before its last "
+                                        "sample: time went back (a replay looping?)")
             else:
                 self.rejected_out_of_order += 1
+                self.last_rejection = (
+                    f"{channel} stamp repeated (duplicate)" if back_s == 0.0 else
+                    f"{channel} stamped {1e3 * back_s:.1f} ms before its last sample "
+                    "(out of order)")
                 return False
         f.update(stamp_ns, value)
+        if self._head_ns is None or stamp_ns > self._head_ns:
+            self._head_ns = stamp_ns
         return True
 
     def estimate(self, now_ns: int) -> Estimate:
@@ -175,4 +241,4 @@ class OperatingPointEstimator:
             )  # type: ignore[arg-type]
         quasistatic = worst <= self.settings.quasistatic_tolerance
         return Estimate(op=op, ages=ages, quasistatic=quasistatic, fastest=fastest,
-                        relative_change=worst, missing=missing)
+                        relative_change=worst, missing=missing, now_ns=now_ns)

@@ -80,14 +80,21 @@ class HealthMonitor:
         result: CycleResult,
         ages: Mapping[str, float | None],
         timeouts: Mapping[str, float],
+        notes: Mapping[str, str] | None = None,
     ) -> tuple[Level, str]:
-        """The level and its message for this cycle; ``ages`` and ``timeouts`` in s."""
+        """The level and its message for this cycle; ``ages`` and ``timeouts`` in s.
+
+        ``notes``: what is known to be wrong with an input (role -> text), added to the
+        message when that input is stale.
+        """
         stale = [name for name, timeout in timeouts.items()
                  if ages.get(name) is None or ages[name] > timeout]  # type: ignore[operator]
         if stale:
+            notes = notes or {}
             self.level = Level.STALE
             self.message = "no recent data on " + ", ".join(
-                f"{n} ({'never' if ages.get(n) is None else f'{ages[n]:.2f} s old'})"
+                f"{n} ({'never' if ages.get(n) is None else f'{ages[n]:.2f} s old'}"
+                f"{'; ' + notes[n] if notes.get(n) else ''})"
                 for n in stale)
             return self.level, self.message
         t = self.thresholds

@@ -9,7 +9,12 @@ clock; a bag: the log time). The node's subscription callbacks and the bag pipel
 call :meth:`InputDispatcher.feed`, so live and offline cannot treat a message differently.
 
 It also says how old each input is (:meth:`InputDispatcher.ages`, keyed by role, the keys
-of :meth:`InputDispatcher.timeouts`) for :class:`chatter_monitor.health.HealthMonitor`.
+of :meth:`InputDispatcher.timeouts`) for :class:`chatter_monitor.health.HealthMonitor`: its
+last sample's age by its stamp, but never younger than the time since it arrived, so an
+input stamped ahead of the clock (a publisher's clock running fast) still goes stale. And
+it keeps what went wrong per input (:meth:`InputDispatcher.problem`). A message is taken
+or refused as a whole: one non-finite value refuses all of its values, so a broken sensor
+makes its input stale rather than leaving one channel frozen at its last good value.
 No ROS here: messages are read by attribute access only.
 
 >>> from chatter_monitor.node_config import load_node_config
@@ -20,6 +25,7 @@ No ROS here: messages are read by attribute access only.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, NamedTuple
 
@@ -35,6 +41,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "AGE_CHANNEL",
+    "FUTURE_STAMP_TOLERANCE_S",
     "ROLE_CHANNELS",
     "FeedResult",
     "Input",
@@ -56,6 +63,9 @@ AGE_CHANNEL: dict[str, str] = {
     "tyre_force": "fz", "wheel_speed": "wheel_speed",
 }
 """The channel whose age is the role's age."""
+
+FUTURE_STAMP_TOLERANCE_S = 0.5
+"""A header stamp this far ahead of the receive time is a clock problem (counted, said once)."""
 
 
 def channel_samples(role: str, value: Any) -> tuple[tuple[str, float], ...]:
@@ -127,8 +137,12 @@ class InputDispatcher:
         the estimator to feed; default: a new one with ``config.estimator`` settings.
 
     Counters per role: ``received`` (messages fed), ``unreadable`` (adapter errors),
-    ``rejected`` (samples the estimator refused) and ``receive_time_stamped`` (messages
-    without a header stamp, stamped with the receive time).
+    ``rejected`` (messages refused: a non-finite value, or a stamp the estimator refused as
+    out of order or duplicated), ``receive_time_stamped`` (messages without a header stamp,
+    stamped with the receive time) and ``future_stamped`` (stamped more than
+    :data:`FUTURE_STAMP_TOLERANCE_S` ahead of the receive time; still taken). ``last_problem``
+    says what was last wrong with each input ('' nothing yet) and ``refused_run`` how many
+    messages in a row have been refused since its last good one.
     """
 
     def __init__(self, config: NodeConfig,
@@ -145,6 +159,11 @@ class InputDispatcher:
         self.unreadable = dict(zero)
         self.rejected = dict(zero)
         self.receive_time_stamped = dict(zero)
+        self.future_stamped = dict(zero)
+        self.refused_run = dict(zero)
+        self.last_problem = dict.fromkeys(zero, "")
+        self._received_ns: dict[str, int] = {}  # receive time of the last message taken
+        self._lag_s: dict[str, float] = {}  # receive time minus stamp of the last one taken
 
     def input(self, key: str) -> Input:
         """The input of a role or topic name; KeyError if none is configured."""
@@ -174,9 +193,12 @@ class InputDispatcher:
         try:
             stamp, value = inp.adapter(msg, inp.options)
             samples = channel_samples(role, value)
-        except (AdapterError, AttributeError, TypeError, ValueError, IndexError) as err:
+        except (AdapterError, ArithmeticError, AttributeError, TypeError, ValueError,
+                IndexError) as err:
             self.unreadable[role] += 1
-            return FeedResult(role, None, (), False, error=f"{inp.topic}: {err}")
+            error = f"{inp.topic}: {err}"
+            self._refused(role, f"unreadable: {error}")
+            return FeedResult(role, None, (), False, error=error)
         note = None
         if stamp is None:
             if self.receive_time_stamped[role] == 0:
@@ -184,20 +206,77 @@ class InputDispatcher:
                         "receive time")
             self.receive_time_stamped[role] += 1
             stamp = receive_ns
+        elif receive_ns > 0 and (stamp - receive_ns) * 1e-9 > FUTURE_STAMP_TOLERANCE_S:
+            ahead = (stamp - receive_ns) * 1e-9
+            self.future_stamped[role] += 1
+            self.last_problem[role] = (f"stamped {ahead:.3f} s ahead of the receive time (a "
+                                       "clock problem?): its age counts from the receive time")
+            if self.future_stamped[role] == 1:
+                note = f"{inp.topic} ({role}) is {self.last_problem[role]}"
+        for channel, x in samples:
+            if not math.isfinite(x):
+                self.rejected[role] += 1
+                self._refused(role, f"{channel} = {x!r} is not a finite number")
+                return FeedResult(role, stamp, samples, False, note=note)
         resets = self.estimator.resets
         accepted = True
         for channel, x in samples:
             if not self.estimator.update(channel, stamp, x):
                 accepted = False
-        if not accepted:
+        if accepted:
+            self.refused_run[role] = 0
+            self._received_ns[role] = receive_ns
+            self._lag_s[role] = (receive_ns - stamp) * 1e-9
+        else:
             self.rejected[role] += 1
+            self._refused(role, self.estimator.last_rejection)
         return FeedResult(role, stamp, samples, accepted, note=note,
                           reset=self.estimator.resets != resets)
+
+    def keep_state_of(self, other: InputDispatcher) -> None:
+        """Carry ``other``'s counters and per-input state over (the same inputs, re-set)."""
+        for name in ("received", "unreadable", "rejected", "receive_time_stamped",
+                     "future_stamped", "refused_run", "last_problem", "_received_ns",
+                     "_lag_s"):
+            setattr(self, name, dict(getattr(other, name)))
+
+    def _refused(self, role: str, why: str) -> None:
+        self.refused_run[role] += 1
+        self.last_problem[role] = why
+
+    def problem(self, role: str, timeout: float | None = None) -> str:
+        """What is wrong with the input of ``role`` now, '' if nothing is known.
+
+        Its last messages were refused (how many, and why), or, given its ``timeout``, its
+        last good one was stamped more than that before it arrived (the publisher's clock
+        behind the node's).
+        """
+        run = self.refused_run[role]
+        if run:
+            return (f"its last {run} message{'s' if run > 1 else ''} refused: "
+                    f"{self.last_problem[role]}")
+        lag = self._lag_s.get(role)
+        if timeout is not None and lag is not None and lag > timeout:
+            return f"its messages arrive stamped {lag:.3f} s old (a clock problem?)"
+        return ""
 
     def timeouts(self) -> dict[str, float]:
         """Role -> timeout (s), for every configured input."""
         return {i.role: i.timeout for i in self.inputs}
 
     def ages(self, estimate: Estimate) -> dict[str, float | None]:
-        """Role -> seconds since its last sample (None: never), from an estimate's ages."""
-        return {i.role: estimate.ages.get(AGE_CHANNEL[i.role]) for i in self.inputs}
+        """Role -> seconds since its last sample (None: never), from an estimate's ages.
+
+        The age by the last sample's stamp, but at least the time since that message
+        arrived (when the estimate says its clock reading): a stamp ahead of the clock does
+        not make an input young.
+        """
+        now = estimate.now_ns
+        out: dict[str, float | None] = {}
+        for i in self.inputs:
+            age = estimate.ages.get(AGE_CHANNEL[i.role])
+            got = self._received_ns.get(i.role)
+            if age is not None and now is not None and got is not None:
+                age = max(age, (now - got) * 1e-9)
+            out[i.role] = age
+        return out

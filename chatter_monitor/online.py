@@ -19,23 +19,41 @@ import numpy as np
 
 from chatter_monitor.model.analysis import PointReport
 from chatter_monitor.model.critical_speed import DEFAULT_SPEED_RANGE, Crossing
-from chatter_monitor.model.errors import (
-    EquilibriumError,
-    ModelError,
-    OperatingPointError,
-)
+from chatter_monitor.model.errors import ModelError, OperatingPointError
 from chatter_monitor.model.fast import FastModel, FastPoint
 
 if TYPE_CHECKING:
     from chatter_monitor.estimator import Estimate
     from chatter_monitor.model.parameters import MotorcycleParameters
 
-__all__ = ["STATUSES", "CycleResult", "OnlineAnalyzer"]
+__all__ = ["STATUSES", "CycleResult", "OnlineAnalyzer", "failure_status"]
 
 STATUSES = ("ok", "no_contact", "invalid_input", "not_quasistatic", "solver_failed")
 """What a cycle's ``status`` may be; every status other than ok has a ``reason``."""
 
 _NAN = math.nan
+
+_EXPECTED_FAILURES = (ModelError, ArithmeticError, ValueError, np.linalg.LinAlgError)
+"""what the model raises where an operating point or a parameter set defeats it"""
+
+
+def failure_status(err: BaseException) -> tuple[str, str] | None:
+    """The status and reason of an analysis that raised ``err``; None if it was not expected.
+
+    An operating point the model cannot describe (its message names the field) is
+    ``invalid_input``; any other error of the model or of its numerics (no tyre slip gives
+    the forces, a non-finite matrix, no equilibrium) is ``solver_failed``.
+
+    >>> failure_status(OperatingPointError("operating point: 'speed' must be positive"))
+    ('invalid_input', "operating point: 'speed' must be positive")
+    >>> failure_status(KeyError("x")) is None
+    True
+    """
+    if isinstance(err, OperatingPointError):
+        return "invalid_input", str(err)
+    if isinstance(err, _EXPECTED_FAILURES):
+        return "solver_failed", str(err) or type(err).__name__
+    return None
 
 
 @dataclass(frozen=True)
@@ -99,21 +117,23 @@ class OnlineAnalyzer:
         op = estimate.op
         if op is None:
             return CycleResult("invalid_input", "no data yet on " + ", ".join(estimate.missing))
-        if op.fz >= 0.0:
+        if math.isfinite(op.fz) and op.fz >= 0.0:
             return CycleResult("no_contact", f"rear wheel unloaded (Fz = {op.fz:+.1f} N): no "
                                              "contact, no driveline mode to judge")
         try:
             point = self._fast.analyse(op, previous=self._point)
-        except OperatingPointError as err:
-            return CycleResult("invalid_input", str(err))
-        except (EquilibriumError, ModelError, ArithmeticError, ValueError,
-                np.linalg.LinAlgError) as err:
-            return CycleResult("solver_failed", str(err))
+        except _EXPECTED_FAILURES as err:
+            status, reason = failure_status(err) or ("solver_failed", str(err))
+            return CycleResult(status, reason)
         self._point = point
         report = point.report  # built on first use
         drive = point  # the driveline figures, as report.modes.driveline gives them
-        crit, self._slope = self._fast.warm_critical_speed(
-            point, self.speed_range, guess=self._critical, slope=self._slope)
+        try:
+            crit, self._slope = self._fast.warm_critical_speed(
+                point, self.speed_range, guess=self._critical, slope=self._slope)
+        except _EXPECTED_FAILURES as err:
+            self._critical = self._slope = None
+            return CycleResult("solver_failed", f"critical speed search: {err}")
         self._critical = crit.speed if crit.crossing is Crossing.FOUND else None
         risk = self._risk(point, drive.real_part)
         status, reason = "ok", ""

@@ -5,6 +5,7 @@
 writes, under OUT_DIR, one rosbag2 folder per fault:
 
 - ``truncated``: the .mcap cut in the middle of its second chunk (no summary, no index);
+- ``truncated_bare``: the same cut .mcap without its metadata.yaml (no index survives);
 - ``bad_crc``: the second chunk's uncompressed-data CRC flipped (the data decompresses,
   the check fails);
 - ``no_metadata``: the .mcap without its metadata.yaml;
@@ -64,6 +65,12 @@ def truncated(source: Path, target: Path) -> None:
         f.truncate(start + length // 2)
 
 
+def truncated_bare(source: Path, target: Path) -> None:
+    """The cut .mcap without its metadata.yaml: neither index survives."""
+    truncated(source, target)
+    (target / "metadata.yaml").unlink()
+
+
 def bad_crc(source: Path, target: Path) -> None:
     """Flip the second chunk's CRC."""
     path = _copy(source, target)
@@ -116,6 +123,7 @@ def main(argv: list[str] | None = None) -> int:
     source, out = Path(args[0]), Path(args[1])
     out.mkdir(parents=True, exist_ok=True)
     truncated(source, out / "truncated")
+    truncated_bare(source, out / "truncated_bare")
     bad_crc(source, out / "bad_crc")
     no_metadata(source, out / "no_metadata")
     _rewrite(source, out / "empty", keep=None, extra=False, messages=False)

@@ -1,19 +1,24 @@
 """Session bags: read them, analyse them offline as the node would, and report.
 
-Layers, bottom up: ``errors``; ``reader`` (rosbags: metadata, raw messages in log-time
-order, decoding); ``pipeline`` (the node's dispatcher, estimator, cycle and health at the
-node's rate in bag time); ``chatter`` (the observed 17-22 Hz band power and onset
-detector); ``report``, ``figures`` and ``results`` (summary.json, timeline.csv, PNGs, the
-results bag); ``analysis`` (one bag end to end) and ``runner`` (several in parallel);
-``playback`` (what a replay publishes when: the ROS-free half of ``chatter_replay``).
-Nothing here imports rclpy but ``live`` (a bag through the running node, for ``demo`` and
-the tests), and that only when called; ``results`` uses the node's ROS-free diagnostics
-key-values (:mod:`chatter_monitor.ros.diagnostics`, which loads diagnostic_msgs).
+Layers, bottom up: ``errors``; ``reader`` (metadata, raw messages in log-time order,
+decoding, and what a damaged bag lost: MCAP through ``mcap_storage`` with the mcap
+library, chunk by chunk; sqlite3 through rosbags); ``pipeline`` (the node's dispatcher,
+estimator, cycle and health at the node's rate in bag time); ``chatter`` (the observed
+17-22 Hz band power and onset detector); ``report``, ``figures`` and ``results``
+(summary.json, timeline.csv, PNGs, the results bag); ``outputs`` (every file under a
+temporary name until whole; no output over an input bag); ``interrupt`` (SIGINT/SIGTERM:
+a partial report); ``analysis`` (one bag end to end) and ``runner`` (several in
+parallel); ``playback`` (what a replay publishes when: the ROS-free half of
+``chatter_replay``). Nothing here imports rclpy but ``live`` (a bag through the running
+node, for ``demo`` and the tests), and that only when called; ``results`` uses the node's
+ROS-free diagnostics key-values (:mod:`chatter_monitor.ros.diagnostics`, which loads
+diagnostic_msgs).
 """
 
 from chatter_monitor.bag.analysis import (
     EXIT_BAD_INPUT,
     EXIT_INCOMPLETE,
+    EXIT_INTERRUPTED,
     EXIT_OK,
     BagOutcome,
     analyse_bag,
@@ -28,6 +33,7 @@ from chatter_monitor.bag.runner import analyse_bags, combined_table
 __all__ = [
     "EXIT_BAD_INPUT",
     "EXIT_INCOMPLETE",
+    "EXIT_INTERRUPTED",
     "EXIT_OK",
     "AnalysisSettings",
     "BagError",

@@ -3,12 +3,14 @@
 :func:`analyse_bag` writes into ``out_dir``: ``summary.json``, ``timeline.csv``, the
 figures (:mod:`chatter_monitor.bag.figures`) and the results bag ``results/`` (MCAP:
 ``results/results.mcap``), and returns a small picklable :class:`BagOutcome` (the
-headline) that the parallel runner collects.
+headline) that the parallel runner collects. Every file is written under a temporary
+name and renamed into place when whole (:class:`chatter_monitor.bag.outputs.ReportFiles`).
+A run stopped by a signal writes ``summary.json`` and ``timeline.csv`` of what it analysed,
+marked ``interrupted`` (no figures, no results bag); an empty bag gets no figures.
 """
 
 from __future__ import annotations
 
-import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -18,6 +20,8 @@ import yaml
 from chatter_monitor.bag.chatter import DetectorSettings, observe_chatter
 from chatter_monitor.bag.errors import BagError, BagInputError, IncompleteBagError
 from chatter_monitor.bag.figures import write_figures
+from chatter_monitor.bag.interrupt import exit_status
+from chatter_monitor.bag.outputs import RESULTS_DIR, SUMMARY, ReportFiles
 from chatter_monitor.bag.pipeline import AnalysisSettings, run_session
 from chatter_monitor.bag.report import summarise, write_summary, write_timeline
 from chatter_monitor.bag.results import ResultsWriter
@@ -32,6 +36,7 @@ if TYPE_CHECKING:
 __all__ = [
     "EXIT_BAD_INPUT",
     "EXIT_INCOMPLETE",
+    "EXIT_INTERRUPTED",
     "EXIT_OK",
     "BagOutcome",
     "analyse_bag",
@@ -44,9 +49,11 @@ EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 """bad usage or input: not a bag, unreadable parameter file, topics missing"""
 EXIT_INCOMPLETE = 3
-"""a bag broke off or was damaged: reported up to where it could be read"""
+"""the report is partial (``complete: false``): the bag is damaged, cut short, empty, has
+topics the analysis does not know or lacks some inputs; what could be read is reported"""
+EXIT_INTERRUPTED = 130
+"""stopped by SIGINT (128 + 2; SIGTERM gives 143): the report of what was analysed"""
 
-RESULTS_DIR = "results"
 PARAMETERS_FILE = "motorcycle_parameters.yaml"
 
 
@@ -60,6 +67,8 @@ class BagOutcome:
     error: str | None = None
     headline: dict[str, Any] = field(default_factory=dict)
     """predicted/observed onset, lead time, minimum margin, cycles, durations"""
+    interrupted: bool = False
+    """stopped by a signal (the report, if any, is partial)"""
 
 
 def observe_run(run: SessionRun, settings: DetectorSettings | None = None) -> ObservedChatter:
@@ -100,19 +109,6 @@ def write_parameters(path: Path, choice: ParameterChoice) -> bool:
     return same
 
 
-def _prepare(out_dir: Path) -> Path:
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise BagInputError(f"{out_dir}: cannot create the report folder: {err}") from err
-    results = out_dir / RESULTS_DIR
-    if results.exists():
-        if not (results / "metadata.yaml").is_file():
-            raise BagInputError(f"{results} exists and is not a results bag: not overwriting")
-        shutil.rmtree(results)
-    return results
-
-
 def _headline(summary: dict[str, Any]) -> dict[str, Any]:
     pred = summary["prediction"]
     margin = pred["min_speed_margin"]
@@ -121,6 +117,12 @@ def _headline(summary: dict[str, Any]) -> dict[str, Any]:
         "duration_s": summary["bag"]["duration_s"],
         "cycles": summary["cycles"]["count"],
         "complete": summary["complete"],
+        "interrupted": summary["interrupted"],
+        "problem_count": len(summary["problems"]),
+        "analysed_until_s": summary["analysed_until_s"],
+        "outputs": list(summary["outputs"].values()),
+        "skipped_messages": sum(k["count"] or 0 for k in summary["skipped"]
+                                if k["reason"].startswith(("lost", "undecodable"))),
         "predicted_onset_s": summary["comparison"]["predicted_onset_s"],
         "observed_onset_s": summary["comparison"]["observed_onset_s"],
         "lead_time_s": summary["comparison"]["lead_time_s"],
@@ -130,6 +132,7 @@ def _headline(summary: dict[str, Any]) -> dict[str, Any]:
         "max_real_part": None if pred["max_real_part"] is None else pred["max_real_part"][
             "value"],
         "verdict": summary["comparison"]["verdict"],
+        "observed_onset_after_gap_s": summary["comparison"]["observed_onset_after_gap_s"],
         "wall_time_s": summary["wall_time_s"],
     }
 
@@ -142,30 +145,56 @@ def analyse_bag(
     detector: DetectorSettings | None = None,
     progress: Callable[[int], None] | None = None,
     figures: bool = True,
+    stop: Callable[[], int] | None = None,
 ) -> BagOutcome:
-    """Analyse ``bag`` into ``out_dir``; never raises for a bad bag (the outcome says)."""
+    """Analyse ``bag`` into ``out_dir``; never raises for a bad bag (the outcome says).
+
+    ``stop`` (polled while reading; a signal number to stop) makes a partial report.
+    """
     bag, out_dir = Path(bag), Path(out_dir)
+    files: ReportFiles | None = None
     try:
-        results = _prepare(out_dir)
+        files = ReportFiles(out_dir)
+        results = files.path(RESULTS_DIR)
         with ResultsWriter(results, settings.config) as writer:
-            run = run_session(bag, settings, sink=writer, progress=progress)
+            run = run_session(bag, settings, sink=writer, progress=progress, stop=stop)
+        if not run.interrupted and stop is not None and (signum := stop()):
+            run.interrupted = signum  # before the figures: what is done is reported
+            run.problems.append("interrupted before the figures were drawn")
         observed = observe_run(run, detector)
-        outputs = {"summary": "summary.json", "timeline": "timeline.csv",
-                   "results": f"{RESULTS_DIR}/{writer.mcap_path.name}"}
-        if write_parameters(out_dir / PARAMETERS_FILE, run.parameters):
-            outputs["motorcycle_parameters"] = PARAMETERS_FILE
-        write_timeline(out_dir / "timeline.csv", run, observed)
-        if figures:
-            for p in write_figures(run, observed, out_dir):
+        outputs = {"summary": SUMMARY, "timeline": "timeline.csv"}
+        written = [SUMMARY, "timeline.csv"]
+        if not run.interrupted:
+            outputs["results"] = f"{RESULTS_DIR}/{writer.mcap_path.name}"
+            written.append(RESULTS_DIR)
+            if write_parameters(files.path(PARAMETERS_FILE), run.parameters):
+                outputs["motorcycle_parameters"] = PARAMETERS_FILE
+                written.append(PARAMETERS_FILE)
+        write_timeline(files.path("timeline.csv"), run, observed)
+        if figures and run.rows and not run.interrupted:
+            for p in write_figures(run, observed, files.tmp):
                 outputs[p.stem] = p.name
+                written.append(p.name)
         summary = summarise(run, observed, outputs)
-        summary["results_counts"] = writer.counts
-        write_summary(out_dir / "summary.json", summary)
+        summary["results_counts"] = writer.counts if not run.interrupted else {}
+        write_summary(files.path(SUMMARY), summary)
+        files.commit(written)
     except BagInputError as err:
-        shutil.rmtree(out_dir / RESULTS_DIR, ignore_errors=True)
+        if files is not None:
+            files.abort()
         return BagOutcome(str(bag), str(out_dir), EXIT_BAD_INPUT, str(err))
     except (IncompleteBagError, BagError) as err:
+        if files is not None:
+            files.abort()
         return BagOutcome(str(bag), str(out_dir), EXIT_INCOMPLETE, str(err))
-    code = EXIT_OK if run.complete else EXIT_INCOMPLETE
+    except BaseException:  # a second signal (KeyboardInterrupt) or a bug: nothing half-named
+        if files is not None:
+            files.abort()
+        raise
+    if run.interrupted:
+        code = exit_status(run.interrupted)
+    else:
+        code = EXIT_OK if run.complete else EXIT_INCOMPLETE
     return BagOutcome(str(bag), str(out_dir), code,
-                      None if run.complete else "; ".join(run.problems), _headline(summary))
+                      None if run.complete else "; ".join(run.problems), _headline(summary),
+                      interrupted=bool(run.interrupted))

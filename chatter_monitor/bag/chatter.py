@@ -5,6 +5,9 @@ wheel spin speed, rear normal force Fz, as sampled) is resampled on an even grid
 own median rate, band-passed to the chatter band (Butterworth, forward and backward:
 zero phase, so the envelope is not delayed) and its RMS taken over a sliding window; the
 amplitude envelope is sqrt(2) times that RMS (the amplitude of a sinusoid of that RMS).
+Where the signal has a gap (no sample for longer than ``gap_s``: a chunk of the bag lost,
+a sensor that stopped), the envelope is NaN over the gap and ``window_s`` either side of
+it: no chatter is seen, and no quiet level taken, where there are no data.
 
 Onset detector: the quiet level is the envelope's median over the session's quietest
 stretch (the lowest median over sliding ``quiet_window_s`` windows: the noise floor,
@@ -48,6 +51,7 @@ __all__ = [
     "band_envelope",
     "intervals_above",
     "observe_chatter",
+    "signal_gaps",
 ]
 
 Interval = tuple[float, float]
@@ -80,6 +84,8 @@ class DetectorSettings:
     """absolute amplitude below which a signal is never said to chatter (its unit)"""
     envelope_rate_hz: float = 100.0
     """rate of the envelope kept for the report and the figure"""
+    gap_s: float = 0.1
+    """no sample for longer than this is a gap in the signal (s)"""
 
 
 class SignalChatter(NamedTuple):
@@ -100,6 +106,8 @@ class SignalChatter(NamedTuple):
     peak_amplitude: float
     peak_time_s: float
     sample_rate_hz: float
+    gaps: tuple[Interval, ...] = ()
+    """stretches without samples (s), where the envelope is NaN"""
 
     @property
     def onset_s(self) -> float | None:
@@ -139,9 +147,21 @@ class ObservedChatter(NamedTuple):
         return self.intervals[0][0] if self.intervals else None
 
 
+def signal_gaps(t_s: NDArray, gap_s: float) -> tuple[Interval, ...]:
+    """Stretches longer than ``gap_s`` between consecutive (sorted) samples.
+
+    >>> signal_gaps(np.array([0.0, 0.01, 0.02, 0.5, 0.51]), 0.1)
+    ((0.02, 0.5),)
+    """
+    if t_s.size < 2:
+        return ()
+    k = np.flatnonzero(np.diff(t_s) > gap_s)
+    return tuple((float(t_s[i]), float(t_s[i + 1])) for i in k)
+
+
 def band_envelope(t_s: NDArray, x: NDArray, settings: DetectorSettings
                   ) -> tuple[NDArray, NDArray, NDArray, float]:
-    """Even grid, band-passed signal and its amplitude envelope.
+    """Even grid, band-passed signal and its amplitude envelope (NaN around gaps).
 
     Returns (t, band_passed, amplitude, sample rate); ValueError if the signal is too
     short or sampled too slowly for the band.
@@ -168,6 +188,10 @@ def band_envelope(t_s: NDArray, x: NDArray, settings: DetectorSettings
     width = max(1, round(settings.window_s * fs))
     power = np.convolve(band * band, np.ones(width) / width, mode="same")
     amplitude = np.sqrt(2.0 * np.maximum(power, 0.0))
+    for a, b in signal_gaps(t_s, settings.gap_s):
+        amplitude[(grid > a - settings.window_s) & (grid < b + settings.window_s)] = np.nan
+    if not np.any(np.isfinite(amplitude)):
+        raise ValueError("no stretch without gaps long enough to filter")
     return grid, band, amplitude, fs
 
 
@@ -198,12 +222,15 @@ def intervals_above(t: NDArray, above: NDArray, min_duration: float,
 def quiet_level(t: NDArray, amplitude: NDArray, window_s: float) -> float:
     """The lowest median of the envelope over sliding ``window_s`` stretches (step 1/10)."""
     if t.size < 2 or t[-1] - t[0] <= window_s:
-        return float(np.median(amplitude))
+        return float(np.nanmedian(amplitude))
     fs = 1.0 / (t[1] - t[0])
     width = max(2, round(window_s * fs))
     step = max(1, width // 10)
     starts = range(0, amplitude.size - width + 1, step)
-    return float(min(np.median(amplitude[i:i + width]) for i in starts))
+    # stretches mostly in a gap (NaN) do not count
+    medians = [np.nanmedian(w) for i in starts
+               if np.count_nonzero(np.isfinite(w := amplitude[i:i + width])) > width // 2]
+    return float(min(medians)) if medians else float(np.nanmedian(amplitude))
 
 
 def split_sustained(t: NDArray, amplitude: NDArray, intervals: tuple[Interval, ...],
@@ -219,7 +246,7 @@ def split_sustained(t: NDArray, amplitude: NDArray, intervals: tuple[Interval, .
         k0 = int(np.searchsorted(t, a))
         k1 = int(np.searchsorted(t, a + min_duration))
         k1 = min(max(k1, k0 + 1), amplitude.size - 1)
-        peak = float(np.max(amplitude[k0:k1 + 1]))
+        peak = float(np.nanmax(amplitude[k0:k1 + 1]))
         (chatter if amplitude[k1] >= sustain_ratio * peak else transients).append((a, b))
     return tuple(chatter), tuple(transients)
 
@@ -231,7 +258,7 @@ def _decimate(grid: NDArray, amplitude: NDArray, rate_hz: float) -> tuple[NDArra
     n = (amplitude.size // step) * step
     if n == 0:
         return grid, amplitude
-    blocks = amplitude[:n].reshape(-1, step).max(axis=1)
+    blocks = np.fmax.reduce(amplitude[:n].reshape(-1, step), axis=1)  # NaN: a gap
     return grid[:n:step], blocks
 
 
@@ -245,10 +272,11 @@ def _signal_chatter(name: str, unit: str, t_s: NDArray, x: NDArray,
                              settings.merge_gap_s)
     intervals, transients = split_sustained(grid, amplitude, excess, settings.min_duration_s,
                                             settings.sustain_ratio)
-    k = int(np.argmax(amplitude))
+    k = int(np.nanargmax(amplitude))
     t_env, env = _decimate(grid, amplitude, settings.envelope_rate_hz)
+    gaps = signal_gaps(np.sort(np.asarray(t_s, dtype=float)), settings.gap_s)
     sc = SignalChatter(name, unit, t_env, env, quiet, threshold, intervals, transients,
-                       float(amplitude[k]), float(grid[k]), fs)
+                       float(amplitude[k]), float(grid[k]), fs, gaps)
     return sc, (grid, band, amplitude)
 
 
@@ -284,6 +312,9 @@ def _growth(name: str, full: tuple[NDArray, NDArray, NDArray], sc: SignalChatter
     k_end = int(top[0]) if top.size else k_peak
     low = np.flatnonzero(amp[:k_end] <= 2.0 * sc.quiet_level)
     k_start = int(low[-1]) if low.size else max(0, k_end - int(1.0 / (grid[1] - grid[0])))
+    gap = np.flatnonzero(~np.isfinite(amp[:k_end]))
+    if gap.size:  # not back across a gap: the rise was not recorded there
+        k_start = max(k_start, int(gap[-1]) + 1)
     if k_end - k_start < 32:
         return None
     try:

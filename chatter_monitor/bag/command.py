@@ -4,7 +4,12 @@ Argument parsing is :mod:`chatter_monitor.cli.analyze`'s.
 
 One bag goes into ``--out DIR`` itself (default ``out/<bag>``); several go into
 ``DIR/<bag>`` each (default ``out/``), with the combined table in ``DIR/sessions.csv``.
-Prints each bag's headline and, for several, the combined table.
+Prints each bag's headline and, for several, the combined table. A report folder that would
+overwrite an input bag (or write into one) is refused before anything is read. SIGINT or
+SIGTERM stops the run with partial reports (:mod:`chatter_monitor.bag.interrupt`).
+
+Exit status (:func:`exit_status`): 0 every bag complete; 2 bad usage or input; 3 a report
+is partial (``complete: false``); 130 (SIGINT) or 143 (SIGTERM) interrupted.
 """
 
 from __future__ import annotations
@@ -14,8 +19,10 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from chatter_monitor.bag import interrupt
 from chatter_monitor.bag.analysis import EXIT_BAD_INPUT, EXIT_INCOMPLETE, EXIT_OK
 from chatter_monitor.bag.errors import BagInputError
+from chatter_monitor.bag.outputs import check_outputs
 from chatter_monitor.bag.pipeline import AnalysisSettings
 from chatter_monitor.bag.reader import find_bags
 from chatter_monitor.bag.runner import analyse_bags, combined_table, write_combined
@@ -58,26 +65,47 @@ def headline_text(o: BagOutcome) -> str:
     lead = h["lead_time_s"]
     lead_text = "n/a" if lead is None else (f"{lead:+.2f} s ("
                                             + ("ahead" if lead >= 0 else "late") + ")")
+    others = [n for n in h.get("outputs", []) if n != "summary.json"]
+    until = h.get("analysed_until_s")
+    read_to = "" if until is None or until >= h["duration_s"] - 0.1 else (
+        f" (analysed to {until:.2f} s)")
     lines = [
         f"{_PROG}: {o.bag}",
-        f"  report          {o.out_dir}/summary.json (timeline.csv, *.png, "
-        "results/results.mcap)",
-        f"  session         {h['duration_s']:.1f} s, {h['cycles']} cycles, analysed in "
-        f"{h['wall_time_s']:.1f} s ({speed:.1f}x real time)",
+        f"  report          {o.out_dir}/summary.json"
+        + (f" ({', '.join(others)})" if others else ""),
+        f"  session         {h['duration_s']:.1f} s{read_to}, {h['cycles']} cycles, analysed "
+        f"in {h['wall_time_s']:.1f} s ({speed:.1f}x real time)",
         f"  predicted onset {_s(h['predicted_onset_s'])}   observed onset "
         f"{_s(h['observed_onset_s'])}   lead time {lead_text}",
         f"  verdict         {h['verdict']}",
     ]
+    gap = h.get("observed_onset_after_gap_s")
+    if gap:
+        lines.append(f"  note            the observed onset follows a gap in the data "
+                     f"({gap[0]:.2f}-{gap[1]:.2f} s): the chatter may have begun in it")
     if h["min_speed_margin"] is not None:
         lines.append(f"  min margin      {h['min_speed_margin']:+.2f} m/s at "
                      f"{h['min_speed_margin_time_s']:.2f} s")
-    if o.exit_code == EXIT_INCOMPLETE:
-        lines.append(f"  INCOMPLETE      {o.error}")
+    if o.interrupted:
+        lines.append(f"  INTERRUPTED     partial report up to {h.get('analysed_until_s')} s "
+                     "(complete: false, interrupted: true)")
+    elif o.exit_code == EXIT_INCOMPLETE:
+        n = h.get("problem_count", 0)
+        lines.append(f"  INCOMPLETE      complete: false ({n} problem{'s' * (n != 1)}, "
+                     f"{h.get('skipped_messages', 0)} messages lost or undecodable): see "
+                     "summary.json 'problems' and 'skipped'")
     return "\n".join(lines)
 
 
 def exit_status(outcomes: list[BagOutcome]) -> int:
-    """2 if any bag was bad input, else 3 if any was incomplete, else 0."""
+    """The command's exit status over the bags.
+
+    128 + the signal if interrupted, else 2 if any bag was bad input, else 3 if any report
+    is partial, else 0.
+    """
+    stopped = [o.exit_code for o in outcomes if o.interrupted]
+    if stopped:
+        return stopped[0]
     codes = {o.exit_code for o in outcomes}
     if EXIT_BAD_INPUT in codes:
         return EXIT_BAD_INPUT
@@ -98,6 +126,11 @@ def run_bags(args: argparse.Namespace) -> int:
         print(f"{_PROG}: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
     top, dirs = out_dirs(bags, args.out)
+    try:
+        check_outputs(bags, dirs, [top / "sessions.csv"] if len(bags) > 1 else [])
+    except BagInputError as err:
+        print(f"{_PROG}: error: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
 
     def done(o: BagOutcome) -> None:
         if o.headline and not args.json:
@@ -106,7 +139,13 @@ def run_bags(args: argparse.Namespace) -> int:
             print(f"{_PROG}: {o.bag}: {'error' if not o.headline else 'warning'}: {o.error}",
                   file=sys.stderr, flush=True)
 
-    outcomes = analyse_bags(bags, dirs, settings, jobs=args.jobs, on_done=done)
+    try:
+        with interrupt.handle_signals(_PROG):
+            outcomes = analyse_bags(bags, dirs, settings, jobs=args.jobs, on_done=done)
+    except KeyboardInterrupt:  # a second signal: abandoned, only temporary files were left
+        print(f"{_PROG}: abandoned: no report written for the bags being analysed",
+              file=sys.stderr)
+        return interrupt.exit_status(interrupt.requested() or 2)
     if len(bags) > 1:
         top.mkdir(parents=True, exist_ok=True)
         write_combined(top / "sessions.csv", outcomes)

@@ -17,7 +17,9 @@ class BagInputError(BagError):
 
 
 class IncompleteBagError(BagError):
-    """The bag ends early or breaks off while being read (a truncated recording).
+    """A message cannot be decoded, or a storage rosbags reads cannot be opened (cut short).
 
-    What was read before the break is analysed and reported; the command exits 3.
+    The reader raises it for one message (the analysis counts it and goes on) or when a
+    sqlite3 bag cannot be opened at all; the command exits 3. Damaged MCAP storage does
+    not raise: :attr:`chatter_monitor.bag.reader.BagReader.lost` says what was lost.
     """

@@ -14,6 +14,14 @@ Along the way it keeps what the report needs: one row per cycle, the level chang
 raw (high-rate) suspension, wheel-speed and Fz signals for the observed-chatter detector,
 the ground-truth operating point if the bag has one, and the session's setup. It streams:
 one message at a time, never the whole bag.
+
+A damaged or partial bag is analysed as far as it can be read, and accounted for: per topic
+(:class:`TopicAccount`) the messages its index lists, read, analysed, and skipped by why
+(lost in damaged or cut-off storage, undecodable, of a topic the analysis does not use, not
+read because the run was stopped), so that analysed plus skipped is what the index lists;
+each skipped stretch with its time range (:class:`Skipped`); an input whose topic is
+missing (or of another type) runs as the node would without it (STALE). ``problems`` says
+in words everything that keeps the run from being ``complete``.
 """
 
 from __future__ import annotations
@@ -42,8 +50,9 @@ if TYPE_CHECKING:
 
     from numpy.typing import NDArray
 
-    from chatter_monitor.bag.reader import BagInfo
+    from chatter_monitor.bag.reader import BagInfo, LostSpan
     from chatter_monitor.estimator import Estimate
+    from chatter_monitor.inputs import Input
     from chatter_monitor.model import MotorcycleParameters
     from chatter_monitor.node_config import NodeConfig
     from chatter_monitor.online import CycleResult
@@ -51,6 +60,7 @@ if TYPE_CHECKING:
 __all__ = [
     "CYCLE_FIELDS",
     "GROUND_TRUTH_TOPIC",
+    "KNOWN_TOPICS",
     "OP_FIELDS",
     "SETUP_CUSTOM_DATA_KEY",
     "SETUP_TOPIC",
@@ -62,6 +72,8 @@ __all__ = [
     "ParameterChoice",
     "SessionRun",
     "Signal",
+    "Skipped",
+    "TopicAccount",
     "read_setup",
     "run_session",
 ]
@@ -81,7 +93,16 @@ CYCLE_FIELDS = ("t_ns", "level", "status", "quasistatic", *OP_FIELDS, *_MODE_FIE
                 "critical_speed", "speed_margin", "chatter_risk", "crossing")
 """The fields of :class:`CycleRow`, in order."""
 
+KNOWN_TOPICS = frozenset({"/ground_truth/joint_states", "/rosout", "/parameter_events",
+                          "/clock", "/tf", "/tf_static", "/diagnostics"})
+"""Topics the analysis knows and does not use (not 'unknown'): chatter_simulate's true
+state, ROS's own, and the node's outputs (also any topic under ``/chatter_monitor/``)."""
+_KNOWN_PREFIXES = ("/chatter_monitor/",)
+_TYPES = {SETUP_TOPIC: "std_msgs/msg/String",
+          GROUND_TRUTH_TOPIC: "std_msgs/msg/Float64MultiArray"}
+
 _PROGRESS_EVERY = 2000  # messages between progress calls
+_STOP_EVERY = 256  # messages between polls of the stop request
 
 
 class CycleRow(NamedTuple):
@@ -139,6 +160,53 @@ class GroundTruth(NamedTuple):
     labels: tuple[str, ...]
     values: NDArray
     """shape (n, len(labels))"""
+
+
+class TopicAccount(NamedTuple):
+    """One topic's messages: listed by the index, read, analysed, and skipped by why.
+
+    Where the index survives, ``analysed + lost + undecodable + not_analysed + not_read ==
+    listed``; without one, ``listed`` and ``lost`` are None and ``read == analysed +
+    undecodable + not_analysed``.
+    """
+
+    topic: str
+    msgtype: str
+    use: str
+    """what the analysis does with it: ``input <role>``, ``setup``, ``ground truth``,
+    ``known, not analysed``, ``unknown, not analysed``, ``wrong type for input <role>``"""
+    listed: int | None
+    in_metadata: int | None
+    read: int
+    analysed: int
+    lost: int | None
+    """listed but not readable (damaged or cut-off storage); None: not known (no index)"""
+    undecodable: int
+    not_analysed: int
+    """read, of a topic the analysis does not use"""
+    not_read: int
+    """not read because the run was interrupted"""
+    first_ns: int | None
+    last_ns: int | None
+    """log times of the first and last message read"""
+
+    @property
+    def skipped(self) -> int:
+        """Messages not analysed (lost counted where known)."""
+        return (self.lost or 0) + self.undecodable + self.not_analysed + self.not_read
+
+
+class Skipped(NamedTuple):
+    """Messages of one topic the analysis skipped, why, and when they were logged."""
+
+    topic: str
+    msgtype: str
+    reason: str
+    count: int | None
+    """None: not known (no index survives)"""
+    start_ns: int | None
+    end_ns: int | None
+    """the log-time range they lie in; None where not known"""
 
 
 class CycleSink(Protocol):
@@ -264,13 +332,26 @@ class SessionRun:
     notes: list[str] = field(default_factory=list)
     """things said once (inputs without header stamps, first adapter errors)"""
     problems: list[str] = field(default_factory=list)
-    """why the bag could not be read completely"""
+    """why the bag could not be read or analysed completely"""
     wall_time_s: float = 0.0
+    uses: dict[str, str] = field(default_factory=dict)
+    """topic -> what the analysis does with it (:attr:`TopicAccount.use`)"""
+    accounts: dict[str, TopicAccount] = field(default_factory=dict)
+    skipped: list[Skipped] = field(default_factory=list)
+    lost: list[LostSpan] = field(default_factory=list)
+    """the storage that could not be read: damaged chunks, where a file breaks off"""
+    inputs_missing: dict[str, str] = field(default_factory=dict)
+    """role -> why no message of it was analysed"""
+    unknown_topics: list[str] = field(default_factory=list)
+    interrupted: int = 0
+    """the signal that stopped the run (SIGINT 2, SIGTERM 15); 0: not interrupted"""
+    stopped_at_ns: int | None = None
+    """log time of the last message read when the run was interrupted"""
 
     @property
     def complete(self) -> bool:
-        """The whole bag was read and decoded."""
-        return not self.problems
+        """Read whole and analysed: nothing lost, undecodable, unknown or missing."""
+        return not self.problems and not self.interrupted
 
     @property
     def rate_hz(self) -> float:
@@ -312,21 +393,49 @@ def _row(t_ns: int, estimate: Estimate, result: CycleResult, level: Level) -> Cy
                     result.crossing)
 
 
-def _check_topics(info: BagInfo, dispatcher: InputDispatcher) -> None:
-    """BagInputError unless every configured input topic is in the bag with its type."""
-    problems = []
+def _same_type(a: str, b: str) -> bool:
+    return normalise_type_name(a) == normalise_type_name(b)
+
+
+def _plan_topics(info: BagInfo, dispatcher: InputDispatcher
+                 ) -> tuple[dict[str, tuple[Input, ...]], dict[str, str], dict[str, str]]:
+    """What to do with each topic: the inputs it feeds, the missing inputs, each one's use.
+
+    An input whose topic is not in the bag, or carries another type, is missing (the node
+    would hear nothing on it: STALE); BagInputError if the bag has messages and none of
+    the inputs is there (another kind of bag, or the wrong parameter file).
+    """
+    feeds: dict[str, list[Input]] = {}
+    missing: dict[str, str] = {}
+    uses: dict[str, str] = {}
     for inp in dispatcher.inputs:
         topic = info.topics.get(inp.topic)
         if topic is None:
-            problems.append(f"no topic {inp.topic} ({inp.role} input)")
-        elif normalise_type_name(topic.msgtype) != normalise_type_name(inp.type_name):
-            problems.append(f"{inp.topic} ({inp.role}) is {topic.msgtype}, the parameter file "
-                            f"says {inp.type_name}")
-    if problems:
+            missing[inp.role] = f"no topic {inp.topic} in the bag"
+        elif not _same_type(topic.msgtype, inp.type_name):
+            missing[inp.role] = (f"{inp.topic} is {topic.msgtype or 'of no known type'}, the "
+                                 f"parameter file says {inp.type_name}")
+            uses.setdefault(inp.topic, f"wrong type for input {inp.role}")
+        else:
+            feeds.setdefault(inp.topic, []).append(inp)
+    for topic, inputs in feeds.items():
+        uses[topic] = "input " + ", ".join(i.role for i in inputs)
+    if not feeds and info.message_count > 0:
         have = ", ".join(f"{t.name} ({t.msgtype})" for t in info.topics.values()) or "none"
-        raise BagInputError(f"{info.path}: " + "; ".join(problems)
+        raise BagInputError(f"{info.path}: none of the node's inputs is in the bag: "
+                            + "; ".join(f"{role}: {why}" for role, why in missing.items())
                             + f". The bag has: {have}. Set inputs.<role>.topic/type in the "
                               "node's parameter file (--config).")
+    for name, t in info.topics.items():
+        if name in uses:
+            continue
+        if name in _TYPES and _same_type(t.msgtype, _TYPES[name]):
+            uses[name] = "setup" if name == SETUP_TOPIC else "ground truth"
+        elif name in KNOWN_TOPICS or name in _TYPES or name.startswith(_KNOWN_PREFIXES):
+            uses[name] = "known, not analysed"
+        else:
+            uses[name] = "unknown, not analysed"
+    return {t: tuple(i) for t, i in feeds.items()}, missing, uses
 
 
 class _SignalTap:
@@ -388,17 +497,168 @@ def read_setup(bag: BagReader) -> tuple[Any, str | None]:
     """The session's setup and where it was found.
 
     From the metadata's custom_data (chatter_simulate's key), else the first /session/setup
-    message, else any custom_data; (None, None) when the bag says nothing.
+    message, else any custom_data; (None, None) when the bag says nothing (or its setup
+    message cannot be read).
     """
     custom = bag.info.custom_data
     if SETUP_CUSTOM_DATA_KEY in custom:
         return _parse_setup(custom[SETUP_CUSTOM_DATA_KEY]), "metadata custom_data"
-    if SETUP_TOPIC in bag.info.topics:
+    topic = bag.info.topics.get(SETUP_TOPIC)
+    if topic is not None and _same_type(topic.msgtype, _TYPES[SETUP_TOPIC]):
         for m in bag.messages({SETUP_TOPIC}):
-            return _parse_setup(str(bag.decode(m).data)), SETUP_TOPIC
+            try:
+                return _parse_setup(str(bag.decode(m).data)), SETUP_TOPIC
+            except IncompleteBagError:
+                break
     if custom:
         return {k: _parse_setup(v) for k, v in custom.items()}, "metadata custom_data"
     return None, None
+
+
+def _s(run: SessionRun, t_ns: int | None) -> str:
+    return "?" if t_ns is None else f"{(t_ns - run.info.start_ns) * 1e-9:.3f} s"
+
+
+def _range(run: SessionRun, a: int | None, b: int | None) -> str:
+    return f"{_s(run, a)}-{_s(run, b) if b is not None else 'end'}"
+
+
+class _Tally:
+    """Per-topic counts and log-time ranges kept while reading."""
+
+    def __init__(self) -> None:
+        self.read: dict[str, int] = {}
+        self.first: dict[str, int] = {}
+        self.last: dict[str, int] = {}
+        self.undecodable: dict[str, int] = {}
+        self.undecodable_range: dict[str, list[int]] = {}
+        self.first_error: dict[str, str] = {}
+
+    def bad(self, topic: str, t_ns: int, error: str) -> None:
+        self.undecodable[topic] = self.undecodable.get(topic, 0) + 1
+        span = self.undecodable_range.setdefault(topic, [t_ns, t_ns])
+        span[0], span[1] = min(span[0], t_ns), max(span[1], t_ns)
+        self.first_error.setdefault(topic, error)
+
+
+_NOT_ANALYSED = {"known, not analysed": "a known topic the analysis does not use",
+                 "unknown, not analysed": "a topic the analysis does not know"}
+
+
+def _account(run: SessionRun, tally: _Tally, analysed_topics: set[str]) -> None:
+    """Per topic: analysed plus skipped (by why) against what the index lists."""
+    info = run.info
+    explained: dict[str, int] = {}
+    open_spans = []  # lost storage whose messages per topic are not known
+    for span in run.lost:
+        if span.per_topic is None:
+            open_spans.append(span)
+            continue
+        for topic, ts in span.per_topic.items():
+            explained[topic] = explained.get(topic, 0) + ts.count
+            run.skipped.append(Skipped(topic, info.topics[topic].msgtype if topic in
+                                       info.topics else "", f"lost: {span.reason}", ts.count,
+                                       ts.first_ns, ts.last_ns))
+    end = info.end_ns if info.index != "none" else None
+    topics = dict.fromkeys([*info.topics, *tally.read])
+    for topic in topics:
+        ti = info.topics.get(topic)
+        msgtype = ti.msgtype if ti is not None else ""
+        listed = ti.listed if ti is not None else None
+        read = tally.read.get(topic, 0)
+        und = tally.undecodable.get(topic, 0)
+        na = read if topic not in analysed_topics else 0
+        known_lost = explained.get(topic, 0)
+        rest = None if listed is None else listed - read - known_lost
+        not_read = 0
+        lost: int | None = known_lost
+        first, last = tally.first.get(topic), tally.last.get(topic)
+        if rest is not None and rest < 0:
+            run.problems.append(f"{topic}: {-rest} more messages read (or lost in damaged "
+                                f"chunks) than the index lists ({listed})")
+            rest = 0
+        if run.interrupted and (rest is None or rest > 0):
+            not_read = rest or 0
+            run.skipped.append(Skipped(topic, msgtype, "not read: the run was interrupted",
+                                       rest, run.stopped_at_ns, end))
+        elif open_spans and (rest is None or rest > 0):
+            lost = None if rest is None else known_lost + rest
+            starts = [s.start_ns for s in open_spans if s.start_ns is not None]
+            begin = min(starts) if starts else None
+            if last is not None and (begin is None or last > begin):
+                begin = last  # after the last message of it that was read
+            run.skipped.append(Skipped(topic, msgtype, "lost: " + "; ".join(
+                s.reason for s in open_spans), rest, begin, end))
+        elif rest:
+            lost = known_lost + rest
+            run.skipped.append(Skipped(topic, msgtype, "lost: the index lists more messages "
+                                       "than the storage holds", rest, None, None))
+            run.problems.append(f"{topic}: the index ({info.index}) lists {listed} messages, "
+                                f"{read + known_lost} are in the storage")
+        if und:
+            a, b = tally.undecodable_range[topic]
+            run.skipped.append(Skipped(topic, msgtype, "undecodable: "
+                                       + tally.first_error[topic], und, a, b))
+        if na:
+            use = run.uses.get(topic, "unknown, not analysed")
+            why = _NOT_ANALYSED.get(use, use)
+            run.skipped.append(Skipped(topic, msgtype, f"not analysed: {why}", na, first,
+                                       last))
+        run.accounts[topic] = TopicAccount(
+            topic, msgtype, run.uses.get(topic, "unknown, not analysed"), listed,
+            ti.in_metadata if ti is not None else None, read, read - und - na,
+            None if listed is None and open_spans else lost, und, na, not_read, first, last)
+    run.read_counts = dict(tally.read)
+
+
+def _problems(run: SessionRun, tally: _Tally, bag: BagReader) -> None:
+    """What kept the run from being complete, said once each (before the accounting's)."""
+    info = run.info
+    out = list(bag.problems)
+    empty = info.message_count == 0 and not tally.read
+    if empty:
+        out.append("the bag holds no messages: nothing to analyse (every input missing)")
+    for role, why in run.inputs_missing.items():
+        if not empty:
+            out.append(f"input {role} missing ({why}): the cycles say invalid_input and the "
+                       "level is STALE")
+    for span in run.lost:
+        if span.per_topic is not None:
+            n = sum(t.count for t in span.per_topic.values())
+            what = f"{n} messages (" + ", ".join(f"{k} {v.count}" for k, v in
+                                                  span.per_topic.items()) + ")"
+        else:
+            counts = [k.count for k in run.skipped if k.reason == f"lost: {span.reason}"]
+            what = ("an unknown number of messages (no index survives)"
+                    if not counts or None in counts
+                    else f"{sum(counts)} messages the index lists")
+        when = _range(run, span.start_ns, span.end_ns)
+        out.append(f"lost: {span.reason}; messages logged {when}: {what}")
+    if bag.unattributed:
+        out.append(f"lost: {bag.unattributed} messages on channels that no surviving channel "
+                   "record names")
+    for topic, n in tally.undecodable.items():
+        out.append(f"undecodable: {n} messages on {topic} (first: "
+                   f"{tally.first_error[topic]})")
+    for topic in run.unknown_topics:
+        ti = info.topics.get(topic)
+        out.append(f"not analysed: {topic} ({ti.msgtype if ti else '?'}, "
+                   f"{tally.read.get(topic, 0)} messages read): a topic the analysis does "
+                   "not know (not an input of the node's parameter file)")
+    if run.interrupted:
+        out.append(f"interrupted ({_signal_name(run.interrupted)}) after "
+                   f"{sum(tally.read.values())} messages, at {_s(run, run.stopped_at_ns)}: "
+                   "the rest of the bag was not read")
+    run.problems[:0] = out
+
+
+def _signal_name(signum: int) -> str:
+    import signal
+
+    try:
+        return signal.Signals(signum).name
+    except ValueError:
+        return f"signal {signum}"
 
 
 def run_session(
@@ -407,12 +667,16 @@ def run_session(
     *,
     sink: CycleSink | None = None,
     progress: Callable[[int], None] | None = None,
+    stop: Callable[[], int] | None = None,
 ) -> SessionRun:
     """Analyse one bag as the node would have, live.
 
     ``progress(n)`` is called with the number of messages read so far, every few
-    thousand. BagInputError if the bag cannot be used (nothing analysed); a bag that
-    breaks off is analysed up to the break and its run's ``problems`` say so.
+    thousand; ``stop()`` is polled every few hundred and, when it returns a signal number,
+    the run stops there (``interrupted``). BagInputError if the bag cannot be used
+    (nothing analysed); a damaged bag is analysed as far as it can be read, an input
+    missing from it is reported (the cycles run without it), and the run's ``problems``,
+    ``skipped`` and ``accounts`` say what was not analysed.
     """
     wall0 = time.perf_counter()
     config = settings.config
@@ -427,9 +691,7 @@ def run_session(
 
     with BagReader(path) as bag:
         info = bag.info
-        if info.message_count == 0:
-            raise BagInputError(f"{info.path}: the bag holds no messages")
-        _check_topics(info, dispatcher)
+        feeds, missing, uses = _plan_topics(info, dispatcher)
         setup, setup_source = read_setup(bag)
         choice = settings.parameters_for(setup, info.path if info.path.is_dir()
                                          else info.path.parent)
@@ -437,13 +699,15 @@ def run_session(
                                   risk_every=int(config["analysis.risk_every"]),
                                   speed_range=config.speed_range)
         run = SessionRun(info=info, settings=settings, parameters=choice, setup=setup,
-                         setup_source=setup_source)
+                         setup_source=setup_source, uses=uses, inputs_missing=missing)
         gt_t: list[int] = []
         gt_rows: list[list[float]] = []
         gt_labels: tuple[str, ...] = ()
-        decode = {*dispatcher.topics, GROUND_TRUTH_TOPIC}
-        susp_topic = next((i.topic for i in dispatcher.inputs if i.role == "suspension"), None)
-        counts = dict.fromkeys(info.topics, 0)
+        decode = {*feeds, *(t for t, u in uses.items() if u in ("setup", "ground truth"))}
+        susp_topic = next((t for t, inputs in feeds.items()
+                           if any(i.role == "suspension" for i in inputs)), None)
+        tally = _Tally()
+        counts, first, lasts = tally.read, tally.first, tally.last
         previous: Level | None = None
         next_cycle = info.start_ns + period_ns
         n_read, last_log = 0, info.start_ns
@@ -461,58 +725,64 @@ def run_session(
             if sink is not None:
                 sink.cycle(t_ns, estimate, result, level, message, changed, dispatcher)
 
-        try:
-            for m in bag.messages():
-                n_read += 1
-                last_log = m.log_time_ns
-                counts[m.topic] = counts.get(m.topic, 0) + 1
-                if progress is not None and n_read % _PROGRESS_EVERY == 0:
-                    progress(n_read)
-                while next_cycle <= m.log_time_ns:
-                    do_cycle(next_cycle)
-                    next_cycle += period_ns
-                if m.topic not in decode:
-                    continue
-                try:
-                    msg = bag.decode(m)
-                except IncompleteBagError as err:
-                    if len(run.problems) < 10:
-                        run.problems.append(str(err))
-                    continue
-                if m.topic == GROUND_TRUTH_TOPIC:
-                    labels = _ground_truth_labels(msg) or gt_labels
-                    data = [float(v) for v in msg.data]
-                    if labels and len(data) == len(labels) and (not gt_labels
-                                                                  or labels == gt_labels):
-                        gt_labels = labels
-                        gt_t.append(m.log_time_ns)
-                        gt_rows.append(data)
-                    continue
-                for inp in dispatcher.inputs_on(m.topic):
-                    fed = dispatcher.feed(inp.role, msg, m.log_time_ns)
-                    if fed.note:
-                        run.notes.append(fed.note)
-                    if fed.error and dispatcher.unreadable[inp.role] == 1:
-                        run.notes.append(f"first unreadable message: {fed.error}")
-                    for channel, value in fed.samples:
-                        if channel in tap.units and fed.stamp_ns is not None:
-                            tap.add(channel, fed.stamp_ns, value)
-                if m.topic == susp_topic:
-                    tap.suspension_message(msg, m.log_time_ns)
-        except IncompleteBagError as err:
-            run.problems.append(str(err))
+        for m in bag.messages():
+            if stop is not None and not n_read % _STOP_EVERY and (signum := stop()):
+                run.interrupted, run.stopped_at_ns = signum, last_log
+                break
+            n_read += 1
+            topic, t_ns = m.topic, m.log_time_ns
+            last_log = t_ns
+            if topic in counts:
+                counts[topic] += 1
+            else:
+                counts[topic] = 1
+                first[topic] = t_ns
+            lasts[topic] = t_ns
+            if progress is not None and n_read % _PROGRESS_EVERY == 0:
+                progress(n_read)
+            while next_cycle <= t_ns:
+                do_cycle(next_cycle)
+                next_cycle += period_ns
+            if topic not in decode:
+                continue
+            try:
+                msg = bag.decode(m)
+            except IncompleteBagError as err:
+                tally.bad(topic, t_ns, str(err))
+                continue
+            if topic == GROUND_TRUTH_TOPIC:
+                labels = _ground_truth_labels(msg) or gt_labels
+                data = [float(v) for v in msg.data]
+                if labels and len(data) == len(labels) and (not gt_labels
+                                                              or labels == gt_labels):
+                    gt_labels = labels
+                    gt_t.append(t_ns)
+                    gt_rows.append(data)
+                continue
+            for inp in feeds.get(topic, ()):
+                fed = dispatcher.feed(inp.role, msg, t_ns)
+                if fed.note:
+                    run.notes.append(fed.note)
+                if fed.error and dispatcher.unreadable[inp.role] == 1:
+                    run.notes.append(f"first unreadable message: {fed.error}")
+                for channel, value in fed.samples:
+                    if channel in tap.units and fed.stamp_ns is not None:
+                        tap.add(channel, fed.stamp_ns, value)
+            if topic == susp_topic:
+                tap.suspension_message(msg, t_ns)
         while next_cycle <= last_log:  # up to the last message read
             do_cycle(next_cycle)
             next_cycle += period_ns
         if progress is not None:
             progress(n_read)
+        run.lost = bag.lost
+        for inp in dispatcher.inputs:
+            if inp.role not in run.inputs_missing and not counts.get(inp.topic):
+                run.inputs_missing[inp.role] = f"no message on {inp.topic} could be read"
+        run.unknown_topics = [t for t, u in uses.items() if u == "unknown, not analysed"]
+        _account(run, tally, decode)
+        _problems(run, tally, bag)
 
-    run.read_counts = counts
-    short = {t: (counts.get(t, 0), ti.count) for t, ti in info.topics.items()
-             if counts.get(t, 0) < ti.count}
-    if short and not run.problems:
-        run.problems.append("fewer messages than the metadata lists: " + ", ".join(
-            f"{t} {got}/{want}" for t, (got, want) in short.items()))
     run.signals = tap.signals()
     if gt_t:
         run.ground_truth = GroundTruth(np.asarray(gt_t, dtype=np.int64), gt_labels,

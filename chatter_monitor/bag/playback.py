@@ -6,7 +6,8 @@ remapped names (``--remap OLD:=NEW``); :func:`playback_events` turns the bag's m
 (from ``--start`` for ``--duration``) into a stream of /clock ticks and messages in bag
 time, a tick before each message whose log time is at least one clock period after the
 last tick, so the clock a subscriber sees has reached each message's time when the message
-arrives; :class:`Pacer` maps bag time to wall time at ``--rate``.
+arrives; :class:`Pacer` maps bag time to wall time at ``--rate``; :func:`unplayed` says
+what a damaged bag held that could not be played.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from chatter_monitor.bag.errors import BagInputError
 if TYPE_CHECKING:
     from collections.abc import Iterator, Mapping, Sequence
 
-    from chatter_monitor.bag.reader import BagInfo, BagReader
+    from chatter_monitor.bag.reader import BagInfo, BagReader, LostSpan
 
 __all__ = [
     "CLOCK_TOPIC",
@@ -30,6 +31,7 @@ __all__ = [
     "parse_remap",
     "playback_events",
     "select_topics",
+    "unplayed",
 ]
 
 CLOCK_TOPIC = "/clock"
@@ -131,3 +133,35 @@ class Pacer:
     def bag_at(self, wall: float) -> int:
         """The bag time (ns) at monotonic time ``wall``."""
         return self.bag_start_ns + round((wall - self.wall_start) * self.rate * 1e9)
+
+
+def _s(info: BagInfo, t_ns: int | None) -> str:
+    return "end" if t_ns is None else f"{(t_ns - info.start_ns) * 1e-9:.3f} s"
+
+
+def unplayed(info: BagInfo, lost: Sequence[LostSpan], played: Mapping[str, int],
+             whole: bool) -> list[str]:
+    """What the bag holds that could not be played, one line each.
+
+    ``lost``: what the reader could not read; ``played``: messages sent per topic;
+    ``whole``: the whole bag was played once (no --start, --duration or --topics), so
+    that what the index lists and was not played can be counted per topic.
+    """
+    lines = []
+    for span in lost:
+        when = f"logged {_s(info, span.start_ns)}-{_s(info, span.end_ns)}"
+        if span.per_topic is not None:
+            n = sum(t.count for t in span.per_topic.values())
+            per = ", ".join(f"{k} {v.count}" for k, v in span.per_topic.items())
+            lines.append(f"not played: {span.reason}; {when}: {n} messages ({per})")
+        else:
+            lines.append(f"not played: {span.reason}; {when}")
+    if whole and lost and not all(s.per_topic is not None for s in lost):
+        short = {t: ti.listed - played.get(t, 0) for t, ti in info.topics.items()
+                 if ti.listed is not None and played.get(t, 0) < ti.listed}
+        if short:
+            lines.append("not played, of what the index lists (" + info.index + "): "
+                         + ", ".join(f"{t} {n}" for t, n in short.items()))
+        elif info.index == "none":
+            lines.append("how many messages were lost is not known: no index survives")
+    return lines

@@ -1,9 +1,28 @@
-"""Reading session bags with rosbags: metadata, raw messages in log-time order, decoding.
+"""Reading session bags: metadata, raw messages in log-time order, decoding, and damage.
 
-A bag is a rosbag2 folder (``metadata.yaml`` and its storage files, MCAP or sqlite3) or a
-bare ``.mcap`` file. Messages stream from the storage one at a time (nothing is loaded
-whole), in log-time order, as raw CDR; :meth:`BagReader.decode` deserialises one with the
-typestore built from the definitions the bag carries (ROS 2 Jazzy's for bags without).
+A bag is a rosbag2 folder (``metadata.yaml`` and its storage files, MCAP or sqlite3), a
+rosbag2 folder whose metadata.yaml is missing (a folder holding one ``.mcap`` file and no
+bag), or a bare ``.mcap`` file. Messages stream from the storage one at a time (nothing is
+loaded whole), in log-time order, as raw CDR; :meth:`BagReader.decode` deserialises one
+with the typestore built from the definitions the bag carries (ROS 2 Jazzy's for bags
+without).
+
+MCAP storage: its summary, chunk index and damage are read with the mcap library
+(:mod:`chatter_monitor.bag.mcap_storage`). An intact-looking file (summary there) is read
+with rosbags, the faster; if rosbags stops at a damaged chunk (a bad CRC, data that do not
+decompress), the mcap library takes over from the last message rosbags gave, chunk by
+chunk, skipping the damaged ones; a file cut short (no summary: rosbags cannot open it) is
+read with the mcap library up to where it breaks off. sqlite3 and file-compressed storage
+are read with rosbags, up to the first error. Nothing of this
+raises: what could not be read is in :attr:`BagReader.lost` (each damaged chunk with its
+time range and, from its message indexes, its messages per topic; where a file breaks
+off), and what was wrong with the bag as a whole in :attr:`BagReader.problems`.
+
+The index, the messages per topic the bag says it holds (``TopicInfo.listed``, and
+``BagInfo.index`` says where from): metadata.yaml's ``topics_with_message_count`` where
+metadata.yaml is there, else the MCAP summary's statistics (its channel message counts);
+``none`` when neither survives (a file cut short without its metadata.yaml), and then the
+counts are what could be read.
 """
 
 from __future__ import annotations
@@ -14,31 +33,48 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import yaml
+from mcap.data_stream import ReadDataStream
+from mcap.exceptions import McapError
+from mcap.stream_reader import read_magic
 from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.rosbag2 import ReaderError
 from rosbags.serde import SerdeError
-from rosbags.typesys import Stores, get_typestore
+from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 
 from chatter_monitor.bag.errors import BagInputError, IncompleteBagError
+from chatter_monitor.bag.mcap_storage import LostSpan, McapStorage, NotMcapError, RawMessage
 
 if TYPE_CHECKING:
     from collections.abc import Collection, Iterable, Iterator
     from types import TracebackType
 
-__all__ = ["BagInfo", "BagMessage", "BagReader", "TopicInfo", "find_bags", "is_bag"]
+__all__ = ["INDEX_MCAP", "INDEX_METADATA", "INDEX_NONE", "BagInfo", "BagMessage", "BagReader",
+           "LostSpan", "TopicInfo", "find_bags", "is_bag"]
+
+INDEX_METADATA = "metadata.yaml"
+INDEX_MCAP = "mcap summary"
+INDEX_NONE = "none"
 
 _READ_ERRORS = (ReaderError, AnyReaderError, SerdeError, struct.error, EOFError, OSError,
                 KeyError, ValueError, AssertionError)
 """What rosbags' storage readers raise on a damaged or truncated file."""
 
+BagMessage = RawMessage
+"""One raw message: ``topic``, ``msgtype``, ``log_time_ns``, ``raw`` (CDR bytes, with the
+encapsulation header: what rmw publishes)."""
+
 
 class TopicInfo(NamedTuple):
-    """One topic as the bag's metadata lists it."""
+    """One topic of the bag."""
 
     name: str
     msgtype: str
     count: int
-    """messages on it, according to the metadata"""
+    """messages on it: the index's count, else those the readable storage holds"""
+    listed: int | None = None
+    """messages the bag's index lists (``BagInfo.index``), None when no index survives"""
+    in_metadata: int | None = None
+    """metadata.yaml's count, None without metadata.yaml (or the topic is not in it)"""
 
 
 @dataclass(frozen=True)
@@ -56,6 +92,11 @@ class BagInfo:
     """rosbag2 metadata's ``custom_data`` (empty for a bare .mcap)"""
     storage: str = ""
     """storage identifier: mcap, sqlite3"""
+    index: str = INDEX_METADATA
+    """where the listed counts come from: metadata.yaml, mcap summary, none"""
+    metadata: str = "metadata.yaml"
+    """``metadata.yaml``; ``missing`` or ``unreadable`` (a damaged rosbag2 folder); ``none``
+    (a bare .mcap file, which has none)"""
 
     @property
     def duration_s(self) -> float:
@@ -68,20 +109,34 @@ class BagInfo:
         return self.path.stem if self.path.is_file() else self.path.name
 
 
-class BagMessage(NamedTuple):
-    """One raw message."""
+def _is_mcap(path: Path) -> bool:
+    """The file starts with the MCAP magic (read by the mcap library)."""
+    try:
+        with path.open("rb") as f:
+            return read_magic(ReadDataStream(f))
+    except (OSError, McapError, struct.error):
+        return False
 
-    topic: str
-    msgtype: str
-    log_time_ns: int
-    raw: bytes
-    """CDR bytes, encapsulation header included (what rmw publishes)"""
+
+def _lone_mcap(folder: Path) -> Path | None:
+    """The one MCAP file of a folder without metadata.yaml that holds no bag, else None."""
+    try:
+        entries = list(folder.iterdir())
+    except OSError:
+        return None
+    files = [p for p in entries if p.is_file() and p.suffix == ".mcap"]
+    if len(files) != 1 or any(p.is_dir() and is_bag(p) for p in entries):
+        return None
+    return files[0] if _is_mcap(files[0]) else None
 
 
 def is_bag(path: Path) -> bool:
-    """A rosbag2 folder (has metadata.yaml) or a .mcap file."""
-    return (path.is_dir() and (path / "metadata.yaml").is_file()) or (
-        path.is_file() and path.suffix == ".mcap")
+    """A rosbag2 folder (metadata.yaml, or without it a lone .mcap file) or a .mcap file."""
+    if path.is_file():
+        return path.suffix == ".mcap"
+    if not path.is_dir():
+        return False
+    return (path / "metadata.yaml").is_file() or _lone_mcap(path) is not None
 
 
 def find_bags(paths: Iterable[str | Path]) -> list[Path]:
@@ -108,17 +163,110 @@ def find_bags(paths: Iterable[str | Path]) -> list[Path]:
     return list(dict.fromkeys(p.resolve() for p in out))
 
 
-def _custom_data(path: Path) -> tuple[dict[str, str], str]:
-    if not path.is_dir():
-        return {}, "mcap"
+class _Layout(NamedTuple):
+    meta: dict[str, Any] | None
+    """rosbag2_bagfile_information, None without a readable metadata.yaml"""
+    state: str
+    files: list[Path]
+    storage: str
+    problems: list[str]
+
+
+def _layout(path: Path) -> _Layout:
+    """Where the bag's storage is and what its metadata.yaml says."""
+    if path.is_file():
+        return _Layout(None, "none", [path], "mcap", [])
+    meta_path = path / "metadata.yaml"
+    if not meta_path.is_file():
+        lone = _lone_mcap(path)
+        assert lone is not None  # is_bag
+        return _Layout(None, "missing", [lone], "mcap", [
+            f"no metadata.yaml: {lone.name} read alone (topics, types and any counts from the "
+            "MCAP file itself)"])
     try:
-        meta = yaml.safe_load((path / "metadata.yaml").read_text(encoding="utf-8"))
+        meta = yaml.safe_load(meta_path.read_text(encoding="utf-8"))
         info = meta["rosbag2_bagfile_information"]
-    except (OSError, yaml.YAMLError, KeyError, TypeError) as err:
-        raise BagInputError(f"{path}: cannot read metadata.yaml: {err}") from err
-    custom = info.get("custom_data") or {}
-    return ({str(k): str(v) for k, v in custom.items()} if isinstance(custom, dict) else {},
-            str(info.get("storage_identifier", "")))
+        if not isinstance(info, dict):
+            raise TypeError("rosbag2_bagfile_information is not a mapping")
+    except (OSError, UnicodeDecodeError, yaml.YAMLError, KeyError, TypeError) as err:
+        lone = _lone_mcap_anyway(path)
+        if lone is None:
+            raise BagInputError(f"{path}: cannot read metadata.yaml: {err}") from err
+        return _Layout(None, "unreadable", [lone], "mcap", [
+            f"metadata.yaml cannot be read ({err}): {lone.name} read alone"])
+    storage = str(info.get("storage_identifier", "") or "")
+    names = [str(p) for p in (info.get("relative_file_paths") or [])]
+    files = [path / n for n in names]
+    problems = [f"storage file {f.name}, listed in metadata.yaml, is missing"
+                for f in files if not f.is_file()]
+    files = [f for f in files if f.is_file()]
+    if not files:
+        raise BagInputError(f"{path}: no storage file of the bag is there ("
+                            + (", ".join(names) or "metadata.yaml lists none") + ")")
+    return _Layout(info, "metadata.yaml", files, storage, problems)
+
+
+def _lone_mcap_anyway(folder: Path) -> Path | None:
+    files = sorted(folder.glob("*.mcap"))
+    return files[0] if len(files) == 1 else None
+
+
+def _meta_topics(meta: dict[str, Any]) -> dict[str, tuple[str, int]]:
+    out: dict[str, tuple[str, int]] = {}
+    for entry in meta.get("topics_with_message_count") or []:
+        try:
+            tm = entry["topic_metadata"]
+            name, msgtype, n = str(tm["name"]), str(tm.get("type", "")), int(
+                entry.get("message_count", 0))
+        except (KeyError, TypeError, ValueError):
+            continue
+        have = out.get(name)
+        out[name] = (msgtype, n + (have[1] if have else 0))
+    return out
+
+
+def _meta_times(meta: dict[str, Any]) -> tuple[int, int] | None:
+    try:
+        start = int(meta["starting_time"]["nanoseconds_since_epoch"])
+        duration = int(meta["duration"]["nanoseconds"])
+    except (KeyError, TypeError, ValueError):
+        return None
+    return start, start + duration
+
+
+def _custom(meta: dict[str, Any] | None) -> dict[str, str]:
+    custom = (meta or {}).get("custom_data") or {}
+    return {str(k): str(v) for k, v in custom.items()} if isinstance(custom, dict) else {}
+
+
+def _typestore(storage: McapStorage) -> tuple[Any, list[str]]:
+    """A typestore from the definitions the MCAP files carry (as AnyReader builds it)."""
+    typs: dict[str, Any] = {}
+    notes = []
+    sep = "=" * 80 + "\n"
+    for f in storage.files:
+        for schema in f.schemas.values():
+            try:
+                text = schema.data.decode()
+                if schema.encoding == "ros2msg":
+                    typs.update(get_types_from_msg(text, schema.name))
+                elif schema.encoding == "ros2idl":
+                    parts = text.split(sep)[1:] if text.startswith(f"{sep}IDL: ") else [text]
+                    for part in parts:
+                        idl = part.split("\n", 1)[1] if part.startswith("IDL: ") else part
+                        typs.update(get_types_from_idl(idl))
+            except Exception as err:  # a damaged definition: that type cannot be decoded
+                notes.append(f"the definition of {schema.name} cannot be read: {err}")
+    if not typs:
+        return get_typestore(Stores.ROS2_JAZZY), notes
+    store = get_typestore(Stores.EMPTY)
+    try:
+        store.register(typs)
+    except Exception as err:  # conflicting definitions: fall back to Jazzy's
+        notes.append(f"the bag's message definitions cannot be used ({err}): ROS 2 Jazzy's "
+                     "are")
+        return get_typestore(Stores.ROS2_JAZZY), notes
+    return store, notes
 
 
 class BagReader:
@@ -127,6 +275,7 @@ class BagReader:
     >>> with BagReader(path) as bag:               # doctest: +SKIP
     ...     for m in bag.messages({"/vehicle/speed"}):
     ...         speed = bag.decode(m)
+    ...     bag.lost                                 # what could not be read
     """
 
     def __init__(self, path: str | Path) -> None:
@@ -134,7 +283,15 @@ class BagReader:
         if not is_bag(self.path):
             raise BagInputError(f"{self.path}: not a bag (a rosbag2 folder with "
                                 "metadata.yaml, or a .mcap file)")
-        self._reader: AnyReader | None = None
+        self._mcap: McapStorage | None = None
+        self._any: AnyReader | None = None
+        """rosbags: the reader of sqlite3 storage, and the fast path of intact MCAP"""
+        self._any_failed = False
+        """rosbags stopped at a damaged chunk: read with the mcap library from then on"""
+        self._typestore: Any = None
+        self._rosbags_lost: list[LostSpan] = []
+        self.problems: list[str] = []
+        """what is wrong with the bag as a whole (found when it is opened)"""
         self.info: BagInfo
 
     def __enter__(self) -> BagReader:
@@ -148,11 +305,99 @@ class BagReader:
     def open(self) -> None:
         """Open the storage and read the metadata.
 
-        BagInputError if it is not a readable bag; IncompleteBagError if its storage file
-        is cut short (a recording that was not closed: no MCAP footer), which rosbags
-        cannot open at all.
+        BagInputError if it is not a bag that can be read at all (not MCAP, no storage
+        file, unreadable metadata without a lone .mcap). A damaged bag opens: its
+        problems are in :attr:`problems` and :attr:`lost`.
         """
-        custom, storage = _custom_data(self.path)
+        layout = _layout(self.path)
+        self.problems = list(layout.problems)
+        compressed = bool(layout.meta and layout.meta.get("compression_mode"))
+        if layout.storage == "mcap" and not compressed:
+            self._open_mcap(layout)
+        else:
+            self._open_rosbags(layout)
+
+    def _open_mcap(self, layout: _Layout) -> None:
+        try:
+            storage = McapStorage(layout.files)
+        except NotMcapError as err:
+            raise BagInputError(f"{self.path}: cannot open the bag: {err}") from err
+        except OSError as err:
+            raise BagInputError(f"{self.path}: cannot open the bag: {err}") from err
+        self._mcap = storage
+        if all(f.has_summary and f.cut is None for f in storage.files):
+            any_reader = AnyReader([self.path] if layout.state == "metadata.yaml"
+                                   else list(layout.files),
+                                   default_typestore=get_typestore(Stores.ROS2_JAZZY))
+            try:
+                any_reader.open()
+            except Exception:  # rosbags refuses it: the mcap library reads it
+                pass
+            else:
+                self._any = any_reader
+        if self._any is None:
+            self._typestore, notes = _typestore(storage)
+            self.problems += notes
+        from_storage = storage.topics()
+        meta = layout.meta
+        custom = _custom(meta)
+        if meta is None and layout.state != "none":  # rosbag2's copy inside the MCAP
+            for f in storage.files:
+                embedded = f.metadata.get("rosbag2", {}).get("serialized_metadata")
+                if embedded:
+                    try:
+                        custom = _custom(yaml.safe_load(embedded))
+                    except yaml.YAMLError:
+                        continue
+                    if custom:
+                        self.problems[0] += (" and its custom_data from the rosbag2 metadata "
+                                             "embedded in it")
+                    break
+        have_stats = all(f.statistics is not None for f in storage.files)
+        meta_topics = _meta_topics(meta) if meta is not None else {}
+        index = INDEX_METADATA if meta is not None else (INDEX_MCAP if have_stats
+                                                         else INDEX_NONE)
+        topics: dict[str, TopicInfo] = {}
+        disagree = []
+        readable = self._readable_counts(storage)
+        for name in dict.fromkeys([*meta_topics, *from_storage]):
+            mtype, mcount = meta_topics.get(name, ("", None))
+            stype, scount = from_storage.get(name, ("", None))
+            if mcount is not None and scount is not None and mcount != scount:
+                disagree.append(f"{name} {mcount} vs {scount}")
+            listed = mcount if index == INDEX_METADATA else (
+                scount if index == INDEX_MCAP else None)
+            if listed is None and index == INDEX_METADATA:
+                listed = scount
+            count = listed if listed is not None else readable.get(name, 0)
+            topics[name] = TopicInfo(name, mtype or stype, count, listed, mcount)
+        if disagree:
+            self.problems.append("metadata.yaml and the MCAP summary disagree on the message "
+                                 "counts (metadata.yaml's are used): " + ", ".join(disagree))
+        if index == INDEX_NONE:
+            self.problems.append("no index survives (no metadata.yaml, no MCAP summary): the "
+                                 "message counts are those that could be read")
+        times = _meta_times(meta) if meta is not None else None
+        times = times or storage.time_range() or (0, 0)
+        count = sum(t.count for t in topics.values())
+        self.info = BagInfo(path=self.path, start_ns=times[0] if count else 0,
+                            end_ns=times[1] if count else 0, message_count=count,
+                            topics=topics, custom_data=custom, storage="mcap", index=index,
+                            metadata=layout.state)
+
+    @staticmethod
+    def _readable_counts(storage: McapStorage) -> dict[str, int]:
+        """Per topic, the messages of the chunks whose message indexes were read."""
+        out: dict[str, int] = {}
+        for f in storage.files:
+            for c in f.chunks:
+                for cid, span in (c.spans or {}).items():
+                    ch = f.channels.get(cid)
+                    if ch is not None:
+                        out[ch.topic] = out.get(ch.topic, 0) + span.count
+        return out
+
+    def _open_rosbags(self, layout: _Layout) -> None:
         reader = AnyReader([self.path], default_typestore=get_typestore(Stores.ROS2_JAZZY))
         try:
             reader.open()
@@ -162,56 +407,108 @@ class BagReader:
                 raise IncompleteBagError(f"{self.path}: the storage file is cut short ({text}): "
                                          "not closed when recorded?") from err
             raise BagInputError(f"{self.path}: cannot open the bag: {text}") from err
-        self._reader = reader
-        topics = {name: TopicInfo(name, t.msgtype or "", int(t.msgcount))
+        self._any = reader
+        meta_topics = _meta_topics(layout.meta) if layout.meta is not None else {}
+        topics = {name: TopicInfo(name, t.msgtype or "", int(t.msgcount), int(t.msgcount),
+                                  meta_topics.get(name, (None, None))[1])
                   for name, t in reader.topics.items()}
         count = reader.message_count
         self.info = BagInfo(
             path=self.path,
             start_ns=int(reader.start_time) if count else 0,
             end_ns=int(reader.end_time) - 1 if count else 0,
-            message_count=int(count), topics=topics, custom_data=custom,
-            storage=storage)
+            message_count=int(count), topics=topics, custom_data=_custom(layout.meta),
+            storage=layout.storage, index=INDEX_METADATA, metadata=layout.state)
 
     def close(self) -> None:
         """Close the storage (idempotent)."""
-        if self._reader is not None:
-            reader, self._reader = self._reader, None
+        if self._mcap is not None:
+            storage, self._mcap = self._mcap, None
+            storage.close()
+        if self._any is not None:
+            reader, self._any = self._any, None
             reader.close()
 
-    def _open_reader(self) -> AnyReader:
-        if self._reader is None:
-            raise RuntimeError("BagReader is not open")
-        return self._reader
+    @property
+    def lost(self) -> list[LostSpan]:
+        """What could not be read so far: damaged chunks, where a file breaks off."""
+        if self._mcap is not None:
+            return self._mcap.lost
+        return list(self._rosbags_lost)
+
+    @property
+    def unattributed(self) -> int:
+        """Messages read on channels no surviving channel record names (topic unknown)."""
+        return self._mcap.unattributed if self._mcap is not None else 0
 
     def messages(self, topics: Collection[str] | None = None,
                  start_ns: int | None = None) -> Iterator[BagMessage]:
         """Raw messages in log-time order, of ``topics`` (None: all), from ``start_ns`` on.
 
-        IncompleteBagError if the storage breaks off (what came before was yielded).
+        Never raises for a damaged bag: what could not be read is added to :attr:`lost`.
         """
-        reader = self._open_reader()
+        if self._mcap is not None:
+            if self._any is not None and not self._any_failed:
+                yield from self._intact_first(self._any, self._mcap, topics, start_ns)
+            else:
+                yield from self._mcap.messages(topics, start_ns)
+            return
+        reader = self._any
+        if reader is None:
+            raise RuntimeError("BagReader is not open")
         conns = [c for c in reader.connections if topics is None or c.topic in topics]
         if topics is not None and not conns:
             return
-        n = 0
+        n, last = 0, start_ns
         try:
             for conn, log_ns, raw in reader.messages(connections=conns, start=start_ns):
                 n += 1
-                yield BagMessage(conn.topic, conn.msgtype, int(log_ns), bytes(raw))
+                last = int(log_ns)
+                yield BagMessage(conn.topic, conn.msgtype, last, bytes(raw))
         except _READ_ERRORS as err:
-            raise IncompleteBagError(f"{self.path}: reading stopped after {n} messages: "
-                                     f"{type(err).__name__}: {err}") from err
+            span = LostSpan(str(self.path), n, "cut", f"reading stopped after {n} messages: "
+                            f"{type(err).__name__}: {err}", last, None, None)
+            if span.reason not in {s.reason for s in self._rosbags_lost}:
+                self._rosbags_lost.append(span)
+
+    def _intact_first(self, reader: AnyReader, storage: McapStorage,
+                      topics: Collection[str] | None,
+                      start_ns: int | None) -> Iterator[BagMessage]:
+        """Read with rosbags while it can; from where it stops, past the damage with mcap."""
+        conns = [c for c in reader.connections if topics is None or c.topic in topics]
+        if topics is not None and not conns:
+            return
+        last: int | None = None
+        at_last: list[tuple[str, bytes]] = []  # given at the last log time, to not repeat
+        try:
+            for conn, log_ns, raw in reader.messages(connections=conns, start=start_ns):
+                m = BagMessage(conn.topic, conn.msgtype, int(log_ns), bytes(raw))
+                if m.log_time_ns != last:
+                    last, at_last = m.log_time_ns, []
+                at_last.append((m.topic, m.raw))
+                yield m
+            return
+        except Exception:  # a damaged chunk: any error of the rosbags reader
+            self._any_failed = True
+        for m in storage.messages(topics, start_ns if last is None else last):
+            if m.log_time_ns == last and (m.topic, m.raw) in at_last:
+                at_last.remove((m.topic, m.raw))
+                continue
+            yield m
 
     def decode(self, message: BagMessage) -> Any:
         """The message deserialised (rosbags dataclass; attribute access like rclpy's).
 
-        SerdeError-like failures become IncompleteBagError naming the topic.
+        IncompleteBagError naming the topic if it cannot be.
         """
-        reader = self._open_reader()
         try:
-            return reader.deserialize(message.raw, message.msgtype)
-        except (AnyReaderError, SerdeError, struct.error, ValueError, IndexError) as err:
-            raise IncompleteBagError(f"{self.path}: a {message.msgtype} on {message.topic} "
-                                     f"at {message.log_time_ns} ns cannot be decoded: "
-                                     f"{err}") from err
+            if self._any is not None:
+                return self._any.deserialize(message.raw, message.msgtype)
+            if self._typestore is None:
+                raise RuntimeError("BagReader is not open")
+            return self._typestore.deserialize_cdr(message.raw, message.msgtype)
+        except (AnyReaderError, SerdeError, struct.error, ValueError, IndexError, KeyError,
+                TypeError, AttributeError) as err:
+            raise IncompleteBagError(f"{self.path}: a {message.msgtype or 'message'} on "
+                                     f"{message.topic} at {message.log_time_ns} ns cannot be "
+                                     f"decoded: {err}") from err

@@ -41,7 +41,9 @@ __all__ = [
     "write_timeline",
 ]
 
-SUMMARY_VERSION = 1
+SUMMARY_VERSION = 2
+"""2: ``interrupted``, ``index``, ``skipped``, ``lost_storage``, ``inputs_missing``,
+``unknown_topics``, and per topic ``use``, ``listed``, ``analysed``, ``skipped``."""
 GROUND_TRUTH_FIELDS = ("speed", "roll", "swingarm_angle", "fx", "fy", "fz", "yaw_rate")
 """Operating-point fields compared with the ground truth when the bag has it."""
 
@@ -163,6 +165,7 @@ def _observed(observed: ObservedChatter) -> dict[str, Any]:
             "unit": sc.unit, "sample_rate_hz": round(sc.sample_rate_hz, 3),
             "onset_s": _t(sc.onset_s), "intervals_s": [[_t(a), _t(b)] for a, b in sc.intervals],
             "transients_s": [[_t(a), _t(b)] for a, b in sc.transients],
+            "gaps_s": [[_t(a), _t(b)] for a, b in sc.gaps],
             "quiet_level": sc.quiet_level, "threshold": sc.threshold,
             "peak_amplitude": sc.peak_amplitude, "peak_time_s": _t(sc.peak_time_s),
         }
@@ -183,6 +186,19 @@ def _observed(observed: ObservedChatter) -> dict[str, Any]:
     }
 
 
+def _gap_before(observed: ObservedChatter) -> list[float] | None:
+    """The gap in the data the observed onset comes right after, if it does."""
+    onset = observed.onset_s
+    if onset is None:
+        return None
+    margin = observed.settings.window_s + 0.1
+    for sc in observed.signals.values():
+        for a, b in sc.gaps:
+            if b <= onset <= b + margin:
+                return [_t(a), _t(b)]
+    return None
+
+
 def _verdict(predicted: float | None, observed: float | None) -> str:
     if predicted is None and observed is None:
         return "no instability predicted, no chatter observed"
@@ -200,6 +216,52 @@ def _at(run: SessionRun, t_s: float | None, name: str) -> float | None:
     t = run.times_s()
     k = int(np.clip(np.searchsorted(t, t_s), 0, len(t) - 1))
     return _finite(run.column(name)[k])
+
+
+def _rel_s(run: SessionRun, t_ns: int | None) -> float | None:
+    return None if t_ns is None else round((t_ns - run.info.start_ns) * 1e-9, 4)
+
+
+def _messages(run: SessionRun) -> dict[str, Any]:
+    out = {}
+    for name, a in run.accounts.items():
+        out[name] = {
+            "type": a.msgtype, "use": a.use, "listed": a.listed, "in_metadata": a.in_metadata,
+            "read": a.read, "analysed": a.analysed,
+            "skipped": {"lost": a.lost, "undecodable": a.undecodable,
+                        "not_analysed": a.not_analysed, "not_read": a.not_read},
+            "skipped_total": None if a.lost is None else a.skipped,
+            "first_s": _rel_s(run, a.first_ns), "last_s": _rel_s(run, a.last_ns),
+        }
+    return out
+
+
+def _skipped(run: SessionRun) -> list[dict[str, Any]]:
+    return [{"topic": k.topic, "type": k.msgtype, "reason": k.reason, "count": k.count,
+             "time_range_s": [_rel_s(run, k.start_ns), _rel_s(run, k.end_ns)],
+             "time_range_ns": [k.start_ns, k.end_ns]} for k in run.skipped]
+
+
+def _lost_storage(run: SessionRun) -> list[dict[str, Any]]:
+    return [{"file": span.file, "byte_offset": span.offset, "kind": span.kind,
+             "reason": span.reason,
+             "time_range_s": [_rel_s(run, span.start_ns), _rel_s(run, span.end_ns)],
+             "messages": None if span.per_topic is None else sum(
+                 t.count for t in span.per_topic.values()),
+             "per_topic": None if span.per_topic is None else {
+                 k: {"count": v.count, "time_range_s": [_rel_s(run, v.first_ns),
+                                                         _rel_s(run, v.last_ns)]}
+                 for k, v in span.per_topic.items()}}
+            for span in run.lost]
+
+
+_INDEX_NOTES = {
+    "metadata.yaml": "listed: metadata.yaml's topics_with_message_count",
+    "mcap summary": "listed: the MCAP summary's statistics (channel message counts); no "
+                    "metadata.yaml",
+    "none": "no index survives (no metadata.yaml, no MCAP summary): listed and lost are "
+            "null, the counts are what was read",
+}
 
 
 def summarise(run: SessionRun, observed: ObservedChatter,
@@ -224,15 +286,25 @@ def summarise(run: SessionRun, observed: ObservedChatter,
                 "start_time_ns": info.start_ns, "duration_s": round(info.duration_s, 6),
                 "message_count": info.message_count},
         "complete": run.complete,
+        "interrupted": bool(run.interrupted),
         "problems": run.problems,
+        "index": {"source": info.index, "metadata": info.metadata,
+                  "note": _INDEX_NOTES.get(info.index, "")},
+        "skipped": _skipped(run),
+        "lost_storage": _lost_storage(run),
+        "inputs_missing": run.inputs_missing,
+        "unknown_topics": [{"topic": t, "type": run.accounts[t].msgtype if t in run.accounts
+                            else "", "messages": run.read_counts.get(t, 0)}
+                           for t in run.unknown_topics],
+        "analysed_until_s": _rel_s(run, run.rows[-1].t_ns) if run.rows else None,
+        "stopped_at_s": _rel_s(run, run.stopped_at_ns) if run.interrupted else None,
         "setup": run.setup, "setup_source": run.setup_source,
         "config": {"node_parameters": run.settings.config_path,
                    "motorcycle_parameters": {"source": run.parameters.source,
                                              "file": run.parameters.file,
                                              "changes": run.parameters.changes},
                    "rate_hz": run.rate_hz},
-        "messages": {name: {"type": ti.msgtype, "read": run.read_counts.get(name, 0),
-                            "in_metadata": ti.count} for name, ti in info.topics.items()},
+        "messages": _messages(run),
         "inputs": run.input_stats,
         "cycles": {"count": len(run.rows), "statuses": statuses,
                    "levels": {lv.name: int(np.count_nonzero(levels == int(lv))) for lv in Level},
@@ -255,7 +327,8 @@ def summarise(run: SessionRun, observed: ObservedChatter,
                        "lead_time_s": _t(lead),
                        "warn_lead_time_s": _t(None if first_warn is None or onset_obs is None
                                               else onset_obs - first_warn),
-                       "verdict": _verdict(onset_pred, onset_obs)},
+                       "verdict": _verdict(onset_pred, onset_obs),
+                       "observed_onset_after_gap_s": _gap_before(observed)},
         "level_changes": [{"time_s": _t((c.t_ns - info.start_ns) * 1e-9), "t_ns": c.t_ns,
                            "from": None if c.before is None else c.before.name,
                            "to": c.after.name, "message": c.message}

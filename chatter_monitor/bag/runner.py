@@ -5,22 +5,33 @@
 progress bar over the messages of all the bags (workers report through a queue), and
 returns the outcomes in the order given. :func:`combined_table` is the summary table
 printed and written as ``sessions.csv``.
+
+A stop request (:mod:`chatter_monitor.bag.interrupt`: SIGINT or SIGTERM) reaches every bag
+being analysed (in this process through the flag, in the workers also through an event the
+parent sets, for a signal sent to the parent alone): each writes its partial report; the
+bags not started yet are not analysed.
 """
 
 from __future__ import annotations
 
 import contextlib
 import csv
+import io
 import multiprocessing
 import os
 import queue
+import signal
 import sys
+import time
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from multiprocessing.managers import SyncManager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from chatter_monitor.bag import interrupt
 from chatter_monitor.bag.analysis import EXIT_BAD_INPUT, BagOutcome, analyse_bag
 from chatter_monitor.bag.errors import BagError, BagInputError
+from chatter_monitor.bag.outputs import write_atomic
 from chatter_monitor.bag.reader import BagReader
 
 if TYPE_CHECKING:
@@ -88,15 +99,47 @@ def _message_count(bag: Path) -> int:
         return 0
 
 
+class _WorkerStop:
+    """A worker's stop check: its own signal flag, and the parent's event (at most 4/s)."""
+
+    def __init__(self, event: Any) -> None:
+        self.event = event
+        self.next_poll = 0.0
+
+    def __call__(self) -> int:
+        if (signum := interrupt.requested()):
+            return signum
+        now = time.monotonic()
+        if now >= self.next_poll:
+            self.next_poll = now + 0.25
+            try:
+                if self.event.is_set():
+                    interrupt.request(signal.SIGINT)
+            except (OSError, EOFError):  # the parent is gone: stop too
+                interrupt.request(signal.SIGTERM)
+        return interrupt.requested()
+
+
 def _worker(bag: str, out_dir: str, settings: AnalysisSettings, index: int,
-            progress_queue: Any) -> BagOutcome:
+            progress_queue: Any, stop_event: Any) -> BagOutcome:
     last = [0]
 
     def report(n: int) -> None:
         progress_queue.put((index, n - last[0]))
         last[0] = n
 
-    return analyse_bag(bag, out_dir, settings, progress=report)
+    return analyse_bag(bag, out_dir, settings, progress=report, stop=_WorkerStop(stop_event))
+
+
+def _ignore_signals() -> None:
+    for s in interrupt.SIGNALS:
+        signal.signal(s, signal.SIG_IGN)
+
+
+def _interrupted(bag: Path, out_dir: Path) -> BagOutcome:
+    return BagOutcome(str(bag), str(out_dir), interrupt.exit_status(
+        interrupt.requested() or signal.SIGINT), "not analysed: the run was interrupted first",
+        interrupted=True)
 
 
 def analyse_bags(
@@ -111,7 +154,8 @@ def analyse_bags(
     """Analyse each bag into its folder; several at once in worker processes.
 
     One bag (or ``jobs == 1``) runs in this process. ``on_done`` is called as each
-    finishes.
+    finishes. A stop request (:func:`chatter_monitor.bag.interrupt.requested`) ends the
+    bags being analysed with partial reports and leaves the others out.
     """
     counts = [_message_count(b) for b in bags]
     bar = Progress(sum(counts), "chatter_analyze", show_progress)
@@ -120,37 +164,62 @@ def analyse_bags(
     try:
         if jobs == 1:
             for i, (bag, out) in enumerate(zip(bags, out_dirs, strict=True)):
+                if interrupt.requested():
+                    outcomes[i] = _interrupted(bag, out)
+                    continue
                 done = sum(counts[:i])
                 outcomes[i] = analyse_bag(bag, out, settings,
-                                          progress=lambda n, d=done: bar.update_to(d + n))
+                                          progress=lambda n, d=done: bar.update_to(d + n),
+                                          stop=interrupt.requested)
                 if on_done is not None:
                     with bar.cleared():
                         on_done(outcomes[i])  # type: ignore[arg-type]
         else:
             ctx = multiprocessing.get_context("spawn")
-            with ctx.Manager() as manager, ProcessPoolExecutor(jobs, mp_context=ctx) as pool:
-                q = manager.Queue()
-                futures: dict[Future[BagOutcome], int] = {
-                    pool.submit(_worker, str(b), str(o), settings, i, q): i
-                    for i, (b, o) in enumerate(zip(bags, out_dirs, strict=True))}
-                pending = set(futures)
-                while pending:
-                    finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
-                    _drain(q, bar)
-                    for fut in finished:
-                        i = futures[fut]
-                        try:
-                            outcomes[i] = fut.result()
-                        except BagInputError as err:  # raised before the bag was opened
-                            outcomes[i] = BagOutcome(str(bags[i]), str(out_dirs[i]),
-                                                     EXIT_BAD_INPUT, str(err))
-                        if on_done is not None:
-                            with bar.cleared():
-                                on_done(outcomes[i])  # type: ignore[arg-type]
-                _drain(q, bar)
+            manager = SyncManager(ctx=ctx)
+            manager.start(_ignore_signals)  # its queue must outlive a Ctrl-C
+            try:
+                with ProcessPoolExecutor(jobs, mp_context=ctx,
+                                         initializer=interrupt.install_in_worker) as pool:
+                    _run_pool(pool, manager, bags, out_dirs, settings, bar, outcomes, on_done)
+            finally:
+                manager.shutdown()
     finally:
         bar.close()
     return [o for o in outcomes if o is not None]
+
+
+def _run_pool(pool: ProcessPoolExecutor, manager: SyncManager, bags: Sequence[Path],
+              out_dirs: Sequence[Path], settings: AnalysisSettings, bar: Progress,
+              outcomes: list[BagOutcome | None],
+              on_done: Callable[[BagOutcome], None] | None) -> None:
+    q = manager.Queue()
+    stop_event = manager.Event()
+    futures: dict[Future[BagOutcome], int] = {
+        pool.submit(_worker, str(b), str(o), settings, i, q, stop_event): i
+        for i, (b, o) in enumerate(zip(bags, out_dirs, strict=True))}
+    pending = set(futures)
+    while pending:
+        finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+        _drain(q, bar)
+        if interrupt.requested() and not stop_event.is_set():
+            stop_event.set()
+            for fut in pending:
+                fut.cancel()
+        for fut in finished:
+            i = futures[fut]
+            if fut.cancelled():
+                outcomes[i] = _interrupted(bags[i], out_dirs[i])
+                continue
+            try:
+                outcomes[i] = fut.result()
+            except BagInputError as err:  # raised before the bag was opened
+                outcomes[i] = BagOutcome(str(bags[i]), str(out_dirs[i]), EXIT_BAD_INPUT,
+                                         str(err))
+            if on_done is not None:
+                with bar.cleared():
+                    on_done(outcomes[i])  # type: ignore[arg-type]
+    _drain(q, bar)
 
 
 def _drain(q: Any, bar: Progress) -> None:
@@ -195,9 +264,10 @@ def combined_table(outcomes: Sequence[BagOutcome]) -> str:
 
 
 def write_combined(path: Path, outcomes: Sequence[BagOutcome]) -> None:
-    """sessions.csv: one row per bag, COMBINED_COLUMNS."""
-    with path.open("w", newline="", encoding="utf-8") as f:
-        w = csv.DictWriter(f, fieldnames=list(COMBINED_COLUMNS))
-        w.writeheader()
-        for o in outcomes:
-            w.writerow({k: ("" if v is None else v) for k, v in _row(o).items()})
+    """sessions.csv: one row per bag, COMBINED_COLUMNS (written whole, then renamed)."""
+    text = io.StringIO(newline="")
+    w = csv.DictWriter(text, fieldnames=list(COMBINED_COLUMNS))
+    w.writeheader()
+    for o in outcomes:
+        w.writerow({k: ("" if v is None else v) for k, v in _row(o).items()})
+    write_atomic(path, text.getvalue())

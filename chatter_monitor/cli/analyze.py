@@ -7,8 +7,11 @@ The first prints the model's report for one operating point. The second analyses
 (or folders of bags) offline as the node would have, live (:mod:`chatter_monitor.bag`),
 each into a report folder, several in parallel, and prints a summary table.
 
-Exit status: 0 report(s) written; 2 bad input or usage (the message names the file and the
-key); 3 (bags) a bag broke off or was damaged: reported up to where it could be read.
+Exit status: 0 report(s) written, complete; 2 bad input or usage (the message names the file
+and the key; an --out that would overwrite an input bag); 3 (bags) a report is partial
+(``complete: false``: a damaged, cut-short or empty bag, a missing metadata.yaml, unknown
+topics, missing inputs; what could be read is analysed and ``summary.json`` says what was
+skipped); 130 (SIGINT; 143 SIGTERM) interrupted: the partial report of what was analysed.
 """
 
 from __future__ import annotations
@@ -27,27 +30,46 @@ from chatter_monitor.model import (
     reference_parameters_path,
 )
 from chatter_monitor.model.assessment import assess
+from chatter_monitor.online import failure_status
 
 _SHOWN_SENSITIVITIES = 8
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_INCOMPLETE", "EXIT_OK", "main"]
+__all__ = ["EXIT_BAD_INPUT", "EXIT_INCOMPLETE", "EXIT_INTERRUPTED", "EXIT_OK", "main"]
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_INCOMPLETE = 3
+EXIT_INTERRUPTED = 130
+
+_EPILOG = """\
+exit status:
+  0    report printed (bags: every report written and complete)
+  2    bad input or usage: an unreadable file or value, not a bag, no configured input
+       in a bag, an --out that would overwrite (or write into) an input bag; nothing
+       written for that bag
+  3    bags: a report is partial, complete: false in its summary.json: the bag is
+       damaged (a chunk with a bad CRC, a storage file cut short), empty, without its
+       metadata.yaml, has topics the analysis does not know, or lacks some inputs.
+       What could be read is analysed; summary.json lists what was skipped (topic,
+       time range, count) and why ('problems', 'skipped', 'lost_storage')
+  130  interrupted by SIGINT (Ctrl-C; 143 for SIGTERM): summary.json (complete: false,
+       interrupted: true) and timeline.csv of what was analysed; a second Ctrl-C
+       abandons the run (no file under a final name is ever half written)
+  with several bags: 130 if interrupted, else 2 if any bag was bad input, else 3 if
+  any report is partial"""
 
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="chatter_analyze",
-        description="Chatter risk of a racing motorcycle's rear driveline at one operating "
-                    "point (the paper's 3-DOF model, linearised), or along recorded sessions "
+        description="Chatter risk of a racing motorcycle's rear driveline at one operating\n"
+                    "point (the paper's 3-DOF model, linearised), or along recorded sessions\n"
                     "(bags), analysed offline exactly as chatter_monitor_node would live.",
         usage="%(prog)s --operating-point OP.yaml [--params P.yaml] [--json]\n"
               "       %(prog)s BAG [BAG ...] [--out DIR] [--params P.yaml] [--config C.yaml] "
               "[--jobs N] [--json]",
-        epilog="Exit status: 0 report printed (written); 2 bad input file, value or usage; "
-               "3 a bag broke off or was damaged (reported up to the break).",
+        epilog=_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("bags", nargs="*", metavar="BAG",
                         help="rosbag2 folders (or .mcap files, or folders of bags) to analyse")
@@ -126,7 +148,8 @@ def _margins(report: dict[str, Any]) -> list[str]:
         f"{100 * risk['coverage']:.0f} % band {lo:+.3f} .. {hi:+.3f})",
         f"  energy flow     Fx vs Vsx {energy['phase_x_deg']:+.1f} deg (slip part "
         f"{energy['phase_x_slip_deg']:+.1f}, load part {energy['phase_x_load_deg']:+.1f}); "
-        f"Fy vs Vsy {energy['phase_y_deg']:+.1f} deg",
+        "Fy vs Vsy " + ("none (no lateral slip in this mode)" if energy["phase_y_deg"] is None
+                        else f"{energy['phase_y_deg']:+.1f} deg"),
         "",
         "  sensitivity of the driveline real part to +1 % of each parameter (largest first):",
     ]
@@ -158,6 +181,13 @@ def main(argv: list[str] | None = None) -> int:
         report = assess(op, params).to_dict()
     except ModelError as err:
         print(f"chatter_analyze: error: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except Exception as err:  # numerics an absurd input drives past the model's range
+        failure = failure_status(err)
+        if failure is None:
+            raise
+        print(f"chatter_analyze: error: {args.operating_point}: cannot analyse "
+              f"({failure[0]}): {failure[1]}", file=sys.stderr)
         return EXIT_BAD_INPUT
     report["parameters"] = params_path
     if args.json:

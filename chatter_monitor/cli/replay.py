@@ -15,9 +15,14 @@ restarts on a jump back). A progress line is drawn when stdout is a terminal.
 ``--wait-for`` holds the start until each named topic (as published, /clock included) has
 a matched subscriber, so that nothing is lost to discovery.
 
+A damaged bag (a chunk with a bad CRC, a storage file cut short, :mod:`chatter_monitor.
+bag.reader`) is played as far as it can be read: past a damaged chunk, up to where a file
+breaks off; what could not be played (time range, messages per topic) is printed on stderr
+at the end. An empty bag plays nothing.
+
 Exit status: 0 played to the end (or stopped by SIGINT/SIGTERM); 2 bad usage or input (not
 a bag, unknown topic, bad remapping, nobody subscribed within ``--wait-timeout``); 3 the bag
-broke off while playing.
+is damaged or empty: what could be read was played, what could not is listed.
 """
 
 from __future__ import annotations
@@ -37,6 +42,7 @@ from chatter_monitor.bag.playback import (
     parse_remap,
     playback_events,
     select_topics,
+    unplayed,
 )
 from chatter_monitor.bag.reader import BagReader
 
@@ -60,7 +66,9 @@ def _parser() -> argparse.ArgumentParser:
         description="Publish a session bag's messages on their topics with their original "
                     "timing, and /clock in bag time, for nodes run with use_sim_time.",
         epilog="Exit status: 0 played (or stopped by a signal); 2 bad usage or input; "
-               "3 the bag broke off while playing. ROS arguments go after --ros-args.",
+               "3 the bag is damaged (a bad chunk, a file cut short) or empty: what could be "
+               "read was played, what could not is listed on stderr. ROS arguments go after "
+               "--ros-args.",
     )
     p.add_argument("bag", metavar="BAG", help="rosbag2 folder or .mcap file")
     p.add_argument("--rate", type=float, default=1.0,
@@ -166,7 +174,16 @@ def _play(args: argparse.Namespace, ros_args: list[str]) -> int:
     except BagInputError as err:
         print(f"{_PROG}: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except IncompleteBagError as err:  # a storage rosbags cannot open (sqlite3 cut short)
+        print(f"{_PROG}: error: {err}", file=sys.stderr)
+        return EXIT_INCOMPLETE
     try:
+        for problem in bag.problems:
+            print(f"{_PROG}: warning: {problem}", file=sys.stderr)
+        if bag.info.message_count == 0:
+            print(f"{_PROG}: error: {bag.path}: the bag holds no messages: nothing to play",
+                  file=sys.stderr)
+            return EXIT_INCOMPLETE
         return _publish(bag, options, args, ros_args)
     finally:
         bag.close()
@@ -255,6 +272,7 @@ def _loop(bag: BagReader, options: ReplayOptions, pubs: dict[str, Any], clock_pu
         info.end_ns, start_ns + round(options.duration_s * 1e9))
     progress = _ProgressLine(max(0.0, (end_ns - start_ns) * 1e-9), sys.stdout.isatty())
     sent, loop = 0, 0
+    played: dict[str, int] = {}
     last_clock = [start_ns]
 
     def tick(bag_ns: int) -> None:
@@ -287,6 +305,8 @@ def _loop(bag: BagReader, options: ReplayOptions, pubs: dict[str, Any], clock_pu
                 else:
                     pubs[ev.topic].publish(ev.raw)
                     sent += 1
+                    if loop == 1:
+                        played[ev.topic] = played.get(ev.topic, 0) + 1
                 progress.show((ev.bag_ns - start_ns) * 1e-9, loop, sent)
             if not options.loop:
                 break
@@ -296,6 +316,18 @@ def _loop(bag: BagReader, options: ReplayOptions, pubs: dict[str, Any], clock_pu
         print(f"{_PROG}: error: {err}", file=sys.stderr)
         return EXIT_INCOMPLETE
     progress.end()
+    whole = (not stop.requested and options.start_s == 0.0 and options.duration_s is None
+             and len(pubs) == len(info.topics))
+    lines = unplayed(info, bag.lost, played, whole)
+    if bag.unattributed:
+        lines.append(f"not played: {bag.unattributed} messages on channels no surviving "
+                     "channel record names")
+    for line in lines:
+        print(f"{_PROG}: {line}", file=sys.stderr)
+    if lines:
+        print(f"{_PROG}: the bag is damaged: played {sent} messages, what could be read",
+              file=sys.stderr)
+        return EXIT_INCOMPLETE
     return EXIT_OK
 
 

@@ -29,6 +29,7 @@ if TYPE_CHECKING:
 __all__ = ["EnergyFlow", "driveline_energy_flow"]
 
 _H = 1e-30
+_NEGLIGIBLE = 1e-9
 
 
 @dataclass(frozen=True)
@@ -37,16 +38,17 @@ class EnergyFlow:
 
     phase_x_deg: float
     """F_x against V_sx"""
-    phase_y_deg: float
-    """F_y against V_sy"""
+    phase_y_deg: float | None
+    """F_y against V_sy; None when the mode moves the contact point sideways not at all
+    (upright with no side force: the lateral motion decouples)"""
     phase_x_slip_deg: float
     """the slip part of F_x against V_sx"""
     phase_x_load_deg: float
     """the normal-load part of F_x against V_sx"""
     power_x: float
     """mean power of F_x into the mode, per unit |V_sx|^2 (N s/m); > 0 feeds it"""
-    power_y: float
-    """the same for F_y"""
+    power_y: float | None
+    """the same for F_y; None with ``phase_y_deg``"""
 
 
 def _phase_deg(force: complex, velocity: complex) -> float:
@@ -66,13 +68,16 @@ def driveline_energy_flow(report: PointReport, p: MotorcycleParameters) -> Energ
     f_x, f_y = lm.force_rows["fx"] @ x, lm.force_rows["fy"] @ x
     f_z = lm.force_rows["fz"] @ x
     load_part = eq.gradients.c_fz_x * f_z
+    # a lateral slip velocity at rounding level has no phase worth reporting
+    lateral = abs(v_sy) > _NEGLIGIBLE * max(abs(v_sx), abs(v_sy))
     return EnergyFlow(
         phase_x_deg=_phase_deg(f_x, v_sx),
-        phase_y_deg=_phase_deg(f_y, v_sy),
+        phase_y_deg=_phase_deg(f_y, v_sy) if lateral else None,
         phase_x_slip_deg=_phase_deg(f_x - load_part, v_sx),
         phase_x_load_deg=_phase_deg(load_part, v_sx),
         power_x=float(np.real(f_x * np.conj(v_sx))) / (2.0 * abs(v_sx) ** 2),
-        power_y=float(np.real(f_y * np.conj(v_sy))) / (2.0 * abs(v_sy) ** 2),
+        power_y=float(np.real(f_y * np.conj(v_sy))) / (2.0 * abs(v_sy) ** 2) if lateral
+        else None,
     )
 
 

@@ -11,6 +11,13 @@ rates follow bag time.
 Exit status: 0 stopped by SIGINT or SIGTERM (or a ROS shutdown); 2 it could not start: a bad
 parameter, a message type with no adapter, a missing or invalid motorcycle parameter file
 (the message names the file and the key).
+
+Once running it keeps running whatever arrives: a bad message is counted and refused (the
+dispatcher says why), time going back restarts the estimator once, a publisher of another
+message type on an input topic is named in the diagnostics (DDS never delivers its
+messages), a bad parameter change is refused keeping the old values, and an exception in a
+callback is logged (with its traceback, once per place and kind) and counted rather than
+ending the spin.
 """
 
 from __future__ import annotations
@@ -21,6 +28,7 @@ import signal
 import sys
 import threading
 import time
+import traceback
 from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -40,7 +48,7 @@ from chatter_monitor.health import HealthMonitor, Level
 from chatter_monitor.inputs import InputDispatcher
 from chatter_monitor.model import ParameterError, load_parameters, reference_parameters_path
 from chatter_monitor.node_config import PARAMETERS, NodeConfig, check_value, config_from_values
-from chatter_monitor.online import OnlineAnalyzer
+from chatter_monitor.online import CycleResult, OnlineAnalyzer
 from chatter_monitor.ros.diagnostics import RateMeter, diagnostic_array, driveline_key_values
 from chatter_monitor.ros.errors import NodeConfigError
 from chatter_monitor.ros.executor import make_executor, spin_until
@@ -53,7 +61,6 @@ if TYPE_CHECKING:
 
     from chatter_monitor.estimator import Estimate
     from chatter_monitor.model import MotorcycleParameters
-    from chatter_monitor.online import CycleResult
 
 __all__ = ["FIGURE_TOPICS", "NODE_NAME", "ChatterMonitorNode", "main", "message_class"]
 
@@ -70,6 +77,7 @@ FIGURE_TOPICS = (
 """Published every cycle as std_msgs/Float64: topic -> CycleResult field (NaN: see status)."""
 
 _MAX_LOGGED_ERRORS = 100
+"""distinct problems logged (once each) before the log falls silent; the counts go on"""
 _RATE_WINDOW = 0.9
 """rates are taken over at least this fraction of diagnostics_period"""
 
@@ -150,6 +158,11 @@ class ChatterMonitorNode(Node):
         self._cycle_meter = RateMeter(window)
         self._input_meters = {role: RateMeter(window) for role in self._ages}
         self._logged_errors: set[tuple[str, str]] = set()
+        self._other_types: dict[str, list[str]] = {role: [] for role in self._ages}
+        self._publisher_counts: dict[str, int | None] = dict.fromkeys(self._ages)
+        self._internal_errors = 0
+        self._last_internal_error = ""
+        self._last_rejected_change = ""
         self.executor_name = "not spinning yet"
         """set by main() once the executor is chosen (shown in the diagnostics)"""
 
@@ -158,12 +171,15 @@ class ChatterMonitorNode(Node):
         self._diagnostics_publisher = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         qos = input_qos(self._config["qos.reliability"], self._config["qos.depth"])
         self._subscriptions_by_role = {
-            i.role: self.create_subscription(classes[i.role], i.topic,
-                                             partial(self._on_message, i.role), qos)
+            i.role: self.create_subscription(
+                classes[i.role], i.topic,
+                partial(self._guarded, f"{i.role} input", self._on_message, i.role), qos)
             for i in self._config.inputs}
-        self._cycle_timer = self.create_timer(1.0 / self._config["rate_hz"], self._on_cycle)
-        self._diagnostics_timer = self.create_timer(self._config["diagnostics_period"],
-                                                    self._on_diagnostics_timer)
+        self._cycle_timer = self.create_timer(
+            1.0 / self._config["rate_hz"], partial(self._guarded, "cycle", self._on_cycle))
+        self._diagnostics_timer = self.create_timer(
+            self._config["diagnostics_period"],
+            partial(self._guarded, "diagnostics", self._on_diagnostics_timer))
         self.add_on_set_parameters_callback(self._on_set_parameters)
         inputs = ", ".join(f"{i.role} <- {i.topic} ({normalise_type_name(i.type_name)})"
                            for i in self._config.inputs)
@@ -182,6 +198,31 @@ class ChatterMonitorNode(Node):
         """The motorcycle parameter file in use."""
         return self._motorcycle_path
 
+    # -- callbacks ------------------------------------------------------------------------
+
+    def _guarded(self, where: str, callback: Any, *args: Any) -> None:
+        """Run a callback; an exception does not end the node (see :meth:`_internal_error`)."""
+        try:
+            callback(*args)
+        except Exception as err:  # the node must keep running
+            self._internal_error(where, err)
+
+    def _internal_error(self, where: str, err: Exception) -> None:
+        """Count an unexpected exception; log it with its traceback once per place and kind."""
+        self._internal_errors += 1
+        self._last_internal_error = f"{where}: {type(err).__name__}: {err}"
+        if self._say_once(("internal", f"{where}: {type(err).__name__}")):
+            self.get_logger().error(
+                f"unexpected error in the {where} (said once; counted in the diagnostics): "
+                f"{type(err).__name__}: {err}\n{traceback.format_exc()}")
+
+    def _say_once(self, key: tuple[str, str]) -> bool:
+        """Whether ``key`` is new (and there is room to remember it): log it then."""
+        if key in self._logged_errors or len(self._logged_errors) >= _MAX_LOGGED_ERRORS:
+            return False
+        self._logged_errors.add(key)
+        return True
+
     # -- inputs ---------------------------------------------------------------------------
 
     def _on_message(self, role: str, msg: Any) -> None:
@@ -189,23 +230,69 @@ class ChatterMonitorNode(Node):
         if result.note:
             self.get_logger().info(result.note)
         if result.error:
-            key = (role, result.error)
-            if key not in self._logged_errors and len(self._logged_errors) < _MAX_LOGGED_ERRORS:
-                self._logged_errors.add(key)
+            if self._say_once((role, result.error)):
                 self.get_logger().warning(f"{role} input unreadable (said once): {result.error}")
+        elif not result.accepted and self._say_once((role, "rejected")):
+            self.get_logger().warning(
+                f"{role} input message refused (said once; the diagnostics count them): "
+                f"{self._dispatcher.last_problem[role]}")
         if result.reset:
-            self.get_logger().info(f"time went back on the {role} input: the estimator "
-                                   "restarted (a replay looping?)")
+            self._log_reset(f"on the {role} input")
+
+    def _log_reset(self, where: str) -> None:
+        est = self._dispatcher.estimator
+        self.get_logger().warning(f"time went back {where} ({est.last_reset}): the estimator "
+                                  f"restarted, reset {est.resets} (a replay looping?)")
+
+    def _check_publisher_types(self) -> None:
+        """Find publishers of another type on the input topics: DDS never matches them."""
+        for inp in self._dispatcher.inputs:
+            subscription = self._subscriptions_by_role[inp.role]
+            want = normalise_type_name(inp.type_name)
+            try:
+                infos = self.get_publishers_info_by_topic(subscription.topic_name)
+            except Exception:  # a graph query failing (shutting down) is no news
+                continue
+            types = [normalise_type_name(i.topic_type) for i in infos]
+            others = sorted(set(types) - {want})
+            self._publisher_counts[inp.role] = types.count(want)
+            self._other_types[inp.role] = others
+            for other in others:
+                if self._say_once((inp.role, f"type {other}")):
+                    self.get_logger().warning(
+                        f"{inp.role} input: a publisher of {other} on "
+                        f"{subscription.topic_name}, which is read as {want}: its messages "
+                        "are never delivered (said once)")
+
+    def _input_notes(self) -> dict[str, str]:
+        """Role -> what is known to be wrong with it, for a STALE message."""
+        timeouts = self._dispatcher.timeouts()
+        notes = {}
+        for role in self._ages:
+            parts = [self._dispatcher.problem(role, timeouts.get(role))]
+            if self._other_types[role]:
+                topic = self._subscriptions_by_role[role].topic_name
+                parts.append(f"publisher of {', '.join(self._other_types[role])} on {topic}, "
+                             "not the type it is read as")
+            notes[role] = "; ".join(p for p in parts if p)
+        return notes
 
     # -- the cycle ------------------------------------------------------------------------
 
     def _on_cycle(self) -> None:
         start = time.perf_counter()
         now_ns = self.get_clock().now().nanoseconds
+        if self._dispatcher.estimator.follow_clock(now_ns):
+            self._log_reset("on the node's clock")
         estimate = self._dispatcher.estimator.estimate(now_ns)
-        result = self._analyzer.cycle(estimate)
+        try:
+            result = self._analyzer.cycle(estimate)
+        except Exception as err:  # an unforeseen model failure is a status too
+            self._internal_error("analysis", err)
+            result = CycleResult("solver_failed", f"internal error: {type(err).__name__}: {err}")
         ages = self._dispatcher.ages(estimate)
-        level, message = self._health.update(result, ages, self._dispatcher.timeouts())
+        level, message = self._health.update(result, ages, self._dispatcher.timeouts(),
+                                             self._input_notes())
         for field, publisher in self._figure_publishers:
             publisher.publish(Float64(data=float(getattr(result, field))))
         self._estimate, self._result, self._ages = estimate, result, ages
@@ -230,6 +317,7 @@ class ChatterMonitorNode(Node):
     # -- diagnostics ----------------------------------------------------------------------
 
     def _on_diagnostics_timer(self) -> None:
+        self._check_publisher_types()
         now_ns = self.get_clock().now().nanoseconds
         self._cycle_meter.update(self._cycles, now_ns)
         for role, meter in self._input_meters.items():
@@ -248,11 +336,21 @@ class ChatterMonitorNode(Node):
             "executor": self.executor_name,
             "estimator resets": str(d.estimator.resets),
             "estimator out-of-order samples": str(d.estimator.rejected_out_of_order),
+            "estimator last reset": d.estimator.last_reset or "none",
+            "last rejected parameter change": self._last_rejected_change or "none",
+            "internal errors": str(self._internal_errors),
+            "last internal error": self._last_internal_error or "none",
         }
         for role in self._input_meters:
             extra[f"{role} input messages"] = str(d.received.get(role, 0))
             extra[f"{role} input unreadable messages"] = str(d.unreadable.get(role, 0))
             extra[f"{role} input rejected messages"] = str(d.rejected.get(role, 0))
+            extra[f"{role} input future-stamped messages"] = str(d.future_stamped.get(role, 0))
+            extra[f"{role} input last problem"] = d.last_problem.get(role) or "none"
+            count = self._publisher_counts.get(role)
+            extra[f"{role} input publishers"] = "unknown" if count is None else str(count)
+            extra[f"{role} input other-type publishers"] = \
+                ", ".join(self._other_types.get(role, ())) or "none"
         rates = {role: meter.rate_hz for role, meter in self._input_meters.items()}
         key_values = driveline_key_values(self._result, self._estimate, self._ages, rates, extra)
         self._diagnostics_publisher.publish(diagnostic_array(
@@ -266,20 +364,27 @@ class ChatterMonitorNode(Node):
         changes = {p.name: p.value for p in parameters if p.name in PARAMETER_NAMES}
         if not changes:
             return SetParametersResult(successful=True)
+        problem = None
         for name, value in changes.items():
             problem = check_value(name, value)
             if problem is not None:
-                return SetParametersResult(successful=False, reason=problem)
-        try:
-            config = config_from_values({**self._config.values, **changes})
-        except ValueError as err:
-            return SetParametersResult(successful=False, reason=str(err))
-        loaded = None
-        if "motorcycle_params" in changes:  # the same path again reloads the file
+                break
+        config = loaded = None
+        if problem is None:
             try:
+                config = config_from_values({**self._config.values, **changes})
+            except ValueError as err:
+                problem = str(err)
+        if problem is None and config is not None and "motorcycle_params" in changes:
+            try:  # the same path again reloads the file
                 loaded = load_motorcycle(config["motorcycle_params"])
             except ParameterError as err:
-                return SetParametersResult(successful=False, reason=str(err))
+                problem = str(err)
+        if problem is not None or config is None:
+            self._last_rejected_change = f"{', '.join(changes)}: {problem}"
+            self.get_logger().warning(f"parameter change rejected, nothing changed: "
+                                      f"{self._last_rejected_change}")
+            return SetParametersResult(successful=False, reason=problem or "")
         self._apply(config, loaded)
         self.get_logger().info("parameters changed: " + ", ".join(
             f"{name} = {value!r}" for name, value in changes.items()))
@@ -298,8 +403,7 @@ class ChatterMonitorNode(Node):
         if config.inputs != old.inputs:  # timeouts or adapter options
             kept = self._dispatcher
             self._dispatcher = InputDispatcher(config, estimator=kept.estimator)
-            for counter in ("received", "unreadable", "rejected", "receive_time_stamped"):
-                setattr(self._dispatcher, counter, getattr(kept, counter))
+            self._dispatcher.keep_state_of(kept)
         if config["rate_hz"] != old["rate_hz"]:
             self._cycle_timer.timer_period_ns = round(1e9 / config["rate_hz"])
         if config["diagnostics_period"] != old["diagnostics_period"]:

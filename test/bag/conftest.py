@@ -3,6 +3,7 @@
 from pathlib import Path
 
 import pytest
+from faults_support import FAULTS
 from synthetic_bag import write_session
 
 from chatter_monitor.bag import AnalysisSettings, analyse_bags
@@ -43,3 +44,29 @@ def bundled_reports(tmp_path_factory):
     for o in outcomes:
         assert o.exit_code == 0, o.error
     return dict(zip(BUNDLED, dirs, strict=True))
+
+
+@pytest.fixture(scope="session")
+def faulty_bags(tmp_path_factory):
+    """fault -> damaged copy of bags/braking_turn_chatter, made by tools/make_faulty_bags.py."""
+    import subprocess
+    import sys
+
+    source = BAGS / "braking_turn_chatter"
+    if not (source / "metadata.yaml").is_file():
+        pytest.skip("bundled bag missing (make bags)")
+    out = tmp_path_factory.mktemp("faulty")
+    subprocess.run([sys.executable, str(REPO / "tools" / "make_faulty_bags.py"), str(source),
+                    str(out)], check=True, capture_output=True, text=True, timeout=300)
+    return {name: out / name for name in FAULTS}
+
+
+@pytest.fixture(scope="session")
+def long_bag(tmp_path_factory):
+    """bags/braking_turn_chatter tiled ten times: 115 s, long enough to interrupt."""
+    from faults_support import tile
+
+    source = BAGS / "braking_turn_chatter"
+    if not (source / "metadata.yaml").is_file():
+        pytest.skip("bundled bag missing (make bags)")
+    return tile(source, tmp_path_factory.mktemp("long") / "long_session", 10)

@@ -62,12 +62,28 @@ def test_bad_usage_or_input_exits_2_naming_the_problem(tmp_path, quiet_bag, args
     assert message in result.stderr
 
 
-def test_a_bag_without_the_configured_topics_exits_2(tmp_path, quiet_bag):
+def test_a_bag_without_any_configured_input_exits_2(tmp_path, quiet_bag):
+    cfg = tmp_path / "node.yaml"
+    cfg.write_text("/**:\n  ros__parameters:\n    inputs:\n" + "".join(
+        f'      {role}:\n        topic: "/other/{role}"\n'
+        for role in ("speed", "roll", "suspension", "tyre_force")))
+    result = run(quiet_bag, "--config", cfg, "--out", tmp_path / "o")
+    assert result.returncode == 2
+    assert "/other/roll" in result.stderr
+    assert "/vehicle/imu" in result.stderr  # the bag's topics are listed
+    assert not (tmp_path / "o" / "summary.json").exists()
+
+
+def test_a_bag_without_one_configured_input_is_analysed_without_it(tmp_path, quiet_bag):
     cfg = tmp_path / "node.yaml"
     cfg.write_text('/**:\n  ros__parameters:\n    inputs:\n      roll:\n        topic: "/imu"\n')
     result = run(quiet_bag, "--config", cfg, "--out", tmp_path / "o")
-    assert result.returncode == 2
-    assert "/imu" in result.stderr
+    assert result.returncode == 3
+    assert "input roll missing (no topic /imu in the bag)" in result.stderr
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert summary["inputs_missing"] == {"roll": "no topic /imu in the bag"}
+    assert set(summary["cycles"]["levels"]) >= {"STALE"}
+    assert summary["cycles"]["levels"]["STALE"] == summary["cycles"]["count"]
 
 
 def test_a_cut_short_bag_exits_3_and_the_others_are_still_reported(tmp_path, quiet_bag):

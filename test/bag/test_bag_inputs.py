@@ -80,7 +80,7 @@ def test_time_going_back_restarts_the_estimator_and_says_so():
 
 def test_ages_and_timeouts_are_keyed_by_role():
     d = InputDispatcher(load_node_config())
-    d.feed("speed", twist(10**9, 70.0), 0)
+    d.feed("speed", twist(10**9, 70.0), 10**9)  # received when stamped
     ages = d.ages(d.estimator.estimate(2 * 10**9))
     assert set(ages) == set(d.timeouts()) == {"speed", "roll", "suspension", "tyre_force"}
     assert ages["speed"] == pytest.approx(1.0)

@@ -108,19 +108,36 @@ def test_the_run_keeps_counts_signals_ground_truth_and_setup(chatter_bag, chatte
     assert chatter_run.parameters.source == "bag setup"
 
 
-def test_a_missing_input_topic_is_bad_input_naming_it(tmp_path, quiet_bag, settings):
+def test_a_missing_input_topic_is_reported_and_the_rest_analysed(tmp_path, quiet_bag):
     cfg = tmp_path / "node.yaml"
     cfg.write_text(yaml.safe_dump({"/**": {"ros__parameters": {
         "inputs": {"speed": {"topic": "/gps/speed"}}}}}))
-    with pytest.raises(BagInputError, match="/gps/speed"):
-        run_session(quiet_bag, AnalysisSettings.load(cfg))
+    run = run_session(quiet_bag, AnalysisSettings.load(cfg))
+    assert run.inputs_missing == {"speed": "no topic /gps/speed in the bag"}
+    assert not run.complete
+    assert any("input speed missing" in p for p in run.problems)
+    assert {r.status for r in run.rows} == {"invalid_input"}
+    assert run.input_stats["tyre_force"]["received"] == 1500
+    assert run.accounts["/vehicle/speed"].use == "unknown, not analysed"
+    assert run.accounts["/vehicle/speed"].not_analysed == 300
 
 
-def test_a_topic_of_another_type_is_bad_input(tmp_path, quiet_bag):
+def test_a_topic_of_another_type_is_a_missing_input(tmp_path, quiet_bag):
     cfg = tmp_path / "node.yaml"
     cfg.write_text(yaml.safe_dump({"/**": {"ros__parameters": {
         "inputs": {"speed": {"type": "nav_msgs/msg/Odometry"}}}}}))
-    with pytest.raises(BagInputError, match="TwistStamped"):
+    run = run_session(quiet_bag, AnalysisSettings.load(cfg))
+    assert "TwistStamped" in run.inputs_missing["speed"]
+    assert "nav_msgs/msg/Odometry" in run.inputs_missing["speed"]
+    assert run.accounts["/vehicle/speed"].use == "wrong type for input speed"
+
+
+def test_a_bag_with_none_of_the_inputs_is_bad_input_naming_them(tmp_path, quiet_bag):
+    cfg = tmp_path / "node.yaml"
+    cfg.write_text(yaml.safe_dump({"/**": {"ros__parameters": {"inputs": {
+        role: {"topic": f"/x/{role}"} for role in ("speed", "roll", "suspension",
+                                                   "tyre_force")}}}}))
+    with pytest.raises(BagInputError, match="/x/speed"):
         run_session(quiet_bag, AnalysisSettings.load(cfg))
 
 
@@ -159,5 +176,7 @@ def test_fewer_messages_than_the_metadata_lists_make_the_run_incomplete(tmp_path
                                                     "message_count: 1600", 1))
     run = run_session(bag, settings)
     assert not run.complete
-    assert "fewer messages than the metadata lists" in run.problems[0]
+    assert any("lists 1600 messages, 1500 are in the storage" in p for p in run.problems)
+    a = run.accounts["/rear_suspension/joint_states"]
+    assert (a.listed, a.read, a.analysed, a.lost) == (1600, 1500, 1500, 100)
     assert len(run.rows) > 0

@@ -5,7 +5,7 @@ import shutil
 import pytest
 from synthetic_bag import write_session
 
-from chatter_monitor.bag import BagInputError, BagReader, IncompleteBagError, find_bags
+from chatter_monitor.bag import BagInputError, BagReader, find_bags
 
 
 def test_a_folder_of_bags_gives_each_bag_once(tmp_path, quiet_bag):
@@ -54,12 +54,19 @@ def test_a_bare_mcap_file_is_a_bag_too(quiet_bag):
         assert bag.info.custom_data == {}
 
 
-def test_a_storage_file_cut_short_is_an_incomplete_bag(tmp_path):
+def test_a_storage_file_cut_short_opens_and_says_where_it_breaks_off(tmp_path):
     path = write_session(tmp_path / "cut", duration=1.0)
     mcap = path / "cut.mcap"
-    mcap.write_bytes(mcap.read_bytes()[: mcap.stat().st_size // 2])
-    with pytest.raises(IncompleteBagError, match="cut short"):
-        BagReader(path).open()
+    size = mcap.stat().st_size
+    mcap.write_bytes(mcap.read_bytes()[: size // 2])
+    with BagReader(path) as bag:
+        assert bag.info.index == "metadata.yaml"
+        read = list(bag.messages())
+        [cut] = bag.lost
+    assert cut.kind == "cut"
+    assert "cut short" in cut.reason
+    assert cut.offset < size // 2
+    assert len(read) < bag.info.message_count
 
 
 def test_a_file_that_is_not_a_bag_is_bad_input(tmp_path):

@@ -20,7 +20,8 @@ SUMMARY_KEYS = {
     "summary_version", "bag", "complete", "problems", "setup", "setup_source", "config",
     "messages", "inputs", "cycles", "prediction", "critical_speed_vs_roll", "observed",
     "comparison", "level_changes", "ground_truth", "notes", "outputs", "wall_time_s",
-    "results_counts",
+    "results_counts", "interrupted", "index", "skipped", "lost_storage", "inputs_missing",
+    "unknown_topics", "analysed_until_s", "stopped_at_s",
 }
 
 
@@ -41,7 +42,14 @@ def test_summary_has_the_documented_keys_and_the_headline(report):
     assert s["comparison"]["lead_time_s"] == pytest.approx(
         s["comparison"]["observed_onset_s"] - s["comparison"]["predicted_onset_s"], abs=2e-4)
     assert s["messages"]["/rear_tyre/wrench"] == {
-        "type": "geometry_msgs/msg/WrenchStamped", "read": 2000, "in_metadata": 2000}
+        "type": "geometry_msgs/msg/WrenchStamped", "use": "input tyre_force", "listed": 2000,
+        "in_metadata": 2000, "read": 2000, "analysed": 2000,
+        "skipped": {"lost": 0, "undecodable": 0, "not_analysed": 0, "not_read": 0},
+        "skipped_total": 0, "first_s": 0.003, "last_s": 4.001}
+    assert s["index"]["source"] == "metadata.yaml"
+    assert s["interrupted"] is False
+    assert s["skipped"] == s["lost_storage"] == s["unknown_topics"] == []
+    assert s["inputs_missing"] == {}
     assert s["prediction"]["min_speed_margin"]["value"] < 0.0
     assert s["critical_speed_vs_roll"][0].keys() >= {"roll_deg", "critical_speed", "speed"}
     assert s["ground_truth"]["errors_delay_compensated"]["fields"]["speed"]["rms"] < 0.3

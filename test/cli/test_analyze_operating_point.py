@@ -117,3 +117,20 @@ def test_no_crossing_gives_a_null_critical_speed(tmp_path):
     assert report["critical_speed_search"]["result"] == "stable_throughout"
     human = _run("--operating-point", str(op)).stdout
     assert "none in" in human
+
+
+def test_absurd_but_finite_input_is_refused_not_a_traceback(tmp_path):
+    op = tmp_path / "absurd.yaml"
+    op.write_text("speed: 1.0e+308\nroll: 0.1\nfx: -40.0\nfy: 10.0\nfz: -150.0\n")
+    result = _run("--operating-point", str(op))
+    assert result.returncode == 2
+    assert "cannot analyse" in result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_upright_without_side_force_has_no_lateral_phase(tmp_path):
+    op = tmp_path / "upright.yaml"
+    op.write_text("speed: 40.0\nroll: 0.0\nfx: -300.0\nfy: 0.0\nfz: -1500.0\n")
+    result = _run("--operating-point", str(op), "--json")
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)["energy"]["phase_y_deg"] is None

@@ -263,14 +263,14 @@ class Feeder:
     """
 
     def __init__(self, ros, op, rate_hz=100.0, speed_type="geometry_msgs/msg/TwistStamped",
-                 stamp_ns=None, disturbance=None, grid_s=None):
+                 stamp_ns=None, disturbance=None, grid_s=None, paused=()):
         self.op = op
         self.speed_type = speed_type
         self.stamp_ns = stamp_ns or time.time_ns
         self.disturbance = disturbance
         self.grid_ns = None if grid_s is None else round(grid_s * 1e9)
         self._next_ns = None
-        self.paused: set[str] = set()
+        self.paused: set[str] = set(paused)
         self.sent = 0
         self.last_stamp_ns = None
         """the stamp of the last sample published"""
