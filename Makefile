@@ -22,7 +22,7 @@ STAMP = $(VENV)/.installed
 LAYOUT_STAMP = $(VENV)/.ament_layout
 CONFIG_FILES := $(shell find config -type f 2>/dev/null)
 
-.PHONY: venv demo test lint bench figures bags clean distclean
+.PHONY: venv demo test lint bench soak figures bags clean distclean
 
 venv: $(STAMP) $(LAYOUT_STAMP)
 
@@ -55,8 +55,16 @@ test: venv
 lint: venv
 	$(PY) -m ruff check .
 
+# Issue 6's figures, each beside its floor in the same run: the table, then one JSON line.
+# About 7 minutes (the 30-minute session's analysis and 60 s of load on the live node); the
+# first run also tiles the long sessions into out/bench/bags/ (cached).
 bench: venv
 	$(PY) -m chatter_monitor.bench
+
+# The live node under the 4 x 1 kHz load for 10 minutes (RSS growth, lost messages, missed
+# cycles), beside the bare subscribers (60 s each). About 13 minutes.
+soak: venv
+	$(PY) -m chatter_monitor.bench --parts node --node-seconds 600
 
 figures: venv
 	$(PY) -m chatter_monitor.validation

@@ -1,31 +1,108 @@
-"""Issue 6, item 3: bag analysis against reading the bag with rosbags alone.
+"""Issue 6, item 3: ``chatter_analyze BAG`` against reading the bag with rosbags alone.
 
-Not written yet: it lands with the bag tools (``chatter_analyze`` on a 30-minute simulated
-session against reading and deserialising every message with rosbags in the same run;
-peak memory of the 30-minute session against the 1-minute one). Until then :func:`run`
-says so and the bench reports these figures as null with that reason.
+The sessions: 30 minutes and 1 minute, tiled from the bundled ``braking_turn_chatter``
+(11.5 s, the bundled sensor rates: speed 100 Hz, IMU 200 Hz, suspension and tyre force
+500 Hz, ground truth 500 and 50 Hz) with shifted stamps, zstd MCAP like the bundled bags
+(:mod:`chatter_monitor.bench.longbag`; made once, cached under ``out/bench/bags/``):
+simulating 30 minutes of the nonlinear model would take hours.
+
+Each command runs in a fresh process, one after the other in the same run:
+
+- the floor: :mod:`chatter_monitor.bench.bagread`, reading and deserialising every message
+  with rosbags, keeping nothing;
+- ``chatter_analyze BAG --out DIR`` (``python -m chatter_monitor.cli.analyze``): the whole
+  command, report, figures and results bag included.
+
+``bag_ratio_to_rosbags_read`` is the analysis's wall time over the bare read's (both whole
+processes, start-up included), on the 30-minute session; ``bag_realtime_factor`` the session's
+duration over the analysis's wall time; ``bag_memory_ratio_30_to_1`` the analysis's peak
+resident set (the child's VmHWM, polled from /proc while it runs) on the 30-minute session
+over the 1-minute one's. ``--quick`` uses 24 s and 12 s sessions.
 """
 
 from __future__ import annotations
 
+import json
+import shutil
+import sys
+import tempfile
+from pathlib import Path
 from typing import Any
 
 from chatter_monitor.bench.common import PartUnavailable, Row, Settings
+from chatter_monitor.bench.longbag import CACHE_DIR, SOURCE_BAG, tiled_bag
+from chatter_monitor.bench.procs import Measured, ros_env, run_measured
 
 __all__ = ["KEYS", "ROWS", "TITLE", "run"]
 
 TITLE = "bag analysis against a bare rosbags read (issue 6 item 3)"
 KEYS = ("bag_ratio_to_rosbags_read", "bag_realtime_factor", "bag_memory_ratio_30_to_1")
 ROWS = (
-    Row("bag_ratio_to_rosbags_read", "30-min session analysis / bare rosbags read", "x",
-        "<= 1.3"),
+    Row("bag_long_duration_s", "long session (tiled, see longbag.py)", "s"),
+    Row("bag_long_messages", "  messages in it", ""),
+    Row("bag_floor_read_s", "floor: rosbags read + deserialise, whole process", "s"),
+    Row("bag_floor_messages_per_s", "  messages per second (its read loop)", "1/s"),
+    Row("bag_analysis_s", "chatter_analyze on the long session, whole process", "s"),
+    Row("bag_analysis_pipeline_s", "  of which the pipeline (summary wall_time_s)", "s"),
+    Row("bag_ratio_to_rosbags_read", "analysis / bare rosbags read", "x", "<= 1.3"),
     Row("bag_realtime_factor", "session duration / analysis wall time", "x"),
+    Row("bag_analysis_peak_mb_long", "analysis peak RSS, long session", "MB"),
+    Row("bag_analysis_peak_mb_short", "analysis peak RSS, 1-min session", "MB"),
+    Row("bag_floor_peak_mb_long", "bare read peak RSS, long session", "MB"),
     Row("bag_memory_ratio_30_to_1", "peak memory, 30-min session / 1-min session", "x",
         "<= 1.5"),
 )
 
+_TIMEOUT_S = 1200.0
+
+
+def _analyse(bag: Any, out_dir: Any) -> Measured:
+    m = run_measured([sys.executable, "-m", "chatter_monitor.cli.analyze", str(bag), "--out",
+                      str(out_dir)], env=ros_env(), timeout_s=_TIMEOUT_S)
+    if m.returncode != 0:
+        raise RuntimeError(f"chatter_analyze {bag} exited {m.returncode}: {m.stderr[-2000:]}")
+    return m
+
+
+def _read(bag: Any) -> tuple[Measured, dict[str, Any]]:
+    m = run_measured([sys.executable, "-m", "chatter_monitor.bench.bagread", str(bag)],
+                     env=ros_env(), timeout_s=_TIMEOUT_S)
+    if m.returncode != 0:
+        raise RuntimeError(f"bare read of {bag} exited {m.returncode}: {m.stderr[-2000:]}")
+    return m, json.loads(m.stdout.strip().splitlines()[-1])
+
 
 def run(settings: Settings | None = None) -> dict[str, Any]:
-    """Not available yet (see the module docstring)."""
-    raise PartUnavailable("the bag-analysis benchmark is not written yet: it lands with the "
-                          "bag tools (issue 6 item 3)")
+    """Measure the bag figures (see the module docstring)."""
+    settings = settings or Settings()
+    if not (SOURCE_BAG / "metadata.yaml").is_file():
+        raise PartUnavailable(f"the bundled session {SOURCE_BAG} is missing (make bags)")
+    long_s = float(settings.scale(1800, 24))
+    short_s = float(settings.scale(60, 12))
+    long_bag = tiled_bag(long_s, log=sys.stderr)
+    short_bag = tiled_bag(short_s, log=sys.stderr)
+    work = tempfile.mkdtemp(prefix="analyze_", dir=CACHE_DIR.parent)
+    try:
+        short = _analyse(short_bag, f"{work}/short")
+        floor, read = _read(long_bag)
+        analysis = _analyse(long_bag, f"{work}/long")
+        summary = json.loads((Path(work) / "long" / "summary.json").read_text())
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    duration = float(summary["bag"]["duration_s"])
+    return {
+        "bag_long_duration_s": duration,
+        "bag_long_messages": read["messages"],
+        "bag_floor_read_s": floor.wall_s,
+        "bag_floor_messages_per_s": read["messages_per_s"],
+        "bag_analysis_s": analysis.wall_s,
+        "bag_analysis_pipeline_s": summary.get("wall_time_s"),
+        "bag_ratio_to_rosbags_read": analysis.wall_s / floor.wall_s,
+        "bag_realtime_factor": duration / analysis.wall_s,
+        "bag_analysis_peak_mb_long": analysis.max_rss_kb / 1024.0,
+        "bag_analysis_peak_mb_short": short.max_rss_kb / 1024.0,
+        "bag_floor_peak_mb_long": floor.max_rss_kb / 1024.0,
+        "bag_memory_ratio_30_to_1": analysis.max_rss_kb / short.max_rss_kb,
+        "bag_analysis_cpu_s": analysis.user_s + analysis.system_s,
+        "bag_floor_cpu_s": floor.user_s + floor.system_s,
+    }

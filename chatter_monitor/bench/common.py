@@ -37,6 +37,8 @@ class Settings:
     """a smoke run: a few repetitions of everything (figures are not meaningful)"""
     rate_hz: float = 100.0
     """the node's analysis rate the online figures are judged at"""
+    node_seconds: float = 60.0
+    """seconds of load on the live node (``make bench`` 60, ``make soak`` 600)"""
 
     def scale(self, full: int, quick: int) -> int:
         """A repetition count: ``full`` normally, ``quick`` in a smoke run."""

@@ -110,12 +110,14 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="a smoke run: a few repetitions (figures not meaningful)")
     ap.add_argument("--parts", default=",".join(PARTS),
                     help=f"comma-separated parts to run (default: {','.join(PARTS)})")
+    ap.add_argument("--node-seconds", type=float, default=60.0,
+                    help="seconds of load on the live node (default 60; make soak: 600)")
     args = ap.parse_args(argv)
     parts = [x.strip() for x in args.parts.split(",") if x.strip()]
     unknown = [x for x in parts if x not in PARTS]
     if unknown:
         ap.error(f"unknown part(s): {', '.join(unknown)} (known: {', '.join(PARTS)})")
-    settings = Settings(quick=args.quick)
+    settings = Settings(quick=args.quick, node_seconds=args.node_seconds)
     t0 = time.perf_counter()
     figures, missing, ran = collect(parts, settings, log=sys.stderr)
     print(render_table(ran, missing))

@@ -2,6 +2,7 @@
 
 import itertools
 import json
+import os
 import subprocess
 import sys
 
@@ -24,6 +25,23 @@ def _last_json(text):
     return json.loads(lines[-1])
 
 
+def _children_of(pid):
+    """Live processes whose parent is ``pid``."""
+    out = []
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat") as f:
+                stat = f.read()
+        except OSError:
+            continue
+        fields = stat[stat.rindex(")") + 2:].split()
+        if fields[0] != "Z" and int(fields[1]) == pid:
+            out.append(int(entry))
+    return out
+
+
 def test_quick_run_ends_with_one_json_line_holding_every_figure(capsys):
     assert runner.main(["--quick"]) == 0
     out = capsys.readouterr().out
@@ -31,16 +49,18 @@ def test_quick_run_ends_with_one_json_line_holding_every_figure(capsys):
     for key in REQUIRED:
         assert key in record
     for key in ("online_ratio", "online_full_ratio", "batched_ratio_to_eigvals",
-                "online_share_at_100hz_percent"):
-        assert record[key] > 0.0
-    # the parts not written yet are null, with the reason
-    assert set(record["unavailable"]) == {"bag", "node"}
-    assert all(record["unavailable"].values())
-    assert record["bag_ratio_to_rosbags_read"] is None
-    assert record["node_latency_p99_ms"] is None
+                "online_share_at_100hz_percent", "bag_ratio_to_rosbags_read",
+                "bag_realtime_factor", "bag_memory_ratio_30_to_1", "node_latency_p99_ms",
+                "node_cpu_ratio_to_bare"):
+        assert record[key] > 0.0, key
+    for key in ("node_messages_lost", "node_missed_cycles"):
+        assert isinstance(record[key], int)
+    assert record["unavailable"] == {}
     assert isinstance(record["goals_met"], dict)
     assert "of the cycle period" in out
     assert "online path" in out  # the table
+    # every process the bench started has been ended
+    assert _children_of(os.getpid()) == []
 
 
 def test_every_part_declares_its_figures_and_rows():
@@ -62,11 +82,11 @@ def test_a_failing_part_is_reported_and_the_others_still_run(monkeypatch, capsys
         raise RuntimeError("boom")
 
     monkeypatch.setattr(bag, "run", broken)
-    assert runner.main(["--quick", "--parts", "bag,node"]) == 1
+    assert runner.main(["--quick", "--parts", "bag,batched"]) == 1
     record = _last_json(capsys.readouterr().out)
     assert record["unavailable"]["bag"] == "failed: RuntimeError: boom"
     assert record["bag_realtime_factor"] is None
-    assert "node" in record["unavailable"]
+    assert record["batched_ratio_to_eigvals"] > 0.0
 
 
 def test_unknown_parts_are_refused():
@@ -74,10 +94,16 @@ def test_unknown_parts_are_refused():
         runner.main(["--parts", "online,nope"])
 
 
-def test_part_unavailable_carries_its_reason():
+def test_part_unavailable_carries_its_reason(monkeypatch):
+    from chatter_monitor.bench import node
+
+    def unavailable(settings=None):
+        raise PartUnavailable("not here")
+
+    monkeypatch.setattr(node, "run", unavailable)
     figures, missing, _ = runner.collect(["node"], Settings(quick=True))
     assert figures["node_rss_growth_mb"] is None
-    assert "live node" in missing["node"]
+    assert missing["node"] == "not here"
     assert issubclass(PartUnavailable, Exception)
 
 
@@ -103,4 +129,7 @@ def test_python_m_runs_the_bench():
     done = subprocess.run([sys.executable, "-m", "chatter_monitor.bench", "--quick", "--parts",
                            "node"], capture_output=True, text=True, timeout=300, check=False)
     assert done.returncode == 0, done.stderr
-    assert _last_json(done.stdout)["node_messages_lost"] is None
+    record = _last_json(done.stdout)
+    assert record["unavailable"] == {}
+    assert record["node_messages_sent"] > 0
+    assert record["node_executor"] in ("events", "single_threaded")

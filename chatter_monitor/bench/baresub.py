@@ -1,0 +1,91 @@
+"""The node benchmark's floor: a bare rclpy subscriber taking the same load, no processing.
+
+``python -m chatter_monitor.bench.baresub --executor events|single_threaded --out FILE``
+subscribes to the four input topics with the node's input QoS (best effort, keep last 100:
+:func:`chatter_monitor.ros.node.input_qos` at the node's defaults), each callback only
+counting the message and noting its latency (receive time minus the header stamp, the send
+time), plus an empty timer at ``--rate-hz`` (100) as the node's cycle timer; spun with
+``spin_once(timeout_sec=0.1)`` in a loop, as the node is (the EventsExecutor's ``spin()`` is
+broken in this wheel). On SIGINT or SIGTERM it writes ``FILE`` (JSON: messages received per
+topic, the latencies in microseconds, timer calls) and exits.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import threading
+import time
+from array import array
+from functools import partial
+from pathlib import Path
+
+__all__ = ["main"]
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Subscribe until signalled, then write the counts (see the module docstring)."""
+    ap = argparse.ArgumentParser(prog="python -m chatter_monitor.bench.baresub")
+    ap.add_argument("--executor", choices=("events", "single_threaded"), required=True)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--rate-hz", type=float, default=100.0)
+    args = ap.parse_args(argv)
+
+    import rclpy
+    from geometry_msgs.msg import TwistStamped, WrenchStamped
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+    from sensor_msgs.msg import Imu, JointState
+
+    from chatter_monitor.bench.loadpub import TOPICS
+    from chatter_monitor.ros.node import input_qos
+
+    stop = threading.Event()
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, lambda *_: stop.set())
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    node = rclpy.create_node("chatter_bench_bare")
+    counts = dict.fromkeys(TOPICS, 0)
+    latency_ns = array("q")
+    clock = time.time_ns
+
+    def on_message(role: str, msg: object) -> None:
+        counts[role] += 1
+        h = msg.header.stamp  # type: ignore[attr-defined]
+        latency_ns.append(clock() - (h.sec * 1_000_000_000 + h.nanosec))
+
+    timer_calls = [0]
+
+    def on_timer() -> None:
+        timer_calls[0] += 1
+
+    qos = input_qos("best_effort", 100)
+    types = {"speed": TwistStamped, "roll": Imu, "suspension": JointState,
+             "tyre_force": WrenchStamped}
+    subs = [node.create_subscription(types[role], topic, partial(on_message, role), qos)
+            for role, topic in TOPICS.items()]
+    node.create_timer(1.0 / args.rate_hz, on_timer)
+    if args.executor == "events":
+        from rclpy.experimental import EventsExecutor
+
+        executor = EventsExecutor()
+    else:
+        executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    finally:
+        Path(args.out).write_text(json.dumps({
+            "executor": args.executor, "received": counts, "timer_calls": timer_calls[0],
+            "latency_us": [round(x / 1000.0, 1) for x in latency_ns],
+            "subscriptions": len(subs)}))
+        executor.shutdown(timeout_sec=1.0)
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,169 @@
+"""The node benchmark's load: the four inputs at a fixed rate each, from a process of its own.
+
+``python -m chatter_monitor.bench.loadpub --rate 1000 --duration 60 --warmup 10`` publishes
+geometry_msgs/TwistStamped on /vehicle/speed, sensor_msgs/Imu on /vehicle/imu,
+sensor_msgs/JointState on /rear_suspension/joint_states and geometry_msgs/WrenchStamped on
+/rear_tyre/wrench (the node's default inputs), ``--rate`` times a second each, on an absolute
+schedule (a late tick is caught up, a stall of more than 0.1 s restarts the schedule). Each
+message is stamped with its send time (``time.time_ns()``, the node's clock) and carries an
+operating point of the reference braking region (the middle one) with small noise, in the
+REP-103 frames the adapters read. Publishers are reliable, keep-last 100 (a best-effort
+subscriber takes them best effort).
+
+It waits until every topic has a subscriber (``--subscribers`` each), then ``--settle``
+seconds for discovery to finish both ways, and prints lines the bench reads: ``READY``,
+``START <ns>``, ``WARM <ns>`` (``--warmup`` seconds in), ``END <ns>``, then one JSON line
+with the messages sent per topic, the schedule restarts and the gaps between ticks (how
+steady the load was: p99, largest, how many over 2 ms).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from array import array
+
+__all__ = ["TOPICS", "main"]
+
+TOPICS = {
+    "speed": "/vehicle/speed",
+    "roll": "/vehicle/imu",
+    "suspension": "/rear_suspension/joint_states",
+    "tyre_force": "/rear_tyre/wrench",
+}
+"""The node's default input topics, by role."""
+
+
+def _args(argv: list[str] | None) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(prog="python -m chatter_monitor.bench.loadpub")
+    ap.add_argument("--rate", type=float, default=1000.0, help="messages per second per topic")
+    ap.add_argument("--duration", type=float, default=60.0, help="seconds of load")
+    ap.add_argument("--warmup", type=float, default=10.0, help="seconds to the WARM line")
+    ap.add_argument("--settle", type=float, default=1.0,
+                    help="seconds between matching the subscribers and the load")
+    ap.add_argument("--subscribers", type=int, default=1, help="subscribers to wait for")
+    ap.add_argument("--wait-timeout", type=float, default=60.0)
+    return ap.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Publish the load (see the module docstring)."""
+    args = _args(argv)
+    import numpy as np
+    import rclpy
+    from geometry_msgs.msg import TwistStamped, WrenchStamped
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import Imu, JointState
+
+    from chatter_monitor.bench.common import reference_inputs
+
+    _, region = reference_inputs()
+    op = region[len(region) // 2]
+    yaw_rate = 9.81 * math.tan(op.roll) / op.speed  # the steady turn's (SAE)
+    rng = np.random.default_rng(7)
+    noise = rng.standard_normal((4096, 6)).tolist()  # cycled: no RNG call per message
+
+    rclpy.init()
+    node = rclpy.create_node("chatter_bench_load")
+    qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                     reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.VOLATILE)
+    pubs = {"speed": node.create_publisher(TwistStamped, TOPICS["speed"], qos),
+            "roll": node.create_publisher(Imu, TOPICS["roll"], qos),
+            "suspension": node.create_publisher(JointState, TOPICS["suspension"], qos),
+            "tyre_force": node.create_publisher(WrenchStamped, TOPICS["tyre_force"], qos)}
+    speed, imu, joint, wrench = TwistStamped(), Imu(), JointState(), WrenchStamped()
+    joint.name = ["swingarm"]
+    try:
+        deadline = time.monotonic() + args.wait_timeout
+        while any(p.get_subscription_count() < args.subscribers for p in pubs.values()):
+            if time.monotonic() > deadline:
+                print("no subscriber on every topic within the wait timeout", file=sys.stderr)
+                return 2
+            time.sleep(0.02)
+        print("READY", flush=True)
+        time.sleep(args.settle)
+
+        period_ns = round(1e9 / args.rate)
+        clock = time.time_ns
+        publish = [pubs["speed"].publish, pubs["roll"].publish, pubs["suspension"].publish,
+                   pubs["tyre_force"].publish]
+        sent = 0
+        late = 0
+        gaps = array("q")  # ns between consecutive ticks' sends
+        start = clock()
+        warm_at = start + round(args.warmup * 1e9)
+        end_at = start + round(args.duration * 1e9)
+        warned = False
+        print(f"START {start}", flush=True)
+        next_ns = start
+        last_tick = start
+        k = 0
+        s_roll, c_roll = math.sin(op.roll / 2.0), math.cos(op.roll / 2.0)
+        while True:
+            now = clock()
+            if now >= end_at:
+                break
+            if not warned and now >= warm_at:
+                print(f"WARM {now}", flush=True)
+                warned = True
+            if now < next_ns:
+                time.sleep((next_ns - now) * 1e-9)
+                continue
+            if now - next_ns > 100_000_000:  # a stall: start the schedule again from now
+                late += 1
+                next_ns = now
+            n = noise[k & 4095]
+            k += 1
+            stamp = clock()
+            if sent:
+                gaps.append(stamp - last_tick)
+            last_tick = stamp
+            sec, nsec = divmod(stamp, 1_000_000_000)
+            h = speed.header.stamp
+            h.sec, h.nanosec = sec, nsec
+            speed.twist.linear.x = op.speed + 0.05 * n[0]
+            publish[0](speed)
+            stamp = clock()
+            h = imu.header.stamp
+            h.sec, h.nanosec = divmod(stamp, 1_000_000_000)
+            imu.orientation.x, imu.orientation.w = s_roll, c_roll
+            imu.angular_velocity.z = -(yaw_rate + 0.002 * n[1])
+            publish[1](imu)
+            stamp = clock()
+            h = joint.header.stamp
+            h.sec, h.nanosec = divmod(stamp, 1_000_000_000)
+            joint.position = [op.swingarm_angle + 2e-5 * n[2]]
+            publish[2](joint)
+            stamp = clock()
+            h = wrench.header.stamp
+            h.sec, h.nanosec = divmod(stamp, 1_000_000_000)
+            f = wrench.wrench.force
+            f.x, f.y, f.z = op.fx + 2.0 * n[3], -(op.fy + 2.0 * n[4]), -(op.fz + 2.0 * n[5])
+            publish[3](wrench)
+            sent += 1
+            next_ns += period_ns
+        stop = clock()
+        print(f"END {stop}", flush=True)
+        print(json.dumps({"sent": dict.fromkeys(TOPICS, sent), "late_restarts": late,
+                          "start_ns": start, "end_ns": stop, "rate_hz": args.rate,
+                          "achieved_rate_hz": sent / ((stop - start) * 1e-9),
+                          "send_gap_p99_ms": float(np.percentile(gaps, 99)) * 1e-6
+                          if len(gaps) else None,
+                          "send_gap_max_ms": max(gaps) * 1e-6 if len(gaps) else None,
+                          "send_gaps_over_2ms": sum(1 for g in gaps if g > 2_000_000)}),
+              flush=True)
+        time.sleep(0.5)  # let the last reliable samples go out before the writers vanish
+    except KeyboardInterrupt:
+        return 130
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,92 @@
+"""``chatter_monitor_node`` with a probe on its analysis cycle, for the node benchmark.
+
+``python -m chatter_monitor.bench.nodeprobe --probe-out FILE --ros-args ...`` runs the node's
+own ``main()`` (:mod:`chatter_monitor.ros.node`: the same parameters, executor choice and
+spin loop) with one addition: around each timer cycle (``ChatterMonitorNode._on_cycle``) it
+notes the wall clock (``time.time_ns()``, the clock the load is stamped with) at the start
+and the end of the cycle and the stamp of the newest input the cycle's estimate holds (its
+``now_ns`` less the smallest input age): the send time of the input that completed the
+operating point. A few microseconds a cycle. It also notes each garbage collection
+(``gc.callbacks``: generation, when, how long). When the node stops (SIGINT) it writes
+``FILE`` (JSON: those per cycle, the collections, the messages received per role, the
+executor).
+"""
+
+from __future__ import annotations
+
+import gc
+import json
+import sys
+import time
+from array import array
+from pathlib import Path
+
+__all__ = ["main"]
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the probed node (see the module docstring)."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    if len(args) < 2 or args[0] != "--probe-out":
+        print("usage: python -m chatter_monitor.bench.nodeprobe --probe-out FILE "
+              "[--ros-args ...]", file=sys.stderr)
+        return 2
+    out = Path(args[1])
+    rest = args[2:]
+
+    from chatter_monitor.ros import node as node_module
+
+    cls = node_module.ChatterMonitorNode
+    original = cls._on_cycle
+    starts, ends, newest = array("q"), array("q"), array("q")
+    nodes: list[object] = []
+    clock = time.time_ns
+
+    def probed(self: node_module.ChatterMonitorNode) -> None:
+        t0 = clock()
+        original(self)
+        t1 = clock()
+        starts.append(t0)
+        ends.append(t1)
+        est = self._estimate
+        stamp = -1
+        if est is not None and est.now_ns is not None:
+            ages = [a for a in est.ages.values() if a is not None]
+            if ages:
+                stamp = est.now_ns - round(min(ages) * 1e9)
+        newest.append(stamp)
+        if not nodes:
+            nodes.append(self)
+
+    gc_pauses: list[tuple[int, int, int]] = []  # (generation, start ns, duration ns)
+    gc_start = [0]
+
+    def on_gc(phase: str, info: dict[str, int]) -> None:
+        if phase == "start":
+            gc_start[0] = time.perf_counter_ns()
+        else:
+            gc_pauses.append((info["generation"], time.time_ns(),
+                              time.perf_counter_ns() - gc_start[0]))
+
+    gc.callbacks.append(on_gc)
+    cls._on_cycle = probed  # type: ignore[method-assign]
+    try:
+        status = node_module.main(["chatter_monitor_node", *rest])
+    finally:
+        cls._on_cycle = original  # type: ignore[method-assign]
+        node = nodes[0] if nodes else None
+        dispatcher = getattr(node, "_dispatcher", None)
+        out.write_text(json.dumps({
+            "cycle_start_ns": list(starts), "cycle_end_ns": list(ends),
+            "newest_input_ns": list(newest),
+            "received": dict(getattr(dispatcher, "received", {}) or {}),
+            "rejected": dict(getattr(dispatcher, "rejected", {}) or {}),
+            "unreadable": dict(getattr(dispatcher, "unreadable", {}) or {}),
+            "executor": getattr(node, "executor_name", None),
+            "gc_pauses": gc_pauses,
+        }))
+    return status
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,78 @@
+"""The node benchmark's observer: when the node's figures arrive, in a process of its own.
+
+``python -m chatter_monitor.bench.observer --out FILE`` subscribes (reliable, keep last 1000)
+to the node's ``~/speed_margin`` and ``~/driveline/real_part`` (the node named
+``chatter_monitor``) and notes each message's arrival on the wall clock (``time.time_ns()``,
+the clock the load is stamped with). It prints ``READY`` once both topics have their
+publisher, and on SIGINT or SIGTERM writes ``FILE`` (JSON: the arrival times per topic).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import sys
+import threading
+import time
+from array import array
+from pathlib import Path
+
+__all__ = ["TOPICS", "main"]
+
+TOPICS = {"speed_margin": "/chatter_monitor/speed_margin",
+          "real_part": "/chatter_monitor/driveline/real_part"}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Observe until signalled (see the module docstring)."""
+    ap = argparse.ArgumentParser(prog="python -m chatter_monitor.bench.observer")
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--wait-timeout", type=float, default=60.0)
+    args = ap.parse_args(argv)
+
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rclpy.signals import SignalHandlerOptions
+    from std_msgs.msg import Float64
+
+    stop = threading.Event()
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, lambda *_: stop.set())
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    node = rclpy.create_node("chatter_bench_observer")
+    arrivals = {name: array("q") for name in TOPICS}
+    clock = time.time_ns
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    subs = [node.create_subscription(
+        Float64, topic, lambda _msg, a=arrivals[name]: a.append(clock()), qos)
+        for name, topic in TOPICS.items()]
+    try:
+        from rclpy.experimental import EventsExecutor
+
+        executor = EventsExecutor()
+    except (ImportError, AttributeError, RuntimeError):
+        executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    ready = False
+    deadline = time.monotonic() + args.wait_timeout
+    try:
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=0.05)
+            if not ready and all(s.get_publisher_count() > 0 for s in subs):
+                ready = True
+                print("READY", flush=True)
+            if not ready and time.monotonic() > deadline:
+                print("the node's topics have no publisher", file=sys.stderr)
+                return 2
+    finally:
+        Path(args.out).write_text(json.dumps({k: list(v) for k, v in arrivals.items()}))
+        executor.shutdown(timeout_sec=1.0)
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

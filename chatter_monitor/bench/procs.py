@@ -1,0 +1,199 @@
+"""Child processes of the bench: ROS environment, domain ids, measured runs, clean ends.
+
+Every process the bench starts runs with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and a
+``ROS_DOMAIN_ID`` of its own (:func:`ros_env`, :func:`lease_domain_id`: the same lock files
+as the node tests' harness, so a bench and a test run never share a domain), is waited for
+with a deadline, and is killed if it overruns (:class:`Children` ends every process it
+started, whatever happens).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO, TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from collections.abc import Iterator, Mapping, Sequence
+
+__all__ = ["Children", "Measured", "lease_domain_id", "proc_cpu_s", "proc_rss_kb",
+           "ros_env", "run_measured"]
+
+_DOMAINS = [d for d in range(1, 102) if d != 61]  # 61: the Makefile's default
+_LOCKS = Path(tempfile.gettempdir()) / "chatter_monitor_ros_domains"
+_CLK_TCK = os.sysconf("SC_CLK_TCK")
+
+
+@contextlib.contextmanager
+def lease_domain_id() -> Iterator[int]:
+    """A ROS_DOMAIN_ID no other bench or test process on this machine holds, while inside."""
+    _LOCKS.mkdir(exist_ok=True)
+    start = os.getpid() * 13
+    for k in range(len(_DOMAINS)):
+        domain = _DOMAINS[(start + k) % len(_DOMAINS)]
+        lock = (_LOCKS / f"{domain}.lock").open("w")
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            lock.close()
+            continue
+        try:
+            yield domain
+        finally:
+            lock.close()
+        return
+    raise RuntimeError("every ROS domain id 1-101 is held by another process")
+
+
+def ros_env(domain_id: int | None = None, extra: Mapping[str, str] | None = None
+            ) -> dict[str, str]:
+    """The environment of a bench child: loopback discovery, its own domain, the venv's RMW."""
+    env = dict(os.environ)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+    env.pop("_ROS_WHEELS_BOOTSTRAP_COMPLETE", None)  # let the wheels set up their own
+    env.pop("ROS_STATIC_PEERS", None)
+    if domain_id is not None:
+        env["ROS_DOMAIN_ID"] = str(domain_id)
+    else:
+        env.setdefault("ROS_DOMAIN_ID", "0")
+    venv = str(Path(sys.executable).absolute().parent.parent)  # the ament prefix (Makefile)
+    paths = [p for p in env.get("AMENT_PREFIX_PATH", "").split(":") if p]
+    if venv not in paths:
+        env["AMENT_PREFIX_PATH"] = ":".join([venv, *paths])
+    env.update(extra or {})
+    return env
+
+
+@dataclass(frozen=True)
+class Measured:
+    """A finished child: exit status, wall time, resources and output."""
+
+    returncode: int
+    wall_s: float
+    user_s: float
+    system_s: float
+    max_rss_kb: int
+    """peak resident set of the command: its VmHWM, read from /proc every 20 ms while it
+    runs (``ru_maxrss`` would not do: Linux carries the forking parent's resident set over
+    the exec into it)"""
+    ru_maxrss_kb: int
+    """``ru_maxrss`` from wait4, for reference (at least the parent's size at the fork)"""
+    stdout: str
+    stderr: str
+
+
+def run_measured(cmd: Sequence[str], *, env: Mapping[str, str] | None = None,
+                 timeout_s: float = 600.0, cwd: str | Path | None = None) -> Measured:
+    """Run ``cmd`` to the end (killed past ``timeout_s``: TimeoutError) and measure it."""
+    with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
+        t0 = time.perf_counter()
+        proc = subprocess.Popen(list(cmd), stdout=out, stderr=err, env=dict(env or os.environ),
+                                cwd=cwd, stdin=subprocess.DEVNULL)
+        hwm = 0
+        try:
+            while True:
+                with contextlib.suppress(OSError, ValueError):
+                    hwm = max(hwm, _vm_kb(proc.pid, "VmHWM:"))
+                pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
+                if pid:
+                    break
+                if time.perf_counter() - t0 > timeout_s:
+                    raise TimeoutError(f"{cmd[0]} ... did not finish within {timeout_s:.0f} s")
+                time.sleep(0.02)
+        except BaseException:
+            proc.kill()
+            with contextlib.suppress(ChildProcessError):
+                os.waitpid(proc.pid, 0)
+            proc.returncode = -9
+            raise
+        wall = time.perf_counter() - t0
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        out.seek(0)
+        err.seek(0)
+        return Measured(proc.returncode, wall, usage.ru_utime, usage.ru_stime,
+                        hwm, int(usage.ru_maxrss), out.read(), err.read())
+
+
+def proc_cpu_s(pid: int) -> float:
+    """CPU seconds (user + system) a live process has used, from /proc/<pid>/stat."""
+    text = Path(f"/proc/{pid}/stat").read_text()
+    fields = text[text.rindex(")") + 2:].split()
+    return (int(fields[11]) + int(fields[12])) / _CLK_TCK  # utime, stime (fields 14, 15)
+
+
+def _vm_kb(pid: int, key: str) -> int:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith(key):
+            return int(line.split()[1])
+    raise ValueError(f"no {key} for pid {pid}")
+
+
+def proc_rss_kb(pid: int) -> int:
+    """A live process's resident set (VmRSS, kB)."""
+    return _vm_kb(pid, "VmRSS:")
+
+
+class Children:
+    """The long-running processes of one measurement; ends them all on exit.
+
+    ``start`` launches one (stdout a pipe when ``lines``, else a log file); on leaving the
+    ``with`` block each still running gets SIGINT, then SIGKILL after ``grace_s``.
+    """
+
+    def __init__(self, log_dir: Path, grace_s: float = 10.0) -> None:
+        self.log_dir = log_dir
+        self.grace_s = grace_s
+        self.procs: list[subprocess.Popen[Any]] = []
+        self._files: list[IO[Any]] = []
+
+    def __enter__(self) -> Children:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop_all()
+
+    def start(self, name: str, cmd: Sequence[str], env: Mapping[str, str],
+              lines: bool = False) -> subprocess.Popen[Any]:
+        """Start ``cmd`` (stderr, and stdout unless ``lines``, to ``<log_dir>/<name>.log``)."""
+        log = (self.log_dir / f"{name}.log").open("w")
+        self._files.append(log)
+        proc = subprocess.Popen(list(cmd), env=dict(env), stdin=subprocess.DEVNULL,
+                                stdout=subprocess.PIPE if lines else log, stderr=log,
+                                text=True, bufsize=1)
+        self.procs.append(proc)
+        return proc
+
+    def stop(self, proc: subprocess.Popen[Any], timeout_s: float | None = None) -> int:
+        """SIGINT, wait, SIGKILL past the deadline; returns the exit status."""
+        timeout_s = self.grace_s if timeout_s is None else timeout_s
+        if proc.poll() is None:
+            with contextlib.suppress(ProcessLookupError):
+                proc.send_signal(signal.SIGINT)
+            try:
+                proc.wait(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait(timeout=timeout_s)
+        return int(proc.returncode)
+
+    def stop_all(self) -> None:
+        """End every process started (see :meth:`stop`) and close the logs."""
+        for proc in reversed(self.procs):
+            with contextlib.suppress(Exception):
+                self.stop(proc)
+        for proc in self.procs:
+            if proc.stdout is not None:
+                with contextlib.suppress(Exception):
+                    proc.stdout.close()
+        for f in self._files:
+            with contextlib.suppress(Exception):
+                f.close()
