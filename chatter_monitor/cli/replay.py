@@ -54,6 +54,7 @@ __all__ = ["EXIT_BAD_INPUT", "EXIT_INCOMPLETE", "EXIT_OK", "main"]
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_INCOMPLETE = 3
+_ACK_TIMEOUT_S = 2.0  # how long the last reliable messages may take to be acknowledged
 
 _PROG = "chatter_replay"
 _HEARTBEAT_S = 0.01  # wall seconds between /clock ticks while waiting for a late message
@@ -192,6 +193,7 @@ def _play(args: argparse.Namespace, ros_args: list[str]) -> int:
 def _publish(bag: BagReader, options: ReplayOptions, args: argparse.Namespace,
              ros_args: list[str]) -> int:
     import rclpy
+    from rclpy.duration import Duration
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     from rclpy.signals import SignalHandlerOptions
     from rosgraph_msgs.msg import Clock
@@ -242,7 +244,11 @@ def _publish(bag: BagReader, options: ReplayOptions, args: argparse.Namespace,
             return EXIT_BAD_INPUT
         if args.delay > 0:
             time.sleep(args.delay)
-        return _loop(bag, options, pubs, clock_pub, Clock, stop)
+        code = _loop(bag, options, pubs, clock_pub, Clock, stop)
+        # reliable messages still in flight would die with the process: let them land
+        for pub in by_name.values():
+            pub.wait_for_all_acked(Duration(seconds=_ACK_TIMEOUT_S))
+        return code
     finally:
         for s, handler in old.items():
             signal.signal(s, handler)

@@ -43,6 +43,8 @@ def _children_of(pid):
 
 
 def test_quick_run_ends_with_one_json_line_holding_every_figure(capsys):
+    # processes other tests started and the OS has not reaped yet are not the bench's
+    before = set(_children_of(os.getpid()))
     assert runner.main(["--quick"]) == 0
     out = capsys.readouterr().out
     record = _last_json(out)
@@ -60,7 +62,7 @@ def test_quick_run_ends_with_one_json_line_holding_every_figure(capsys):
     assert "of the cycle period" in out
     assert "online path" in out  # the table
     # every process the bench started has been ended
-    assert _children_of(os.getpid()) == []
+    assert set(_children_of(os.getpid())) - before == set()
 
 
 def test_every_part_declares_its_figures_and_rows():
