@@ -24,19 +24,21 @@ from typing import IO, TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from collections.abc import Iterator, Mapping, Sequence
 
-__all__ = ["Children", "Measured", "lease_domain_id", "proc_cpu_s", "proc_rss_kb",
-           "ros_env", "run_measured"]
+__all__ = ["Children", "Measured", "acquire_domain_id", "lease_domain_id", "proc_cpu_s",
+           "proc_rss_kb", "ros_env", "run_measured"]
 
 _DOMAINS = [d for d in range(1, 102) if d != 61]  # 61: the Makefile's default
 _LOCKS = Path(tempfile.gettempdir()) / "chatter_monitor_ros_domains"
 _CLK_TCK = os.sysconf("SC_CLK_TCK")
 
 
-@contextlib.contextmanager
-def lease_domain_id() -> Iterator[int]:
-    """A ROS_DOMAIN_ID no other bench or test process on this machine holds, while inside."""
+def acquire_domain_id(start: int) -> tuple[int, IO[str]]:
+    """A ROS_DOMAIN_ID no other bench or test process on this machine holds, and its lock.
+
+    The search begins at ``start`` (callers derive it from their pid); the id stays theirs
+    until the returned lock file is closed. The test harness leases its ids here too.
+    """
     _LOCKS.mkdir(exist_ok=True)
-    start = os.getpid() * 13
     for k in range(len(_DOMAINS)):
         domain = _DOMAINS[(start + k) % len(_DOMAINS)]
         lock = (_LOCKS / f"{domain}.lock").open("w")
@@ -45,12 +47,18 @@ def lease_domain_id() -> Iterator[int]:
         except BlockingIOError:
             lock.close()
             continue
-        try:
-            yield domain
-        finally:
-            lock.close()
-        return
+        return domain, lock
     raise RuntimeError("every ROS domain id 1-101 is held by another process")
+
+
+@contextlib.contextmanager
+def lease_domain_id() -> Iterator[int]:
+    """A ROS_DOMAIN_ID of this bench process's own, while inside."""
+    domain, lock = acquire_domain_id(os.getpid() * 13)
+    try:
+        yield domain
+    finally:
+        lock.close()
 
 
 def ros_env(domain_id: int | None = None, extra: Mapping[str, str] | None = None

@@ -8,13 +8,11 @@ fixtures that make and end them are in ``conftest.py``.
 
 from __future__ import annotations
 
-import fcntl
 import itertools
 import math
 import os
 import signal
 import subprocess
-import tempfile
 import threading
 import time
 from dataclasses import dataclass, field
@@ -33,6 +31,7 @@ from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64
 
+from chatter_monitor.bench.procs import acquire_domain_id
 from chatter_monitor.ros.diagnostics import STATUS_NAME
 from chatter_monitor.ros.node import FIGURE_TOPICS
 
@@ -41,9 +40,7 @@ DISCOVERY_TIMEOUT_S = 60.0
 """Longest wait for the node's first message: start-up and DDS discovery on a busy CI box."""
 EXIT_TIMEOUT_S = 20.0
 
-_DOMAINS = [d for d in range(1, 102) if d != 61]  # 61: the Makefile's default
 _counter = itertools.count()
-_LOCKS = Path(tempfile.gettempdir()) / "chatter_monitor_ros_domains"
 
 
 def lease_domain_id():
@@ -53,18 +50,7 @@ def lease_domain_id():
     a lock file per id (held until the lock file is closed) keeps concurrent pytest runs apart
     (with LOCALHOST discovery only this machine's processes can meet).
     """
-    _LOCKS.mkdir(exist_ok=True)
-    start = os.getpid() * 7 + next(_counter)
-    for k in range(len(_DOMAINS)):
-        domain = _DOMAINS[(start + k) % len(_DOMAINS)]
-        lock = (_LOCKS / f"{domain}.lock").open("w")
-        try:
-            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            lock.close()
-            continue
-        return domain, lock
-    raise RuntimeError("every ROS domain id 1-101 is held by another test process")
+    return acquire_domain_id(os.getpid() * 7 + next(_counter))
 
 
 def node_executable() -> Path:
