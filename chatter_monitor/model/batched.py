@@ -31,12 +31,12 @@ from chatter_monitor.model import fast, geometry
 from chatter_monitor.model.critical_speed import DEFAULT_SPEED_RANGE, Crossing
 from chatter_monitor.model.errors import ModelError, OperatingPointError
 from chatter_monitor.model.fast_kernels import (
+    ARRAY,
     Constants,
     Kinematic,
     Static,
     TyreEvaluation,
     constants,
-    make_kernels,
 )
 from chatter_monitor.model.operating_point import OperatingPoint
 
@@ -55,7 +55,7 @@ __all__ = [
     "critical_speeds_batch",
 ]
 
-_K = make_kernels(np.sin, np.cos, np.arctan, np.sqrt)
+_K = ARRAY
 _HALF_PI = 0.5 * math.pi
 _MAX_ROLL = math.radians(70.0)  # operating_point._MAX_ROLL
 _NEWTON_ITERATIONS = 8

@@ -15,7 +15,10 @@ risk's standard deviation on top, computed on Python floats:
   assignment solver when the choice is clear (each mode's best candidate is a different one);
 - the critical speed re-evaluating only the speed-dependent part of the linear model, warm-
   started from the previous cycle's root by a Newton step on its slope, then secant steps
-  (three evaluations a cycle);
+  (three evaluations a cycle); without a warm start the 30 samples of the full search are
+  taken in one vectorised pass (:meth:`FastPoint.real_parts_at`: the kinematic part on a
+  speed array, stacked state matrices, one batched eigen call, the labels on arrays), and
+  only the Brent refinement evaluates one speed at a time;
 - the risk's standard deviation by eq (25) on central differences of the fast state matrix,
   as :mod:`chatter_monitor.model.sensitivity` does with the reference one.
 
@@ -26,6 +29,7 @@ source, mode set) is built only when asked for (:attr:`FastPoint.report`).
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from typing import TYPE_CHECKING, Any, NamedTuple
 
@@ -40,6 +44,7 @@ from chatter_monitor.model.equations import SteadyInputs
 from chatter_monitor.model.equilibrium import Equilibrium
 from chatter_monitor.model.errors import EquilibriumError, ModelError, ParameterError
 from chatter_monitor.model.fast_kernels import (
+    ARRAY,
     SCALAR,
     Kinematic,
     Static,
@@ -87,6 +92,14 @@ _SECANT_STEP = 0.05  # m/s: the second point of the warm secant
 _SECANT_TOL = 1e-4  # m/s: the last step; the root is far closer (superlinear)
 _BRENT_XTOL = 1e-6  # m/s
 _MIN_EIGENVECTOR_PRODUCT = 1e-10  # sensitivity._MIN_EIGENVECTOR_PRODUCT
+# the grid's labels (_driveline_by_dominance): every assignment of the three modes to three of
+# the six eigenvalues (bounce, rear hop, driveline), and how much better than the next the
+# best one's summed share must be for it to be the assignment solver's optimum too
+_TRIPLES = np.array(list(itertools.permutations(range(6), 3)))
+# ... as indices into a row's (coordinate, candidate) shares: bounce's coordinate is phi,
+# rear hop's alpha, driveline's theta (_DOMINANT)
+_TRIPLE_INDEX = (np.array(_DOMINANT)[:, None] * 6 + _TRIPLES.T)
+_ASSIGNMENT_GAP = 1e-12
 
 _K = SCALAR
 _Shape = tuple[complex, complex, complex]
@@ -224,6 +237,39 @@ def _state_matrix(
     return np.array(entries).reshape(6, 6, order="F")
 
 
+def _state_matrices(
+    j_alpha: float, j_why: float, j_phi: float, c: Any, s: Static, k: Kinematic, n: int,
+) -> NDArray:
+    """``n`` stacked :func:`_state_matrix` ``(n, 6, 6)``: ``k`` holds arrays of ``n`` speeds.
+
+    The same entries by the same arithmetic, elementwise, so each matrix is the scalar one
+    to the bit. Written entry by entry into a (6, 6, n) buffer (contiguous rows of n; the
+    eigen solver takes the transposed view as it is): batched._matrices also builds each
+    entry's K and C for its null vectors, which this path does not need.
+    """
+    i0, i1, i2 = -1.0 / j_alpha, -1.0 / j_why, -1.0 / j_phi
+    buf = np.zeros((6, 6, n))
+    buf[0, 3] = buf[1, 4] = buf[2, 5] = 1.0
+    buf[3, 0] = (s.K00 + k.tan00) * i0
+    buf[3, 1] = s.K01 * i0
+    buf[3, 2] = (s.K02 + k.tan02) * i0
+    buf[3, 3] = (c.c_s + k.ctan00) * i0
+    buf[3, 4] = k.ctan01 * i0
+    buf[3, 5] = k.ctan02 * i0
+    buf[4, 0] = (s.K10 + k.tan10) * i1
+    buf[4, 1] = s.K11 * i1
+    buf[4, 2] = (s.K12 + k.tan12) * i1
+    buf[4, 3] = k.ctan10 * i1
+    buf[4, 4] = k.ctan11 * i1
+    buf[4, 5] = (k.ctan12 + k.gyro12) * i1
+    buf[5, 0] = (s.K20 + k.tan20) * i2
+    buf[5, 2] = (s.K22 + k.tan22) * i2
+    buf[5, 3] = k.ctan20 * i2
+    buf[5, 4] = k.ctan21 * i2
+    buf[5, 5] = (c.c_f + k.ctan22) * i2
+    return buf.transpose(2, 0, 1)
+
+
 def _eigen(a: NDArray) -> tuple[NDArray, NDArray, NDArray]:
     """(wr, wi, vr) of LAPACK dgeev; ``a`` is overwritten."""
     wr, wi, _, vr, info = _dgeev(a, compute_vl=0, overwrite_a=1)
@@ -270,6 +316,49 @@ def _candidates(wr: NDArray, wi: NDArray, vr: NDArray, scale: tuple[float, float
         norms.append(n2)
         shares.append((m0 * inv, m1 * inv, m2 * inv))
     return values, shapes, norms, shares
+
+
+def _driveline_by_dominance(w: NDArray, v: NDArray, scale: tuple[float, float, float],
+                            ) -> tuple[NDArray, NDArray]:
+    """Driveline real parts of ``n`` eigen-analyses labelled afresh, and the rows left unsure.
+
+    ``w`` (n, 6) and ``v`` (n, 6, 6) are numpy.linalg.eig's: the same dgeev as
+    :func:`_eigen`, its complex vectors assembled from the real packing as
+    :func:`_candidates` does. The candidates (Im >= 0), their eq (15) shares and the
+    picks are :func:`_candidates` and :func:`_label` with no previous modes, the same
+    arithmetic on arrays: each mode takes the candidate in which its coordinate dominates
+    most (the first of equal shares). Where two modes pick the same candidate, the
+    assignment of largest summed share (scipy's optimum, when it is unique) is found by
+    trying every one. A row is left to the scalar path (``unsure``) when two assignments'
+    sums are within rounding of each other or a shape has no (alpha, theta, phi) part.
+    """
+    n = w.shape[0]
+    cand = w.imag >= 0.0  # (n, 6)
+    # eq (15) shapes (alpha l_a, theta R_R0, phi l_f), the largest magnitude 1, and each
+    # coordinate's share of the norm: (n, coordinate, candidate), _candidates' arithmetic
+    # (the sum of squares is added in coordinate order, as there)
+    a = np.abs(v[:, :3, :] * np.array(scale)[:, None])
+    big = a.max(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        m = a / big[:, None, :]
+        inv = 1.0 / np.sqrt((m * m).sum(axis=1))
+    shares = np.where(cand[:, None, :], m * inv[:, None, :], -math.inf)
+    picks = shares.argmax(axis=2)  # (n, coordinate)
+    p0, p1, p2 = picks[:, 0], picks[:, 1], picks[:, 2]
+    # a candidate with no (alpha, theta, phi) part: the scalar path divides by zero there
+    unsure = np.zeros(n, dtype=bool) if big.all() else ((big == 0.0) & cand).any(axis=1)
+    shared = ((p0 == p1) | (p1 == p2) | (p0 == p2)) & ~unsure
+    if shared.any():
+        rows = np.flatnonzero(shared)
+        r = np.arange(rows.size)
+        # summed shares of every assignment (bounce, rear hop, driveline: _DOMINANT order)
+        total = shares[rows].reshape(rows.size, 18)[:, _TRIPLE_INDEX].sum(axis=1)
+        best = total.argmax(axis=1)  # the first of equal sums
+        top = total[r, best]
+        total[r, best] = -math.inf
+        unsure[rows] = ~(top - total.max(axis=1) > _ASSIGNMENT_GAP)
+        p1[rows] = _TRIPLES[best, 2]
+    return w.real[np.arange(n), p1], unsure
 
 
 def _assign(cost: list[list[float]]) -> list[int]:
@@ -434,6 +523,62 @@ class FastPoint:
         _check_rolling(kin, speed, yaw, s, self.sx)
         wr, wi, vr = _eigen(_state_matrix(c.J_alpha, c.J_why, s.J_phi, c, s, kin))
         return _label(*_candidates(wr, wi, vr, self.scale), None)[2][0].real
+
+    def real_parts_at(self, speeds: NDArray) -> NDArray:
+        """:meth:`real_part_at` at many speeds at once; NaN where that one raises.
+
+        The critical speed's full search samples 30 speeds of one point, and one by one
+        each costs more in Python (the kinematic part, the matrix, dgeev's wrapper, the
+        labels) than in LAPACK. Here the kinematic part is evaluated on the speed array
+        (plain arithmetic, elementwise: every state matrix is the scalar path's to the bit),
+        the matrices go to one stacked ``numpy.linalg.eig`` call (dgeev with right vectors,
+        as :func:`_eigen`) and the labels are read on arrays by the same dominance rule
+        (:func:`_driveline_by_dominance`); a speed whose labels it cannot settle to
+        rounding is redone by :meth:`real_part_at`.
+
+        A speed whose rolling speed is not positive (where :meth:`real_part_at` raises
+        EquilibriumError) gives NaN and never reaches the eigen solver.
+
+        Raises
+        ------
+        numpy.linalg.LinAlgError
+            A state matrix is not finite or its eigenvalues did not converge (as
+            :meth:`real_part_at` at that speed).
+        """
+        c, s = self.c, self.s
+        v = np.asarray(speeds, dtype=float).ravel()
+        out = np.full(v.shape, math.nan)
+        yaw_given = self.yaw_given
+        g_tan = c.g * math.tan(self.op.roll)  # real_part_at's steady-turn yaw, same rounding
+
+        def kinematic(v: NDArray) -> Kinematic:
+            yaw = yaw_given if yaw_given is not None else g_tan / v
+            return ARRAY.kinematic(c, s, v, yaw, self.sx, self.sy, self.te)
+
+        kin = kinematic(v)
+        with np.errstate(invalid="ignore"):
+            rolling = kin.v_r > 0.0  # _check_rolling's test (NaN fails it too)
+        rows = None
+        if not rolling.all():
+            # rare (a given yaw rate at low speed): only the rolling speeds, so no v_r <= 0
+            # (at v_r = 0, infinite entries) reaches the eigen solver
+            rows = np.flatnonzero(rolling)
+            if rows.size == 0:
+                return out.reshape(np.shape(speeds))
+            kin = kinematic(v[rows])
+        n = v.size if rows is None else rows.size
+        w, vectors = np.linalg.eig(_state_matrices(c.J_alpha, c.J_why, s.J_phi, c, s, kin, n))
+        if w.dtype != complex:  # every eigenvalue of the stack real: eig returns real arrays
+            w, vectors = w.astype(complex), vectors.astype(complex)
+        real, unsure = _driveline_by_dominance(w, vectors, self.scale)
+        speed_of = v if rows is None else v[rows]
+        for j in np.flatnonzero(unsure).tolist():
+            real[j] = self.real_part_at(float(speed_of[j]))
+        if rows is None:
+            out[:] = real
+        else:
+            out[rows] = real
+        return out.reshape(np.shape(speeds))
 
     # what the lazy report is built from
     def mode_set(self) -> ModeSet:
@@ -690,20 +835,23 @@ class FastModel:
         lo, hi = speed_range
         if not 0.0 < lo < hi:
             raise ValueError(f"speed range must satisfy 0 < low < high, got {speed_range!r}")
+        grid: Callable[[NDArray], NDArray] | None = None
         if isinstance(point, FastPoint):
             op = point.op
             f: Callable[[float], float] = point.real_part_at
+            grid = point.real_parts_at
         else:
             op = point
             try:
-                f = self._solve(op, self.c, None, None).real_part_at
+                solved = self._solve(op, self.c, None, None)
+                f, grid = solved.real_part_at, solved.real_parts_at
             except ModelError as err:
                 f = _failing(err)  # every speed fails, as the reference finds
         if guess is not None and lo < guess < hi:
             warm = _warm_crossing(f, guess, lo, hi, slope)
             if warm is not None:
                 return CriticalSpeed(Crossing.FOUND, warm[0], speed_range, op.speed), warm[1]
-        return _full_search(f, speed_range, op.speed), None
+        return _full_search(f, speed_range, op.speed, grid), None
 
     # -- the risk's standard deviation -----------------------------------------------------
 
@@ -834,22 +982,46 @@ def _warm_crossing(f: Callable[[float], float], guess: float, lo: float, hi: flo
 
 
 def _full_search(f: Callable[[float], float], speed_range: tuple[float, float],
-                 current_speed: float) -> CriticalSpeed:
-    """critical_speed.py's bracketed search over the range, on the fast evaluation."""
+                 current_speed: float, grid: Callable[[NDArray], NDArray] | None = None,
+                 ) -> CriticalSpeed:
+    """critical_speed.py's bracketed search over the range, on the fast evaluation.
+
+    The real part at ``_SAMPLES`` speeds over the range, the speeds that cannot be solved
+    skipped; the first stable-to-unstable sign change between solved samples (else the
+    first unstable-to-stable one) refined by Brent's method on the scalar ``f``.
+
+    ``grid`` (:meth:`FastPoint.real_parts_at`) takes the samples in one vectorised call,
+    NaN marking the unsolved speeds; without it ``f`` takes them one by one, skipping the
+    speeds where it raises ModelError (the search as it always was, kept for the point
+    that cannot be solved at all and as the tests' reference).
+    """
     lo, hi = speed_range
+    speeds = np.linspace(lo, hi, _SAMPLES)
     real: list[float] = []
     solved: list[float] = []
-    for v in np.linspace(lo, hi, _SAMPLES).tolist():
-        try:
-            real.append(f(v))
-            solved.append(v)
-        except ModelError:
-            continue
+    if grid is None:
+        for v in speeds.tolist():
+            try:
+                real.append(f(v))
+                solved.append(v)
+            except ModelError:
+                continue
+    else:
+        values = grid(speeds)
+        ok = ~np.isnan(values)
+        real, solved = values[ok].tolist(), speeds[ok].tolist()
     changes = [i for i in range(1, len(real)) if (real[i - 1] < 0.0) != (real[i] < 0.0)]
     if changes:
         rising = [i for i in changes if real[i - 1] < 0.0]
         i = rising[0] if rising else changes[0]
-        root = float(brentq(f, solved[i - 1], solved[i], xtol=_BRENT_XTOL))
+        try:
+            root = float(brentq(f, solved[i - 1], solved[i], xtol=_BRENT_XTOL))
+        except ValueError:
+            if grid is None:
+                raise
+            # brentq re-evaluates the ends with f: their signs disagree with the grid's (a
+            # sample within rounding of zero), so the one-by-one search decides, as before
+            return _full_search(f, speed_range, current_speed)
         return CriticalSpeed(Crossing.FOUND if rising else Crossing.UNSTABLE_BELOW, root,
                              speed_range, current_speed)
     crossing = (Crossing.UNSTABLE_THROUGHOUT if real and all(r >= 0.0 for r in real)

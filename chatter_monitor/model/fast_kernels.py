@@ -6,7 +6,8 @@ derivatives are written out by hand (chain rule through eqs (5)-(14) and the Mag
 ``tyre.py``), so one operating point costs a few hundred float operations. The functions
 are built by :func:`make_kernels` from a set of elementary functions: with ``math`` they
 run on Python floats (the online path, :mod:`chatter_monitor.model.fast`), with numpy
-ufuncs on arrays of operating points (the offline path, :mod:`chatter_monitor.model.batched`).
+ufuncs on arrays of operating points (the offline path, :mod:`chatter_monitor.model.batched`;
+also one point over an array of speeds: the online critical speed's full-search grid).
 The arithmetic is the same text in both, so the two paths give the same numbers; the tests
 (``test/model/test_fast.py``) check both against the reference ``linearise`` and
 ``tyre_gradients`` to rounding.
@@ -29,6 +30,8 @@ import math
 from collections.abc import Callable, Mapping
 from functools import partial
 from typing import TYPE_CHECKING, Any, NamedTuple
+
+import numpy as np
 
 if TYPE_CHECKING:
     from chatter_monitor.model.parameters import MotorcycleParameters
@@ -601,3 +604,6 @@ def make_kernels(sin: _Fn, cos: _Fn, atan: _Fn, sqrt: _Fn) -> Kernels:
 
 SCALAR = make_kernels(math.sin, math.cos, math.atan, math.sqrt)
 """The kernels on Python floats (the online path)."""
+
+ARRAY = make_kernels(np.sin, np.cos, np.arctan, np.sqrt)
+"""The kernels on numpy arrays (the offline path, and the online critical-speed grid)."""
