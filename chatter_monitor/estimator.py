@@ -72,6 +72,7 @@ class LowPass:
         self.last_ns: int | None = None
         self.rate = 0.0
         """d(output)/dt (unit/s), itself low-passed by one section"""
+        self._dt, self._a = math.nan, 0.0  # the last step and its gain
 
     @property
     def value(self) -> float | None:
@@ -90,12 +91,18 @@ class LowPass:
             return
         dt = (stamp_ns - self.last_ns) * 1e-9
         self.last_ns = stamp_ns
-        a = 1.0 - math.exp(-dt / self._tau)
-        previous = self._stages[-1]
+        if dt == self._dt:  # sensors sample at fixed rates: the same dt, the same gain
+            a = self._a
+        else:
+            a = 1.0 - math.exp(-dt / self._tau)
+            self._dt, self._a = dt, a
+        stages = self._stages
+        previous = stages[-1]
         value = x
         for i in range(self._order):
-            self._stages[i] += a * (value - self._stages[i])
-            value = self._stages[i]
+            s = stages[i]
+            s += a * (value - s)
+            stages[i] = value = s
         if dt > 0.0:
             self.rate += a * ((value - previous) / dt - self.rate)
 

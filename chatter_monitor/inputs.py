@@ -188,17 +188,27 @@ class InputDispatcher:
         for a bad message: an unreadable one gives a result with ``error`` set.
         """
         inp = self.input(key)
-        role = inp.role
-        self.received[role] += 1
         try:
             stamp, value = inp.adapter(msg, inp.options)
-            samples = channel_samples(role, value)
+            samples = channel_samples(inp.role, value)
         except (AdapterError, ArithmeticError, AttributeError, TypeError, ValueError,
                 IndexError) as err:
-            self.unreadable[role] += 1
+            self.received[inp.role] += 1
+            self.unreadable[inp.role] += 1
             error = f"{inp.topic}: {err}"
-            self._refused(role, f"unreadable: {error}")
-            return FeedResult(role, None, (), False, error=error)
+            self._refused(inp.role, f"unreadable: {error}")
+            return FeedResult(inp.role, None, (), False, error=error)
+        return self.feed_samples(inp, stamp, samples, receive_ns)
+
+    def feed_samples(self, inp: Input, stamp: int | None,
+                     samples: tuple[tuple[str, float], ...], receive_ns: int) -> FeedResult:
+        """Feed one message of ``inp`` already read: its header stamp and its samples.
+
+        What :meth:`feed` does after the adapter, for a caller that read the message itself
+        (the bag analysis decodes whole batches at once: :mod:`msg_adapters.cdr`).
+        """
+        role = inp.role
+        self.received[role] += 1
         note = None
         if stamp is None:
             if self.receive_time_stamped[role] == 0:

@@ -30,12 +30,14 @@ import math
 import time
 from array import array
 from dataclasses import dataclass, field
+from itertools import islice
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
 import numpy as np
 import yaml
 
+from chatter_monitor.bag.cycles import CYCLE_FIELDS, OP_FIELDS, CycleRow, CycleTable
 from chatter_monitor.bag.errors import BagInputError, IncompleteBagError
 from chatter_monitor.bag.reader import BagReader
 from chatter_monitor.health import HealthMonitor, Level
@@ -44,6 +46,7 @@ from chatter_monitor.model import MODE_NAMES, ModelError, load_parameters, refer
 from chatter_monitor.node_config import load_node_config
 from chatter_monitor.online import OnlineAnalyzer
 from msg_adapters import AdapterError, adapter_for, normalise_type_name
+from msg_adapters.cdr import BulkAdapter, bulk_adapter
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -83,16 +86,6 @@ SETUP_TOPIC = "/session/setup"
 GROUND_TRUTH_TOPIC = "/ground_truth/operating_point"
 """std_msgs/Float64MultiArray; layout.dim[0].label lists the fields, comma-separated."""
 
-OP_FIELDS = ("speed", "roll", "yaw_rate", "swingarm_angle", "fx", "fy", "fz", "wheel_speed")
-"""The estimated operating point's fields in a row (SAE, SI; NaN when unknown)."""
-
-_MODE_FIELDS = tuple(f"{m}_{q}" for m in MODE_NAMES
-                     for q in ("frequency_hz", "damping_ratio", "real_part"))
-
-CYCLE_FIELDS = ("t_ns", "level", "status", "quasistatic", *OP_FIELDS, *_MODE_FIELDS,
-                "critical_speed", "speed_margin", "chatter_risk", "crossing")
-"""The fields of :class:`CycleRow`, in order."""
-
 KNOWN_TOPICS = frozenset({"/ground_truth/joint_states", "/rosout", "/parameter_events",
                           "/clock", "/tf", "/tf_static", "/diagnostics"})
 """Topics the analysis knows and does not use (not 'unknown'): chatter_simulate's true
@@ -103,36 +96,6 @@ _TYPES = {SETUP_TOPIC: "std_msgs/msg/String",
 
 _PROGRESS_EVERY = 2000  # messages between progress calls
 _STOP_EVERY = 256  # messages between polls of the stop request
-
-
-class CycleRow(NamedTuple):
-    """One cycle (NaN where the cycle could not give a figure)."""
-
-    t_ns: int
-    level: int
-    status: str
-    quasistatic: bool
-    speed: float
-    roll: float
-    yaw_rate: float
-    swingarm_angle: float
-    fx: float
-    fy: float
-    fz: float
-    wheel_speed: float
-    bounce_frequency_hz: float
-    bounce_damping_ratio: float
-    bounce_real_part: float
-    rear_hop_frequency_hz: float
-    rear_hop_damping_ratio: float
-    rear_hop_real_part: float
-    driveline_frequency_hz: float
-    driveline_damping_ratio: float
-    driveline_real_part: float
-    critical_speed: float
-    speed_margin: float
-    chatter_risk: float
-    crossing: str
 
 
 class LevelChange(NamedTuple):
@@ -314,7 +277,8 @@ class SessionRun:
     info: BagInfo
     settings: AnalysisSettings
     parameters: ParameterChoice
-    rows: list[CycleRow] = field(default_factory=list)
+    rows: CycleTable = field(default_factory=CycleTable)
+    """one row per cycle (:class:`~chatter_monitor.bag.cycles.CycleTable`)"""
     level_changes: list[LevelChange] = field(default_factory=list)
     read_counts: dict[str, int] = field(default_factory=dict)
     """messages read per topic"""
@@ -360,15 +324,7 @@ class SessionRun:
 
     def column(self, name: str) -> NDArray:
         """One field over the cycles as an array (float, or object for strings)."""
-        i = CYCLE_FIELDS.index(name)
-        values = [r[i] for r in self.rows]
-        if name in ("status", "crossing"):
-            return np.asarray(values, dtype=object)
-        if name == "quasistatic":
-            return np.asarray(values, dtype=bool)
-        if name == "t_ns":
-            return np.asarray(values, dtype=np.int64)
-        return np.asarray(values, dtype=float)
+        return self.rows.column(name)
 
     def times_s(self) -> NDArray:
         """Cycle times, seconds since the bag's first message."""
@@ -382,7 +338,7 @@ def _row(t_ns: int, estimate: Estimate, result: CycleResult, level: Level) -> Cy
     if op is not None:
         op_values = [nan if getattr(op, f) is None else float(getattr(op, f))
                      for f in OP_FIELDS]
-    modes: list[float] = [nan] * len(_MODE_FIELDS)
+    modes: list[float] = [nan] * (3 * len(MODE_NAMES))
     if result.report is not None:
         modes = []
         for name in MODE_NAMES:
@@ -472,6 +428,11 @@ class _SignalTap:
             self.wheel_misses += 1
             return
         self.add("wheel_speed", log_ns if stamp is None else stamp, float(w))
+
+    def wheel_sample(self, decoded: tuple[int | None, Any], log_ns: int) -> None:
+        """The wheel speed of a suspension message decoded in bulk (suspension_message)."""
+        stamp, samples = decoded
+        self.add("wheel_speed", log_ns if stamp is None else stamp, samples[0][1])
 
     def signals(self) -> dict[str, Signal]:
         return {name: Signal(np.frombuffer(self.t[name], dtype=np.int64).copy(),
@@ -661,6 +622,56 @@ def _signal_name(signum: int) -> str:
         return f"signal {signum}"
 
 
+_BLOCK = 4096  # messages read ahead and decoded in bulk per topic
+
+
+class _Batches:
+    """The input messages of a block of the bag, decoded in bulk (msg_adapters.cdr).
+
+    For each input topic, every message of the block is decoded at once per input it feeds
+    (and, on the suspension topic, for the wheel speed the observed-chatter detector reads);
+    :meth:`next` then gives the next message's (stamp, samples) per input, in the order of
+    ``feeds[topic]`` (the wheel's last), or None where the batch was not decodable in bulk
+    (the message is decoded on its own, as the node would, and says what is wrong with it).
+    """
+
+    def __init__(self, feeds: dict[str, tuple[Input, ...]], tap: _SignalTap,
+                 susp_topic: str | None) -> None:
+        self._adapters: dict[str, list[BulkAdapter | None]] = {}
+        for topic, inputs in feeds.items():
+            self._adapters[topic] = [bulk_adapter(i.role, i.type_name, i.options)
+                                     for i in inputs]
+            if topic == susp_topic and tap.wheel_from_suspension is not None:
+                self._adapters[topic].append(bulk_adapter(
+                    "wheel_speed", inputs[0].type_name, tap.wheel_options))
+        self._rows: dict[str, list[tuple[tuple[int | None, Any], ...]] | None] = {}
+        self._cursor: dict[str, int] = {}
+
+    def decode(self, block: list[Any]) -> None:
+        """Decode the input messages of ``block`` (in log-time order) in bulk."""
+        raws: dict[str, list[bytes]] = {t: [] for t in self._adapters}
+        for m in block:
+            if m.topic in raws:
+                raws[m.topic].append(m.raw)
+        for topic, adapters in self._adapters.items():
+            self._cursor[topic] = 0
+            got = [None if a is None else a.decode(raws[topic]) for a in adapters]
+            if not raws[topic] or any(g is None for g in got):
+                self._rows[topic] = None
+                continue
+            per_input = [zip(g.stamps, g.samples, strict=True) for g in got if g is not None]
+            self._rows[topic] = list(zip(*per_input, strict=True))
+
+    def next(self, topic: str) -> tuple[tuple[int | None, Any], ...] | None:
+        """The next message of ``topic`` decoded, per input; None: decode it on its own."""
+        rows = self._rows.get(topic)
+        if rows is None:
+            return None
+        k = self._cursor[topic]
+        self._cursor[topic] = k + 1
+        return rows[k]
+
+
 def run_session(
     path: str | Path,
     settings: AnalysisSettings,
@@ -725,51 +736,68 @@ def run_session(
             if sink is not None:
                 sink.cycle(t_ns, estimate, result, level, message, changed, dispatcher)
 
-        for m in bag.messages():
-            if stop is not None and not n_read % _STOP_EVERY and (signum := stop()):
-                run.interrupted, run.stopped_at_ns = signum, last_log
-                break
-            n_read += 1
-            topic, t_ns = m.topic, m.log_time_ns
-            last_log = t_ns
-            if topic in counts:
-                counts[topic] += 1
-            else:
-                counts[topic] = 1
-                first[topic] = t_ns
-            lasts[topic] = t_ns
-            if progress is not None and n_read % _PROGRESS_EVERY == 0:
-                progress(n_read)
-            while next_cycle <= t_ns:
-                do_cycle(next_cycle)
-                next_cycle += period_ns
-            if topic not in decode:
-                continue
-            try:
-                msg = bag.decode(m)
-            except IncompleteBagError as err:
-                tally.bad(topic, t_ns, str(err))
-                continue
-            if topic == GROUND_TRUTH_TOPIC:
-                labels = _ground_truth_labels(msg) or gt_labels
-                data = [float(v) for v in msg.data]
-                if labels and len(data) == len(labels) and (not gt_labels
-                                                              or labels == gt_labels):
-                    gt_labels = labels
-                    gt_t.append(t_ns)
-                    gt_rows.append(data)
-                continue
-            for inp in feeds.get(topic, ()):
-                fed = dispatcher.feed(inp.role, msg, t_ns)
-                if fed.note:
-                    run.notes.append(fed.note)
-                if fed.error and dispatcher.unreadable[inp.role] == 1:
-                    run.notes.append(f"first unreadable message: {fed.error}")
-                for channel, value in fed.samples:
-                    if channel in tap.units and fed.stamp_ns is not None:
-                        tap.add(channel, fed.stamp_ns, value)
-            if topic == susp_topic:
-                tap.suspension_message(msg, t_ns)
+        batches = _Batches(feeds, tap, susp_topic)
+        messages = bag.messages()
+        stopped = False
+        while not stopped and (block := list(islice(messages, _BLOCK))):
+            batches.decode(block)
+            for m in block:
+                if stop is not None and not n_read % _STOP_EVERY and (signum := stop()):
+                    run.interrupted, run.stopped_at_ns = signum, last_log
+                    stopped = True
+                    break
+                n_read += 1
+                topic, t_ns = m.topic, m.log_time_ns
+                last_log = t_ns
+                if topic in counts:
+                    counts[topic] += 1
+                else:
+                    counts[topic] = 1
+                    first[topic] = t_ns
+                lasts[topic] = t_ns
+                if progress is not None and n_read % _PROGRESS_EVERY == 0:
+                    progress(n_read)
+                while next_cycle <= t_ns:
+                    do_cycle(next_cycle)
+                    next_cycle += period_ns
+                if topic not in decode:
+                    continue
+                decoded = batches.next(topic)
+                msg = None
+                if decoded is None:  # not decoded in bulk: as the node reads it
+                    try:
+                        msg = bag.decode(m)
+                    except IncompleteBagError as err:
+                        tally.bad(topic, t_ns, str(err))
+                        continue
+                if topic == GROUND_TRUTH_TOPIC:
+                    labels = _ground_truth_labels(msg) or gt_labels
+                    data = [float(v) for v in msg.data]
+                    if labels and len(data) == len(labels) and (not gt_labels
+                                                                  or labels == gt_labels):
+                        gt_labels = labels
+                        gt_t.append(t_ns)
+                        gt_rows.append(data)
+                    continue
+                for k, inp in enumerate(feeds.get(topic, ())):
+                    if decoded is None:
+                        fed = dispatcher.feed(inp.role, msg, t_ns)
+                    else:
+                        stamp, samples = decoded[k]
+                        fed = dispatcher.feed_samples(inp, stamp, samples, t_ns)
+                    if fed.note:
+                        run.notes.append(fed.note)
+                    if fed.error and dispatcher.unreadable[inp.role] == 1:
+                        run.notes.append(f"first unreadable message: {fed.error}")
+                    if fed.stamp_ns is not None:
+                        for channel, value in fed.samples:
+                            if channel in tap.units:
+                                tap.add(channel, fed.stamp_ns, value)
+                if topic == susp_topic:
+                    if decoded is None:
+                        tap.suspension_message(msg, t_ns)
+                    elif tap.wheel_from_suspension is not None:
+                        tap.wheel_sample(decoded[-1], t_ns)
         while next_cycle <= last_log:  # up to the last message read
             do_cycle(next_cycle)
             next_cycle += period_ns

@@ -13,6 +13,7 @@ instants (bag time).
 from __future__ import annotations
 
 import math
+import struct
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -36,6 +37,7 @@ __all__ = [
     "NODE_NAME",
     "STATUS_NAME",
     "ResultsWriter",
+    "float64_cdr",
 ]
 
 NODE_NAME = "chatter_monitor"
@@ -50,6 +52,17 @@ FIGURE_TOPICS = {
     f"/{NODE_NAME}/chatter_risk": "chatter_risk",
 }
 """The node's std_msgs/Float64 outputs -> the CycleResult field each carries."""
+
+_DOUBLE = struct.Struct("<d")
+
+
+def float64_cdr(value: float) -> bytes:
+    """std_msgs/Float64 as CDR (little-endian), as rosbags' serialize_cdr writes it.
+
+    Six of these a cycle: packed directly, not through the generic serialiser.
+    """
+    return b"\x00\x01\x00\x00" + _DOUBLE.pack(value)
+
 
 class ResultsWriter:
     """Writes the node's outputs for each cycle; use as a context manager.
@@ -97,18 +110,18 @@ class ResultsWriter:
         self._writer.close()
 
     def _write(self, topic: str, t_ns: int, msg: Any, msgtype: str) -> None:
-        self._writer.write(self._conns[topic], t_ns, self._ts.serialize_cdr(msg, msgtype))
+        self._write_raw(topic, t_ns, self._ts.serialize_cdr(msg, msgtype))
+
+    def _write_raw(self, topic: str, t_ns: int, raw: bytes) -> None:
+        self._writer.write(self._conns[topic], t_ns, raw)
         self.counts[topic] += 1
 
     def cycle(self, t_ns: int, estimate: Estimate, result: CycleResult, level: Level,
               message: str, changed: bool, dispatcher: InputDispatcher) -> None:
         """Write one cycle's outputs."""
         self._cycles += 1
-        types = self._ts.types
-        float64 = types["std_msgs/msg/Float64"]
         for topic, attr in FIGURE_TOPICS.items():
-            self._write(topic, t_ns, float64(data=float(getattr(result, attr))),
-                        "std_msgs/msg/Float64")
+            self._write_raw(topic, t_ns, float64_cdr(float(getattr(result, attr))))
         periodic = self._last_diag is None or t_ns - self._last_diag >= self.period_ns
         if not (changed or periodic):
             return
@@ -128,6 +141,7 @@ class ResultsWriter:
             extra[f"{role} input unreadable messages"] = str(dispatcher.unreadable.get(role, 0))
             extra[f"{role} input rejected messages"] = str(dispatcher.rejected.get(role, 0))
         values = driveline_key_values(result, estimate, ages, rates, extra)
+        types = self._ts.types
         stamp = types["builtin_interfaces/msg/Time"](sec=t_ns // 1_000_000_000,
                                                      nanosec=t_ns % 1_000_000_000)
         kv = types["diagnostic_msgs/msg/KeyValue"]

@@ -1,0 +1,299 @@
+"""The input adapters in bulk, straight from CDR bytes: numpy over fixed-layout messages.
+
+An offline analysis spends most of its reading time deserialising messages one by one, yet
+the inputs are fixed-layout messages: every message of a topic has the same frame_id length
+(and, for a JointState, the same joint names), so each value sits at the same byte offset in
+every message. :func:`bulk_adapter` gives, for a (role, message type) the per-message
+adapters of :mod:`msg_adapters.adapters` know, a :class:`BulkAdapter` that takes a batch of
+raw CDR messages of one topic and returns, per message, exactly what the per-message adapter
+and :func:`chatter_monitor.inputs.channel_samples` return: the header stamp (None without one
+or with a zero stamp) and the (channel, value) samples, computed with the same float
+operations, so that the values are bit-identical.
+
+A batch is decoded in bulk only when its layout is provably fixed: little-endian CDR, every
+message of the same length, and every length and count field (and every joint name) equal
+to the first message's, whose layout is parsed field by field. Anything else (a different
+frame_id length, a truncated message, another joint list, a missing joint) returns None and
+the caller decodes that batch message by message, where the per-message path says what is
+wrong. No ROS here.
+
+CDR (OMG XCDR1, as rmw serialises ROS 2 messages): a 4-byte encapsulation header (0x00 0x01
+for little-endian), then the fields in order, each aligned to its size relative to the end
+of that header; a string is a uint32 length (including the NUL) and its bytes; a sequence a
+uint32 count and its elements.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from msg_adapters.adapters import normalise_type_name
+
+__all__ = ["BULK_TYPES", "BulkAdapter", "BulkSamples", "bulk_adapter"]
+
+Samples = tuple[tuple[str, float], ...]
+
+_LE = b"\x00\x01"  # CDR_LE encapsulation identifier
+_ORIGIN = 4  # alignment is relative to the end of the encapsulation header
+_HEADER_END = 16  # stamp.sec (4), stamp.nanosec (8), frame_id length (12), frame_id (16)
+
+
+class BulkSamples(NamedTuple):
+    """One batch decoded: per message, its header stamp and its samples."""
+
+    stamps: list[int | None]
+    """header.stamp in ns; None without a header or with a zero stamp"""
+    samples: list[Samples]
+    """(channel, value) pairs, as channel_samples gives them"""
+
+
+class _Layout(NamedTuple):
+    """Where the fields are in every message of a batch."""
+
+    size: int
+    """bytes per message"""
+    fixed: tuple[tuple[int, int], ...]
+    """byte ranges (start, stop) that must equal the first message's: encapsulation,
+    lengths, counts, joint names"""
+    doubles: dict[str, int]
+    """field -> byte offset of a float64"""
+    has_header: bool
+
+
+def _align(pos: int, n: int) -> int:
+    return _ORIGIN + -(-(pos - _ORIGIN) // n) * n
+
+
+def _u32(raw: bytes, pos: int) -> int:
+    return int(struct.unpack_from("<I", raw, pos)[0])
+
+
+def _header(raw: bytes) -> tuple[int, list[tuple[int, int]]]:
+    """The position after std_msgs/Header and its fixed ranges (the frame_id).
+
+    The frame_id must be the same in the whole batch, and valid, NUL-terminated UTF-8 (as a
+    deserialiser would insist): a batch that passes would deserialise message by message.
+    """
+    n = _u32(raw, 12)
+    frame = raw[_HEADER_END:_HEADER_END + n]
+    if n < 1 or len(frame) != n or frame[-1:] != b"\x00":
+        raise ValueError("not a NUL-terminated frame_id")
+    frame[:-1].decode("utf-8")
+    return _HEADER_END + n, [(0, 2), (12, _HEADER_END + n)]
+
+
+def _vector_fields(names: Sequence[str], after: int) -> dict[str, int]:
+    """Byte offsets of consecutive float64 fields, the first aligned after ``after``."""
+    start = _align(after, 8)
+    return {name: start + 8 * i for i, name in enumerate(names)}
+
+
+def _twist_layout(raw: bytes, options: Mapping[str, Any]) -> _Layout | None:
+    pos, fixed = _header(raw)
+    doubles = _vector_fields(("linear_x",), pos)
+    return _Layout(len(raw), tuple(fixed), doubles, True)
+
+
+def _wrench_layout(raw: bytes, options: Mapping[str, Any]) -> _Layout | None:
+    pos, fixed = _header(raw)
+    return _Layout(len(raw), tuple(fixed), _vector_fields(("fx", "fy", "fz"), pos), True)
+
+
+def _imu_layout(raw: bytes, options: Mapping[str, Any]) -> _Layout | None:
+    pos, fixed = _header(raw)
+    # orientation (x, y, z, w), orientation_covariance[9], angular_velocity (x, y, z)
+    names = ("qx", "qy", "qz", "qw", *(f"c{i}" for i in range(9)), "wx", "wy", "wz")
+    fields = _vector_fields(names, pos)
+    return _Layout(len(raw), tuple(fixed),
+                   {k: v for k, v in fields.items() if k in ("qx", "qy", "qz", "qw", "wz")},
+                   True)
+
+
+def _float64_layout(raw: bytes, options: Mapping[str, Any]) -> _Layout | None:
+    return _Layout(len(raw), ((0, 2),), {"data": _align(_ORIGIN, 8)}, False)
+
+
+def _joint_layout(array: str, default_joint: str) -> Callable[[bytes, Mapping[str, Any]],
+                                                                _Layout | None]:
+    """The layout of a JointState's ``array`` (position or velocity) at the chosen joint."""
+
+    def layout(raw: bytes, options: Mapping[str, Any]) -> _Layout | None:
+        pos, fixed = _header(raw)
+        pos = _align(pos, 4)
+        count = _u32(raw, pos)
+        names_start = pos
+        pos += 4
+        names: list[str] = []
+        for _ in range(count):
+            pos = _align(pos, 4)
+            n = _u32(raw, pos)
+            name = raw[pos + 4:pos + 4 + n]
+            if n < 1 or len(name) != n or name[-1:] != b"\x00":
+                return None
+            names.append(name[:-1].decode("utf-8"))
+            pos += 4 + n
+        fixed.append((names_start, pos))  # the joint names: the same in every message
+        joint = str(options.get("joint", default_joint))
+        if joint not in names:
+            return None  # the per-message adapter says so
+        index = names.index(joint)
+        offsets: dict[str, int] = {}
+        for which in ("position", "velocity", "effort"):
+            pos = _align(pos, 4)
+            n = _u32(raw, pos)
+            fixed.append((pos, pos + 4))
+            pos += 4
+            start = _align(pos, 8) if n else pos
+            offsets[which] = start
+            if which == array and index >= n:
+                return None  # no value for the joint: the per-message adapter says so
+            pos = start + 8 * n
+        if not 0 <= len(raw) - pos < 8:
+            # more than alignment padding after it (Fast DDS pads an empty trailing array
+            # to 8): not the layout parsed
+            return None
+        return _Layout(len(raw), tuple(fixed), {"value": offsets[array] + 8 * index}, True)
+
+    return layout
+
+
+class BulkAdapter:
+    """Decodes batches of one (role, message type) from CDR (see the module docstring)."""
+
+    def __init__(self, role: str, type_name: str,
+                 layout: Callable[[bytes, Mapping[str, Any]], _Layout | None],
+                 values: Callable[[dict[str, np.ndarray], Mapping[str, Any]], list[Samples]],
+                 options: Mapping[str, Any]) -> None:
+        self.role = role
+        self.type_name = type_name
+        self._layout = layout
+        self._values = values
+        self._options = dict(options)
+        self._cache: tuple[bytes, _Layout | None] | None = None
+
+    def _layout_of(self, first: bytes) -> _Layout | None:
+        # the layout is the same batch after batch: re-parse only when the fixed bytes change
+        cached = self._cache
+        if cached is not None and cached[1] is not None:
+            lay = cached[1]
+            if len(first) == lay.size and all(first[a:b] == cached[0][a:b]
+                                               for a, b in lay.fixed):
+                return lay
+        try:
+            lay = self._layout(first, self._options) if first[:2] == _LE else None
+        except (struct.error, ValueError, IndexError):  # UnicodeDecodeError is one
+            lay = None
+        if lay is not None and any(off + 8 > lay.size for off in lay.doubles.values()):
+            lay = None
+        self._cache = (first, lay)
+        return lay
+
+    def decode(self, raws: Sequence[bytes]) -> BulkSamples | None:
+        """Stamps and samples of every message, or None: decode these one by one."""
+        if not raws:
+            return BulkSamples([], [])
+        lay = self._layout_of(raws[0])
+        if lay is None:
+            return None
+        size = lay.size
+        if any(len(r) != size for r in raws):
+            return None
+        rows = np.frombuffer(b"".join(raws), dtype=np.uint8).reshape(len(raws), size)
+        for a, b in lay.fixed:
+            if not (rows[:, a:b] == rows[0, a:b]).all():
+                return None
+        fields = {name: rows[:, off:off + 8].copy().view("<f8").ravel()
+                  for name, off in lay.doubles.items()}
+        stamps: list[int | None]
+        if lay.has_header:
+            sec = rows[:, 4:8].copy().view("<i4").ravel().astype(np.int64)
+            nsec = rows[:, 8:12].copy().view("<u4").ravel().astype(np.int64)
+            ns = (sec * 1_000_000_000 + nsec).tolist()
+            stamps = [s if s > 0 else None for s in ns]
+        else:
+            stamps = [None] * len(raws)
+        return BulkSamples(stamps, self._values(fields, self._options))
+
+
+def _speed(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samples]:
+    return [(("speed", v),) for v in f["linear_x"].tolist()]
+
+
+def _float64_channel(channel: str) -> Callable[[dict[str, np.ndarray], Mapping[str, Any]],
+                                               list[Samples]]:
+    def values(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samples]:
+        return [((channel, v),) for v in f["data"].tolist()]
+
+    return values
+
+
+def _roll_imu(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samples]:
+    # frames.quaternion_roll and rep103_to_sae_yaw_rate, element by element in the same
+    # float operations (math.atan2, not numpy's: the values are bit-identical)
+    x, y, z, w = f["qx"], f["qy"], f["qz"], f["qw"]
+    num = (2.0 * (w * x + y * z)).tolist()
+    den = (1.0 - 2.0 * (x * x + y * y)).tolist()
+    atan2 = math.atan2
+    return [(("roll", atan2(a, b)), ("yaw_rate", -wz))
+            for a, b, wz in zip(num, den, f["wz"].tolist(), strict=True)]
+
+
+def _roll_float64(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samples]:
+    return [(("roll", v),) for v in f["data"].tolist()]
+
+
+def _swingarm_from(key: str) -> Callable[[dict[str, np.ndarray], Mapping[str, Any]],
+                                         list[Samples]]:
+    def values(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samples]:
+        # adapters._swingarm: sign * value + offset
+        sign, offset = float(options.get("sign", 1.0)), float(options.get("offset", 0.0))
+        return [(("swingarm_angle", sign * v + offset),) for v in f[key].tolist()]
+
+    return values
+
+
+def _wheel_joint(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samples]:
+    return [(("wheel_speed", v),) for v in f["value"].tolist()]
+
+
+def _wrench(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samples]:
+    # frames.rep103_to_sae_vector: (x, -y, -z)
+    return [(("fx", x), ("fy", -y), ("fz", -z)) for x, y, z in
+            zip(f["fx"].tolist(), f["fy"].tolist(), f["fz"].tolist(), strict=True)]
+
+
+_BULK: dict[tuple[str, str], tuple[Callable[..., _Layout | None], Callable[..., list[Samples]]]]
+_BULK = {
+    ("speed", "geometry_msgs/msg/TwistStamped"): (_twist_layout, _speed),
+    ("speed", "std_msgs/msg/Float64"): (_float64_layout, _float64_channel("speed")),
+    ("roll", "sensor_msgs/msg/Imu"): (_imu_layout, _roll_imu),
+    ("roll", "std_msgs/msg/Float64"): (_float64_layout, _roll_float64),
+    ("suspension", "sensor_msgs/msg/JointState"): (_joint_layout("position", "swingarm"),
+                                                   _swingarm_from("value")),
+    ("suspension", "std_msgs/msg/Float64"): (_float64_layout, _swingarm_from("data")),
+    ("tyre_force", "geometry_msgs/msg/WrenchStamped"): (_wrench_layout, _wrench),
+    ("wheel_speed", "sensor_msgs/msg/JointState"): (_joint_layout("velocity", "rear_wheel"),
+                                                    _wheel_joint),
+    ("wheel_speed", "std_msgs/msg/Float64"): (_float64_layout, _float64_channel("wheel_speed")),
+}
+
+BULK_TYPES = frozenset(_BULK)
+"""(role, message type) pairs with a bulk decoder (nav_msgs/Odometry has none: by message)."""
+
+
+def bulk_adapter(role: str, type_name: str,
+                 options: Mapping[str, Any] | None = None) -> BulkAdapter | None:
+    """The bulk decoder for ``role`` from ``type_name`` with the adapter ``options``.
+
+    None if there is none (decode message by message).
+    """
+    key = (role, normalise_type_name(type_name))
+    if key not in _BULK:
+        return None
+    layout, values = _BULK[key]
+    return BulkAdapter(role, key[1], layout, values, options or {})

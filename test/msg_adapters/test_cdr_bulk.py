@@ -1,0 +1,173 @@
+"""Bulk CDR decoding (msg_adapters.cdr) against the per-message adapters, bit for bit.
+
+The messages are rclpy's, serialised by the real rmw (Fast DDS's CDR, as a bag records
+them); the per-message side deserialises them with rosbags, as the bag analysis does without
+bulk decoding, and runs the adapters of msg_adapters.adapters.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from geometry_msgs.msg import TwistStamped, WrenchStamped
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from rclpy.serialization import serialize_message
+from rosbags.typesys import Stores, get_typestore
+from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import Float64
+
+from chatter_monitor.inputs import channel_samples
+from msg_adapters import adapter_for
+from msg_adapters.cdr import BULK_TYPES, bulk_adapter
+
+TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+FINITE = st.floats(allow_nan=False, allow_infinity=False, width=64)
+ANY_FLOAT = st.floats(width=64)  # NaN and inf too: they decode as they are
+STAMPS = st.tuples(st.integers(0, 2**31 - 1), st.integers(0, 999_999_999))
+
+
+def _stamped(msg, stamp, frame="base_link"):
+    msg.header.stamp.sec, msg.header.stamp.nanosec = stamp
+    msg.header.frame_id = frame
+    return msg
+
+
+def twist(stamp, v, frame="base_link"):
+    m = _stamped(TwistStamped(), stamp, frame)
+    m.twist.linear.x, m.twist.angular.z = v, 0.3
+    return m
+
+
+def imu(stamp, v, frame="base_link"):
+    m = _stamped(Imu(), stamp, frame)
+    roll = v if math.isfinite(v) else 0.2
+    m.orientation.x, m.orientation.w = math.sin(roll / 2), math.cos(roll / 2)
+    m.orientation.y, m.orientation.z = 0.01, -0.02
+    m.orientation_covariance[4] = 1e-3
+    m.angular_velocity.z = v
+    return m
+
+
+def joints(stamp, v, frame="rear", names=("rear_wheel", "swingarm"), effort=(0.0, 0.0)):
+    return _stamped(JointState(name=list(names), position=[3.0, v], velocity=[v * 700.0, 0.0],
+                               effort=list(effort)), stamp, frame)
+
+
+def wrench(stamp, v, frame="rear_contact"):
+    m = _stamped(WrenchStamped(), stamp, frame)
+    m.wrench.force.x, m.wrench.force.y, m.wrench.force.z = v, -2.5 * v, 113.0 + v
+    m.wrench.torque.z = 1.0
+    return m
+
+
+def float64(stamp, v, frame=""):
+    return Float64(data=v)
+
+
+MAKERS = {
+    "geometry_msgs/msg/TwistStamped": twist,
+    "sensor_msgs/msg/Imu": imu,
+    "sensor_msgs/msg/JointState": joints,
+    "geometry_msgs/msg/WrenchStamped": wrench,
+    "std_msgs/msg/Float64": float64,
+}
+OPTIONS = {"suspension": {"joint": "swingarm", "sign": -1.0, "offset": 0.0125},
+           "wheel_speed": {"joint": "rear_wheel"}}
+
+
+def per_message(role, type_name, raws, options):
+    """What the adapters give on each message deserialised by rosbags."""
+    adapter = adapter_for(role, type_name)
+    out = []
+    for raw in raws:
+        stamp, value = adapter(TYPESTORE.deserialize_cdr(raw, type_name), options)
+        out.append((stamp, channel_samples(role, value)))
+    return out
+
+
+def same_bits(a, b):
+    """Equal, NaNs included (a NaN payload decodes to a NaN)."""
+    if isinstance(a, float) and isinstance(b, float):
+        return a == b or (math.isnan(a) and math.isnan(b))
+    if isinstance(a, tuple) and isinstance(b, tuple):
+        return len(a) == len(b) and all(same_bits(x, y) for x, y in zip(a, b, strict=True))
+    return a == b
+
+
+@pytest.mark.parametrize(("role", "type_name"), sorted(BULK_TYPES))
+@settings(max_examples=30, deadline=None)
+@given(data=st.lists(st.tuples(STAMPS, ANY_FLOAT), min_size=1, max_size=40))
+def test_bulk_decoding_equals_the_adapter_on_each_message(role, type_name, data):
+    options = OPTIONS.get(role, {})
+    raws = [bytes(serialize_message(MAKERS[type_name](stamp, v))) for stamp, v in data]
+    got = bulk_adapter(role, type_name, options).decode(raws)
+    assert got is not None
+    expected = per_message(role, type_name, raws, options)
+    assert len(got.stamps) == len(got.samples) == len(raws)
+    for (stamp, samples), want in zip(zip(got.stamps, got.samples, strict=True), expected,
+                                      strict=True):
+        assert same_bits((stamp, samples), want)
+
+
+def test_a_zero_stamp_is_none_as_the_adapter_says():
+    raws = [bytes(serialize_message(twist((0, 0), 50.0))),
+            bytes(serialize_message(twist((1, 0), 51.0)))]
+    got = bulk_adapter("speed", "geometry_msgs/msg/TwistStamped").decode(raws)
+    assert got.stamps == [None, 1_000_000_000]
+    assert got.samples == [(("speed", 50.0),), (("speed", 51.0),)]
+
+
+@pytest.mark.parametrize(("role", "type_name", "raws"), [
+    # a frame_id of another length: the offsets move
+    ("speed", "geometry_msgs/msg/TwistStamped",
+     [serialize_message(twist((1, 0), 1.0)), serialize_message(twist((1, 0), 1.0, "map"))]),
+    # the same length, another frame_id: decoded one by one, as a recorder would have it
+    ("speed", "geometry_msgs/msg/TwistStamped",
+     [serialize_message(twist((1, 0), 1.0, "abc")), serialize_message(twist((1, 0), 1.0,
+                                                                             "xyz"))]),
+    # the joints in another order
+    ("suspension", "sensor_msgs/msg/JointState",
+     [serialize_message(joints((1, 0), 0.1)),
+      serialize_message(joints((1, 0), 0.1, names=("swingarm", "rear_wheel")))]),
+    # no joint of that name: the per-message adapter says so
+    ("suspension", "sensor_msgs/msg/JointState",
+     [serialize_message(joints((1, 0), 0.1, names=("rear_wheel", "fork")))]),
+    # a truncated message
+    ("tyre_force", "geometry_msgs/msg/WrenchStamped",
+     [serialize_message(wrench((1, 0), 1.0)), serialize_message(wrench((1, 0), 2.0))[:-8]]),
+    # not little-endian CDR
+    ("roll", "sensor_msgs/msg/Imu",
+     [b"\x00\x00" + bytes(serialize_message(imu((1, 0), 0.1)))[2:]]),
+])
+def test_what_is_not_one_fixed_layout_is_left_to_the_per_message_path(role, type_name, raws):
+    adapter = bulk_adapter(role, type_name, OPTIONS.get(role, {}))
+    assert adapter.decode([bytes(r) for r in raws]) is None
+
+
+def test_a_joint_state_without_effort_decodes_as_rclpy_reads_it():
+    # Fast DDS pads the empty trailing array; rosbags 0.11 refuses it (test_bag_decoders)
+    msgs = [joints((5, i), 0.1 * i, effort=()) for i in range(3)]
+    raws = [bytes(serialize_message(m)) for m in msgs]
+    got = bulk_adapter("suspension", "sensor_msgs/msg/JointState",
+                       OPTIONS["suspension"]).decode(raws)
+    adapter = adapter_for("suspension", "sensor_msgs/msg/JointState")
+    assert got is not None
+    for m, stamp, samples in zip(msgs, got.stamps, got.samples, strict=True):
+        want_stamp, value = adapter(m, OPTIONS["suspension"])
+        assert (stamp, samples) == (want_stamp, channel_samples("suspension", value))
+
+
+def test_the_layout_is_learnt_again_when_the_topic_changes_it():
+    adapter = bulk_adapter("speed", "geometry_msgs/msg/TwistStamped")
+    first = [bytes(serialize_message(twist((1, 0), 1.0)))]
+    later = [bytes(serialize_message(twist((2, 0), 2.0, "odom_frame_with_a_long_name")))]
+    assert adapter.decode(first).samples == [(("speed", 1.0),)]
+    assert adapter.decode(later).samples == [(("speed", 2.0),)]
+    assert adapter.decode([]).samples == []
+
+
+def test_types_without_a_bulk_decoder_say_so():
+    assert bulk_adapter("speed", "nav_msgs/msg/Odometry") is None
+    assert ("speed", "nav_msgs/msg/Odometry") not in BULK_TYPES
