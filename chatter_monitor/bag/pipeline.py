@@ -711,8 +711,8 @@ def run_session(
                                   speed_range=config.speed_range)
         run = SessionRun(info=info, settings=settings, parameters=choice, setup=setup,
                          setup_source=setup_source, uses=uses, inputs_missing=missing)
-        gt_t: list[int] = []
-        gt_rows: list[list[float]] = []
+        gt_t = array("q")  # typed arrays: 90 000 rows in a 30-minute session
+        gt_rows = array("d")
         gt_labels: tuple[str, ...] = ()
         decode = {*feeds, *(t for t, u in uses.items() if u in ("setup", "ground truth"))}
         susp_topic = next((t for t, inputs in feeds.items()
@@ -777,7 +777,7 @@ def run_session(
                                                                   or labels == gt_labels):
                         gt_labels = labels
                         gt_t.append(t_ns)
-                        gt_rows.append(data)
+                        gt_rows.extend(data)
                     continue
                 for k, inp in enumerate(feeds.get(topic, ())):
                     if decoded is None:
@@ -813,8 +813,9 @@ def run_session(
 
     run.signals = tap.signals()
     if gt_t:
-        run.ground_truth = GroundTruth(np.asarray(gt_t, dtype=np.int64), gt_labels,
-                                       np.asarray(gt_rows, dtype=float))
+        run.ground_truth = GroundTruth(
+            np.frombuffer(gt_t, dtype=np.int64).copy(), gt_labels,
+            np.frombuffer(gt_rows, dtype=float).reshape(len(gt_t), len(gt_labels)).copy())
     run.input_stats = {role: {"received": dispatcher.received[role],
                               "unreadable": dispatcher.unreadable[role],
                               "rejected": dispatcher.rejected[role],

@@ -190,14 +190,20 @@ def _critical_evaluations(model: Any, traj: list[Any]) -> float:
 
     count = [0]
     original = FastPoint.real_part_at
+    original_grid = FastPoint.real_parts_at
 
     def counting(self: FastPoint, speed: float) -> float:
         count[0] += 1
         return original(self, speed)
 
+    def counting_grid(self: FastPoint, speeds: Any) -> Any:
+        count[0] += int(np.size(speeds))  # the full search's grid: one per speed
+        return original_grid(self, speeds)
+
     prev, guess, slope = None, None, None
     counts = []
     FastPoint.real_part_at = counting  # type: ignore[method-assign]
+    FastPoint.real_parts_at = counting_grid  # type: ignore[method-assign]
     try:
         for op in traj:
             point = model.analyse(op, prev)
@@ -209,6 +215,7 @@ def _critical_evaluations(model: Any, traj: list[Any]) -> float:
             prev = point
     finally:
         FastPoint.real_part_at = original  # type: ignore[method-assign]
+        FastPoint.real_parts_at = original_grid  # type: ignore[method-assign]
     return float(np.mean(counts)) if counts else math.nan
 
 
