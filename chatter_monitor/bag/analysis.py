@@ -11,10 +11,12 @@ marked ``interrupted`` (no figures, no results bag); an empty bag gets no figure
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
 import yaml
 
 from chatter_monitor.bag.chatter import DetectorSettings, observe_chatter
@@ -28,7 +30,9 @@ from chatter_monitor.bag.results import ResultsWriter
 from chatter_monitor.model import ModelError, load_parameters
 
 if TYPE_CHECKING:
-    from collections.abc import Callable
+    from collections.abc import Callable, Iterator
+
+    from numpy.typing import NDArray
 
     from chatter_monitor.bag.chatter import ObservedChatter
     from chatter_monitor.bag.pipeline import ParameterChoice, SessionRun
@@ -71,11 +75,38 @@ class BagOutcome:
     """stopped by a signal (the report, if any, is partial)"""
 
 
+_CONVERT = 1 << 16
+"""samples of a signal's times converted to seconds at once"""
+
+
+class _SignalsInSeconds(Mapping[str, tuple["NDArray", "NDArray", str]]):
+    """A run's raw signals with times in s since the bag's start, converted when looked up.
+
+    The detector looks each signal up when it analyses it, so that one signal's times in
+    seconds exist at once, not all three for the whole session.
+    """
+
+    def __init__(self, run: SessionRun) -> None:
+        self._signals = run.signals
+        self._t0 = run.info.start_ns
+
+    def __getitem__(self, name: str) -> tuple[NDArray, NDArray, str]:
+        s = self._signals[name]
+        t_s = np.empty(s.t_ns.size)
+        for i in range(0, s.t_ns.size, _CONVERT):  # no whole-length int64 temporary
+            t_s[i:i + _CONVERT] = (s.t_ns[i:i + _CONVERT] - self._t0) * 1e-9
+        return t_s, s.values, s.unit
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._signals)
+
+    def __len__(self) -> int:
+        return len(self._signals)
+
+
 def observe_run(run: SessionRun, settings: DetectorSettings | None = None) -> ObservedChatter:
     """The observed-chatter detector on a run's raw signals (times in s since the start)."""
-    t0 = run.info.start_ns
-    return observe_chatter({name: ((s.t_ns - t0) * 1e-9, s.values, s.unit)
-                            for name, s in run.signals.items()}, settings)
+    return observe_chatter(_SignalsInSeconds(run), settings)
 
 
 def write_parameters(path: Path, choice: ParameterChoice) -> bool:
@@ -162,6 +193,9 @@ def analyse_bag(
             run.interrupted = signum  # before the figures: what is done is reported
             run.problems.append("interrupted before the figures were drawn")
         observed = observe_run(run, detector)
+        # the raw signals are the largest thing the run holds, and nothing after the
+        # detector reads them: let them go before the report is written
+        run.signals = {}
         outputs = {"summary": SUMMARY, "timeline": "timeline.csv"}
         written = [SUMMARY, "timeline.csv"]
         if not run.interrupted:

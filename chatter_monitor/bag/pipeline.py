@@ -435,8 +435,10 @@ class _SignalTap:
         self.add("wheel_speed", log_ns if stamp is None else stamp, samples[0][1])
 
     def signals(self) -> dict[str, Signal]:
-        return {name: Signal(np.frombuffer(self.t[name], dtype=np.int64).copy(),
-                             np.frombuffer(self.x[name], dtype=float).copy(), unit)
+        # views of the typed arrays, not copies: a 30-minute session's are 43 MB, and
+        # nothing appends to them any more
+        return {name: Signal(np.frombuffer(self.t[name], dtype=np.int64),
+                             np.frombuffer(self.x[name], dtype=float), unit)
                 for name, unit in self.units.items() if len(self.t[name])}
 
 
@@ -813,9 +815,9 @@ def run_session(
 
     run.signals = tap.signals()
     if gt_t:
-        run.ground_truth = GroundTruth(
-            np.frombuffer(gt_t, dtype=np.int64).copy(), gt_labels,
-            np.frombuffer(gt_rows, dtype=float).reshape(len(gt_t), len(gt_labels)).copy())
+        run.ground_truth = GroundTruth(  # views, as the signals are
+            np.frombuffer(gt_t, dtype=np.int64), gt_labels,
+            np.frombuffer(gt_rows, dtype=float).reshape(len(gt_t), len(gt_labels)))
     run.input_stats = {role: {"received": dispatcher.received[role],
                               "unreadable": dispatcher.unreadable[role],
                               "rejected": dispatcher.rejected[role],

@@ -12,6 +12,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+from itertools import islice
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -22,12 +23,13 @@ from chatter_monitor.health import Level
 from chatter_monitor.model import MODE_NAMES
 
 if TYPE_CHECKING:
+    from collections.abc import Iterator
     from pathlib import Path
 
     from numpy.typing import NDArray
 
     from chatter_monitor.bag.chatter import ObservedChatter
-    from chatter_monitor.bag.pipeline import SessionRun
+    from chatter_monitor.bag.pipeline import GroundTruth, SessionRun
 
 __all__ = [
     "GROUND_TRUTH_FIELDS",
@@ -102,19 +104,6 @@ def _critical_speed_vs_roll(run: SessionRun, bin_deg: float = 1.0) -> list[dict[
         out.append({"roll_deg": float(b), "critical_speed": float(np.median(crit[ok][sel])),
                     "critical_speed_min": float(np.min(crit[ok][sel])),
                     "speed": float(np.median(speed[ok][sel])), "cycles": int(sel.sum())})
-    return out
-
-
-def _ground_truth_at(run: SessionRun) -> dict[str, NDArray]:
-    gt = run.ground_truth
-    if gt is None or not run.rows:
-        return {}
-    t = run.column("t_ns").astype(float)
-    out = {}
-    for j, label in enumerate(gt.labels):
-        inside = (t >= gt.t_ns[0]) & (t <= gt.t_ns[-1])
-        v = np.interp(t, gt.t_ns.astype(float), gt.values[:, j])
-        out[label] = np.where(inside, v, np.nan)
     return out
 
 
@@ -343,20 +332,72 @@ def summarise(run: SessionRun, observed: ObservedChatter,
     }
 
 
+def _timeline_names(run: SessionRun, observed: ObservedChatter) -> list[str]:
+    """timeline.csv's header: the fixed columns, then the observed and true ones."""
+    names = ["time_s", *CYCLE_FIELDS, *(f"observed_{n}_amplitude" for n in observed.signals)]
+    if run.ground_truth is not None and run.rows:
+        names += [f"true_{label}" for label in run.ground_truth.labels]
+    return [*TIMELINE_COLUMNS, *(n for n in names if n not in TIMELINE_COLUMNS)]
+
+
+def _as_column(name: str, values: list[Any]) -> NDArray:
+    """Cycle values of one field as an array of the type ``SessionRun.column`` gives."""
+    if name in ("status", "crossing"):
+        return np.asarray(values, dtype=object)
+    if name == "quasistatic":
+        return np.asarray(values, dtype=bool)
+    if name in ("t_ns", "level"):
+        return np.asarray(values, dtype=np.int64)
+    return np.asarray(values, dtype=float)
+
+
+def _true_at(gt: GroundTruth, t_ns: NDArray, gt_t: NDArray) -> dict[str, NDArray]:
+    """The ground truth at cycle times ``t_ns`` (float), NaN outside its time range.
+
+    Interpolated from the stretch of the ground truth around them only (what np.interp
+    uses of it: the two samples either side of each time), not the whole session's.
+    """
+    if t_ns.size == 0:
+        return {label: np.zeros(0) for label in gt.labels}
+    k0 = max(0, int(np.searchsorted(gt_t, t_ns.min(), side="right")) - 2)
+    k1 = min(gt_t.size, int(np.searchsorted(gt_t, t_ns.max(), side="right")) + 2)
+    inside = (t_ns >= gt.t_ns[0]) & (t_ns <= gt.t_ns[-1])
+    return {label: np.where(inside, np.interp(t_ns, gt_t[k0:k1], gt.values[k0:k1, j]), np.nan)
+            for j, label in enumerate(gt.labels)}
+
+
+def _timeline_chunks(run: SessionRun, observed: ObservedChatter, size: int
+                     ) -> Iterator[dict[str, NDArray]]:
+    """timeline.csv's columns for ``size`` cycles at a time, in order."""
+    gt = run.ground_truth
+    gt_t = gt.t_ns.astype(float) if gt is not None else None
+    rows = iter(run.rows)
+    while chunk := list(islice(rows, size)):
+        cols: dict[str, NDArray] = {}
+        for k, name in enumerate(CYCLE_FIELDS):
+            cols[name] = _as_column(name, [row[k] for row in chunk])
+        t = (cols["t_ns"] - run.info.start_ns) * 1e-9
+        cols["time_s"] = t
+        cols["level"] = np.asarray([Level(int(v)).name for v in cols["level"]], dtype=object)
+        for name, sc in observed.signals.items():
+            cols[f"observed_{name}_amplitude"] = np.interp(t, sc.t_s, sc.amplitude,
+                                                           left=np.nan, right=np.nan)
+        if gt is not None and gt_t is not None:
+            for label, values in _true_at(gt, cols["t_ns"].astype(float), gt_t).items():
+                cols[f"true_{label}"] = values
+        yield cols
+
+
 def timeline_columns(run: SessionRun, observed: ObservedChatter) -> dict[str, NDArray]:
-    """timeline.csv's columns as arrays, in order."""
-    t = run.times_s()
-    cols: dict[str, NDArray] = {"time_s": t}
-    for name in CYCLE_FIELDS:
-        cols[name] = run.column(name)
-    cols["level"] = np.asarray([Level(int(v)).name for v in cols["level"]], dtype=object)
-    for name, sc in observed.signals.items():
-        cols[f"observed_{name}_amplitude"] = np.interp(t, sc.t_s, sc.amplitude,
-                                                       left=np.nan, right=np.nan)
-    for label, values in _ground_truth_at(run).items():
-        cols[f"true_{label}"] = values
-    return {k: cols[k] for k in (*TIMELINE_COLUMNS, *[c for c in cols
-                                                       if c not in TIMELINE_COLUMNS])}
+    """timeline.csv's columns as whole-session arrays, in order.
+
+    (:func:`write_timeline` makes them a few thousand cycles at a time instead.)
+    """
+    names = _timeline_names(run, observed)
+    chunks = list(_timeline_chunks(run, observed, max(1, len(run.rows))))
+    if not chunks:  # no cycles: empty columns
+        return {n: np.zeros(0, dtype=object if n == "level" else float) for n in names}
+    return {n: chunks[0][n] for n in names}
 
 
 def _cell(v: Any) -> str:
@@ -367,15 +408,19 @@ def _cell(v: Any) -> str:
     return str(v)
 
 
+_TIMELINE_CHUNK = 4096
+"""cycles formatted at once: the timeline is written as it is made, not held whole"""
+
+
 def write_timeline(path: Path, run: SessionRun, observed: ObservedChatter) -> None:
     """One row per cycle; empty cells where a figure is NaN."""
-    cols = timeline_columns(run, observed)
-    names = list(cols)
+    names = _timeline_names(run, observed)
     with path.open("w", newline="", encoding="utf-8") as f:
         w = csv.writer(f)
         w.writerow(names)
-        for i in range(len(run.rows)):
-            w.writerow([_cell(cols[n][i]) for n in names])
+        for cols in _timeline_chunks(run, observed, _TIMELINE_CHUNK):
+            columns = [cols[n] for n in names]
+            w.writerows([_cell(c[i]) for c in columns] for i in range(len(columns[0])))
 
 
 def write_summary(path: Path, summary: dict[str, Any]) -> None:

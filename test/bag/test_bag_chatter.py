@@ -116,3 +116,12 @@ def test_intervals_merge_across_short_gaps_and_drop_short_runs():
     above = np.zeros(100, bool)
     above[10:40] = above[45:70] = above[90:93] = True
     assert intervals_above(t, above, 0.1, 0.1) == ((0.1, 0.69),)
+
+
+def test_a_signal_shorter_than_the_rms_window_is_skipped_with_the_reason():
+    # 0.1 s at 500 Hz: long enough to filter, shorter than the 0.25 s window (an analysis
+    # interrupted just after its start)
+    t = np.arange(50) / 500.0
+    obs = observe_chatter({"fz": (t, np.sin(2 * np.pi * 19.0 * t), "N")})
+    assert obs.signals == {}
+    assert "shorter than the 0.25 s RMS window" in obs.skipped["fz"]
