@@ -13,7 +13,10 @@ from the node's parameter file.
 Along the way it keeps what the report needs: one row per cycle, the level changes, the
 raw (high-rate) suspension, wheel-speed and Fz signals for the observed-chatter detector,
 the ground-truth operating point if the bag has one, and the session's setup. It streams:
-one message at a time, never the whole bag.
+a block of a few thousand messages at a time, never the whole bag. Each block's input
+messages are decoded in bulk from their CDR bytes (:mod:`msg_adapters.cdr`, the adapters'
+values bit for bit) and fed one by one, in log-time order, as the node takes them; a batch
+whose layout is not provably fixed is decoded message by message.
 
 A damaged or partial bag is analysed as far as it can be read, and accounted for: per topic
 (:class:`TopicAccount`) the messages its index lists, read, analysed, and skipped by why
