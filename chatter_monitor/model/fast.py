@@ -219,12 +219,15 @@ def _newton(t: Any, co: Any, fx: float, fy: float, sx: float, sy: float, f_tol: 
 # ---------------------------------------------------------------------------------------------
 
 
-def _state_matrix(
-    j_alpha: float, j_why: float, j_phi: float, c: Any, s: Static, k: Kinematic,
-) -> NDArray:
-    """The 6x6 [[0, I], [-M^-1 K, -M^-1 C]], Fortran order, built from its 36 entries."""
+def _state_entries(j_alpha: float, j_why: float, j_phi: float, c: Any, s: Static,
+                   k: Kinematic) -> list[Any]:
+    """The 36 entries of [[0, I], [-M^-1 K, -M^-1 C]], column by column (Fortran order).
+
+    Plain arithmetic on ``k``'s fields: floats for one speed, arrays for many, the same
+    operations either way, so a stacked matrix is the scalar one to the bit.
+    """
     i0, i1, i2 = -1.0 / j_alpha, -1.0 / j_why, -1.0 / j_phi
-    entries = [
+    return [
         0.0, 0.0, 0.0, (s.K00 + k.tan00) * i0, (s.K10 + k.tan10) * i1, (s.K20 + k.tan20) * i2,
         0.0, 0.0, 0.0, s.K01 * i0, s.K11 * i1, 0.0,
         0.0, 0.0, 0.0, (s.K02 + k.tan02) * i0, (s.K12 + k.tan12) * i1, (s.K22 + k.tan22) * i2,
@@ -232,6 +235,13 @@ def _state_matrix(
         0.0, 1.0, 0.0, k.ctan01 * i0, k.ctan11 * i1, k.ctan21 * i2,
         0.0, 0.0, 1.0, k.ctan02 * i0, (k.ctan12 + k.gyro12) * i1, (c.c_f + k.ctan22) * i2,
     ]
+
+
+def _state_matrix(
+    j_alpha: float, j_why: float, j_phi: float, c: Any, s: Static, k: Kinematic,
+) -> NDArray:
+    """The 6x6 [[0, I], [-M^-1 K, -M^-1 C]], Fortran order, built from its 36 entries."""
+    entries = _state_entries(j_alpha, j_why, j_phi, c, s, k)
     if not math.isfinite(sum(entries)):  # NaN or inf anywhere (numpy.linalg.eig's check)
         raise np.linalg.LinAlgError("Array must not contain infs or NaNs")
     return np.array(entries).reshape(6, 6, order="F")
@@ -242,32 +252,13 @@ def _state_matrices(
 ) -> NDArray:
     """``n`` stacked :func:`_state_matrix` ``(n, 6, 6)``: ``k`` holds arrays of ``n`` speeds.
 
-    The same entries by the same arithmetic, elementwise, so each matrix is the scalar one
-    to the bit. Written entry by entry into a (6, 6, n) buffer (contiguous rows of n; the
-    eigen solver takes the transposed view as it is): batched._matrices also builds each
-    entry's K and C for its null vectors, which this path does not need.
+    The same entries (:func:`_state_entries`), written column by column into one buffer
+    (contiguous runs of n; the eigen solver takes the transposed view as it is).
     """
-    i0, i1, i2 = -1.0 / j_alpha, -1.0 / j_why, -1.0 / j_phi
-    buf = np.zeros((6, 6, n))
-    buf[0, 3] = buf[1, 4] = buf[2, 5] = 1.0
-    buf[3, 0] = (s.K00 + k.tan00) * i0
-    buf[3, 1] = s.K01 * i0
-    buf[3, 2] = (s.K02 + k.tan02) * i0
-    buf[3, 3] = (c.c_s + k.ctan00) * i0
-    buf[3, 4] = k.ctan01 * i0
-    buf[3, 5] = k.ctan02 * i0
-    buf[4, 0] = (s.K10 + k.tan10) * i1
-    buf[4, 1] = s.K11 * i1
-    buf[4, 2] = (s.K12 + k.tan12) * i1
-    buf[4, 3] = k.ctan10 * i1
-    buf[4, 4] = k.ctan11 * i1
-    buf[4, 5] = (k.ctan12 + k.gyro12) * i1
-    buf[5, 0] = (s.K20 + k.tan20) * i2
-    buf[5, 2] = (s.K22 + k.tan22) * i2
-    buf[5, 3] = k.ctan20 * i2
-    buf[5, 4] = k.ctan21 * i2
-    buf[5, 5] = (c.c_f + k.ctan22) * i2
-    return buf.transpose(2, 0, 1)
+    buf = np.empty((36, n))
+    for i, entry in enumerate(_state_entries(j_alpha, j_why, j_phi, c, s, k)):
+        buf[i] = entry
+    return buf.reshape(6, 6, n).transpose(2, 1, 0)  # (column, row, n) -> (n, row, column)
 
 
 def _eigen(a: NDArray) -> tuple[NDArray, NDArray, NDArray]:
