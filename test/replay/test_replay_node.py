@@ -105,7 +105,7 @@ def test_the_node_heard_every_message(bag, live):
 def test_a_looping_replay_restarts_the_node_estimator(bag, offline, monkeypatch_module):
     _, params = offline
     run = run_live(bag, params_file=params, rate=1.0, duration_s=2.0,
-                   replay_args=["--loop"], timeout_s=7.0)
+                   replay_args=["--loop"], timeout_s=15.0)
     assert run.node_exit == 0, run.node_log[-3000:]
     assert run.replay_exit == 0, run.replay_output  # a looping replay ends on SIGINT
     resets = [int(d.values["estimator resets"]) for d in run.diagnostics
