@@ -34,7 +34,7 @@ import numpy as np
 
 from msg_adapters.adapters import normalise_type_name
 
-__all__ = ["BULK_TYPES", "BulkAdapter", "BulkSamples", "bulk_adapter"]
+__all__ = ["BULK_TYPES", "BulkAdapter", "BulkSamples", "bulk_adapter", "float64_cdr"]
 
 Samples = tuple[tuple[str, float], ...]
 
@@ -297,3 +297,15 @@ def bulk_adapter(role: str, type_name: str,
         return None
     layout, values = _BULK[key]
     return BulkAdapter(role, key[1], layout, values, options or {})
+
+
+_DOUBLE = struct.Struct("<d")
+
+
+def float64_cdr(value: float) -> bytes:
+    """std_msgs/Float64 as CDR (little-endian), as rmw and rosbags' serialize_cdr write it.
+
+    Six of these a cycle (the node's figures, the results bag's): packed directly, not
+    through a generic serialiser.
+    """
+    return _LE + b"\x00\x00" + _DOUBLE.pack(value)

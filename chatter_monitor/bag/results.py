@@ -13,7 +13,6 @@ instants (bag time).
 from __future__ import annotations
 
 import math
-import struct
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -21,6 +20,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from chatter_monitor.ros.diagnostics import STATUS_NAME, RateMeter, driveline_key_values
+from msg_adapters.cdr import float64_cdr
 
 if TYPE_CHECKING:
     from types import TracebackType
@@ -37,7 +37,6 @@ __all__ = [
     "NODE_NAME",
     "STATUS_NAME",
     "ResultsWriter",
-    "float64_cdr",
 ]
 
 NODE_NAME = "chatter_monitor"
@@ -52,16 +51,6 @@ FIGURE_TOPICS = {
     f"/{NODE_NAME}/chatter_risk": "chatter_risk",
 }
 """The node's std_msgs/Float64 outputs -> the CycleResult field each carries."""
-
-_DOUBLE = struct.Struct("<d")
-
-
-def float64_cdr(value: float) -> bytes:
-    """std_msgs/Float64 as CDR (little-endian), as rosbags' serialize_cdr writes it.
-
-    Six of these a cycle: packed directly, not through the generic serialiser.
-    """
-    return b"\x00\x01\x00\x00" + _DOUBLE.pack(value)
 
 
 class ResultsWriter:

@@ -2,7 +2,7 @@
 
 ``python -m chatter_monitor.bench.nodeprobe --probe-out FILE --ros-args ...`` runs the node's
 own ``main()`` (:mod:`chatter_monitor.ros.node`: the same parameters, executor choice and
-spin loop) with one addition: around each timer cycle (``ChatterMonitorNode._on_cycle``) it
+spin loop) with one addition: around each analysis cycle (``ChatterMonitorNode._cycle``) it
 notes the wall clock (``time.time_ns()``, the clock the load is stamped with) at the start
 and the end of the cycle and the stamp of the newest input the cycle's estimate holds (its
 ``now_ns`` less the smallest input age): the send time of the input that completed the
@@ -37,14 +37,14 @@ def main(argv: list[str] | None = None) -> int:
     from chatter_monitor.ros import node as node_module
 
     cls = node_module.ChatterMonitorNode
-    original = cls._on_cycle
+    original = cls._cycle
     starts, ends, newest = array("q"), array("q"), array("q")
     nodes: list[object] = []
     clock = time.time_ns
 
-    def probed(self: node_module.ChatterMonitorNode) -> None:
+    def probed(self: node_module.ChatterMonitorNode, t_ns: int) -> None:
         t0 = clock()
-        original(self)
+        original(self, t_ns)
         t1 = clock()
         starts.append(t0)
         ends.append(t1)
@@ -69,11 +69,11 @@ def main(argv: list[str] | None = None) -> int:
                               time.perf_counter_ns() - gc_start[0]))
 
     gc.callbacks.append(on_gc)
-    cls._on_cycle = probed  # type: ignore[method-assign]
+    cls._cycle = probed  # type: ignore[method-assign]
     try:
         status = node_module.main(["chatter_monitor_node", *rest])
     finally:
-        cls._on_cycle = original  # type: ignore[method-assign]
+        cls._cycle = original  # type: ignore[method-assign]
         node = nodes[0] if nodes else None
         dispatcher = getattr(node, "_dispatcher", None)
         out.write_text(json.dumps({

@@ -2,11 +2,20 @@
 
 inputs (one subscription per role, :class:`chatter_monitor.inputs.InputDispatcher` turning
 each message into estimator samples) -> :class:`~chatter_monitor.estimator.OperatingPointEstimator`
--> a timer at ``rate_hz`` running :meth:`chatter_monitor.online.OnlineAnalyzer.cycle` ->
+-> :meth:`chatter_monitor.online.OnlineAnalyzer.cycle` at t_k = t0 + k / ``rate_hz`` ->
 std_msgs/Float64 figures every cycle and a diagnostic_msgs/DiagnosticArray on
 ``/diagnostics`` every ``diagnostics_period`` and at once on a level change. All time is the
 node's clock, so with ``use_sim_time`` and a replay's ``/clock`` the ages, the timers and the
 rates follow bag time.
+
+The cycle at t_k runs on the inputs received before t_k and on none after, as the offline
+analysis runs it: whichever callback first reads the clock at or past t_k (an input's, before
+its message is taken, or the cycle timer's, when no input comes) runs it first, evaluated at
+t_k. On sim time (a replay) a cycle the clock has passed still runs, late, so a timer that
+fires late (a loaded machine) neither skips cycles nor moves them onto later inputs, and the
+figures are the offline analysis's; only cycles more than ``CATCH_UP_S`` overdue are dropped.
+On the wall clock a late cycle's figures are already stale and the newest due cycle
+supersedes them: only that one runs. Both count what they drop, and what ran late.
 
 Exit status: 0 stopped by SIGINT or SIGTERM (or a ROS shutdown); 2 it could not start: a bad
 parameter, a message type with no adapter, a missing or invalid motorcycle parameter file
@@ -41,6 +50,7 @@ from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
+from rclpy.time import Time
 from rclpy.utilities import remove_ros_args
 from std_msgs.msg import Float64
 
@@ -54,6 +64,7 @@ from chatter_monitor.ros.errors import NodeConfigError
 from chatter_monitor.ros.executor import make_executor, spin_until
 from chatter_monitor.ros.parameters import PARAMETER_NAMES, declare_parameters
 from msg_adapters import AdapterError, normalise_type_name
+from msg_adapters.cdr import float64_cdr
 
 if TYPE_CHECKING:
     from rclpy.parameter import Parameter
@@ -80,6 +91,8 @@ _MAX_LOGGED_ERRORS = 100
 """distinct problems logged (once each) before the log falls silent; the counts go on"""
 _RATE_WINDOW = 0.9
 """rates are taken over at least this fraction of diagnostics_period"""
+CATCH_UP_S = 1.0
+"""on sim time, overdue cycles up to this far back still run (late); older ones are dropped"""
 
 
 def message_class(type_name: str) -> type:
@@ -152,6 +165,12 @@ class ChatterMonitorNode(Node):
         self._result: CycleResult | None = None
         self._ages: dict[str, float | None] = dict.fromkeys(self._dispatcher.timeouts())
         self._cycles = 0
+        self._period_ns = round(1e9 / self._config["rate_hz"])
+        self._next_cycle_ns: int | None = None
+        """t_k of the next cycle; None until the clock is first read (sim time: a /clock)"""
+        self._last_cycle_ns = 0
+        self._cycles_late = 0
+        self._cycles_dropped = 0
         self._cycle_ms = float("nan")
         self._cycle_ms_max = 0.0
         window = _RATE_WINDOW * self._config["diagnostics_period"]
@@ -176,7 +195,8 @@ class ChatterMonitorNode(Node):
                 partial(self._guarded, f"{i.role} input", self._on_message, i.role), qos)
             for i in self._config.inputs}
         self._cycle_timer = self.create_timer(
-            1.0 / self._config["rate_hz"], partial(self._guarded, "cycle", self._on_cycle))
+            1.0 / self._config["rate_hz"], partial(self._guarded, "cycle timer",
+                                                   self._on_cycle_timer))
         self._diagnostics_timer = self.create_timer(
             self._config["diagnostics_period"],
             partial(self._guarded, "diagnostics", self._on_diagnostics_timer))
@@ -226,7 +246,9 @@ class ChatterMonitorNode(Node):
     # -- inputs ---------------------------------------------------------------------------
 
     def _on_message(self, role: str, msg: Any) -> None:
-        result = self._dispatcher.feed(role, msg, self.get_clock().now().nanoseconds)
+        now_ns = self.get_clock().now().nanoseconds
+        self._run_due_cycles(now_ns)  # a cycle due before this message does not see it
+        result = self._dispatcher.feed(role, msg, now_ns)
         if result.note:
             self.get_logger().info(result.note)
         if result.error:
@@ -279,12 +301,40 @@ class ChatterMonitorNode(Node):
 
     # -- the cycle ------------------------------------------------------------------------
 
-    def _on_cycle(self) -> None:
+    def _on_cycle_timer(self) -> None:
+        self._run_due_cycles(self.get_clock().now().nanoseconds)
+
+    def _run_due_cycles(self, now_ns: int) -> None:
+        """Run, in order and each at its own t_k, every cycle with t_k <= ``now_ns``."""
+        t_k = self._next_cycle_ns
+        if t_k is not None and self._last_cycle_ns <= now_ns < t_k:
+            return  # none due: what nearly every input callback finds
+        if now_ns <= 0:
+            return  # sim time before the first /clock: no time to run a cycle at yet
+        if t_k is None or now_ns < self._last_cycle_ns:
+            t_k = now_ns  # the first reading, or the clock went back: the grid starts here
+        period = self._period_ns
+        due = (now_ns - t_k) // period + 1
+        keep = 1
+        if due > 1 and self.get_clock().ros_time_is_active:
+            keep = max(1, round(CATCH_UP_S * 1e9 / period))
+        if due > keep:  # a stall or a clock jump: running them all would only fall further back
+            self._cycles_dropped += due - keep
+            t_k += (due - keep) * period
+        while t_k <= now_ns:
+            if now_ns - t_k >= period:
+                self._cycles_late += 1
+            self._guarded("cycle", self._cycle, t_k)  # a fault in it must not lose the input
+            self._last_cycle_ns = t_k
+            t_k += period
+        self._next_cycle_ns = t_k
+
+    def _cycle(self, t_ns: int) -> None:
+        """The analysis cycle at ``t_ns``: estimate, model, health, figures, a level change."""
         start = time.perf_counter()
-        now_ns = self.get_clock().now().nanoseconds
-        if self._dispatcher.estimator.follow_clock(now_ns):
+        if self._dispatcher.estimator.follow_clock(t_ns):
             self._log_reset("on the node's clock")
-        estimate = self._dispatcher.estimator.estimate(now_ns)
+        estimate = self._dispatcher.estimator.estimate(t_ns)
         try:
             result = self._analyzer.cycle(estimate)
         except Exception as err:  # an unforeseen model failure is a status too
@@ -294,7 +344,7 @@ class ChatterMonitorNode(Node):
         level, message = self._health.update(result, ages, self._dispatcher.timeouts(),
                                              self._input_notes())
         for field, publisher in self._figure_publishers:
-            publisher.publish(Float64(data=float(getattr(result, field))))
+            publisher.publish(float64_cdr(float(getattr(result, field))))  # no msg object
         self._estimate, self._result, self._ages = estimate, result, ages
         self._cycles += 1
         self._cycle_ms = (time.perf_counter() - start) * 1e3
@@ -302,7 +352,7 @@ class ChatterMonitorNode(Node):
         if level != self._level:
             self._level = level
             self._log_level(level, message)
-            self._publish_diagnostics()
+            self._publish_diagnostics(t_ns)  # stamped with the cycle that changed it
 
     def _log_level(self, level: Level, message: str) -> None:
         """Log a level change (rclpy wants one call site per severity)."""
@@ -319,19 +369,22 @@ class ChatterMonitorNode(Node):
     def _on_diagnostics_timer(self) -> None:
         self._check_publisher_types()
         now_ns = self.get_clock().now().nanoseconds
+        self._run_due_cycles(now_ns)  # the status carries the cycle of its time, not an older one
         self._cycle_meter.update(self._cycles, now_ns)
         for role, meter in self._input_meters.items():
             meter.update(self._dispatcher.received.get(role, 0), now_ns)
-        self._publish_diagnostics()
+        self._publish_diagnostics(now_ns)
         self._cycle_ms_max = 0.0
 
-    def _publish_diagnostics(self) -> None:
+    def _publish_diagnostics(self, stamp_ns: int) -> None:
         d = self._dispatcher
         extra = {
             "analysis cycle rate (Hz)": repr(self._cycle_meter.rate_hz),
             "analysis cycle time (ms)": repr(self._cycle_ms),
             "analysis cycle time max (ms)": repr(self._cycle_ms_max),
             "analysis cycles": str(self._cycles),
+            "analysis cycles run late": str(self._cycles_late),
+            "analysis cycles dropped": str(self._cycles_dropped),
             "motorcycle parameters": str(self._motorcycle_path),
             "executor": self.executor_name,
             "estimator resets": str(d.estimator.resets),
@@ -353,8 +406,9 @@ class ChatterMonitorNode(Node):
                 ", ".join(self._other_types.get(role, ())) or "none"
         rates = {role: meter.rate_hz for role, meter in self._input_meters.items()}
         key_values = driveline_key_values(self._result, self._estimate, self._ages, rates, extra)
+        stamp = Time(nanoseconds=stamp_ns, clock_type=self.get_clock().clock_type).to_msg()
         self._diagnostics_publisher.publish(diagnostic_array(
-            self.get_clock().now().to_msg(), self._health.level, self._health.message,
+            stamp, self._health.level, self._health.message,
             self._config["hardware_id"], key_values))
 
     # -- parameters -----------------------------------------------------------------------
@@ -405,7 +459,8 @@ class ChatterMonitorNode(Node):
             self._dispatcher = InputDispatcher(config, estimator=kept.estimator)
             self._dispatcher.keep_state_of(kept)
         if config["rate_hz"] != old["rate_hz"]:
-            self._cycle_timer.timer_period_ns = round(1e9 / config["rate_hz"])
+            self._period_ns = round(1e9 / config["rate_hz"])
+            self._cycle_timer.timer_period_ns = self._period_ns
         if config["diagnostics_period"] != old["diagnostics_period"]:
             self._diagnostics_timer.timer_period_ns = round(1e9 * config["diagnostics_period"])
             for meter in (self._cycle_meter, *self._input_meters.values()):

@@ -69,7 +69,7 @@ def test_a_damaged_session_gives_the_same_account_decoded_in_bulk(faulty_bags, s
 
 @given(st.floats(width=64))
 def test_float64_outputs_are_packed_as_rosbags_serialises_them(value):
-    from chatter_monitor.bag.results import float64_cdr
+    from msg_adapters.cdr import float64_cdr
 
     msg = TYPESTORE.types["std_msgs/msg/Float64"](data=value)
     assert float64_cdr(value) == bytes(TYPESTORE.serialize_cdr(msg, "std_msgs/msg/Float64"))

@@ -20,7 +20,7 @@ from std_msgs.msg import Float64
 
 from chatter_monitor.inputs import channel_samples
 from msg_adapters import adapter_for
-from msg_adapters.cdr import BULK_TYPES, bulk_adapter
+from msg_adapters.cdr import BULK_TYPES, bulk_adapter, float64_cdr
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 FINITE = st.floats(allow_nan=False, allow_infinity=False, width=64)
@@ -171,3 +171,9 @@ def test_the_layout_is_learnt_again_when_the_topic_changes_it():
 def test_types_without_a_bulk_decoder_say_so():
     assert bulk_adapter("speed", "nav_msgs/msg/Odometry") is None
     assert ("speed", "nav_msgs/msg/Odometry") not in BULK_TYPES
+
+
+@given(st.floats(width=64))
+def test_the_figures_are_packed_as_rmw_serialises_a_float64(value):
+    """The node publishes its figures as these bytes: they must be what rclpy would send."""
+    assert float64_cdr(value) == bytes(serialize_message(Float64(data=value)))

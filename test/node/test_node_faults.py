@@ -188,6 +188,44 @@ def test_a_looping_replay_restarts_the_estimator_once_and_says_so(ros, start_nod
     assert_clean_exit(node)
 
 
+def test_a_clock_that_leaps_runs_the_cycles_it_passed_and_drops_only_the_old(ros, start_node):
+    """A late timer (a stalled node, a leaping /clock) runs each passed cycle, at its own t_k.
+
+    At 20 Hz, cycles up to CATCH_UP_S (1 s: 20 cycles) overdue still run, late; older ones
+    are dropped and counted. A ROS timer alone would run one cycle per leap.
+    """
+    t0 = 1_000 * 1_000_000_000
+    ms = 1_000_000
+    node = start_node({"use_sim_time": True, "rate_hz": 20.0, "diagnostics_period": 1.0})
+    clock = ros.node.create_publisher(Clock, "/clock", 10)
+    ros.wait_for(lambda: ros.node.count_subscribers("/clock") >= 1, DISCOVERY_TIMEOUT_S,
+                 "the node's /clock subscription")
+
+    def tick(t_ns):
+        msg = Clock()
+        msg.clock.sec, msg.clock.nanosec = divmod(t_ns, 1_000_000_000)
+        clock.publish(msg)
+
+    def status_at(t_ns):
+        def published():
+            tick(t_ns)  # again and again: the same time changes nothing, and the first may
+            # have gone out before the subscription matched
+            return next((d for d in ros.diagnostics_since(0) if d.stamp_ns == t_ns), None)
+        return ros.wait_for(published, WAIT_S, f"the status at {(t_ns - t0) * 1e-9} s past t0")
+
+    first = status_at(t0)  # the cycle grid starts at the first clock reading
+    assert count(first, "analysis cycles") == 1
+    # 60 cycles passed (t0 + 50 ms ... t0 + 3 s): the 20 newest run, 19 of them late
+    leap = status_at(t0 + 3_010 * ms)
+    assert (count(leap, "analysis cycles"), count(leap, "analysis cycles dropped"),
+            count(leap, "analysis cycles run late")) == (21, 40, 19), leap.values
+    # then t0 + 3.05 s ... t0 + 4 s: 20 cycles, all but the last late, none dropped
+    later = status_at(t0 + 4_000 * ms)
+    assert (count(later, "analysis cycles"), count(later, "analysis cycles dropped"),
+            count(later, "analysis cycles run late")) == (41, 40, 38), later.values
+    assert_clean_exit(node)
+
+
 def test_a_burst_of_ten_thousand_messages_is_survived(ros, start_node, op):
     node = start_node(FAST)
     feeder = Feeder(ros, op)
@@ -392,9 +430,11 @@ def test_an_exception_in_a_callback_is_counted_not_fatal(domain_id, op):
             raise KeyError("a bug")
 
         node._analyzer.cycle = broken
-        node._guarded("cycle", node._on_cycle)
+        node._guarded("cycle timer", node._on_cycle_timer)
         assert node._result.status == "solver_failed"
         assert "internal error: KeyError" in node._result.reason
+        assert node._internal_errors == 1
+        del node._analyzer.cycle  # the cycles an input callback runs first are sound again
         node._guarded("speed input", node._on_message, "speed", object())  # not a message
         assert node._dispatcher.unreadable["speed"] == 1
         node._dispatcher.feed = lambda *args: 1 / 0
