@@ -6,7 +6,10 @@ each input's topic, message type and adapter options (:mod:`chatter_monitor.node
 splits its value into the estimator's channels and feeds them, stamped with the header
 stamp or, when the message has none, with the receive time the caller gives (the node: its
 clock; a bag: the log time). The node's subscription callbacks and the bag pipeline both
-call :meth:`InputDispatcher.feed`, so live and offline cannot treat a message differently.
+call :meth:`InputDispatcher.feed`, so live and offline cannot treat a message differently;
+the node takes its messages serialised (:meth:`InputDispatcher.feed_raw`) and the bag
+pipeline decodes blocks of them, both with :mod:`msg_adapters.cdr`, whose values are the
+adapters' bit for bit, and both through :meth:`InputDispatcher.feed_samples`.
 
 It also says how old each input is (:meth:`InputDispatcher.ages`, keyed by role, the keys
 of :meth:`InputDispatcher.timeouts`) for :class:`chatter_monitor.health.HealthMonitor`: its
@@ -31,9 +34,10 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 
 from chatter_monitor.estimator import OperatingPointEstimator
 from msg_adapters import AdapterError, RollSample, adapter_for
+from msg_adapters.cdr import bulk_adapter
 
 if TYPE_CHECKING:
-    from collections.abc import Mapping
+    from collections.abc import Callable, Mapping
 
     from chatter_monitor.estimator import Estimate
     from chatter_monitor.node_config import InputConfig, NodeConfig
@@ -164,6 +168,8 @@ class InputDispatcher:
         self.last_problem = dict.fromkeys(zero, "")
         self._received_ns: dict[str, int] = {}  # receive time of the last message taken
         self._lag_s: dict[str, float] = {}  # receive time minus stamp of the last one taken
+        self._decoders = {i.role: bulk_adapter(i.role, i.type_name, i.options)
+                          for i in self.inputs}
 
     def input(self, key: str) -> Input:
         """The input of a role or topic name; KeyError if none is configured."""
@@ -193,12 +199,36 @@ class InputDispatcher:
             samples = channel_samples(inp.role, value)
         except (AdapterError, ArithmeticError, AttributeError, TypeError, ValueError,
                 IndexError) as err:
-            self.received[inp.role] += 1
-            self.unreadable[inp.role] += 1
-            error = f"{inp.topic}: {err}"
-            self._refused(inp.role, f"unreadable: {error}")
-            return FeedResult(inp.role, None, (), False, error=error)
+            return self._unreadable(inp, err)
         return self.feed_samples(inp, stamp, samples, receive_ns)
+
+    def feed_raw(self, key: str, raw: bytes, receive_ns: int,
+                 deserialise: Callable[[bytes], Any]) -> FeedResult:
+        """:meth:`feed` for one serialised (CDR) message, as a raw subscription gives it.
+
+        A fixed-layout message is read straight from its bytes
+        (:meth:`msg_adapters.cdr.BulkAdapter.decode_one`); any other goes through
+        ``deserialise(raw)`` and :meth:`feed`, which says what is wrong with it.
+        """
+        inp = self.input(key)
+        decoder = self._decoders.get(inp.role)
+        decoded = None
+        if decoder is not None and isinstance(raw, bytes):
+            decoded = decoder.decode_one(raw)
+        if decoded is None:
+            try:
+                msg = deserialise(raw)
+            except Exception as err:  # whatever the deserialiser raises on bad bytes
+                return self._unreadable(inp, err)
+            return self.feed(key, msg, receive_ns)
+        return self.feed_samples(inp, decoded[0], decoded[1], receive_ns)
+
+    def _unreadable(self, inp: Input, err: Exception) -> FeedResult:
+        self.received[inp.role] += 1
+        self.unreadable[inp.role] += 1
+        error = f"{inp.topic}: {err}"
+        self._refused(inp.role, f"unreadable: {error}")
+        return FeedResult(inp.role, None, (), False, error=error)
 
     def feed_samples(self, inp: Input, stamp: int | None,
                      samples: tuple[tuple[str, float], ...], receive_ns: int) -> FeedResult:

@@ -4,9 +4,13 @@ estimate -> operating point -> equilibrium -> linear model -> modes -> critical 
 risk, on the fast path (:mod:`chatter_monitor.model.fast`: the reference analysis' numbers
 to rounding, in tens of microseconds). The tyre inverse, the mode labels and the critical
 speed are warm-started from the previous cycle's; the risk's standard deviation (the slow
-part: ~16 linearisations) is refreshed every ``risk_every`` cycles and the probability
-recomputed every cycle from the current real part. Every failure becomes a status with a
-reason, never an exception and never an unexplained NaN.
+part: ~16 linearisations) is refreshed from every ``risk_every``-th cycle's point and the
+probability recomputed every cycle from the current real part. The refresh is the cycle's
+deferred work: :meth:`OnlineAnalyzer.finish` does it once the cycle's figures are out (the
+node calls it after publishing, so the slow cycles do not delay the figures), else the next
+cycle does it first; either way the refreshed value counts from the next cycle on, so the
+numbers do not depend on who calls ``finish``. Every failure becomes a status with a reason,
+never an exception and never an unexplained NaN.
 """
 
 from __future__ import annotations
@@ -103,6 +107,7 @@ class OnlineAnalyzer:
         self._critical: float | None = None
         self._slope: float | None = None
         self._risk_sd: float | None = None
+        self._refresh_from: FastPoint | None = None  # the deferred refresh's point
         self._cycles = 0
 
     def set_parameters(self, p: MotorcycleParameters) -> None:
@@ -110,9 +115,17 @@ class OnlineAnalyzer:
         self.params = p
         self._fast = FastModel(p)
         self._point, self._critical, self._slope, self._risk_sd = None, None, None, None
+        self._refresh_from = None
+
+    def finish(self) -> None:
+        """Do the last cycle's deferred work now (the risk band's refresh), if it has any."""
+        point, self._refresh_from = self._refresh_from, None
+        if point is not None:
+            self._risk_sd = self._real_part_sd(point)
 
     def cycle(self, estimate: Estimate) -> CycleResult:
         """Analyse the estimator's current operating point."""
+        self.finish()  # what the previous cycle's caller left for later
         self._cycles += 1
         op = estimate.op
         if op is None:
@@ -149,15 +162,19 @@ class OnlineAnalyzer:
             chatter_risk=risk, crossing=crit.crossing.value, report=report,
         )
 
+    def _real_part_sd(self, point: FastPoint) -> float:
+        try:
+            # risk.chatter_risk(op, p, previous=modes).real_part_sd on the fast path
+            return self._fast.real_part_sd(point)
+        except (ModelError, ArithmeticError, ValueError, np.linalg.LinAlgError):
+            return 0.0  # the verdict stands without a band: the risk falls back to 0 or 1
+
     def _risk(self, point: FastPoint, real_part: float) -> float:
         """P(Re > 0) with the current real part and the last refreshed standard deviation."""
-        if self._risk_sd is None or self._cycles % self.risk_every == 0:
-            try:
-                # risk.chatter_risk(op, p, previous=modes).real_part_sd on the fast path
-                self._risk_sd = self._fast.real_part_sd(point)
-            except (ModelError, ArithmeticError, ValueError, np.linalg.LinAlgError):
-                # the verdict stands without a band: the risk falls back to 0 or 1
-                self._risk_sd = 0.0
+        if self._risk_sd is None:  # the first analysed cycle has no band to go on yet
+            self._risk_sd = self._real_part_sd(point)
+        elif self._cycles % self.risk_every == 0:
+            self._refresh_from = point  # for finish(): this cycle's figures go out first
         sd = self._risk_sd
         if sd == 0.0:
             return 1.0 if real_part > 0.0 else 0.0

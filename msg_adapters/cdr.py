@@ -10,6 +10,11 @@ and :func:`chatter_monitor.inputs.channel_samples` return: the header stamp (Non
 or with a zero stamp) and the (channel, value) samples, computed with the same float
 operations, so that the values are bit-identical.
 
+:meth:`BulkAdapter.decode_one` does the same for one message (the node's raw
+subscriptions): its layout is the last message's while the fixed bytes match, the doubles are
+read with ``struct`` and the values computed with the adapters' own :mod:`msg_adapters.frames`
+functions, skipping the deserialisation into a message object.
+
 A batch is decoded in bulk only when its layout is provably fixed: little-endian CDR, every
 message of the same length, and every length and count field (and every joint name) equal
 to the first message's, whose layout is parsed field by field. Anything else (a different
@@ -32,7 +37,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from msg_adapters.adapters import normalise_type_name
+from msg_adapters.adapters import _swingarm, normalise_type_name
+from msg_adapters.frames import quaternion_roll, rep103_to_sae_vector, rep103_to_sae_yaw_rate
 
 __all__ = ["BULK_TYPES", "BulkAdapter", "BulkSamples", "bulk_adapter", "float64_cdr"]
 
@@ -41,6 +47,8 @@ Samples = tuple[tuple[str, float], ...]
 _LE = b"\x00\x01"  # CDR_LE encapsulation identifier
 _ORIGIN = 4  # alignment is relative to the end of the encapsulation header
 _HEADER_END = 16  # stamp.sec (4), stamp.nanosec (8), frame_id length (12), frame_id (16)
+_DOUBLE = struct.Struct("<d")
+_STAMP = struct.Struct("<iI")  # builtin_interfaces/Time: int32 sec, uint32 nanosec
 
 
 class BulkSamples(NamedTuple):
@@ -93,29 +101,42 @@ def _vector_fields(names: Sequence[str], after: int) -> dict[str, int]:
     return {name: start + 8 * i for i, name in enumerate(names)}
 
 
+def _ends_at(raw: bytes, end: int) -> bool:
+    """Whether the message ends where its last field does (or in the padding after it)."""
+    return 0 <= len(raw) - end < 8
+
+
 def _twist_layout(raw: bytes, options: Mapping[str, Any]) -> _Layout | None:
     pos, fixed = _header(raw)
     doubles = _vector_fields(("linear_x",), pos)
-    return _Layout(len(raw), tuple(fixed), doubles, True)
+    end = doubles["linear_x"] + 6 * 8  # twist: linear, angular
+    return _Layout(len(raw), tuple(fixed), doubles, True) if _ends_at(raw, end) else None
 
 
 def _wrench_layout(raw: bytes, options: Mapping[str, Any]) -> _Layout | None:
     pos, fixed = _header(raw)
-    return _Layout(len(raw), tuple(fixed), _vector_fields(("fx", "fy", "fz"), pos), True)
+    doubles = _vector_fields(("fx", "fy", "fz"), pos)
+    end = doubles["fx"] + 6 * 8  # wrench: force, torque
+    return _Layout(len(raw), tuple(fixed), doubles, True) if _ends_at(raw, end) else None
 
 
 def _imu_layout(raw: bytes, options: Mapping[str, Any]) -> _Layout | None:
     pos, fixed = _header(raw)
-    # orientation (x, y, z, w), orientation_covariance[9], angular_velocity (x, y, z)
+    # orientation (x, y, z, w), orientation_covariance[9], angular_velocity (x, y, z), its
+    # covariance[9], linear_acceleration (x, y, z), its covariance[9]
     names = ("qx", "qy", "qz", "qw", *(f"c{i}" for i in range(9)), "wx", "wy", "wz")
     fields = _vector_fields(names, pos)
+    if not _ends_at(raw, fields["qx"] + 37 * 8):
+        return None
     return _Layout(len(raw), tuple(fixed),
                    {k: v for k, v in fields.items() if k in ("qx", "qy", "qz", "qw", "wz")},
                    True)
 
 
 def _float64_layout(raw: bytes, options: Mapping[str, Any]) -> _Layout | None:
-    return _Layout(len(raw), ((0, 2),), {"data": _align(_ORIGIN, 8)}, False)
+    start = _align(_ORIGIN, 8)
+    return _Layout(len(raw), ((0, 2),), {"data": start}, False) if _ends_at(
+        raw, start + 8) else None
 
 
 def _joint_layout(array: str, default_joint: str) -> Callable[[bytes, Mapping[str, Any]],
@@ -153,7 +174,7 @@ def _joint_layout(array: str, default_joint: str) -> Callable[[bytes, Mapping[st
             if which == array and index >= n:
                 return None  # no value for the joint: the per-message adapter says so
             pos = start + 8 * n
-        if not 0 <= len(raw) - pos < 8:
+        if not _ends_at(raw, pos):
             # more than alignment padding after it (Fast DDS pads an empty trailing array
             # to 8): not the layout parsed
             return None
@@ -168,29 +189,35 @@ class BulkAdapter:
     def __init__(self, role: str, type_name: str,
                  layout: Callable[[bytes, Mapping[str, Any]], _Layout | None],
                  values: Callable[[dict[str, np.ndarray], Mapping[str, Any]], list[Samples]],
-                 options: Mapping[str, Any]) -> None:
+                 options: Mapping[str, Any],
+                 value: Callable[[dict[str, float], Mapping[str, Any]], Samples]) -> None:
         self.role = role
         self.type_name = type_name
         self._layout = layout
         self._values = values
+        self._value = value
         self._options = dict(options)
-        self._cache: tuple[bytes, _Layout | None] | None = None
+        self._cache: tuple[_Layout, tuple[bytes, ...]] | None = None
 
     def _layout_of(self, first: bytes) -> _Layout | None:
         # the layout is the same batch after batch: re-parse only when the fixed bytes change
         cached = self._cache
-        if cached is not None and cached[1] is not None:
-            lay = cached[1]
-            if len(first) == lay.size and all(first[a:b] == cached[0][a:b]
-                                               for a, b in lay.fixed):
-                return lay
+        if cached is not None:
+            lay, refs = cached
+            if len(first) == lay.size:
+                for (a, b), ref in zip(lay.fixed, refs, strict=True):
+                    if first[a:b] != ref:
+                        break
+                else:
+                    return lay
         try:
             lay = self._layout(first, self._options) if first[:2] == _LE else None
         except (struct.error, ValueError, IndexError):  # UnicodeDecodeError is one
             lay = None
         if lay is not None and any(off + 8 > lay.size for off in lay.doubles.values()):
             lay = None
-        self._cache = (first, lay)
+        # the fixed bytes of the last good layout, to compare the next messages with
+        self._cache = None if lay is None else (lay, tuple(first[a:b] for a, b in lay.fixed))
         return lay
 
     def decode(self, raws: Sequence[bytes]) -> BulkSamples | None:
@@ -218,6 +245,20 @@ class BulkAdapter:
         else:
             stamps = [None] * len(raws)
         return BulkSamples(stamps, self._values(fields, self._options))
+
+    def decode_one(self, raw: bytes) -> tuple[int | None, Samples] | None:
+        """One message's header stamp and samples, or None: deserialise it instead."""
+        lay = self._layout_of(raw)
+        if lay is None:
+            return None
+        unpack = _DOUBLE.unpack_from
+        fields = {name: unpack(raw, off)[0] for name, off in lay.doubles.items()}
+        stamp = None
+        if lay.has_header:
+            sec, nsec = _STAMP.unpack_from(raw, 4)
+            ns = sec * 1_000_000_000 + nsec
+            stamp = ns if ns > 0 else None
+        return stamp, self._value(fields, self._options)
 
 
 def _speed(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samples]:
@@ -267,19 +308,51 @@ def _wrench(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Sample
             zip(f["fx"].tolist(), f["fy"].tolist(), f["fz"].tolist(), strict=True)]
 
 
-_BULK: dict[tuple[str, str], tuple[Callable[..., _Layout | None], Callable[..., list[Samples]]]]
+# One message: the per-message adapters' arithmetic, on the fields read from the bytes.
+
+def _one(channel: str, key: str) -> Callable[[dict[str, float], Mapping[str, Any]], Samples]:
+    def value(f: dict[str, float], options: Mapping[str, Any]) -> Samples:
+        return ((channel, f[key]),)
+
+    return value
+
+
+def _roll_imu_one(f: dict[str, float], options: Mapping[str, Any]) -> Samples:
+    return (("roll", quaternion_roll(f["qx"], f["qy"], f["qz"], f["qw"])),
+            ("yaw_rate", rep103_to_sae_yaw_rate(f["wz"])))
+
+
+def _swingarm_one(key: str) -> Callable[[dict[str, float], Mapping[str, Any]], Samples]:
+    def value(f: dict[str, float], options: Mapping[str, Any]) -> Samples:
+        return (("swingarm_angle", _swingarm(f[key], options)),)
+
+    return value
+
+
+def _wrench_one(f: dict[str, float], options: Mapping[str, Any]) -> Samples:
+    fx, fy, fz = rep103_to_sae_vector(f["fx"], f["fy"], f["fz"])
+    return (("fx", fx), ("fy", fy), ("fz", fz))
+
+
+_BULK: dict[tuple[str, str], tuple[Callable[..., _Layout | None], Callable[..., list[Samples]],
+                                   Callable[..., Samples]]]
 _BULK = {
-    ("speed", "geometry_msgs/msg/TwistStamped"): (_twist_layout, _speed),
-    ("speed", "std_msgs/msg/Float64"): (_float64_layout, _float64_channel("speed")),
-    ("roll", "sensor_msgs/msg/Imu"): (_imu_layout, _roll_imu),
-    ("roll", "std_msgs/msg/Float64"): (_float64_layout, _roll_float64),
+    ("speed", "geometry_msgs/msg/TwistStamped"): (_twist_layout, _speed,
+                                                  _one("speed", "linear_x")),
+    ("speed", "std_msgs/msg/Float64"): (_float64_layout, _float64_channel("speed"),
+                                        _one("speed", "data")),
+    ("roll", "sensor_msgs/msg/Imu"): (_imu_layout, _roll_imu, _roll_imu_one),
+    ("roll", "std_msgs/msg/Float64"): (_float64_layout, _roll_float64, _one("roll", "data")),
     ("suspension", "sensor_msgs/msg/JointState"): (_joint_layout("position", "swingarm"),
-                                                   _swingarm_from("value")),
-    ("suspension", "std_msgs/msg/Float64"): (_float64_layout, _swingarm_from("data")),
-    ("tyre_force", "geometry_msgs/msg/WrenchStamped"): (_wrench_layout, _wrench),
+                                                   _swingarm_from("value"),
+                                                   _swingarm_one("value")),
+    ("suspension", "std_msgs/msg/Float64"): (_float64_layout, _swingarm_from("data"),
+                                             _swingarm_one("data")),
+    ("tyre_force", "geometry_msgs/msg/WrenchStamped"): (_wrench_layout, _wrench, _wrench_one),
     ("wheel_speed", "sensor_msgs/msg/JointState"): (_joint_layout("velocity", "rear_wheel"),
-                                                    _wheel_joint),
-    ("wheel_speed", "std_msgs/msg/Float64"): (_float64_layout, _float64_channel("wheel_speed")),
+                                                    _wheel_joint, _one("wheel_speed", "value")),
+    ("wheel_speed", "std_msgs/msg/Float64"): (_float64_layout, _float64_channel("wheel_speed"),
+                                              _one("wheel_speed", "data")),
 }
 
 BULK_TYPES = frozenset(_BULK)
@@ -295,11 +368,8 @@ def bulk_adapter(role: str, type_name: str,
     key = (role, normalise_type_name(type_name))
     if key not in _BULK:
         return None
-    layout, values = _BULK[key]
-    return BulkAdapter(role, key[1], layout, values, options or {})
-
-
-_DOUBLE = struct.Struct("<d")
+    layout, values, value = _BULK[key]
+    return BulkAdapter(role, key[1], layout, values, options or {}, value)
 
 
 def float64_cdr(value: float) -> bytes:

@@ -8,14 +8,16 @@ std_msgs/Float64 figures every cycle and a diagnostic_msgs/DiagnosticArray on
 node's clock, so with ``use_sim_time`` and a replay's ``/clock`` the ages, the timers and the
 rates follow bag time.
 
-The cycle at t_k runs on the inputs received before t_k and on none after, as the offline
-analysis runs it: whichever callback first reads the clock at or past t_k (an input's, before
-its message is taken, or the cycle timer's, when no input comes) runs it first, evaluated at
-t_k. On sim time (a replay) a cycle the clock has passed still runs, late, so a timer that
-fires late (a loaded machine) neither skips cycles nor moves them onto later inputs, and the
-figures are the offline analysis's; only cycles more than ``CATCH_UP_S`` overdue are dropped.
-On the wall clock a late cycle's figures are already stale and the newest due cycle
-supersedes them: only that one runs. Both count what they drop, and what ran late.
+On the wall clock (a bike) the cycle timer runs the cycle on everything received so far, as
+a ROS timer does: when it fires late it fires once, the freshest data first. On sim time (a
+replay) the node reproduces the recording instead, as the offline analysis runs it: the
+cycle at t_k = t0 + k / ``rate_hz`` (t0 the first clock reading) runs on the inputs received
+before t_k and none after, whichever callback first reads the clock at or past t_k (an
+input's, before its message is taken, or a timer's); each cycle the clock has passed runs,
+late if need be, so a timer firing late on a loaded machine neither skips cycles nor moves
+them onto later inputs. Only cycles more than ``CATCH_UP_S`` overdue are dropped. The
+diagnostics count those, and the ones run late; on the wall clock the cycle rate shows what a
+late timer skipped.
 
 Exit status: 0 stopped by SIGINT or SIGTERM (or a ROS shutdown); 2 it could not start: a bad
 parameter, a message type with no adapter, a missing or invalid motorcycle parameter file
@@ -49,6 +51,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 from rclpy.time import Time
 from rclpy.utilities import remove_ros_args
@@ -169,6 +172,8 @@ class ChatterMonitorNode(Node):
         self._next_cycle_ns: int | None = None
         """t_k of the next cycle; None until the clock is first read (sim time: a /clock)"""
         self._last_cycle_ns = 0
+        self._sim_time = self.get_clock().ros_time_is_active
+        """whether the clock follows a /clock (use_sim_time; re-read by the cycle timer)"""
         self._cycles_late = 0
         self._cycles_dropped = 0
         self._cycle_ms = float("nan")
@@ -189,10 +194,15 @@ class ChatterMonitorNode(Node):
             (field, self.create_publisher(Float64, topic, 10)) for topic, field in FIGURE_TOPICS]
         self._diagnostics_publisher = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         qos = input_qos(self._config["qos.reliability"], self._config["qos.depth"])
+        # raw: the dispatcher reads fixed-layout messages straight from their CDR bytes (a
+        # fraction of the cost of building an rclpy message), the others it deserialises
+        self._deserialisers = {role: partial(deserialize_message, message_type=cls)
+                               for role, cls in classes.items()}
         self._subscriptions_by_role = {
             i.role: self.create_subscription(
                 classes[i.role], i.topic,
-                partial(self._guarded, f"{i.role} input", self._on_message, i.role), qos)
+                partial(self._guarded, f"{i.role} input", self._on_message, i.role), qos,
+                raw=True)
             for i in self._config.inputs}
         self._cycle_timer = self.create_timer(
             1.0 / self._config["rate_hz"], partial(self._guarded, "cycle timer",
@@ -245,10 +255,19 @@ class ChatterMonitorNode(Node):
 
     # -- inputs ---------------------------------------------------------------------------
 
-    def _on_message(self, role: str, msg: Any) -> None:
-        now_ns = self.get_clock().now().nanoseconds
-        self._run_due_cycles(now_ns)  # a cycle due before this message does not see it
-        result = self._dispatcher.feed(role, msg, now_ns)
+    def _now_ns(self) -> int:
+        """The node's clock (ns), read without building an rclpy Time: once per message."""
+        if not self._sim_time:
+            return time.time_ns()  # ROS time is the system clock while no /clock overrides it
+        handle = self.get_clock().handle
+        with handle:
+            return int(handle.get_now().nanoseconds)
+
+    def _on_message(self, role: str, raw: bytes) -> None:
+        now_ns = self._now_ns()
+        if self._sim_time:
+            self._run_due_cycles(now_ns)  # a cycle due before this message does not see it
+        result = self._dispatcher.feed_raw(role, raw, now_ns, self._deserialisers[role])
         if result.note:
             self.get_logger().info(result.note)
         if result.error:
@@ -302,10 +321,17 @@ class ChatterMonitorNode(Node):
     # -- the cycle ------------------------------------------------------------------------
 
     def _on_cycle_timer(self) -> None:
-        self._run_due_cycles(self.get_clock().now().nanoseconds)
+        self._sim_time = self.get_clock().ros_time_is_active
+        now_ns = self._now_ns()
+        if self._sim_time:
+            self._run_due_cycles(now_ns)
+            return
+        self._next_cycle_ns = None  # sim time, if it comes back, starts a grid afresh
+        self._guarded("cycle", self._cycle, now_ns)
+        self._last_cycle_ns = now_ns
 
     def _run_due_cycles(self, now_ns: int) -> None:
-        """Run, in order and each at its own t_k, every cycle with t_k <= ``now_ns``."""
+        """Sim time: run, in order and each at its own t_k, every cycle with t_k <= ``now_ns``."""
         t_k = self._next_cycle_ns
         if t_k is not None and self._last_cycle_ns <= now_ns < t_k:
             return  # none due: what nearly every input callback finds
@@ -315,9 +341,7 @@ class ChatterMonitorNode(Node):
             t_k = now_ns  # the first reading, or the clock went back: the grid starts here
         period = self._period_ns
         due = (now_ns - t_k) // period + 1
-        keep = 1
-        if due > 1 and self.get_clock().ros_time_is_active:
-            keep = max(1, round(CATCH_UP_S * 1e9 / period))
+        keep = max(1, round(CATCH_UP_S * 1e9 / period))
         if due > keep:  # a stall or a clock jump: running them all would only fall further back
             self._cycles_dropped += due - keep
             t_k += (due - keep) * period
@@ -347,12 +371,16 @@ class ChatterMonitorNode(Node):
             publisher.publish(float64_cdr(float(getattr(result, field))))  # no msg object
         self._estimate, self._result, self._ages = estimate, result, ages
         self._cycles += 1
-        self._cycle_ms = (time.perf_counter() - start) * 1e3
-        self._cycle_ms_max = max(self._cycle_ms_max, self._cycle_ms)
         if level != self._level:
             self._level = level
             self._log_level(level, message)
             self._publish_diagnostics(t_ns)  # stamped with the cycle that changed it
+        try:
+            self._analyzer.finish()  # the risk band's refresh, now that the figures are out
+        except Exception as err:
+            self._internal_error("analysis", err)
+        self._cycle_ms = (time.perf_counter() - start) * 1e3
+        self._cycle_ms_max = max(self._cycle_ms_max, self._cycle_ms)
 
     def _log_level(self, level: Level, message: str) -> None:
         """Log a level change (rclpy wants one call site per severity)."""
@@ -368,8 +396,9 @@ class ChatterMonitorNode(Node):
 
     def _on_diagnostics_timer(self) -> None:
         self._check_publisher_types()
-        now_ns = self.get_clock().now().nanoseconds
-        self._run_due_cycles(now_ns)  # the status carries the cycle of its time, not an older one
+        now_ns = self._now_ns()
+        if self._sim_time:
+            self._run_due_cycles(now_ns)  # the status carries the cycle of its time
         self._cycle_meter.update(self._cycles, now_ns)
         for role, meter in self._input_meters.items():
             meter.update(self._dispatcher.received.get(role, 0), now_ns)

@@ -8,6 +8,7 @@ bulk decoding, and runs the adapters of msg_adapters.adapters.
 from __future__ import annotations
 
 import math
+from functools import partial
 
 import pytest
 from geometry_msgs.msg import TwistStamped, WrenchStamped
@@ -111,6 +112,22 @@ def test_bulk_decoding_equals_the_adapter_on_each_message(role, type_name, data)
         assert same_bits((stamp, samples), want)
 
 
+@pytest.mark.parametrize(("role", "type_name"), sorted(BULK_TYPES))
+@settings(max_examples=30, deadline=None)
+@given(data=st.lists(st.tuples(STAMPS, ANY_FLOAT, st.sampled_from(["", "a", "base_link"])),
+                     min_size=1, max_size=20))
+def test_one_message_decoding_equals_the_adapter_on_it(role, type_name, data):
+    """What the node's raw subscriptions take: one message at a time, frame_ids changing."""
+    options = OPTIONS.get(role, {})
+    raws = [bytes(serialize_message(MAKERS[type_name](stamp, v, frame)))
+            for stamp, v, frame in data]
+    adapter = bulk_adapter(role, type_name, options)
+    for raw, want in zip(raws, per_message(role, type_name, raws, options), strict=True):
+        got = adapter.decode_one(raw)
+        assert got is not None
+        assert same_bits(got, want)
+
+
 def test_a_zero_stamp_is_none_as_the_adapter_says():
     raws = [bytes(serialize_message(twist((0, 0), 50.0))),
             bytes(serialize_message(twist((1, 0), 51.0)))]
@@ -144,6 +161,66 @@ def test_a_zero_stamp_is_none_as_the_adapter_says():
 def test_what_is_not_one_fixed_layout_is_left_to_the_per_message_path(role, type_name, raws):
     adapter = bulk_adapter(role, type_name, OPTIONS.get(role, {}))
     assert adapter.decode([bytes(r) for r in raws]) is None
+
+
+@pytest.mark.parametrize(("role", "type_name", "raw"), [
+    ("suspension", "sensor_msgs/msg/JointState",  # no joint of that name
+     serialize_message(joints((1, 0), 0.1, names=("rear_wheel", "fork")))),
+    ("tyre_force", "geometry_msgs/msg/WrenchStamped",  # the torque cut off
+     serialize_message(wrench((1, 0), 1.0))[:-8]),
+    ("speed", "geometry_msgs/msg/TwistStamped",  # eight bytes too many
+     bytes(serialize_message(twist((1, 0), 1.0))) + bytes(8)),
+    ("roll", "sensor_msgs/msg/Imu",  # a covariance short
+     serialize_message(imu((1, 0), 0.1))[:-72]),
+    ("speed", "std_msgs/msg/Float64", b"\x00\x01\x00\x00\x00\x00"),  # no double
+    ("roll", "sensor_msgs/msg/Imu",  # not little-endian CDR
+     b"\x00\x00" + bytes(serialize_message(imu((1, 0), 0.1)))[2:]),
+])
+def test_a_message_not_of_its_layout_is_left_to_the_deserialiser(role, type_name, raw):
+    adapter = bulk_adapter(role, type_name, OPTIONS.get(role, {}))
+    assert adapter.decode_one(bytes(raw)) is None
+    assert adapter.decode([bytes(raw)]) is None  # alone in a batch, too
+
+
+def _dispatcher():
+    from chatter_monitor.inputs import InputDispatcher
+    from chatter_monitor.node_config import load_node_config
+
+    return InputDispatcher(load_node_config())
+
+
+def test_feed_raw_takes_what_feed_takes():
+    from rclpy.serialization import deserialize_message
+
+    by_raw, by_msg = _dispatcher(), _dispatcher()
+    msgs = {"speed": twist((5, 0), 41.0), "roll": imu((5, 0), 0.3),
+            "suspension": joints((5, 0), 0.2), "tyre_force": wrench((5, 0), -300.0)}
+    for role, msg in msgs.items():
+        raw = bytes(serialize_message(msg))
+        got = by_raw.feed_raw(role, raw, 6_000_000_000,
+                              partial(deserialize_message, message_type=type(msg)))
+        want = by_msg.feed(role, msg, 6_000_000_000)
+        assert got == want
+        assert got.accepted
+    assert by_raw.estimator.estimate(6_000_000_000) == by_msg.estimator.estimate(6_000_000_000)
+
+
+def test_feed_raw_says_what_is_wrong_and_keeps_going():
+    from rclpy.serialization import deserialize_message
+
+    d = _dispatcher()
+    no_joint = bytes(serialize_message(joints((1, 0), 0.1, names=("rear_wheel", "fork"))))
+    got = d.feed_raw("suspension", no_joint, 2_000_000_000,
+                     lambda r: deserialize_message(r, JointState))
+    assert not got.accepted
+    assert "joint 'swingarm' not in the JointState" in got.error
+    garbage = d.feed_raw("tyre_force", b"\x00\x01\x00\x00\x07", 2_000_000_000,
+                         lambda r: deserialize_message(r, WrenchStamped))
+    assert garbage.error.startswith("/rear_tyre/wrench: ")
+    assert (d.unreadable["suspension"], d.unreadable["tyre_force"]) == (1, 1)
+    ok = d.feed_raw("tyre_force", bytes(serialize_message(wrench((1, 0), 1.0))),
+                    2_000_000_000, lambda r: deserialize_message(r, WrenchStamped))
+    assert ok.accepted
 
 
 def test_a_joint_state_without_effort_decodes_as_rclpy_reads_it():

@@ -437,7 +437,7 @@ def test_an_exception_in_a_callback_is_counted_not_fatal(domain_id, op):
         del node._analyzer.cycle  # the cycles an input callback runs first are sound again
         node._guarded("speed input", node._on_message, "speed", object())  # not a message
         assert node._dispatcher.unreadable["speed"] == 1
-        node._dispatcher.feed = lambda *args: 1 / 0
+        node._dispatcher.feed_raw = lambda *args: 1 / 0
         node._guarded("speed input", node._on_message, "speed", object())
         assert node._internal_errors == 2
         assert "ZeroDivisionError" in node._last_internal_error

@@ -281,8 +281,10 @@ def test_use_sim_time_ages_and_rates_follow_the_clock(ros, start_node, region, p
     since = len(ros.diagnostics_since(0))
     periodic = ros.wait_for(lambda: ros.diagnostics_since(since)[1:], 30.0,
                             "two periodic diagnostics at a quarter speed")[-1]
+    # in bag time (the wall clock would say 5 and 100): a loaded machine slows the test's
+    # feeder by some tenths (358 Hz in one CI run), nowhere near a factor of four
     assert periodic.number("analysis cycle rate (Hz)") == pytest.approx(20.0, rel=0.25)
-    assert periodic.number("speed input rate (Hz)") == pytest.approx(400.0, rel=0.1)
+    assert periodic.number("speed input rate (Hz)") == pytest.approx(400.0, rel=0.25)
 
     # Inputs stop and bag time slows to a tenth: 2.5 s of wall time are 0.25 s of bag time,
     # within the 0.5 s timeout, so the node stays OK and runs ~5 cycles, not ~50.

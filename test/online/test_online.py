@@ -1,3 +1,4 @@
+import itertools
 import math
 
 import pytest
@@ -65,3 +66,27 @@ def test_new_parameters_take_effect_at_the_next_cycle(params, region):
     analyzer.set_parameters(params.replace(k_c=1.3 * params.k_c))
     after = analyzer.cycle(_estimate(op)).real_part
     assert after < before
+
+
+def test_the_deferred_risk_refresh_gives_the_same_numbers_whoever_runs_it(params, region):
+    """The node calls finish() after publishing; the bag pipeline leaves it to the next cycle."""
+    eager, lazy = OnlineAnalyzer(params, risk_every=2), OnlineAnalyzer(params, risk_every=2)
+    for op in region.points:
+        a = eager.cycle(_estimate(op))
+        eager.finish()
+        b = lazy.cycle(_estimate(op))
+        assert (a.chatter_risk, a.real_part, a.critical_speed) == (
+            b.chatter_risk, b.real_part, b.critical_speed)
+
+
+def test_the_risk_band_refreshed_after_a_cycle_counts_from_the_next(params, region):
+    from chatter_monitor.model.risk import chatter_risk
+
+    analyzer = OnlineAnalyzer(params, risk_every=1)
+    points = region.points
+    analyzer.cycle(_estimate(points[0]))
+    for before, op in itertools.pairwise(points):
+        result = analyzer.cycle(_estimate(op))
+        sd = chatter_risk(before, params).real_part_sd  # the previous point's band
+        want = 0.5 * math.erfc(-result.real_part / (sd * math.sqrt(2.0)))
+        assert result.chatter_risk == pytest.approx(want, rel=1e-6, abs=1e-9)
