@@ -189,7 +189,7 @@ def test_a_looping_replay_restarts_the_estimator_once_and_says_so(ros, start_nod
 
 
 def test_a_clock_that_leaps_runs_the_cycles_it_passed_and_drops_only_the_old(ros, start_node):
-    """A late timer (a stalled node, a leaping /clock) runs each passed cycle, at its own t_k.
+    """On sim time a late timer (a stalled node, a leaping /clock) runs each passed cycle.
 
     At 20 Hz, cycles up to CATCH_UP_S (1 s: 20 cycles) overdue still run, late; older ones
     are dropped and counted. A ROS timer alone would run one cycle per leap.
@@ -434,7 +434,6 @@ def test_an_exception_in_a_callback_is_counted_not_fatal(domain_id, op):
         assert node._result.status == "solver_failed"
         assert "internal error: KeyError" in node._result.reason
         assert node._internal_errors == 1
-        del node._analyzer.cycle  # the cycles an input callback runs first are sound again
         node._guarded("speed input", node._on_message, "speed", object())  # not a message
         assert node._dispatcher.unreadable["speed"] == 1
         node._dispatcher.feed_raw = lambda *args: 1 / 0
