@@ -40,7 +40,7 @@ import numpy as np
 from msg_adapters.adapters import _swingarm, normalise_type_name
 from msg_adapters.frames import quaternion_roll, rep103_to_sae_vector, rep103_to_sae_yaw_rate
 
-__all__ = ["BULK_TYPES", "BulkAdapter", "BulkSamples", "bulk_adapter", "float64_cdr"]
+__all__ = ["BULK_TYPES", "BulkAdapter", "BulkSamples", "bulk_adapter", "clock_ns", "float64_cdr"]
 
 Samples = tuple[tuple[str, float], ...]
 
@@ -49,6 +49,8 @@ _ORIGIN = 4  # alignment is relative to the end of the encapsulation header
 _HEADER_END = 16  # stamp.sec (4), stamp.nanosec (8), frame_id length (12), frame_id (16)
 _DOUBLE = struct.Struct("<d")
 _STAMP = struct.Struct("<iI")  # builtin_interfaces/Time: int32 sec, uint32 nanosec
+_STAMP_BE = struct.Struct(">iI")
+_BE = b"\x00\x00"  # CDR_BE encapsulation identifier
 
 
 class BulkSamples(NamedTuple):
@@ -379,3 +381,18 @@ def float64_cdr(value: float) -> bytes:
     through a generic serialiser.
     """
     return _LE + b"\x00\x00" + _DOUBLE.pack(value)
+
+
+def clock_ns(raw: bytes) -> int | None:
+    """rosgraph_msgs/Clock read from its CDR bytes (either byte order): the time in ns.
+
+    None if the bytes are not a Clock (another length or encapsulation). The node's own
+    /clock subscription reads every tick with it, in order with the inputs.
+    """
+    if len(raw) != 4 + _STAMP.size:
+        return None
+    kind = raw[:2]
+    if kind not in (_LE, _BE):
+        return None
+    sec, nanosec = (_STAMP if kind == _LE else _STAMP_BE).unpack_from(raw, 4)
+    return sec * 1_000_000_000 + nanosec

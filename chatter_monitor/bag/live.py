@@ -165,8 +165,7 @@ def run_live(
                      and listener.count_publishers("/diagnostics") >= 1)
         if ready:
             replay_cmd = [str(executable(_REPLAY)), str(bag), "--rate", repr(rate),
-                          "--start", repr(start_s), "--wait-for", *INPUT_TOPICS, "/clock",
-                          "--delay", "0.5"]
+                          "--start", repr(start_s), "--wait-for", *INPUT_TOPICS, "/clock"]
             if duration_s is not None:
                 replay_cmd += ["--duration", repr(duration_s)]
             replay_cmd += list(replay_args)

@@ -13,7 +13,10 @@ bag starts over when it ends and the clock jumps back to its start (the node's e
 restarts on a jump back). A progress line is drawn when stdout is a terminal.
 
 ``--wait-for`` holds the start until each named topic (as published, /clock included) has
-a matched subscriber, so that nothing is lost to discovery.
+a matched subscriber, and then ``MATCH_SETTLE_S`` more, so that nothing is lost to
+discovery: DDS tells a publisher when it has matched a subscriber, not when the subscriber
+has matched it back, and until then a volatile subscriber drops what it is sent (Fast DDS:
+a first /clock tick lost on a loaded machine).
 
 A damaged bag (a chunk with a bad CRC, a storage file cut short, :mod:`chatter_monitor.
 bag.reader`) is played as far as it can be read: past a damaged chunk, up to where a file
@@ -49,12 +52,15 @@ from chatter_monitor.bag.reader import BagReader
 if TYPE_CHECKING:
     from types import FrameType
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_INCOMPLETE", "EXIT_OK", "main"]
+__all__ = ["EXIT_BAD_INPUT", "EXIT_INCOMPLETE", "EXIT_OK", "MATCH_SETTLE_S", "main"]
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_INCOMPLETE = 3
 _ACK_TIMEOUT_S = 2.0  # how long the last reliable messages may take to be acknowledged
+MATCH_SETTLE_S = 0.5
+"""wall seconds --wait-for waits once its publishers see their subscribers, for the
+subscribers to see the publishers (the other half of discovery, which no API reports)"""
 
 _PROG = "chatter_replay"
 _HEARTBEAT_S = 0.01  # wall seconds between /clock ticks while waiting for a late message
@@ -92,7 +98,8 @@ def _parser() -> argparse.ArgumentParser:
                         "before playing (default 0)")
     p.add_argument("--wait-for", nargs="+", default=[], metavar="TOPIC",
                    help="before playing, wait until each of these published topics (/clock "
-                        "too) has a matched subscriber")
+                        f"too) has a matched subscriber, then {MATCH_SETTLE_S:g} s for the "
+                        "subscribers' side of discovery")
     p.add_argument("--wait-timeout", type=float, default=30.0, metavar="S",
                    help="give up (exit 2) if --wait-for is not met within S seconds "
                         "(default 30)")
@@ -242,6 +249,8 @@ def _publish(bag: BagReader, options: ReplayOptions, args: argparse.Namespace,
             print(f"{_PROG}: error: no subscriber on {', '.join(missing)} after "
                   f"{args.wait_timeout:g} s", file=sys.stderr)
             return EXIT_BAD_INPUT
+        if args.wait_for:
+            time.sleep(MATCH_SETTLE_S)
         if args.delay > 0:
             time.sleep(args.delay)
         code = _loop(bag, options, pubs, clock_pub, Clock, stop)

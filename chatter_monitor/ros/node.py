@@ -11,13 +11,15 @@ rates follow bag time.
 On the wall clock (a bike) the cycle timer runs the cycle on everything received so far, as
 a ROS timer does: when it fires late it fires once, the freshest data first. On sim time (a
 replay) the node reproduces the recording instead, as the offline analysis runs it: the
-cycle at t_k = t0 + k / ``rate_hz`` (t0 the first clock reading) runs on the inputs received
-before t_k and none after, whichever callback first reads the clock at or past t_k (an
-input's, before its message is taken, or a timer's); each cycle the clock has passed runs,
-late if need be, so a timer firing late on a loaded machine neither skips cycles nor moves
-them onto later inputs. Only cycles more than ``CATCH_UP_S`` overdue are dropped. The
-diagnostics count those, and the ones run late; on the wall clock the cycle rate shows what a
-late timer skipped.
+cycle at t_k = t0 + k / ``rate_hz`` (t0 the first /clock) runs on the inputs published
+before the /clock tick that reached t_k and none after. The node reads every tick from a
+/clock subscription of its own, queued as deep as the inputs and taken in turn with them,
+and runs each cycle a tick passes from that tick's callback, late if need be. Neither a
+timer (which fires late, and once, on a loaded machine) nor rclpy's clock (its /clock
+subscription keeps only the newest tick, so behind a backlog it leaps ahead of the inputs
+still queued) decides which inputs a cycle sees. Only cycles more than ``CATCH_UP_S``
+overdue are dropped. The diagnostics count those, and the ones run late; on the wall clock
+the cycle rate shows what a late timer skipped.
 
 Exit status: 0 stopped by SIGINT or SIGTERM (or a ROS shutdown); 2 it could not start: a bad
 parameter, a message type with no adapter, a missing or invalid motorcycle parameter file
@@ -54,7 +56,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 from rclpy.time import Time
+from rclpy.time_source import CLOCK_TOPIC
 from rclpy.utilities import remove_ros_args
+from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 
 from chatter_monitor.health import HealthMonitor, Level
@@ -67,11 +71,12 @@ from chatter_monitor.ros.errors import NodeConfigError
 from chatter_monitor.ros.executor import make_executor, spin_until
 from chatter_monitor.ros.parameters import PARAMETER_NAMES, declare_parameters
 from msg_adapters import AdapterError, normalise_type_name
-from msg_adapters.cdr import float64_cdr
+from msg_adapters.cdr import clock_ns, float64_cdr
 
 if TYPE_CHECKING:
     from rclpy.parameter import Parameter
     from rclpy.publisher import Publisher
+    from rclpy.subscription import Subscription
 
     from chatter_monitor.estimator import Estimate
     from chatter_monitor.model import MotorcycleParameters
@@ -172,8 +177,12 @@ class ChatterMonitorNode(Node):
         self._next_cycle_ns: int | None = None
         """t_k of the next cycle; None until the clock is first read (sim time: a /clock)"""
         self._last_cycle_ns = 0
-        self._sim_time = self.get_clock().ros_time_is_active
+        self._sim_time = False
         """whether the clock follows a /clock (use_sim_time; re-read by the cycle timer)"""
+        self._stream_clock_ns = 0
+        """sim time: the last tick of the node's own /clock subscription (0: none yet)"""
+        self._clock_subscription: Subscription | None = None
+        self._unreadable_ticks = 0
         self._cycles_late = 0
         self._cycles_dropped = 0
         self._cycle_ms = float("nan")
@@ -204,6 +213,7 @@ class ChatterMonitorNode(Node):
                 partial(self._guarded, f"{i.role} input", self._on_message, i.role), qos,
                 raw=True)
             for i in self._config.inputs}
+        self._follow_sim_time(self.get_clock().ros_time_is_active)
         self._cycle_timer = self.create_timer(
             1.0 / self._config["rate_hz"], partial(self._guarded, "cycle timer",
                                                    self._on_cycle_timer))
@@ -256,17 +266,45 @@ class ChatterMonitorNode(Node):
     # -- inputs ---------------------------------------------------------------------------
 
     def _now_ns(self) -> int:
-        """The node's clock (ns), read without building an rclpy Time: once per message."""
-        if not self._sim_time:
-            return time.time_ns()  # ROS time is the system clock while no /clock overrides it
-        handle = self.get_clock().handle
-        with handle:
-            return int(handle.get_now().nanoseconds)
+        """The node's clock (ns), read without building an rclpy Time: once per message.
+
+        On sim time, the last tick taken in turn with the inputs, not rclpy's clock, which
+        may already show ticks published after inputs still queued.
+        """
+        if self._sim_time:
+            return self._stream_clock_ns
+        return time.time_ns()  # ROS time is the system clock while no /clock overrides it
+
+    def _follow_sim_time(self, active: bool) -> None:
+        """Start or stop reading /clock in turn with the inputs as use_sim_time comes and goes.
+
+        Best effort (it matches any /clock publisher: rosbag2's is best effort) and as deep as
+        the inputs' queues, so a backlog keeps the ticks and the inputs in step.
+        """
+        self._sim_time = active
+        if active and self._clock_subscription is None:
+            self._stream_clock_ns = 0
+            self._clock_subscription = self.create_subscription(
+                Clock, CLOCK_TOPIC, partial(self._guarded, "clock", self._on_clock),
+                input_qos("best_effort", self._config["qos.depth"]), raw=True)
+        elif not active and self._clock_subscription is not None:
+            self.destroy_subscription(self._clock_subscription)
+            self._clock_subscription = None
+
+    def _on_clock(self, raw: bytes) -> None:
+        """A /clock tick: run, before any input published after it, the cycles it passes."""
+        t_ns = clock_ns(raw)
+        if t_ns is None:
+            self._unreadable_ticks += 1
+            if self._say_once(("clock", "unreadable")):
+                self.get_logger().warning(f"a {CLOCK_TOPIC} message of {len(raw)} bytes is "
+                                          "not a rosgraph_msgs/Clock: ignored (said once)")
+            return
+        self._stream_clock_ns = t_ns
+        self._run_due_cycles(t_ns)
 
     def _on_message(self, role: str, raw: bytes) -> None:
         now_ns = self._now_ns()
-        if self._sim_time:
-            self._run_due_cycles(now_ns)  # a cycle due before this message does not see it
         result = self._dispatcher.feed_raw(role, raw, now_ns, self._deserialisers[role])
         if result.note:
             self.get_logger().info(result.note)
@@ -321,12 +359,13 @@ class ChatterMonitorNode(Node):
     # -- the cycle ------------------------------------------------------------------------
 
     def _on_cycle_timer(self) -> None:
-        self._sim_time = self.get_clock().ros_time_is_active
-        now_ns = self._now_ns()
-        if self._sim_time:
-            self._run_due_cycles(now_ns)
-            return
+        active = self.get_clock().ros_time_is_active
+        if active != self._sim_time:
+            self._follow_sim_time(active)
+        if active:
+            return  # the /clock ticks run the cycles (_on_clock)
         self._next_cycle_ns = None  # sim time, if it comes back, starts a grid afresh
+        now_ns = self._now_ns()
         self._guarded("cycle", self._cycle, now_ns)
         self._last_cycle_ns = now_ns
 
@@ -397,8 +436,6 @@ class ChatterMonitorNode(Node):
     def _on_diagnostics_timer(self) -> None:
         self._check_publisher_types()
         now_ns = self._now_ns()
-        if self._sim_time:
-            self._run_due_cycles(now_ns)  # the status carries the cycle of its time
         self._cycle_meter.update(self._cycles, now_ns)
         for role, meter in self._input_meters.items():
             meter.update(self._dispatcher.received.get(role, 0), now_ns)
@@ -414,6 +451,7 @@ class ChatterMonitorNode(Node):
             "analysis cycles": str(self._cycles),
             "analysis cycles run late": str(self._cycles_late),
             "analysis cycles dropped": str(self._cycles_dropped),
+            "unreadable clock messages": str(self._unreadable_ticks),
             "motorcycle parameters": str(self._motorcycle_path),
             "executor": self.executor_name,
             "estimator resets": str(d.estimator.resets),

@@ -16,12 +16,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from rclpy.serialization import serialize_message
 from rosbags.typesys import Stores, get_typestore
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64
 
 from chatter_monitor.inputs import channel_samples
 from msg_adapters import adapter_for
-from msg_adapters.cdr import BULK_TYPES, bulk_adapter, float64_cdr
+from msg_adapters.cdr import BULK_TYPES, bulk_adapter, clock_ns, float64_cdr
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 FINITE = st.floats(allow_nan=False, allow_infinity=False, width=64)
@@ -254,3 +255,25 @@ def test_types_without_a_bulk_decoder_say_so():
 def test_the_figures_are_packed_as_rmw_serialises_a_float64(value):
     """The node publishes its figures as these bytes: they must be what rclpy would send."""
     assert float64_cdr(value) == bytes(serialize_message(Float64(data=value)))
+
+
+@given(st.integers(-(2**31), 2**31 - 1), st.integers(0, 2**32 - 1))
+def test_a_clock_tick_reads_as_rmw_serialises_it(sec, nanosec):
+    """The node's own /clock subscription reads every tick with clock_ns."""
+    msg = Clock()
+    msg.clock.sec, msg.clock.nanosec = sec, nanosec
+    raw = bytes(serialize_message(msg))
+    assert clock_ns(raw) == sec * 1_000_000_000 + nanosec
+    # the same tick from a big-endian writer (rosbags writes either)
+    big = TYPESTORE.serialize_cdr(TYPESTORE.types["rosgraph_msgs/msg/Clock"](
+        clock=TYPESTORE.types["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec)),
+        "rosgraph_msgs/msg/Clock", little_endian=False)
+    assert big[:2] == b"\x00\x00"
+    assert clock_ns(bytes(big)) == sec * 1_000_000_000 + nanosec
+
+
+@pytest.mark.parametrize("raw", [b"", bytes(serialize_message(Clock())) + bytes(4),
+                                 bytes(serialize_message(Clock()))[:-1],
+                                 b"\x00\x02\x00\x00" + bytes(8)])
+def test_what_is_not_a_clock_tick_reads_as_none(raw):
+    assert clock_ns(raw) is None

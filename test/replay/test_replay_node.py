@@ -74,10 +74,9 @@ def test_the_same_driveline_figures_within_one_percent(offline, live):
         values = {k: float(d.values[k]) for k in FIGURES if k in d.values}
         if len(values) < len(FIGURES) or any(math.isnan(v) for v in values.values()):
             continue
-        # The status carries the node's last cycle's figures. That cycle ran at the node's
-        # clock when its timer callback ran: the scheduled instant t_k or, when the callback
-        # ran late, a little after it (the stamp says when), so its figures lie between those
-        # of the offline cycles around the stamp; within 1 % of them.
+        # The status carries the node's last cycle's figures: the cycle at or just before
+        # its stamp (the last /clock tick the node took), so they lie between those of the
+        # offline cycles around the stamp; within 1 %.
         k = bisect.bisect_right(times, d.t_ns) - 1
         around = [rows[i] for i in (k - 1, k, k + 1) if 0 <= i < len(rows)]
         for key, col in FIGURES.items():
@@ -115,3 +114,27 @@ def test_a_looping_replay_restarts_the_node_estimator(bag, offline, monkeypatch_
     assert any(d.level != 3 for d in after)  # back to a verdict after the restart, not STALE
     stamps = [d.t_ns for d in run.diagnostics]
     assert any(b < a for a, b in itertools.pairwise(stamps))  # time went back
+
+
+def test_a_replay_faster_than_the_node_gives_the_offline_cycles(bag, offline,
+                                                                 monkeypatch_module):
+    """At 4x the node falls behind the replay and its queues hold the backlog.
+
+    rclpy's clock then runs ahead of the inputs still queued (its /clock subscription keeps
+    only the newest tick); the node's cycles follow its own /clock subscription, taken in
+    turn with the inputs, so every cycle still sees just what was published before its
+    tick: the offline level changes at the very same cycles, with the same figures.
+    """
+    run, params = offline
+    end_ns = run.rows[0].t_ns + 1_000_000_000
+    live = run_live(bag, params_file=params, rate=4.0, duration_s=1.0, timeout_s=60.0)
+    assert live.replay_exit == 0, live.replay_output
+    assert live.node_exit == 0, live.node_log[-3000:]
+    expected = [c for c in run.level_changes if c.t_ns < end_ns]
+    got = [d for d in live.level_changes() if run.rows[0].t_ns <= d.t_ns < end_ns]
+    assert [(d.t_ns, d.level) for d in got] == [(c.t_ns, int(c.after)) for c in expected]
+    assert len(got) >= 2  # OK at the first cycle with data, WARN as the rear unloads
+    rows = {r.t_ns: r for r in run.rows}
+    for d in got:
+        for key, col in FIGURES.items():
+            assert float(d.values[key]) == getattr(rows[d.t_ns], col), (key, d.t_ns)
