@@ -26,7 +26,9 @@ are matched. The figures, all over the load's window (its START to END):
 - CPU share: utime + stime from ``/proc/<pid>/stat`` over the window / its wall time (of one
   core); the node's over the best bare subscriber's;
 - RSS growth: the node's VmRSS at the end of the load minus after the warm-up (a sixth of
-  the run, 10 s at most).
+  the run, 10 s at most);
+- garbage collections in the node during the load (the probe's ``gc.callbacks``): how many
+  of the oldest generation, and the longest pause, which a cycle waits out.
 """
 
 from __future__ import annotations
@@ -77,6 +79,9 @@ ROWS = (
     Row("node_cycle_jitter_p99_ms", "cycle period jitter p99", "ms"),
     Row("node_cycle_ms_p50", "cycle time p50", "ms"),
     Row("node_cycle_ms_p99", "cycle time p99", "ms"),
+    Row("node_cycle_ms_max", "cycle time, longest", "ms"),
+    Row("node_gc_full_collections", "  full garbage collections (generation 2)", ""),
+    Row("node_gc_pause_max_ms", "  longest garbage-collection pause", "ms"),
     Row("node_latency_p50_ms", "input to published margin, p50", "ms"),
     Row("node_latency_p99_ms", "input to published margin, p99", "ms", "< 5"),
     Row("node_input_age_at_cycle_p99_ms", "  newest input's age at the cycle start, p99", "ms"),
@@ -243,6 +248,7 @@ def _node_figures(s: dict[str, Any]) -> dict[str, Any]:
     to_arrival = (margin[ok] - starts[k[ok]]) * 1e-6  # cycle start -> margin arrival
     publish = (en - nw)[nw > 0] * 1e-6
     cycle_ms = (en - st) * 1e-6
+    pauses = [(gen, dur * 1e-6) for gen, at, dur in r.get("gc_pauses", []) if w0 <= at <= w1]
     return {
         "node_load_seconds": (w1 - w0) * 1e-9,
         "node_load_rate_hz": load["achieved_rate_hz"],
@@ -257,6 +263,8 @@ def _node_figures(s: dict[str, Any]) -> dict[str, Any]:
         "node_cycle_ms_p50": percentile(cycle_ms.tolist(), 50),
         "node_cycle_ms_p99": percentile(cycle_ms.tolist(), 99),
         "node_cycle_ms_max": float(cycle_ms.max()) if len(cycle_ms) else None,
+        "node_gc_full_collections": sum(1 for gen, _ in pauses if gen == 2),
+        "node_gc_pause_max_ms": max((ms for _, ms in pauses), default=0.0),
         "node_latency_p50_ms": percentile(latency.tolist(), 50),
         "node_latency_p99_ms": percentile(latency.tolist(), 99),
         "node_latency_max_ms": float(latency.max()) if len(latency) else None,

@@ -36,6 +36,7 @@ ending the spin.
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import signal
 import sys
@@ -571,6 +572,12 @@ def main(args: list[str] | None = None) -> int:
             choice = make_executor(node, node.config["executor"])
             node.executor_name = choice.name
             node.get_logger().info(f"spinning with the {choice.name} executor: {choice.reason}")
+            # A full garbage collection walks every tracked object: after start-up (rclpy,
+            # numpy, scipy, the model) ~57 000 of them, 30-50 ms here, which a 10 ms cycle
+            # cannot hide (make soak: a 48 ms cycle, its missed cycles). They live as long as
+            # the node does, so the collector is told to leave them alone.
+            gc.collect()
+            gc.freeze()
             spin_until(choice.executor, stop)
             if received:
                 node.get_logger().info(f"{signal.Signals(received[0]).name}: stopping")
