@@ -14,12 +14,12 @@ replay) the node reproduces the recording instead, as the offline analysis runs 
 cycle at t_k = t0 + k / ``rate_hz`` (t0 the first /clock) runs on the inputs published
 before the /clock tick that reached t_k and none after. The node reads every tick from a
 /clock subscription of its own, queued as deep as the inputs and taken in turn with them,
-and runs each cycle a tick passes from that tick's callback, late if need be. Neither a
-timer (which fires late, and once, on a loaded machine) nor rclpy's clock (its /clock
-subscription keeps only the newest tick, so behind a backlog it leaps ahead of the inputs
-still queued) decides which inputs a cycle sees. Only cycles more than ``CATCH_UP_S``
-overdue are dropped. The diagnostics count those, and the ones run late; on the wall clock
-the cycle rate shows what a late timer skipped.
+and runs each cycle a tick passes from that tick's callback, late if need be, and the
+periodic status when it is due. Neither a timer (which fires late, and once, on a loaded
+machine) nor rclpy's clock (its /clock subscription keeps only the newest tick, so behind a
+backlog it leaps ahead of the inputs still queued) decides which inputs a cycle sees. Only
+cycles more than ``CATCH_UP_S`` overdue are dropped. The diagnostics count those, and the
+ones run late; on the wall clock the cycle rate shows what a late timer skipped.
 
 Exit status: 0 stopped by SIGINT or SIGTERM (or a ROS shutdown); 2 it could not start: a bad
 parameter, a message type with no adapter, a missing or invalid motorcycle parameter file
@@ -183,6 +183,8 @@ class ChatterMonitorNode(Node):
         self._stream_clock_ns = 0
         """sim time: the last tick of the node's own /clock subscription (0: none yet)"""
         self._clock_subscription: Subscription | None = None
+        self._next_status_ns: int | None = None
+        """sim time: the tick at or past which the next periodic status goes out"""
         self._unreadable_ticks = 0
         self._cycles_late = 0
         self._cycles_dropped = 0
@@ -285,6 +287,7 @@ class ChatterMonitorNode(Node):
         self._sim_time = active
         if active and self._clock_subscription is None:
             self._stream_clock_ns = 0
+            self._next_status_ns = None
             self._clock_subscription = self.create_subscription(
                 Clock, CLOCK_TOPIC, partial(self._guarded, "clock", self._on_clock),
                 input_qos("best_effort", self._config["qos.depth"]), raw=True)
@@ -293,7 +296,11 @@ class ChatterMonitorNode(Node):
             self._clock_subscription = None
 
     def _on_clock(self, raw: bytes) -> None:
-        """A /clock tick: run, before any input published after it, the cycles it passes."""
+        """A /clock tick: run, before any input published after it, the cycles it passes.
+
+        And the periodic status when it is due, so that on sim time the status too follows
+        the ticks the node has taken, not rclpy's clock (which may be ahead of them).
+        """
         t_ns = clock_ns(raw)
         if t_ns is None:
             self._unreadable_ticks += 1
@@ -303,6 +310,13 @@ class ChatterMonitorNode(Node):
             return
         self._stream_clock_ns = t_ns
         self._run_due_cycles(t_ns)
+        period = round(self._config["diagnostics_period"] * 1e9)
+        due = self._next_status_ns
+        if due is None or t_ns < due - period:  # the first tick, or the clock went back
+            self._next_status_ns = t_ns + period
+        elif t_ns >= due:
+            self._next_status_ns = due + ((t_ns - due) // period + 1) * period
+            self._periodic_status(t_ns)
 
     def _on_message(self, role: str, raw: bytes) -> None:
         now_ns = self._now_ns()
@@ -436,7 +450,10 @@ class ChatterMonitorNode(Node):
 
     def _on_diagnostics_timer(self) -> None:
         self._check_publisher_types()
-        now_ns = self._now_ns()
+        if not self._sim_time:  # on sim time the /clock ticks publish it (_on_clock)
+            self._periodic_status(self._now_ns())
+
+    def _periodic_status(self, now_ns: int) -> None:
         self._cycle_meter.update(self._cycles, now_ns)
         for role, meter in self._input_meters.items():
             meter.update(self._dispatcher.received.get(role, 0), now_ns)
