@@ -388,9 +388,9 @@ class ChatterMonitorNode(Node):
         """Sim time: run, in order and each at its own t_k, every cycle with t_k <= ``now_ns``."""
         t_k = self._next_cycle_ns
         if t_k is not None and self._last_cycle_ns <= now_ns < t_k:
-            return  # none due: what nearly every input callback finds
+            return  # none due: what nearly every tick finds
         if now_ns <= 0:
-            return  # sim time before the first /clock: no time to run a cycle at yet
+            return  # a /clock at zero (rclpy's 'not set yet'): no time to run a cycle at
         if t_k is None or now_ns < self._last_cycle_ns:
             t_k = now_ns  # the first reading, or the clock went back: the grid starts here
         period = self._period_ns
