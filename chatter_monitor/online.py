@@ -3,7 +3,9 @@
 estimate -> operating point -> equilibrium -> linear model -> modes -> critical speed ->
 risk, on the fast path (:mod:`chatter_monitor.model.fast`: the reference analysis' numbers
 to rounding, in tens of microseconds). The tyre inverse, the mode labels and the critical
-speed are warm-started from the previous cycle's; the risk's standard deviation (the slow
+speed are warm-started from the previous cycle's (the critical speed from last cycle's root
+moved on by its last change, or, after a cycle stable throughout, by the clearly-stable
+shortcut); the risk's standard deviation (the slow
 part: ~16 linearisations) is refreshed from every ``risk_every``-th cycle's point and the
 probability recomputed every cycle from the current real part. The refresh is the cycle's
 deferred work: :meth:`OnlineAnalyzer.finish` does it once the cycle's figures are out (the
@@ -22,7 +24,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from chatter_monitor.model.analysis import PointReport
-from chatter_monitor.model.critical_speed import DEFAULT_SPEED_RANGE, Crossing
+from chatter_monitor.model.critical_speed import DEFAULT_SPEED_RANGE, CriticalSpeed, Crossing
 from chatter_monitor.model.errors import ModelError, OperatingPointError
 from chatter_monitor.model.fast import FastModel, FastPoint
 
@@ -105,7 +107,10 @@ class OnlineAnalyzer:
         self._fast = FastModel(p)
         self._point: FastPoint | None = None
         self._critical: float | None = None
+        self._trend: float | None = None  # the critical speed's change over the last cycle
         self._slope: float | None = None
+        self._stable_before = False  # last cycle's search: stable throughout
+        self._found_at = -1  # the cycle whose search found self._critical
         self._risk_sd: float | None = None
         self._refresh_from: FastPoint | None = None  # the deferred refresh's point
         self._cycles = 0
@@ -115,6 +120,8 @@ class OnlineAnalyzer:
         self.params = p
         self._fast = FastModel(p)
         self._point, self._critical, self._slope, self._risk_sd = None, None, None, None
+        self._trend, self._found_at = None, -1
+        self._stable_before = False
         self._refresh_from = None
 
     def finish(self) -> None:
@@ -143,11 +150,13 @@ class OnlineAnalyzer:
         drive = point  # the driveline figures, as report.modes.driveline gives them
         try:
             crit, self._slope = self._fast.warm_critical_speed(
-                point, self.speed_range, guess=self._critical, slope=self._slope)
+                point, self.speed_range, guess=self._guess(), slope=self._slope,
+                stable_before=self._stable_before)
         except _EXPECTED_FAILURES as err:
-            self._critical = self._slope = None
+            self._critical = self._slope = self._trend = None
+            self._stable_before = False
             return CycleResult("solver_failed", f"critical speed search: {err}")
-        self._critical = crit.speed if crit.crossing is Crossing.FOUND else None
+        self._remember(crit)
         risk = self._risk(point, drive.real_part)
         status, reason = "ok", ""
         if not estimate.quasistatic:
@@ -161,6 +170,30 @@ class OnlineAnalyzer:
             speed_margin=_NAN if crit.speed_margin is None else crit.speed_margin,
             chatter_risk=risk, crossing=crit.crossing.value, report=report,
         )
+
+    def _guess(self) -> float | None:
+        """Where the critical speed search starts: last cycle's, moved on by its last change.
+
+        The critical speed moves smoothly from cycle to cycle (the estimator's operating
+        point is low-passed), so last cycle's root plus its change over the cycle before
+        lands the Newton step within rounding of this cycle's root: two evaluations of the
+        real part instead of three at 100 Hz, to the same 1e-9 m/s. A root older than last
+        cycle's is used as it is.
+        """
+        if self._critical is None or self._found_at != self._cycles - 1 or self._trend is None:
+            return self._critical
+        return self._critical + self._trend
+
+    def _remember(self, crit: CriticalSpeed) -> None:
+        """Keep what warm-starts the next cycle's search."""
+        found = crit.speed if crit.crossing is Crossing.FOUND else None
+        consecutive = self._found_at == self._cycles - 1
+        self._trend = (found - self._critical if found is not None and consecutive
+                       and self._critical is not None else None)
+        self._critical = found
+        if found is not None:
+            self._found_at = self._cycles
+        self._stable_before = crit.crossing is Crossing.STABLE_THROUGHOUT
 
     def _real_part_sd(self, point: FastPoint) -> float:
         try:

@@ -14,7 +14,11 @@ mode labels -> margins) with the previous cycle's point (warm start, tracked lab
 full cycle is :meth:`OnlineAnalyzer.cycle` (plus the critical speed warm-started from the
 previous cycle and the risk, its standard deviation refreshed every ``risk_every``
 cycles), judged amortised over blocks of ``risk_every`` cycles: the refresh included. The
-operating points are the reference braking region at 100 Hz (1.2 s, 120 cycles). The
+operating points are the reference braking region at 100 Hz (1.2 s, 120 cycles), and for
+the cycle also the same points moved onto the straight before the braking (upright, the
+rear loaded, as the bundled sessions' first 2 s): stable at every speed, so there is no root
+to warm-start from and every cycle searches the whole speed range (the clearly-stable
+shortcut's case); the share of the period is the worse of the two. The
 reference path (:func:`~chatter_monitor.model.analysis.analyse`) and the cycle before the
 fast path are timed too: the "before" figures.
 """
@@ -56,8 +60,12 @@ ROWS = (
     Row("online_cycle_amortised_us", "node cycle, amortised with the risk refresh", "us"),
     Row("online_cycle_p99_us", "node cycle, p99 (risk refresh or full search)", "us"),
     Row("online_full_ratio", "node cycle amortised / eigvals floor (stricter)", "x", "<= 25"),
-    Row("online_share_at_100hz_percent", "share of the 10 ms period at rate_hz 100", "%",
-        "< 5"),
+    Row("online_share_at_100hz_percent", "share of the 10 ms period at rate_hz 100 (worse)",
+        "%", "< 5"),
+    Row("online_share_region_percent", "  braking region", "%"),
+    Row("online_share_straight_percent", "  straight (stable throughout: full search)", "%"),
+    Row("online_cycle_straight_amortised_us", "node cycle on the straight, amortised", "us"),
+    Row("online_full_ratio_straight", "  / eigvals floor (stricter)", "x"),
     Row("online_critical_evaluations", "real-part evaluations per warm critical speed", ""),
     Row("online_max_rel_diff_reference", "max relative difference to the reference path", "",
         "<= 1e-9"),
@@ -131,17 +139,31 @@ def run(settings: Settings | None = None) -> dict[str, Any]:
     cycles, blocks, floors = _time_cycles(analyzer.cycle, estimates, analyzer.risk_every,
                                           settings.scale(8, 1), a)
     amortised = median(blocks)
+    # and on the straight before the braking (upright, the rear loaded: the bundled
+    # sessions' first 2 s): stable at every speed, no root to warm-start from, so every
+    # cycle searches the whole speed range
+    straight = [e.__class__(op=_straight(e.op), ages={}, quasistatic=True, fastest="roll",
+                            relative_change=0.0) for e in estimates]
+    analyzer = OnlineAnalyzer(p)
+    _, blocks_s, floors_s = _time_cycles(analyzer.cycle, straight, analyzer.risk_every,
+                                         settings.scale(8, 1), a)
+    amortised_s = median(blocks_s)
     out.update(
         online_cycle_median_us=median(cycles) * 1e6, online_cycle_amortised_us=amortised * 1e6,
         online_cycle_p99_us=percentile(cycles, 99) * 1e6,
         online_full_ratio_steady=amortised / floor,
         online_full_ratio_interleaved=amortised / median(floors),
-        online_share_at_100hz_percent=100.0 * amortised * settings.rate_hz,
-        online_critical_evaluations=_critical_evaluations(model, traj),
+        online_share_region_percent=100.0 * amortised * settings.rate_hz,
+        online_cycle_straight_amortised_us=amortised_s * 1e6,
+        online_full_ratio_straight=max(amortised_s / floor, amortised_s / median(floors_s)),
+        online_share_straight_percent=100.0 * amortised_s * settings.rate_hz,
+        online_critical_evaluations=_critical_evaluations(p, estimates),
         online_max_rel_diff_reference=_max_rel_diff(model, p, region),
     )
     out["online_full_ratio"] = max(out["online_full_ratio_steady"],
                                    out["online_full_ratio_interleaved"])
+    out["online_share_at_100hz_percent"] = max(out["online_share_region_percent"],
+                                               out["online_share_straight_percent"])
 
     # before: the reference path and the cycle it ran
     ref = _reference_timings(p, traj, estimates, settings, a)
@@ -184,38 +206,41 @@ def _time_cycles(cycle: Callable[[Any], object], estimates: list[Any], block: in
     return cycles, blocks, floors
 
 
-def _critical_evaluations(model: Any, traj: list[Any]) -> float:
-    """Mean real-part evaluations of the warm-started critical speed along the trajectory."""
+def _straight(op: Any) -> Any:
+    """The operating point upright with the rear loaded, as on the straight (no crossing)."""
+    return op.replace(roll=0.0, yaw_rate=None, fy=0.0, fx=-45.6, fz=-592.0)
+
+
+def _critical_evaluations(p: Any, estimates: list[Any]) -> float:
+    """Mean real-part evaluations of the node's warm critical speed along the trajectory."""
     from chatter_monitor.model.fast import FastPoint
+    from chatter_monitor.online import OnlineAnalyzer
 
     count = [0]
     original = FastPoint.real_part_at
-    original_grid = FastPoint.real_parts_at
+    original_grid = FastPoint._real_parts
 
     def counting(self: FastPoint, speed: float) -> float:
         count[0] += 1
         return original(self, speed)
 
-    def counting_grid(self: FastPoint, speeds: Any) -> Any:
+    def counting_grid(self: FastPoint, speeds: Any, *args: Any) -> Any:
         count[0] += int(np.size(speeds))  # the full search's grid: one per speed
-        return original_grid(self, speeds)
+        return original_grid(self, speeds, *args)
 
-    prev, guess, slope = None, None, None
+    analyzer = OnlineAnalyzer(p)
     counts = []
     FastPoint.real_part_at = counting  # type: ignore[method-assign]
-    FastPoint.real_parts_at = counting_grid  # type: ignore[method-assign]
+    FastPoint._real_parts = counting_grid  # type: ignore[method-assign]
     try:
-        for op in traj:
-            point = model.analyse(op, prev)
+        for k, e in enumerate(estimates):
             count[0] = 0
-            crit, slope = model.warm_critical_speed(point, guess=guess, slope=slope)
-            if guess is not None:
+            analyzer.cycle(e)
+            if k:  # the first cycle has nothing to warm-start from
                 counts.append(count[0])
-            guess = crit.speed
-            prev = point
     finally:
         FastPoint.real_part_at = original  # type: ignore[method-assign]
-        FastPoint.real_parts_at = original_grid  # type: ignore[method-assign]
+        FastPoint._real_parts = original_grid  # type: ignore[method-assign]
     return float(np.mean(counts)) if counts else math.nan
 
 

@@ -14,11 +14,14 @@ risk's standard deviation on top, computed on Python floats:
 - one LAPACK ``dgeev`` call (eigenvalues and right eigenvectors) and the labels without an
   assignment solver when the choice is clear (each mode's best candidate is a different one);
 - the critical speed re-evaluating only the speed-dependent part of the linear model, warm-
-  started from the previous cycle's root by a Newton step on its slope, then secant steps
-  (three evaluations a cycle); without a warm start the 30 samples of the full search are
-  taken in one vectorised pass (:meth:`FastPoint.real_parts_at`: the kinematic part on a
-  speed array, stacked state matrices, one batched eigen call, the labels on arrays), and
-  only the Brent refinement evaluates one speed at a time;
+  started from a guess (the node's: last cycle's root moved on by its last change) by a
+  Newton step on last cycle's slope, then secant steps (two evaluations a cycle at 100 Hz);
+  without a warm start the 30 samples of the full search are taken in one vectorised pass
+  (:meth:`FastPoint.real_parts_at`: the kinematic part on a speed array, stacked state
+  matrices, one batched eigen call, the labels on arrays), and only the Brent refinement
+  evaluates one speed at a time; after a cycle found no crossing (stable throughout, as on
+  the straight) the stacked eigenvalues alone settle it when every mode is clearly stable
+  at every sample (:meth:`FastPoint.clearly_stable_at`);
 - the risk's standard deviation by eq (25) on central differences of the fast state matrix,
   as :mod:`chatter_monitor.model.sensitivity` does with the reference one.
 
@@ -29,6 +32,7 @@ source, mode set) is built only when asked for (:attr:`FastPoint.report`).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 import math
 from typing import TYPE_CHECKING, Any, NamedTuple
@@ -91,6 +95,9 @@ _WARM_BRACKET = 2.0  # m/s
 _SECANT_STEP = 0.05  # m/s: the second point of the warm secant
 _SECANT_TOL = 1e-4  # m/s: the last step; the root is far closer (superlinear)
 _BRENT_XTOL = 1e-6  # m/s
+# the full search's shortcut (FastPoint.clearly_stable_at): how far left of the imaginary axis,
+# relative to the largest eigenvalue, every eigenvalue must lie
+_CLEARLY_STABLE = 1e-6
 _MIN_EIGENVECTOR_PRODUCT = 1e-10  # sensitivity._MIN_EIGENVECTOR_PRODUCT
 # the grid's labels (_driveline_by_dominance): every assignment of the three modes to three of
 # the six eigenvalues (bounce, rear hop, driveline), and how much better than the next the
@@ -259,6 +266,21 @@ def _state_matrices(
     for i, entry in enumerate(_state_entries(j_alpha, j_why, j_phi, c, s, k)):
         buf[i] = entry
     return buf.reshape(6, 6, n).transpose(2, 1, 0)  # (column, row, n) -> (n, row, column)
+
+
+def _clearly_stable(matrices: NDArray | None) -> bool:
+    """Every eigenvalue of each stacked matrix left of the axis by a margin.
+
+    The margin is ``_CLEARLY_STABLE`` of the matrix's largest eigenvalue
+    (FastPoint.clearly_stable_at); False for no matrices or a non-finite one.
+    """
+    if matrices is None:
+        return False
+    try:
+        w = np.linalg.eigvals(matrices)
+    except np.linalg.LinAlgError:
+        return False  # real_parts_at raises it, as the reference does
+    return bool((w.real.max(axis=1) < -_CLEARLY_STABLE * np.abs(w).max(axis=1)).all())
 
 
 def _eigen(a: NDArray) -> tuple[NDArray, NDArray, NDArray]:
@@ -536,9 +558,62 @@ class FastPoint:
             A state matrix is not finite or its eigenvalues did not converge (as
             :meth:`real_part_at` at that speed).
         """
+        return self._real_parts(speeds, *self._grid_matrices(speeds))
+
+    def _real_parts(self, speeds: NDArray, v: NDArray, rows: NDArray | None,
+                    matrices: NDArray | None) -> NDArray:
+        out = np.full(v.shape, math.nan)
+        if matrices is None:
+            return out.reshape(np.shape(speeds))
+        w, vectors = np.linalg.eig(matrices)
+        if w.dtype != complex:  # every eigenvalue of the stack real: eig returns real arrays
+            w, vectors = w.astype(complex), vectors.astype(complex)
+        real, unsure = _driveline_by_dominance(w, vectors, self.scale)
+        speed_of = v if rows is None else v[rows]
+        for j in np.flatnonzero(unsure).tolist():
+            real[j] = self.real_part_at(float(speed_of[j]))
+        if rows is None:
+            out[:] = real
+        else:
+            out[rows] = real
+        return out.reshape(np.shape(speeds))
+
+    def real_parts_unless_stable(self, speeds: NDArray) -> NDArray | None:
+        """:meth:`real_parts_at`, or None where :meth:`clearly_stable_at`.
+
+        The full search's grid after a stable cycle: the matrices are built once for both.
+        """
+        v, rows, matrices = self._grid_matrices(speeds)
+        if _clearly_stable(matrices):
+            return None
+        return self._real_parts(speeds, v, rows, matrices)
+
+    def clearly_stable_at(self, speeds: NDArray) -> bool:
+        """Every mode clearly stable at every speed of ``speeds`` that can be solved.
+
+        The full search's shortcut where the bike is far from chatter (upright, on the
+        straight: the state it is in most of a lap): there :meth:`real_parts_at` labels 30
+        eigen-analyses only to find every driveline real part negative. Here the stacked
+        eigenvalues alone (no vectors, no labels: a third of the cost) are judged; if every
+        eigenvalue of every solved speed lies left of the imaginary axis by more than
+        ``_CLEARLY_STABLE`` of its matrix's largest, the driveline is stable at each of them
+        whatever the labels, and the labelled search would say ``stable_throughout``: the
+        margin is orders of magnitude above the rounding by which eigvals and eig (the same
+        Hessenberg QR, with and without vectors) can differ. False (search in full) when
+        it is not, when no speed can be solved or when a matrix is not finite.
+        """
+        return _clearly_stable(self._grid_matrices(speeds)[2])
+
+    def _grid_matrices(self, speeds: NDArray) -> tuple[NDArray, NDArray | None, NDArray | None]:
+        """The speeds (flat), the rows of the rolling ones (None: all) and their matrices.
+
+        The kinematic part is evaluated on the speed array (plain arithmetic, elementwise:
+        every state matrix is the scalar path's to the bit); a speed whose rolling speed is
+        not positive (where :meth:`real_part_at` raises EquilibriumError) gets no matrix.
+        The matrices are None when no speed rolls.
+        """
         c, s = self.c, self.s
         v = np.asarray(speeds, dtype=float).ravel()
-        out = np.full(v.shape, math.nan)
         yaw_given = self.yaw_given
         g_tan = c.g * math.tan(self.op.roll)  # real_part_at's steady-turn yaw, same rounding
 
@@ -555,21 +630,10 @@ class FastPoint:
             # (at v_r = 0, infinite entries) reaches the eigen solver
             rows = np.flatnonzero(rolling)
             if rows.size == 0:
-                return out.reshape(np.shape(speeds))
+                return v, rows, None
             kin = kinematic(v[rows])
         n = v.size if rows is None else rows.size
-        w, vectors = np.linalg.eig(_state_matrices(c.J_alpha, c.J_why, s.J_phi, c, s, kin, n))
-        if w.dtype != complex:  # every eigenvalue of the stack real: eig returns real arrays
-            w, vectors = w.astype(complex), vectors.astype(complex)
-        real, unsure = _driveline_by_dominance(w, vectors, self.scale)
-        speed_of = v if rows is None else v[rows]
-        for j in np.flatnonzero(unsure).tolist():
-            real[j] = self.real_part_at(float(speed_of[j]))
-        if rows is None:
-            out[:] = real
-        else:
-            out[rows] = real
-        return out.reshape(np.shape(speeds))
+        return v, rows, _state_matrices(c.J_alpha, c.J_why, s.J_phi, c, s, kin, n)
 
     # what the lazy report is built from
     def mode_set(self) -> ModeSet:
@@ -722,6 +786,9 @@ class FastModel:
         self._values = parameter_values(p)
         self._known = frozenset(p.scalar_names())
         self.c = constants(p, self._values)
+        # the risk's perturbed parameter sets: the same two per uncertain parameter at every
+        # refresh (they depend on the parameters alone), so built once
+        self._perturbed_constants: dict[tuple[str, float], Any] = {}
 
     def analyse(
         self, op: OperatingPoint, previous: FastPoint | ModeSet | None = None,
@@ -815,29 +882,33 @@ class FastModel:
     def warm_critical_speed(
         self, point: FastPoint | OperatingPoint,
         speed_range: tuple[float, float] = DEFAULT_SPEED_RANGE, guess: float | None = None,
-        slope: float | None = None,
+        slope: float | None = None, *, stable_before: bool = False,
     ) -> tuple[CriticalSpeed, float | None]:
         """The critical speed, warm-started from last cycle's root and slope, and the slope.
 
         ``guess`` is last cycle's critical speed, ``slope`` the driveline real part's speed
         derivative there (what this returns, for the next cycle; None when the search did
-        not measure it).
+        not measure it). ``stable_before``: last cycle's search found the driveline stable
+        throughout, so the full search first tries the clearly-stable shortcut
+        (:meth:`FastPoint.clearly_stable_at`; the answer is the same either way, only
+        cheaper where it holds and dearer by one eigvals pass where it does not).
         """
         lo, hi = speed_range
         if not 0.0 < lo < hi:
             raise ValueError(f"speed range must satisfy 0 < low < high, got {speed_range!r}")
-        grid: Callable[[NDArray], NDArray] | None = None
+        grid: Callable[[NDArray], NDArray | None] | None = None
+        solved: FastPoint | None = None
         if isinstance(point, FastPoint):
-            op = point.op
-            f: Callable[[float], float] = point.real_part_at
-            grid = point.real_parts_at
+            op, solved = point.op, point
         else:
             op = point
             try:
                 solved = self._solve(op, self.c, None, None)
-                f, grid = solved.real_part_at, solved.real_parts_at
             except ModelError as err:
                 f = _failing(err)  # every speed fails, as the reference finds
+        if solved is not None:
+            f = solved.real_part_at
+            grid = solved.real_parts_unless_stable if stable_before else solved.real_parts_at
         if guess is not None and lo < guess < hi:
             warm = _warm_crossing(f, guess, lo, hi, slope)
             if warm is not None:
@@ -886,29 +957,37 @@ class FastModel:
         if abs(yx) < _MIN_EIGENVECTOR_PRODUCT * np.linalg.norm(x) * np.linalg.norm(y):
             raise ModelError(f"sensitivity: eigenvalue {values[i]:.6g} is (nearly) defective "
                              f"(y^T x = {yx:.3g}); eq (25) does not apply")
-        terms = []
+        slopes = []
         for name, sd in uncertain:
             tau = p.value(name)
             h = rel_step * (abs(tau) if tau != 0.0 else sd)
-            d_a = (self._perturbed(point, name, tau + h)
-                   - self._perturbed(point, name, tau - h)) / (2.0 * h)
-            terms.append((complex(y @ d_a @ x) / yx).real * sd)
-        return math.sqrt(math.fsum(t * t for t in terms))
+            slopes.append((self._perturbed(point, name, tau + h)
+                           - self._perturbed(point, name, tau - h)) / (2.0 * h))
+        # eq (25) for every parameter at once: y^T dA/dtau x / y^T x
+        d_lambda = (np.stack(slopes) @ x) @ y / yx
+        terms = d_lambda.real * np.array([sd for _, sd in uncertain])
+        return math.sqrt(math.fsum((terms * terms).tolist()))
 
     def _perturbed(self, point: FastPoint, name: str, value: float) -> NDArray:
         """The state matrix at ``point.op`` with one parameter set to ``value``."""
         p = self.params
         op = point.op
+        c = self._perturbed_constants.get((name, value))
+        if c is None:
+            if name.startswith("tyre."):
+                tyre = dataclasses.replace(p.tyre, **{name[5:]: value})
+                c = constants(p, self._values, tyre)
+            else:
+                c = constants(p, {**self._values, name: value})
+            self._perturbed_constants[name, value] = c
         if name.startswith("tyre."):
-            c = constants(p, self._values, dataclasses.replace(p.tyre, **{name[5:]: value}))
             try:
                 slips = _inverse(c, op.fx, op.fy, op.fz, op.roll,
-                             Warm(op.fz, op.roll, point.sx, point.sy, point.te))
+                                 Warm(op.fz, op.roll, point.sx, point.sy, point.te))
             except ModelError as err:
                 raise EquilibriumError(f"equilibrium: {err}") from err
         else:
             # the slips, and the tyre there, do not depend on the other parameters
-            c = constants(p, {**self._values, name: value})
             slips = (point.sx, point.sy, point.te, (0.0, 0.0))
         parts = self._linear(op, c, None, slips, validated=True)
         s = parts.s
@@ -972,22 +1051,31 @@ def _warm_crossing(f: Callable[[float], float], guess: float, lo: float, hi: flo
     return float(brentq(f, a, b, xtol=_BRENT_XTOL)), None
 
 
+@functools.lru_cache(maxsize=8)
+def _samples(lo: float, hi: float) -> NDArray:
+    """The full search's speeds over a range (read-only: one array for every search)."""
+    speeds = np.linspace(lo, hi, _SAMPLES)
+    speeds.flags.writeable = False
+    return speeds
+
+
 def _full_search(f: Callable[[float], float], speed_range: tuple[float, float],
-                 current_speed: float, grid: Callable[[NDArray], NDArray] | None = None,
-                 ) -> CriticalSpeed:
+                 current_speed: float,
+                 grid: Callable[[NDArray], NDArray | None] | None = None) -> CriticalSpeed:
     """critical_speed.py's bracketed search over the range, on the fast evaluation.
 
     The real part at ``_SAMPLES`` speeds over the range, the speeds that cannot be solved
     skipped; the first stable-to-unstable sign change between solved samples (else the
     first unstable-to-stable one) refined by Brent's method on the scalar ``f``.
 
-    ``grid`` (:meth:`FastPoint.real_parts_at`) takes the samples in one vectorised call,
-    NaN marking the unsolved speeds; without it ``f`` takes them one by one, skipping the
-    speeds where it raises ModelError (the search as it always was, kept for the point
-    that cannot be solved at all and as the tests' reference).
+    ``grid`` (:meth:`FastPoint.real_parts_unless_stable`) takes the samples in one
+    vectorised call, NaN marking the unsolved speeds, or says every mode is clearly stable
+    at every one (None: stable throughout, what the labelled samples would say); without it
+    ``f`` takes them one by one, skipping the speeds where it raises ModelError (the search
+    as it always was, kept for the point that cannot be solved at all and as the tests'
+    reference).
     """
-    lo, hi = speed_range
-    speeds = np.linspace(lo, hi, _SAMPLES)
+    speeds = _samples(*speed_range)
     real: list[float] = []
     solved: list[float] = []
     if grid is None:
@@ -999,6 +1087,8 @@ def _full_search(f: Callable[[float], float], speed_range: tuple[float, float],
                 continue
     else:
         values = grid(speeds)
+        if values is None:
+            return CriticalSpeed(Crossing.STABLE_THROUGHOUT, None, speed_range, current_speed)
         ok = ~np.isnan(values)
         real, solved = values[ok].tolist(), speeds[ok].tolist()
     changes = [i for i in range(1, len(real)) if (real[i - 1] < 0.0) != (real[i] < 0.0)]

@@ -9,6 +9,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.optimize import brentq
 
 from chatter_monitor.model import fast
@@ -207,3 +209,75 @@ def test_a_falling_crossing_and_a_grid_the_scalar_f_contradicts():
     _assert_same(fast._full_search(counted, speeds_range, 20.0, contrary), theirs)
     assert calls[:2] == [samples[k], samples[k + 1]]  # brentq tried the grid's bracket
     assert theirs.speed == pytest.approx(52.0, abs=fast._BRENT_XTOL)
+
+
+def _loaded(op):
+    """The straight before the braking: upright, the rear loaded (bags' first 2 s)."""
+    return op.replace(roll=0.0, yaw_rate=None, fz=-592.0, fx=-45.6, fy=0.0)
+
+
+@pytest.mark.parametrize("speed_range", [DEFAULT_SPEED_RANGE, (60.0, 80.0), (5.0, 40.0)])
+def test_the_clearly_stable_shortcut_gives_the_labelled_search_s_answer(
+        params, region, extra_points, speed_range, monkeypatch):
+    labelled = []
+    original = FastPoint._real_parts
+
+    def counting(self, *args):
+        labelled.append(self)
+        return original(self, *args)
+
+    monkeypatch.setattr(FastPoint, "_real_parts", counting)
+    cases = _cases(params, region, extra_points)
+    cases += [(p, _loaded(op)) for p, op in cases]
+    speeds = np.linspace(*speed_range, fast._SAMPLES)
+    shortcuts = 0
+    for p, op in cases:
+        model = FastModel(p)
+        point = model.analyse(op)
+        theirs = _scalar_full_search(point.real_part_at, speed_range, op.speed)
+        labelled.clear()
+        mine, _ = model.warm_critical_speed(point, speed_range, stable_before=True)
+        _assert_same(mine, theirs)
+        if point.clearly_stable_at(speeds):
+            shortcuts += 1
+            assert labelled == []  # the 30 labelled eigen-analyses were not done
+            real = point.real_parts_at(speeds)
+            assert (real[~np.isnan(real)] < 0.0).all()
+        else:
+            assert labelled == [point]
+    # the loaded straight is clearly stable over the whole range
+    assert shortcuts >= (len(region.points) if speed_range == DEFAULT_SPEED_RANGE else 0)
+
+
+def test_the_shortcut_keeps_a_margin_off_the_axis(params, region):
+    # the range ends a hair below the critical speed: every sample stable, the last one by
+    # next to nothing, so the shortcut stands aside and the labelled search decides
+    model = FastModel(params)
+    point = model.analyse(region.points[-1])
+    crit = model.critical_speed(point)
+    assert crit.crossing is Crossing.FOUND
+    speed_range = (5.0, crit.speed - 1e-6)
+    assert -1e-4 < point.real_part_at(speed_range[1]) < 0.0
+    assert not point.clearly_stable_at(np.linspace(*speed_range, fast._SAMPLES))
+    mine, _ = model.warm_critical_speed(point, speed_range, stable_before=True)
+    _assert_same(mine, _scalar_full_search(point.real_part_at, speed_range, point.op.speed))
+    assert mine.crossing is Crossing.STABLE_THROUGHOUT
+
+
+@settings(max_examples=60, deadline=None)
+@given(fz=st.floats(-800.0, -80.0), roll=st.floats(-0.6, 0.6), speed=st.floats(15.0, 95.0),
+       fx=st.floats(-400.0, 0.0), c_s=st.floats(200.0, 1500.0))
+def test_the_shortcut_never_changes_the_critical_speed(params, region, fz,
+                                                        roll, speed, fx, c_s):
+    p = params.replace(c_s=c_s)
+    op = region.points[0].replace(fz=fz, roll=roll, speed=speed, fx=fx,
+                                          yaw_rate=None)
+    model = FastModel(p)
+    try:
+        point = model.analyse(op)
+    except ModelError:
+        return  # no equilibrium there: nothing to search
+    plain, _ = model.warm_critical_speed(point)
+    short, _ = model.warm_critical_speed(point, stable_before=True)
+    assert short.crossing is plain.crossing
+    assert short.speed == plain.speed  # the same Brent iterates: bit for bit

@@ -90,3 +90,61 @@ def test_the_risk_band_refreshed_after_a_cycle_counts_from_the_next(params, regi
         sd = chatter_risk(before, params).real_part_sd  # the previous point's band
         want = 0.5 * math.erfc(-result.real_part / (sd * math.sqrt(2.0)))
         assert result.chatter_risk == pytest.approx(want, rel=1e-6, abs=1e-9)
+
+
+def _trajectory(points, duration_s=1.2):
+    """The region's points at 100 Hz, as the node passes them (linear in every field)."""
+    from chatter_monitor.bench.common import trajectory
+
+    return trajectory(points, 100.0, duration_s)
+
+
+def test_the_warm_critical_speed_follows_its_trend_to_the_exact_root(params, region,
+                                                                     monkeypatch):
+    from scipy.optimize import brentq
+
+    from chatter_monitor.model.fast import FastModel, FastPoint
+
+    evaluations = []
+    original = FastPoint.real_part_at
+
+    def counting(self, speed):
+        evaluations[-1] += 1
+        return original(self, speed)
+
+    analyzer = OnlineAnalyzer(params)
+    model = FastModel(params)
+    for op in _trajectory(region.points):
+        evaluations.append(0)
+        monkeypatch.setattr(FastPoint, "real_part_at", counting)
+        result = analyzer.cycle(_estimate(op))
+        monkeypatch.setattr(FastPoint, "real_part_at", original)
+        point = model.analyse(op)
+        exact = brentq(point.real_part_at, result.critical_speed - 0.5,
+                       result.critical_speed + 0.5, xtol=1e-12)
+        assert result.critical_speed == pytest.approx(exact, abs=1e-6)
+    # last cycle's root moved on by its last change: one Newton step and one secant step
+    # (three evaluations when the guess is last cycle's root as it is)
+    warm = evaluations[2:]
+    assert sum(n == 2 for n in warm) >= 0.9 * len(warm), evaluations
+
+
+def test_on_the_straight_the_search_takes_the_clearly_stable_shortcut(params, region,
+                                                                      monkeypatch):
+    from chatter_monitor.model.fast import FastPoint
+
+    labelled = []
+    original = FastPoint._real_parts
+
+    def counting(self, *args):
+        labelled.append(self)
+        return original(self, *args)
+
+    monkeypatch.setattr(FastPoint, "_real_parts", counting)
+    analyzer = OnlineAnalyzer(params)
+    straight = [op.replace(roll=0.0, yaw_rate=None, fy=0.0, fx=-45.6, fz=-592.0)
+                for op in _trajectory(region.points, 0.2)]
+    results = [analyzer.cycle(_estimate(op)) for op in straight]
+    assert {r.crossing for r in results} == {"stable_throughout"}
+    assert math.isnan(results[-1].critical_speed)
+    assert len(labelled) == 1  # the first cycle's full search; then eigenvalues only
