@@ -11,6 +11,7 @@ marked ``interrupted`` (no figures, no results bag); an empty bag gets no figure
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -187,8 +188,9 @@ def analyse_bag(
     try:
         files = ReportFiles(out_dir)
         results = files.path(RESULTS_DIR)
-        with ResultsWriter(results, settings.config) as writer:
-            run = run_session(bag, settings, sink=writer, progress=progress, stop=stop)
+        run = run_session(bag, settings, sink=functools.partial(ResultsWriter, results,
+                                                                settings.config),
+                          progress=progress, stop=stop)
         if not run.interrupted and stop is not None and (signum := stop()):
             run.interrupted = signum  # before the figures: what is done is reported
             run.problems.append("interrupted before the figures were drawn")
@@ -199,7 +201,7 @@ def analyse_bag(
         outputs = {"summary": SUMMARY, "timeline": "timeline.csv"}
         written = [SUMMARY, "timeline.csv"]
         if not run.interrupted:
-            outputs["results"] = f"{RESULTS_DIR}/{writer.mcap_path.name}"
+            outputs["results"] = f"{RESULTS_DIR}/{ResultsWriter.mcap_name(results)}"
             written.append(RESULTS_DIR)
             if write_parameters(files.path(PARAMETERS_FILE), run.parameters):
                 outputs["motorcycle_parameters"] = PARAMETERS_FILE
@@ -210,7 +212,7 @@ def analyse_bag(
                 outputs[p.stem] = p.name
                 written.append(p.name)
         summary = summarise(run, observed, outputs)
-        summary["results_counts"] = writer.counts if not run.interrupted else {}
+        summary["results_counts"] = run.sink_counts if not run.interrupted else {}
         write_summary(files.path(SUMMARY), summary)
         files.commit(written)
     except BagInputError as err:

@@ -114,12 +114,14 @@ class CycleTable:
     def __iter__(self) -> Iterator[CycleRow]:
         return (self[i] for i in range(len(self)))
 
-    def column(self, name: str) -> NDArray:
-        """One field over the cycles as an array (float, or object for strings)."""
+    def column(self, name: str, start: int = 0, stop: int | None = None) -> NDArray:
+        """One field over the cycles ``start:stop`` as an array (float, or object for text)."""
         data = self._columns[name]
+        start, stop, _ = slice(start, stop).indices(len(data))
+        count = max(0, stop - start)
+        codes = np.frombuffer(data, dtype=np.dtype(data.typecode), count=count,
+                              offset=start * data.itemsize) if count else np.zeros(0, int)
         if name in _TEXT:
             texts = np.asarray(self._texts[name] or [""], dtype=object)
-            return texts[np.frombuffer(data, dtype=np.uint16)] if len(data) else \
-                np.zeros(0, dtype=object)
-        dtype = _DTYPES.get(name, float)
-        return np.frombuffer(data, dtype=np.dtype(data.typecode)).astype(dtype)
+            return texts[codes] if count else np.zeros(0, dtype=object)
+        return codes.astype(_DTYPES.get(name, float))

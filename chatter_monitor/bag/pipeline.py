@@ -8,7 +8,9 @@ first log time, k = 1, 2, ...) the estimator's estimate, the
 :class:`chatter_monitor.health.HealthMonitor` level are computed, as the node's timer does.
 A cycle at t_k runs before the messages logged at t_k or later (a replay publishes /clock
 before each message). The topics, types, rate, estimator settings and thresholds all come
-from the node's parameter file.
+from the node's parameter file. Everything after the estimate (analysis, health, rows, the
+results bag) is :mod:`chatter_monitor.bag.cycle_runner`'s, which on a long bag runs it in a
+second process while this one reads on.
 
 Along the way it keeps what the report needs: one row per cycle, the level changes, the
 raw (high-rate) suspension, wheel-speed and Fz signals for the observed-chatter detector,
@@ -29,39 +31,44 @@ in words everything that keeps the run from being ``complete``.
 
 from __future__ import annotations
 
-import math
+import contextlib
 import time
 from array import array
 from dataclasses import dataclass, field
 from itertools import islice
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 import yaml
 
+from chatter_monitor.bag.cycle_runner import (
+    WORKER_MIN_MESSAGES,
+    CycleInput,
+    CycleSink,
+    InputCounts,
+    LevelChange,
+    cycle_runner,
+)
 from chatter_monitor.bag.cycles import CYCLE_FIELDS, OP_FIELDS, CycleRow, CycleTable
 from chatter_monitor.bag.errors import BagInputError, IncompleteBagError
 from chatter_monitor.bag.reader import BagReader
-from chatter_monitor.health import HealthMonitor, Level
 from chatter_monitor.inputs import InputDispatcher
-from chatter_monitor.model import MODE_NAMES, ModelError, load_parameters, reference_parameters_path
+from chatter_monitor.model import ModelError, load_parameters, reference_parameters_path
 from chatter_monitor.node_config import load_node_config
-from chatter_monitor.online import OnlineAnalyzer
 from msg_adapters import AdapterError, adapter_for, normalise_type_name
 from msg_adapters.cdr import BulkAdapter, bulk_adapter
 
 if TYPE_CHECKING:
     from collections.abc import Callable
+    from contextlib import AbstractContextManager
 
     from numpy.typing import NDArray
 
     from chatter_monitor.bag.reader import BagInfo, LostSpan
-    from chatter_monitor.estimator import Estimate
     from chatter_monitor.inputs import Input
     from chatter_monitor.model import MotorcycleParameters
     from chatter_monitor.node_config import NodeConfig
-    from chatter_monitor.online import CycleResult
 
 __all__ = [
     "CYCLE_FIELDS",
@@ -99,16 +106,6 @@ _TYPES = {SETUP_TOPIC: "std_msgs/msg/String",
 
 _PROGRESS_EVERY = 2000  # messages between progress calls
 _STOP_EVERY = 256  # messages between polls of the stop request
-
-
-class LevelChange(NamedTuple):
-    """The health level changed at this cycle."""
-
-    t_ns: int
-    before: Level | None
-    """None at the first cycle"""
-    after: Level
-    message: str
 
 
 class Signal(NamedTuple):
@@ -175,14 +172,6 @@ class Skipped(NamedTuple):
     """the log-time range they lie in; None where not known"""
 
 
-class CycleSink(Protocol):
-    """Something told about every cycle (the results-bag writer)."""
-
-    def cycle(self, t_ns: int, estimate: Estimate, result: CycleResult, level: Level,
-              message: str, changed: bool, dispatcher: InputDispatcher) -> None:
-        """One cycle's estimate, result and level; ``changed``: the level just changed."""
-
-
 SETUP_CUSTOM_DATA_KEY = "chatter_monitor.setup"
 """The rosbag2 metadata custom_data key chatter_simulate records the setup under (YAML)."""
 
@@ -219,6 +208,9 @@ class AnalysisSettings:
     config_path: str
     params_path: str | None = None
     use_setup: bool = True
+    cycle_worker: bool | None = None
+    """run the cycles in a second process (:mod:`~chatter_monitor.bag.cycle_runner`);
+    None: when the bag holds at least ``WORKER_MIN_MESSAGES`` messages"""
 
     @classmethod
     def load(cls, config_path: str | Path | None = None,
@@ -314,6 +306,10 @@ class SessionRun:
     """the signal that stopped the run (SIGINT 2, SIGTERM 15); 0: not interrupted"""
     stopped_at_ns: int | None = None
     """log time of the last message read when the run was interrupted"""
+    sink_counts: dict[str, int] = field(default_factory=dict)
+    """the sink's (results bag's) messages per topic"""
+    cycles_in_worker: bool = False
+    """the cycles ran in a second process"""
 
     @property
     def complete(self) -> bool:
@@ -332,24 +328,6 @@ class SessionRun:
     def times_s(self) -> NDArray:
         """Cycle times, seconds since the bag's first message."""
         return (self.column("t_ns") - self.info.start_ns) * 1e-9
-
-
-def _row(t_ns: int, estimate: Estimate, result: CycleResult, level: Level) -> CycleRow:
-    nan = math.nan
-    op = estimate.op
-    op_values = [nan] * len(OP_FIELDS)
-    if op is not None:
-        op_values = [nan if getattr(op, f) is None else float(getattr(op, f))
-                     for f in OP_FIELDS]
-    modes: list[float] = [nan] * (3 * len(MODE_NAMES))
-    if result.report is not None:
-        modes = []
-        for name in MODE_NAMES:
-            m = result.report.modes.by_name(name)
-            modes += [m.frequency_hz, m.damping_ratio, m.real_part]
-    return CycleRow(t_ns, int(level), result.status, bool(estimate.quasistatic), *op_values,
-                    *modes, result.critical_speed, result.speed_margin, result.chatter_risk,
-                    result.crossing)
 
 
 def _same_type(a: str, b: str) -> bool:
@@ -681,18 +659,20 @@ def run_session(
     path: str | Path,
     settings: AnalysisSettings,
     *,
-    sink: CycleSink | None = None,
+    sink: Callable[[], AbstractContextManager[CycleSink]] | None = None,
     progress: Callable[[int], None] | None = None,
     stop: Callable[[], int] | None = None,
 ) -> SessionRun:
     """Analyse one bag as the node would have, live.
 
-    ``progress(n)`` is called with the number of messages read so far, every few
-    thousand; ``stop()`` is polled every few hundred and, when it returns a signal number,
-    the run stops there (``interrupted``). BagInputError if the bag cannot be used
-    (nothing analysed); a damaged bag is analysed as far as it can be read, an input
-    missing from it is reported (the cycles run without it), and the run's ``problems``,
-    ``skipped`` and ``accounts`` say what was not analysed.
+    ``sink`` makes the :class:`CycleSink` told about every cycle (the results bag; a
+    picklable factory, as the cycles may run in a second process: see
+    :attr:`AnalysisSettings.cycle_worker`). ``progress(n)`` is called with the number of
+    messages read so far, every few thousand; ``stop()`` is polled every few hundred and,
+    when it returns a signal number, the run stops there (``interrupted``). BagInputError
+    if the bag cannot be used (nothing analysed); a damaged bag is analysed as far as it
+    can be read, an input missing from it is reported (the cycles run without it), and the
+    run's ``problems``, ``skipped`` and ``accounts`` say what was not analysed.
     """
     wall0 = time.perf_counter()
     config = settings.config
@@ -700,22 +680,23 @@ def run_session(
         dispatcher = InputDispatcher(config)
     except AdapterError as err:
         raise BagInputError(f"{settings.config_path}: {err}") from err
-    health = HealthMonitor(config.thresholds)
-    timeouts = dispatcher.timeouts()
     period_ns = round(1e9 / float(config["rate_hz"]))
     tap = _SignalTap(config, dispatcher)
 
-    with BagReader(path) as bag:
+    with BagReader(path) as bag, contextlib.ExitStack() as stack:
         info = bag.info
         feeds, missing, uses = _plan_topics(info, dispatcher)
         setup, setup_source = read_setup(bag)
         choice = settings.parameters_for(setup, info.path if info.path.is_dir()
                                          else info.path.parent)
-        analyzer = OnlineAnalyzer(choice.params,
-                                  risk_every=int(config["analysis.risk_every"]),
-                                  speed_range=config.speed_range)
+        worker = settings.cycle_worker
+        if worker is None:
+            worker = info.message_count >= WORKER_MIN_MESSAGES
+        cycles = stack.enter_context(cycle_runner(choice.params, config, dispatcher.timeouts(),
+                                                  sink, worker=worker))
         run = SessionRun(info=info, settings=settings, parameters=choice, setup=setup,
-                         setup_source=setup_source, uses=uses, inputs_missing=missing)
+                         setup_source=setup_source, uses=uses, inputs_missing=missing,
+                         cycles_in_worker=worker)
         gt_t = array("q")  # typed arrays: 90 000 rows in a 30-minute session
         gt_rows = array("d")
         gt_labels: tuple[str, ...] = ()
@@ -724,22 +705,17 @@ def run_session(
                            if any(i.role == "suspension" for i in inputs)), None)
         tally = _Tally()
         counts, first, lasts = tally.read, tally.first, tally.last
-        previous: Level | None = None
         next_cycle = info.start_ns + period_ns
         n_read, last_log = 0, info.start_ns
+        estimator = dispatcher.estimator
 
         def do_cycle(t_ns: int) -> None:
-            nonlocal previous
-            estimate = dispatcher.estimator.estimate(t_ns)
-            result = analyzer.cycle(estimate)
-            level, message = health.update(result, dispatcher.ages(estimate), timeouts)
-            changed = level != previous
-            if changed:
-                run.level_changes.append(LevelChange(t_ns, previous, level, message))
-                previous = level
-            run.rows.append(_row(t_ns, estimate, result, level))
-            if sink is not None:
-                sink.cycle(t_ns, estimate, result, level, message, changed, dispatcher)
+            # the reading side of the node's cycle; the rest runs in ``cycles``
+            estimate = estimator.estimate(t_ns)
+            cycles.cycle(CycleInput(t_ns, estimate, dispatcher.ages(estimate), InputCounts(
+                dict(dispatcher.received), dict(dispatcher.unreadable),
+                dict(dispatcher.rejected), estimator.resets,
+                estimator.rejected_out_of_order)))
 
         batches = _Batches(feeds, tap, susp_topic)
         messages = bag.messages()
@@ -808,6 +784,7 @@ def run_session(
             next_cycle += period_ns
         if progress is not None:
             progress(n_read)
+        run.rows, run.level_changes, run.sink_counts = cycles.finish()
         run.lost = bag.lost
         for inp in dispatcher.inputs:
             if inp.role not in run.inputs_missing and not counts.get(inp.topic):

@@ -12,7 +12,6 @@ from __future__ import annotations
 import csv
 import json
 import math
-from itertools import islice
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -340,17 +339,6 @@ def _timeline_names(run: SessionRun, observed: ObservedChatter) -> list[str]:
     return [*TIMELINE_COLUMNS, *(n for n in names if n not in TIMELINE_COLUMNS)]
 
 
-def _as_column(name: str, values: list[Any]) -> NDArray:
-    """Cycle values of one field as an array of the type ``SessionRun.column`` gives."""
-    if name in ("status", "crossing"):
-        return np.asarray(values, dtype=object)
-    if name == "quasistatic":
-        return np.asarray(values, dtype=bool)
-    if name in ("t_ns", "level"):
-        return np.asarray(values, dtype=np.int64)
-    return np.asarray(values, dtype=float)
-
-
 def _true_at(gt: GroundTruth, t_ns: NDArray, gt_t: NDArray) -> dict[str, NDArray]:
     """The ground truth at cycle times ``t_ns`` (float), NaN outside its time range.
 
@@ -371,11 +359,9 @@ def _timeline_chunks(run: SessionRun, observed: ObservedChatter, size: int
     """timeline.csv's columns for ``size`` cycles at a time, in order."""
     gt = run.ground_truth
     gt_t = gt.t_ns.astype(float) if gt is not None else None
-    rows = iter(run.rows)
-    while chunk := list(islice(rows, size)):
-        cols: dict[str, NDArray] = {}
-        for k, name in enumerate(CYCLE_FIELDS):
-            cols[name] = _as_column(name, [row[k] for row in chunk])
+    for start in range(0, len(run.rows), size):
+        cols: dict[str, NDArray] = {name: run.rows.column(name, start, start + size)
+                                    for name in CYCLE_FIELDS}
         t = (cols["t_ns"] - run.info.start_ns) * 1e-9
         cols["time_s"] = t
         cols["level"] = np.asarray([Level(int(v)).name for v in cols["level"]], dtype=object)
@@ -400,12 +386,15 @@ def timeline_columns(run: SessionRun, observed: ObservedChatter) -> dict[str, ND
     return {n: chunks[0][n] for n in names}
 
 
-def _cell(v: Any) -> str:
-    if isinstance(v, (bool, np.bool_)):
-        return "true" if v else "false"
-    if isinstance(v, (float, np.floating)):
-        return "" if not math.isfinite(v) else f"{float(v):.9g}"
-    return str(v)
+def _cells(column: NDArray) -> list[str]:
+    """A column's cells: true/false, floats to 9 digits (empty where not finite), text."""
+    if column.dtype == bool:
+        return ["true" if v else "false" for v in column.tolist()]
+    if column.dtype.kind == "f":
+        return [f"{v:.9g}" if ok else "" for v, ok in zip(column.tolist(),
+                                                           np.isfinite(column).tolist(),
+                                                           strict=True)]
+    return [str(v) for v in column.tolist()]
 
 
 _TIMELINE_CHUNK = 4096
@@ -419,8 +408,9 @@ def write_timeline(path: Path, run: SessionRun, observed: ObservedChatter) -> No
         w = csv.writer(f)
         w.writerow(names)
         for cols in _timeline_chunks(run, observed, _TIMELINE_CHUNK):
-            columns = [cols[n] for n in names]
-            w.writerows([_cell(c[i]) for c in columns] for i in range(len(columns[0])))
+            # formatted a column at a time (plain floats, one comprehension each), then
+            # written a row at a time: a 30-minute session's 3.6 million cells in ~1 s
+            w.writerows(zip(*(_cells(cols[n]) for n in names), strict=True))
 
 
 def write_summary(path: Path, summary: dict[str, Any]) -> None:

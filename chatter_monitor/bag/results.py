@@ -25,9 +25,8 @@ from msg_adapters.cdr import float64_cdr
 if TYPE_CHECKING:
     from types import TracebackType
 
-    from chatter_monitor.estimator import Estimate
+    from chatter_monitor.bag.cycle_runner import CycleInput
     from chatter_monitor.health import Level
-    from chatter_monitor.inputs import InputDispatcher
     from chatter_monitor.node_config import NodeConfig
     from chatter_monitor.online import CycleResult
 
@@ -56,7 +55,7 @@ FIGURE_TOPICS = {
 class ResultsWriter:
     """Writes the node's outputs for each cycle; use as a context manager.
 
-    A :class:`chatter_monitor.bag.pipeline.CycleSink`.
+    A :class:`chatter_monitor.bag.cycle_runner.CycleSink`.
 
     Parameters
     ----------
@@ -82,7 +81,12 @@ class ResultsWriter:
     @property
     def mcap_path(self) -> Path:
         """The MCAP file inside the results folder."""
-        return self.path / f"{self.path.name}.mcap"
+        return self.path / self.mcap_name(self.path)
+
+    @staticmethod
+    def mcap_name(path: str | Path) -> str:
+        """The name of the MCAP file in the results folder ``path`` (rosbags' choice)."""
+        return f"{Path(path).name}.mcap"
 
     def __enter__(self) -> ResultsWriter:
         self._writer.open()
@@ -105,9 +109,10 @@ class ResultsWriter:
         self._writer.write(self._conns[topic], t_ns, raw)
         self.counts[topic] += 1
 
-    def cycle(self, t_ns: int, estimate: Estimate, result: CycleResult, level: Level,
-              message: str, changed: bool, dispatcher: InputDispatcher) -> None:
+    def cycle(self, inp: CycleInput, result: CycleResult, level: Level, message: str,
+              changed: bool) -> None:
         """Write one cycle's outputs."""
+        t_ns, estimate, ages, counts = inp
         self._cycles += 1
         for topic, attr in FIGURE_TOPICS.items():
             self._write_raw(topic, t_ns, float64_cdr(float(getattr(result, attr))))
@@ -116,19 +121,17 @@ class ResultsWriter:
             return
         self._last_diag = t_ns
         if periodic:  # the node's meters read on its diagnostics timer
-            for role, count in dispatcher.received.items():
+            for role, count in counts.received.items():
                 self._meters.setdefault(role, RateMeter()).update(count, t_ns)
-        ages = dispatcher.ages(estimate)
         rates = {role: self._meters[role].rate_hz if role in self._meters else math.nan
                  for role in ages}
         extra = {"analysis cycles": str(self._cycles),
-                 "estimator resets": str(dispatcher.estimator.resets),
-                 "estimator out-of-order samples":
-                     str(dispatcher.estimator.rejected_out_of_order)}
+                 "estimator resets": str(counts.estimator_resets),
+                 "estimator out-of-order samples": str(counts.estimator_out_of_order)}
         for role in ages:
-            extra[f"{role} input messages"] = str(dispatcher.received.get(role, 0))
-            extra[f"{role} input unreadable messages"] = str(dispatcher.unreadable.get(role, 0))
-            extra[f"{role} input rejected messages"] = str(dispatcher.rejected.get(role, 0))
+            extra[f"{role} input messages"] = str(counts.received.get(role, 0))
+            extra[f"{role} input unreadable messages"] = str(counts.unreadable.get(role, 0))
+            extra[f"{role} input rejected messages"] = str(counts.rejected.get(role, 0))
         values = driveline_key_values(result, estimate, ages, rates, extra)
         types = self._ts.types
         stamp = types["builtin_interfaces/msg/Time"](sec=t_ns // 1_000_000_000,

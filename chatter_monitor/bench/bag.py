@@ -16,8 +16,10 @@ Each command runs in a fresh process, one after the other in the same run:
 ``bag_ratio_to_rosbags_read`` is the analysis's wall time over the bare read's (both whole
 processes, start-up included), on the 30-minute session; ``bag_realtime_factor`` the session's
 duration over the analysis's wall time; ``bag_memory_ratio_30_to_1`` the analysis's peak
-resident set (the child's VmHWM, polled from /proc while it runs) on the 30-minute session
-over the 1-minute one's. ``--quick`` uses 24 s and 12 s sessions.
+resident set on the 30-minute session over the 1-minute one's: both processes' (the reading
+one and the one running the cycles, ``--cycle-worker on`` for the 1-minute session too),
+their VmRSS summed as polled from /proc while they run. ``--quick`` uses 24 s and 12 s
+sessions.
 """
 
 from __future__ import annotations
@@ -46,8 +48,11 @@ ROWS = (
     Row("bag_analysis_pipeline_s", "  of which the pipeline (summary wall_time_s)", "s"),
     Row("bag_ratio_to_rosbags_read", "analysis / bare rosbags read", "x", "<= 1.3"),
     Row("bag_realtime_factor", "session duration / analysis wall time", "x"),
-    Row("bag_analysis_peak_mb_long", "analysis peak RSS, long session", "MB"),
-    Row("bag_analysis_peak_mb_short", "analysis peak RSS, 1-min session", "MB"),
+    Row("bag_analysis_peak_mb_long", "analysis peak RSS, long session (both processes)",
+        "MB"),
+    Row("bag_analysis_reader_peak_mb_long", "  of the reading process alone (its VmHWM)", "MB"),
+    Row("bag_analysis_peak_mb_short", "analysis peak RSS, 1-min session (both processes)",
+        "MB"),
     Row("bag_floor_peak_mb_long", "bare read peak RSS, long session", "MB"),
     Row("bag_memory_ratio_30_to_1", "peak memory, 30-min session / 1-min session", "x",
         "<= 1.5"),
@@ -56,9 +61,9 @@ ROWS = (
 _TIMEOUT_S = 1200.0
 
 
-def _analyse(bag: Any, out_dir: Any) -> Measured:
+def _analyse(bag: Any, out_dir: Any, *options: str) -> Measured:
     m = run_measured([sys.executable, "-m", "chatter_monitor.cli.analyze", str(bag), "--out",
-                      str(out_dir)], env=ros_env(), timeout_s=_TIMEOUT_S)
+                      str(out_dir), *options], env=ros_env(), timeout_s=_TIMEOUT_S)
     if m.returncode != 0:
         raise RuntimeError(f"chatter_analyze {bag} exited {m.returncode}: {m.stderr[-2000:]}")
     return m
@@ -83,7 +88,9 @@ def run(settings: Settings | None = None) -> dict[str, Any]:
     short_bag = tiled_bag(short_s, log=sys.stderr)
     work = tempfile.mkdtemp(prefix="analyze_", dir=CACHE_DIR.parent)
     try:
-        short = _analyse(short_bag, f"{work}/short")
+        # the cycles in a second process, as the long session's run them by default, so
+        # that the two peaks differ by the session's length alone
+        short = _analyse(short_bag, f"{work}/short", "--cycle-worker", "on")
         floor, read = _read(long_bag)
         analysis = _analyse(long_bag, f"{work}/long")
         summary = json.loads((Path(work) / "long" / "summary.json").read_text())
@@ -99,10 +106,11 @@ def run(settings: Settings | None = None) -> dict[str, Any]:
         "bag_analysis_pipeline_s": summary.get("wall_time_s"),
         "bag_ratio_to_rosbags_read": analysis.wall_s / floor.wall_s,
         "bag_realtime_factor": duration / analysis.wall_s,
-        "bag_analysis_peak_mb_long": analysis.max_rss_kb / 1024.0,
-        "bag_analysis_peak_mb_short": short.max_rss_kb / 1024.0,
+        "bag_analysis_peak_mb_long": analysis.tree_peak_kb / 1024.0,
+        "bag_analysis_reader_peak_mb_long": analysis.max_rss_kb / 1024.0,
+        "bag_analysis_peak_mb_short": short.tree_peak_kb / 1024.0,
         "bag_floor_peak_mb_long": floor.max_rss_kb / 1024.0,
-        "bag_memory_ratio_30_to_1": analysis.max_rss_kb / short.max_rss_kb,
+        "bag_memory_ratio_30_to_1": analysis.tree_peak_kb / short.tree_peak_kb,
         "bag_analysis_cpu_s": analysis.user_s + analysis.system_s,
         "bag_floor_cpu_s": floor.user_s + floor.system_s,
     }

@@ -97,6 +97,10 @@ class Measured:
     """``ru_maxrss`` from wait4, for reference (at least the parent's size at the fork)"""
     stdout: str
     stderr: str
+    tree_peak_kb: int = 0
+    """peak resident set of the command and every process it started, summed (VmRSS of
+    each, read together every 20 ms; at least ``max_rss_kb``): a command that runs part of
+    its work in a child is held to both (library pages both map are counted twice)"""
 
 
 def run_measured(cmd: Sequence[str], *, env: Mapping[str, str] | None = None,
@@ -106,11 +110,12 @@ def run_measured(cmd: Sequence[str], *, env: Mapping[str, str] | None = None,
         t0 = time.perf_counter()
         proc = subprocess.Popen(list(cmd), stdout=out, stderr=err, env=dict(env or os.environ),
                                 cwd=cwd, stdin=subprocess.DEVNULL)
-        hwm = 0
+        hwm = tree = 0
         try:
             while True:
                 with contextlib.suppress(OSError, ValueError):
                     hwm = max(hwm, _vm_kb(proc.pid, "VmHWM:"))
+                tree = max(tree, _tree_rss_kb(proc.pid))
                 pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
                 if pid:
                     break
@@ -128,7 +133,7 @@ def run_measured(cmd: Sequence[str], *, env: Mapping[str, str] | None = None,
         out.seek(0)
         err.seek(0)
         return Measured(proc.returncode, wall, usage.ru_utime, usage.ru_stime,
-                        hwm, int(usage.ru_maxrss), out.read(), err.read())
+                        hwm, int(usage.ru_maxrss), out.read(), err.read(), max(tree, hwm))
 
 
 def proc_cpu_s(pid: int) -> float:
@@ -136,6 +141,29 @@ def proc_cpu_s(pid: int) -> float:
     text = Path(f"/proc/{pid}/stat").read_text()
     fields = text[text.rindex(")") + 2:].split()
     return (int(fields[11]) + int(fields[12])) / _CLK_TCK  # utime, stime (fields 14, 15)
+
+
+def _descendants(pid: int) -> list[int]:
+    """The processes ``pid`` started, and theirs (from /proc/<pid>/task/*/children)."""
+    out: list[int] = []
+    todo = [pid]
+    while todo:
+        parent = todo.pop()
+        for children in Path(f"/proc/{parent}/task").glob("*/children"):
+            with contextlib.suppress(OSError):
+                kids = [int(k) for k in children.read_text().split()]
+                out += kids
+                todo += kids
+    return out
+
+
+def _tree_rss_kb(pid: int) -> int:
+    """VmRSS of ``pid`` and its descendants, summed (0 for those gone meanwhile)."""
+    total = 0
+    for p in [pid, *_descendants(pid)]:
+        with contextlib.suppress(OSError, ValueError):
+            total += _vm_kb(p, "VmRSS:")
+    return total
 
 
 def _vm_kb(pid: int, key: str) -> int:
