@@ -40,7 +40,8 @@ import numpy as np
 from msg_adapters.adapters import _swingarm, normalise_type_name
 from msg_adapters.frames import quaternion_roll, rep103_to_sae_vector, rep103_to_sae_yaw_rate
 
-__all__ = ["BULK_TYPES", "BulkAdapter", "BulkSamples", "bulk_adapter", "clock_ns", "float64_cdr"]
+__all__ = ["BULK_TYPES", "BulkAdapter", "BulkSamples", "MultiArrayRows", "bulk_adapter",
+           "clock_ns", "float64_cdr", "float64_multiarray_rows"]
 
 Samples = tuple[tuple[str, float], ...]
 
@@ -396,3 +397,63 @@ def clock_ns(raw: bytes) -> int | None:
         return None
     sec, nanosec = (_STAMP if kind == _LE else _STAMP_BE).unpack_from(raw, 4)
     return sec * 1_000_000_000 + nanosec
+
+
+class MultiArrayRows(NamedTuple):
+    """A batch of std_msgs/Float64MultiArray of one layout.
+
+    Its first dimension's label and each message's data.
+    """
+
+    label: str
+    """``layout.dim[0].label`` ('' without a dimension)"""
+    data: np.ndarray
+    """shape (messages, values): every message's ``data``, as the bytes hold them"""
+
+
+def _multiarray_data_start(raw: bytes) -> tuple[str, int, int]:
+    """(dim[0].label, where data's doubles start, how many) of one Float64MultiArray."""
+    pos = _align(_ORIGIN, 4)
+    n_dims = _u32(raw, pos)
+    pos += 4
+    label = ""
+    for i in range(n_dims):  # MultiArrayDimension: string label, uint32 size, uint32 stride
+        pos = _align(pos, 4)
+        length = _u32(raw, pos)
+        text = raw[pos + 4:pos + 4 + length]
+        if length < 1 or len(text) != length or text[-1:] != b"\x00":
+            raise ValueError("not a NUL-terminated label")
+        if i == 0:
+            label = text[:-1].decode("utf-8")
+        pos = _align(pos + 4 + length, 4) + 8
+    pos = _align(pos, 4) + 4  # layout.data_offset
+    pos = _align(pos, 4)
+    count = _u32(raw, pos)
+    start = _align(pos + 4, 8)
+    if start + 8 * count != len(raw):
+        raise ValueError("the data does not end the message")
+    return label, start, count
+
+
+def float64_multiarray_rows(raws: Sequence[bytes]) -> MultiArrayRows | None:
+    """A batch of std_msgs/Float64MultiArray whose layout is the first one's, in bulk.
+
+    chatter_simulate's ground truth (one 50 Hz topic, the same labels every message): the
+    bytes before ``data`` equal the first message's in every message, so each message's
+    values sit at the same offsets. None (decode these one by one) for anything else: no
+    messages, big-endian CDR, another length, another layout, a malformed first message.
+    """
+    if not raws or raws[0][:2] != _LE:
+        return None
+    first = raws[0]
+    try:
+        label, start, count = _multiarray_data_start(first)
+    except (struct.error, ValueError, IndexError):  # UnicodeDecodeError is one
+        return None
+    size = len(first)
+    if any(len(r) != size for r in raws):
+        return None
+    rows = np.frombuffer(b"".join(raws), dtype=np.uint8).reshape(len(raws), size)
+    if not (rows[:, :start] == rows[0, :start]).all():
+        return None
+    return MultiArrayRows(label, rows[:, start:].copy().view("<f8").reshape(len(raws), count))

@@ -61,6 +61,7 @@ imports) would cost more than it saves (the bundled sessions hold ~20 000)."""
 _BLOCK = 256  # cycles per message to the child: ~5 s of bag time at 50 Hz
 _QUEUE_BLOCKS = 16  # blocks the queue holds before the reading waits for the child
 _POLL_S = 1.0  # how often a waiting side checks the other is still there
+_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
 
 
 class LevelChange(NamedTuple):
@@ -200,8 +201,9 @@ def _child(params: MotorcycleParameters, config: NodeConfig, timeouts: dict[str,
            sink: Callable[[], AbstractContextManager[CycleSink]] | None,
            inbox: Any, outbox: Any) -> None:
     """The child's loop: blocks of cycles until None, then the outcome (or the error)."""
-    for s in (signal.SIGINT, signal.SIGTERM):
+    for s in _STOP_SIGNALS:
         signal.signal(s, signal.SIG_IGN)  # the reading process decides when to stop
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, _STOP_SIGNALS)  # blocked by the parent
     parent = os.getppid()
     try:
         with contextlib.ExitStack() as stack:
@@ -245,12 +247,18 @@ class WorkerCycles:
         self._finished = False
 
     def __enter__(self) -> WorkerCycles:
-        self._process.start()
+        # the child starts with the stop signals blocked, so that a Ctrl-C while it imports
+        # cannot kill it before it ignores them (it unblocks them then)
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
+        try:
+            self._process.start()
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
         return self
 
     def __exit__(self, *exc: object) -> None:
         if self._process.is_alive() and not self._finished:
-            self._process.terminate()
+            self._process.kill()  # it ignores SIGTERM
         self._process.join(timeout=10.0)
         self._inbox.cancel_join_thread()  # what the ended child never read is dropped
         self._inbox.close()

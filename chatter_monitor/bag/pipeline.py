@@ -17,8 +17,9 @@ raw (high-rate) suspension, wheel-speed and Fz signals for the observed-chatter 
 the ground-truth operating point if the bag has one, and the session's setup. It streams:
 a block of a few thousand messages at a time, never the whole bag. Each block's input
 messages are decoded in bulk from their CDR bytes (:mod:`msg_adapters.cdr`, the adapters'
-values bit for bit) and fed one by one, in log-time order, as the node takes them; a batch
-whose layout is not provably fixed is decoded message by message.
+values bit for bit) and fed one by one, in log-time order, as the node takes them (the
+ground truth's too, read straight from its CDR bytes); a batch whose layout is not provably
+fixed is decoded message by message.
 
 A damaged or partial bag is analysed as far as it can be read, and accounted for: per topic
 (:class:`TopicAccount`) the messages its index lists, read, analysed, and skipped by why
@@ -57,7 +58,7 @@ from chatter_monitor.inputs import InputDispatcher
 from chatter_monitor.model import ModelError, load_parameters, reference_parameters_path
 from chatter_monitor.node_config import load_node_config
 from msg_adapters import AdapterError, adapter_for, normalise_type_name
-from msg_adapters.cdr import BulkAdapter, bulk_adapter
+from msg_adapters.cdr import BulkAdapter, bulk_adapter, float64_multiarray_rows
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -410,9 +411,8 @@ class _SignalTap:
             return
         self.add("wheel_speed", log_ns if stamp is None else stamp, float(w))
 
-    def wheel_sample(self, decoded: tuple[int | None, Any], log_ns: int) -> None:
+    def wheel_sample(self, stamp: int | None, samples: Any, log_ns: int) -> None:
         """The wheel speed of a suspension message decoded in bulk (suspension_message)."""
-        stamp, samples = decoded
         self.add("wheel_speed", log_ns if stamp is None else stamp, samples[0][1])
 
     def signals(self) -> dict[str, Signal]:
@@ -427,7 +427,12 @@ def _ground_truth_labels(msg: Any) -> tuple[str, ...]:
     dims = list(getattr(getattr(msg, "layout", None), "dim", []) or [])
     if not dims:
         return ()
-    return tuple(s.strip() for s in str(dims[0].label).split(",") if s.strip())
+    return _labels(str(dims[0].label))
+
+
+def _labels(text: str) -> tuple[str, ...]:
+    """The ground truth's field names from its first dimension's label (comma-separated)."""
+    return tuple(s.strip() for s in text.split(",") if s.strip())
 
 
 def _parse_setup(text: str) -> Any:
@@ -612,14 +617,19 @@ class _Batches:
     """The input messages of a block of the bag, decoded in bulk (msg_adapters.cdr).
 
     For each input topic, every message of the block is decoded at once per input it feeds
-    (and, on the suspension topic, for the wheel speed the observed-chatter detector reads);
-    :meth:`next` then gives the next message's (stamp, samples) per input, in the order of
-    ``feeds[topic]`` (the wheel's last), or None where the batch was not decodable in bulk
-    (the message is decoded on its own, as the node would, and says what is wrong with it).
+    (and, on the suspension topic, for the wheel speed the observed-chatter detector reads;
+    the ground truth too, :meth:`next_ground_truth`):
+    :meth:`columns` gives, per input in the order of ``feeds[topic]`` (the wheel's last),
+    the block's stamps and samples, and :meth:`next` the next message's index in them, or
+    None where the batch was not decodable in bulk (the message is decoded on its own, as
+    the node would, and says what is wrong with it).
     """
 
     def __init__(self, feeds: dict[str, tuple[Input, ...]], tap: _SignalTap,
-                 susp_topic: str | None) -> None:
+                 susp_topic: str | None, gt_topic: str | None) -> None:
+        self._gt_topic = gt_topic
+        self._gt: tuple[tuple[str, ...], list[list[float]]] | None = None
+        self._gt_cursor = 0
         self._adapters: dict[str, list[BulkAdapter | None]] = {}
         for topic, inputs in feeds.items():
             self._adapters[topic] = [bulk_adapter(i.role, i.type_name, i.options)
@@ -627,32 +637,48 @@ class _Batches:
             if topic == susp_topic and tap.wheel_from_suspension is not None:
                 self._adapters[topic].append(bulk_adapter(
                     "wheel_speed", inputs[0].type_name, tap.wheel_options))
-        self._rows: dict[str, list[tuple[tuple[int | None, Any], ...]] | None] = {}
+        self._columns: dict[str, list[tuple[list[int | None], list[Any]]] | None] = {}
         self._cursor: dict[str, int] = {}
 
     def decode(self, block: list[Any]) -> None:
         """Decode the input messages of ``block`` (in log-time order) in bulk."""
         raws: dict[str, list[bytes]] = {t: [] for t in self._adapters}
+        if self._gt_topic is not None:
+            raws[self._gt_topic] = []
         for m in block:
             if m.topic in raws:
                 raws[m.topic].append(m.raw)
+        if self._gt_topic is not None:
+            gt = float64_multiarray_rows(raws.pop(self._gt_topic))
+            self._gt = None if gt is None else (_labels(gt.label), gt.data.tolist())
+            self._gt_cursor = 0
         for topic, adapters in self._adapters.items():
             self._cursor[topic] = 0
             got = [None if a is None else a.decode(raws[topic]) for a in adapters]
             if not raws[topic] or any(g is None for g in got):
-                self._rows[topic] = None
+                self._columns[topic] = None
                 continue
-            per_input = [zip(g.stamps, g.samples, strict=True) for g in got if g is not None]
-            self._rows[topic] = list(zip(*per_input, strict=True))
+            self._columns[topic] = [(g.stamps, g.samples) for g in got if g is not None]
 
-    def next(self, topic: str) -> tuple[tuple[int | None, Any], ...] | None:
-        """The next message of ``topic`` decoded, per input; None: decode it on its own."""
-        rows = self._rows.get(topic)
-        if rows is None:
+    def next(self, topic: str) -> int | None:
+        """The next message of ``topic``: its index in :meth:`columns`; None: on its own."""
+        if self._columns.get(topic) is None:
             return None
         k = self._cursor[topic]
         self._cursor[topic] = k + 1
-        return rows[k]
+        return k
+
+    def columns(self, topic: str) -> list[tuple[list[int | None], list[Any]]]:
+        """Per input of ``topic``: the block's header stamps and samples (:meth:`next`)."""
+        return self._columns[topic] or []
+
+    def next_ground_truth(self) -> tuple[tuple[str, ...], list[float]] | None:
+        """The next ground-truth message's labels and data; None: decode it on its own."""
+        if self._gt is None:
+            return None
+        k = self._gt_cursor
+        self._gt_cursor = k + 1
+        return self._gt[0], self._gt[1][k]
 
 
 def run_session(
@@ -717,7 +743,9 @@ def run_session(
                 dict(dispatcher.rejected), estimator.resets,
                 estimator.rejected_out_of_order)))
 
-        batches = _Batches(feeds, tap, susp_topic)
+        batches = _Batches(feeds, tap, susp_topic,
+                           GROUND_TRUTH_TOPIC if uses.get(GROUND_TRUTH_TOPIC) == "ground truth"
+                           else None)
         messages = bag.messages()
         stopped = False
         while not stopped and (block := list(islice(messages, _BLOCK))):
@@ -743,29 +771,38 @@ def run_session(
                     next_cycle += period_ns
                 if topic not in decode:
                     continue
-                decoded = batches.next(topic)
-                msg = None
-                if decoded is None:  # not decoded in bulk: as the node reads it
-                    try:
-                        msg = bag.decode(m)
-                    except IncompleteBagError as err:
-                        tally.bad(topic, t_ns, str(err))
-                        continue
                 if topic == GROUND_TRUTH_TOPIC:
-                    labels = _ground_truth_labels(msg) or gt_labels
-                    data = [float(v) for v in msg.data]
+                    bulk = batches.next_ground_truth()
+                    if bulk is None:
+                        try:
+                            msg = bag.decode(m)
+                        except IncompleteBagError as err:
+                            tally.bad(topic, t_ns, str(err))
+                            continue
+                        bulk = (_ground_truth_labels(msg), [float(v) for v in msg.data])
+                    labels = bulk[0] or gt_labels
+                    data = bulk[1]
                     if labels and len(data) == len(labels) and (not gt_labels
                                                                   or labels == gt_labels):
                         gt_labels = labels
                         gt_t.append(t_ns)
                         gt_rows.extend(data)
                     continue
+                at = batches.next(topic)
+                msg = None
+                if at is None:  # not decoded in bulk: as the node reads it
+                    try:
+                        msg = bag.decode(m)
+                    except IncompleteBagError as err:
+                        tally.bad(topic, t_ns, str(err))
+                        continue
+                columns = batches.columns(topic) if at is not None else []
                 for k, inp in enumerate(feeds.get(topic, ())):
-                    if decoded is None:
+                    if at is None:
                         fed = dispatcher.feed(inp.role, msg, t_ns)
                     else:
-                        stamp, samples = decoded[k]
-                        fed = dispatcher.feed_samples(inp, stamp, samples, t_ns)
+                        stamps, samples = columns[k]
+                        fed = dispatcher.feed_samples(inp, stamps[at], samples[at], t_ns)
                     if fed.note:
                         run.notes.append(fed.note)
                     if fed.error and dispatcher.unreadable[inp.role] == 1:
@@ -775,10 +812,11 @@ def run_session(
                             if channel in tap.units:
                                 tap.add(channel, fed.stamp_ns, value)
                 if topic == susp_topic:
-                    if decoded is None:
+                    if at is None:
                         tap.suspension_message(msg, t_ns)
                     elif tap.wheel_from_suspension is not None:
-                        tap.wheel_sample(decoded[-1], t_ns)
+                        stamps, samples = columns[-1]
+                        tap.wheel_sample(stamps[at], samples[at], t_ns)
         while next_cycle <= last_log:  # up to the last message read
             do_cycle(next_cycle)
             next_cycle += period_ns

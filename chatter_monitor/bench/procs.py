@@ -98,9 +98,10 @@ class Measured:
     stdout: str
     stderr: str
     tree_peak_kb: int = 0
-    """peak resident set of the command and every process it started, summed (VmRSS of
-    each, read together every 20 ms; at least ``max_rss_kb``): a command that runs part of
-    its work in a child is held to both (library pages both map are counted twice)"""
+    """peak resident set of the command and every process it started: the sum of each
+    one's own peak (VmHWM; the command's read every 20 ms, the others' every 0.2 s, as
+    looking for them costs more), an upper bound of their peak together (a command that
+    runs part of its work in a child is held to both; pages both map count twice)"""
 
 
 def run_measured(cmd: Sequence[str], *, env: Mapping[str, str] | None = None,
@@ -110,12 +111,16 @@ def run_measured(cmd: Sequence[str], *, env: Mapping[str, str] | None = None,
         t0 = time.perf_counter()
         proc = subprocess.Popen(list(cmd), stdout=out, stderr=err, env=dict(env or os.environ),
                                 cwd=cwd, stdin=subprocess.DEVNULL)
-        hwm = tree = 0
+        hwm = 0
+        peaks: dict[int, int] = {}  # the processes it started: each one's VmHWM
+        polls = 0
         try:
             while True:
                 with contextlib.suppress(OSError, ValueError):
                     hwm = max(hwm, _vm_kb(proc.pid, "VmHWM:"))
-                tree = max(tree, _tree_rss_kb(proc.pid))
+                if polls % _TREE_EVERY == 0:  # the scan costs more: a tenth as often
+                    _descendant_peaks(proc.pid, peaks)
+                polls += 1
                 pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
                 if pid:
                     break
@@ -133,7 +138,8 @@ def run_measured(cmd: Sequence[str], *, env: Mapping[str, str] | None = None,
         out.seek(0)
         err.seek(0)
         return Measured(proc.returncode, wall, usage.ru_utime, usage.ru_stime,
-                        hwm, int(usage.ru_maxrss), out.read(), err.read(), max(tree, hwm))
+                        hwm, int(usage.ru_maxrss), out.read(), err.read(),
+                        hwm + sum(peaks.values()))
 
 
 def proc_cpu_s(pid: int) -> float:
@@ -141,6 +147,9 @@ def proc_cpu_s(pid: int) -> float:
     text = Path(f"/proc/{pid}/stat").read_text()
     fields = text[text.rindex(")") + 2:].split()
     return (int(fields[11]) + int(fields[12])) / _CLK_TCK  # utime, stime (fields 14, 15)
+
+
+_TREE_EVERY = 10  # polls (of 20 ms) between looks for the processes a command started
 
 
 def _descendants(pid: int) -> list[int]:
@@ -157,13 +166,11 @@ def _descendants(pid: int) -> list[int]:
     return out
 
 
-def _tree_rss_kb(pid: int) -> int:
-    """VmRSS of ``pid`` and its descendants, summed (0 for those gone meanwhile)."""
-    total = 0
-    for p in [pid, *_descendants(pid)]:
+def _descendant_peaks(pid: int, peaks: dict[int, int]) -> None:
+    """Note the VmHWM of each process ``pid`` started (the largest seen for each)."""
+    for p in _descendants(pid):
         with contextlib.suppress(OSError, ValueError):
-            total += _vm_kb(p, "VmRSS:")
-    return total
+            peaks[p] = max(peaks.get(p, 0), _vm_kb(p, "VmHWM:"))
 
 
 def _vm_kb(pid: int, key: str) -> int:

@@ -23,6 +23,7 @@ TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
 def _one_by_one(monkeypatch):
     monkeypatch.setattr(pipeline, "bulk_adapter", lambda *args, **kwargs: None)
+    monkeypatch.setattr(pipeline, "float64_multiarray_rows", lambda raws: None)
 
 
 def _same(a, b):
@@ -44,6 +45,11 @@ def assert_same_run(bulk, single):
     for name, sig in bulk.signals.items():
         np.testing.assert_array_equal(sig.t_ns, single.signals[name].t_ns)
         np.testing.assert_array_equal(sig.values, single.signals[name].values)
+    assert (bulk.ground_truth is None) == (single.ground_truth is None)
+    if bulk.ground_truth is not None:
+        assert bulk.ground_truth.labels == single.ground_truth.labels
+        np.testing.assert_array_equal(bulk.ground_truth.t_ns, single.ground_truth.t_ns)
+        np.testing.assert_array_equal(bulk.ground_truth.values, single.ground_truth.values)
 
 
 @pytest.mark.parametrize("name", ["braking_turn_chatter"])

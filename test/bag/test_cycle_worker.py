@@ -62,3 +62,24 @@ def test_a_failing_child_is_reported_with_its_error(bag, settings, tmp_path):
         run_session(bag, dataclasses.replace(settings, cycle_worker=True), sink=sink)
     with pytest.raises(Exception, match="exists"):  # inline: the writer's own error
         run_session(bag, dataclasses.replace(settings, cycle_worker=False), sink=sink)
+
+
+def test_a_reading_side_that_fails_ends_the_child(settings):
+    from chatter_monitor.bag.cycle_runner import WorkerCycles
+    from chatter_monitor.model import load_parameters, reference_parameters_path
+
+    params = load_parameters(reference_parameters_path())
+    runner = WorkerCycles(params, settings.config, {"speed": 0.5})
+    child = runner._process
+    seen_alive = []
+
+    def read_and_fail():
+        with runner:
+            seen_alive.append(child.is_alive())
+            raise RuntimeError("reading failed")  # before finish(): nobody waits for it
+
+    with pytest.raises(RuntimeError, match="reading failed"):
+        read_and_fail()
+    assert seen_alive == [True]
+    assert not child.is_alive()
+    assert child.exitcode == -9  # killed: it ignores SIGINT and SIGTERM

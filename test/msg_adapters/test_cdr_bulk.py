@@ -277,3 +277,43 @@ def test_a_clock_tick_reads_as_rmw_serialises_it(sec, nanosec):
                                  b"\x00\x02\x00\x00" + bytes(8)])
 def test_what_is_not_a_clock_tick_reads_as_none(raw):
     assert clock_ns(raw) is None
+
+
+def _multiarray(labels, data):
+    from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+    m = Float64MultiArray()
+    m.layout.dim = [MultiArrayDimension(label=text, size=len(data), stride=len(data))
+                    for text in labels]
+    m.data = list(data)
+    return serialize_message(m)
+
+
+@settings(max_examples=40, deadline=None)
+@given(labels=st.lists(st.text(min_size=0, max_size=12).filter(lambda t: "\x00" not in t),
+                       max_size=3),
+       rows=st.integers(1, 5).flatmap(lambda n: st.lists(
+           st.lists(ANY_FLOAT, min_size=n, max_size=n), min_size=1, max_size=6)))
+def test_a_multiarray_batch_reads_as_rosbags_deserialises_it(labels, rows):
+    from msg_adapters.cdr import float64_multiarray_rows
+
+    raws = [_multiarray(labels, r) for r in rows]
+    got = float64_multiarray_rows(raws)
+    assert got is not None
+    for raw, values in zip(raws, got.data.tolist(), strict=True):
+        msg = TYPESTORE.deserialize_cdr(raw, "std_msgs/msg/Float64MultiArray")
+        assert got.label == (str(msg.layout.dim[0].label) if labels else "")
+        assert [float(v) for v in msg.data] == pytest.approx(values, nan_ok=True, rel=0,
+                                                              abs=0)
+
+
+def test_a_multiarray_batch_of_another_layout_is_left_to_the_one_by_one_path():
+    from msg_adapters.cdr import float64_multiarray_rows
+
+    a = _multiarray(["speed,roll"], [1.0, 2.0])
+    assert float64_multiarray_rows([a, _multiarray(["speed,yaw"], [1.0, 2.0])]) is None
+    assert float64_multiarray_rows([a, _multiarray(["speed,roll"], [1.0])]) is None
+    assert float64_multiarray_rows([a, a[:-1]]) is None
+    assert float64_multiarray_rows([]) is None
+    assert float64_multiarray_rows([b"\x00\x00" + a[2:]]) is None  # big-endian
+    assert float64_multiarray_rows([a[:-8]]) is None  # the data cut short
