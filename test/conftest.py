@@ -58,3 +58,22 @@ def region() -> Region:
 @pytest.fixture(scope="session")
 def region_reports(params: MotorcycleParameters, region: Region) -> list[PointReport]:
     return analyse_sequence(region.points, params)
+
+
+@pytest.fixture
+def labelled_grids(monkeypatch: pytest.MonkeyPatch) -> list[object]:
+    """The points whose critical-speed search labelled its grid's eigen-analyses, in order.
+
+    (``FastPoint._real_parts``: what the clearly-stable shortcut spares.)
+    """
+    from chatter_monitor.model.fast import FastPoint
+
+    seen: list[object] = []
+    original = FastPoint._real_parts
+
+    def counting(self: FastPoint, *args: object) -> object:
+        seen.append(self)
+        return original(self, *args)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(FastPoint, "_real_parts", counting)
+    return seen

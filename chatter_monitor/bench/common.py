@@ -19,6 +19,7 @@ __all__ = [
     "Settings",
     "interleaved",
     "median",
+    "on_the_straight",
     "percentile",
     "reference_inputs",
     "trajectory",
@@ -134,3 +135,12 @@ def trajectory(points: Sequence[OperatingPoint], rate_hz: float = 100.0,
             fields[name] = None if va is None or vb is None else va + t * (vb - va)
         out.append(a.replace(**fields))
     return out
+
+
+def on_the_straight(op: OperatingPoint) -> OperatingPoint:
+    """``op`` upright with the rear loaded, as on the straight before the braking.
+
+    As in the bundled sessions' first 2 s: the driveline stable at every speed, so there is
+    no critical speed.
+    """
+    return op.replace(roll=0.0, yaw_rate=None, fy=0.0, fx=-45.6, fz=-592.0)

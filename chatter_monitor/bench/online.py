@@ -35,6 +35,7 @@ from chatter_monitor.bench.common import (
     Settings,
     interleaved,
     median,
+    on_the_straight,
     percentile,
     reference_inputs,
     trajectory,
@@ -142,7 +143,7 @@ def run(settings: Settings | None = None) -> dict[str, Any]:
     # and on the straight before the braking (upright, the rear loaded: the bundled
     # sessions' first 2 s): stable at every speed, no root to warm-start from, so every
     # cycle searches the whole speed range
-    straight = [e.__class__(op=_straight(e.op), ages={}, quasistatic=True, fastest="roll",
+    straight = [e.__class__(op=on_the_straight(e.op), ages={}, quasistatic=True, fastest="roll",
                             relative_change=0.0) for e in estimates]
     analyzer = OnlineAnalyzer(p)
     _, blocks_s, floors_s = _time_cycles(analyzer.cycle, straight, analyzer.risk_every,
@@ -204,11 +205,6 @@ def _time_cycles(cycle: Callable[[Any], object], estimates: list[Any], block: in
                 total += t2 - t1
             blocks.append(total / block)
     return cycles, blocks, floors
-
-
-def _straight(op: Any) -> Any:
-    """The operating point upright with the rear loaded, as on the straight (no crossing)."""
-    return op.replace(roll=0.0, yaw_rate=None, fy=0.0, fx=-45.6, fz=-592.0)
 
 
 def _critical_evaluations(p: Any, estimates: list[Any]) -> float:

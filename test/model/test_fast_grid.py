@@ -13,6 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import brentq
 
+from chatter_monitor.bench.common import on_the_straight
 from chatter_monitor.model import fast
 from chatter_monitor.model.critical_speed import DEFAULT_SPEED_RANGE, CriticalSpeed, Crossing
 from chatter_monitor.model.errors import EquilibriumError, ModelError
@@ -211,24 +212,12 @@ def test_a_falling_crossing_and_a_grid_the_scalar_f_contradicts():
     assert theirs.speed == pytest.approx(52.0, abs=fast._BRENT_XTOL)
 
 
-def _loaded(op):
-    """The straight before the braking: upright, the rear loaded (bags' first 2 s)."""
-    return op.replace(roll=0.0, yaw_rate=None, fz=-592.0, fx=-45.6, fy=0.0)
-
-
 @pytest.mark.parametrize("speed_range", [DEFAULT_SPEED_RANGE, (60.0, 80.0), (5.0, 40.0)])
 def test_the_clearly_stable_shortcut_gives_the_labelled_search_s_answer(
-        params, region, extra_points, speed_range, monkeypatch):
-    labelled = []
-    original = FastPoint._real_parts
-
-    def counting(self, *args):
-        labelled.append(self)
-        return original(self, *args)
-
-    monkeypatch.setattr(FastPoint, "_real_parts", counting)
+        params, region, extra_points, speed_range, labelled_grids):
+    labelled = labelled_grids
     cases = _cases(params, region, extra_points)
-    cases += [(p, _loaded(op)) for p, op in cases]
+    cases += [(p, on_the_straight(op)) for p, op in cases]
     speeds = np.linspace(*speed_range, fast._SAMPLES)
     shortcuts = 0
     for p, op in cases:

@@ -130,20 +130,12 @@ def test_the_warm_critical_speed_follows_its_trend_to_the_exact_root(params, reg
 
 
 def test_on_the_straight_the_search_takes_the_clearly_stable_shortcut(params, region,
-                                                                      monkeypatch):
-    from chatter_monitor.model.fast import FastPoint
+                                                                      labelled_grids):
+    from chatter_monitor.bench.common import on_the_straight
 
-    labelled = []
-    original = FastPoint._real_parts
-
-    def counting(self, *args):
-        labelled.append(self)
-        return original(self, *args)
-
-    monkeypatch.setattr(FastPoint, "_real_parts", counting)
+    labelled = labelled_grids
     analyzer = OnlineAnalyzer(params)
-    straight = [op.replace(roll=0.0, yaw_rate=None, fy=0.0, fx=-45.6, fz=-592.0)
-                for op in _trajectory(region.points, 0.2)]
+    straight = [on_the_straight(op) for op in _trajectory(region.points, 0.2)]
     results = [analyzer.cycle(_estimate(op)) for op in straight]
     assert {r.crossing for r in results} == {"stable_throughout"}
     assert math.isnan(results[-1].critical_speed)
