@@ -45,9 +45,11 @@ if TYPE_CHECKING:
     from chatter_monitor.online import CycleResult
 
 __all__ = [
+    "WORKER_MIN_MESSAGES",
     "CycleInput",
     "CycleOutcome",
     "CycleSink",
+    "CycleWorkerError",
     "InlineCycles",
     "InputCounts",
     "LevelChange",
