@@ -123,9 +123,8 @@ def run_bags(args: argparse.Namespace) -> int:
     try:
         bags = find_bags(args.bags)
         settings = AnalysisSettings.load(args.config, args.params)
-        worker = getattr(args, "cycle_worker", "auto")
-        if worker != "auto":
-            settings = dataclasses.replace(settings, cycle_worker=worker == "on")
+        if args.cycle_worker != "auto":
+            settings = dataclasses.replace(settings, cycle_worker=args.cycle_worker == "on")
     except BagInputError as err:
         print(f"{_PROG}: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -18,8 +18,8 @@ processes, start-up included), on the 30-minute session; ``bag_realtime_factor``
 duration over the analysis's wall time; ``bag_memory_ratio_30_to_1`` the analysis's peak
 resident set on the 30-minute session over the 1-minute one's: both processes' (the reading
 one and the one running the cycles, ``--cycle-worker on`` for the 1-minute session too),
-their VmRSS summed as polled from /proc while they run. ``--quick`` uses 24 s and 12 s
-sessions.
+each one's VmHWM as polled from /proc while they run, summed (``Measured.tree_peak_kb``).
+``--quick`` uses 24 s and 12 s sessions.
 """
 
 from __future__ import annotations
