@@ -234,6 +234,17 @@ class RosSide:
         response = self._call(GetParameters, "get_parameters", GetParameters.Request(names=names))
         return [parameter_value_to_python(v) for v in response.values]
 
+    def wait_until_the_node_hears_us(self):
+        """Return once the node's writers have matched this side's readers.
+
+        Seeing the node's subscription here says only that this side has discovered it. The
+        node's writers may not yet know this side's readers, so a one-off message such as a
+        sim-time node's first status would be lost. A service answer comes back on a reply
+        reader made after every reader of this side, and Fast DDS delivers endpoint discovery
+        in order, so the node has matched those readers first.
+        """
+        self.get_parameters("rate_hz")
+
 
 # -- publishing inputs -----------------------------------------------------------------------
 

@@ -200,6 +200,7 @@ def test_a_clock_that_leaps_runs_the_cycles_it_passed_and_drops_only_the_old(ros
     clock = ros.node.create_publisher(Clock, "/clock", 10)
     ros.wait_for(lambda: ros.node.count_subscribers("/clock") >= 1, DISCOVERY_TIMEOUT_S,
                  "the node's /clock subscription")
+    ros.wait_until_the_node_hears_us()  # the status at t0 is published once: it must be heard
 
     def tick(t_ns):
         msg = Clock()
