@@ -735,6 +735,14 @@ def run_session(
         n_read, last_log = 0, info.start_ns
         estimator = dispatcher.estimator
 
+        def decoded_alone(m: Any) -> Any | None:
+            """``m`` decoded on its own, as the node reads it; None (tallied) if it cannot be."""
+            try:
+                return bag.decode(m)
+            except IncompleteBagError as err:
+                tally.bad(m.topic, m.log_time_ns, str(err))
+                return None
+
         def do_cycle(t_ns: int) -> None:
             # the reading side of the node's cycle; the rest runs in ``cycles``
             estimate = estimator.estimate(t_ns)
@@ -774,10 +782,7 @@ def run_session(
                 if topic == GROUND_TRUTH_TOPIC:
                     bulk = batches.next_ground_truth()
                     if bulk is None:
-                        try:
-                            msg = bag.decode(m)
-                        except IncompleteBagError as err:
-                            tally.bad(topic, t_ns, str(err))
+                        if (msg := decoded_alone(m)) is None:
                             continue
                         bulk = (_ground_truth_labels(msg), [float(v) for v in msg.data])
                     labels = bulk[0] or gt_labels
@@ -790,12 +795,8 @@ def run_session(
                     continue
                 at = batches.next(topic)
                 msg = None
-                if at is None:  # not decoded in bulk: as the node reads it
-                    try:
-                        msg = bag.decode(m)
-                    except IncompleteBagError as err:
-                        tally.bad(topic, t_ns, str(err))
-                        continue
+                if at is None and (msg := decoded_alone(m)) is None:  # not decoded in bulk
+                    continue
                 columns = batches.columns(topic) if at is not None else []
                 for k, inp in enumerate(feeds.get(topic, ())):
                     if at is None:
