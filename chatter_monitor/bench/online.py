@@ -25,6 +25,7 @@ fast path are timed too: the "before" figures.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import TYPE_CHECKING, Any
 
@@ -143,8 +144,7 @@ def run(settings: Settings | None = None) -> dict[str, Any]:
     # and on the straight before the braking (upright, the rear loaded: the bundled
     # sessions' first 2 s): stable at every speed, no root to warm-start from, so every
     # cycle searches the whole speed range
-    straight = [e.__class__(op=on_the_straight(e.op), ages={}, quasistatic=True, fastest="roll",
-                            relative_change=0.0) for e in estimates]
+    straight = [dataclasses.replace(e, op=on_the_straight(e.op)) for e in estimates]
     analyzer = OnlineAnalyzer(p)
     _, blocks_s, floors_s = _time_cycles(analyzer.cycle, straight, analyzer.risk_every,
                                          settings.scale(8, 1), a)
