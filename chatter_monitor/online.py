@@ -177,8 +177,8 @@ class OnlineAnalyzer:
         The critical speed moves smoothly from cycle to cycle (the estimator's operating
         point is low-passed), so last cycle's root plus its change over the cycle before
         lands the Newton step within rounding of this cycle's root: two evaluations of the
-        real part instead of three at 100 Hz, to the same 1e-9 m/s. A root older than last
-        cycle's is used as it is.
+        real part instead of three at 100 Hz, a few 1e-9 m/s from the exact root either
+        way. A root older than last cycle's is used as it is.
         """
         if self._critical is None or self._found_at != self._cycles - 1 or self._trend is None:
             return self._critical
