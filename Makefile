@@ -59,15 +59,15 @@ lint: venv
 # About 10 minutes on this machine (the 30-minute session's analysis and 60 s of load on
 # the live node); the first run also tiles the long sessions into out/bench/bags/ (cached).
 bench: venv
-	$(PY) -m chatter_monitor.bench
+	$(PY) -m bench
 
 # The live node under the 4 x 1 kHz load for 10 minutes (RSS growth, lost messages, missed
 # cycles), beside the bare subscribers (60 s each). About 13 minutes.
 soak: venv
-	$(PY) -m chatter_monitor.bench --parts node --node-seconds 600
+	$(PY) -m bench --parts node --node-seconds 600
 
 figures: venv
-	$(PY) -m chatter_monitor.validation
+	$(PY) -m validation
 
 # The bundled sessions (bags/README.md), regenerated bit for bit from the manoeuvre files and
 # their seeds: braking_turn with the chatter setup and with the stabilising change, and

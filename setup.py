@@ -22,7 +22,8 @@ def _config_data_files() -> list[tuple[str, list[str]]]:
 setup(
     name=package_name,
     version='0.1.0',
-    packages=find_packages(exclude=['test', 'test.*']),
+    # The product only: bench/, validation/ and test/ are run from the repository.
+    packages=find_packages(include=['chatter_monitor', 'chatter_monitor.*', 'msg_adapters']),
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),

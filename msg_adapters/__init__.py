@@ -13,6 +13,7 @@ from msg_adapters.adapters import (
     adapter_for,
     normalise_type_name,
     stamp_ns,
+    swingarm_angle,
 )
 from msg_adapters.errors import AdapterError
 from msg_adapters.frames import quaternion_roll, rep103_to_sae_vector, rep103_to_sae_yaw_rate
@@ -29,4 +30,5 @@ __all__ = [
     "rep103_to_sae_vector",
     "rep103_to_sae_yaw_rate",
     "stamp_ns",
+    "swingarm_angle",
 ]

@@ -24,6 +24,7 @@ __all__ = [
     "adapter_for",
     "normalise_type_name",
     "stamp_ns",
+    "swingarm_angle",
 ]
 
 Adapter = Callable[[Any, Mapping[str, Any]], tuple[int | None, Any]]
@@ -82,7 +83,7 @@ def _float64_roll(msg: Any, options: Mapping[str, Any]) -> tuple[int | None, Rol
     return None, RollSample(float(msg.data), None)
 
 
-def _swingarm(value: float, options: Mapping[str, Any]) -> float:
+def swingarm_angle(value: float, options: Mapping[str, Any]) -> float:
     """The paper's alpha from a measured angle: sign * value + offset."""
     return float(options.get("sign", 1.0)) * value + float(options.get("offset", 0.0))
 
@@ -91,11 +92,11 @@ def _joint_swingarm(msg: Any, options: Mapping[str, Any]) -> tuple[int | None, f
     i = _joint_index(msg, options, "swingarm")
     if i >= len(msg.position):
         raise AdapterError(f"JointState has no position for joint '{msg.name[i]}'")
-    return stamp_ns(msg), _swingarm(float(msg.position[i]), options)
+    return stamp_ns(msg), swingarm_angle(float(msg.position[i]), options)
 
 
 def _float64_swingarm(msg: Any, options: Mapping[str, Any]) -> tuple[int | None, float]:
-    return None, _swingarm(float(msg.data), options)
+    return None, swingarm_angle(float(msg.data), options)
 
 
 def _wrench_force(

@@ -37,7 +37,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from msg_adapters.adapters import _swingarm, normalise_type_name
+from msg_adapters.adapters import normalise_type_name, swingarm_angle
 from msg_adapters.frames import quaternion_roll, rep103_to_sae_vector, rep103_to_sae_yaw_rate
 
 __all__ = ["BULK_TYPES", "BulkAdapter", "BulkSamples", "MultiArrayRows", "bulk_adapter",
@@ -294,9 +294,7 @@ def _roll_float64(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[
 def _swingarm_from(key: str) -> Callable[[dict[str, np.ndarray], Mapping[str, Any]],
                                          list[Samples]]:
     def values(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samples]:
-        # adapters._swingarm: sign * value + offset
-        sign, offset = float(options.get("sign", 1.0)), float(options.get("offset", 0.0))
-        return [(("swingarm_angle", sign * v + offset),) for v in f[key].tolist()]
+        return [(("swingarm_angle", swingarm_angle(v, options)),) for v in f[key].tolist()]
 
     return values
 
@@ -327,7 +325,7 @@ def _roll_imu_one(f: dict[str, float], options: Mapping[str, Any]) -> Samples:
 
 def _swingarm_one(key: str) -> Callable[[dict[str, float], Mapping[str, Any]], Samples]:
     def value(f: dict[str, float], options: Mapping[str, Any]) -> Samples:
-        return (("swingarm_angle", _swingarm(f[key], options)),)
+        return (("swingarm_angle", swingarm_angle(f[key], options)),)
 
     return value
 

@@ -78,3 +78,9 @@ def test_the_installed_node_runs_from_the_install_space(install):
                             env=env, capture_output=True, text=True, timeout=120, check=False)
     assert result.returncode == 0, result.stderr
     assert 'motorcycle_params' in result.stdout
+
+
+def test_colcon_installs_the_product_packages_only(install):
+    [site] = (install / PACKAGE).glob('lib/python3*/site-packages')
+    packages = {p.name for p in site.iterdir() if (p / '__init__.py').is_file()}
+    assert packages == {'chatter_monitor', 'msg_adapters'}

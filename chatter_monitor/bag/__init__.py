@@ -10,9 +10,8 @@ temporary name until whole; no output over an input bag); ``interrupt`` (SIGINT/
 a partial report); ``analysis`` (one bag end to end) and ``runner`` (several in
 parallel); ``playback`` (what a replay publishes when: the ROS-free half of
 ``chatter_replay``). Nothing here imports rclpy but ``live`` (a bag through the running
-node, for ``demo`` and the tests), and that only when called; ``results`` uses the node's
-ROS-free diagnostics key-values (:mod:`chatter_monitor.ros.diagnostics`, which loads
-diagnostic_msgs).
+node, for ``demo`` and the tests), and that only when called; ``results`` writes the node's
+key-values (:mod:`chatter_monitor.driveline_status`).
 """
 
 from chatter_monitor.bag.analysis import (

@@ -5,7 +5,7 @@ which Foxglove and PlotJuggler open): every cycle, std_msgs/Float64 on the node'
 topics (``/chatter_monitor/driveline/frequency_hz`` ...), and diagnostic_msgs/DiagnosticArray
 on ``/diagnostics`` every ``diagnostics_period`` and at once on a level change, as the node
 publishes them, with the node's own key-values
-(:func:`chatter_monitor.ros.diagnostics.driveline_key_values`; only the node's run-time
+(:func:`chatter_monitor.driveline_status.driveline_key_values`; only the node's run-time
 facts, executor and cycle timing, are left out). Log times and header stamps are the cycle
 instants (bag time).
 """
@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
-from chatter_monitor.ros.diagnostics import STATUS_NAME, RateMeter, driveline_key_values
+from chatter_monitor.driveline_status import STATUS_NAME, RateMeter, driveline_key_values
 from msg_adapters.cdr import float64_cdr
 
 if TYPE_CHECKING:

@@ -49,7 +49,7 @@ from chatter_monitor.model import (
     reference_parameters_path,
 )
 from chatter_monitor.model.parameters import parameters_from_mapping
-from chatter_monitor.sessions import _fields
+from chatter_monitor.sessions import yaml_fields
 from chatter_monitor.sessions.errors import ManoeuvreError
 from chatter_monitor.sessions.sensors import (
     DEFAULT_SENSORS,
@@ -154,9 +154,9 @@ class Manoeuvre:
 
 def _waypoint(where: str, index: int, raw: object) -> Waypoint:
     key = f"waypoints[{index}]"
-    data = _fields.mapping(where, key, raw)
-    _fields.check_keys(where, key, data, _WAYPOINT_KEYS, required=("time",))
-    time = _fields.number(where, f"{key}.time", data["time"], lo=0.0, hi=_MAX_DURATION_S)
+    data = yaml_fields.mapping(where, key, raw)
+    yaml_fields.check_keys(where, key, data, _WAYPOINT_KEYS, required=("time",))
+    time = yaml_fields.number(where, f"{key}.time", data["time"], lo=0.0, hi=_MAX_DURATION_S)
     try:
         op = operating_point_from_mapping({k: v for k, v in data.items() if k != "time"},
                                           where=f"{where}: {key}")
@@ -167,33 +167,33 @@ def _waypoint(where: str, index: int, raw: object) -> Waypoint:
 
 def _waypoints(where: str, raw: object) -> tuple[Waypoint, ...]:
     if not isinstance(raw, list) or len(raw) < 2:
-        raise _fields.fail(where, "waypoints", f"expected a list of at least two waypoints, "
-                                               f"got {raw!r:.60}")
+        raise yaml_fields.fail(where, "waypoints", f"expected a list of at least two waypoints, "
+                                                   f"got {raw!r:.60}")
     points = tuple(_waypoint(where, i, item) for i, item in enumerate(raw))
     if points[0].time != 0.0:
-        raise _fields.fail(where, "waypoints[0].time",
-                           f"the first waypoint must be at time 0, got {points[0].time!r}")
+        raise yaml_fields.fail(where, "waypoints[0].time",
+                               f"the first waypoint must be at time 0, got {points[0].time!r}")
     for i, (a, b) in enumerate(itertools.pairwise(points), start=1):
         if b.time <= a.time:
-            raise _fields.fail(where, f"waypoints[{i}].time",
-                               f"times must increase, got {b.time!r} after {a.time!r}")
+            raise yaml_fields.fail(where, f"waypoints[{i}].time",
+                                   f"times must increase, got {b.time!r} after {a.time!r}")
     return points
 
 
 def _setup(where: str, raw: object, base_dir: Path) -> Setup:
-    data = _fields.mapping(where, "setup", raw)
-    _fields.check_keys(where, "setup", data, ("params", "changes"))
-    params = _fields.text(where, "setup.params", data.get("params", REFERENCE))
+    data = yaml_fields.mapping(where, "setup", raw)
+    yaml_fields.check_keys(where, "setup", data, ("params", "changes"))
+    params = yaml_fields.text(where, "setup.params", data.get("params", REFERENCE))
     path = reference_parameters_path() if params == REFERENCE else base_dir / params
     known = MotorcycleParameters.scalar_names()
     changes: dict[str, float] = {}
-    for name, value in _fields.optional_mapping(where, "setup.changes",
-                                                data.get("changes")).items():
+    for name, value in yaml_fields.optional_mapping(where, "setup.changes",
+                                                    data.get("changes")).items():
         key = f"setup.changes.{name}"
         if name not in known:
-            raise _fields.fail(where, key, "not a motorcycle parameter (see "
-                                           "config/reference_motorcycle.yaml for the names)")
-        changes[name] = _fields.number(where, key, value)
+            raise yaml_fields.fail(where, key, "not a motorcycle parameter (see "
+                                               "config/reference_motorcycle.yaml for the names)")
+        changes[name] = yaml_fields.number(where, key, value)
     return Setup(params, path, changes)
 
 
@@ -223,24 +223,24 @@ def manoeuvre_from_mapping(
     if not isinstance(data, Mapping):
         raise ManoeuvreError(f"{where}: expected a mapping of manoeuvre keys "
                              f"({', '.join(_TOP_KEYS)}), got {type(data).__name__}")
-    doc = _fields.mapping(where, "(top level)", data)
-    _fields.check_keys(where, "", doc, _TOP_KEYS, required=("setup", "waypoints"))
+    doc = yaml_fields.mapping(where, "(top level)", data)
+    yaml_fields.check_keys(where, "", doc, _TOP_KEYS, required=("setup", "waypoints"))
     waypoints = _waypoints(where, doc["waypoints"])
     default_name = Path(where).stem if where != "<mapping>" else "manoeuvre"
-    name = _fields.text(where, "name", doc.get("name", default_name))
+    name = yaml_fields.text(where, "name", doc.get("name", default_name))
     description = doc.get("description", "")
     if not isinstance(description, str):
-        raise _fields.fail(where, "description", f"expected a string, got {description!r:.60}")
-    duration = _fields.number(where, "duration", doc.get("duration", waypoints[-1].time),
-                              lo=0.0, hi=_MAX_DURATION_S, lo_open=True)
-    start_s = _fields.integer(where, "start_time_s",
-                              doc.get("start_time_s", DEFAULT_START_TIME_S), hi=2**32)
+        raise yaml_fields.fail(where, "description", f"expected a string, got {description!r:.60}")
+    duration = yaml_fields.number(where, "duration", doc.get("duration", waypoints[-1].time),
+                                  lo=0.0, hi=_MAX_DURATION_S, lo_open=True)
+    start_s = yaml_fields.integer(where, "start_time_s",
+                                  doc.get("start_time_s", DEFAULT_START_TIME_S), hi=2**32)
     return Manoeuvre(
         name=name,
         description=description.strip(),
         source=where,
         sha256=sha256,
-        seed=_fields.integer(where, "seed", doc.get("seed", 0)),
+        seed=yaml_fields.integer(where, "seed", doc.get("seed", 0)),
         start_time_ns=start_s * 1_000_000_000,
         duration=duration,
         setup=_setup(where, doc["setup"], base_dir or Path()),

@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from chatter_monitor.sessions import _fields
+from chatter_monitor.sessions import yaml_fields
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -159,28 +159,29 @@ DEFAULT_SENSORS = SensorSuite(
 
 
 def _rate(where: str, key: str, raw: object) -> float:
-    return _fields.number(where, key, raw, lo=0.0, hi=_MAX_RATE_HZ, lo_open=True)
+    return yaml_fields.number(where, key, raw, lo=0.0, hi=_MAX_RATE_HZ, lo_open=True)
 
 
 def _sensor_from_mapping(where: str, name: str, raw: object, default: SensorSpec) -> SensorSpec:
     key = f"sensors.{name}"
-    data = _fields.optional_mapping(where, key, raw)
+    data = yaml_fields.optional_mapping(where, key, raw)
     names = tuple(QUANTITIES[name])
-    _fields.check_keys(where, key, data, ("rate_hz", "latency_s", *names))
+    yaml_fields.check_keys(where, key, data, ("rate_hz", "latency_s", *names))
     rate = _rate(where, f"{key}.rate_hz", data.get("rate_hz", default.rate_hz))
-    latency = _fields.number(where, f"{key}.latency_s", data.get("latency_s", default.latency_s),
-                             lo=0.0, hi=_MAX_LATENCY_S)
+    latency = yaml_fields.number(where, f"{key}.latency_s",
+                                 data.get("latency_s", default.latency_s),
+                                 lo=0.0, hi=_MAX_LATENCY_S)
     quantities = {}
     for q in names:
         qkey = f"{key}.{q}"
-        qdata = _fields.optional_mapping(where, qkey, data.get(q))
-        _fields.check_keys(where, qkey, qdata, ("noise_sd", "resolution"))
+        qdata = yaml_fields.optional_mapping(where, qkey, data.get(q))
+        yaml_fields.check_keys(where, qkey, qdata, ("noise_sd", "resolution"))
         base = default.quantities[q]
         quantities[q] = QuantitySpec(
-            noise_sd=_fields.number(where, f"{qkey}.noise_sd",
-                                    qdata.get("noise_sd", base.noise_sd), lo=0.0),
-            resolution=_fields.number(where, f"{qkey}.resolution",
-                                      qdata.get("resolution", base.resolution), lo=0.0),
+            noise_sd=yaml_fields.number(where, f"{qkey}.noise_sd",
+                                        qdata.get("noise_sd", base.noise_sd), lo=0.0),
+            resolution=yaml_fields.number(where, f"{qkey}.resolution",
+                                          qdata.get("resolution", base.resolution), lo=0.0),
         )
     return SensorSpec(rate, latency, quantities)
 
@@ -196,13 +197,13 @@ def sensor_suite_from_mapping(
         An unknown key, a non-number, a rate outside (0, 10 kHz], a latency outside
         [0, 1 s], a negative noise or resolution (names ``where`` and the key).
     """
-    data = _fields.optional_mapping(where, "sensors", raw)
-    _fields.check_keys(where, "sensors", data, (*QUANTITIES, "ground_truth"))
+    data = yaml_fields.optional_mapping(where, "sensors", raw)
+    yaml_fields.check_keys(where, "sensors", data, (*QUANTITIES, "ground_truth"))
     sensors = {name: _sensor_from_mapping(where, name, data.get(name), default.sensor(name))
                for name in QUANTITIES}
-    gt = _fields.optional_mapping(where, "sensors.ground_truth", data.get("ground_truth"))
+    gt = yaml_fields.optional_mapping(where, "sensors.ground_truth", data.get("ground_truth"))
     gt_names = tuple(f.name for f in dataclasses.fields(GroundTruthSpec))
-    _fields.check_keys(where, "sensors.ground_truth", gt, gt_names)
+    yaml_fields.check_keys(where, "sensors.ground_truth", gt, gt_names)
     ground_truth = GroundTruthSpec(**{
         n: _rate(where, f"sensors.ground_truth.{n}", gt.get(n, getattr(default.ground_truth, n)))
         for n in gt_names

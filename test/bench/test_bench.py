@@ -8,9 +8,9 @@ import sys
 
 import pytest
 
+from bench import runner
+from bench.common import PartUnavailable, Row, Settings, trajectory
 from chatter_monitor import bench
-from chatter_monitor.bench import runner
-from chatter_monitor.bench.common import PartUnavailable, Row, Settings, trajectory
 
 REQUIRED = (
     "online_ratio", "online_full_ratio", "batched_ratio_to_eigvals",
@@ -78,7 +78,7 @@ def test_every_part_declares_its_figures_and_rows():
 
 
 def test_a_failing_part_is_reported_and_the_others_still_run(monkeypatch, capsys):
-    from chatter_monitor.bench import bag
+    from bench import bag
 
     def broken(settings=None):
         raise RuntimeError("boom")
@@ -97,7 +97,7 @@ def test_unknown_parts_are_refused():
 
 
 def test_part_unavailable_carries_its_reason(monkeypatch):
-    from chatter_monitor.bench import node
+    from bench import node
 
     def unavailable(settings=None):
         raise PartUnavailable("not here")
@@ -128,7 +128,7 @@ def test_trajectory_interpolates_the_region_cycle_by_cycle(params, region):
 
 
 def test_python_m_runs_the_bench():
-    done = subprocess.run([sys.executable, "-m", "chatter_monitor.bench", "--quick", "--parts",
+    done = subprocess.run([sys.executable, "-m", "bench", "--quick", "--parts",
                            "node"], capture_output=True, text=True, timeout=300, check=False)
     assert done.returncode == 0, done.stderr
     record = _last_json(done.stdout)

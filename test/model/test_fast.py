@@ -201,7 +201,7 @@ def test_tyre_inverse_warm_or_cold_finds_the_reference_root(params, region):
 
 def fast_trajectory(region, n=60):
     """The region's points interpolated: what the node sees cycle by cycle."""
-    from chatter_monitor.bench.common import trajectory
+    from bench.common import trajectory
 
     return trajectory(region.points, rate_hz=n / 1.2)
 

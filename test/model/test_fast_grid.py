@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import brentq
 
-from chatter_monitor.bench.common import on_the_straight
+from bench.common import on_the_straight
 from chatter_monitor.model import fast
 from chatter_monitor.model.critical_speed import DEFAULT_SPEED_RANGE, CriticalSpeed, Crossing
 from chatter_monitor.model.errors import EquilibriumError, ModelError

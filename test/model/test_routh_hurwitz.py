@@ -429,7 +429,7 @@ def test_critical_lambda_is_nan_without_a_bracket(crossing):
 
 def test_fig8_figure_is_written(tmp_path, monkeypatch):
     pytest.importorskip("matplotlib")
-    from chatter_monitor.validation import fig8_stability_regions
+    from validation import fig8_stability_regions
 
     monkeypatch.setattr(fig8_stability_regions, "GRID", 60)  # the layout, not the resolution
     out = fig8_stability_regions.make(tmp_path)

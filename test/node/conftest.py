@@ -18,19 +18,17 @@ from node_harness import (
     EXIT_TIMEOUT_S,
     NodeProcess,
     RosSide,
-    lease_domain_id,
     node_executable,
     ros_argument,
 )
 
+from bench.ros_domains import lease_domain_id
+
 
 @pytest.fixture
 def domain_id():
-    domain, lock = lease_domain_id()
-    try:
+    with lease_domain_id() as domain:
         yield domain
-    finally:
-        lock.close()
 
 
 @pytest.fixture

@@ -8,9 +8,7 @@ fixtures that make and end them are in ``conftest.py``.
 
 from __future__ import annotations
 
-import itertools
 import math
-import os
 import signal
 import subprocess
 import threading
@@ -31,27 +29,13 @@ from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64
 
-from chatter_monitor.bench.procs import acquire_domain_id
-from chatter_monitor.ros.diagnostics import STATUS_NAME
+from chatter_monitor.driveline_status import STATUS_NAME
 from chatter_monitor.ros.node import FIGURE_TOPICS
 
 NODE = "chatter_monitor"
 DISCOVERY_TIMEOUT_S = 60.0
 """Longest wait for the node's first message: start-up and DDS discovery on a busy CI box."""
 EXIT_TIMEOUT_S = 20.0
-
-_counter = itertools.count()
-
-
-def lease_domain_id():
-    """A ROS_DOMAIN_ID no other test process on this machine holds: (id, lock file).
-
-    The search starts from the pid and a counter, so each test of a process gets a fresh id;
-    a lock file per id (held until the lock file is closed) keeps concurrent pytest runs apart
-    (with LOCALHOST discovery only this machine's processes can meet).
-    """
-    return acquire_domain_id(os.getpid() * 7 + next(_counter))
-
 
 def node_executable() -> Path:
     """What `ros2 run chatter_monitor chatter_monitor_node` starts."""

@@ -9,15 +9,11 @@ import pytest
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus
 
+from chatter_monitor.driveline_status import STATUS_NAME, RateMeter, driveline_key_values
 from chatter_monitor.estimator import OperatingPointEstimator
 from chatter_monitor.health import Level
 from chatter_monitor.online import OnlineAnalyzer
-from chatter_monitor.ros.diagnostics import (
-    STATUS_NAME,
-    RateMeter,
-    diagnostic_array,
-    driveline_key_values,
-)
+from chatter_monitor.ros.diagnostics import diagnostic_array
 
 UNIT = re.compile(r"\((Hz|-|1/s|m/s|probability|rad|rad/s|N|s)\)$")
 

@@ -20,6 +20,7 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 
+from bench.ros_domains import lease_domain_id
 from chatter_monitor.ros.executor import make_executor, runs_callbacks, spin_until
 
 
@@ -156,13 +157,10 @@ def spin_probe(tmp_path_factory):
     """Callbacks run in 0.5 s by spin_once(timeout) and by spin(), in a process of its own."""
     if not events_available():
         pytest.skip("this rclpy has no EventsExecutor")
-    from node_harness import lease_domain_id
-
     script = tmp_path_factory.mktemp("spin_probe") / "probe.py"
     script.write_text(PROBE)
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    domain, lock = lease_domain_id()
-    with lock:
+    with lease_domain_id() as domain:
         done = subprocess.run([sys.executable, str(script), str(domain)], env=env,
                               capture_output=True, text=True, timeout=60, check=False)
     assert done.returncode == 0, done.stderr

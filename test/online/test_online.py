@@ -94,7 +94,7 @@ def test_the_risk_band_refreshed_after_a_cycle_counts_from_the_next(params, regi
 
 def _trajectory(points, duration_s=1.2):
     """The region's points at 100 Hz, as the node passes them (linear in every field)."""
-    from chatter_monitor.bench.common import trajectory
+    from bench.common import trajectory
 
     return trajectory(points, 100.0, duration_s)
 
@@ -131,7 +131,7 @@ def test_the_warm_critical_speed_follows_its_trend_to_the_exact_root(params, reg
 
 def test_on_the_straight_the_search_takes_the_clearly_stable_shortcut(params, region,
                                                                       labelled_grids):
-    from chatter_monitor.bench.common import on_the_straight
+    from bench.common import on_the_straight
 
     labelled = labelled_grids
     analyzer = OnlineAnalyzer(params)

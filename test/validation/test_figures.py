@@ -5,7 +5,7 @@ import pkgutil
 
 import pytest
 
-import chatter_monitor.validation as validation
+import validation
 
 FIGURES = sorted(m.name for m in pkgutil.iter_modules(validation.__path__)
                  if m.name.startswith("fig"))
@@ -18,7 +18,7 @@ def test_the_docs_figures_are_all_made_here():
 
 @pytest.mark.parametrize("name", FIGURES)
 def test_figure_command_writes_a_png(tmp_path, name):
-    path = importlib.import_module(f"chatter_monitor.validation.{name}").make(tmp_path)
+    path = importlib.import_module(f"validation.{name}").make(tmp_path)
     assert path.parent == tmp_path
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert path.stat().st_size > 20_000

@@ -3,13 +3,13 @@
 Three sessions, one after the other in the same run, each in a ROS domain of its own
 (loopback discovery), every process started by the bench and ended by it:
 
-- ``bare_events``, ``bare_single_threaded``: :mod:`chatter_monitor.bench.baresub`, a bare
+- ``bare_events``, ``bare_single_threaded``: :mod:`bench.baresub`, a bare
   subscriber (no processing) on the EventsExecutor, then on the single-threaded executor;
-- ``node``: the node (:mod:`chatter_monitor.bench.nodeprobe`: ``chatter_monitor_node``'s
+- ``node``: the node (:mod:`bench.nodeprobe`: ``chatter_monitor_node``'s
   own main with a probe on its cycle) at ``rate_hz`` 100 and the bundled parameter file
-  otherwise, with :mod:`chatter_monitor.bench.observer` noting when its figures arrive.
+  otherwise, with :mod:`bench.observer` noting when its figures arrive.
 
-In each, :mod:`chatter_monitor.bench.loadpub` (another process) sends the four inputs at
+In each, :mod:`bench.loadpub` (another process) sends the four inputs at
 1 kHz each, stamped with their send time, for ``node_seconds`` (60 s in ``make bench``, 600 s
 in ``make soak``; the bare subscribers a third of it, 20 to 60 s) after the subscribers
 are matched. The figures, all over the load's window (its START to END):
@@ -44,14 +44,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from chatter_monitor.bench.common import Row, Settings, percentile
-from chatter_monitor.bench.procs import (
-    Children,
-    lease_domain_id,
-    proc_cpu_s,
-    proc_rss_kb,
-    ros_env,
-)
+from bench.common import Row, Settings, percentile
+from bench.procs import Children, proc_cpu_s, proc_rss_kb, ros_env
+from bench.ros_domains import lease_domain_id
 
 if TYPE_CHECKING:
     import subprocess
@@ -142,7 +137,7 @@ def _py(module: str, *args: str) -> list[str]:
 def _node_command(out: Path) -> list[str]:
     from chatter_monitor.config_paths import config_file
 
-    return _py("chatter_monitor.bench.nodeprobe", "--probe-out", str(out), "--ros-args",
+    return _py("bench.nodeprobe", "--probe-out", str(out), "--ros-args",
                "--params-file", str(config_file("chatter_monitor.yaml")),
                "-p", f"rate_hz:={NODE_RATE_HZ!r}")
 
@@ -156,15 +151,15 @@ def _session(kind: str, seconds: float, warmup: float, log_dir: Path) -> dict[st
         if kind == "node":
             subject = children.start("node", _node_command(out), env)
             observer = _Lines(children.start("observer", _py(
-                "chatter_monitor.bench.observer", "--out", str(obs_out)), env, lines=True),
+                "bench.observer", "--out", str(obs_out)), env, lines=True),
                 "observer", log_dir)
             observer.expect("READY", _START_TIMEOUT_S)
         else:
             executor = kind.removeprefix("bare_")
-            subject = children.start(kind, _py("chatter_monitor.bench.baresub", "--executor",
+            subject = children.start(kind, _py("bench.baresub", "--executor",
                                                executor, "--out", str(out)), env)
         load = _Lines(children.start("load", _py(
-            "chatter_monitor.bench.loadpub", "--rate", repr(RATE_HZ), "--duration",
+            "bench.loadpub", "--rate", repr(RATE_HZ), "--duration",
             repr(seconds), "--warmup", repr(warmup)), env, lines=True), "load", log_dir)
         load.expect("READY", _START_TIMEOUT_S)
         load.expect("START", 30.0)

@@ -3,12 +3,12 @@
 The sessions: 30 minutes and 1 minute, tiled from the bundled ``braking_turn_chatter``
 (11.5 s, the bundled sensor rates: speed 100 Hz, IMU 200 Hz, suspension and tyre force
 500 Hz, ground truth 500 and 50 Hz) with shifted stamps, zstd MCAP like the bundled bags
-(:mod:`chatter_monitor.bench.longbag`; made once, cached under ``out/bench/bags/``):
+(:mod:`bench.longbag`; made once, cached under ``out/bench/bags/``):
 simulating 30 minutes of the nonlinear model would take hours.
 
 Each command runs in a fresh process, one after the other in the same run:
 
-- the floor: :mod:`chatter_monitor.bench.bagread`, reading and deserialising every message
+- the floor: :mod:`bench.bagread`, reading and deserialising every message
   with rosbags, keeping nothing;
 - ``chatter_analyze BAG --out DIR`` (``python -m chatter_monitor.cli.analyze``): the whole
   command, report, figures and results bag included.
@@ -31,9 +31,9 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from chatter_monitor.bench.common import PartUnavailable, Row, Settings
-from chatter_monitor.bench.longbag import CACHE_DIR, SOURCE_BAG, tiled_bag
-from chatter_monitor.bench.procs import Measured, ros_env, run_measured
+from bench.common import PartUnavailable, Row, Settings
+from bench.longbag import CACHE_DIR, SOURCE_BAG, tiled_bag
+from bench.procs import Measured, ros_env, run_measured
 
 __all__ = ["KEYS", "ROWS", "TITLE", "run"]
 
@@ -70,7 +70,7 @@ def _analyse(bag: Any, out_dir: Any, *options: str) -> Measured:
 
 
 def _read(bag: Any) -> tuple[Measured, dict[str, Any]]:
-    m = run_measured([sys.executable, "-m", "chatter_monitor.bench.bagread", str(bag)],
+    m = run_measured([sys.executable, "-m", "bench.bagread", str(bag)],
                      env=ros_env(), timeout_s=_TIMEOUT_S)
     if m.returncode != 0:
         raise RuntimeError(f"bare read of {bag} exited {m.returncode}: {m.stderr[-2000:]}")

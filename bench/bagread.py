@@ -1,6 +1,6 @@
 """The bag benchmark's floor: read and deserialise every message of a bag with rosbags alone.
 
-``python -m chatter_monitor.bench.bagread BAG`` reads every message in log-time order with
+``python -m bench.bagread BAG`` reads every message in log-time order with
 ``rosbags.highlevel.AnyReader`` (as :class:`chatter_monitor.bag.reader.BagReader` opens it:
 the ROS 2 Jazzy typestore as the default) and deserialises each with ``deserialize``,
 keeping nothing, then prints one JSON line: ``messages``, ``read_s`` (the loop's time) and
@@ -36,7 +36,7 @@ def main(argv: list[str] | None = None) -> int:
     """Read the bag named in ``argv`` and print the JSON line."""
     args = sys.argv[1:] if argv is None else argv
     if len(args) != 1:
-        print("usage: python -m chatter_monitor.bench.bagread BAG", file=sys.stderr)
+        print("usage: python -m bench.bagread BAG", file=sys.stderr)
         return 2
     n, seconds = read_all(args[0])
     print(json.dumps({"messages": n, "read_s": seconds,

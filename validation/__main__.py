@@ -1,4 +1,4 @@
-"""Write every validation figure: ``python -m chatter_monitor.validation [OUT_DIR]``."""
+"""Write every validation figure: ``python -m validation [OUT_DIR]``."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ import pkgutil
 import sys
 from pathlib import Path
 
-import chatter_monitor.validation as package
+import validation as package
 
-DEFAULT_OUT = Path(__file__).resolve().parents[2] / "docs" / "figures"
+DEFAULT_OUT = Path(__file__).resolve().parents[1] / "docs" / "figures"
 
 
 def main(argv: list[str] | None = None) -> int:

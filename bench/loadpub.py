@@ -1,6 +1,6 @@
 """The node benchmark's load: the four inputs at a fixed rate each, from a process of its own.
 
-``python -m chatter_monitor.bench.loadpub --rate 1000 --duration 60 --warmup 10`` publishes
+``python -m bench.loadpub --rate 1000 --duration 60 --warmup 10`` publishes
 geometry_msgs/TwistStamped on /vehicle/speed, sensor_msgs/Imu on /vehicle/imu,
 sensor_msgs/JointState on /rear_suspension/joint_states and geometry_msgs/WrenchStamped on
 /rear_tyre/wrench (the node's default inputs), ``--rate`` times a second each, on an absolute
@@ -38,7 +38,7 @@ TOPICS = {
 
 
 def _args(argv: list[str] | None) -> argparse.Namespace:
-    ap = argparse.ArgumentParser(prog="python -m chatter_monitor.bench.loadpub")
+    ap = argparse.ArgumentParser(prog="python -m bench.loadpub")
     ap.add_argument("--rate", type=float, default=1000.0, help="messages per second per topic")
     ap.add_argument("--duration", type=float, default=60.0, help="seconds of load")
     ap.add_argument("--warmup", type=float, default=10.0, help="seconds to the WARM line")
@@ -58,7 +58,7 @@ def main(argv: list[str] | None = None) -> int:
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import Imu, JointState
 
-    from chatter_monitor.bench.common import reference_inputs
+    from bench.common import reference_inputs
 
     _, region = reference_inputs()
     op = region[len(region) // 2]

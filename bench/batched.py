@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from chatter_monitor.bench.common import Row, Settings, interleaved, median, reference_inputs
+from bench.common import Row, Settings, interleaved, median, reference_inputs
 
 if TYPE_CHECKING:
     from chatter_monitor.model.batched import OperatingPoints

@@ -1,6 +1,6 @@
 """``chatter_monitor_node`` with a probe on its analysis cycle, for the node benchmark.
 
-``python -m chatter_monitor.bench.nodeprobe --probe-out FILE --ros-args ...`` runs the node's
+``python -m bench.nodeprobe --probe-out FILE --ros-args ...`` runs the node's
 own ``main()`` (:mod:`chatter_monitor.ros.node`: the same parameters, executor choice and
 spin loop) with one addition: around each analysis cycle (``ChatterMonitorNode._cycle``) it
 notes the wall clock (``time.time_ns()``, the clock the load is stamped with) at the start
@@ -28,7 +28,7 @@ def main(argv: list[str] | None = None) -> int:
     """Run the probed node (see the module docstring)."""
     args = list(sys.argv[1:] if argv is None else argv)
     if len(args) < 2 or args[0] != "--probe-out":
-        print("usage: python -m chatter_monitor.bench.nodeprobe --probe-out FILE "
+        print("usage: python -m bench.nodeprobe --probe-out FILE "
               "[--ros-args ...]", file=sys.stderr)
         return 2
     out = Path(args[1])

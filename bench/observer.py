@@ -1,6 +1,6 @@
 """The node benchmark's observer: when the node's figures arrive, in a process of its own.
 
-``python -m chatter_monitor.bench.observer --out FILE`` subscribes (reliable, keep last 1000)
+``python -m bench.observer --out FILE`` subscribes (reliable, keep last 1000)
 to the node's ``~/speed_margin`` and ``~/driveline/real_part`` (the node named
 ``chatter_monitor``) and notes each message's arrival on the wall clock (``time.time_ns()``,
 the clock the load is stamped with). It prints ``READY`` once both topics have their
@@ -26,7 +26,7 @@ TOPICS = {"speed_margin": "/chatter_monitor/speed_margin",
 
 def main(argv: list[str] | None = None) -> int:
     """Observe until signalled (see the module docstring)."""
-    ap = argparse.ArgumentParser(prog="python -m chatter_monitor.bench.observer")
+    ap = argparse.ArgumentParser(prog="python -m bench.observer")
     ap.add_argument("--out", required=True)
     ap.add_argument("--wait-timeout", type=float, default=60.0)
     args = ap.parse_args(argv)

@@ -31,7 +31,7 @@ if TYPE_CHECKING:
 __all__ = ["CACHE_DIR", "SOURCE_BAG", "TILE_STEP_NS", "SourceMessage", "load_source",
            "shift_stamp", "tiled_bag", "tiled_messages"]
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[1]
 SOURCE_BAG = REPO / "bags" / "braking_turn_chatter"
 """The bundled session the long ones are tiled from."""
 CACHE_DIR = REPO / "out" / "bench" / "bags"
@@ -138,7 +138,7 @@ def _write(target: Path, source: Source, duration_s: float) -> int:
     writer.set_custom_data("chatter_monitor.bench.tiled", json.dumps({
         "source": source.digest, "duration_s": duration_s,
         "tile_period_s": tile_period_ns(source) * 1e-9,
-        "note": "the source session repeated with shifted stamps (chatter_monitor.bench."
+        "note": "the source session repeated with shifted stamps (bench."
                 "longbag); the setup above is the source's"}))
     n = 0
     with writer:

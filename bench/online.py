@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from chatter_monitor.bench.common import (
+from bench.common import (
     Row,
     Settings,
     interleaved,

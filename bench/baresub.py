@@ -1,6 +1,6 @@
 """The node benchmark's floor: a bare rclpy subscriber taking the same load, no processing.
 
-``python -m chatter_monitor.bench.baresub --executor events|single_threaded --out FILE``
+``python -m bench.baresub --executor events|single_threaded --out FILE``
 subscribes to the four input topics with the node's input QoS (best effort, keep last 100:
 :func:`chatter_monitor.ros.node.input_qos` at the node's defaults), each callback only
 counting the message and noting its latency (receive time minus the header stamp, the send
@@ -26,7 +26,7 @@ __all__ = ["main"]
 
 def main(argv: list[str] | None = None) -> int:
     """Subscribe until signalled, then write the counts (see the module docstring)."""
-    ap = argparse.ArgumentParser(prog="python -m chatter_monitor.bench.baresub")
+    ap = argparse.ArgumentParser(prog="python -m bench.baresub")
     ap.add_argument("--executor", choices=("events", "single_threaded"), required=True)
     ap.add_argument("--out", required=True)
     ap.add_argument("--rate-hz", type=float, default=100.0)
@@ -38,7 +38,7 @@ def main(argv: list[str] | None = None) -> int:
     from rclpy.signals import SignalHandlerOptions
     from sensor_msgs.msg import Imu, JointState
 
-    from chatter_monitor.bench.loadpub import TOPICS
+    from bench.loadpub import TOPICS
     from chatter_monitor.ros.node import input_qos
 
     stop = threading.Event()

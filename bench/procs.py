@@ -1,16 +1,14 @@
-"""Child processes of the bench: ROS environment, domain ids, measured runs, clean ends.
+"""Child processes of the bench: ROS environment, measured runs, clean ends.
 
 Every process the bench starts runs with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and a
-``ROS_DOMAIN_ID`` of its own (:func:`ros_env`, :func:`lease_domain_id`: the same lock files
-as the node tests' harness, so a bench and a test run never share a domain), is waited for
-with a deadline, and is killed if it overruns (:class:`Children` ends every process it
-started, whatever happens).
+``ROS_DOMAIN_ID`` of its own (:func:`ros_env`, :func:`bench.ros_domains.lease_domain_id`), is
+waited for with a deadline, and is killed if it overruns (:class:`Children` ends every
+process it started, whatever happens).
 """
 
 from __future__ import annotations
 
 import contextlib
-import fcntl
 import os
 import signal
 import subprocess
@@ -22,43 +20,11 @@ from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from collections.abc import Iterator, Mapping, Sequence
+    from collections.abc import Mapping, Sequence
 
-__all__ = ["Children", "Measured", "acquire_domain_id", "lease_domain_id", "proc_cpu_s",
-           "proc_rss_kb", "ros_env", "run_measured"]
+__all__ = ["Children", "Measured", "proc_cpu_s", "proc_rss_kb", "ros_env", "run_measured"]
 
-_DOMAINS = [d for d in range(1, 102) if d != 61]  # 61: the Makefile's default
-_LOCKS = Path(tempfile.gettempdir()) / "chatter_monitor_ros_domains"
 _CLK_TCK = os.sysconf("SC_CLK_TCK")
-
-
-def acquire_domain_id(start: int) -> tuple[int, IO[str]]:
-    """A ROS_DOMAIN_ID no other bench or test process on this machine holds, and its lock.
-
-    The search begins at ``start`` (callers derive it from their pid); the id stays theirs
-    until the returned lock file is closed. The test harness leases its ids here too.
-    """
-    _LOCKS.mkdir(exist_ok=True)
-    for k in range(len(_DOMAINS)):
-        domain = _DOMAINS[(start + k) % len(_DOMAINS)]
-        lock = (_LOCKS / f"{domain}.lock").open("w")
-        try:
-            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            lock.close()
-            continue
-        return domain, lock
-    raise RuntimeError("every ROS domain id 1-101 is held by another process")
-
-
-@contextlib.contextmanager
-def lease_domain_id() -> Iterator[int]:
-    """A ROS_DOMAIN_ID of this bench process's own, while inside."""
-    domain, lock = acquire_domain_id(os.getpid() * 13)
-    try:
-        yield domain
-    finally:
-        lock.close()
 
 
 def ros_env(domain_id: int | None = None, extra: Mapping[str, str] | None = None
@@ -73,6 +39,8 @@ def ros_env(domain_id: int | None = None, extra: Mapping[str, str] | None = None
         env["ROS_DOMAIN_ID"] = str(domain_id)
     else:
         env.setdefault("ROS_DOMAIN_ID", "0")
+    repo = str(Path(__file__).resolve().parents[1])  # `python -m bench.<module>` from anywhere
+    env["PYTHONPATH"] = ":".join([repo, *[p for p in env.get("PYTHONPATH", "").split(":") if p]])
     venv = str(Path(sys.executable).absolute().parent.parent)  # the ament prefix (Makefile)
     paths = [p for p in env.get("AMENT_PREFIX_PATH", "").split(":") if p]
     if venv not in paths:

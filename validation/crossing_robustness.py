@@ -1,6 +1,6 @@
 """How robust the reference region's crossing is, one change at a time.
 
-``python -m chatter_monitor.validation.crossing_robustness`` prints where (as a fraction
+``python -m validation.crossing_robustness`` prints where (as a fraction
 of the region) the driveline real part crosses zero, for the reference set and for one
 change at a time (docs/validation.md's table).
 """

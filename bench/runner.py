@@ -13,14 +13,14 @@ from collections.abc import Sequence
 from types import ModuleType
 from typing import Any, TextIO
 
-from chatter_monitor.bench import PARTS
-from chatter_monitor.bench.common import PartUnavailable, Row, Settings
+from bench import PARTS
+from bench.common import PartUnavailable, Row, Settings
 
 __all__ = ["collect", "main", "render_table"]
 
 
 def _load(name: str) -> ModuleType:
-    return importlib.import_module(f"chatter_monitor.bench.{name}")
+    return importlib.import_module(f"bench.{name}")
 
 
 def collect(parts: Sequence[str], settings: Settings, log: TextIO | None = None,
@@ -102,8 +102,8 @@ def _goals(ran: list[tuple[ModuleType, dict[str, Any]]]) -> dict[str, bool]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m chatter_monitor.bench``: run, print the table, end with the JSON line."""
-    ap = argparse.ArgumentParser(prog="python -m chatter_monitor.bench",
+    """``python -m bench``: run, print the table, end with the JSON line."""
+    ap = argparse.ArgumentParser(prog="python -m bench",
                                  description="Issue 6's performance figures, side by side "
                                              "with their floors, in one process.")
     ap.add_argument("--quick", action="store_true",
