@@ -55,7 +55,7 @@ test: venv
 lint: venv
 	$(PY) -m ruff check .
 
-# Issue 6's figures, each beside its floor in the same run: the table, then one JSON line.
+# The performance figures, each beside its floor in the same run: the table, then one JSON line.
 # About 10 minutes on this machine (the 30-minute session's analysis and 60 s of load on
 # the live node); the first run also tiles the long sessions into out/bench/bags/ (cached).
 bench: venv

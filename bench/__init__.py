@@ -1,4 +1,4 @@
-"""``make bench``: the performance figures of issue 6, measured side by side in one process.
+"""``make bench``: the performance figures, each measured beside its floor in one process.
 
 Each figure is measured next to the floor that bounds it, in the same run (the machine is
 shared and noisy: medians, and ratios to floors timed alongside, not single timings). The
@@ -22,5 +22,5 @@ from bench.common import PartUnavailable, Row, Settings
 
 __all__ = ["PARTS", "PartUnavailable", "Row", "Settings"]
 
-PARTS = ("online", "batched", "bag", "node")
+PARTS = ("online", "batched", "bag_analysis", "node")
 """The parts, in the order they run."""

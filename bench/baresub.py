@@ -4,7 +4,7 @@
 subscribes to the four input topics with the node's input QoS (best effort, keep last 100:
 :func:`chatter_monitor.ros.node.input_qos` at the node's defaults), each callback only
 counting the message and noting its latency (receive time minus the header stamp, the send
-time), plus an empty timer at ``--rate-hz`` (100) as the node's cycle timer; spun with
+time), plus an empty timer at :data:`RATE_HZ` as the node's cycle timer; spun with
 ``spin_once(timeout_sec=0.1)`` in a loop, as the node is (the EventsExecutor's ``spin()`` is
 broken in this wheel). On SIGINT or SIGTERM it writes ``FILE`` (JSON: messages received per
 topic, the latencies in microseconds, timer calls) and exits.
@@ -21,7 +21,10 @@ from array import array
 from functools import partial
 from pathlib import Path
 
-__all__ = ["main"]
+__all__ = ["RATE_HZ", "main"]
+
+RATE_HZ = 100.0
+"""The empty timer's rate: the node's default ``rate_hz``."""
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -29,7 +32,6 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m bench.baresub")
     ap.add_argument("--executor", choices=("events", "single_threaded"), required=True)
     ap.add_argument("--out", required=True)
-    ap.add_argument("--rate-hz", type=float, default=100.0)
     args = ap.parse_args(argv)
 
     import rclpy
@@ -65,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
              "tyre_force": WrenchStamped}
     subs = [node.create_subscription(types[role], topic, partial(on_message, role), qos)
             for role, topic in TOPICS.items()]
-    node.create_timer(1.0 / args.rate_hz, on_timer)
+    node.create_timer(1.0 / RATE_HZ, on_timer)
     if args.executor == "events":
         from rclpy.experimental import EventsExecutor
 

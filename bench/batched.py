@@ -1,4 +1,4 @@
-"""Issue 6, item 2: many operating points on the offline (vectorised) path.
+"""The array path: many operating points evaluated at once.
 
 Floor: one batched ``numpy.linalg.eigvals`` call on an ``(n, 6, 6)`` stack of the same
 points' state matrices (C-contiguous), timed in rounds alternating with
@@ -22,7 +22,7 @@ if TYPE_CHECKING:
 
 __all__ = ["KEYS", "ROWS", "TITLE", "run"]
 
-TITLE = "offline path: many operating points at once (issue 6 item 2)"
+TITLE = "offline path: many operating points at once"
 KEYS = ("batched_ratio_to_eigvals",)
 ROWS = (
     Row("batched_points", "operating points per batch", ""),

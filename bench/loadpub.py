@@ -35,6 +35,10 @@ TOPICS = {
     "tyre_force": "/rear_tyre/wrench",
 }
 """The node's default input topics, by role."""
+WAIT_TIMEOUT_S = 60.0
+"""Longest wait for a subscriber on every topic."""
+SETTLE_S = 1.0
+"""Seconds between matching the subscriber and the load (its side of discovery)."""
 
 
 def _args(argv: list[str] | None) -> argparse.Namespace:
@@ -42,10 +46,6 @@ def _args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--rate", type=float, default=1000.0, help="messages per second per topic")
     ap.add_argument("--duration", type=float, default=60.0, help="seconds of load")
     ap.add_argument("--warmup", type=float, default=10.0, help="seconds to the WARM line")
-    ap.add_argument("--settle", type=float, default=1.0,
-                    help="seconds between matching the subscribers and the load")
-    ap.add_argument("--subscribers", type=int, default=1, help="subscribers to wait for")
-    ap.add_argument("--wait-timeout", type=float, default=60.0)
     return ap.parse_args(argv)
 
 
@@ -78,14 +78,14 @@ def main(argv: list[str] | None = None) -> int:
     speed, imu, joint, wrench = TwistStamped(), Imu(), JointState(), WrenchStamped()
     joint.name = ["swingarm"]
     try:
-        deadline = time.monotonic() + args.wait_timeout
-        while any(p.get_subscription_count() < args.subscribers for p in pubs.values()):
+        deadline = time.monotonic() + WAIT_TIMEOUT_S
+        while any(p.get_subscription_count() < 1 for p in pubs.values()):
             if time.monotonic() > deadline:
                 print("no subscriber on every topic within the wait timeout", file=sys.stderr)
                 return 2
             time.sleep(0.02)
         print("READY", flush=True)
-        time.sleep(args.settle)
+        time.sleep(SETTLE_S)
 
         period_ns = round(1e9 / args.rate)
         clock = time.time_ns

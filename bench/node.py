@@ -1,4 +1,4 @@
-"""Issue 6, item 4: the live node under a 4 x 1 kHz load, against bare rclpy subscribers.
+"""The live node under a 4 x 1 kHz load, against bare rclpy subscribers.
 
 Three sessions, one after the other in the same run, each in a ROS domain of its own
 (loopback discovery), every process started by the bench and ended by it:
@@ -53,7 +53,7 @@ if TYPE_CHECKING:
 
 __all__ = ["KEYS", "ROWS", "TITLE", "run"]
 
-TITLE = "live node under a 4 x 1 kHz load (issue 6 item 4)"
+TITLE = "live node under a 4 x 1 kHz load"
 KEYS = ("node_messages_lost", "node_missed_cycles", "node_latency_p99_ms",
         "node_cpu_ratio_to_bare", "node_rss_growth_mb")
 ROWS = (

@@ -22,13 +22,14 @@ __all__ = ["TOPICS", "main"]
 
 TOPICS = {"speed_margin": "/chatter_monitor/speed_margin",
           "real_part": "/chatter_monitor/driveline/real_part"}
+WAIT_TIMEOUT_S = 60.0
+"""Longest wait for the node's publishers."""
 
 
 def main(argv: list[str] | None = None) -> int:
     """Observe until signalled (see the module docstring)."""
     ap = argparse.ArgumentParser(prog="python -m bench.observer")
     ap.add_argument("--out", required=True)
-    ap.add_argument("--wait-timeout", type=float, default=60.0)
     args = ap.parse_args(argv)
 
     import rclpy
@@ -56,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
         executor = SingleThreadedExecutor()
     executor.add_node(node)
     ready = False
-    deadline = time.monotonic() + args.wait_timeout
+    deadline = time.monotonic() + WAIT_TIMEOUT_S
     try:
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=0.05)

@@ -1,4 +1,4 @@
-"""Issue 6, item 1: one operating point on the online path, and the node's whole cycle.
+"""The online path: one operating point, and the node's whole cycle.
 
 Floor: a bare ``numpy.linalg.eigvals`` of one 6x6 state matrix, timed in the same run two
 ways, and each figure is set against the floor timed the same way:
@@ -47,7 +47,7 @@ if TYPE_CHECKING:
 
 __all__ = ["KEYS", "ROWS", "TITLE", "run"]
 
-TITLE = "online path: one operating point, and the node's cycle (issue 6 item 1)"
+TITLE = "online path: one operating point, and the node's cycle"
 KEYS = ("online_ratio", "online_full_ratio")
 ROWS = (
     Row("floor_eigvals_6x6_us", "floor: bare eigvals of one 6x6 (steady)", "us"),

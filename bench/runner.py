@@ -104,7 +104,7 @@ def _goals(ran: list[tuple[ModuleType, dict[str, Any]]]) -> dict[str, bool]:
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m bench``: run, print the table, end with the JSON line."""
     ap = argparse.ArgumentParser(prog="python -m bench",
-                                 description="Issue 6's performance figures, side by side "
+                                 description="The performance figures, side by side "
                                              "with their floors, in one process.")
     ap.add_argument("--quick", action="store_true",
                     help="a smoke run: a few repetitions (figures not meaningful)")

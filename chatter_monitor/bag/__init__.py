@@ -7,14 +7,15 @@ estimator, cycle and health at the node's rate in bag time); ``chatter`` (the ob
 17-22 Hz band power and onset detector); ``report``, ``figures`` and ``results``
 (summary.json, timeline.csv, PNGs, the results bag); ``outputs`` (every file under a
 temporary name until whole; no output over an input bag); ``interrupt`` (SIGINT/SIGTERM:
-a partial report); ``analysis`` (one bag end to end) and ``runner`` (several in
+a partial report); ``end_to_end`` (one bag end to end) and ``parallel`` (several in
 parallel); ``playback`` (what a replay publishes when: the ROS-free half of
 ``chatter_replay``). Nothing here imports rclpy but ``live`` (a bag through the running
 node, for ``demo`` and the tests), and that only when called; ``results`` writes the node's
 key-values (:mod:`chatter_monitor.driveline_status`).
 """
 
-from chatter_monitor.bag.analysis import (
+from chatter_monitor.bag.chatter import DetectorSettings, ObservedChatter, observe_chatter
+from chatter_monitor.bag.end_to_end import (
     EXIT_BAD_INPUT,
     EXIT_INCOMPLETE,
     EXIT_INTERRUPTED,
@@ -23,11 +24,10 @@ from chatter_monitor.bag.analysis import (
     analyse_bag,
     observe_run,
 )
-from chatter_monitor.bag.chatter import DetectorSettings, ObservedChatter, observe_chatter
 from chatter_monitor.bag.errors import BagError, BagInputError, IncompleteBagError
+from chatter_monitor.bag.parallel import analyse_bags, combined_table
 from chatter_monitor.bag.pipeline import AnalysisSettings, SessionRun, run_session
 from chatter_monitor.bag.reader import BagInfo, BagMessage, BagReader, find_bags
-from chatter_monitor.bag.runner import analyse_bags, combined_table
 
 __all__ = [
     "EXIT_BAD_INPUT",

@@ -21,17 +21,17 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from chatter_monitor.bag import interrupt
-from chatter_monitor.bag.analysis import EXIT_BAD_INPUT, EXIT_INCOMPLETE, EXIT_OK
+from chatter_monitor.bag.end_to_end import EXIT_BAD_INPUT, EXIT_INCOMPLETE, EXIT_OK
 from chatter_monitor.bag.errors import BagInputError
 from chatter_monitor.bag.outputs import check_outputs
+from chatter_monitor.bag.parallel import analyse_bags, combined_table, write_combined
 from chatter_monitor.bag.pipeline import AnalysisSettings
 from chatter_monitor.bag.reader import find_bags
-from chatter_monitor.bag.runner import analyse_bags, combined_table, write_combined
 
 if TYPE_CHECKING:
     import argparse
 
-    from chatter_monitor.bag.analysis import BagOutcome
+    from chatter_monitor.bag.end_to_end import BagOutcome
 
 __all__ = ["exit_status", "headline_text", "out_dirs", "run_bags"]
 

@@ -11,7 +11,7 @@ record); ``session`` (the one call that makes a bag) and ``cli`` (``chatter_simu
 No ROS middleware is involved: messages are serialised and written with rosbags.
 """
 
-from chatter_monitor.sessions.bag import BagSummary, Record, write_bag
+from chatter_monitor.sessions.bag_writer import BagSummary, Record, write_bag
 from chatter_monitor.sessions.drive import (
     manoeuvre_inputs,
     manoeuvre_path,

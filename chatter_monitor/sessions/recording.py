@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from chatter_monitor.model.simulate import Constant, PiecewiseLinear
-from chatter_monitor.sessions.bag import Record
+from chatter_monitor.sessions.bag_writer import Record
 from chatter_monitor.sessions.drive import wheel_angle
 from chatter_monitor.sessions.messages import (
     GROUND_TRUTH_OPERATING_POINT,

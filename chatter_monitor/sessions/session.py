@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 import yaml
 
-from chatter_monitor.sessions.bag import BagSummary, prepare_output, write_bag
+from chatter_monitor.sessions.bag_writer import BagSummary, prepare_output, write_bag
 from chatter_monitor.sessions.drive import (
     manoeuvre_inputs,
     manoeuvre_path,

@@ -11,7 +11,7 @@ import pytest
 from matplotlib.figure import Figure
 
 from chatter_monitor.bag import figures, report
-from chatter_monitor.bag.analysis import observe_run
+from chatter_monitor.bag.end_to_end import observe_run
 from chatter_monitor.bag.pipeline import CYCLE_FIELDS, run_session
 from chatter_monitor.bag.report import TIMELINE_COLUMNS, write_timeline
 from chatter_monitor.health import Level

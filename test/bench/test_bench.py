@@ -5,12 +5,15 @@ import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
+import bench
 from bench import runner
 from bench.common import PartUnavailable, Row, Settings, trajectory
-from chatter_monitor import bench
+
+REPO = Path(__file__).resolve().parents[2]
 
 REQUIRED = (
     "online_ratio", "online_full_ratio", "batched_ratio_to_eigvals",
@@ -78,15 +81,15 @@ def test_every_part_declares_its_figures_and_rows():
 
 
 def test_a_failing_part_is_reported_and_the_others_still_run(monkeypatch, capsys):
-    from bench import bag
+    from bench import bag_analysis
 
     def broken(settings=None):
         raise RuntimeError("boom")
 
-    monkeypatch.setattr(bag, "run", broken)
-    assert runner.main(["--quick", "--parts", "bag,batched"]) == 1
+    monkeypatch.setattr(bag_analysis, "run", broken)
+    assert runner.main(["--quick", "--parts", "bag_analysis,batched"]) == 1
     record = _last_json(capsys.readouterr().out)
-    assert record["unavailable"]["bag"] == "failed: RuntimeError: boom"
+    assert record["unavailable"]["bag_analysis"] == "failed: RuntimeError: boom"
     assert record["bag_realtime_factor"] is None
     assert record["batched_ratio_to_eigvals"] > 0.0
 
@@ -128,8 +131,8 @@ def test_trajectory_interpolates_the_region_cycle_by_cycle(params, region):
 
 
 def test_python_m_runs_the_bench():
-    done = subprocess.run([sys.executable, "-m", "bench", "--quick", "--parts",
-                           "node"], capture_output=True, text=True, timeout=300, check=False)
+    done = subprocess.run([sys.executable, "-m", "bench", "--quick", "--parts", "node"],
+                          cwd=REPO, capture_output=True, text=True, timeout=300, check=False)
     assert done.returncode == 0, done.stderr
     record = _last_json(done.stdout)
     assert record["unavailable"] == {}

@@ -5,6 +5,7 @@ Smoke and correctness tests only: no timing assertions.
 
 import json
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,6 +16,8 @@ from bench import longbag, node
 from bench.bagread import read_all
 from bench.procs import proc_cpu_s, proc_rss_kb, ros_env, run_measured
 from chatter_monitor.bag.reader import BagReader
+
+REPO = Path(__file__).resolve().parents[2]
 
 pytestmark = pytest.mark.skipif(not (longbag.SOURCE_BAG / "metadata.yaml").is_file(),
                                 reason="the bundled session is missing")
@@ -98,7 +101,7 @@ def test_tiled_bag_is_written_once_and_read_back(tmp_path):
 
 def test_bagread_command_prints_one_json_line(tmp_path):
     path = longbag.tiled_bag(12.0, cache_dir=tmp_path)
-    m = run_measured([sys.executable, "-m", "bench.bagread", str(path)],
+    m = run_measured([sys.executable, "-m", "bench.bagread", str(path)], cwd=REPO,
                      timeout_s=120)
     assert m.returncode == 0, m.stderr
     record = json.loads(m.stdout.strip().splitlines()[-1])

@@ -14,7 +14,7 @@ import math
 import pytest
 
 from chatter_monitor.bag import AnalysisSettings, run_session
-from chatter_monitor.bag.analysis import write_parameters
+from chatter_monitor.bag.end_to_end import write_parameters
 from chatter_monitor.bag.live import executable, run_live
 
 CYCLE_NS = 20_000_000  # 50 Hz

@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from chatter_monitor.bag import interrupt
-from chatter_monitor.bag.analysis import EXIT_BAD_INPUT, BagOutcome, analyse_bag
+from chatter_monitor.bag.end_to_end import EXIT_BAD_INPUT, BagOutcome, analyse_bag
 from chatter_monitor.bag.errors import BagError, BagInputError
 from chatter_monitor.bag.outputs import write_atomic
 from chatter_monitor.bag.reader import BagReader

@@ -1,4 +1,4 @@
-"""Issue 6, item 3: ``chatter_analyze BAG`` against reading the bag with rosbags alone.
+"""The bag analysis: ``chatter_analyze BAG`` against reading the bag with rosbags alone.
 
 The sessions: 30 minutes and 1 minute, tiled from the bundled ``braking_turn_chatter``
 (11.5 s, the bundled sensor rates: speed 100 Hz, IMU 200 Hz, suspension and tyre force
@@ -37,7 +37,7 @@ from bench.procs import Measured, ros_env, run_measured
 
 __all__ = ["KEYS", "ROWS", "TITLE", "run"]
 
-TITLE = "bag analysis against a bare rosbags read (issue 6 item 3)"
+TITLE = "bag analysis against a bare rosbags read"
 KEYS = ("bag_ratio_to_rosbags_read", "bag_realtime_factor", "bag_memory_ratio_30_to_1")
 ROWS = (
     Row("bag_long_duration_s", "long session (tiled, see longbag.py)", "s"),

@@ -3,7 +3,7 @@
 :func:`analyse_bag` writes into ``out_dir``: ``summary.json``, ``timeline.csv``, the
 figures (:mod:`chatter_monitor.bag.figures`) and the results bag ``results/`` (MCAP:
 ``results/results.mcap``), and returns a small picklable :class:`BagOutcome` (the
-headline) that the parallel runner collects. Every file is written under a temporary
+headline) that :mod:`chatter_monitor.bag.parallel` collects. Every file is written under a temporary
 name and renamed into place when whole (:class:`chatter_monitor.bag.outputs.ReportFiles`).
 A run stopped by a signal writes ``summary.json`` and ``timeline.csv`` of what it analysed,
 marked ``interrupted`` (no figures, no results bag); an empty bag gets no figures.
@@ -64,7 +64,7 @@ PARAMETERS_FILE = "motorcycle_parameters.yaml"
 
 @dataclass
 class BagOutcome:
-    """What the runner reports for one bag (picklable)."""
+    """What the analysis of one bag reports (picklable)."""
 
     bag: str
     out_dir: str
