@@ -4,10 +4,10 @@
 subscribes to the four input topics with the node's input QoS (best effort, keep last 100:
 :func:`chatter_monitor.ros.node.input_qos` at the node's defaults), each callback only
 counting the message and noting its latency (receive time minus the header stamp, the send
-time), plus an empty timer at :data:`RATE_HZ` as the node's cycle timer; spun with
-``spin_once(timeout_sec=0.1)`` in a loop, as the node is (the EventsExecutor's ``spin()`` is
-broken in this wheel). On SIGINT or SIGTERM it writes ``FILE`` (JSON: messages received per
-topic, the latencies in microseconds, timer calls) and exits.
+time), plus an empty timer at :data:`RATE_HZ` as the node's cycle timer; its executor made
+and spun as the node's is (:mod:`chatter_monitor.ros.executor`). On SIGINT or SIGTERM it
+writes ``FILE`` (JSON: messages received per topic, the latencies in microseconds, timer
+calls) and exits.
 """
 
 from __future__ import annotations
@@ -36,11 +36,11 @@ def main(argv: list[str] | None = None) -> int:
 
     import rclpy
     from geometry_msgs.msg import TwistStamped, WrenchStamped
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
     from sensor_msgs.msg import Imu, JointState
 
     from bench.loadpub import TOPICS
+    from chatter_monitor.ros.executor import make_executor, spin_until
     from chatter_monitor.ros.node import input_qos
 
     stop = threading.Event()
@@ -68,19 +68,12 @@ def main(argv: list[str] | None = None) -> int:
     subs = [node.create_subscription(types[role], topic, partial(on_message, role), qos)
             for role, topic in TOPICS.items()]
     node.create_timer(1.0 / RATE_HZ, on_timer)
-    if args.executor == "events":
-        from rclpy.experimental import EventsExecutor
-
-        executor = EventsExecutor()
-    else:
-        executor = SingleThreadedExecutor()
-    executor.add_node(node)
+    executor, executor_name, _ = make_executor(node, args.executor)
     try:
-        while not stop.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
+        spin_until(executor, stop)
     finally:
         Path(args.out).write_text(json.dumps({
-            "executor": args.executor, "received": counts, "timer_calls": timer_calls[0],
+            "executor": executor_name, "received": counts, "timer_calls": timer_calls[0],
             "latency_us": [round(x / 1000.0, 1) for x in latency_ns],
             "subscriptions": len(subs)}))
         executor.shutdown(timeout_sec=1.0)

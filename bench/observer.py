@@ -33,10 +33,11 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rclpy.signals import SignalHandlerOptions
     from std_msgs.msg import Float64
+
+    from chatter_monitor.ros.executor import make_executor
 
     stop = threading.Event()
     for s in (signal.SIGINT, signal.SIGTERM):
@@ -49,13 +50,7 @@ def main(argv: list[str] | None = None) -> int:
     subs = [node.create_subscription(
         Float64, topic, lambda _msg, a=arrivals[name]: a.append(clock()), qos)
         for name, topic in TOPICS.items()]
-    try:
-        from rclpy.experimental import EventsExecutor
-
-        executor = EventsExecutor()
-    except (ImportError, AttributeError, RuntimeError):
-        executor = SingleThreadedExecutor()
-    executor.add_node(node)
+    executor = make_executor(node).executor
     ready = False
     deadline = time.monotonic() + WAIT_TIMEOUT_S
     try:

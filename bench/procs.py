@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import signal
 import subprocess
 import sys
 import tempfile
@@ -18,6 +17,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
+
+from chatter_monitor.bag.live import stop_process
 
 if TYPE_CHECKING:
     from collections.abc import Mapping, Sequence
@@ -185,16 +186,7 @@ class Children:
 
     def stop(self, proc: subprocess.Popen[Any], timeout_s: float | None = None) -> int:
         """SIGINT, wait, SIGKILL past the deadline; returns the exit status."""
-        timeout_s = self.grace_s if timeout_s is None else timeout_s
-        if proc.poll() is None:
-            with contextlib.suppress(ProcessLookupError):
-                proc.send_signal(signal.SIGINT)
-            try:
-                proc.wait(timeout=timeout_s)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait(timeout=timeout_s)
-        return int(proc.returncode)
+        return stop_process(proc, self.grace_s if timeout_s is None else timeout_s)
 
     def stop_all(self) -> None:
         """End every process started (see :meth:`stop`) and close the logs."""

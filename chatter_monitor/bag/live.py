@@ -15,6 +15,7 @@ Used by ``make demo`` (``python -m chatter_monitor.bag.demo``) and by the replay
 
 from __future__ import annotations
 
+import contextlib
 import shutil
 import signal
 import subprocess
@@ -92,7 +93,8 @@ def executable(name: str) -> Path:
 def stop_process(proc: subprocess.Popen[Any], grace_s: float = 5.0) -> int:
     """SIGINT, then SIGKILL if it has not ended after ``grace_s``; returns its exit code."""
     if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
+        with contextlib.suppress(ProcessLookupError):  # it ended since the poll
+            proc.send_signal(signal.SIGINT)
         try:
             proc.wait(timeout=grace_s)
         except subprocess.TimeoutExpired:
