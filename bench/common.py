@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
+    from chatter_monitor.config_paths import reference_parameters_path, reference_region_path
     from chatter_monitor.model.operating_point import OperatingPoint
     from chatter_monitor.model.parameters import MotorcycleParameters
 
@@ -105,8 +106,6 @@ def reference_inputs() -> tuple[MotorcycleParameters, list[OperatingPoint]]:
     from chatter_monitor.model import (
         load_parameters,
         load_region,
-        reference_parameters_path,
-        reference_region_path,
     )
 
     return (load_parameters(reference_parameters_path()),

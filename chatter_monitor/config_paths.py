@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-__all__ = ["config_dir", "config_file"]
+__all__ = ["config_dir", "config_file", "reference_parameters_path", "reference_region_path"]
 
 _SOURCE_CONFIG = Path(__file__).resolve().parent.parent / "config"
 
@@ -35,3 +35,13 @@ def _ament_prefixes() -> list[Path]:
 def config_file(name: str) -> Path:
     """Path of one bundled configuration file."""
     return config_dir() / name
+
+
+def reference_parameters_path() -> Path:
+    """The bundled reference motorcycle, ``config/reference_motorcycle.yaml``."""
+    return config_file("reference_motorcycle.yaml")
+
+
+def reference_region_path() -> Path:
+    """The bundled reference braking region, ``config/reference_braking_region.yaml``."""
+    return config_file("reference_braking_region.yaml")
