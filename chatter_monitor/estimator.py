@@ -146,11 +146,6 @@ class OperatingPointEstimator:
         self._old_head_ns: int | None = None  # the newest before it
         self._clock_ns: int | None = None  # the caller's clock at the last follow_clock
 
-    @property
-    def head_ns(self) -> int | None:
-        """The newest stamp taken since the last restart (None: none yet)."""
-        return self._head_ns
-
     def reset(self) -> None:
         """Forget every channel."""
         for f in self._filters.values():

@@ -78,11 +78,6 @@ class ResultsWriter:
         self._meters: dict[str, RateMeter] = {}
         self.counts: dict[str, int] = {}
 
-    @property
-    def mcap_path(self) -> Path:
-        """The MCAP file inside the results folder."""
-        return self.path / self.mcap_name(self.path)
-
     @staticmethod
     def mcap_name(path: str | Path) -> str:
         """The name of the MCAP file in the results folder ``path`` (rosbags' choice)."""

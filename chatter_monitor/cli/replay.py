@@ -31,7 +31,6 @@ is damaged or empty: what could be read was played, what could not is listed.
 from __future__ import annotations
 
 import argparse
-import importlib
 import signal
 import sys
 import time
@@ -125,18 +124,6 @@ def _options(args: argparse.Namespace) -> ReplayOptions:
                          clock_hz=args.clock_hz)
 
 
-def message_class(type_name: str) -> Any:
-    """The rclpy message class of 'pkg/msg/Name'; ImportError if it is not installed."""
-    parts = type_name.split("/")
-    if len(parts) != 3:
-        raise ImportError(f"'{type_name}' is not a pkg/msg/Name type")
-    module = importlib.import_module(f"{parts[0]}.{parts[1]}")
-    try:
-        return getattr(module, parts[2])
-    except AttributeError:
-        raise ImportError(f"{parts[0]}.{parts[1]} has no {parts[2]}") from None
-
-
 class _Stop:
     """Set by SIGINT or SIGTERM: the replay ends after the current message."""
 
@@ -205,6 +192,9 @@ def _publish(bag: BagReader, options: ReplayOptions, args: argparse.Namespace,
     from rclpy.signals import SignalHandlerOptions
     from rosgraph_msgs.msg import Clock
 
+    from chatter_monitor.ros.errors import NodeConfigError
+    from chatter_monitor.ros.node import message_class
+
     info = bag.info
     try:
         plan = select_topics(info, options.topics, options.remaps)
@@ -215,7 +205,7 @@ def _publish(bag: BagReader, options: ReplayOptions, args: argparse.Namespace,
     for topic, (_, msgtype) in plan.items():
         try:
             classes[topic] = message_class(msgtype)
-        except ImportError as err:
+        except NodeConfigError as err:
             print(f"{_PROG}: warning: not publishing {topic}: {err}", file=sys.stderr)
     if not classes:
         print(f"{_PROG}: error: no topic of {info.path} has an installed message type",
