@@ -5,8 +5,9 @@ Layers, bottom up: ``errors``; ``sensors`` (rates, noise, quantisation, latency)
 the ground truth), ``tracking`` (the inputs that hold the path's motion), ``drive`` (the
 waypoints' equilibria and the nonlinear integration) and ``prediction`` (the linear
 driveline along the path); ``messages`` (topics, REP-103 conversion, CDR with rosbags' ROS 2
-Jazzy type store) and ``bag`` (the rosbag2 MCAP writer); ``recording`` (what the sensors
-record); ``session`` (the one call that makes a bag) and ``cli`` (``chatter_simulate``).
+Jazzy type store) and ``bag_writer`` (the rosbag2 MCAP writer); ``recording`` (what the
+sensors record); ``session`` (the one call that makes a bag, which
+:mod:`chatter_monitor.cli.simulate`, ``chatter_simulate``, runs).
 
 No ROS middleware is involved: messages are serialised and written with rosbags.
 """
