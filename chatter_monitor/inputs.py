@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 from chatter_monitor.estimator import OperatingPointEstimator
-from msg_adapters import AdapterError, RollSample, adapter_for
+from msg_adapters import AdapterError, adapter_for, channel_samples
 from msg_adapters.cdr import bulk_adapter
 
 if TYPE_CHECKING:
@@ -46,21 +46,10 @@ if TYPE_CHECKING:
 __all__ = [
     "AGE_CHANNEL",
     "FUTURE_STAMP_TOLERANCE_S",
-    "ROLE_CHANNELS",
     "FeedResult",
     "Input",
     "InputDispatcher",
-    "channel_samples",
 ]
-
-ROLE_CHANNELS: dict[str, tuple[str, ...]] = {
-    "speed": ("speed",),
-    "roll": ("roll", "yaw_rate"),
-    "suspension": ("swingarm_angle",),
-    "tyre_force": ("fx", "fy", "fz"),
-    "wheel_speed": ("wheel_speed",),
-}
-"""Estimator channels each input role feeds (roll feeds yaw_rate only when it has one)."""
 
 AGE_CHANNEL: dict[str, str] = {
     "speed": "speed", "roll": "roll", "suspension": "swingarm_angle",
@@ -70,26 +59,6 @@ AGE_CHANNEL: dict[str, str] = {
 
 FUTURE_STAMP_TOLERANCE_S = 0.5
 """A header stamp this far ahead of the receive time is a clock problem (counted, said once)."""
-
-
-def channel_samples(role: str, value: Any) -> tuple[tuple[str, float], ...]:
-    """An adapter's value as (channel, value) pairs.
-
-    >>> channel_samples("tyre_force", (-42.0, 55.1, -113.0))
-    (('fx', -42.0), ('fy', 55.1), ('fz', -113.0))
-    >>> channel_samples("roll", RollSample(0.3, None))
-    (('roll', 0.3),)
-    """
-    if role == "roll":
-        if not isinstance(value, RollSample):
-            raise AdapterError(f"roll adapter gave {type(value).__name__}, not a RollSample")
-        if value.yaw_rate is None:
-            return (("roll", float(value.roll)),)
-        return (("roll", float(value.roll)), ("yaw_rate", float(value.yaw_rate)))
-    if role == "tyre_force":
-        fx, fy, fz = value
-        return (("fx", float(fx)), ("fy", float(fy)), ("fz", float(fz)))
-    return ((ROLE_CHANNELS[role][0], float(value)),)
 
 
 @dataclass(frozen=True)

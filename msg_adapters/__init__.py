@@ -7,10 +7,12 @@ imports ROS.
 
 from msg_adapters.adapters import (
     ADAPTERS,
+    ROLE_CHANNELS,
     ROLES,
     Adapter,
     RollSample,
     adapter_for,
+    channel_samples,
     normalise_type_name,
     stamp_ns,
     swingarm_angle,
@@ -21,10 +23,12 @@ from msg_adapters.frames import quaternion_roll, rep103_to_sae_vector, rep103_to
 __all__ = [
     "ADAPTERS",
     "ROLES",
+    "ROLE_CHANNELS",
     "Adapter",
     "AdapterError",
     "RollSample",
     "adapter_for",
+    "channel_samples",
     "normalise_type_name",
     "quaternion_roll",
     "rep103_to_sae_vector",

@@ -19,9 +19,11 @@ from msg_adapters.frames import quaternion_roll, rep103_to_sae_vector, rep103_to
 __all__ = [
     "ADAPTERS",
     "ROLES",
+    "ROLE_CHANNELS",
     "Adapter",
     "RollSample",
     "adapter_for",
+    "channel_samples",
     "normalise_type_name",
     "stamp_ns",
     "swingarm_angle",
@@ -31,6 +33,15 @@ Adapter = Callable[[Any, Mapping[str, Any]], tuple[int | None, Any]]
 
 ROLES = ("speed", "roll", "suspension", "tyre_force", "wheel_speed")
 """What each input topic gives the model."""
+
+ROLE_CHANNELS: dict[str, tuple[str, ...]] = {
+    "speed": ("speed",),
+    "roll": ("roll", "yaw_rate"),
+    "suspension": ("swingarm_angle",),
+    "tyre_force": ("fx", "fy", "fz"),
+    "wheel_speed": ("wheel_speed",),
+}
+"""The operating-point fields each role's value gives (roll: yaw_rate only when it has one)."""
 
 
 @dataclass(frozen=True)
@@ -146,3 +157,23 @@ def adapter_for(role: str, type_name: str) -> Adapter:
         raise AdapterError(f"no adapter for {role} from '{type_name}' (supported: "
                            f"{', '.join(known)})")
     return ADAPTERS[key]
+
+
+def channel_samples(role: str, value: Any) -> tuple[tuple[str, float], ...]:
+    """An adapter's value as (channel, value) pairs.
+
+    >>> channel_samples("tyre_force", (-42.0, 55.1, -113.0))
+    (('fx', -42.0), ('fy', 55.1), ('fz', -113.0))
+    >>> channel_samples("roll", RollSample(0.3, None))
+    (('roll', 0.3),)
+    """
+    if role == "roll":
+        if not isinstance(value, RollSample):
+            raise AdapterError(f"roll adapter gave {type(value).__name__}, not a RollSample")
+        if value.yaw_rate is None:
+            return (("roll", float(value.roll)),)
+        return (("roll", float(value.roll)), ("yaw_rate", float(value.yaw_rate)))
+    if role == "tyre_force":
+        fx, fy, fz = value
+        return (("fx", float(fx)), ("fy", float(fy)), ("fz", float(fz)))
+    return ((ROLE_CHANNELS[role][0], float(value)),)

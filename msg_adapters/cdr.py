@@ -6,7 +6,7 @@ the inputs are fixed-layout messages: every message of a topic has the same fram
 every message. :func:`bulk_adapter` gives, for a (role, message type) the per-message
 adapters of :mod:`msg_adapters.adapters` know, a :class:`BulkAdapter` that takes a batch of
 raw CDR messages of one topic and returns, per message, exactly what the per-message adapter
-and :func:`chatter_monitor.inputs.channel_samples` return: the header stamp (None without one
+and :func:`msg_adapters.adapters.channel_samples` return: the header stamp (None without one
 or with a zero stamp) and the (channel, value) samples, computed with the same float
 operations, so that the values are bit-identical.
 

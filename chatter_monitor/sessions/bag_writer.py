@@ -29,7 +29,7 @@ if TYPE_CHECKING:
 
     from chatter_monitor.sessions.messages import Topic
 
-__all__ = ["ROSBAG2_VERSION", "BagSummary", "Record", "is_bag", "prepare_output", "write_bag"]
+__all__ = ["ROSBAG2_VERSION", "BagSummary", "Record", "prepare_output", "write_bag"]
 
 #: metadata.yaml version: 8 is what ROS 2 Jazzy's rosbag2 writes and reads.
 ROSBAG2_VERSION = 8
@@ -62,11 +62,6 @@ class BagSummary:
     """the folder's size (metadata.yaml and the .mcap)"""
 
 
-def is_bag(path: Path) -> bool:
-    """Whether ``path`` is a rosbag2 folder (it holds a metadata.yaml)."""
-    return path.is_dir() and (path / "metadata.yaml").is_file()
-
-
 def prepare_output(path: Path, *, force: bool) -> None:
     """Check that a bag may be written to ``path``.
 
@@ -80,7 +75,7 @@ def prepare_output(path: Path, *, force: bool) -> None:
         return
     if not force:
         raise OutputExistsError(f"{path}: exists; use --force to replace it")
-    if path.is_dir() and (is_bag(path) or not any(path.iterdir())):
+    if path.is_dir() and ((path / "metadata.yaml").is_file() or not any(path.iterdir())):
         return
     raise OutputExistsError(f"{path}: exists and is not a rosbag2 folder (no metadata.yaml); "
                             f"not replacing it even with --force")

@@ -5,9 +5,9 @@ import math
 import pytest
 from rosbags.typesys import Stores, get_typestore
 
-from chatter_monitor.inputs import InputDispatcher, channel_samples
+from chatter_monitor.inputs import InputDispatcher
 from chatter_monitor.node_config import config_from_values, load_node_config
-from msg_adapters import RollSample
+from msg_adapters import RollSample, channel_samples
 
 TS = get_typestore(Stores.ROS2_JAZZY)
 T = TS.types

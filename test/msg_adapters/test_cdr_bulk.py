@@ -20,8 +20,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64
 
-from chatter_monitor.inputs import channel_samples
-from msg_adapters import adapter_for
+from msg_adapters import adapter_for, channel_samples
 from msg_adapters.cdr import BULK_TYPES, bulk_adapter, clock_ns, float64_cdr
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)

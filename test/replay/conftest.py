@@ -5,18 +5,20 @@ from pathlib import Path
 
 import pytest
 
+from bench.ros_domains import lease_domain_id
+
 REPO = Path(__file__).resolve().parents[2]
 BAG = REPO / "bags" / "braking_turn_chatter"
-DOMAIN_ID = "47"
-"""ROS_DOMAIN_ID of every process these tests start (and of their own listeners)."""
 
 
-@pytest.fixture(autouse=True)
-def ros_domain(monkeypatch):
-    monkeypatch.setenv("ROS_DOMAIN_ID", DOMAIN_ID)
-    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    monkeypatch.setenv("RMW_IMPLEMENTATION", os.environ.get("RMW_IMPLEMENTATION",
-                                                            "rmw_fastrtps_cpp"))
+@pytest.fixture(autouse=True, scope="module")
+def ros_domain():
+    """Each module's processes (and its listeners) in a leased ROS_DOMAIN_ID of their own."""
+    with lease_domain_id() as domain, pytest.MonkeyPatch.context() as mp:
+        mp.setenv("ROS_DOMAIN_ID", str(domain))
+        mp.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        mp.setenv("RMW_IMPLEMENTATION", os.environ.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp"))
+        yield domain
 
 
 @pytest.fixture(scope="session")

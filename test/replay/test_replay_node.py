@@ -33,7 +33,7 @@ def offline(bag, tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def live(bag, offline, monkeypatch_module):
+def live(bag, offline):
     try:
         executable("chatter_monitor_node")
     except FileNotFoundError:
@@ -43,15 +43,6 @@ def live(bag, offline, monkeypatch_module):
     assert run.replay_exit == 0, run.replay_output
     assert run.node_exit == 0, run.node_log[-3000:]
     return run
-
-
-@pytest.fixture(scope="module")
-def monkeypatch_module():
-    mp = pytest.MonkeyPatch()
-    mp.setenv("ROS_DOMAIN_ID", "48")
-    mp.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    yield mp
-    mp.undo()
 
 
 def test_the_same_level_changes_within_one_cycle(offline, live):
@@ -101,7 +92,7 @@ def test_the_node_heard_every_message(bag, live):
         assert logged[topic] - 5 <= received <= logged[topic], role
 
 
-def test_a_looping_replay_restarts_the_node_estimator(bag, offline, monkeypatch_module):
+def test_a_looping_replay_restarts_the_node_estimator(bag, offline):
     _, params = offline
     run = run_live(bag, params_file=params, rate=1.0, duration_s=2.0,
                    replay_args=["--loop"], timeout_s=15.0)
@@ -116,8 +107,7 @@ def test_a_looping_replay_restarts_the_node_estimator(bag, offline, monkeypatch_
     assert any(b < a for a, b in itertools.pairwise(stamps))  # time went back
 
 
-def test_a_replay_faster_than_the_node_gives_the_offline_cycles(bag, offline,
-                                                                 monkeypatch_module):
+def test_a_replay_faster_than_the_node_gives_the_offline_cycles(bag, offline):
     """At 4x the node falls behind the replay and its queues hold the backlog.
 
     rclpy's clock then runs ahead of the inputs still queued (its /clock subscription keeps
