@@ -125,7 +125,8 @@ def test_msg_adapters_import_neither_ros_nor_the_package(module):
 @pytest.mark.parametrize("module", sorted(m for m in MODULES if m.split(".")[0] in PRODUCT
                                            and not m.startswith("chatter_monitor.ros")))
 def test_only_the_ros_package_loads_ros_on_import(module):
-    at_import = [mod for mod, _, top, _ in imports(module) if top and is_ros(mod)]
+    at_import = [mod for mod, _, top, _ in imports(module)
+                 if top and (is_ros(mod) or mod.startswith("chatter_monitor.ros"))]
     assert at_import == [], "import ROS inside the function that needs it, or move it to ros/"
 
 
