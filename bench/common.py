@@ -10,7 +10,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from chatter_monitor.config_paths import reference_parameters_path, reference_region_path
     from chatter_monitor.model.operating_point import OperatingPoint
     from chatter_monitor.model.parameters import MotorcycleParameters
 
@@ -103,10 +102,8 @@ def interleaved(cases: dict[str, Callable[[], object]], rounds: int,
 
 def reference_inputs() -> tuple[MotorcycleParameters, list[OperatingPoint]]:
     """The bundled reference parameters and braking region."""
-    from chatter_monitor.model import (
-        load_parameters,
-        load_region,
-    )
+    from chatter_monitor.config_paths import reference_parameters_path, reference_region_path
+    from chatter_monitor.model import load_parameters, load_region
 
     return (load_parameters(reference_parameters_path()),
             list(load_region(reference_region_path()).points))

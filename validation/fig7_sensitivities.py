@@ -17,11 +17,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure  # no pyplot: no global state, no display needed
 
 from chatter_monitor.config_paths import reference_parameters_path, reference_region_path
-from chatter_monitor.model import (
-    analyse_sequence,
-    load_parameters,
-    load_region,
-)
+from chatter_monitor.model import analyse_sequence, load_parameters, load_region
 from chatter_monitor.model.sensitivity import driveline_sensitivity
 
 N_PARAMETERS = 10
