@@ -19,17 +19,29 @@ from msg_adapters.frames import quaternion_roll, rep103_to_sae_vector, rep103_to
 __all__ = [
     "ADAPTERS",
     "ROLES",
+    "ROLE_CHANNELS",
     "Adapter",
     "RollSample",
     "adapter_for",
+    "channel_samples",
     "normalise_type_name",
     "stamp_ns",
+    "swingarm_angle",
 ]
 
 Adapter = Callable[[Any, Mapping[str, Any]], tuple[int | None, Any]]
 
 ROLES = ("speed", "roll", "suspension", "tyre_force", "wheel_speed")
 """What each input topic gives the model."""
+
+ROLE_CHANNELS: dict[str, tuple[str, ...]] = {
+    "speed": ("speed",),
+    "roll": ("roll", "yaw_rate"),
+    "suspension": ("swingarm_angle",),
+    "tyre_force": ("fx", "fy", "fz"),
+    "wheel_speed": ("wheel_speed",),
+}
+"""The operating-point fields each role's value gives (roll: yaw_rate only when it has one)."""
 
 
 @dataclass(frozen=True)
@@ -82,7 +94,7 @@ def _float64_roll(msg: Any, options: Mapping[str, Any]) -> tuple[int | None, Rol
     return None, RollSample(float(msg.data), None)
 
 
-def _swingarm(value: float, options: Mapping[str, Any]) -> float:
+def swingarm_angle(value: float, options: Mapping[str, Any]) -> float:
     """The paper's alpha from a measured angle: sign * value + offset."""
     return float(options.get("sign", 1.0)) * value + float(options.get("offset", 0.0))
 
@@ -91,11 +103,11 @@ def _joint_swingarm(msg: Any, options: Mapping[str, Any]) -> tuple[int | None, f
     i = _joint_index(msg, options, "swingarm")
     if i >= len(msg.position):
         raise AdapterError(f"JointState has no position for joint '{msg.name[i]}'")
-    return stamp_ns(msg), _swingarm(float(msg.position[i]), options)
+    return stamp_ns(msg), swingarm_angle(float(msg.position[i]), options)
 
 
 def _float64_swingarm(msg: Any, options: Mapping[str, Any]) -> tuple[int | None, float]:
-    return None, _swingarm(float(msg.data), options)
+    return None, swingarm_angle(float(msg.data), options)
 
 
 def _wrench_force(
@@ -145,3 +157,23 @@ def adapter_for(role: str, type_name: str) -> Adapter:
         raise AdapterError(f"no adapter for {role} from '{type_name}' (supported: "
                            f"{', '.join(known)})")
     return ADAPTERS[key]
+
+
+def channel_samples(role: str, value: Any) -> tuple[tuple[str, float], ...]:
+    """An adapter's value as (channel, value) pairs.
+
+    >>> channel_samples("tyre_force", (-42.0, 55.1, -113.0))
+    (('fx', -42.0), ('fy', 55.1), ('fz', -113.0))
+    >>> channel_samples("roll", RollSample(0.3, None))
+    (('roll', 0.3),)
+    """
+    if role == "roll":
+        if not isinstance(value, RollSample):
+            raise AdapterError(f"roll adapter gave {type(value).__name__}, not a RollSample")
+        if value.yaw_rate is None:
+            return (("roll", float(value.roll)),)
+        return (("roll", float(value.roll)), ("yaw_rate", float(value.yaw_rate)))
+    if role == "tyre_force":
+        fx, fy, fz = value
+        return (("fx", float(fx)), ("fy", float(fy)), ("fz", float(fz)))
+    return ((ROLE_CHANNELS[role][0], float(value)),)

@@ -6,7 +6,7 @@ the inputs are fixed-layout messages: every message of a topic has the same fram
 every message. :func:`bulk_adapter` gives, for a (role, message type) the per-message
 adapters of :mod:`msg_adapters.adapters` know, a :class:`BulkAdapter` that takes a batch of
 raw CDR messages of one topic and returns, per message, exactly what the per-message adapter
-and :func:`chatter_monitor.inputs.channel_samples` return: the header stamp (None without one
+and :func:`msg_adapters.adapters.channel_samples` return: the header stamp (None without one
 or with a zero stamp) and the (channel, value) samples, computed with the same float
 operations, so that the values are bit-identical.
 
@@ -37,7 +37,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from msg_adapters.adapters import _swingarm, normalise_type_name
+from msg_adapters.adapters import normalise_type_name, swingarm_angle
 from msg_adapters.frames import quaternion_roll, rep103_to_sae_vector, rep103_to_sae_yaw_rate
 
 __all__ = ["BULK_TYPES", "BulkAdapter", "BulkSamples", "MultiArrayRows", "bulk_adapter",
@@ -294,9 +294,7 @@ def _roll_float64(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[
 def _swingarm_from(key: str) -> Callable[[dict[str, np.ndarray], Mapping[str, Any]],
                                          list[Samples]]:
     def values(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samples]:
-        # adapters._swingarm: sign * value + offset
-        sign, offset = float(options.get("sign", 1.0)), float(options.get("offset", 0.0))
-        return [(("swingarm_angle", sign * v + offset),) for v in f[key].tolist()]
+        return [(("swingarm_angle", swingarm_angle(v, options)),) for v in f[key].tolist()]
 
     return values
 
@@ -327,7 +325,7 @@ def _roll_imu_one(f: dict[str, float], options: Mapping[str, Any]) -> Samples:
 
 def _swingarm_one(key: str) -> Callable[[dict[str, float], Mapping[str, Any]], Samples]:
     def value(f: dict[str, float], options: Mapping[str, Any]) -> Samples:
-        return (("swingarm_angle", _swingarm(f[key], options)),)
+        return (("swingarm_angle", swingarm_angle(f[key], options)),)
 
     return value
 

@@ -1,6 +1,6 @@
 """The node benchmark's observer: when the node's figures arrive, in a process of its own.
 
-``python -m chatter_monitor.bench.observer --out FILE`` subscribes (reliable, keep last 1000)
+``python -m bench.observer --out FILE`` subscribes (reliable, keep last 1000)
 to the node's ``~/speed_margin`` and ``~/driveline/real_part`` (the node named
 ``chatter_monitor``) and notes each message's arrival on the wall clock (``time.time_ns()``,
 the clock the load is stamped with). It prints ``READY`` once both topics have their
@@ -22,20 +22,22 @@ __all__ = ["TOPICS", "main"]
 
 TOPICS = {"speed_margin": "/chatter_monitor/speed_margin",
           "real_part": "/chatter_monitor/driveline/real_part"}
+WAIT_TIMEOUT_S = 60.0
+"""Longest wait for the node's publishers."""
 
 
 def main(argv: list[str] | None = None) -> int:
     """Observe until signalled (see the module docstring)."""
-    ap = argparse.ArgumentParser(prog="python -m chatter_monitor.bench.observer")
+    ap = argparse.ArgumentParser(prog="python -m bench.observer")
     ap.add_argument("--out", required=True)
-    ap.add_argument("--wait-timeout", type=float, default=60.0)
     args = ap.parse_args(argv)
 
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rclpy.signals import SignalHandlerOptions
     from std_msgs.msg import Float64
+
+    from chatter_monitor.ros.executor import make_executor
 
     stop = threading.Event()
     for s in (signal.SIGINT, signal.SIGTERM):
@@ -48,15 +50,9 @@ def main(argv: list[str] | None = None) -> int:
     subs = [node.create_subscription(
         Float64, topic, lambda _msg, a=arrivals[name]: a.append(clock()), qos)
         for name, topic in TOPICS.items()]
-    try:
-        from rclpy.experimental import EventsExecutor
-
-        executor = EventsExecutor()
-    except (ImportError, AttributeError, RuntimeError):
-        executor = SingleThreadedExecutor()
-    executor.add_node(node)
+    executor = make_executor(node).executor
     ready = False
-    deadline = time.monotonic() + args.wait_timeout
+    deadline = time.monotonic() + WAIT_TIMEOUT_S
     try:
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=0.05)

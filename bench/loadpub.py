@@ -1,6 +1,6 @@
 """The node benchmark's load: the four inputs at a fixed rate each, from a process of its own.
 
-``python -m chatter_monitor.bench.loadpub --rate 1000 --duration 60 --warmup 10`` publishes
+``python -m bench.loadpub --rate 1000 --duration 60 --warmup 10`` publishes
 geometry_msgs/TwistStamped on /vehicle/speed, sensor_msgs/Imu on /vehicle/imu,
 sensor_msgs/JointState on /rear_suspension/joint_states and geometry_msgs/WrenchStamped on
 /rear_tyre/wrench (the node's default inputs), ``--rate`` times a second each, on an absolute
@@ -35,17 +35,17 @@ TOPICS = {
     "tyre_force": "/rear_tyre/wrench",
 }
 """The node's default input topics, by role."""
+WAIT_TIMEOUT_S = 60.0
+"""Longest wait for a subscriber on every topic."""
+SETTLE_S = 1.0
+"""Seconds between matching the subscriber and the load (its side of discovery)."""
 
 
 def _args(argv: list[str] | None) -> argparse.Namespace:
-    ap = argparse.ArgumentParser(prog="python -m chatter_monitor.bench.loadpub")
+    ap = argparse.ArgumentParser(prog="python -m bench.loadpub")
     ap.add_argument("--rate", type=float, default=1000.0, help="messages per second per topic")
     ap.add_argument("--duration", type=float, default=60.0, help="seconds of load")
     ap.add_argument("--warmup", type=float, default=10.0, help="seconds to the WARM line")
-    ap.add_argument("--settle", type=float, default=1.0,
-                    help="seconds between matching the subscribers and the load")
-    ap.add_argument("--subscribers", type=int, default=1, help="subscribers to wait for")
-    ap.add_argument("--wait-timeout", type=float, default=60.0)
     return ap.parse_args(argv)
 
 
@@ -58,7 +58,7 @@ def main(argv: list[str] | None = None) -> int:
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import Imu, JointState
 
-    from chatter_monitor.bench.common import reference_inputs
+    from bench.common import reference_inputs
 
     _, region = reference_inputs()
     op = region[len(region) // 2]
@@ -78,14 +78,14 @@ def main(argv: list[str] | None = None) -> int:
     speed, imu, joint, wrench = TwistStamped(), Imu(), JointState(), WrenchStamped()
     joint.name = ["swingarm"]
     try:
-        deadline = time.monotonic() + args.wait_timeout
-        while any(p.get_subscription_count() < args.subscribers for p in pubs.values()):
+        deadline = time.monotonic() + WAIT_TIMEOUT_S
+        while any(p.get_subscription_count() < 1 for p in pubs.values()):
             if time.monotonic() > deadline:
                 print("no subscriber on every topic within the wait timeout", file=sys.stderr)
                 return 2
             time.sleep(0.02)
         print("READY", flush=True)
-        time.sleep(args.settle)
+        time.sleep(SETTLE_S)
 
         period_ns = round(1e9 / args.rate)
         clock = time.time_ns

@@ -1,6 +1,6 @@
 """How robust the reference region's crossing is, one change at a time.
 
-``python -m chatter_monitor.validation.crossing_robustness`` prints where (as a fraction
+``python -m validation.crossing_robustness`` prints where (as a fraction
 of the region) the driveline real part crosses zero, for the reference set and for one
 change at a time (docs/validation.md's table).
 """
@@ -9,14 +9,8 @@ from __future__ import annotations
 
 import sys
 
-from chatter_monitor.model import (
-    MotorcycleParameters,
-    OperatingPoint,
-    load_parameters,
-    load_region,
-    reference_parameters_path,
-    reference_region_path,
-)
+from chatter_monitor.config_paths import reference_parameters_path, reference_region_path
+from chatter_monitor.model import MotorcycleParameters, OperatingPoint, load_parameters, load_region
 from chatter_monitor.model.analysis import onset_fraction
 
 
