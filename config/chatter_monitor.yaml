@@ -1,6 +1,6 @@
 # chatter_monitor_node's parameters (ROS 2 parameter file). The offline tools
 # (chatter_analyze BAG) read this same file, so live and offline cannot drift apart.
-# Every parameter, its range and meaning: README, 'The node'.
+# Every parameter, its range and meaning: docs/node.md.
 /**:
   ros__parameters:
     motorcycle_params: ""  # motorcycle parameter file (YAML); empty: the bundled reference set

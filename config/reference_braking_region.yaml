@@ -1,4 +1,4 @@
-# The reference braking region (paper section 3.2, Fig 3/5; MODEL_NOTES section 5):
+# The reference braking region (paper section 3.2, Fig 3/5; docs/validation.md):
 # 260 -> 220 km/h, roll 8 -> 26 deg, swingarm angle 14.3 -> 10.6 deg, rear almost
 # unloaded near the front roll-over limit (mean normal load 134 N), a small engine-braking
 # force through the chain (rear brake moment zero). The paper's data are confidential;
