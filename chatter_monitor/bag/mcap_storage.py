@@ -138,6 +138,11 @@ class McapFile:
         """Close the file."""
         self._f.close()
 
+    def read_bytes(self, offset: int, size: int) -> bytes:
+        """Up to ``size`` bytes of the file from ``offset`` (fewer where it ends)."""
+        self._f.seek(offset)
+        return self._f.read(size)
+
     # -- listing ----------------------------------------------------------------------
 
     def _scan(self) -> None:

@@ -43,6 +43,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 import yaml
 
+from chatter_monitor.bag.chunk_reader import ChunkReadError
 from chatter_monitor.bag.cycle_runner import (
     WORKER_MIN_MESSAGES,
     CycleInput,
@@ -61,12 +62,12 @@ from msg_adapters import AdapterError, adapter_for, normalise_type_name
 from msg_adapters.cdr import BulkAdapter, bulk_adapter, float64_multiarray_rows
 
 if TYPE_CHECKING:
-    from collections.abc import Callable
+    from collections.abc import Callable, Iterator
     from contextlib import AbstractContextManager
 
     from numpy.typing import NDArray
 
-    from chatter_monitor.bag.reader import BagInfo, LostSpan
+    from chatter_monitor.bag.reader import BagInfo, BagMessage, LostSpan
     from chatter_monitor.inputs import Input
     from chatter_monitor.model import MotorcycleParameters
     from chatter_monitor.node_config import NodeConfig
@@ -681,6 +682,43 @@ class _Batches:
         return self._gt[0], self._gt[1][k]
 
 
+def _blocks(bag: BagReader, topics: set[str]
+            ) -> Iterator[tuple[list[BagMessage], dict[str, NDArray]]]:
+    """The bag in blocks, in log-time order: (messages, other topics' log times).
+
+    An intact MCAP bag a chunk at a time (:meth:`BagReader.chunks`): the messages of
+    ``topics``, and the other topics' log times, counted but not parsed; from a chunk that
+    proves damaged on, and for any other bag, every message, ``_BLOCK`` at a time.
+    """
+    start_ns, given = None, {}
+    chunks = bag.chunks(topics)
+    if chunks is not None:
+        try:
+            for chunk in chunks:
+                yield chunk.messages, chunk.others
+                # the next chunk may start at this one's last log time
+                start_ns, given = chunk.end_ns, dict(chunk.at_end)
+        except ChunkReadError:
+            pass
+        else:
+            return
+    messages = bag.messages(start_ns=start_ns)
+    if given:  # skip what the last chunk read gave at its last log time
+        messages = _after(messages, start_ns, given)
+    while block := list(islice(messages, _BLOCK)):
+        yield block, {}
+
+
+def _after(messages: Iterator[BagMessage], t_ns: int | None,
+           given: dict[str, int]) -> Iterator[BagMessage]:
+    """``messages`` without the first ``given[topic]`` of each topic logged at ``t_ns``."""
+    for m in messages:
+        if m.log_time_ns == t_ns and given.get(m.topic):
+            given[m.topic] -= 1
+            continue
+        yield m
+
+
 def run_session(
     path: str | Path,
     settings: AnalysisSettings,
@@ -754,15 +792,17 @@ def run_session(
         batches = _Batches(feeds, tap, susp_topic,
                            GROUND_TRUTH_TOPIC if uses.get(GROUND_TRUTH_TOPIC) == "ground truth"
                            else None)
-        messages = bag.messages()
         stopped = False
-        while not stopped and (block := list(islice(messages, _BLOCK))):
+        polls = 0
+        for block, others in _blocks(bag, decode):
             batches.decode(block)
+            stop_ns = None  # log time of the first message not read, when stopped
             for m in block:
-                if stop is not None and not n_read % _STOP_EVERY and (signum := stop()):
-                    run.interrupted, run.stopped_at_ns = signum, last_log
+                if stop is not None and not polls % _STOP_EVERY and (signum := stop()):
+                    run.interrupted, stop_ns = signum, m.log_time_ns
                     stopped = True
                     break
+                polls += 1
                 n_read += 1
                 topic, t_ns = m.topic, m.log_time_ns
                 last_log = t_ns
@@ -818,6 +858,22 @@ def run_session(
                     elif tap.wheel_from_suspension is not None:
                         stamps, samples = columns[-1]
                         tap.wheel_sample(stamps[at], samples[at], t_ns)
+            for topic, times in others.items():  # the topics counted, not parsed
+                if stop_ns is not None:
+                    times = times[:int(np.searchsorted(times, stop_ns))]
+                if not times.size:
+                    continue
+                n_read += times.size
+                last_log = max(last_log, int(times[-1]))
+                if topic in counts:
+                    counts[topic] += times.size
+                else:
+                    counts[topic] = times.size
+                    first[topic] = int(times[0])
+                lasts[topic] = int(times[-1])
+            if stopped:
+                run.stopped_at_ns = last_log
+                break
         while next_cycle <= last_log:  # up to the last message read
             do_cycle(next_cycle)
             next_cycle += period_ns

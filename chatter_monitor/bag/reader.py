@@ -41,12 +41,15 @@ from rosbags.rosbag2 import ReaderError
 from rosbags.serde import SerdeError
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 
+from chatter_monitor.bag.chunk_reader import chunks_of
 from chatter_monitor.bag.errors import BagInputError, IncompleteBagError
 from chatter_monitor.bag.mcap_storage import LostSpan, McapStorage, NotMcapError, RawMessage
 
 if TYPE_CHECKING:
     from collections.abc import Collection, Iterable, Iterator
     from types import TracebackType
+
+    from chatter_monitor.bag.chunk_reader import ChunkMessages
 
 __all__ = ["INDEX_MCAP", "INDEX_METADATA", "INDEX_NONE", "BagInfo", "BagMessage", "BagReader",
            "LostSpan", "TopicInfo", "find_bags", "is_bag"]
@@ -440,6 +443,17 @@ class BagReader:
     def unattributed(self) -> int:
         """Messages read on channels no surviving channel record names (topic unknown)."""
         return self._mcap.unattributed if self._mcap is not None else 0
+
+    def chunks(self, topics: Collection[str]) -> Iterator[ChunkMessages] | None:
+        """The bag a chunk at a time, ``topics``' messages cut out, the others counted.
+
+        :func:`chatter_monitor.bag.chunk_reader.chunks_of`, for an MCAP bag that looks intact
+        (None for any other: read it with :meth:`messages`). A damaged chunk raises
+        ChunkReadError; :meth:`messages` from there on reads past it and reports it.
+        """
+        if self._any is None or self._any_failed:
+            return None
+        return chunks_of(self._mcap, topics)
 
     def messages(self, topics: Collection[str] | None = None,
                  start_ns: int | None = None) -> Iterator[BagMessage]:

@@ -1,0 +1,196 @@
+"""An intact MCAP bag read a chunk at a time: the wanted topics' messages, the others counted.
+
+The analysis decodes a few topics (its inputs, the ground truth, the setup) and only counts
+the rest. Here each chunk is decompressed once and its message indexes (one per channel,
+after the chunk: the log time and offset of each of its messages) say where every message
+lies: the wanted ones are cut out of the chunk by offset, in log-time order, and the others
+are counted from their index entries alone, never parsed (a third of a simulated session's
+messages are the ground truth's joint states).
+
+This is the reading of a bag that looks intact (every file has its summary, its chunk index
+lists every chunk with its message indexes, chunks do not overlap in time); anything else
+is :class:`chatter_monitor.bag.reader.BagReader`'s. A chunk that proves damaged here (its
+CRC, its decompression, its message indexes, a record not where the index says) raises
+:class:`ChunkReadError` before anything of it is given, and the caller reads on from there
+with the reader, which reports the damage.
+"""
+
+from __future__ import annotations
+
+import io
+import itertools
+import struct
+import zlib
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+from mcap.data_stream import ReadDataStream
+from mcap.opcode import Opcode
+from mcap.records import Chunk
+
+from chatter_monitor.bag.mcap_storage import RawMessage
+
+if TYPE_CHECKING:
+    from collections.abc import Collection, Iterator
+
+    from numpy.typing import NDArray
+
+    from chatter_monitor.bag.mcap_storage import McapFile, McapStorage
+
+__all__ = ["ChunkMessages", "ChunkReadError", "chunks_of"]
+
+_INDEX_HEADER = struct.Struct("<BQHI")  # opcode, record length, channel id, entries' length
+_MESSAGE_HEADER = 1 + 8 + 2 + 4 + 8 + 8  # opcode, length, channel, sequence, log, publish
+
+
+class ChunkReadError(Exception):
+    """A chunk cannot be read here (damaged): the caller reads on with the bag reader."""
+
+
+class ChunkMessages(NamedTuple):
+    """One chunk: the wanted topics' messages and the other topics' log times."""
+
+    messages: list[RawMessage]
+    """the wanted topics' messages, in log-time order (file order among equal times)"""
+    others: dict[str, NDArray]
+    """topic -> the sorted log times of its messages in the chunk (topics not wanted)"""
+    end_ns: int
+    """the chunk's last log time"""
+    at_end: dict[str, int]
+    """topic -> its messages logged at ``end_ns`` (the next chunk may start at that time)"""
+
+
+def _readable(storage: McapStorage) -> bool:
+    """Every file intact-looking, every chunk indexed, no two chunks overlapping in time."""
+    chunks = []
+    for f in storage.files:
+        if not f.has_summary or f.cut is not None or f.loose_messages:
+            return False
+        for c in f.chunks:
+            if not c.index_offsets or not set(c.index_offsets) <= f.channels.keys():
+                return False
+            chunks.append(c)
+    chunks.sort(key=lambda c: c.start_ns)
+    return all(a.end_ns <= b.start_ns for a, b in itertools.pairwise(chunks))
+
+
+def _decompressed(f: McapFile, offset: int) -> bytes:
+    head = f.read_bytes(offset, 9)
+    if len(head) != 9 or head[0] != Opcode.CHUNK:
+        raise ChunkReadError(f"no chunk record at byte {offset}")
+    (length,) = struct.unpack_from("<Q", head, 1)
+    body = f.read_bytes(offset + 9, length)
+    if len(body) != length:
+        raise ChunkReadError(f"the chunk at byte {offset} is cut short")
+    chunk = Chunk.read(ReadDataStream(io.BytesIO(body)))
+    try:
+        if chunk.compression == "zstd":
+            import zstandard
+
+            data = zstandard.decompress(chunk.data, chunk.uncompressed_size)
+        elif chunk.compression == "lz4":
+            import lz4.frame
+
+            data = lz4.frame.decompress(chunk.data)
+        elif chunk.compression == "":
+            data = bytes(chunk.data)
+        else:
+            raise ChunkReadError(f"compression {chunk.compression!r}")
+    except ChunkReadError:
+        raise
+    except Exception as err:  # whatever the decompressor raises on damaged data
+        raise ChunkReadError(f"the chunk at byte {offset} does not decompress: {err}") from err
+    if chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
+        raise ChunkReadError(f"the chunk at byte {offset} fails its CRC")
+    if len(data) != chunk.uncompressed_size:
+        raise ChunkReadError(f"the chunk at byte {offset} has the wrong size")
+    return data
+
+
+def _index(f: McapFile, channel_id: int, offset: int) -> NDArray:
+    """A message index record: (n, 2) uint64 of log time and offset into the chunk."""
+    head = f.read_bytes(offset, _INDEX_HEADER.size)
+    if len(head) != _INDEX_HEADER.size:
+        raise ChunkReadError(f"message index at byte {offset} is cut short")
+    opcode, _, cid, size = _INDEX_HEADER.unpack(head)
+    if opcode != Opcode.MESSAGE_INDEX or cid != channel_id or size % 16:
+        raise ChunkReadError(f"no message index of channel {channel_id} at byte {offset}")
+    body = f.read_bytes(offset + _INDEX_HEADER.size, size)
+    if len(body) != size:
+        raise ChunkReadError(f"message index at byte {offset} is cut short")
+    return np.frombuffer(body, dtype="<u8").reshape(-1, 2)
+
+
+def _read(f: McapFile, offset: int, index_offsets: dict[int, int],
+          wanted: dict[int, tuple[str, str]]) -> ChunkMessages:
+    data = _decompressed(f, offset)
+    size = len(data)
+    buf = np.frombuffer(data, dtype=np.uint8)
+    times, offsets, topics = [], [], []
+    by_channel = []
+    others: dict[str, list[NDArray]] = {}
+    end = 0
+    for cid, at in index_offsets.items():
+        entries = _index(f, cid, at)
+        if not entries.size:
+            continue
+        t = entries[:, 0].astype(np.int64)
+        end = max(end, int(t.max()))
+        by_channel.append((cid, t))
+        if cid not in wanted:
+            others.setdefault(f.channels[cid].topic, []).append(t)
+            continue
+        o = entries[:, 1].astype(np.int64)
+        if o.min() < 0 or o.max() + _MESSAGE_HEADER > size:
+            raise ChunkReadError(f"the message index of channel {cid} points outside the "
+                                 f"chunk at byte {offset}")
+        times.append(t)
+        offsets.append(o)
+        topics.append(np.full(t.size, cid, dtype=np.int64))
+    at_end: dict[str, int] = {}
+    for cid, t in by_channel:
+        if n := int(np.count_nonzero(t == end)):
+            topic = f.channels[cid].topic
+            at_end[topic] = at_end.get(topic, 0) + n
+    messages: list[RawMessage] = []
+    if times:
+        t, o, c = np.concatenate(times), np.concatenate(offsets), np.concatenate(topics)
+        order = np.lexsort((o, t))
+        t, o, c = t[order], o[order], c[order]
+        # each record's opcode, length, channel id and log time, checked against the index
+        heads = buf[o[:, None] + np.arange(_MESSAGE_HEADER)]
+        length = heads[:, 1:9].copy().view("<u8")[:, 0].astype(np.int64)
+        channel = heads[:, 9:11].copy().view("<u2")[:, 0]
+        log = heads[:, 15:23].copy().view("<u8")[:, 0].astype(np.int64)
+        if ((heads[:, 0] != Opcode.MESSAGE).any() or (channel != c).any()
+                or (log != t).any() or (o + 9 + length > size).any() or (length < 22).any()):
+            raise ChunkReadError(f"a message of the chunk at byte {offset} is not where its "
+                                 "index says")
+        start = o + _MESSAGE_HEADER
+        stop = o + 9 + length
+        new = tuple.__new__
+        info = {cid: wanted[cid] for cid in np.unique(c).tolist()}
+        messages = [new(RawMessage, (*info[k], ti, data[a:b])) for k, ti, a, b in zip(
+            c.tolist(), t.tolist(), start.tolist(), stop.tolist(), strict=True)]
+    return ChunkMessages(messages, {k: np.sort(np.concatenate(v)) for k, v in others.items()},
+                         end, at_end)
+
+
+def chunks_of(storage: McapStorage | None,
+              topics: Collection[str]) -> Iterator[ChunkMessages] | None:
+    """The bag's chunks in log-time order, ``topics``' messages cut out; None: not intact.
+
+    Raises ChunkReadError (before giving anything of it) at a chunk that proves damaged.
+    """
+    if storage is None or not _readable(storage):
+        return None
+    chunks = sorted(((c, f) for f in storage.files for c in f.chunks),
+                    key=lambda cf: cf[0].start_ns)
+
+    def read() -> Iterator[ChunkMessages]:
+        wanted = {id(f): {cid: (ch.topic, f.msgtype(ch)) for cid, ch in f.channels.items()
+                          if ch.topic in topics} for f in storage.files}
+        for c, f in chunks:
+            yield _read(f, c.offset, c.index_offsets, wanted[id(f)])
+
+    return read()
