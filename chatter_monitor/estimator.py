@@ -24,8 +24,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from chatter_monitor.model.operating_point import OperatingPoint
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
 
 __all__ = [
     "CHANNELS",
@@ -85,26 +89,35 @@ class LowPass:
 
     def update(self, stamp_ns: int, x: float) -> None:
         """Feed one sample; a sample not newer than the last one is the caller's to handle."""
+        self.update_run((stamp_ns,), (x,))
+
+    def update_run(self, stamps_ns: Sequence[int], xs: Sequence[float]) -> None:
+        """Feed samples in order, as :meth:`update` one by one (the same arithmetic)."""
+        start = 0
         if self._stages is None or self.last_ns is None:
-            self._stages = [x] * self._order  # start settled on the first sample
-            self.last_ns = stamp_ns
-            return
-        dt = (stamp_ns - self.last_ns) * 1e-9
-        self.last_ns = stamp_ns
-        if dt == self._dt:  # sensors sample at fixed rates: the same dt, the same gain
-            a = self._a
-        else:
-            a = 1.0 - math.exp(-dt / self._tau)
-            self._dt, self._a = dt, a
-        stages = self._stages
-        previous = stages[-1]
-        value = x
-        for i in range(self._order):
-            s = stages[i]
-            s += a * (value - s)
-            stages[i] = value = s
-        if dt > 0.0:
-            self.rate += a * ((value - previous) / dt - self.rate)
+            self._stages = [xs[0]] * self._order  # start settled on the first sample
+            self.last_ns = stamps_ns[0]
+            start = 1
+        stages, order, tau = self._stages, self._order, self._tau
+        last, rate, last_dt, last_a = self.last_ns, self.rate, self._dt, self._a
+        for k in range(start, len(stamps_ns)):
+            stamp_ns = stamps_ns[k]
+            dt = (stamp_ns - last) * 1e-9
+            last = stamp_ns
+            if dt == last_dt:  # sensors sample at fixed rates: the same dt, the same gain
+                a = last_a
+            else:
+                a = 1.0 - math.exp(-dt / tau)
+                last_dt, last_a = dt, a
+            previous = stages[-1]
+            value = xs[k]
+            for i in range(order):
+                s = stages[i]
+                s += a * (value - s)
+                stages[i] = value = s
+            if dt > 0.0:
+                rate += a * ((value - previous) / dt - rate)
+        self.last_ns, self.rate, self._dt, self._a = last, rate, last_dt, last_a
 
 
 @dataclass(frozen=True)
@@ -224,6 +237,28 @@ class OperatingPointEstimator:
         if self._head_ns is None or stamp_ns > self._head_ns:
             self._head_ns = stamp_ns
         return True
+
+    def takes_run(self, channel: str, stamps_ns: Sequence[int],
+                  values: Sequence[float]) -> bool:
+        """Whether :meth:`update` would take every sample of this run of one channel.
+
+        And change nothing but the channel's filter and the newest stamp: the channel has a
+        sample already, the stamps rise from its last one, the values are finite.
+        """
+        last = self._filters[channel].last_ns
+        if last is None or not stamps_ns or stamps_ns[0] <= last:
+            return False
+        for k in range(1, len(stamps_ns)):
+            if stamps_ns[k] <= stamps_ns[k - 1]:
+                return False
+        return all(map(math.isfinite, values))
+
+    def update_run(self, channel: str, stamps_ns: Sequence[int],
+                   values: Sequence[float]) -> None:
+        """Feed a run :meth:`takes_run` says is taken whole: :meth:`update` for each sample."""
+        self._filters[channel].update_run(stamps_ns, values)
+        if self._head_ns is None or stamps_ns[-1] > self._head_ns:
+            self._head_ns = stamps_ns[-1]
 
     def estimate(self, now_ns: int) -> Estimate:
         """The operating point as of ``now_ns``."""

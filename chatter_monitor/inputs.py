@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from operator import itemgetter
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 from chatter_monitor.estimator import OperatingPointEstimator
@@ -37,7 +38,7 @@ from msg_adapters import AdapterError, RollSample, adapter_for
 from msg_adapters.cdr import bulk_adapter
 
 if TYPE_CHECKING:
-    from collections.abc import Callable, Mapping
+    from collections.abc import Callable, Mapping, Sequence
 
     from chatter_monitor.estimator import Estimate
     from chatter_monitor.node_config import InputConfig, NodeConfig
@@ -70,6 +71,7 @@ AGE_CHANNEL: dict[str, str] = {
 
 FUTURE_STAMP_TOLERANCE_S = 0.5
 """A header stamp this far ahead of the receive time is a clock problem (counted, said once)."""
+_CHANNEL, _VALUE = itemgetter(0), itemgetter(1)
 
 
 def channel_samples(role: str, value: Any) -> tuple[tuple[str, float], ...]:
@@ -272,6 +274,44 @@ class InputDispatcher:
             self._refused(role, self.estimator.last_rejection)
         return FeedResult(role, stamp, samples, accepted, note=note,
                           reset=self.estimator.resets != resets)
+
+    def run_of(self, inp: Input, stamps: Sequence[int | None],
+               samples: Sequence[tuple[tuple[str, float], ...]],
+               receive_ns: Sequence[int]) -> list[tuple[str, list[float]]] | None:
+        """The run of messages of ``inp`` as (channel, values) pairs, if each is taken whole.
+
+        Where :meth:`feed_samples` would provably take each message of the run: stamped,
+        none ahead of its receive time, the same channels in each, every channel's run
+        taken by the estimator (``takes_run``). Then :meth:`feed_run` feeds them at once with
+        the same outcome; None otherwise (the caller feeds them one by one).
+        """
+        if not stamps or None in stamps or len(set(map(len, samples))) != 1:
+            return None
+        for stamp, got in zip(stamps, receive_ns, strict=True):
+            if got > 0 and (stamp - got) * 1e-9 > FUTURE_STAMP_TOLERANCE_S:  # type: ignore[operator]
+                return None
+        runs = []
+        for column in zip(*samples, strict=True):
+            names = set(map(_CHANNEL, column))
+            if len(names) != 1:
+                return None
+            channel = names.pop()
+            values = list(map(_VALUE, column))
+            if not self.estimator.takes_run(channel, stamps, values):  # type: ignore[arg-type]
+                return None
+            runs.append((channel, values))
+        return runs
+
+    def feed_run(self, inp: Input, stamps: Sequence[int],
+                 runs: list[tuple[str, list[float]]], receive_ns: Sequence[int]) -> None:
+        """:meth:`feed_samples` for each message of a run, as :meth:`run_of` gives it."""
+        for channel, values in runs:
+            self.estimator.update_run(channel, stamps, values)
+        role = inp.role
+        self.received[role] += len(stamps)
+        self.refused_run[role] = 0
+        self._received_ns[role] = receive_ns[-1]
+        self._lag_s[role] = (receive_ns[-1] - stamps[-1]) * 1e-9
 
     def keep_state_of(self, other: InputDispatcher) -> None:
         """Carry ``other``'s counters and per-input state over (the same inputs, re-set)."""

@@ -14,7 +14,6 @@ is partial (``complete: false``); 130 (SIGINT) or 143 (SIGTERM) interrupted.
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -123,8 +122,6 @@ def run_bags(args: argparse.Namespace) -> int:
     try:
         bags = find_bags(args.bags)
         settings = AnalysisSettings.load(args.config, args.params)
-        if args.cycle_worker != "auto":
-            settings = dataclasses.replace(settings, cycle_worker=args.cycle_worker == "on")
     except BagInputError as err:
         print(f"{_PROG}: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT

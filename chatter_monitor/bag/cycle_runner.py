@@ -1,69 +1,73 @@
-"""The analysis cycles of a bag: in this process, or in a second one beside the reading.
+"""The analysis cycles of a bag, a block at a time: the model on arrays, the node's state after.
 
 The pipeline (:mod:`chatter_monitor.bag.pipeline`) reads the bag and keeps the estimator up
 to date; at each cycle instant it hands the estimate, the inputs' ages and their message
-counts (:class:`CycleInput`) to a cycle runner, which does the rest of the node's cycle:
-:class:`chatter_monitor.online.OnlineAnalyzer`, :class:`chatter_monitor.health.HealthMonitor`,
-one :class:`~chatter_monitor.bag.cycles.CycleRow` per cycle, the level changes and the
-results bag (a :class:`CycleSink`). The same objects run the same cycles in the same order
-either way, so the numbers are the same to the bit:
+counts (:class:`CycleInput`) to :class:`BlockCycles`, which does the rest of the node's
+cycle for a block of them at once:
 
-- :class:`InlineCycles` runs each cycle at once, in the reading process;
-- :class:`WorkerCycles` sends them, in blocks, to a child process (``spawn``: nothing of
-  this process is inherited) that runs them while this one reads on: on a 2-core machine
-  the cycles (about half of a long bag's analysis) then cost no wall time beyond what the
-  reading takes. The queue between them is bounded, so a child that falls behind holds the
-  reading back instead of piling estimates up in memory.
+1. the model, on arrays (:class:`chatter_monitor.bag.cycles.BlockModel`): every analysable
+   cycle's operating point at once (equilibrium, modes, labels); the critical speed of a
+   sample of them by the full search, and of the cycles between two samples that found a
+   crossing by a secant on the array path from the speed interpolated between theirs; every
+   crossing found refined to rounding;
+2. a pass in cycle order over the block for what :class:`chatter_monitor.online.
+   OnlineAnalyzer` carries from one cycle to the next: whether the node's search starts
+   from last cycle's root (then the crossing is the one within its warm bracket, else the
+   node's own search is run for that cycle) or searches in full (the full search's answer
+   for that cycle), the risk's standard deviation (refreshed from every ``risk_every``-th
+   cycle's point on the node's path, counting from the next cycle), the statuses and their
+   reasons (a point the array path cannot solve is run on the node's path, which says why);
+3. :class:`chatter_monitor.health.HealthMonitor` over the results, the rows, the level
+   changes and the results bag (a :class:`CycleSink`), cycle by cycle.
 
-The child ignores SIGINT and SIGTERM: the reading process decides when to stop (it then
-sends what it read, the child runs it and ends), and ends the child if it itself fails.
+The figures are the node's to rounding, but for the critical speed: the node stops its
+search within a few 1e-9 m/s of the root (1e-6 m/s for a root its full search refines),
+this one at the root.
 """
 
 from __future__ import annotations
 
 import contextlib
 import math
-import multiprocessing
-import os
-import queue
-import signal
-import traceback
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
-from chatter_monitor.bag.cycles import OP_FIELDS, CycleRow, CycleTable
+import numpy as np
+
+from chatter_monitor.bag.cycles import OP_FIELDS, BlockModel, CycleRow, CycleTable
 from chatter_monitor.health import HealthMonitor, Level
-from chatter_monitor.model import MODE_NAMES
-from chatter_monitor.online import OnlineAnalyzer
+from chatter_monitor.model.critical_speed import Crossing
+from chatter_monitor.online import CycleResult, failure_status
 
 if TYPE_CHECKING:
     from collections.abc import Callable
     from contextlib import AbstractContextManager
 
+    from numpy.typing import NDArray
+
     from chatter_monitor.estimator import Estimate
-    from chatter_monitor.model import MotorcycleParameters
+    from chatter_monitor.model import MotorcycleParameters, OperatingPoint
     from chatter_monitor.node_config import NodeConfig
-    from chatter_monitor.online import CycleResult
 
 __all__ = [
-    "WORKER_MIN_MESSAGES",
+    "BlockCycles",
+    "BlockResult",
     "CycleInput",
     "CycleOutcome",
     "CycleSink",
-    "CycleWorkerError",
-    "InlineCycles",
     "InputCounts",
     "LevelChange",
-    "WorkerCycles",
-    "cycle_runner",
 ]
 
-WORKER_MIN_MESSAGES = 200_000
-"""Bags with fewer messages run their cycles inline: a child's start-up (about a second of
-imports) would cost more than it saves (the bundled sessions hold ~20 000)."""
-_BLOCK = 256  # cycles per message to the child: ~5 s of bag time at 50 Hz
-_QUEUE_BLOCKS = 16  # blocks the queue holds before the reading waits for the child
-_POLL_S = 1.0  # how often a waiting side checks the other is still there
-_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
+_BLOCK = 1024  # cycles evaluated together: ~20 s of bag time at 50 Hz
+_SAMPLE = 32  # every so many analysable cycles of a block get the full search
+_WARM_BRACKET = 2.0  # m/s: how far from last cycle's root the node's warm search looks
+_SECANT_STEP = 0.05  # m/s: the secant's second point (the node's warm search's)
+_SECANT_ITERATIONS = 12
+_ROOT_TOL = 1e-5  # m/s: the secant's last step
+_EXPECTED = (ArithmeticError, ValueError, np.linalg.LinAlgError)
+_NAN = math.nan
+_MODE_NAN = (_NAN,) * 9
 
 
 class LevelChange(NamedTuple):
@@ -116,206 +120,373 @@ class CycleOutcome(NamedTuple):
     """the sink's messages per topic ({} without a sink)"""
 
 
-def _row(t_ns: int, estimate: Estimate, result: CycleResult, level: Level) -> CycleRow:
-    nan = math.nan
+@dataclass(frozen=True)
+class BlockResult(CycleResult):
+    """A cycle's result from the block path: the node's figures, without its report."""
+
+    solved: bool = False
+    """the model was solved this cycle (the node's ``report is not None``)"""
+    modes: tuple[float, ...] = _MODE_NAN
+    """frequency (Hz), damping ratio and real part (1/s) of bounce, rear hop, driveline"""
+
+    @property
+    def analysed(self) -> bool:
+        """The model was solved this cycle (figures are numbers)."""
+        return self.solved
+
+
+class _Crossings(NamedTuple):
+    """The critical speeds of a block's analysable cycles, as far as the arrays tell."""
+
+    kind: list[Crossing | None]
+    """per analysable cycle; None: not searched"""
+    speed: NDArray
+    """m/s, refined to rounding; NaN without a root"""
+    full: NDArray
+    """bool: the answer is the full search's (else the secant's from interpolated guesses)"""
+
+
+def _mode_figures(eigenvalues: NDArray) -> tuple[float, ...]:
+    """(frequency, damping ratio, real part) of each mode, as modes.Mode reports them."""
+    out: list[float] = []
+    for lam in eigenvalues.tolist():
+        magnitude = abs(lam)
+        out += [abs(lam.imag) / (2.0 * math.pi),
+                -lam.real / magnitude if magnitude > 0.0 else 1.0, lam.real]
+    return tuple(out)
+
+
+def _point_figures(point: Any) -> tuple[float, ...]:
+    """:func:`_mode_figures` of a point on the node's path."""
+    return _mode_figures(np.array([m[0] for m in point.modes]))
+
+
+class _NodeState:
+    """What :class:`~chatter_monitor.online.OnlineAnalyzer` carries from cycle to cycle."""
+
+    def __init__(self) -> None:
+        self.cycles = 0
+        self.critical: float | None = None
+        self.trend: float | None = None
+        self.found_at = -1
+        self.stable_before = False
+        self.risk_sd: float | None = None
+        self.refresh_from: OperatingPoint | None = None
+
+    def guess(self) -> float | None:
+        """OnlineAnalyzer._guess."""
+        if self.critical is None or self.found_at != self.cycles - 1 or self.trend is None:
+            return self.critical
+        return self.critical + self.trend
+
+    def remember(self, crossing: Crossing, speed: float | None) -> None:
+        """OnlineAnalyzer._remember."""
+        found = speed if crossing is Crossing.FOUND else None
+        consecutive = self.found_at == self.cycles - 1
+        self.trend = (found - self.critical if found is not None and consecutive
+                      and self.critical is not None else None)
+        self.critical = found
+        if found is not None:
+            self.found_at = self.cycles
+        self.stable_before = crossing is Crossing.STABLE_THROUGHOUT
+
+    def forget(self) -> None:
+        """The critical-speed search failed (OnlineAnalyzer.cycle)."""
+        self.critical = self.trend = None
+        self.stable_before = False
+
+
+class _Evaluator:
+    """The model side of a block of cycles (step 1 and 2 of the module docstring)."""
+
+    def __init__(self, model: BlockModel, risk_every: int) -> None:
+        self.model = model
+        self.risk_every = max(1, risk_every)
+        self.state = _NodeState()
+
+    # -- the arrays ------------------------------------------------------------------------
+
+    def _real_parts(self, points: Any, speed: NDArray) -> NDArray:
+        """Driveline real parts of ``points`` at ``speed``; NaN where not solved there."""
+        with np.errstate(all="ignore"):
+            batch = self.model.analyse(points, speed)
+        return np.where(batch.ok, batch.mode_eigenvalues[:, 2].real, _NAN)
+
+    def _refine(self, points: Any, x0: NDArray,
+                step: float = _SECANT_STEP) -> tuple[NDArray, NDArray, NDArray]:
+        """Roots of the driveline real part near ``x0`` by the secant.
+
+        Returns (roots, converged, rising): the secant's next point once its step is below
+        ``_ROOT_TOL`` (superlinear: the root is orders of magnitude closer), and whether the
+        real part rises through it (the last secant slope is positive).
+        """
+        n = x0.size
+        roots = np.full(n, _NAN)
+        done = np.zeros(n, dtype=bool)
+        rising = np.zeros(n, dtype=bool)
+        if not n:
+            return roots, done, rising
+        xa, xb = x0.copy(), x0 + step
+        fa, fb = self._real_parts(points, xa), self._real_parts(points, xb)
+        rows = np.arange(n)
+        for _ in range(_SECANT_ITERATIONS):
+            with np.errstate(all="ignore"):
+                slope = (fb - fa) / (xb - xa)
+                xn = xb - fb / slope
+            ok = np.isfinite(xn)
+            settled = ok & ((np.abs(xn - xb) <= _ROOT_TOL) | (fb == 0.0))
+            at = rows[settled]
+            roots[at] = np.where(fb[settled] == 0.0, xb[settled], xn[settled])
+            done[at] = True
+            rising[at] = slope[settled] > 0.0
+            keep = ok & ~settled
+            if not keep.any():
+                break
+            rows, xa, fa, xb = rows[keep], xb[keep], fb[keep], xn[keep]
+            fb = self._real_parts(points.take(rows), xb)
+        return roots, done, rising
+
+    def crossings(self, points: Any) -> _Crossings:
+        """The critical speed of every point of the block, as far as the arrays tell."""
+        m = len(points)
+        kind: list[Crossing | None] = [None] * m
+        speed = np.full(m, _NAN)
+        full = np.zeros(m, dtype=bool)
+        if not m:
+            return _Crossings(kind, speed, full)
+        anchors = np.unique(np.r_[np.arange(0, m, _SAMPLE), m - 1])
+        searched = self.model.critical_speeds(points.take(anchors))
+        for k, a in enumerate(anchors.tolist()):
+            kind[a], speed[a], full[a] = searched.crossing[k], searched.speed[k], True
+        # next to a sample that found a crossing: a secant from the speed interpolated
+        # between the two samples' roots (from the one root beside a sample without one)
+        between = []
+        guess = []
+        for a, b in zip(anchors[:-1].tolist(), anchors[1:].tolist(), strict=True):
+            fa, fb = kind[a] is Crossing.FOUND, kind[b] is Crossing.FOUND
+            for i in range(a + 1, b):
+                if fa and fb:
+                    guess.append(speed[a] + (speed[b] - speed[a]) * (i - a) / (b - a))
+                elif fa or fb:
+                    guess.append(speed[a] if fa else speed[b])
+                else:
+                    continue
+                between.append(i)
+        rest = set(range(m)) - set(anchors.tolist())
+        if between:
+            idx = np.array(between)
+            g = np.array(guess)
+            roots, ok, rising = self._refine(points.take(idx), g)
+            found = ok & rising & (np.abs(roots - g) < _WARM_BRACKET)
+            for i, r, good in zip(idx.tolist(), roots.tolist(), found.tolist(), strict=True):
+                if good:
+                    kind[i], speed[i] = Crossing.FOUND, r
+                    rest.discard(i)
+        if rest:
+            idx = np.array(sorted(rest))
+            searched = self.model.critical_speeds(points.take(idx))
+            for k, i in enumerate(idx.tolist()):
+                kind[i], speed[i], full[i] = searched.crossing[k], searched.speed[k], True
+        # the full search's roots (refined to 1e-6 m/s) to rounding
+        coarse = np.flatnonzero(full & ~np.isnan(speed))
+        if coarse.size:
+            roots, ok, _ = self._refine(points.take(coarse), speed[coarse], 1e-6)
+            ok &= np.abs(roots - speed[coarse]) < 1e-5
+            speed[coarse[ok]] = roots[ok]
+        return _Crossings(kind, speed, full)
+
+    # -- the pass in cycle order -------------------------------------------------------------
+
+    def _sd(self, op: OperatingPoint) -> float:
+        """OnlineAnalyzer._real_part_sd at ``op``'s point on the node's path."""
+        try:
+            return self.model.real_part_sd(self.model.point(op))
+        except _EXPECTED:
+            return 0.0
+        except Exception as err:  # the model's own errors: the verdict stands without a band
+            if failure_status(err) is None:
+                raise
+            return 0.0
+
+    def _risk(self, op: OperatingPoint, real_part: float) -> float:
+        """OnlineAnalyzer._risk."""
+        s = self.state
+        if s.risk_sd is None:
+            s.risk_sd = self._sd(op)
+        elif s.cycles % self.risk_every == 0:
+            s.refresh_from = op
+        sd = s.risk_sd
+        if sd == 0.0:
+            return 1.0 if real_part > 0.0 else 0.0
+        return 0.5 * math.erfc(-real_part / (sd * math.sqrt(2.0)))
+
+    def _finish(self) -> None:
+        """OnlineAnalyzer.finish: the deferred refresh of the risk's band."""
+        s = self.state
+        op, s.refresh_from = s.refresh_from, None
+        if op is not None:
+            s.risk_sd = self._sd(op)
+
+    def block(self, estimates: list[Estimate]) -> list[BlockResult]:
+        """The node's result of each cycle of a block, in order."""
+        rows = [i for i, e in enumerate(estimates) if e.op is not None
+                and not (math.isfinite(e.op.fz) and e.op.fz >= 0.0)]
+        points = self.model.points([estimates[i].op for i in rows]) if rows else None
+        batch = self.model.analyse(points) if rows else None
+        solved = np.flatnonzero(batch.ok) if batch is not None else np.zeros(0, int)
+        crossings = self.crossings(points.take(solved)) if solved.size else None
+        at = {r: k for k, r in enumerate(rows)}
+        solved_at = {int(k): j for j, k in enumerate(solved.tolist())}
+        out = []
+        for i, e in enumerate(estimates):
+            self._finish()
+            self.state.cycles += 1
+            k = at.get(i)
+            if e.op is None:
+                out.append(BlockResult("invalid_input",
+                                       "no data yet on " + ", ".join(e.missing)))
+            elif k is None:
+                out.append(BlockResult(
+                    "no_contact", f"rear wheel unloaded (Fz = {e.op.fz:+.1f} N): no "
+                                  "contact, no driveline mode to judge"))
+            elif k not in solved_at:
+                out.append(self._on_node_path(e))
+            else:
+                out.append(self._from_arrays(e, batch, k, crossings, solved_at[k], points))
+        return out
+
+    def _status(self, e: Estimate) -> tuple[str, str]:
+        if e.quasistatic:
+            return "ok", ""
+        return "not_quasistatic", (
+            f"{e.fastest} changes by {100 * e.relative_change:.0f} % over the quasistatic "
+            "horizon: the frozen-time verdict may not hold")
+
+    def _result(self, e: Estimate, modes: tuple[float, ...], crossing: Crossing,
+                speed: float | None) -> BlockResult:
+        """The node's result of an analysed cycle, its crossing known."""
+        assert e.op is not None
+        self.state.remember(crossing, speed)
+        real = modes[8]
+        risk = self._risk(e.op, real)
+        status, reason = self._status(e)
+        return BlockResult(
+            status=status, reason=reason, frequency_hz=modes[6], damping_ratio=modes[7],
+            real_part=real, critical_speed=_NAN if speed is None else speed,
+            speed_margin=_NAN if speed is None else speed - e.op.speed, chatter_risk=risk,
+            crossing=crossing.value, solved=True, modes=modes)
+
+    def _on_node_path(self, e: Estimate) -> BlockResult:
+        """The cycle as the node runs it.
+
+        For a point the arrays did not solve, and a crossing the node's search finds
+        elsewhere than the arrays do.
+        """
+        assert e.op is not None
+        try:
+            point = self.model.point(e.op)
+        except Exception as err:  # OnlineAnalyzer.cycle's handling of the model's errors
+            got = failure_status(err)
+            if got is None:
+                raise
+            return BlockResult(*got)
+        s = self.state
+        try:
+            crit = self.model.warm_critical_speed(point, s.guess(), s.stable_before)
+        except Exception as err:
+            if failure_status(err) is None:
+                raise
+            s.forget()
+            return BlockResult("solver_failed", f"critical speed search: {err}")
+        return self._result(e, _point_figures(point), crit.crossing, crit.speed)
+
+    def _from_arrays(self, e: Estimate, batch: Any, k: int, crossings: _Crossings | None,
+                     j: int, points: Any) -> BlockResult:
+        assert crossings is not None
+        s = self.state
+        lo, hi = self.model.speed_range
+        guess = s.guess()
+        kind, speed = crossings.kind[j], float(crossings.speed[j])
+        if guess is not None and lo < guess < hi:
+            # the node's search starts from last cycle's root: the crossing within its
+            # bracket, found from anywhere, is the one it finds; else the node's search
+            if not (kind is Crossing.FOUND and abs(speed - guess) < _WARM_BRACKET):
+                return self._on_node_path(e)
+        elif kind is not Crossing.STABLE_THROUGHOUT or not crossings.full[j]:
+            # the node searches in full: where that finds a root, its refinement stops
+            # within 1e-6 m/s of it, and the next cycles start from there; so the node's
+            # search (an uncommon cycle: the first with a root after cycles without one)
+            return self._on_node_path(e)
+        assert kind is not None
+        modes = _mode_figures(batch.mode_eigenvalues[k])
+        return self._result(e, modes, kind, None if math.isnan(speed) else speed)
+
+
+def _row(t_ns: int, estimate: Estimate, result: BlockResult, level: Level) -> CycleRow:
     op = estimate.op
-    op_values = [nan] * len(OP_FIELDS)
+    op_values = [_NAN] * len(OP_FIELDS)
     if op is not None:
-        op_values = [nan if getattr(op, f) is None else float(getattr(op, f))
+        op_values = [_NAN if getattr(op, f) is None else float(getattr(op, f))
                      for f in OP_FIELDS]
-    modes: list[float] = [nan] * (3 * len(MODE_NAMES))
-    if result.report is not None:
-        modes = []
-        for name in MODE_NAMES:
-            m = result.report.modes.by_name(name)
-            modes += [m.frequency_hz, m.damping_ratio, m.real_part]
     return CycleRow(t_ns, int(level), result.status, bool(estimate.quasistatic), *op_values,
-                    *modes, result.critical_speed, result.speed_margin, result.chatter_risk,
-                    result.crossing)
+                    *result.modes, result.critical_speed, result.speed_margin,
+                    result.chatter_risk, result.crossing)
 
 
-class _Cycles:
-    """The node's cycle after the estimate: analysis, health, row, level change, sink."""
+class BlockCycles:
+    """Runs the cycles of a bag a block at a time; use as a context manager.
 
-    def __init__(self, params: MotorcycleParameters, config: NodeConfig,
-                 timeouts: dict[str, float], sink: CycleSink | None) -> None:
-        self.analyzer = OnlineAnalyzer(params, risk_every=int(config["analysis.risk_every"]),
-                                       speed_range=config.speed_range)
-        self.health = HealthMonitor(config.thresholds)
-        self.timeouts = timeouts
-        self.sink = sink
-        self.rows = CycleTable()
-        self.level_changes: list[LevelChange] = []
-        self._previous: Level | None = None
-
-    def run(self, inp: CycleInput) -> None:
-        result = self.analyzer.cycle(inp.estimate)
-        level, message = self.health.update(result, inp.ages, self.timeouts)
-        changed = level != self._previous
-        if changed:
-            self.level_changes.append(LevelChange(inp.t_ns, self._previous, level, message))
-            self._previous = level
-        self.rows.append(_row(inp.t_ns, inp.estimate, result, level))
-        if self.sink is not None:
-            self.sink.cycle(inp, result, level, message, changed)
-
-    def outcome(self) -> CycleOutcome:
-        return CycleOutcome(self.rows, self.level_changes,
-                            dict(self.sink.counts) if self.sink is not None else {})
-
-
-class InlineCycles:
-    """Runs each cycle at once, in this process; use as a context manager."""
+    :meth:`cycle` queues a cycle; every ``_BLOCK`` of them (and at :meth:`finish`) the block
+    is evaluated and its rows, level changes and sink messages produced, in cycle order.
+    """
 
     def __init__(self, params: MotorcycleParameters, config: NodeConfig,
                  timeouts: dict[str, float],
                  sink: Callable[[], AbstractContextManager[CycleSink]] | None = None) -> None:
         self._stack = contextlib.ExitStack()
-        self._args = (params, config, timeouts)
+        self._evaluator = _Evaluator(BlockModel(params, config.speed_range),
+                                     int(config["analysis.risk_every"]))
+        self._health = HealthMonitor(config.thresholds)
+        self._timeouts = timeouts
         self._sink_factory = sink
-        self._cycles: _Cycles | None = None
+        self._sink: CycleSink | None = None
+        self._pending: list[CycleInput] = []
+        self._previous: Level | None = None
+        self.rows = CycleTable()
+        self.level_changes: list[LevelChange] = []
 
-    def __enter__(self) -> InlineCycles:
-        sink = (self._stack.enter_context(self._sink_factory())
-                if self._sink_factory is not None else None)
-        self._cycles = _Cycles(*self._args, sink)
+    def __enter__(self) -> BlockCycles:
+        if self._sink_factory is not None:
+            self._sink = self._stack.enter_context(self._sink_factory())
         return self
 
     def __exit__(self, *exc: object) -> None:
         self._stack.close()
 
     def cycle(self, inp: CycleInput) -> None:
-        """Run one cycle."""
-        assert self._cycles is not None, "use InlineCycles as a context manager"
-        self._cycles.run(inp)
+        """Queue one cycle (run with its block)."""
+        self._pending.append(inp)
+        if len(self._pending) >= _BLOCK:
+            self._run()
+
+    def _run(self) -> None:
+        block, self._pending = self._pending, []
+        results = self._evaluator.block([inp.estimate for inp in block])
+        health, timeouts, sink = self._health, self._timeouts, self._sink
+        for inp, result in zip(block, results, strict=True):
+            level, message = health.update(result, inp.ages, timeouts)
+            changed = level != self._previous
+            if changed:
+                self.level_changes.append(LevelChange(inp.t_ns, self._previous, level,
+                                                      message))
+                self._previous = level
+            self.rows.append(_row(inp.t_ns, inp.estimate, result, level))
+            if sink is not None:
+                sink.cycle(inp, result, level, message, changed)
 
     def finish(self) -> CycleOutcome:
-        """Every cycle's outcome (the sink is closed on leaving the ``with`` block)."""
-        assert self._cycles is not None, "use InlineCycles as a context manager"
-        return self._cycles.outcome()
-
-
-class CycleWorkerError(RuntimeError):
-    """The child running the cycles failed (its traceback is the message)."""
-
-
-def _child(params: MotorcycleParameters, config: NodeConfig, timeouts: dict[str, float],
-           sink: Callable[[], AbstractContextManager[CycleSink]] | None,
-           inbox: Any, outbox: Any) -> None:
-    """The child's loop: blocks of cycles until None, then the outcome (or the error)."""
-    for s in _STOP_SIGNALS:
-        signal.signal(s, signal.SIG_IGN)  # the reading process decides when to stop
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, _STOP_SIGNALS)  # blocked by the parent
-    parent = os.getppid()
-    try:
-        with contextlib.ExitStack() as stack:
-            cycles = _Cycles(params, config, timeouts,
-                             stack.enter_context(sink()) if sink is not None else None)
-            while True:
-                try:
-                    block = inbox.get(timeout=_POLL_S)
-                except queue.Empty:
-                    if os.getppid() != parent:
-                        return  # the reading process is gone: nobody wants the outcome
-                    continue
-                if block is None:
-                    break
-                for inp in block:
-                    cycles.run(inp)
-        outbox.put(("done", cycles.outcome()))
-    except BaseException as err:  # everything goes back to the reading process
-        outbox.put(("error", f"{type(err).__name__}: {err}\n{traceback.format_exc()}"))
-
-
-class WorkerCycles:
-    """Runs the cycles in a child process while this one reads; use as a context manager.
-
-    :meth:`cycle` queues a cycle (a block goes out every ``_BLOCK``); :meth:`finish` sends
-    the rest, waits for the child to run them and returns the outcome; leaving the ``with``
-    block without it (an error, a second signal) ends the child. CycleWorkerError if the
-    child fails or dies.
-    """
-
-    def __init__(self, params: MotorcycleParameters, config: NodeConfig,
-                 timeouts: dict[str, float],
-                 sink: Callable[[], AbstractContextManager[CycleSink]] | None = None) -> None:
-        ctx = multiprocessing.get_context("spawn")
-        self._inbox = ctx.Queue(maxsize=_QUEUE_BLOCKS)
-        self._outbox = ctx.Queue()
-        self._process = ctx.Process(target=_child, name="chatter_analyze cycles",
-                                    args=(params, config, timeouts, sink, self._inbox,
-                                          self._outbox), daemon=True)
-        self._block: list[CycleInput] = []
-        self._finished = False
-
-    def __enter__(self) -> WorkerCycles:
-        # the child starts with the stop signals blocked, so that a Ctrl-C while it imports
-        # cannot kill it before it ignores them (it unblocks them then)
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
-        try:
-            self._process.start()
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, old)
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        if self._process.is_alive() and not self._finished:
-            self._process.kill()  # it ignores SIGTERM
-        self._process.join(timeout=10.0)
-        self._inbox.cancel_join_thread()  # what the ended child never read is dropped
-        self._inbox.close()
-        self._outbox.close()
-
-    def cycle(self, inp: CycleInput) -> None:
-        """Queue one cycle."""
-        self._block.append(inp)
-        if len(self._block) >= _BLOCK:
-            self._send(self._block)
-            self._block = []
-
-    def _send(self, item: list[CycleInput] | None) -> None:
-        while True:
-            try:
-                self._inbox.put(item, timeout=_POLL_S)
-                return
-            except queue.Full:
-                self._check_alive()
-
-    def _check_alive(self) -> None:
-        if not self._process.is_alive():
-            raise CycleWorkerError(self._failure() or "the process running the cycles "
-                                   f"ended (exit code {self._process.exitcode})")
-
-    def _failure(self) -> str | None:
-        with contextlib.suppress(queue.Empty):
-            while True:
-                kind, value = self._outbox.get_nowait()
-                if kind == "error":
-                    return str(value)
-        return None
-
-    def finish(self) -> CycleOutcome:
-        """Send the last cycles, wait for the child to run them all, and their outcome."""
-        if self._block:
-            self._send(self._block)
-            self._block = []
-        self._send(None)
-        while True:
-            try:
-                kind, value = self._outbox.get(timeout=_POLL_S)
-            except queue.Empty:
-                self._check_alive()
-                continue
-            if kind == "error":
-                raise CycleWorkerError(str(value))
-            self._finished = True
-            return value  # type: ignore[no-any-return]
-
-
-def cycle_runner(params: MotorcycleParameters, config: NodeConfig,
-                 timeouts: dict[str, float],
-                 sink: Callable[[], AbstractContextManager[CycleSink]] | None,
-                 *, worker: bool) -> InlineCycles | WorkerCycles:
-    """The runner for a bag: in a child process (``worker``) or inline."""
-    cls = WorkerCycles if worker else InlineCycles
-    return cls(params, config, timeouts, sink)
+        """Run the cycles still queued; every cycle's outcome (the sink closes on exit)."""
+        if self._pending:
+            self._run()
+        return CycleOutcome(self.rows, self.level_changes,
+                            dict(self._sink.counts) if self._sink is not None else {})

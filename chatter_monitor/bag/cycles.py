@@ -1,4 +1,9 @@
-"""The analysis cycles of a session, kept by column.
+"""The analysis cycles of a session: the model they call, and the rows kept by column.
+
+:class:`BlockModel` is every call the offline cycles make into the model, in one place: the
+array path for a block of operating points (:func:`analyse_batch`,
+:func:`critical_speeds_batch`) and the node's one-point path (:class:`FastModel`) where a
+cycle needs what the node computes from the previous one.
 
 One :class:`CycleRow` per cycle is what the report reads; a 30-minute session at 50 Hz has
 90 000 of them, so :class:`CycleTable` keeps them by column in typed arrays (about 200 bytes
@@ -9,19 +14,74 @@ No ROS here.
 from __future__ import annotations
 
 from array import array
-from typing import TYPE_CHECKING, NamedTuple, overload
+from typing import TYPE_CHECKING, Any, NamedTuple, overload
 
 import numpy as np
 
 if TYPE_CHECKING:
-    from collections.abc import Iterator
+    from collections.abc import Iterator, Sequence
 
     from numpy.typing import NDArray
 
-__all__ = ["CYCLE_FIELDS", "OP_FIELDS", "CycleRow", "CycleTable"]
+    from chatter_monitor.model import MotorcycleParameters, OperatingPoint
+    from chatter_monitor.model.batched import BatchAnalysis, BatchCriticalSpeeds
+    from chatter_monitor.model.critical_speed import CriticalSpeed
+    from chatter_monitor.model.fast import FastPoint
+
+__all__ = ["CYCLE_FIELDS", "OP_FIELDS", "BlockModel", "CycleRow", "CycleTable"]
 
 OP_FIELDS = ("speed", "roll", "yaw_rate", "swingarm_angle", "fx", "fy", "fz", "wheel_speed")
 """The estimated operating point's fields in a row (SAE, SI; NaN when unknown)."""
+
+
+class BlockModel:
+    """The model as the offline cycles call it, for one parameter set and speed range."""
+
+    def __init__(self, params: MotorcycleParameters,
+                 speed_range: tuple[float, float]) -> None:
+        from chatter_monitor.model.fast import FastModel
+
+        self.params = params
+        self.speed_range = speed_range
+        self._fast = FastModel(params)
+
+    @staticmethod
+    def points(ops: Sequence[OperatingPoint]) -> Any:
+        """The operating points as arrays (the array path's OperatingPoints)."""
+        from chatter_monitor.model.batched import OperatingPoints
+
+        return OperatingPoints.from_points(list(ops))
+
+    def analyse(self, points: Any, speed: NDArray | None = None) -> BatchAnalysis:
+        """Every point analysed (fresh labels), at its own speed or at ``speed``."""
+        from chatter_monitor.model.batched import analyse_batch
+
+        if speed is not None:
+            # (not _replace: OperatingPoints' len is its number of points)
+            points = type(points)(**{**points._asdict(),
+                                     "speed": np.asarray(speed, dtype=float)})
+        return analyse_batch(points, self.params)
+
+    def critical_speeds(self, points: Any) -> BatchCriticalSpeeds:
+        """The full critical-speed search of every point (30 speeds, then refined)."""
+        from chatter_monitor.model.batched import critical_speeds_batch
+
+        return critical_speeds_batch(points, self.params, self.speed_range)
+
+    def point(self, op: OperatingPoint) -> FastPoint:
+        """One point on the node's path (raises as the node's cycle does)."""
+        return self._fast.analyse(op)
+
+    def warm_critical_speed(self, point: FastPoint, guess: float | None,
+                            stable_before: bool) -> CriticalSpeed:
+        """The node's critical-speed search from last cycle's root (FastModel's)."""
+        return self._fast.warm_critical_speed(point, self.speed_range, guess=guess,
+                                              stable_before=stable_before)[0]
+
+    def real_part_sd(self, point: FastPoint) -> float:
+        """The risk's standard deviation of the driveline real part (FastModel's)."""
+        return self._fast.real_part_sd(point)
+
 
 class CycleRow(NamedTuple):
     """One cycle (NaN where the cycle could not give a figure)."""

@@ -9,17 +9,19 @@ first log time, k = 1, 2, ...) the estimator's estimate, the
 A cycle at t_k runs before the messages logged at t_k or later (a replay publishes /clock
 before each message). The topics, types, rate, estimator settings and thresholds all come
 from the node's parameter file. Everything after the estimate (analysis, health, rows, the
-results bag) is :mod:`chatter_monitor.bag.cycle_runner`'s, which on a long bag runs it in a
-second process while this one reads on.
+results bag) is :mod:`chatter_monitor.bag.cycle_runner`'s, a block of cycles at a time.
 
 Along the way it keeps what the report needs: one row per cycle, the level changes, the
 raw (high-rate) suspension, wheel-speed and Fz signals for the observed-chatter detector,
 the ground-truth operating point if the bag has one, and the session's setup. It streams:
-a block of a few thousand messages at a time, never the whole bag. Each block's input
-messages are decoded in bulk from their CDR bytes (:mod:`msg_adapters.cdr`, the adapters'
-values bit for bit) and fed one by one, in log-time order, as the node takes them (the
-ground truth's too, read straight from its CDR bytes); a batch whose layout is not provably
-fixed is decoded message by message.
+a chunk of the bag (:meth:`BagReader.chunks`: the analysed topics' messages cut out, the
+others only counted) or a few thousand messages at a time, never the whole bag. Each
+block's input messages are decoded in bulk from their CDR bytes (:mod:`msg_adapters.cdr`,
+the adapters' values bit for bit; a batch whose layout is not provably fixed is decoded
+message by message). Between two cycle instants each input's messages are fed as one run
+(:meth:`InputDispatcher.feed_run`) where each is provably taken whole, which is what
+feeding them one by one does; otherwise, and for the ground truth and the setup, one by
+one in log-time order, as the node takes them.
 
 A damaged or partial bag is analysed as far as it can be read, and accounted for: per topic
 (:class:`TopicAccount`) the messages its index lists, read, analysed, and skipped by why
@@ -32,6 +34,7 @@ in words everything that keeps the run from being ``complete``.
 
 from __future__ import annotations
 
+import bisect
 import contextlib
 import time
 from array import array
@@ -45,12 +48,11 @@ import yaml
 
 from chatter_monitor.bag.chunk_reader import ChunkReadError
 from chatter_monitor.bag.cycle_runner import (
-    WORKER_MIN_MESSAGES,
+    BlockCycles,
     CycleInput,
     CycleSink,
     InputCounts,
     LevelChange,
-    cycle_runner,
 )
 from chatter_monitor.bag.cycles import CYCLE_FIELDS, OP_FIELDS, CycleRow, CycleTable
 from chatter_monitor.bag.errors import BagInputError, IncompleteBagError
@@ -210,9 +212,6 @@ class AnalysisSettings:
     config_path: str
     params_path: str | None = None
     use_setup: bool = True
-    cycle_worker: bool | None = None
-    """run the cycles in a second process (:mod:`~chatter_monitor.bag.cycle_runner`);
-    None: when the bag holds at least ``WORKER_MIN_MESSAGES`` messages"""
 
     @classmethod
     def load(cls, config_path: str | Path | None = None,
@@ -310,8 +309,6 @@ class SessionRun:
     """log time of the last message read when the run was interrupted"""
     sink_counts: dict[str, int] = field(default_factory=dict)
     """the sink's (results bag's) messages per topic"""
-    cycles_in_worker: bool = False
-    """the cycles ran in a second process"""
 
     @property
     def complete(self) -> bool:
@@ -401,6 +398,10 @@ class _SignalTap:
     def add(self, name: str, t_ns: int, value: float) -> None:
         self.t[name].append(t_ns)
         self.x[name].append(value)
+
+    def extend(self, name: str, t_ns: list[int], values: list[float]) -> None:
+        self.t[name].extend(t_ns)
+        self.x[name].extend(values)
 
     def suspension_message(self, msg: Any, log_ns: int) -> None:
         if self.wheel_from_suspension is None:
@@ -669,6 +670,18 @@ class _Batches:
         self._cursor[topic] = k + 1
         return k
 
+    def peek(self, topic: str) -> int | None:
+        """The index :meth:`next` would give, without taking it; None: on its own."""
+        if self._columns.get(topic) is None:
+            return None
+        return self._cursor[topic]
+
+    def skip(self, topic: str, n: int) -> int:
+        """Take the next ``n`` messages of ``topic`` (decoded in bulk); the first's index."""
+        k = self._cursor[topic]
+        self._cursor[topic] = k + n
+        return k
+
     def columns(self, topic: str) -> list[tuple[list[int | None], list[Any]]]:
         """Per input of ``topic``: the block's header stamps and samples (:meth:`next`)."""
         return self._columns[topic] or []
@@ -729,9 +742,8 @@ def run_session(
 ) -> SessionRun:
     """Analyse one bag as the node would have, live.
 
-    ``sink`` makes the :class:`CycleSink` told about every cycle (the results bag; a
-    picklable factory, as the cycles may run in a second process: see
-    :attr:`AnalysisSettings.cycle_worker`). ``progress(n)`` is called with the number of
+    ``sink`` makes the :class:`CycleSink` told about every cycle (the results bag).
+    ``progress(n)`` is called with the number of
     messages read so far, every few thousand; ``stop()`` is polled every few hundred and,
     when it returns a signal number, the run stops there (``interrupted``). BagInputError
     if the bag cannot be used (nothing analysed); a damaged bag is analysed as far as it
@@ -753,14 +765,10 @@ def run_session(
         setup, setup_source = read_setup(bag)
         choice = settings.parameters_for(setup, info.path if info.path.is_dir()
                                          else info.path.parent)
-        worker = settings.cycle_worker
-        if worker is None:
-            worker = info.message_count >= WORKER_MIN_MESSAGES
-        cycles = stack.enter_context(cycle_runner(choice.params, config, dispatcher.timeouts(),
-                                                  sink, worker=worker))
+        cycles = stack.enter_context(BlockCycles(choice.params, config, dispatcher.timeouts(),
+                                                 sink))
         run = SessionRun(info=info, settings=settings, parameters=choice, setup=setup,
-                         setup_source=setup_source, uses=uses, inputs_missing=missing,
-                         cycles_in_worker=worker)
+                         setup_source=setup_source, uses=uses, inputs_missing=missing)
         gt_t = array("q")  # typed arrays: 90 000 rows in a 30-minute session
         gt_rows = array("d")
         gt_labels: tuple[str, ...] = ()
@@ -792,72 +800,137 @@ def run_session(
         batches = _Batches(feeds, tap, susp_topic,
                            GROUND_TRUTH_TOPIC if uses.get(GROUND_TRUTH_TOPIC) == "ground truth"
                            else None)
+        def one(m: BagMessage) -> None:
+            """Read one message as the node takes it (the message-by-message path)."""
+            nonlocal gt_labels
+            topic, t_ns = m.topic, m.log_time_ns
+            if topic not in decode:
+                return
+            if topic == GROUND_TRUTH_TOPIC:
+                bulk = batches.next_ground_truth()
+                if bulk is None:
+                    if (msg := decoded_alone(m)) is None:
+                        return
+                    bulk = (_ground_truth_labels(msg), [float(v) for v in msg.data])
+                labels = bulk[0] or gt_labels
+                data = bulk[1]
+                if labels and len(data) == len(labels) and (not gt_labels
+                                                              or labels == gt_labels):
+                    gt_labels = labels
+                    gt_t.append(t_ns)
+                    gt_rows.extend(data)
+                return
+            at = batches.next(topic)
+            msg = None
+            if at is None and (msg := decoded_alone(m)) is None:  # not decoded in bulk
+                return
+            columns = batches.columns(topic) if at is not None else []
+            for k, inp in enumerate(feeds.get(topic, ())):
+                if at is None:
+                    fed = dispatcher.feed(inp.role, msg, t_ns)
+                else:
+                    stamps, samples = columns[k]
+                    fed = dispatcher.feed_samples(inp, stamps[at], samples[at], t_ns)
+                if fed.note:
+                    run.notes.append(fed.note)
+                if fed.error and dispatcher.unreadable[inp.role] == 1:
+                    run.notes.append(f"first unreadable message: {fed.error}")
+                if fed.stamp_ns is not None:
+                    for channel, value in fed.samples:
+                        if channel in tap.units:
+                            tap.add(channel, fed.stamp_ns, value)
+            if topic == susp_topic:
+                if at is None:
+                    tap.suspension_message(msg, t_ns)
+                elif tap.wheel_from_suspension is not None:
+                    stamps, samples = columns[-1]
+                    tap.wheel_sample(stamps[at], samples[at], t_ns)
+
+        def in_bulk(by_topic: dict[str, list[BagMessage]]) -> bool:
+            """Feed a stretch between two cycles at once where each message is taken whole.
+
+            The inputs' messages of the stretch, a run per input (:meth:`InputDispatcher.
+            feed_run`: what feeding them one by one does, when each is provably taken); any
+            other message of it on its own. False, having read nothing, where a message
+            is not provably taken (the stretch is then read message by message).
+            """
+            runs = []
+            for topic, ms in by_topic.items():
+                if topic not in feeds:
+                    continue
+                at = batches.peek(topic)
+                if at is None:
+                    return False
+                receive = [m.log_time_ns for m in ms]
+                columns = batches.columns(topic)
+                for k, inp in enumerate(feeds[topic]):
+                    stamps, samples = columns[k]
+                    stamps, samples = stamps[at:at + len(ms)], samples[at:at + len(ms)]
+                    taken = dispatcher.run_of(inp, stamps, samples, receive)
+                    if taken is None:
+                        return False
+                    runs.append((inp, stamps, taken, receive))
+            for inp, stamps, taken, receive in runs:
+                dispatcher.feed_run(inp, stamps, taken, receive)
+                for channel, values in taken:
+                    if channel in tap.units:
+                        tap.extend(channel, stamps, values)
+            for topic, ms in by_topic.items():
+                if topic not in feeds:
+                    for m in ms:
+                        one(m)
+                    continue
+                at = batches.skip(topic, len(ms))
+                if topic == susp_topic and tap.wheel_from_suspension is not None:
+                    stamps, samples = batches.columns(topic)[-1]
+                    for k, m in enumerate(ms, start=at):
+                        tap.wheel_sample(stamps[k], samples[k], m.log_time_ns)
+            return True
+
         stopped = False
-        polls = 0
+        polls, next_poll = 0, 0
         for block, others in _blocks(bag, decode):
             batches.decode(block)
+            times = [m.log_time_ns for m in block]
             stop_ns = None  # log time of the first message not read, when stopped
-            for m in block:
-                if stop is not None and not polls % _STOP_EVERY and (signum := stop()):
-                    run.interrupted, stop_ns = signum, m.log_time_ns
-                    stopped = True
-                    break
-                polls += 1
-                n_read += 1
-                topic, t_ns = m.topic, m.log_time_ns
-                last_log = t_ns
-                if topic in counts:
-                    counts[topic] += 1
-                else:
-                    counts[topic] = 1
-                    first[topic] = t_ns
-                lasts[topic] = t_ns
-                if progress is not None and n_read % _PROGRESS_EVERY == 0:
-                    progress(n_read)
-                while next_cycle <= t_ns:
+            i, n = 0, len(block)
+            while i < n:
+                if stop is not None and polls >= next_poll:
+                    next_poll = polls + _STOP_EVERY
+                    if signum := stop():
+                        run.interrupted, stop_ns = signum, times[i]
+                        stopped = True
+                        break
+                while next_cycle <= times[i]:
                     do_cycle(next_cycle)
                     next_cycle += period_ns
-                if topic not in decode:
-                    continue
-                if topic == GROUND_TRUTH_TOPIC:
-                    bulk = batches.next_ground_truth()
-                    if bulk is None:
-                        if (msg := decoded_alone(m)) is None:
-                            continue
-                        bulk = (_ground_truth_labels(msg), [float(v) for v in msg.data])
-                    labels = bulk[0] or gt_labels
-                    data = bulk[1]
-                    if labels and len(data) == len(labels) and (not gt_labels
-                                                                  or labels == gt_labels):
-                        gt_labels = labels
-                        gt_t.append(t_ns)
-                        gt_rows.extend(data)
-                    continue
-                at = batches.next(topic)
-                msg = None
-                if at is None and (msg := decoded_alone(m)) is None:  # not decoded in bulk
-                    continue
-                columns = batches.columns(topic) if at is not None else []
-                for k, inp in enumerate(feeds.get(topic, ())):
-                    if at is None:
-                        fed = dispatcher.feed(inp.role, msg, t_ns)
+                # the stretch up to the next cycle (and the next poll of the stop request)
+                j = bisect.bisect_left(times, next_cycle, i)
+                if stop is not None:
+                    j = min(j, i + max(1, next_poll - polls))
+                by_topic: dict[str, list[BagMessage]] = {}
+                for m in block[i:j]:
+                    if m.topic in by_topic:
+                        by_topic[m.topic].append(m)
                     else:
-                        stamps, samples = columns[k]
-                        fed = dispatcher.feed_samples(inp, stamps[at], samples[at], t_ns)
-                    if fed.note:
-                        run.notes.append(fed.note)
-                    if fed.error and dispatcher.unreadable[inp.role] == 1:
-                        run.notes.append(f"first unreadable message: {fed.error}")
-                    if fed.stamp_ns is not None:
-                        for channel, value in fed.samples:
-                            if channel in tap.units:
-                                tap.add(channel, fed.stamp_ns, value)
-                if topic == susp_topic:
-                    if at is None:
-                        tap.suspension_message(msg, t_ns)
-                    elif tap.wheel_from_suspension is not None:
-                        stamps, samples = columns[-1]
-                        tap.wheel_sample(stamps[at], samples[at], t_ns)
+                        by_topic[m.topic] = [m]
+                for topic, ms in by_topic.items():
+                    if topic in counts:
+                        counts[topic] += len(ms)
+                    else:
+                        counts[topic] = len(ms)
+                        first[topic] = ms[0].log_time_ns
+                    lasts[topic] = ms[-1].log_time_ns
+                if j - i < 2 or not in_bulk(by_topic):
+                    for m in block[i:j]:
+                        one(m)
+                before = n_read
+                n_read += j - i
+                polls += j - i
+                last_log = times[j - 1]
+                if progress is not None and n_read // _PROGRESS_EVERY > before // _PROGRESS_EVERY:
+                    progress(n_read)
+                i = j
             for topic, times in others.items():  # the topics counted, not parsed
                 if stop_ns is not None:
                     times = times[:int(np.searchsorted(times, stop_ns))]

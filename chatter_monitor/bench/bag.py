@@ -16,9 +16,9 @@ Each command runs in a fresh process, one after the other in the same run:
 ``bag_ratio_to_rosbags_read`` is the analysis's wall time over the bare read's (both whole
 processes, start-up included), on the 30-minute session; ``bag_realtime_factor`` the session's
 duration over the analysis's wall time; ``bag_memory_ratio_30_to_1`` the analysis's peak
-resident set on the 30-minute session over the 1-minute one's: both processes' (the reading
-one and the one running the cycles, ``--cycle-worker on`` for the 1-minute session too),
-each one's VmHWM as polled from /proc while they run, summed (``Measured.tree_peak_kb``).
+resident set on the 30-minute session over the 1-minute one's: the VmHWM of the command's
+processes as polled from /proc while they run, summed (``Measured.tree_peak_kb``; the
+analysis runs in one).
 ``--quick`` uses 24 s and 12 s sessions.
 """
 
@@ -48,11 +48,9 @@ ROWS = (
     Row("bag_analysis_pipeline_s", "  of which the pipeline (summary wall_time_s)", "s"),
     Row("bag_ratio_to_rosbags_read", "analysis / bare rosbags read", "x", "<= 1.3"),
     Row("bag_realtime_factor", "session duration / analysis wall time", "x"),
-    Row("bag_analysis_peak_mb_long", "analysis peak RSS, long session (both processes)",
-        "MB"),
-    Row("bag_analysis_reader_peak_mb_long", "  of the reading process alone (its VmHWM)", "MB"),
-    Row("bag_analysis_peak_mb_short", "analysis peak RSS, 1-min session (both processes)",
-        "MB"),
+    Row("bag_analysis_peak_mb_long", "analysis peak RSS, long session", "MB"),
+    Row("bag_analysis_reader_peak_mb_long", "  of its main process (its VmHWM)", "MB"),
+    Row("bag_analysis_peak_mb_short", "analysis peak RSS, 1-min session", "MB"),
     Row("bag_floor_peak_mb_long", "bare read peak RSS, long session", "MB"),
     Row("bag_memory_ratio_30_to_1", "peak memory, 30-min session / 1-min session", "x",
         "<= 1.5"),
@@ -88,9 +86,7 @@ def run(settings: Settings | None = None) -> dict[str, Any]:
     short_bag = tiled_bag(short_s, log=sys.stderr)
     work = tempfile.mkdtemp(prefix="analyze_", dir=CACHE_DIR.parent)
     try:
-        # the cycles in a second process, as the long session's run them by default, so
-        # that the two peaks differ by the session's length alone
-        short = _analyse(short_bag, f"{work}/short", "--cycle-worker", "on")
+        short = _analyse(short_bag, f"{work}/short")
         floor, read = _read(long_bag)
         analysis = _analyse(long_bag, f"{work}/long")
         summary = json.loads((Path(work) / "long" / "summary.json").read_text())

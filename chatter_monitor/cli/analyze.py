@@ -2,7 +2,6 @@
 
     chatter_analyze --operating-point OP.yaml [--params P.yaml] [--json]
     chatter_analyze BAG [BAG ...] [--out DIR] [--params P.yaml] [--config C.yaml] [--jobs N]
-                    [--cycle-worker auto|on|off]
 
 The first prints the model's report for one operating point. The second analyses bags
 (or folders of bags) offline as the node would have, live (:mod:`chatter_monitor.bag`),
@@ -91,10 +90,6 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--jobs", type=int, default=None, metavar="N",
                         help="bags: analyse N at once in parallel processes (default: one per "
                              "core)")
-    parser.add_argument("--cycle-worker", choices=("auto", "on", "off"), default="auto",
-                        help="bags: run the analysis cycles in a second process beside the "
-                             "reading (auto: for bags of 200 000 messages or more; the "
-                             "numbers are the same either way)")
     return parser
 
 

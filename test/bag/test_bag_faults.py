@@ -276,17 +276,13 @@ def check_partial(out, duration_s):
     return s
 
 
-@pytest.mark.parametrize("worker", ["on", "off"])
-def test_sigint_leaves_a_partial_report_marked_partial(long_bag, tmp_path, worker):
+def test_sigint_leaves_a_partial_report_marked_partial(long_bag, tmp_path):
     out = tmp_path / "report"
     out.mkdir()
     (out / "modes.png").write_bytes(b"a previous run's figure")
     (out / "results").mkdir()
     (out / "results" / "metadata.yaml").write_text("a previous run's results bag")
-    # the cycles in a second process (the reading one stops, the other runs what was read
-    # and ends) and in the reading one
-    proc = subprocess.Popen([str(exe("chatter_analyze")), str(long_bag), "--out", str(out),
-                             "--cycle-worker", worker],
+    proc = subprocess.Popen([str(exe("chatter_analyze")), str(long_bag), "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         wait_for_temp([out])

@@ -92,7 +92,9 @@ def test_the_pipeline_is_the_node_loop_on_the_same_messages(chatter_bag, chatter
     assert len(got) == len(expected)
     for g, e in zip(got, expected, strict=True):
         assert g[:2] == e[:2]
-        np.testing.assert_allclose(g[2:], e[2:], rtol=1e-12, equal_nan=True)
+        # the node's critical-speed search stops a few 1e-9 m/s from the root, the
+        # offline one (the array path) at it
+        np.testing.assert_allclose(g[2:], e[2:], rtol=1e-9, equal_nan=True)
 
 
 def test_the_run_keeps_counts_signals_ground_truth_and_setup(chatter_bag, chatter_run):
