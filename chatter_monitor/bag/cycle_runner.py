@@ -36,6 +36,7 @@ import numpy as np
 
 from chatter_monitor.bag.cycles import OP_FIELDS, BlockModel, CycleRow, CycleTable
 from chatter_monitor.health import HealthMonitor, Level
+from chatter_monitor.model import MODE_NAMES
 from chatter_monitor.model.critical_speed import Crossing
 from chatter_monitor.online import CycleResult, failure_status
 
@@ -47,6 +48,7 @@ if TYPE_CHECKING:
 
     from chatter_monitor.estimator import Estimate
     from chatter_monitor.model import MotorcycleParameters, OperatingPoint
+    from chatter_monitor.model.fast import FastPoint
     from chatter_monitor.node_config import NodeConfig
 
 __all__ = [
@@ -156,9 +158,10 @@ def _mode_figures(eigenvalues: NDArray) -> tuple[float, ...]:
     return tuple(out)
 
 
-def _point_figures(point: Any) -> tuple[float, ...]:
-    """:func:`_mode_figures` of a point on the node's path."""
-    return _mode_figures(np.array([m[0] for m in point.modes]))
+def _point_figures(point: FastPoint) -> tuple[float, ...]:
+    """:func:`_mode_figures` of a point on the node's path (its report's modes)."""
+    modes = point.report.modes
+    return _mode_figures(np.array([modes.by_name(name).eigenvalue for name in MODE_NAMES]))
 
 
 class _NodeState:
@@ -209,8 +212,8 @@ class _Evaluator:
     def _real_parts(self, points: Any, speed: NDArray) -> NDArray:
         """Driveline real parts of ``points`` at ``speed``; NaN where not solved there."""
         with np.errstate(all="ignore"):
-            batch = self.model.analyse(points, speed)
-        return np.where(batch.ok, batch.mode_eigenvalues[:, 2].real, _NAN)
+            solved, eigenvalues = self.model.modes(points, speed)
+        return np.where(solved, eigenvalues[:, 2].real, _NAN)
 
     def _refine(self, points: Any, x0: NDArray,
                 step: float = _SECANT_STEP) -> tuple[NDArray, NDArray, NDArray]:
@@ -243,21 +246,22 @@ class _Evaluator:
             if not keep.any():
                 break
             rows, xa, fa, xb = rows[keep], xb[keep], fb[keep], xn[keep]
-            fb = self._real_parts(points.take(rows), xb)
+            fb = self._real_parts(self.model.take(points, rows), xb)
         return roots, done, rising
 
     def crossings(self, points: Any) -> _Crossings:
         """The critical speed of every point of the block, as far as the arrays tell."""
         m = len(points)
+        take = self.model.take
         kind: list[Crossing | None] = [None] * m
         speed = np.full(m, _NAN)
         full = np.zeros(m, dtype=bool)
         if not m:
             return _Crossings(kind, speed, full)
         anchors = np.unique(np.r_[np.arange(0, m, _SAMPLE), m - 1])
-        searched = self.model.critical_speeds(points.take(anchors))
+        crossing, found = self.model.critical_speeds(take(points, anchors))
         for k, a in enumerate(anchors.tolist()):
-            kind[a], speed[a], full[a] = searched.crossing[k], searched.speed[k], True
+            kind[a], speed[a], full[a] = crossing[k], found[k], True
         # next to a sample that found a crossing: a secant from the speed interpolated
         # between the two samples' roots (from the one root beside a sample without one)
         between = []
@@ -276,7 +280,7 @@ class _Evaluator:
         if between:
             idx = np.array(between)
             g = np.array(guess)
-            roots, ok, rising = self._refine(points.take(idx), g)
+            roots, ok, rising = self._refine(take(points, idx), g)
             found = ok & rising & (np.abs(roots - g) < _WARM_BRACKET)
             for i, r, good in zip(idx.tolist(), roots.tolist(), found.tolist(), strict=True):
                 if good:
@@ -284,13 +288,13 @@ class _Evaluator:
                     rest.discard(i)
         if rest:
             idx = np.array(sorted(rest))
-            searched = self.model.critical_speeds(points.take(idx))
+            crossing, found = self.model.critical_speeds(take(points, idx))
             for k, i in enumerate(idx.tolist()):
-                kind[i], speed[i], full[i] = searched.crossing[k], searched.speed[k], True
+                kind[i], speed[i], full[i] = crossing[k], found[k], True
         # the full search's roots (refined to 1e-6 m/s) to rounding
         coarse = np.flatnonzero(full & ~np.isnan(speed))
         if coarse.size:
-            roots, ok, _ = self._refine(points.take(coarse), speed[coarse], 1e-6)
+            roots, ok, _ = self._refine(take(points, coarse), speed[coarse], 1e-6)
             ok &= np.abs(roots - speed[coarse]) < 1e-5
             speed[coarse[ok]] = roots[ok]
         return _Crossings(kind, speed, full)
@@ -332,9 +336,9 @@ class _Evaluator:
         rows = [i for i, e in enumerate(estimates) if e.op is not None
                 and not (math.isfinite(e.op.fz) and e.op.fz >= 0.0)]
         points = self.model.points([estimates[i].op for i in rows]) if rows else None
-        batch = self.model.analyse(points) if rows else None
-        solved = np.flatnonzero(batch.ok) if batch is not None else np.zeros(0, int)
-        crossings = self.crossings(points.take(solved)) if solved.size else None
+        ok, eigenvalues = self.model.modes(points) if rows else (np.zeros(0, bool), None)
+        solved = np.flatnonzero(ok)
+        crossings = self.crossings(self.model.take(points, solved)) if solved.size else None
         at = {r: k for k, r in enumerate(rows)}
         solved_at = {int(k): j for j, k in enumerate(solved.tolist())}
         out = []
@@ -352,7 +356,7 @@ class _Evaluator:
             elif k not in solved_at:
                 out.append(self._on_node_path(e))
             else:
-                out.append(self._from_arrays(e, batch, k, crossings, solved_at[k], points))
+                out.append(self._from_arrays(e, eigenvalues[k], crossings, solved_at[k]))
         return out
 
     def _status(self, e: Estimate) -> tuple[str, str]:
@@ -400,8 +404,9 @@ class _Evaluator:
             return BlockResult("solver_failed", f"critical speed search: {err}")
         return self._result(e, _point_figures(point), crit.crossing, crit.speed)
 
-    def _from_arrays(self, e: Estimate, batch: Any, k: int, crossings: _Crossings | None,
-                     j: int, points: Any) -> BlockResult:
+    def _from_arrays(self, e: Estimate, eigenvalues: NDArray, crossings: _Crossings | None,
+                     j: int) -> BlockResult:
+        """The cycle from the block's arrays (its modes, its crossing), if the node's."""
         assert crossings is not None
         s = self.state
         lo, hi = self.model.speed_range
@@ -418,8 +423,8 @@ class _Evaluator:
             # search (an uncommon cycle: the first with a root after cycles without one)
             return self._on_node_path(e)
         assert kind is not None
-        modes = _mode_figures(batch.mode_eigenvalues[k])
-        return self._result(e, modes, kind, None if math.isnan(speed) else speed)
+        return self._result(e, _mode_figures(eigenvalues), kind,
+                            None if math.isnan(speed) else speed)
 
 
 def _row(t_ns: int, estimate: Estimate, result: BlockResult, level: Level) -> CycleRow:

@@ -14,9 +14,12 @@ No ROS here.
 from __future__ import annotations
 
 from array import array
-from typing import TYPE_CHECKING, Any, NamedTuple, overload
+from typing import TYPE_CHECKING, NamedTuple, overload
 
 import numpy as np
+
+from chatter_monitor.model.batched import OperatingPoints, analyse_batch, critical_speeds_batch
+from chatter_monitor.model.fast import FastModel
 
 if TYPE_CHECKING:
     from collections.abc import Iterator, Sequence
@@ -24,8 +27,7 @@ if TYPE_CHECKING:
     from numpy.typing import NDArray
 
     from chatter_monitor.model import MotorcycleParameters, OperatingPoint
-    from chatter_monitor.model.batched import BatchAnalysis, BatchCriticalSpeeds
-    from chatter_monitor.model.critical_speed import CriticalSpeed
+    from chatter_monitor.model.critical_speed import CriticalSpeed, Crossing
     from chatter_monitor.model.fast import FastPoint
 
 __all__ = ["CYCLE_FIELDS", "OP_FIELDS", "BlockModel", "CycleRow", "CycleTable"]
@@ -35,38 +37,49 @@ OP_FIELDS = ("speed", "roll", "yaw_rate", "swingarm_angle", "fx", "fy", "fz", "w
 
 
 class BlockModel:
-    """The model as the offline cycles call it, for one parameter set and speed range."""
+    """The model as the offline cycles call it, for one parameter set and speed range.
+
+    Points are handed round as the array path holds them (:meth:`points`, :meth:`take`);
+    results come back as plain arrays.
+    """
 
     def __init__(self, params: MotorcycleParameters,
                  speed_range: tuple[float, float]) -> None:
-        from chatter_monitor.model.fast import FastModel
-
         self.params = params
         self.speed_range = speed_range
         self._fast = FastModel(params)
 
     @staticmethod
-    def points(ops: Sequence[OperatingPoint]) -> Any:
-        """The operating points as arrays (the array path's OperatingPoints)."""
-        from chatter_monitor.model.batched import OperatingPoints
-
+    def points(ops: Sequence[OperatingPoint]) -> OperatingPoints:
+        """The operating points as arrays."""
         return OperatingPoints.from_points(list(ops))
 
-    def analyse(self, points: Any, speed: NDArray | None = None) -> BatchAnalysis:
-        """Every point analysed (fresh labels), at its own speed or at ``speed``."""
-        from chatter_monitor.model.batched import analyse_batch
+    @staticmethod
+    def take(points: OperatingPoints, rows: NDArray) -> OperatingPoints:
+        """Some of the points (indices)."""
+        return points.take(rows)
 
+    def modes(self, points: OperatingPoints, speed: NDArray | None = None
+              ) -> tuple[NDArray, NDArray]:
+        """Every point analysed, at its own speed or at ``speed`` (labels read afresh).
+
+        Returns (solved, eigenvalues): (n,) bool, and (n, 3) complex, the bounce, rear hop
+        and driveline eigenvalues (NaN where not solved).
+        """
         if speed is not None:
             # (not _replace: OperatingPoints' len is its number of points)
-            points = type(points)(**{**points._asdict(),
-                                     "speed": np.asarray(speed, dtype=float)})
-        return analyse_batch(points, self.params)
+            points = OperatingPoints(**{**points._asdict(),
+                                        "speed": np.asarray(speed, dtype=float)})
+        batch = analyse_batch(points, self.params)
+        return batch.ok, batch.mode_eigenvalues
 
-    def critical_speeds(self, points: Any) -> BatchCriticalSpeeds:
-        """The full critical-speed search of every point (30 speeds, then refined)."""
-        from chatter_monitor.model.batched import critical_speeds_batch
+    def critical_speeds(self, points: OperatingPoints) -> tuple[list[Crossing], NDArray]:
+        """The node's full critical-speed search of every point: crossings, speeds (m/s).
 
-        return critical_speeds_batch(points, self.params, self.speed_range)
+        The speeds are refined to 1e-6 m/s; NaN without a root.
+        """
+        found = critical_speeds_batch(points, self.params, self.speed_range)
+        return found.crossing, found.speed
 
     def point(self, op: OperatingPoint) -> FastPoint:
         """One point on the node's path (raises as the node's cycle does)."""
