@@ -8,6 +8,7 @@ signals, ground truth) is the message-by-message run's.
 
 import numpy as np
 import pytest
+from conftest import BAGS
 
 from chatter_monitor.bag import run_session
 from chatter_monitor.bag.chunk_reader import ChunkReadError
@@ -52,8 +53,6 @@ def message_by_message(monkeypatch):
 @pytest.mark.parametrize("fault", [None, "bad_crc", "unknown_topics"])
 def test_chunk_by_chunk_is_the_message_by_message_run(faulty_bags, settings,
                                                       message_by_message, fault):
-    from conftest import BAGS
-
     path = BAGS / "braking_turn_chatter" if fault is None else faulty_bags[fault]
     _same_run(run_session(path, settings), message_by_message(path, settings))
 

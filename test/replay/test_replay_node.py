@@ -123,7 +123,8 @@ def test_a_replay_faster_than_the_node_gives_the_offline_cycles(bag, offline,
     rclpy's clock then runs ahead of the inputs still queued (its /clock subscription keeps
     only the newest tick); the node's cycles follow its own /clock subscription, taken in
     turn with the inputs, so every cycle still sees just what was published before its
-    tick: the offline level changes at the very same cycles, with the same figures.
+    tick: the offline level changes at the very same cycles, with the same figures (within
+    1e-9).
     """
     run, params = offline
     end_ns = run.rows[0].t_ns + 1_000_000_000
@@ -137,4 +138,6 @@ def test_a_replay_faster_than_the_node_gives_the_offline_cycles(bag, offline,
     rows = {r.t_ns: r for r in run.rows}
     for d in got:
         for key, col in FIGURES.items():
-            assert float(d.values[key]) == getattr(rows[d.t_ns], col), (key, d.t_ns)
+            # the offline cycles evaluate the model on arrays: the node's figures to rounding
+            assert float(d.values[key]) == pytest.approx(getattr(rows[d.t_ns], col),
+                                                         rel=1e-9, abs=1e-12), (key, d.t_ns)
