@@ -1,4 +1,9 @@
-"""The analysis cycles of a session, kept by column.
+"""The analysis cycles of a session: the model they call, and the rows kept by column.
+
+:class:`BlockModel` is every call the offline cycles make into the model, in one place: the
+array path for a block of operating points (:func:`analyse_batch`,
+:func:`critical_speeds_batch`) and the node's one-point path (:class:`FastModel`) where a
+cycle needs what the node computes from the previous one.
 
 One :class:`CycleRow` per cycle is what the report reads; a 30-minute session at 50 Hz has
 90 000 of them, so :class:`CycleTable` keeps them by column in typed arrays (about 200 bytes
@@ -13,15 +18,83 @@ from typing import TYPE_CHECKING, NamedTuple, overload
 
 import numpy as np
 
+from chatter_monitor.model.batched import OperatingPoints, analyse_batch, critical_speeds_batch
+from chatter_monitor.model.fast import FastModel
+
 if TYPE_CHECKING:
-    from collections.abc import Iterator
+    from collections.abc import Iterator, Sequence
 
     from numpy.typing import NDArray
 
-__all__ = ["CYCLE_FIELDS", "OP_FIELDS", "CycleRow", "CycleTable"]
+    from chatter_monitor.model import MotorcycleParameters, OperatingPoint
+    from chatter_monitor.model.critical_speed import CriticalSpeed, Crossing
+    from chatter_monitor.model.fast import FastPoint
+
+__all__ = ["CYCLE_FIELDS", "OP_FIELDS", "BlockModel", "CycleRow", "CycleTable"]
 
 OP_FIELDS = ("speed", "roll", "yaw_rate", "swingarm_angle", "fx", "fy", "fz", "wheel_speed")
 """The estimated operating point's fields in a row (SAE, SI; NaN when unknown)."""
+
+
+class BlockModel:
+    """The model as the offline cycles call it, for one parameter set and speed range.
+
+    Points are handed round as the array path holds them (:meth:`points`, :meth:`take`);
+    results come back as plain arrays.
+    """
+
+    def __init__(self, params: MotorcycleParameters,
+                 speed_range: tuple[float, float]) -> None:
+        self.params = params
+        self.speed_range = speed_range
+        self._fast = FastModel(params)
+
+    @staticmethod
+    def points(ops: Sequence[OperatingPoint]) -> OperatingPoints:
+        """The operating points as arrays."""
+        return OperatingPoints.from_points(list(ops))
+
+    @staticmethod
+    def take(points: OperatingPoints, rows: NDArray) -> OperatingPoints:
+        """Some of the points (indices)."""
+        return points.take(rows)
+
+    def modes(self, points: OperatingPoints, speed: NDArray | None = None
+              ) -> tuple[NDArray, NDArray]:
+        """Every point analysed, at its own speed or at ``speed`` (labels read afresh).
+
+        Returns (solved, eigenvalues): (n,) bool, and (n, 3) complex, the bounce, rear hop
+        and driveline eigenvalues (NaN where not solved).
+        """
+        if speed is not None:
+            # (not _replace: OperatingPoints' len is its number of points)
+            points = OperatingPoints(**{**points._asdict(),
+                                        "speed": np.asarray(speed, dtype=float)})
+        batch = analyse_batch(points, self.params)
+        return batch.ok, batch.mode_eigenvalues
+
+    def critical_speeds(self, points: OperatingPoints) -> tuple[list[Crossing], NDArray]:
+        """The node's full critical-speed search of every point: crossings, speeds (m/s).
+
+        The speeds are refined to 1e-6 m/s; NaN without a root.
+        """
+        found = critical_speeds_batch(points, self.params, self.speed_range)
+        return found.crossing, found.speed
+
+    def point(self, op: OperatingPoint) -> FastPoint:
+        """One point on the node's path (raises as the node's cycle does)."""
+        return self._fast.analyse(op)
+
+    def warm_critical_speed(self, point: FastPoint, guess: float | None,
+                            stable_before: bool) -> CriticalSpeed:
+        """The node's critical-speed search from last cycle's root (FastModel's)."""
+        return self._fast.warm_critical_speed(point, self.speed_range, guess=guess,
+                                              stable_before=stable_before)[0]
+
+    def real_part_sd(self, point: FastPoint) -> float:
+        """The risk's standard deviation of the driveline real part (FastModel's)."""
+        return self._fast.real_part_sd(point)
+
 
 class CycleRow(NamedTuple):
     """One cycle (NaN where the cycle could not give a figure)."""
