@@ -1,4 +1,4 @@
-"""Damaged bags, interruptions and outputs that would clobber the input (issue: robustness).
+"""Damaged bags, interruptions and outputs that would clobber the input.
 
 The damaged bags are made from bags/braking_turn_chatter by tools/make_faulty_bags.py
 (the ``faulty_bags`` fixture); chatter_analyze and chatter_replay run as the installed

@@ -93,7 +93,7 @@ def test_type_names_with_or_without_msg():
     assert normalise_type_name(" sensor_msgs/msg/Imu ") == "sensor_msgs/msg/Imu"
 
 
-def test_every_issue_type_is_registered():
+def test_every_role_and_type_pair_is_registered():
     assert set(ADAPTERS) == {
         ("speed", "geometry_msgs/msg/TwistStamped"), ("speed", "nav_msgs/msg/Odometry"),
         ("speed", "std_msgs/msg/Float64"), ("roll", "sensor_msgs/msg/Imu"),
