@@ -336,16 +336,14 @@ def _solve(ops: OperatingPoints, p: MotorcycleParameters, c: Constants,
         rows = rows[valid]
         o = ops.take(rows)
     phi = o.roll
-    cp = np.cos(phi)
-    z0 = -o.fz / c.k_z  # eq (11)
+    z0 = geometry.deflection(o.fz, c)
     measured = ~np.isnan(o.swingarm_angle)
     z_f = np.empty_like(phi)
     alpha0 = o.swingarm_angle.copy()
     if not measured.all():
-        # eq (19): the swingarm angle from the load
-        z_f_load = c.rho_r + (c.z_f_upright - c.rho_r) * cp
+        z_f_load = geometry.roll_joint_height(phi, c)
         with np.errstate(invalid="ignore"):
-            sin_a = ((z0 - c.rho_r + z_f_load) / cp - c.h_f - c.R_r + c.rho_r) / c.l_sa
+            sin_a = geometry.sin_swingarm_angle_from_load(o.fz, phi, z_f_load, c)
         bad = ~measured & ~((sin_a > -1.0) & (sin_a < 1.0))
         for k in np.flatnonzero(bad).tolist():
             r = int(rows[k])
@@ -361,10 +359,9 @@ def _solve(ops: OperatingPoints, p: MotorcycleParameters, c: Constants,
         z_f[~measured] = z_f_load[~measured]
         if bad.any():
             keep = ~bad
-            rows, o, phi, cp, z0 = rows[keep], o.take(keep), phi[keep], cp[keep], z0[keep]
+            rows, o, phi, z0 = rows[keep], o.take(keep), phi[keep], z0[keep]
             measured, alpha0, z_f = measured[keep], alpha0[keep], z_f[keep]
-    z_f = np.where(measured, cp * (c.h_f + c.l_sa * np.sin(alpha0) + c.r_off) + c.rho_r - z0,
-                   z_f)
+    z_f = np.where(measured, geometry.roll_joint_height_at(alpha0, phi, z0, c), z_f)
     # the tyre inverse: vectorised Newton, the scalar one for the rows it leaves
     sx, sy, done, te = _inverse_batch(c, o.fx, o.fy, o.fz, phi)
     if not done.all():
@@ -381,20 +378,19 @@ def _solve(ops: OperatingPoints, p: MotorcycleParameters, c: Constants,
         if unsolved:
             keep = np.ones(len(rows), dtype=bool)
             keep[unsolved] = False
-            rows, o, phi, cp, z0 = rows[keep], o.take(keep), phi[keep], cp[keep], z0[keep]
+            rows, o, phi, z0 = rows[keep], o.take(keep), phi[keep], z0[keep]
             alpha0, z_f, sx, sy = alpha0[keep], z_f[keep], sx[keep], sy[keep]
     if te is None:
         te = _K.tyre(c.tyre, _K.tyre_coefficients(c.tyre, o.fz, phi), sx, sy)
-    r_c0 = c.r_off + cp * (c.rho_r - z0)  # eq (5)
-    r_r0 = c.r_off + cp * (c.rho_r - c.eta * z0)
-    # eq (20): the loaded branch keeps the stretch positive
+    r_c0 = geometry.loaded_radius(z0, phi, c)
+    r_r0 = geometry.rolling_radius(z0, phi, c)
     drive_moment = r_c0 * o.fx + o.brake_moment
-    delta = np.where(drive_moment <= 0.0, 1.0, -1.0)
-    stretch = -drive_moment / (delta * c.r_c * c.k_c)
+    delta = geometry.chain_branch(drive_moment)
+    stretch = geometry.chain_stretch(drive_moment, delta, c)
     s = _K.static(c, alpha0, phi, z_f, delta, stretch, te)
     solved = _Solved(rows=rows, ops=o, alpha0=alpha0, phi=phi, sx=sx, sy=sy, te=te, s=s,
                      r_r0=r_r0, yaw_given=o.yaw_rate,
-                     scale=(c.l_sa * s.ca, r_r0, s.L_R * cp))
+                     scale=(c.l_sa * s.ca, r_r0, s.L_R * s.cp))
     return solved, status, reasons
 
 

@@ -83,22 +83,21 @@ def solve_equilibrium(op: OperatingPoint, p: MotorcycleParameters) -> Equilibriu
     """
     op.validate()
     phi0 = op.roll
-    z0 = -op.fz / p.k_z  # eq (11)
+    z0 = geometry.deflection(op.fz, p)
     if op.swingarm_angle is None:
-        z_f = float(geometry.roll_joint_height(phi0, p))
-        alpha0 = geometry.swingarm_angle_from_load(op.fz, phi0, z_f, p)  # eq (19)
+        z_f = geometry.roll_joint_height(phi0, p, math)
+        alpha0 = geometry.swingarm_angle_from_load(op.fz, phi0, z_f, p)
     else:
         alpha0 = op.swingarm_angle
-        # eq (6) solved for z_f given alpha0 and z0
-        z_f = float(math.cos(phi0) * geometry.toroid_centre_depth(alpha0, p) + p.rho_r - z0)
+        z_f = geometry.roll_joint_height_at(alpha0, phi0, z0, p, math)
     try:
         sigma_x0, sigma_y0 = inverse_slips(op.fx, op.fy, op.fz, phi0, p.tyre)
     except TyreInverseError as err:
         raise EquilibriumError(f"equilibrium: {err}") from err
     omega_fz = op.yaw_rate if op.yaw_rate is not None else p.g * math.tan(phi0) / op.speed
-    l_r0 = float(geometry.toroid_centre_depth(alpha0, p))
-    r_c0 = float(geometry.loaded_radius(z0, phi0, p))
-    r_r0 = float(geometry.rolling_radius(z0, phi0, p))
+    l_r0 = geometry.toroid_centre_depth(alpha0, p, math)
+    r_c0 = geometry.loaded_radius(z0, phi0, p, math)
+    r_r0 = geometry.rolling_radius(z0, phi0, p, math)
     v_cx0 = op.speed + omega_fz * l_r0 * math.sin(phi0)
     v_r0 = v_cx0 / (1.0 + sigma_x0)
     if v_r0 <= 0.0:
@@ -112,11 +111,10 @@ def solve_equilibrium(op: OperatingPoint, p: MotorcycleParameters) -> Equilibriu
     if op.lateral_speed is not None:
         consistency["lateral_speed"] = (op.lateral_speed - v_fy) / op.speed
 
-    # eq (2) at rest: -delta r_c k_c Delta_l - R_c F_x - M_brake = 0; delta picks the
-    # loaded branch so the stretch is positive (a chain cannot push), eq (20)
+    # eq (2) at rest: -delta r_c k_c Delta_l - R_c F_x - M_brake = 0
     drive_moment = r_c0 * op.fx + op.brake_moment
-    delta = 1.0 if drive_moment <= 0.0 else -1.0
-    stretch = -drive_moment / (delta * p.r_c * p.k_c)  # eq (20) generalised
+    delta = geometry.chain_branch(drive_moment)
+    stretch = geometry.chain_stretch(drive_moment, delta, p)
     l_fc = float(geometry.chain_length(alpha0, 0.0, delta, p)) - stretch
 
     # the springs' preloads balance what is left of eqs (1) and (3)
@@ -137,7 +135,7 @@ def solve_equilibrium(op: OperatingPoint, p: MotorcycleParameters) -> Equilibriu
     return Equilibrium(
         op=op, alpha0=alpha0, phi0=phi0, inputs=inputs, sigma_x0=sigma_x0, sigma_y0=sigma_y0,
         omega0=omega0, z0=z0, R_c0=r_c0, R_R0=r_r0, L_R0=l_r0,
-        psi0=float(geometry.chain_angle(alpha0, delta, p)), chain_stretch=stretch,
+        psi0=geometry.chain_angle(alpha0, delta, p, math), chain_stretch=stretch,
         gradients=tyre_gradients(sigma_x0, sigma_y0, op.fz, phi0, p.tyre),
         consistency=consistency,
     )

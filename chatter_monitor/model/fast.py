@@ -835,17 +835,13 @@ class FastModel:
         if not (validated or _plainly_valid(op)):
             op.validate()  # raises, naming the field
         phi = op.roll
-        cp = math.cos(phi)
-        z0 = -op.fz / c.k_z  # eq (11)
+        z0 = geometry.deflection(op.fz, c)
         if op.swingarm_angle is None:
-            z_f = c.rho_r + (c.z_f_upright - c.rho_r) * cp
-            sin_a = ((z0 - c.rho_r + z_f) / cp - c.h_f - c.R_r + c.rho_r) / c.l_sa  # eq (19)
-            if not -1.0 < sin_a < 1.0:
-                geometry.swingarm_angle_from_load(op.fz, phi, z_f, self.params)  # raises
-            alpha0 = math.asin(sin_a)
+            z_f = geometry.roll_joint_height(phi, c, math)
+            alpha0 = geometry.swingarm_angle_from_load(op.fz, phi, z_f, c)
         else:
             alpha0 = op.swingarm_angle
-            z_f = cp * (c.h_f + c.l_sa * math.sin(alpha0) + c.r_off) + c.rho_r - z0
+            z_f = geometry.roll_joint_height_at(alpha0, phi, z0, c, math)
         if slips is None:
             try:
                 slips = _inverse(c, op.fx, op.fy, op.fz, phi, warm)
@@ -854,12 +850,11 @@ class FastModel:
         sx, sy, te, correction = slips
         yaw_given = op.yaw_rate
         yaw = yaw_given if yaw_given is not None else c.g * math.tan(phi) / op.speed
-        r_c0 = c.r_off + cp * (c.rho_r - z0)  # eq (5)
-        r_r0 = c.r_off + cp * (c.rho_r - c.eta * z0)
-        # eq (20): the loaded branch keeps the stretch positive
+        r_c0 = geometry.loaded_radius(z0, phi, c, math)
+        r_r0 = geometry.rolling_radius(z0, phi, c, math)
         drive_moment = r_c0 * op.fx + op.brake_moment
-        delta = 1.0 if drive_moment <= 0.0 else -1.0
-        stretch = -drive_moment / (delta * c.r_c * c.k_c)
+        delta = geometry.chain_branch(drive_moment)
+        stretch = geometry.chain_stretch(drive_moment, delta, c)
         s = _K.static(c, alpha0, phi, z_f, delta, stretch, te)
         kin = _K.kinematic(c, s, op.speed, yaw, sx, sy, te)
         _check_rolling(kin, op.speed, yaw, s, sx)
@@ -868,7 +863,7 @@ class FastModel:
                                    "leaves nothing to balance it")
         # eq (15)'s lengths: l_a, R_R0, l_f
         return _Parts(alpha0, z0, sx, sy, te, r_c0, r_r0, delta, s, kin, yaw_given,
-                      (c.l_sa * s.ca, r_r0, s.L_R * cp), correction)
+                      (c.l_sa * s.ca, r_r0, s.L_R * s.cp), correction)
 
     # -- critical speed --------------------------------------------------------------------
 

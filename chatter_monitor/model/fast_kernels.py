@@ -29,9 +29,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from functools import partial
+from types import ModuleType
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
+
+from chatter_monitor.model import geometry
 
 if TYPE_CHECKING:
     from chatter_monitor.model.parameters import MotorcycleParameters
@@ -48,9 +51,6 @@ __all__ = [
     "make_kernels",
     "parameter_values",
 ]
-
-_Fn = Callable[[Any], Any]
-
 
 class Constants(NamedTuple):
     """Parameter values and the combinations of them that the kernels use (SI)."""
@@ -73,6 +73,7 @@ class Constants(NamedTuple):
     r_c: float
     l_p: float
     beta_p: float
+    r_p: float
     J_phi0: float
     """J_fxx + J_whx, the constant part of eq (A14)"""
     J_sax: float
@@ -111,7 +112,7 @@ def constants(
         g=v["g"], J_why=v["J_why"], R_r=v["R_r"], rho_r=v["rho_r"], k_z=v["k_z"],
         eta=v["eta"], l_sa=l_sa, x_f=v["x_f"], h_f=v["h_f"], z_f_upright=v["z_f_upright"],
         k_s=v["k_s"], c_s=v["c_s"], k_f=v["k_f"], c_f=v["c_f"], k_c=v["k_c"], r_c=v["r_c"],
-        l_p=v["l_p"], beta_p=v["beta_p"],
+        l_p=v["l_p"], beta_p=v["beta_p"], r_p=v["r_p"],
         J_phi0=v["J_fxx"] + v["J_whx"], J_sax=v["J_sax"], J_saz=v["J_saz"],
         # eq (A13)
         J_alpha=v["J_say"] + l_sa**2 * (m_sa * eta_sa**2 + m_wh),
@@ -277,8 +278,9 @@ class Kernels(NamedTuple):
     kinematic: Callable[..., Kinematic]
 
 
-def make_kernels(sin: _Fn, cos: _Fn, atan: _Fn, sqrt: _Fn) -> Kernels:
-    """Bind the closed forms to elementary functions (``math`` or numpy ufuncs)."""
+def make_kernels(m: ModuleType) -> Kernels:
+    """Bind the closed forms to elementary functions (:mod:`math` or numpy)."""
+    sin, cos, atan, sqrt = m.sin, m.cos, m.atan, m.sqrt
     # the records are built positionally: a 50-field NamedTuple by keyword costs ~4 us
     _tyrecoefficients = partial(tuple.__new__, TyreCoefficients)
     _tyreevaluation = partial(tuple.__new__, TyreEvaluation)
@@ -421,10 +423,10 @@ def make_kernels(sin: _Fn, cos: _Fn, atan: _Fn, sqrt: _Fn) -> Kernels:
         sa, ca = sin(alpha), cos(alpha)
         sp, cp = sin(phi), cos(phi)
         # eq (14), (6), (5), rolling radius; their alpha and phi derivatives
-        l_r = c.h_f + l_sa * sa + c.r_off
-        z = cp * l_r - z_f + c.rho_r
-        r_c = c.r_off + cp * (c.rho_r - z)
-        r_r = c.r_off + cp * (c.rho_r - c.eta * z)
+        l_r = geometry.toroid_centre_depth(alpha, c, m)
+        z = geometry.penetration(alpha, phi, z_f, c, m)
+        r_c = geometry.loaded_radius(z, phi, c, m)
+        r_r = geometry.rolling_radius(z, phi, c, m)
         lca = l_sa * ca
         dz_a = cp * lca
         dz_p = -sp * l_r
@@ -441,13 +443,12 @@ def make_kernels(sin: _Fn, cos: _Fn, atan: _Fn, sqrt: _Fn) -> Kernels:
         bma = c.beta_p - alpha
         sb, cb = sin(bma), cos(bma)
         l_p = c.l_p
-        d2 = l_sa * l_sa + l_p * l_p + 2.0 * l_sa * l_p * cb
+        d2 = geometry.sprocket_distance_sq(alpha, c, m)
         d2_a = 2.0 * l_sa * l_p * sb
-        l_tc = sqrt(d2 - c.rpc * c.rpc)
+        l_tc = geometry.tangent_length(alpha, c, m)
         l_tc_a = 0.5 * d2_a / l_tc
-        num = l_tc * l_p * sb - delta * c.rpc * (l_sa + l_p * cb)
         num_a = l_tc_a * l_p * sb - l_tc * l_p * cb - delta * c.rpc * l_p * sb
-        sin_psi = num / d2
+        sin_psi = geometry.sin_chain_angle(alpha, delta, c, m)
         sin_psi_a = (num_a - sin_psi * d2_a) / d2
         cos_psi = sqrt(1.0 - sin_psi * sin_psi)
         ds_a = l_tc_a - delta * c.rpc * (1.0 + sin_psi_a / cos_psi)
@@ -602,8 +603,8 @@ def make_kernels(sin: _Fn, cos: _Fn, atan: _Fn, sqrt: _Fn) -> Kernels:
     return Kernels(tyre_coefficients, tyre, static, kinematic)
 
 
-SCALAR = make_kernels(math.sin, math.cos, math.atan, math.sqrt)
+SCALAR = make_kernels(math)
 """The kernels on Python floats (the online path)."""
 
-ARRAY = make_kernels(np.sin, np.cos, np.arctan, np.sqrt)
+ARRAY = make_kernels(np)
 """The kernels on numpy arrays (the offline path, and the online critical-speed grid)."""

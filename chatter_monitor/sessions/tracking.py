@@ -136,9 +136,9 @@ def tracking_steady_inputs(
     alpha_dd, phi_dd = col(acc, "swingarm_angle"), col(acc, "roll")
 
     # positions fix the load: eq (11) then eq (6) solved for z_f
-    z0 = -fz / p.k_z
+    z0 = geometry.deflection(fz, p)
     l_r = geometry.toroid_centre_depth(alpha, p)
-    z_f = np.cos(phi) * l_r + p.rho_r - z0
+    z_f = geometry.roll_joint_height_at(alpha, phi, z0, p)
     # the slips the forces need
     sigma = np.empty((2, t.size))
     for k in range(t.size):
@@ -159,7 +159,7 @@ def tracking_steady_inputs(
     # eq (2) with theta'' = 0: chain + tyre + brake + gyro = J_why (d omega_s/dt - ...)
     r_c = geometry.loaded_radius(z0, phi, p)
     drive_moment = r_c * fx + brake
-    deltas = np.where(drive_moment <= 0.0, 1.0, -1.0)
+    deltas = geometry.chain_branch(drive_moment)
     if np.any(deltas != deltas[0]):
         k = int(np.flatnonzero(deltas != deltas[0])[0])
         raise ManoeuvreError(f"the chain's loaded branch changes at t = {t[k]:.3f} s: keep fx "
@@ -167,7 +167,7 @@ def tracking_steady_inputs(
     delta = float(deltas[0])
     spin_rate = np.gradient(omega_s, t) - np.sin(phi) * yaw_d
     gyro = p.J_why * np.cos(phi) * yaw * phi_d
-    stretch = (-drive_moment + gyro - p.J_why * spin_rate) / (delta * p.r_c * p.k_c)
+    stretch = geometry.chain_stretch(drive_moment - gyro + p.J_why * spin_rate, delta, p)
     l_fc = geometry.chain_length(alpha, 0.0, delta, p) - stretch
 
     # eqs (1) and (3): the preloads balance what is left, dampers and inertia included
