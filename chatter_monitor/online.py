@@ -1,18 +1,18 @@
 """One analysis cycle, as the node and the offline tool both run it.
 
-estimate -> operating point -> equilibrium -> linear model -> modes -> critical speed ->
-risk, on the fast path (:mod:`chatter_monitor.model.fast`: the reference analysis' numbers
-to rounding, in tens of microseconds). The tyre inverse, the mode labels and the critical
-speed are warm-started from the previous cycle's (the critical speed from last cycle's root
-moved on by its last change, or, after a cycle stable throughout, by the clearly-stable
-shortcut); the risk's standard deviation (the slow part: ~16 linearisations) is refreshed
-from every ``risk_every``-th cycle's point and the probability recomputed every cycle from
-the current real part. The refresh is the cycle's
-deferred work: :meth:`OnlineAnalyzer.finish` does it once the cycle's figures are out (the
-node calls it after publishing, so the slow cycles do not delay the figures), else the next
-cycle does it first; either way the refreshed value counts from the next cycle on, so the
-numbers do not depend on who calls ``finish``. Every failure becomes a status with a reason,
-never an exception and never an unexplained NaN.
+estimate -> operating point -> equilibrium -> linear model -> modes -> critical speed -> risk,
+on one point's closed forms (:mod:`chatter_monitor.model.point_analysis`: the reference
+analysis' numbers to rounding, in tens of microseconds). The tyre inverse, the mode labels and
+the critical speed are warm-started from the previous cycle's (the critical speed from last
+cycle's root moved on by its last change, or, after a cycle stable throughout, by the
+clearly-stable shortcut); the risk's standard deviation (the slow part: ~16 linearisations) is
+refreshed from every ``risk_every``-th cycle's point and the probability recomputed every cycle
+from the current real part. The refresh is the cycle's deferred work:
+:meth:`OnlineAnalyzer.finish` does it once the cycle's figures are out (the node calls it after
+publishing, so the slow cycles do not delay the figures), else the next cycle does it first;
+either way the refreshed value counts from the next cycle on, so the numbers do not depend on
+who calls ``finish``. Every failure becomes a status with a reason, never an exception and never
+an unexplained NaN.
 """
 
 from __future__ import annotations
@@ -24,9 +24,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from chatter_monitor.model.analysis import PointReport
-from chatter_monitor.model.critical_speed import DEFAULT_SPEED_RANGE, CriticalSpeed, Crossing
+from chatter_monitor.model.critical_speed import (
+    DEFAULT_SPEED_RANGE,
+    CriticalSpeed,
+    Crossing,
+    warm_critical_speed,
+)
 from chatter_monitor.model.errors import ModelError, OperatingPointError
-from chatter_monitor.model.fast import FastModel, FastPoint
+from chatter_monitor.model.point_analysis import AnalysedPoint, PointModel
+from chatter_monitor.model.risk import probability_unstable, real_part_sd
 
 if TYPE_CHECKING:
     from chatter_monitor.estimator import Estimate
@@ -104,21 +110,21 @@ class OnlineAnalyzer:
         self.params = p
         self.risk_every = max(1, risk_every)
         self.speed_range = speed_range
-        self._fast = FastModel(p)
-        self._point: FastPoint | None = None
+        self._model = PointModel(p)
+        self._point: AnalysedPoint | None = None
         self._critical: float | None = None
         self._trend: float | None = None  # the critical speed's change over the last cycle
         self._slope: float | None = None
         self._stable_before = False  # last cycle's search: stable throughout
         self._found_at = -1  # the cycle whose search found self._critical
         self._risk_sd: float | None = None
-        self._refresh_from: FastPoint | None = None  # the deferred refresh's point
+        self._refresh_from: AnalysedPoint | None = None  # the deferred refresh's point
         self._cycles = 0
 
     def set_parameters(self, p: MotorcycleParameters) -> None:
         """Use a new parameter set from the next cycle on (warm starts are dropped)."""
         self.params = p
-        self._fast = FastModel(p)
+        self._model = PointModel(p)
         self._point, self._critical, self._slope, self._risk_sd = None, None, None, None
         self._trend, self._found_at = None, -1
         self._stable_before = False
@@ -141,7 +147,7 @@ class OnlineAnalyzer:
             return CycleResult("no_contact", f"rear wheel unloaded (Fz = {op.fz:+.1f} N): no "
                                              "contact, no driveline mode to judge")
         try:
-            point = self._fast.analyse(op, previous=self._point)
+            point = self._model.analyse(op, previous=self._point)
         except _EXPECTED_FAILURES as err:
             status, reason = failure_status(err) or ("solver_failed", str(err))
             return CycleResult(status, reason)
@@ -149,9 +155,9 @@ class OnlineAnalyzer:
         report = point.report  # built on first use
         drive = point  # the driveline figures, as report.modes.driveline gives them
         try:
-            crit, self._slope = self._fast.warm_critical_speed(
-                point, self.speed_range, guess=self._guess(), slope=self._slope,
-                stable_before=self._stable_before)
+            crit, self._slope = warm_critical_speed(
+                self._model, point, self.speed_range, guess=self._guess(),
+                slope=self._slope, stable_before=self._stable_before)
         except _EXPECTED_FAILURES as err:
             self._critical = self._slope = self._trend = None
             self._stable_before = False
@@ -195,20 +201,17 @@ class OnlineAnalyzer:
             self._found_at = self._cycles
         self._stable_before = crit.crossing is Crossing.STABLE_THROUGHOUT
 
-    def _real_part_sd(self, point: FastPoint) -> float:
+    def _real_part_sd(self, point: AnalysedPoint) -> float:
         try:
-            # risk.chatter_risk(op, p, previous=modes).real_part_sd on the fast path
-            return self._fast.real_part_sd(point)
+            # risk.chatter_risk(op, p, previous=modes).real_part_sd on the point's closed forms
+            return real_part_sd(self._model, point)
         except (ModelError, ArithmeticError, ValueError, np.linalg.LinAlgError):
             return 0.0  # the verdict stands without a band: the risk falls back to 0 or 1
 
-    def _risk(self, point: FastPoint, real_part: float) -> float:
+    def _risk(self, point: AnalysedPoint, real_part: float) -> float:
         """P(Re > 0) with the current real part and the last refreshed standard deviation."""
         if self._risk_sd is None:  # the first analysed cycle has no band to go on yet
             self._risk_sd = self._real_part_sd(point)
         elif self._cycles % self.risk_every == 0:
             self._refresh_from = point  # for finish(): this cycle's figures go out first
-        sd = self._risk_sd
-        if sd == 0.0:
-            return 1.0 if real_part > 0.0 else 0.0
-        return 0.5 * math.erfc(-real_part / (sd * math.sqrt(2.0)))
+        return probability_unstable(real_part, self._risk_sd)

@@ -64,16 +64,16 @@ def region_reports(params: MotorcycleParameters, region: Region) -> list[PointRe
 def labelled_grids(monkeypatch: pytest.MonkeyPatch) -> list[object]:
     """The points whose critical-speed search labelled its grid's eigen-analyses, in order.
 
-    (``FastPoint._real_parts``: what the clearly-stable shortcut spares.)
+    (``AnalysedPoint._real_parts``: what the clearly-stable shortcut spares.)
     """
-    from chatter_monitor.model.fast import FastPoint
+    from chatter_monitor.model.point_analysis import AnalysedPoint
 
     seen: list[object] = []
-    original = FastPoint._real_parts
+    original = AnalysedPoint._real_parts
 
-    def counting(self: FastPoint, *args: object) -> object:
+    def counting(self: AnalysedPoint, *args: object) -> object:
         seen.append(self)
         return original(self, *args)  # type: ignore[arg-type]
 
-    monkeypatch.setattr(FastPoint, "_real_parts", counting)
+    monkeypatch.setattr(AnalysedPoint, "_real_parts", counting)
     return seen

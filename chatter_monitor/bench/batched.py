@@ -2,7 +2,7 @@
 
 Floor: one batched ``numpy.linalg.eigvals`` call on an ``(n, 6, 6)`` stack of the same
 points' state matrices (C-contiguous), timed in rounds alternating with
-:func:`~chatter_monitor.model.batched.analyse_batch` on the ``n`` points (equilibrium,
+:func:`~chatter_monitor.model.analysis.analyse_points` on the ``n`` points (equilibrium,
 linear model, eigenvalues, mode labels, margins). The figure is throughput relative to the
 floor: eigvals time / analysis time (1 = as fast as the eigenvalues alone). The batched
 critical-speed search is set against eigvals on as many matrices as it analysed. The
@@ -18,7 +18,7 @@ import numpy as np
 from chatter_monitor.bench.common import Row, Settings, interleaved, median, reference_inputs
 
 if TYPE_CHECKING:
-    from chatter_monitor.model.batched import OperatingPoints
+    from chatter_monitor.model.operating_point import OperatingPoints
 
 __all__ = ["KEYS", "ROWS", "TITLE", "run"]
 
@@ -42,7 +42,7 @@ ROWS = (
 
 def sample(n: int, seed: int = 1) -> OperatingPoints:
     """``n`` operating points around the reference region (+-30 % speed, roll, forces)."""
-    from chatter_monitor.model.batched import OperatingPoints
+    from chatter_monitor.model.operating_point import OperatingPoints
 
     _, region = reference_inputs()
     ops = OperatingPoints.from_points(region)
@@ -60,9 +60,11 @@ def sample(n: int, seed: int = 1) -> OperatingPoints:
 
 def run(settings: Settings | None = None) -> dict[str, Any]:
     """Measure the offline figures (see the module docstring)."""
-    from chatter_monitor.model import batched
-    from chatter_monitor.model.fast import FastModel
-    from chatter_monitor.model.fast_kernels import constants
+    from chatter_monitor.model.analysis import analyse_points, kinematic_at
+    from chatter_monitor.model.critical_speed import critical_speeds
+    from chatter_monitor.model.equilibrium import solve_equilibria
+    from chatter_monitor.model.linearisation import constants, state_matrices
+    from chatter_monitor.model.point_analysis import PointModel
 
     settings = settings or Settings()
     p, _ = reference_inputs()
@@ -71,15 +73,15 @@ def run(settings: Settings | None = None) -> dict[str, Any]:
     c = constants(p)
     # the floor's input: the same points' state matrices (the batch's own internals build
     # them), as one C-contiguous stack
-    sv, _, _ = batched._solve(ops, p, c)
-    kin = batched._kinematic(c, sv, sv.ops.speed)
-    stack = np.ascontiguousarray(batched._matrices(c, sv.s, kin, (len(sv.rows),))[0])
-    result = batched.analyse_batch(ops, p)
+    eqs, _, _ = solve_equilibria(ops, p, c)
+    kin = kinematic_at(c, eqs, eqs.ops.speed)
+    stack = np.ascontiguousarray(state_matrices(c, eqs.s, kin, (len(eqs.rows),))[0])
+    result = analyse_points(ops, p)
     if not result.ok.all():
         raise RuntimeError(f"the bench's operating points do not all solve: {result.reasons}")
     rounds = settings.scale(9, 1)
     t = interleaved({"floor": lambda: np.linalg.eigvals(stack),
-                     "batch": lambda: batched.analyse_batch(ops, p)}, rounds)
+                     "batch": lambda: analyse_points(ops, p)}, rounds)
     floor, batch = median(t["floor"]), median(t["batch"])
     out: dict[str, Any] = {
         "batched_points": n,
@@ -91,10 +93,10 @@ def run(settings: Settings | None = None) -> dict[str, Any]:
     # the batched critical-speed search
     m = settings.scale(1000, 40)
     few = ops.take(np.arange(m))
-    crit = batched.critical_speeds_batch(few, p)
+    crit = critical_speeds(few, p)
     many = np.ascontiguousarray(np.resize(stack, (crit.matrices, 6, 6)))
     tc = interleaved({"floor": lambda: np.linalg.eigvals(many),
-                      "search": lambda: batched.critical_speeds_batch(few, p)},
+                      "search": lambda: critical_speeds(few, p)},
                      settings.scale(5, 1))
     out.update(
         batched_critical_points_per_s=m / median(tc["search"]),
@@ -103,7 +105,7 @@ def run(settings: Settings | None = None) -> dict[str, Any]:
     )
 
     # the same numbers as the online path, and what the batch saves over it
-    model = FastModel(p)
+    model = PointModel(p)
     k = settings.scale(200, 20)
     worst = 0.0
     import time

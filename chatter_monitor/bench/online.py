@@ -9,7 +9,7 @@ ways, and each figure is set against the floor timed the same way:
   call in the conditions the node's cycle gives it).
 
 The headline ratios are the larger (stricter) of the two. The path is
-:meth:`FastModel.analyse` (operating point -> equilibrium -> linear model -> eigenvalues ->
+:meth:`PointModel.analyse` (operating point -> equilibrium -> linear model -> eigenvalues ->
 mode labels -> margins) with the previous cycle's point (warm start, tracked labels); the
 full cycle is :meth:`OnlineAnalyzer.cycle` (plus the critical speed warm-started from the
 previous cycle and the risk, its standard deviation refreshed every ``risk_every``
@@ -82,7 +82,7 @@ ROWS = (
 def run(settings: Settings | None = None) -> dict[str, Any]:
     """Measure the online figures (see the module docstring)."""
     from chatter_monitor.estimator import Estimate
-    from chatter_monitor.model.fast import FastModel
+    from chatter_monitor.model.point_analysis import PointModel
     from chatter_monitor.online import OnlineAnalyzer
 
     settings = settings or Settings()
@@ -90,7 +90,7 @@ def run(settings: Settings | None = None) -> dict[str, Any]:
     traj = trajectory(region, settings.rate_hz)
     estimates = [Estimate(op=op, ages={}, quasistatic=True, fastest="roll",
                           relative_change=0.0) for op in traj]
-    model = FastModel(p)
+    model = PointModel(p)
     a = np.ascontiguousarray(model.analyse(traj[len(traj) // 2]).state_matrix())
     eigvals = np.linalg.eigvals
     out: dict[str, Any] = {}
@@ -209,25 +209,25 @@ def _time_cycles(cycle: Callable[[Any], object], estimates: list[Any], block: in
 
 def _critical_evaluations(p: Any, estimates: list[Any]) -> float:
     """Mean real-part evaluations of the node's warm critical speed along the trajectory."""
-    from chatter_monitor.model.fast import FastPoint
+    from chatter_monitor.model.point_analysis import AnalysedPoint
     from chatter_monitor.online import OnlineAnalyzer
 
     count = [0]
-    original = FastPoint.real_part_at
-    original_grid = FastPoint._real_parts
+    original = AnalysedPoint.real_part_at
+    original_grid = AnalysedPoint._real_parts
 
-    def counting(self: FastPoint, speed: float) -> float:
+    def counting(self: AnalysedPoint, speed: float) -> float:
         count[0] += 1
         return original(self, speed)
 
-    def counting_grid(self: FastPoint, speeds: Any, *args: Any) -> Any:
+    def counting_grid(self: AnalysedPoint, speeds: Any, *args: Any) -> Any:
         count[0] += int(np.size(speeds))  # the full search's grid: one per speed
         return original_grid(self, speeds, *args)
 
     analyzer = OnlineAnalyzer(p)
     counts = []
-    FastPoint.real_part_at = counting  # type: ignore[method-assign]
-    FastPoint._real_parts = counting_grid  # type: ignore[method-assign]
+    AnalysedPoint.real_part_at = counting  # type: ignore[method-assign]
+    AnalysedPoint._real_parts = counting_grid  # type: ignore[method-assign]
     try:
         for k, e in enumerate(estimates):
             count[0] = 0
@@ -235,8 +235,8 @@ def _critical_evaluations(p: Any, estimates: list[Any]) -> float:
             if k:  # the first cycle has nothing to warm-start from
                 counts.append(count[0])
     finally:
-        FastPoint.real_part_at = original  # type: ignore[method-assign]
-        FastPoint._real_parts = original_grid  # type: ignore[method-assign]
+        AnalysedPoint.real_part_at = original  # type: ignore[method-assign]
+        AnalysedPoint._real_parts = original_grid  # type: ignore[method-assign]
     return float(np.mean(counts)) if counts else math.nan
 
 

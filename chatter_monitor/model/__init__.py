@@ -1,13 +1,30 @@
 """The physics core: the paper's 3-DOF rear-driveline model, pure numpy/scipy, no ROS.
 
-Layers, bottom up: ``parameters`` and ``operating_point`` (inputs), ``tyre`` and
-``geometry`` (eqs (5)-(11), (18)), ``equations`` (the nonlinear eqs (1)-(4)),
-``equilibrium`` (section 2.4, eqs (19)-(20)), ``linear`` (the exact linearisation),
-``normalised`` (eqs (15)-(17) and the appendix), ``modes`` (labelled, tracked modes) and
-``analysis`` (the one path from an operating point to a report).
+Layers, bottom up: ``parameters`` and ``operating_point`` (inputs, one point or arrays),
+``geometry`` (eqs (5)-(11), (14), (19), (20)), ``tyre`` (the Magic Formula, its gradients,
+eq (18)) and ``tyre_inverse``, ``equations`` (the nonlinear eqs (1)-(14)), ``equilibrium``
+(section 2.4), ``linearisation`` (eqs (1)-(14) linearised in closed form), ``modes`` and
+``mode_shapes`` (labelled, tracked modes), ``point_analysis`` (one point a cycle),
+``analysis`` (the path from operating points to a report), ``critical_speed``,
+``sensitivity`` (eqs (25)-(26)), ``risk``, ``energy``, ``normalised`` (eqs (15)-(17)) and
+``routh_hurwitz``, ``simulate``. Nothing here imports the rest of the package: callers pass
+paths or loaded data.
 """
 
-from chatter_monitor.model.analysis import PointReport, analyse, analyse_sequence
+from chatter_monitor.model.analysis import (
+    PointReport,
+    PointsAnalysis,
+    analyse,
+    analyse_points,
+    analyse_sequence,
+)
+from chatter_monitor.model.critical_speed import (
+    CriticalSpeed,
+    CriticalSpeeds,
+    Crossing,
+    critical_speed,
+    critical_speeds,
+)
 from chatter_monitor.model.equilibrium import Equilibrium, solve_equilibrium
 from chatter_monitor.model.errors import (
     EquilibriumError,
@@ -16,10 +33,12 @@ from chatter_monitor.model.errors import (
     ParameterError,
     TyreInverseError,
 )
-from chatter_monitor.model.linear import LinearModel, linearise
+from chatter_monitor.model.linear import linearise
+from chatter_monitor.model.linearisation import LinearModel
 from chatter_monitor.model.modes import MODE_NAMES, Mode, ModeSet, modal_analysis
 from chatter_monitor.model.operating_point import (
     OperatingPoint,
+    OperatingPoints,
     load_operating_point,
     operating_point_from_mapping,
 )
@@ -28,10 +47,15 @@ from chatter_monitor.model.parameters import (
     load_parameters,
     reference_parameters_path,
 )
+from chatter_monitor.model.point_analysis import AnalysedPoint, PointModel
 from chatter_monitor.model.region import load_region, reference_region_path
 
 __all__ = [
     "MODE_NAMES",
+    "AnalysedPoint",
+    "CriticalSpeed",
+    "CriticalSpeeds",
+    "Crossing",
     "Equilibrium",
     "EquilibriumError",
     "LinearModel",
@@ -41,11 +65,17 @@ __all__ = [
     "MotorcycleParameters",
     "OperatingPoint",
     "OperatingPointError",
+    "OperatingPoints",
     "ParameterError",
+    "PointModel",
     "PointReport",
+    "PointsAnalysis",
     "TyreInverseError",
     "analyse",
+    "analyse_points",
     "analyse_sequence",
+    "critical_speed",
+    "critical_speeds",
     "linearise",
     "load_operating_point",
     "load_parameters",

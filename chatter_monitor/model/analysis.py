@@ -1,31 +1,59 @@
-"""The one path from an operating point to a report.
+"""The path from an operating point to a report: one point, a sequence, or arrays of points.
 
-operating point -> equilibrium -> linear model -> modes -> verdict. The command-line tools
-and the node call these functions and nothing else, so they cannot disagree.
+operating point -> equilibrium -> linear model -> modes -> verdict. :func:`analyse` is the
+reference (the nonlinear eqs (1)-(14), linearised by complex step); the node's cycle runs the
+same steps on the closed forms (:class:`~.point_analysis.PointModel`) and
+:func:`analyse_points` runs them on arrays of points: the tests hold the three together.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from chatter_monitor.model.equilibrium import (
+    Equilibria,
     Equilibrium,
     inconsistent_measurements,
+    solve_equilibria,
     solve_equilibrium,
 )
-from chatter_monitor.model.linear import LinearModel, linearise
+from chatter_monitor.model.linear import linearise
+from chatter_monitor.model.linearisation import (
+    LINEAR_ON_ARRAYS,
+    Constants,
+    Kinematic,
+    LinearModel,
+    constants,
+    state_matrices,
+)
+from chatter_monitor.model.mode_shapes import ShapeSource, stacked_modes
 from chatter_monitor.model.modes import DOF_NAMES, MODE_NAMES, ModeSet, modal_analysis
+from chatter_monitor.model.operating_point import OperatingPoints, take_rows
 
 if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from numpy.typing import NDArray
+
     from chatter_monitor.model.operating_point import OperatingPoint
     from chatter_monitor.model.parameters import MotorcycleParameters
 
-__all__ = ["PointReport", "analyse", "analyse_sequence", "onset_fraction"]
+__all__ = [
+    "PointReport",
+    "PointsAnalysis",
+    "analyse",
+    "analyse_points",
+    "analyse_sequence",
+    "driveline_real_parts",
+    "kinematic_at",
+    "onset_fraction",
+]
 
 
 @dataclass(frozen=True)
@@ -117,3 +145,156 @@ def onset_fraction(points: list[OperatingPoint], p: MotorcycleParameters) -> flo
             return float(where[i - 1] + (where[i] - where[i - 1]) * -real[i - 1]
                          / (real[i] - real[i - 1]))
     return None
+
+
+# ---------------------------------------------------------------------------------------------
+# Arrays of operating points
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class PointsAnalysis:
+    """:func:`analyse` of ``n`` points: arrays, one row per point.
+
+    Rows that could not be analysed have ``ok`` False, a ``status`` (``invalid_input`` or
+    ``solver_failed``, as the online cycle names them), a ``reasons`` entry and NaN figures.
+    """
+
+    ok: NDArray
+    """(n,) bool"""
+    status: NDArray
+    """(n,) str: ok, invalid_input, solver_failed"""
+    reasons: dict[int, str]
+    """row -> why it failed"""
+    eigenvalues: NDArray
+    """(n, 6) complex: every eigenvalue of the state matrix"""
+    mode_eigenvalues: NDArray
+    """(n, 3) complex, columns in MODE_NAMES order (bounce, rear_hop, driveline)"""
+    alpha0: NDArray
+    sigma_x0: NDArray
+    sigma_y0: NDArray
+    omega0: NDArray
+    """wheel spin speed (rad/s)"""
+    _shapes: ShapeSource = field(repr=False, compare=False)
+    _rows: NDArray = field(repr=False, compare=False)
+
+    @cached_property
+    def mode_shapes(self) -> NDArray:
+        """(n, 3, 3) complex eq (15) shapes [row, mode, dof], largest component 1."""
+        shapes = self._shapes.shapes()
+        if shapes.shape[0] == len(self.ok):
+            return shapes
+        out = np.full((len(self.ok), 3, 3), complex(math.nan, math.nan))
+        out[self._rows] = shapes
+        return out
+
+    @property
+    def real_part(self) -> NDArray:
+        """(n, 3) Re(lambda) per mode (1/s)."""
+        return self.mode_eigenvalues.real
+
+    @property
+    def frequency_hz(self) -> NDArray:
+        """(n, 3) damped frequency per mode (Hz)."""
+        return np.abs(self.mode_eigenvalues.imag) / (2.0 * math.pi)
+
+    @property
+    def damping_ratio(self) -> NDArray:
+        """(n, 3) -Re / |lambda| per mode (1 where lambda = 0)."""
+        mag = np.abs(self.mode_eigenvalues)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(mag > 0.0, -self.mode_eigenvalues.real / mag, 1.0)
+
+    @property
+    def driveline_real_part(self) -> NDArray:
+        """(n,) the driveline real part (1/s)."""
+        return self.mode_eigenvalues[:, 2].real
+
+    @property
+    def stable(self) -> NDArray:
+        """(n,) every eigenvalue in the left half-plane (False where not analysed)."""
+        return self.ok & np.all(np.nan_to_num(self.eigenvalues.real, nan=1.0) < 0.0, axis=1)
+
+
+def analyse_points(ops: OperatingPoints | Sequence[OperatingPoint], p: MotorcycleParameters,
+                   ) -> PointsAnalysis:
+    """Analyse every operating point (:func:`analyse` with ``previous=None``), on arrays.
+
+    The equilibria of :func:`~.equilibrium.solve_equilibria`, the closed-form linear model
+    of :mod:`.linearisation` on numpy arrays, one stacked ``(n, 6, 6)`` state matrix and the
+    labelled modes of :func:`~.mode_shapes.stacked_modes`: the numbers of the node's
+    :class:`~.point_analysis.PointModel` to rounding (the tests check them at 1e-9).
+
+    Parameters
+    ----------
+    ops
+        The points, as :class:`OperatingPoints` or a sequence of :class:`OperatingPoint`.
+    p
+        The parameter set.
+    """
+    if not isinstance(ops, OperatingPoints):
+        ops = OperatingPoints.from_points(list(ops))
+    c = constants(p)
+    n = len(ops)
+    eqs, status, reasons = solve_equilibria(ops, p, c)
+    kin = kinematic_at(c, eqs, eqs.ops.speed)
+    with np.errstate(invalid="ignore"):
+        rolling = kin.v_r > 0.0
+    if not rolling.all():
+        for k in np.flatnonzero(~rolling).tolist():
+            r = int(eqs.rows[k])
+            v_cx0 = float(eqs.ops.speed[k] + kin.yaw_rate[k] * eqs.s.L_R[k] * eqs.s.sp[k])
+            status[r] = "solver_failed"
+            reasons[r] = (f"equilibrium: rolling speed {float(kin.v_r[k]):.4g} m/s is not "
+                          f"positive (contact point speed {v_cx0:.4g} m/s, slip "
+                          f"{float(eqs.sx[k]):.4g})")
+        eqs = eqs.take(rolling)
+        kin = take_rows(kin, rolling)
+    m = len(eqs.rows)
+    a, K, C, masses = state_matrices(c, eqs.s, kin, (m,))
+    w, mv, shapes = stacked_modes(a, K, C, masses, eqs.scale)
+    ok = status == "ok"
+    alpha0, sx, sy, omega = eqs.alpha0, eqs.sx, eqs.sy, kin.omega
+    if m < n:  # NaN rows for the points not analysed
+        r = eqs.rows
+        out = [np.full((n, *x.shape[1:]), math.nan, dtype=x.dtype)
+               for x in (w, mv, alpha0, sx, sy, omega)]
+        for o_arr, x in zip(out, (w, mv, alpha0, sx, sy, omega), strict=True):
+            o_arr[r] = x
+        w, mv, alpha0, sx, sy, omega = out
+    return PointsAnalysis(ok=ok, status=status, reasons=reasons, eigenvalues=w,
+                         mode_eigenvalues=mv, alpha0=alpha0, sigma_x0=sx, sigma_y0=sy,
+                         omega0=omega, _shapes=shapes, _rows=eqs.rows)
+
+
+def kinematic_at(c: Constants, eqs: Equilibria, speed: NDArray) -> Kinematic:
+    """The linear model's speed-dependent part at ``speed`` ((m,) or (m, k) against the rows)."""
+    given = ~np.isnan(eqs.yaw_given)
+    two = speed.ndim == 2
+    phi = eqs.phi[:, None] if two else eqs.phi
+    yaw = c.g * np.tan(phi) / speed  # the steady turn, where no yaw rate is given
+    if given.any():
+        yaw = np.where(given[:, None] if two else given,
+                       eqs.yaw_given[:, None] if two else eqs.yaw_given, yaw)
+    if two:
+        return LINEAR_ON_ARRAYS.kinematic(c, _column(eqs.s), speed, yaw, eqs.sx[:, None],
+                                          eqs.sy[:, None], _column(eqs.te))
+    return LINEAR_ON_ARRAYS.kinematic(c, eqs.s, speed, yaw, eqs.sx, eqs.sy, eqs.te)
+
+
+def _column(nt: Any) -> Any:
+    return type(nt)(*(x[:, None] if np.ndim(x) else x for x in nt))
+
+
+def driveline_real_parts(c: Constants, eqs: Equilibria, speed: NDArray) -> NDArray:
+    """Driveline real parts at ``speed`` ((m,) or (m, k)); NaN where unsolved (v_r <= 0)."""
+    kin = kinematic_at(c, eqs, speed)
+    two = speed.ndim == 2
+    s = _column(eqs.s) if two else eqs.s
+    shape = speed.shape
+    a, K, C, masses = state_matrices(c, s, kin, shape)
+    scale = tuple(np.broadcast_to(x[:, None] if two else x, shape).ravel() for x in eqs.scale)
+    _, mv, _ = stacked_modes(a, K, C, masses, scale)  # type: ignore[arg-type]
+    real = mv[:, 2].real.reshape(shape)
+    with np.errstate(invalid="ignore"):
+        return np.where(np.broadcast_to(kin.v_r, shape) > 0.0, real, math.nan)

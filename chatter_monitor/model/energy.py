@@ -18,17 +18,15 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from chatter_monitor.model.equations import slips, tyre_levers
+from chatter_monitor.model.equations import tyre_levers
 
 if TYPE_CHECKING:
-    from numpy.typing import NDArray
 
     from chatter_monitor.model.analysis import PointReport
     from chatter_monitor.model.parameters import MotorcycleParameters
 
 __all__ = ["EnergyFlow", "driveline_energy_flow"]
 
-_H = 1e-30
 _NEGLIGIBLE = 1e-9
 
 
@@ -79,11 +77,3 @@ def driveline_energy_flow(report: PointReport, p: MotorcycleParameters) -> Energ
         power_y=float(np.real(f_y * np.conj(v_sy))) / (2.0 * abs(v_sy) ** 2) if lateral
         else None,
     )
-
-
-def slip_rows(report: PointReport, p: MotorcycleParameters) -> NDArray:
-    """d(sigma_x, sigma_y)/d(alpha, theta, phi, alpha', theta', phi'): (2, 6), for Fig 6."""
-    eq = report.equilibrium
-    x = np.array([eq.alpha0, 0.0, eq.phi0, 0.0, 0.0, 0.0])[:, None] + 1j * _H * np.eye(6)
-    sx, sy = slips(x[0], x[2], x[3], x[4], x[5], eq.inputs, p)
-    return np.imag(np.array([sx, sy])) / _H

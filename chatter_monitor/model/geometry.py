@@ -77,7 +77,8 @@ def chain_angle(alpha: ArrayLike, delta: Any, p: _P, m: ModuleType = np) -> NDAr
     return m.asin(sin_chain_angle(alpha, delta, p, m))
 
 
-def chain_length(alpha: ArrayLike, theta: ArrayLike, delta: Any, p: _P) -> NDArray:
+def chain_length(alpha: ArrayLike, theta: ArrayLike, delta: Any, p: _P,
+                 m: ModuleType = np) -> NDArray:
     """l_c(alpha, theta), stretched length of the chain, eq (7), up to a constant.
 
     theta is the wheel angle relative to the rolling frame, measured against the steady
@@ -88,8 +89,8 @@ def chain_length(alpha: ArrayLike, theta: ArrayLike, delta: Any, p: _P) -> NDArr
     """
     # eq (7), constant terms dropped (see docstring)
     return (
-        tangent_length(alpha, p)
-        - delta * (p.r_p - p.r_c) * (alpha + chain_angle(alpha, delta, p))
+        tangent_length(alpha, p, m)
+        - delta * (p.r_p - p.r_c) * (alpha + chain_angle(alpha, delta, p, m))
         + delta * p.r_c * theta
     )
 

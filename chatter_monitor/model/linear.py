@@ -10,7 +10,6 @@ are kept here and listed in ``docs/model.md``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -21,6 +20,7 @@ from chatter_monitor.model.equations import (
     mass_diagonal,
     tyre_levers,
 )
+from chatter_monitor.model.linearisation import LinearModel
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
@@ -28,41 +28,9 @@ if TYPE_CHECKING:
     from chatter_monitor.model.equilibrium import Equilibrium
     from chatter_monitor.model.parameters import MotorcycleParameters
 
-__all__ = ["LinearModel", "linearise", "state_matrix"]
+__all__ = ["linearise"]
 
 _H = 1e-30
-
-
-@dataclass(frozen=True)
-class LinearModel:
-    """M q'' + C q' + K q = 0 in q = (alpha, theta, phi), dimensional (SI).
-
-    ``stiffness`` and ``damping`` hold the parts by source; their sums are K and C.
-    ``force_rows`` hold the linearised ground forces: for each of ``fx``, ``fy``, ``fz`` a
-    length-6 row of derivatives with respect to (alpha, theta, phi, alpha', theta', phi').
-    """
-
-    M: NDArray
-    C: NDArray
-    K: NDArray
-    stiffness: dict[str, NDArray]
-    damping: dict[str, NDArray]
-    force_rows: dict[str, NDArray]
-
-    @property
-    def A(self) -> NDArray:  # noqa: N802 - the state matrix's usual symbol
-        """The 6x6 first-order state matrix for x = (q, q')."""
-        return state_matrix(self.M, self.C, self.K)
-
-
-def state_matrix(M: NDArray, C: NDArray, K: NDArray) -> NDArray:
-    """[[0, I], [-M^-1 K, -M^-1 C]], built directly (np.block costs as much as eigvals)."""
-    a = np.zeros((6, 6))
-    a[0, 3] = a[1, 4] = a[2, 5] = 1.0
-    m_inv = 1.0 / np.diag(M)  # the model's mass matrix is diagonal, eqs (A13)-(A15)
-    a[3:, :3] = -m_inv[:, None] * K
-    a[3:, 3:] = -m_inv[:, None] * C
-    return a
 
 
 def _perturbed_states(x0: NDArray) -> NDArray:

@@ -13,12 +13,14 @@ Reported per mode as ``control.damp`` does: damped frequency (Hz), damping ratio
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+from scipy.linalg import lapack
 from scipy.optimize import linear_sum_assignment
 
 if TYPE_CHECKING:
@@ -26,17 +28,25 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DOF_NAMES",
+    "DOMINANT_DOF",
     "MODE_NAMES",
+    "LabelledModes",
     "Mode",
     "ModeSet",
+    "Shape",
+    "driveline_real_parts_by_dominance",
+    "eigen_decomposition",
+    "eigenvector",
+    "label_modes",
     "modal_analysis",
+    "mode_candidates",
     "track_modes",
 ]
 
 MODE_NAMES = ("bounce", "rear_hop", "driveline")
 DOF_NAMES = ("alpha", "theta", "phi")
-# the DOF that names each mode, in MODE_NAMES order
-_DOMINANT = {"bounce": 2, "rear_hop": 0, "driveline": 1}
+DOMINANT_DOF = (2, 0, 1)
+"""The coordinate that names each mode, in MODE_NAMES order (phi, alpha, theta)."""
 
 
 @dataclass(frozen=True)
@@ -130,7 +140,7 @@ def modal_analysis(a: NDArray, scale: Sequence[float], previous: ModeSet | None 
     if previous is None:
         # each mode takes the candidate in which its coordinate dominates most
         share = np.abs(shapes) / np.linalg.norm(shapes, axis=1, keepdims=True)
-        cost = -np.array([share[:, _DOMINANT[name]] for name in MODE_NAMES])
+        cost = -np.array([share[:, d] for d in DOMINANT_DOF])
     else:
         cost = np.array([_tracking_cost(previous.by_name(name), values, shapes)
                          for name in MODE_NAMES])
@@ -156,3 +166,189 @@ def track_modes(
     for a, scale in matrices:
         out.append(modal_analysis(a, scale, previous=out[-1] if out else None))
     return out
+
+
+# ---------------------------------------------------------------------------------------------
+# One point on Python floats: the labels of modal_analysis without building Mode records
+# ---------------------------------------------------------------------------------------------
+
+
+_dgeev = lapack.dgeev
+# the labels on arrays (driveline_real_parts_by_dominance): every assignment of the three
+# modes to three of the six eigenvalues (bounce, rear hop, driveline), and how much better
+# than the next the best one's summed share must be for it to be the assignment solver's
+# optimum too
+_TRIPLES = np.array(list(itertools.permutations(range(6), 3)))
+# ... as indices into a row's (coordinate, candidate) shares
+_TRIPLE_INDEX = (np.array(DOMINANT_DOF)[:, None] * 6 + _TRIPLES.T)
+_ASSIGNMENT_GAP = 1e-12
+
+Shape = tuple[complex, complex, complex]
+LabelledModes = tuple[tuple[complex, Shape, float], ...]
+"""Per mode in MODE_NAMES order: its eigenvalue, eq (15) shape (largest component 1) and
+the shape's squared norm."""
+
+
+def eigen_decomposition(a: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+    """(wr, wi, vr) of LAPACK dgeev; ``a`` is overwritten."""
+    wr, wi, _, vr, info = _dgeev(a, compute_vl=0, overwrite_a=1)
+    if info != 0:
+        raise np.linalg.LinAlgError("Eigenvalues did not converge")
+    return wr, wi, vr
+
+
+def mode_candidates(wr: NDArray, wi: NDArray, vr: NDArray, scale: tuple[float, float, float],
+                ) -> tuple[list[complex], list[Shape], list[float], list[tuple[float, ...]]]:
+    """Eigenvalues with Im >= 0 and their eq (15) shapes (largest component 1, modes.py).
+
+    Also the shapes' squared norms and each coordinate's share of the norm.
+    """
+    re, im, (r0, r1, r2) = wr.tolist(), wi.tolist(), vr[:3].tolist()
+    l0, l1, l2 = scale
+    values: list[complex] = []
+    shapes: list[Shape] = []
+    norms: list[float] = []
+    shares: list[tuple[float, ...]] = []
+    for j in range(6):
+        w = im[j]
+        if w > 0.0:
+            s0 = l0 * complex(r0[j], r0[j + 1])
+            s1 = l1 * complex(r1[j], r1[j + 1])
+            s2 = l2 * complex(r2[j], r2[j + 1])
+        elif w == 0.0:
+            s0, s1, s2 = complex(l0 * r0[j]), complex(l1 * r1[j]), complex(l2 * r2[j])
+        else:
+            continue
+        a0, a1, a2 = abs(s0), abs(s1), abs(s2)
+        # _normalise: argmax takes the first of equal magnitudes
+        if a0 >= a1 and a0 >= a2:
+            top, big = s0, a0
+        elif a1 >= a2:
+            top, big = s1, a1
+        else:
+            top, big = s2, a2
+        m0, m1, m2 = a0 / big, a1 / big, a2 / big
+        n2 = m0 * m0 + m1 * m1 + m2 * m2
+        inv = 1.0 / math.sqrt(n2)
+        values.append(complex(re[j], w))
+        shapes.append((s0 / top, s1 / top, s2 / top))
+        norms.append(n2)
+        shares.append((m0 * inv, m1 * inv, m2 * inv))
+    return values, shapes, norms, shares
+
+
+def driveline_real_parts_by_dominance(w: NDArray, v: NDArray, scale: tuple[float, float, float],
+                            ) -> tuple[NDArray, NDArray]:
+    """Driveline real parts of ``n`` eigen-analyses labelled afresh, and the rows left unsure.
+
+    ``w`` (n, 6) and ``v`` (n, 6, 6) are numpy.linalg.eig's: the same dgeev as
+    :func:`eigen_decomposition`, its complex vectors assembled from the real packing as
+    :func:`mode_candidates` does. The candidates (Im >= 0), their eq (15) shares and the
+    picks are :func:`mode_candidates` and :func:`label_modes` with no previous modes, the same
+    arithmetic on arrays: each mode takes the candidate in which its coordinate dominates
+    most (the first of equal shares). Where two modes pick the same candidate, the
+    assignment of largest summed share (scipy's optimum, when it is unique) is found by
+    trying every one. A row is left to the scalar path (``unsure``) when two assignments'
+    sums are within rounding of each other or a shape has no (alpha, theta, phi) part.
+    """
+    n = w.shape[0]
+    cand = w.imag >= 0.0  # (n, 6)
+    # eq (15) shapes (alpha l_a, theta R_R0, phi l_f), the largest magnitude 1, and each
+    # coordinate's share of the norm: (n, coordinate, candidate), _candidates' arithmetic
+    # (the sum of squares is added in coordinate order, as there)
+    a = np.abs(v[:, :3, :] * np.array(scale)[:, None])
+    big = a.max(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        m = a / big[:, None, :]
+        inv = 1.0 / np.sqrt((m * m).sum(axis=1))
+    shares = np.where(cand[:, None, :], m * inv[:, None, :], -math.inf)
+    picks = shares.argmax(axis=2)  # (n, coordinate)
+    p0, p1, p2 = picks[:, 0], picks[:, 1], picks[:, 2]
+    # a candidate with no (alpha, theta, phi) part: the scalar path divides by zero there
+    unsure = np.zeros(n, dtype=bool) if big.all() else ((big == 0.0) & cand).any(axis=1)
+    shared = ((p0 == p1) | (p1 == p2) | (p0 == p2)) & ~unsure
+    if shared.any():
+        rows = np.flatnonzero(shared)
+        r = np.arange(rows.size)
+        # summed shares of every assignment (bounce, rear hop, driveline: DOMINANT_DOF order)
+        total = shares[rows].reshape(rows.size, 18)[:, _TRIPLE_INDEX].sum(axis=1)
+        best = total.argmax(axis=1)  # the first of equal sums
+        top = total[r, best]
+        total[r, best] = -math.inf
+        unsure[rows] = ~(top - total.max(axis=1) > _ASSIGNMENT_GAP)
+        p1[rows] = _TRIPLES[best, 2]
+    return w.real[np.arange(n), p1], unsure
+
+
+def _assign(cost: list[list[float]]) -> list[int]:
+    """The candidate of each mode minimising the summed cost (:func:`modal_analysis`).
+
+    Each mode's cheapest candidate, when they are all different, is the optimum; otherwise
+    scipy's assignment solver decides, as the reference does.
+    """
+    best = [row.index(min(row)) for row in cost]
+    if len(set(best)) == len(best):
+        return best
+    rows, cols = linear_sum_assignment(np.array(cost))
+    out = [0, 0, 0]
+    for r, col in zip(rows.tolist(), cols.tolist(), strict=True):
+        out[r] = col
+    return out
+
+
+def _tracking_costs(values: list[complex], shapes: list[Shape], norms: list[float],
+                   previous: LabelledModes, shortcut: bool) -> list[list[float]]:
+    """1 - MAC of the eigenvectors plus the relative eigenvalue jump (:func:`_tracking_cost`).
+
+    With ``shortcut``, a row's costs other than its nearest candidate's are left infinite
+    when every other candidate's jump alone exceeds that cost (MAC <= 1): its minimum is
+    then known, and it is all the caller needs when the rows' minima differ.
+    """
+    cost = []
+    for lam_p, (p0, p1, p2), pn in previous:
+        q0, q1, q2 = p0.conjugate(), p1.conjugate(), p2.conjugate()
+        inv = 1.0 / max(abs(lam_p), 1.0)
+        jumps = [abs(v - lam_p) * inv for v in values]
+        if shortcut:
+            ordered = sorted(jumps)
+            near = jumps.index(ordered[0])
+            a, b, c = shapes[near]
+            d = abs(a * q0 + b * q1 + c * q2)
+            best = 1.0 - d * d / (norms[near] * pn) + ordered[0]
+            if ordered[1] > best:
+                row = [math.inf] * len(values)
+                row[near] = best
+                cost.append(row)
+                continue
+        row = []
+        for (a, b, c), n, j in zip(shapes, norms, jumps, strict=True):
+            d = abs(a * q0 + b * q1 + c * q2)
+            row.append(1.0 - d * d / (n * pn) + j)
+        cost.append(row)
+    return cost
+
+
+def label_modes(values: list[complex], shapes: list[Shape], norms: list[float],
+           shares: list[tuple[float, ...]], previous: LabelledModes | None) -> LabelledModes:
+    """Pick the bounce, rear hop and driveline candidates (:func:`modal_analysis`)."""
+    if previous is None:
+        # each mode takes the candidate in which its coordinate dominates most
+        cost = [[-sh[d] for sh in shares] for d in DOMINANT_DOF]
+    else:
+        cost = _tracking_costs(values, shapes, norms, previous, shortcut=True)
+        best = [row.index(min(row)) for row in cost]
+        if len(set(best)) == len(best):
+            return tuple((values[k], shapes[k], norms[k]) for k in best)
+        cost = _tracking_costs(values, shapes, norms, previous, shortcut=False)
+    chosen = _assign(cost)
+    return tuple((values[k], shapes[k], norms[k]) for k in chosen)
+
+
+def eigenvector(v: NDArray, wi: NDArray, i: int) -> NDArray:
+    """Eigenvector ``i`` from dgeev's real packing of complex pairs."""
+    if wi[i] > 0.0:
+        return v[:, i] + 1j * v[:, i + 1]
+    if wi[i] < 0.0:
+        return v[:, i - 1] - 1j * v[:, i]
+    return v[:, i].astype(complex)
+

@@ -21,13 +21,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from chatter_monitor.model.geometry import chain_length
-from chatter_monitor.model.linear import state_matrix
+from chatter_monitor.model.linearisation import state_matrix
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
     from chatter_monitor.model.equilibrium import Equilibrium
-    from chatter_monitor.model.linear import LinearModel
+    from chatter_monitor.model.linearisation import LinearModel
     from chatter_monitor.model.parameters import MotorcycleParameters
 
 __all__ = [

@@ -17,20 +17,40 @@ a Monte Carlo run of the full model.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from chatter_monitor.model.analysis import analyse
-from chatter_monitor.model.errors import ParameterError
-from chatter_monitor.model.sensitivity import DrivelineSensitivity, driveline_sensitivity
+from chatter_monitor.model.errors import EquilibriumError, ModelError, ParameterError
+from chatter_monitor.model.linearisation import constants, point_state_matrix
+from chatter_monitor.model.sensitivity import (
+    DEFAULT_RELATIVE_STEP,
+    DrivelineSensitivity,
+    driveline_sensitivity,
+    eigenvalue_derivatives,
+)
+from chatter_monitor.model.tyre_inverse import Warm, warm_inverse_slips
 
 if TYPE_CHECKING:
+    from numpy.typing import NDArray
+
     from chatter_monitor.model.modes import ModeSet
     from chatter_monitor.model.operating_point import OperatingPoint
     from chatter_monitor.model.parameters import MotorcycleParameters
+    from chatter_monitor.model.point_analysis import AnalysedPoint, PointModel
 
-__all__ = ["RiskReport", "chatter_risk", "normal_quantile"]
+__all__ = [
+    "RiskReport",
+    "chatter_risk",
+    "normal_quantile",
+    "probability_unstable",
+    "real_part_sd",
+    "uncertain_parameters",
+]
 
 _SQRT2 = math.sqrt(2.0)
 
@@ -47,6 +67,31 @@ def normal_quantile(prob: float) -> float:
     if not 0.0 < prob < 1.0:
         raise ValueError(f"probability must be in (0, 1), got {prob!r}")
     return float(ndtri(prob))
+
+
+def uncertain_parameters(p: MotorcycleParameters) -> dict[str, float]:
+    """The parameters with a positive standard deviation in ``p.sd``, checked.
+
+    Raises
+    ------
+    ParameterError
+        A standard deviation is negative, non-finite or names an unknown parameter.
+    """
+    known = set(p.scalar_names())
+    for name, sd in p.sd.items():
+        if name not in known:
+            raise ParameterError(f"risk: standard deviation for unknown parameter '{name}'")
+        if not (math.isfinite(sd) and sd >= 0.0):
+            raise ParameterError(f"risk: standard deviation of '{name}' must be finite and "
+                                 f">= 0, got {sd!r}")
+    return {n: float(sd) for n, sd in p.sd.items() if sd > 0.0}
+
+
+def probability_unstable(real_part: float, real_part_sd: float) -> float:
+    """P(Re lambda > 0) under the normal approximation; the plain verdict when sd = 0."""
+    if real_part_sd > 0.0:
+        return _normal_cdf(real_part / real_part_sd)
+    return 1.0 if real_part > 0.0 else 0.0
 
 
 @dataclass(frozen=True)
@@ -123,14 +168,7 @@ def chatter_risk(
     """
     if not 0.0 < coverage < 1.0:
         raise ValueError(f"coverage must be in (0, 1), got {coverage!r}")
-    known = set(p.scalar_names())
-    for name, sd in p.sd.items():
-        if name not in known:
-            raise ParameterError(f"risk: standard deviation for unknown parameter '{name}'")
-        if not (math.isfinite(sd) and sd >= 0.0):
-            raise ParameterError(f"risk: standard deviation of '{name}' must be finite and "
-                                 f">= 0, got {sd!r}")
-    uncertain = {n: float(sd) for n, sd in p.sd.items() if sd > 0.0}
+    uncertain = uncertain_parameters(p)
 
     if not uncertain and sensitivities is None:
         real_part = analyse(op, p, previous=previous).modes.driveline.real_part
@@ -152,16 +190,74 @@ def chatter_risk(
     terms = {n: derivatives[n] * uncertain[n] for n in uncertain}
     variance = math.fsum(t * t for t in terms.values())
     sd_re = math.sqrt(variance)
-    if sd_re > 0.0:
-        risk = _normal_cdf(real_part / sd_re)
-        contributions = {n: terms[n] ** 2 / variance
-                         for n in sorted(terms, key=lambda k: terms[k] ** 2, reverse=True)}
-    else:
-        risk = 1.0 if real_part > 0.0 else 0.0
-        contributions = {}
+    risk = probability_unstable(real_part, sd_re)
+    contributions = {n: terms[n] ** 2 / variance
+                     for n in sorted(terms, key=lambda k: terms[k] ** 2, reverse=True)
+                     } if sd_re > 0.0 else {}
     half = normal_quantile(0.5 + 0.5 * coverage) * sd_re
     return RiskReport(
         real_part=real_part, real_part_sd=sd_re, chatter_risk=risk,
         band=(real_part - half, real_part + half), coverage=coverage,
         terms=terms, contributions=contributions,
     )
+
+
+def real_part_sd(
+    model: PointModel, point: AnalysedPoint, rel_step: float = DEFAULT_RELATIVE_STEP,
+) -> float:
+    """The driveline real part's first-order sd, :func:`chatter_risk`'s ``real_part_sd``.
+
+    Eq (25) on central differences of ``model``'s state matrix with the equilibrium
+    re-solved for each uncertain parameter (``p.sd``), as
+    :func:`~.sensitivity.driveline_sensitivity` does; the driveline is ``point``'s.
+
+    Raises
+    ------
+    ParameterError
+        A standard deviation is negative, non-finite or names an unknown parameter.
+    ModelError
+        The point cannot be analysed with a parameter changed, or the driveline
+        eigenvalue is defective.
+    """
+    uncertain = uncertain_parameters(model.params)
+    if not uncertain:
+        return 0.0
+    p = model.params
+    slopes = []
+    for name, sd in uncertain.items():
+        tau = p.value(name)
+        h = rel_step * (abs(tau) if tau != 0.0 else sd)
+        slopes.append((_perturbed_state_matrix(model, point, name, tau + h)
+                       - _perturbed_state_matrix(model, point, name, tau - h)) / (2.0 * h))
+    # eq (25) for every parameter at once, the driveline being the point's (its labels)
+    _, d_lambda = eigenvalue_derivatives(point.state_matrix(), np.stack(slopes),
+                                         point.driveline)
+    terms = d_lambda.real * np.array(list(uncertain.values()))
+    return math.sqrt(math.fsum((terms * terms).tolist()))
+
+
+def _perturbed_state_matrix(model: PointModel, point: AnalysedPoint, name: str,
+                            value: float) -> NDArray:
+    """The state matrix at ``point.op`` with one parameter set to ``value``."""
+    p = model.params
+    op = point.op
+    c = model.perturbed_constants.get((name, value))
+    if c is None:
+        if name.startswith("tyre."):
+            tyre = dataclasses.replace(p.tyre, **{name[5:]: value})
+            c = constants(p, model.values, tyre)
+        else:
+            c = constants(p, {**model.values, name: value})
+        model.perturbed_constants[name, value] = c
+    if name.startswith("tyre."):
+        try:
+            slips = warm_inverse_slips(c.tyre, op.fx, op.fy, op.fz, op.roll,
+                                       Warm(op.fz, op.roll, point.sx, point.sy, point.te))
+        except ModelError as err:
+            raise EquilibriumError(f"equilibrium: {err}") from err
+    else:
+        # the slips, and the tyre there, do not depend on the other parameters
+        slips = (point.sx, point.sy, point.te, (0.0, 0.0))
+    parts = model.linear_parts(op, c, None, slips, validated=True)
+    s = parts.s
+    return point_state_matrix(c.J_alpha, c.J_why, s.J_phi, c, s, parts.kin)

@@ -1,4 +1,4 @@
-"""Rear-tyre force model: a simplified motorcycle Magic Formula, its gradients and inverse.
+"""Rear-tyre force model: a simplified motorcycle Magic Formula and its gradients.
 
 Conventions follow the paper: SAE axes (x forward, y right, z down) and *theoretical* slips
 
@@ -19,26 +19,31 @@ The force functions use only analytic numpy operations (``np.sin``, ``np.cos``,
 
 from __future__ import annotations
 
-import cmath
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
+from types import ModuleType
 from typing import Any, NamedTuple, TypeAlias
 
 import numpy as np
 import numpy.typing as npt
 
-from chatter_monitor.model.errors import TyreInverseError
-
 __all__ = [
     "EXAMPLE_TYRE",
+    "TYRE_ON_ARRAYS",
+    "TYRE_ON_FLOATS",
     "PracticalGradients",
+    "TyreCoefficients",
+    "TyreEvaluation",
     "TyreGradients",
+    "TyreKernels",
     "TyreParameters",
     "gradients_from_practical_eq18",
-    "inverse_slips",
+    "make_tyre_kernels",
     "practical_gradients",
     "practical_slips",
+    "sine_arguments",
     "theoretical_slips",
     "tyre_forces",
     "tyre_gradients",
@@ -51,9 +56,6 @@ _Fn: TypeAlias = Callable[[Any], Any]
 
 #: Complex-step size: ``df/dx = imag(f(x + i h)) / h`` (no subtractive cancellation).
 _H = 1e-30
-_HALF_PI = 0.5 * math.pi
-#: A slip large enough to stand for "infinite" when probing the end of a branch.
-_HUGE = 1e15
 
 
 @dataclass(frozen=True, slots=True)
@@ -147,7 +149,7 @@ class PracticalGradients(NamedTuple):
 
 
 # ---------------------------------------------------------------------------------------------
-# The model. One implementation, run with numpy (arrays) or cmath/math (fast scalars).
+# The model: numpy ufuncs, so floats, complex numbers and arrays alike
 # ---------------------------------------------------------------------------------------------
 
 
@@ -181,8 +183,8 @@ def _coefficients(fz: Any, camber: Any, p: TyreParameters, atan: _Fn) -> _Coeffi
     return _Coefficients(load, mu_x * load, mu_y * load, b_x, b_y, p.c_gamma * atan(b_g * camber))
 
 
-def _sine_arguments(kappa: Any, alpha: Any, c: _Coefficients, p: TyreParameters,
-                    atan: _Fn) -> tuple[Any, Any]:
+def sine_arguments(kappa: Any, alpha: Any, c: _Coefficients | TyreCoefficients,
+                   p: TyreParameters, atan: _Fn = math.atan) -> tuple[Any, Any]:
     """Arguments of the sines of Fx0 and Fy0 (the branch is rising while they are < pi/2)."""
     bk = c.b_x * kappa
     ba = c.b_y * alpha
@@ -194,7 +196,7 @@ def _sine_arguments(kappa: Any, alpha: Any, c: _Coefficients, p: TyreParameters,
 def _forces(kappa: Any, alpha: Any, c: _Coefficients, p: TyreParameters,
             sin: _Fn, cos: _Fn, atan: _Fn) -> tuple[Any, Any]:
     """Combined-slip forces from practical slips and precomputed coefficients."""
-    theta_x, theta_y = _sine_arguments(kappa, alpha, c, p, atan)
+    theta_x, theta_y = sine_arguments(kappa, alpha, c, p, atan)
     g_xa = cos(p.c_xa * atan(p.b_xa * alpha))
     g_yk = cos(p.c_yk * atan(p.b_yk * kappa))
     return g_xa * (c.d_x * sin(theta_x)), g_yk * (c.d_y * sin(theta_y))
@@ -399,208 +401,204 @@ def gradients_from_practical_eq18(
 
 
 # ---------------------------------------------------------------------------------------------
-# Inverse: slips from measured forces
+# The closed-form forces and gradients: one text for a point (math) and for arrays (numpy)
 # ---------------------------------------------------------------------------------------------
 
 
-def _branch_limit(d: float, theta: float) -> float:
-    """The force ``d sin(theta)`` at the end of a branch, or the peak ``+-d`` if passed."""
-    if theta >= _HALF_PI:
-        return d
-    if theta <= -_HALF_PI:
-        return -d
-    return d * math.sin(theta)
+class TyreCoefficients(NamedTuple):
+    """The Magic Formula's load and camber factors at one (fz, camber), with derivatives.
 
-
-def _inverse_error(fx: float, fy: float, fz: float, camber: float, why: str) -> TyreInverseError:
-    """The error of :func:`inverse_slips`, naming the operating point and the cause."""
-    return TyreInverseError(
-        f"no tyre slips for fx={fx:.6g} N, fy={fy:.6g} N at fz={fz:.6g} N, "
-        f"camber={camber:.6g} rad: {why}"
-    )
-
-
-def inverse_slips(fx: float, fy: float, fz: float, camber: float, p: TyreParameters,
-                  tol: float = 1e-9, *, max_iterations: int = 50) -> tuple[float, float]:
-    """Theoretical slips that give measured forces, on the rising (pre-peak) branch.
-
-    Damped Newton on ``(sigma_x, sigma_y)`` with the complex-step Jacobian, from the linear
-    guess ``kappa = fx/K_x``, ``alpha = (fy - Fy(alpha=0))/(dFy/dalpha at alpha=0)`` (camber
-    thrust removed). Every iterate is kept on the rising branch: both sine arguments of the
-    Magic Formula (``c_x arctan(...)`` and, for Fy, ``c_y arctan(...) + c_gamma arctan(B_g
-    camber)``) stay strictly inside ``(-pi/2, pi/2)``, with ``sigma_x > -1`` and
-    ``|alpha| < pi/2``, and inside the combined-slip grip envelope, where the Jacobian
-    determinant is positive (beyond its fold the same forces have a second, larger-slip
-    preimage). A step that would leave that region or not reduce the residual is halved.
-    Typically 3-6 iterations.
-
-    Parameters
-    ----------
-    fx, fy : float
-        Measured SAE longitudinal and lateral forces (N).
-    fz : float
-        SAE normal force (N); must be negative (tyre loaded).
-    camber : float
-        Camber = roll angle (rad).
-    p : TyreParameters
-        Tyre coefficients.
-    tol : float, optional
-        Converged when ``hypot(Fx - fx, Fy - fy) <= tol * max(-fz, 1 N)``.
-    max_iterations : int, optional
-        Newton iterations before giving up.
-
-    Returns
-    -------
-    sigma_x, sigma_y : float
-        Theoretical slips (-).
-
-    Raises
-    ------
-    TyreInverseError
-        Non-finite input, no contact (``fz >= 0``), a model that is degenerate at this load
-        and camber, a force beyond the available grip, or no convergence (typically a force
-        pair inside the pure-slip limits but beyond the combined-slip grip).
+    Suffix ``_f``: d/dfz (SAE fz); ``_c``: d/dcamber.
     """
-    fx, fy, fz, camber, tol = float(fx), float(fy), float(fz), float(camber), float(tol)
 
-    def fail(why: str) -> TyreInverseError:
-        """Error naming this call's inputs."""
-        return _inverse_error(fx, fy, fz, camber, why)
+    load: Any
+    mu_scale: Any
+    d_x: Any
+    d_x_f: Any
+    d_x_c: Any
+    d_y: Any
+    d_y_f: Any
+    d_y_c: Any
+    b_x: Any
+    b_x_f: Any
+    b_x_c: Any
+    b_y: Any
+    b_y_f: Any
+    b_y_c: Any
+    theta_gamma: Any
+    theta_gamma_f: Any
+    theta_gamma_c: Any
 
-    if not all(map(math.isfinite, (fx, fy, fz, camber))):
-        raise fail("non-finite input")
-    if fz >= 0.0:
-        raise fail("no contact: fz >= 0 (SAE fz is negative under load)")
-    if not (tol > 0.0 and math.isfinite(tol)):
-        raise ValueError(f"tol must be positive and finite, got {tol!r}")
 
-    c = _coefficients(fz, camber, p, math.atan)
-    if not (c.d_x > 0.0 and c.d_y > 0.0):
-        raise fail(f"non-positive peak force (D_x={c.d_x:.6g} N, D_y={c.d_y:.6g} N): the "
-                   "friction load/camber scaling is outside its valid range")
-    if not (c.b_x > 0.0 and c.b_y > 0.0):
-        raise fail(f"non-positive slip stiffness (B_x={c.b_x:.6g}, B_y={c.b_y:.6g}; "
-                   f"kx_camber*camber**2 = {p.kx_camber * camber * camber:.6g}): the model "
-                   "is invalid at this load and camber")
+class TyreEvaluation(NamedTuple):
+    """Fx, Fy at theoretical slips and their eight gradients (:class:`TyreGradients`)."""
 
-    # Pure-slip grip on the rising branch: the peak D, or the force at the end of the slip
-    # range (kappa -> -1 locked wheel, kappa -> inf, |alpha| -> pi/2) if the peak lies beyond.
-    th_x_lo, th_y_lo = _sine_arguments(-1.0, -_HALF_PI, c, p, math.atan)
-    th_x_hi, th_y_hi = _sine_arguments(_HUGE, _HALF_PI, c, p, math.atan)
-    fx_lo, fx_hi = _branch_limit(c.d_x, th_x_lo), _branch_limit(c.d_x, th_x_hi)
-    fy_lo, fy_hi = _branch_limit(c.d_y, th_y_lo), _branch_limit(c.d_y, th_y_hi)
-    if not fx_lo <= fx <= fx_hi:
-        raise fail(f"requested |Fx| exceeds the available grip mu_x*load = {c.d_x:.6g} N "
-                   f"(pre-peak range {fx_lo:.6g} .. {fx_hi:.6g} N)")
-    if not fy_lo <= fy <= fy_hi:
-        raise fail(f"requested Fy is outside the available lateral grip, pre-peak range "
-                   f"{fy_lo:.6g} .. {fy_hi:.6g} N (mu_y*load = {c.d_y:.6g} N)")
+    fx: Any
+    fy: Any
+    c_sx_x: Any
+    c_sy_x: Any
+    c_fz_x: Any
+    c_phi_x: Any
+    c_sx_y: Any
+    c_sy_y: Any
+    c_fz_y: Any
+    c_phi_y: Any
+    theta_x: Any
+    """argument of Fx0's sine (the branch rises while |theta_x| < pi/2)"""
+    theta_y: Any
+    """argument of Fy0's sine"""
+    alpha_slip: Any
+    """the practical slip angle"""
 
-    def inside(kappa: float, alpha: float) -> bool:
-        """Whether practical slips are on the rising branch of both pure-slip curves."""
-        if not (kappa > -1.0 and -_HALF_PI < alpha < _HALF_PI):
-            return False
-        th_x, th_y = _sine_arguments(kappa, alpha, c, p, math.atan)
-        return -_HALF_PI < th_x < _HALF_PI and -_HALF_PI < th_y < _HALF_PI
 
-    # A point on the rising branch to pull outside guesses towards: kappa = 0 and the slip
-    # angle that cancels the camber part of the lateral sine argument if camber alone is
-    # past the peak (possible only with c_gamma > 1).
-    anchor_alpha = 0.0
-    if not inside(0.0, 0.0):
-        lo, hi = -_HALF_PI, _HALF_PI
-        for _ in range(60):
-            anchor_alpha = 0.5 * (lo + hi)
-            if _sine_arguments(0.0, anchor_alpha, c, p, math.atan)[1] > 0.0:
-                hi = anchor_alpha
-            else:
-                lo = anchor_alpha
-        if not inside(0.0, anchor_alpha):
-            raise fail("camber thrust alone is beyond the peak lateral force")
+class TyreKernels(NamedTuple):
+    """The closed-form tyre functions, bound to one set of elementary functions."""
 
-    # Linear guess. dFx/dkappa = K_x = B_x c_x D_x at zero slip; dFy/dalpha at alpha = 0 is
-    # B_y c_y D_y cos(theta_gamma) and Fy(alpha = 0) = D_y sin(theta_gamma).
-    kappa = fx / (c.b_x * p.c_x * c.d_x)
-    cos_g = math.cos(c.theta_gamma)
-    alpha = anchor_alpha
-    if cos_g > 0.0:
-        alpha += (fy - c.d_y * math.sin(c.theta_gamma)) / (c.b_y * p.c_y * c.d_y * cos_g)
-    ih = 1j * _H
-    f_tol = tol * max(c.load, 1.0)
+    coefficients: Callable[..., TyreCoefficients]
+    forces: Callable[..., TyreEvaluation]
 
-    def evaluate(sx: float, sy: float) -> tuple[float, float, float, float, float, float]:
-        """Residual and Jacobian (rx, ry, dFx/dsx, dFx/dsy, dFy/dsx, dFy/dsy)."""
-        k1, a1 = _practical(sx + ih, sy, cmath.atan)
-        fx1, fy1 = _forces(k1, a1, c, p, cmath.sin, cmath.cos, cmath.atan)
-        k2, a2 = _practical(sx, sy + ih, cmath.atan)
-        fx2, fy2 = _forces(k2, a2, c, p, cmath.sin, cmath.cos, cmath.atan)
-        return (fx1.real - fx, fy1.real - fy,
-                fx1.imag / _H, fx2.imag / _H, fy1.imag / _H, fy2.imag / _H)
 
-    # Pull the guess towards the anchor until it is on the rising branch (see ``inside``) and
-    # inside the combined-slip envelope (det J > 0).
-    t = 1.0
-    for _ in range(60):
-        kappa_t, alpha_t = t * kappa, anchor_alpha + t * (alpha - anchor_alpha)
-        if inside(kappa_t, alpha_t):
-            sx = -kappa_t / (1.0 + kappa_t)
-            sy = -math.tan(alpha_t) / (1.0 + kappa_t)
-            rx, ry, a11, a12, a21, a22 = evaluate(sx, sy)
-            if a11 * a22 - a12 * a21 > 0.0:
-                break
-        t *= 0.5
-    else:
-        raise fail("no starting point on the rising branch")
-    def polished(sx: float, sy: float, rx: float, ry: float, a11: float, a12: float,
-                 a21: float, a22: float) -> tuple[float, float]:
-        """One more Newton step past the tolerance, kept if it lowers the residual.
+def make_tyre_kernels(m: ModuleType) -> TyreKernels:
+    """Bind the closed forms to elementary functions (:mod:`math` or numpy).
 
-        Newton converges quadratically here, so the step takes the residual to rounding:
-        what finite differences through the equilibrium (the sensitivities) need.
+    The derivatives are written out by hand (forward mode through the Magic Formula of
+    :func:`tyre_forces`); the tests check them against :func:`tyre_gradients`.
+    """
+    sin, cos, atan, sqrt = m.sin, m.cos, m.atan, m.sqrt
+    # the records are built positionally: a NamedTuple by keyword costs microseconds
+    coefficients_record = partial(tuple.__new__, TyreCoefficients)
+    evaluation_record = partial(tuple.__new__, TyreEvaluation)
+
+    def coefficients(t: TyreParameters, fz: Any, camber: Any) -> TyreCoefficients:
+        """The load and camber factors of :func:`tyre_forces` with their fz, camber derivatives."""
+        load = -fz
+        f0 = t.fz_nominal
+        dfz = (load - f0) / f0
+        cs = camber * camber
+        num = 1.0 + t.mu_load * dfz
+        den = 1.0 + t.mu_camber * cs
+        ms = num / den
+        # d(mu_scale)/dfz and /dcamber, and relative to mu_scale
+        ms_f = -t.mu_load / (f0 * den)
+        ms_c = -ms * (2.0 * t.mu_camber * camber) / den
+        rf = ms_f / ms
+        rc = ms_c / ms
+        mu_x = t.mu_x0 * ms
+        mu_y = t.mu_y0 * ms
+        kden = 1.0 + t.kx_camber * cs
+        b_x = t.kx0 / kden / (t.c_x * mu_x)
+        b_y = t.ky0 / (t.c_y * mu_y)
+        b_g = t.kgamma0 / (t.c_gamma * mu_y)
+        bgc = b_g * camber
+        w_g = t.c_gamma / (1.0 + bgc * bgc)
+        return coefficients_record((
+            load,
+            ms,  # mu_scale
+            mu_x * load,  # d_x
+            t.mu_x0 * (ms_f * load - ms),  # d_x_f
+            t.mu_x0 * ms_c * load,  # d_x_c
+            mu_y * load,  # d_y
+            t.mu_y0 * (ms_f * load - ms),  # d_y_f
+            t.mu_y0 * ms_c * load,  # d_y_c
+            b_x,
+            -b_x * rf,  # b_x_f
+            -b_x * (2.0 * t.kx_camber * camber / kden + rc),  # b_x_c
+            b_y,
+            -b_y * rf,  # b_y_f
+            -b_y * rc,  # b_y_c
+            t.c_gamma * atan(bgc),  # theta_gamma
+            w_g * (-b_g * rf) * camber,  # theta_gamma_f
+            w_g * ((-b_g * rc) * camber + b_g),  # theta_gamma_c
+        ))
+
+    def weight(c: float, b: float, x: Any) -> tuple[Any, Any]:
+        """cos(c atan(b x)) and its x derivative; with c = 1, cos(atan(u)) = 1/sqrt(1+u^2)."""
+        u = b * x
+        w = 1.0 / (1.0 + u * u)
+        if c == 1.0:
+            g = sqrt(w)
+            return g, -u * g * w * b
+        ang = c * atan(u)
+        return cos(ang), -sin(ang) * c * b * w
+
+    def forces(t: TyreParameters, co: TyreCoefficients, sx: Any, sy: Any, full: bool = True,
+               ) -> TyreEvaluation:
+        """:func:`tyre_forces` and their gradients (:class:`TyreGradients`) in one pass.
+
+        With ``full`` False only the slip gradients are formed (what a Newton step on the
+        slips needs); the load and camber ones are None.
         """
-        det = a11 * a22 - a12 * a21
-        if det == 0.0 or not math.isfinite(det):
-            return sx, sy
-        sx_new = sx + (a12 * ry - a22 * rx) / det
-        sy_new = sy + (a21 * rx - a11 * ry) / det
-        if 1.0 + sx_new <= 0.0:
-            return sx, sy
-        rx_n, ry_n, *_ = evaluate(sx_new, sy_new)
-        if rx_n * rx_n + ry_n * ry_n < rx * rx + ry * ry:
-            return sx_new, sy_new
-        return sx, sy
+        one_plus = 1.0 + sx
+        kappa = -sx / one_plus
+        k_sx = -1.0 / (one_plus * one_plus)
+        u = sy / one_plus
+        alpha = -atan(u)
+        a_u = -1.0 / (1.0 + u * u)
+        a_sx = a_u * (-u / one_plus)
+        a_sy = a_u / one_plus
+        # the sine arguments and their derivatives with respect to B_x kappa, B_y alpha:
+        # theta = c atan(b - e (b - atan(b))) (the same in fewer steps where e = 0)
+        bk = co.b_x * kappa
+        e = t.e_x
+        if e == 0.0:
+            th_x, w_x = t.c_x * atan(bk), t.c_x / (1.0 + bk * bk)
+        else:
+            inner = bk - e * (bk - atan(bk))
+            th_x = t.c_x * atan(inner)
+            w_x = t.c_x / (1.0 + inner * inner) * (1.0 - e * (1.0 - 1.0 / (1.0 + bk * bk)))
+        th_x_sx = w_x * co.b_x * k_sx
+        ba = co.b_y * alpha
+        e = t.e_y
+        if e == 0.0:
+            th_y, w_y = t.c_y * atan(ba), t.c_y / (1.0 + ba * ba)
+        else:
+            inner = ba - e * (ba - atan(ba))
+            th_y = t.c_y * atan(inner)
+            w_y = t.c_y / (1.0 + inner * inner) * (1.0 - e * (1.0 - 1.0 / (1.0 + ba * ba)))
+        th_y = th_y + co.theta_gamma
+        wb_y = w_y * co.b_y
+        th_y_sx = wb_y * a_sx
+        th_y_sy = wb_y * a_sy
+        # combined-slip weights g = cos(c atan(b x)) and dg/dx
+        g_xa, g_xa_a = weight(t.c_xa, t.b_xa, alpha)
+        g_yk, g_yk_k = weight(t.c_yk, t.b_yk, kappa)
+        s_x, c_x = sin(th_x), cos(th_x)
+        s_y, c_y = sin(th_y), cos(th_y)
+        f0x = co.d_x * s_x
+        f0y = co.d_y * s_y
+        gdc_x = g_xa * co.d_x * c_x
+        gdc_y = g_yk * co.d_y * c_y
+        gf_x = g_xa_a * f0x
+        if full:
+            wk_x = w_x * kappa
+            wa_y = w_y * alpha
+            c_fz_x = g_xa * co.d_x_f * s_x + gdc_x * (wk_x * co.b_x_f)
+            c_phi_x = g_xa * co.d_x_c * s_x + gdc_x * (wk_x * co.b_x_c)
+            c_fz_y = g_yk * co.d_y_f * s_y + gdc_y * (wa_y * co.b_y_f + co.theta_gamma_f)
+            c_phi_y = g_yk * co.d_y_c * s_y + gdc_y * (wa_y * co.b_y_c + co.theta_gamma_c)
+        else:
+            c_fz_x = c_phi_x = c_fz_y = c_phi_y = None
+        return evaluation_record((
+            g_xa * f0x,  # fx
+            g_yk * f0y,  # fy
+            gf_x * a_sx + gdc_x * th_x_sx,  # c_sx_x
+            gf_x * a_sy,  # c_sy_x
+            c_fz_x,
+            c_phi_x,
+            g_yk_k * k_sx * f0y + gdc_y * th_y_sx,  # c_sx_y
+            gdc_y * th_y_sy,  # c_sy_y
+            c_fz_y,
+            c_phi_y,
+            th_x,  # theta_x
+            th_y,  # theta_y
+            alpha,  # alpha_slip
+        ))
 
-    norm2 = rx * rx + ry * ry
-    for _ in range(max_iterations):
-        if norm2 <= f_tol * f_tol:
-            return polished(sx, sy, rx, ry, a11, a12, a21, a22)
-        det = a11 * a22 - a12 * a21
-        if not (det != 0.0 and math.isfinite(det)):
-            raise fail(f"singular Jacobian at sigma_x={sx:.6g}, sigma_y={sy:.6g} (at the "
-                       "combined-slip grip limit?)")
-        dsx = (a12 * ry - a22 * rx) / det
-        dsy = (a21 * rx - a11 * ry) / det
-        t = 1.0
-        while True:
-            sx_new, sy_new = sx + t * dsx, sy + t * dsy
-            one_plus = 1.0 + sx_new
-            if one_plus > 0.0 and inside(-sx_new / one_plus, -math.atan(sy_new / one_plus)):
-                rx_n, ry_n, b11, b12, b21, b22 = evaluate(sx_new, sy_new)
-                norm2_new = rx_n * rx_n + ry_n * ry_n
-                # Stay inside the combined-slip envelope (det J > 0: beyond its fold the same
-                # forces have a second, larger-slip preimage); Armijo condition on |r|^2.
-                if b11 * b22 - b12 * b21 > 0.0 and (
-                        norm2_new <= (1.0 - 1e-4 * t) * norm2 or norm2_new <= f_tol * f_tol):
-                    break
-            t *= 0.5
-            if t < 1e-6:
-                raise fail(f"Newton stalled at sigma_x={sx:.6g}, sigma_y={sy:.6g} with "
-                           f"residual {math.sqrt(norm2):.3g} N: the forces are probably "
-                           "beyond the combined-slip grip")
-        sx, sy, norm2 = sx_new, sy_new, norm2_new
-        rx, ry, a11, a12, a21, a22 = rx_n, ry_n, b11, b12, b21, b22
-    if norm2 <= f_tol * f_tol:
-        return polished(sx, sy, rx, ry, a11, a12, a21, a22)
-    raise fail(f"did not converge in {max_iterations} iterations (residual "
-               f"{math.sqrt(norm2):.3g} N > {f_tol:.3g} N); the forces are probably beyond "
-               "the combined-slip grip")
+    return TyreKernels(coefficients, forces)
+
+
+TYRE_ON_FLOATS = make_tyre_kernels(math)
+"""The closed forms on Python floats (one point)."""
+
+TYRE_ON_ARRAYS = make_tyre_kernels(np)
+"""The closed forms on numpy arrays (many points, or one point at many speeds)."""

@@ -37,7 +37,7 @@ from chatter_monitor.model import geometry
 from chatter_monitor.model.equations import SteadyInputs, generalised_forces, mass_diagonal
 from chatter_monitor.model.errors import TyreInverseError
 from chatter_monitor.model.simulate import Constant, PiecewiseLinear, SimulationInputs
-from chatter_monitor.model.tyre import inverse_slips
+from chatter_monitor.model.tyre_inverse import inverse_slips
 from chatter_monitor.sessions.errors import ManoeuvreError
 
 if TYPE_CHECKING:

@@ -5,7 +5,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from chatter_monitor.model import MODE_NAMES, modal_analysis
-from chatter_monitor.model.linear import state_matrix
+from chatter_monitor.model.linearisation import state_matrix
 from chatter_monitor.model.modes import track_modes
 
 

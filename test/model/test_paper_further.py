@@ -5,7 +5,7 @@ import pytest
 
 from chatter_monitor.model import analyse_sequence
 from chatter_monitor.model.analysis import onset_fraction
-from chatter_monitor.model.linear import state_matrix
+from chatter_monitor.model.linearisation import state_matrix
 
 
 def _later_or_removed(reference, changed):

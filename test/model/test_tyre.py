@@ -18,13 +18,13 @@ from chatter_monitor.model.tyre import (
     TyreGradients,
     TyreParameters,
     gradients_from_practical_eq18,
-    inverse_slips,
     practical_gradients,
     practical_slips,
     theoretical_slips,
     tyre_forces,
     tyre_gradients,
 )
+from chatter_monitor.model.tyre_inverse import inverse_slips
 
 P = EXAMPLE_TYRE
 #: EXAMPLE_TYRE with a milder camber sensitivity of K_x, for round trips out to 1 rad camber.

@@ -103,22 +103,22 @@ def test_the_warm_critical_speed_follows_its_trend_to_the_exact_root(params, reg
                                                                      monkeypatch):
     from scipy.optimize import brentq
 
-    from chatter_monitor.model.fast import FastModel, FastPoint
+    from chatter_monitor.model.point_analysis import AnalysedPoint, PointModel
 
     evaluations = []
-    original = FastPoint.real_part_at
+    original = AnalysedPoint.real_part_at
 
     def counting(self, speed):
         evaluations[-1] += 1
         return original(self, speed)
 
     analyzer = OnlineAnalyzer(params)
-    model = FastModel(params)
+    model = PointModel(params)
     for op in _trajectory(region.points):
         evaluations.append(0)
-        monkeypatch.setattr(FastPoint, "real_part_at", counting)
+        monkeypatch.setattr(AnalysedPoint, "real_part_at", counting)
         result = analyzer.cycle(_estimate(op))
-        monkeypatch.setattr(FastPoint, "real_part_at", original)
+        monkeypatch.setattr(AnalysedPoint, "real_part_at", original)
         point = model.analyse(op)
         exact = brentq(point.real_part_at, result.critical_speed - 0.5,
                        result.critical_speed + 0.5, xtol=1e-12)

@@ -1,16 +1,12 @@
-"""The fast path's arithmetic: the equilibrium's linear model in closed form, shared by both paths.
+"""The linearisation of eqs (1)-(14) about an equilibrium, in closed form.
 
-The reference path (``equilibrium.py`` -> ``linear.py``) differentiates eqs (1)-(14) by
-complex step on numpy arrays: exact, general and ~0.5 ms per operating point. Here the same
-derivatives are written out by hand (chain rule through eqs (5)-(14) and the Magic Formula of
-``tyre.py``), so one operating point costs a few hundred float operations. The functions
-are built by :func:`make_kernels` from a set of elementary functions: with ``math`` they
-run on Python floats (the online path, :mod:`chatter_monitor.model.fast`), with numpy
-ufuncs on arrays of operating points (the offline path, :mod:`chatter_monitor.model.batched`;
-also one point over an array of speeds: the online critical speed's full-search grid).
-The arithmetic is the same text in both, so the two paths give the same numbers; the tests
-(``test/model/test_fast.py``) check both against the reference ``linearise`` and
-``tyre_gradients`` to rounding.
+The derivatives of eqs (1)-(14) are written out by hand (chain rule through eqs (5)-(14) and
+the Magic Formula of :mod:`.tyre`), so one operating point costs a few hundred float
+operations. The functions are built by :func:`make_kernels` from a set of elementary
+functions: with :mod:`math` they run on Python floats (one point a cycle), with numpy on
+arrays of operating points (or one point over an array of speeds). The arithmetic is the
+same text in both, so the two give the same numbers; the tests check both against an
+independent complex-step linearisation of the nonlinear eqs (1)-(14).
 
 The linear model splits in two parts:
 
@@ -21,13 +17,14 @@ The linear model splits in two parts:
   re-evaluates only this part.
 
 Entries are named ``<part><row><column>`` with rows and columns 0, 1, 2 for alpha, theta,
-phi (stiffness) or their rates (damping), as ``linear.LinearModel`` keeps them by source.
+phi (stiffness) or their rates (damping), as :class:`LinearModel` keeps them by source.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from functools import partial
 from types import ModuleType
 from typing import TYPE_CHECKING, Any, NamedTuple
@@ -37,20 +34,62 @@ import numpy as np
 from chatter_monitor.model import geometry
 
 if TYPE_CHECKING:
+    from numpy.typing import NDArray
+
     from chatter_monitor.model.parameters import MotorcycleParameters
-    from chatter_monitor.model.tyre import TyreParameters
+    from chatter_monitor.model.tyre import TyreEvaluation, TyreParameters
 
 __all__ = [
+    "LINEAR_ON_ARRAYS",
+    "LINEAR_ON_FLOATS",
     "Constants",
     "Kernels",
     "Kinematic",
+    "LinearModel",
     "Static",
-    "TyreCoefficients",
-    "TyreEvaluation",
     "constants",
+    "linear_model",
     "make_kernels",
     "parameter_values",
+    "point_state_matrix",
+    "stacked_state_matrices",
+    "state_entries",
+    "state_matrices",
+    "state_matrix",
 ]
+
+
+@dataclass(frozen=True)
+class LinearModel:
+    """M q'' + C q' + K q = 0 in q = (alpha, theta, phi), dimensional (SI).
+
+    ``stiffness`` and ``damping`` hold the parts by source; their sums are K and C.
+    ``force_rows`` hold the linearised ground forces: for each of ``fx``, ``fy``, ``fz`` a
+    length-6 row of derivatives with respect to (alpha, theta, phi, alpha', theta', phi').
+    """
+
+    M: NDArray
+    C: NDArray
+    K: NDArray
+    stiffness: dict[str, NDArray]
+    damping: dict[str, NDArray]
+    force_rows: dict[str, NDArray]
+
+    @property
+    def A(self) -> NDArray:  # noqa: N802 - the state matrix's usual symbol
+        """The 6x6 first-order state matrix for x = (q, q')."""
+        return state_matrix(self.M, self.C, self.K)
+
+
+def state_matrix(M: NDArray, C: NDArray, K: NDArray) -> NDArray:
+    """[[0, I], [-M^-1 K, -M^-1 C]], built directly (np.block costs as much as eigvals)."""
+    a = np.zeros((6, 6))
+    a[0, 3] = a[1, 4] = a[2, 5] = 1.0
+    m_inv = 1.0 / np.diag(M)  # the model's mass matrix is diagonal, eqs (A13)-(A15)
+    a[3:, :3] = -m_inv[:, None] * K
+    a[3:, 3:] = -m_inv[:, None] * C
+    return a
+
 
 class Constants(NamedTuple):
     """Parameter values and the combinations of them that the kernels use (SI)."""
@@ -120,52 +159,6 @@ def constants(
         rpc=v["r_p"] - v["r_c"], r_off=v["R_r"] - v["rho_r"],
         tyre=p.tyre if tyre is None else tyre,
     )
-
-
-class TyreCoefficients(NamedTuple):
-    """The Magic Formula's load and camber factors at one (fz, camber), with derivatives.
-
-    Suffix ``_f``: d/dfz (SAE fz); ``_c``: d/dcamber.
-    """
-
-    load: Any
-    mu_scale: Any
-    d_x: Any
-    d_x_f: Any
-    d_x_c: Any
-    d_y: Any
-    d_y_f: Any
-    d_y_c: Any
-    b_x: Any
-    b_x_f: Any
-    b_x_c: Any
-    b_y: Any
-    b_y_f: Any
-    b_y_c: Any
-    theta_gamma: Any
-    theta_gamma_f: Any
-    theta_gamma_c: Any
-
-
-class TyreEvaluation(NamedTuple):
-    """Fx, Fy at theoretical slips and their eight gradients (``tyre.TyreGradients``)."""
-
-    fx: Any
-    fy: Any
-    c_sx_x: Any
-    c_sy_x: Any
-    c_fz_x: Any
-    c_phi_x: Any
-    c_sx_y: Any
-    c_sy_y: Any
-    c_fz_y: Any
-    c_phi_y: Any
-    theta_x: Any
-    """argument of Fx0's sine (the branch rises while |theta_x| < pi/2)"""
-    theta_y: Any
-    """argument of Fy0's sine"""
-    alpha_slip: Any
-    """the practical slip angle"""
 
 
 class Static(NamedTuple):
@@ -272,145 +265,16 @@ class Kinematic(NamedTuple):
 class Kernels(NamedTuple):
     """The closed-form functions, bound to one set of elementary functions."""
 
-    tyre_coefficients: Callable[..., TyreCoefficients]
-    tyre: Callable[..., TyreEvaluation]
     static: Callable[..., Static]
     kinematic: Callable[..., Kinematic]
 
 
 def make_kernels(m: ModuleType) -> Kernels:
     """Bind the closed forms to elementary functions (:mod:`math` or numpy)."""
-    sin, cos, atan, sqrt = m.sin, m.cos, m.atan, m.sqrt
+    sin, cos, sqrt = m.sin, m.cos, m.sqrt
     # the records are built positionally: a 50-field NamedTuple by keyword costs ~4 us
-    _tyrecoefficients = partial(tuple.__new__, TyreCoefficients)
-    _tyreevaluation = partial(tuple.__new__, TyreEvaluation)
-    _static = partial(tuple.__new__, Static)
-    _kinematic = partial(tuple.__new__, Kinematic)
-
-    def tyre_coefficients(t: TyreParameters, fz: Any, camber: Any) -> TyreCoefficients:
-        """``tyre._coefficients`` with its fz and camber derivatives."""
-        load = -fz
-        f0 = t.fz_nominal
-        dfz = (load - f0) / f0
-        cs = camber * camber
-        num = 1.0 + t.mu_load * dfz
-        den = 1.0 + t.mu_camber * cs
-        ms = num / den
-        # d(mu_scale)/dfz and /dcamber, and relative to mu_scale
-        ms_f = -t.mu_load / (f0 * den)
-        ms_c = -ms * (2.0 * t.mu_camber * camber) / den
-        rf = ms_f / ms
-        rc = ms_c / ms
-        mu_x = t.mu_x0 * ms
-        mu_y = t.mu_y0 * ms
-        kden = 1.0 + t.kx_camber * cs
-        b_x = t.kx0 / kden / (t.c_x * mu_x)
-        b_y = t.ky0 / (t.c_y * mu_y)
-        b_g = t.kgamma0 / (t.c_gamma * mu_y)
-        bgc = b_g * camber
-        w_g = t.c_gamma / (1.0 + bgc * bgc)
-        return _tyrecoefficients((
-            load,
-            ms,  # mu_scale
-            mu_x * load,  # d_x
-            t.mu_x0 * (ms_f * load - ms),  # d_x_f
-            t.mu_x0 * ms_c * load,  # d_x_c
-            mu_y * load,  # d_y
-            t.mu_y0 * (ms_f * load - ms),  # d_y_f
-            t.mu_y0 * ms_c * load,  # d_y_c
-            b_x,
-            -b_x * rf,  # b_x_f
-            -b_x * (2.0 * t.kx_camber * camber / kden + rc),  # b_x_c
-            b_y,
-            -b_y * rf,  # b_y_f
-            -b_y * rc,  # b_y_c
-            t.c_gamma * atan(bgc),  # theta_gamma
-            w_g * (-b_g * rf) * camber,  # theta_gamma_f
-            w_g * ((-b_g * rc) * camber + b_g),  # theta_gamma_c
-        ))
-
-    def weight(c: float, b: float, x: Any) -> tuple[Any, Any]:
-        """cos(c atan(b x)) and its x derivative; with c = 1, cos(atan(u)) = 1/sqrt(1+u^2)."""
-        u = b * x
-        w = 1.0 / (1.0 + u * u)
-        if c == 1.0:
-            g = sqrt(w)
-            return g, -u * g * w * b
-        ang = c * atan(u)
-        return cos(ang), -sin(ang) * c * b * w
-
-    def tyre(t: TyreParameters, co: TyreCoefficients, sx: Any, sy: Any, full: bool = True,
-             ) -> TyreEvaluation:
-        """``tyre.tyre_forces`` and ``tyre.tyre_gradients`` in one pass (forward mode).
-
-        With ``full`` False only the slip gradients are formed (what a Newton step on the
-        slips needs); the load and camber ones are None.
-        """
-        one_plus = 1.0 + sx
-        kappa = -sx / one_plus
-        k_sx = -1.0 / (one_plus * one_plus)
-        u = sy / one_plus
-        alpha = -atan(u)
-        a_u = -1.0 / (1.0 + u * u)
-        a_sx = a_u * (-u / one_plus)
-        a_sy = a_u / one_plus
-        # the sine arguments and their derivatives with respect to B_x kappa, B_y alpha:
-        # theta = c atan(b - e (b - atan(b))) (the same in fewer steps where e = 0)
-        bk = co.b_x * kappa
-        e = t.e_x
-        if e == 0.0:
-            th_x, w_x = t.c_x * atan(bk), t.c_x / (1.0 + bk * bk)
-        else:
-            inner = bk - e * (bk - atan(bk))
-            th_x = t.c_x * atan(inner)
-            w_x = t.c_x / (1.0 + inner * inner) * (1.0 - e * (1.0 - 1.0 / (1.0 + bk * bk)))
-        th_x_sx = w_x * co.b_x * k_sx
-        ba = co.b_y * alpha
-        e = t.e_y
-        if e == 0.0:
-            th_y, w_y = t.c_y * atan(ba), t.c_y / (1.0 + ba * ba)
-        else:
-            inner = ba - e * (ba - atan(ba))
-            th_y = t.c_y * atan(inner)
-            w_y = t.c_y / (1.0 + inner * inner) * (1.0 - e * (1.0 - 1.0 / (1.0 + ba * ba)))
-        th_y = th_y + co.theta_gamma
-        wb_y = w_y * co.b_y
-        th_y_sx = wb_y * a_sx
-        th_y_sy = wb_y * a_sy
-        # combined-slip weights g = cos(c atan(b x)) and dg/dx
-        g_xa, g_xa_a = weight(t.c_xa, t.b_xa, alpha)
-        g_yk, g_yk_k = weight(t.c_yk, t.b_yk, kappa)
-        s_x, c_x = sin(th_x), cos(th_x)
-        s_y, c_y = sin(th_y), cos(th_y)
-        f0x = co.d_x * s_x
-        f0y = co.d_y * s_y
-        gdc_x = g_xa * co.d_x * c_x
-        gdc_y = g_yk * co.d_y * c_y
-        gf_x = g_xa_a * f0x
-        if full:
-            wk_x = w_x * kappa
-            wa_y = w_y * alpha
-            c_fz_x = g_xa * co.d_x_f * s_x + gdc_x * (wk_x * co.b_x_f)
-            c_phi_x = g_xa * co.d_x_c * s_x + gdc_x * (wk_x * co.b_x_c)
-            c_fz_y = g_yk * co.d_y_f * s_y + gdc_y * (wa_y * co.b_y_f + co.theta_gamma_f)
-            c_phi_y = g_yk * co.d_y_c * s_y + gdc_y * (wa_y * co.b_y_c + co.theta_gamma_c)
-        else:
-            c_fz_x = c_phi_x = c_fz_y = c_phi_y = None
-        return _tyreevaluation((
-            g_xa * f0x,  # fx
-            g_yk * f0y,  # fy
-            gf_x * a_sx + gdc_x * th_x_sx,  # c_sx_x
-            gf_x * a_sy,  # c_sy_x
-            c_fz_x,
-            c_phi_x,
-            g_yk_k * k_sx * f0y + gdc_y * th_y_sx,  # c_sx_y
-            gdc_y * th_y_sy,  # c_sy_y
-            c_fz_y,
-            c_phi_y,
-            th_x,  # theta_x
-            th_y,  # theta_y
-            alpha,  # alpha_slip
-        ))
+    static_record = partial(tuple.__new__, Static)
+    kinematic_record = partial(tuple.__new__, Kinematic)
 
     def static(c: Constants, alpha: Any, phi: Any, z_f: Any, delta: Any, stretch: Any,
                te: TyreEvaluation) -> Static:
@@ -479,7 +343,7 @@ def make_kernels(m: ModuleType) -> Kernels:
         tstat02 = lca * cp * fy0
         tstat10 = drc_a * fx0
         tstat12 = drc_p * fx0
-        return _static((
+        return static_record((
             sa,
             ca,
             sp,
@@ -575,7 +439,7 @@ def make_kernels(m: ModuleType) -> Kernels:
         ba_x = l_sa * sa
         zf, rc = s.z_f, s.R_c
         zero = 0.0 * speed
-        return _kinematic((
+        return kinematic_record((
             yaw_rate,
             v_r,
             omega,
@@ -600,11 +464,117 @@ def make_kernels(m: ModuleType) -> Kernels:
             -c.J_why * s.cp * yaw_rate,  # gyro12
         ))
 
-    return Kernels(tyre_coefficients, tyre, static, kinematic)
+    return Kernels(static, kinematic)
 
 
-SCALAR = make_kernels(math)
-"""The kernels on Python floats (the online path)."""
+LINEAR_ON_FLOATS = make_kernels(math)
+"""The closed forms on Python floats (one point)."""
 
-ARRAY = make_kernels(np)
-"""The kernels on numpy arrays (the offline path, and the online critical-speed grid)."""
+LINEAR_ON_ARRAYS = make_kernels(np)
+"""The closed forms on numpy arrays (many points, or one point at many speeds)."""
+
+
+def state_entries(j_alpha: float, j_why: float, j_phi: float, c: Any, s: Static,
+                   k: Kinematic) -> list[Any]:
+    """The 36 entries of [[0, I], [-M^-1 K, -M^-1 C]], column by column (Fortran order).
+
+    Plain arithmetic on ``k``'s fields: floats for one speed, arrays for many, the same
+    operations either way, so a stacked matrix is the scalar one to the bit.
+    """
+    i0, i1, i2 = -1.0 / j_alpha, -1.0 / j_why, -1.0 / j_phi
+    return [
+        0.0, 0.0, 0.0, (s.K00 + k.tan00) * i0, (s.K10 + k.tan10) * i1, (s.K20 + k.tan20) * i2,
+        0.0, 0.0, 0.0, s.K01 * i0, s.K11 * i1, 0.0,
+        0.0, 0.0, 0.0, (s.K02 + k.tan02) * i0, (s.K12 + k.tan12) * i1, (s.K22 + k.tan22) * i2,
+        1.0, 0.0, 0.0, (c.c_s + k.ctan00) * i0, k.ctan10 * i1, k.ctan20 * i2,
+        0.0, 1.0, 0.0, k.ctan01 * i0, k.ctan11 * i1, k.ctan21 * i2,
+        0.0, 0.0, 1.0, k.ctan02 * i0, (k.ctan12 + k.gyro12) * i1, (c.c_f + k.ctan22) * i2,
+    ]
+
+
+def point_state_matrix(
+    j_alpha: float, j_why: float, j_phi: float, c: Any, s: Static, k: Kinematic,
+) -> NDArray:
+    """The 6x6 [[0, I], [-M^-1 K, -M^-1 C]], Fortran order, built from its 36 entries."""
+    entries = state_entries(j_alpha, j_why, j_phi, c, s, k)
+    if not math.isfinite(sum(entries)):  # NaN or inf anywhere (numpy.linalg.eig's check)
+        raise np.linalg.LinAlgError("Array must not contain infs or NaNs")
+    return np.array(entries).reshape(6, 6, order="F")
+
+
+def stacked_state_matrices(
+    j_alpha: float, j_why: float, j_phi: float, c: Any, s: Static, k: Kinematic, n: int,
+) -> NDArray:
+    """``n`` stacked :func:`point_state_matrix` ``(n, 6, 6)``: ``k`` holds arrays of ``n`` speeds.
+
+    The same entries (:func:`state_entries`), written column by column into one buffer
+    (contiguous runs of n; the eigen solver takes the transposed view as it is).
+    """
+    buf = np.empty((36, n))
+    for i, entry in enumerate(state_entries(j_alpha, j_why, j_phi, c, s, k)):
+        buf[i] = entry
+    return buf.reshape(6, 6, n).transpose(2, 1, 0)  # (column, row, n) -> (n, row, column)
+
+
+def state_matrices(c: Constants, s: Static, k: Kinematic, shape: tuple[int, ...],
+              ) -> tuple[NDArray, list[list[NDArray]], list[list[NDArray]], list[NDArray]]:
+    """Stacked state matrices (m, 6, 6), m = prod(shape), and their K, C and masses (m,)."""
+    def flat(x: Any) -> NDArray:
+        return np.broadcast_to(np.asarray(x, dtype=float), shape).ravel()
+
+    K = [[flat(x) for x in row] for row in (
+        (s.K00 + k.tan00, s.K01, s.K02 + k.tan02),
+        (s.K10 + k.tan10, s.K11, s.K12 + k.tan12),
+        (s.K20 + k.tan20, 0.0, s.K22 + k.tan22))]
+    C = [[flat(x) for x in row] for row in (
+        (c.c_s + k.ctan00, k.ctan01, k.ctan02),
+        (k.ctan10, k.ctan11, k.ctan12 + k.gyro12),
+        (k.ctan20, k.ctan21, c.c_f + k.ctan22))]
+    masses = [flat(c.J_alpha), flat(c.J_why), flat(s.J_phi)]
+    # entry-major (6, 6, m): contiguous writes; eigvals takes the (m, 6, 6) view as it is
+    buf = np.zeros((6, 6, masses[0].size))
+    buf[0, 3] = buf[1, 4] = buf[2, 5] = 1.0
+    for i in range(3):
+        inv = -1.0 / masses[i]
+        for j in range(3):
+            np.multiply(K[i][j], inv, out=buf[3 + i, j])
+            np.multiply(C[i][j], inv, out=buf[3 + i, 3 + j])
+    return buf.transpose(2, 0, 1), K, C, masses
+
+
+def linear_model(c: Constants, s: Static, k: Kinematic) -> LinearModel:
+    """The :class:`LinearModel` of the closed forms, by source (as eqs (1)-(3) hold them)."""
+    a = np.array
+
+    def kmat(e00: float = 0.0, e01: float = 0.0, e02: float = 0.0, e10: float = 0.0,
+             e11: float = 0.0, e12: float = 0.0, e20: float = 0.0, e21: float = 0.0,
+             e22: float = 0.0) -> NDArray:
+        return a([[e00, e01, e02], [e10, e11, e12], [e20, e21, e22]], dtype=float)
+
+    stiffness = {
+        "suspension": kmat(e00=c.k_s, e22=c.k_f),
+        "gravity": kmat(e00=s.grav00, e02=s.grav02, e20=s.grav20, e22=s.grav22),
+        "normal": kmat(e00=s.norm00, e02=s.norm02, e20=s.norm20, e22=s.norm22),
+        "normal_stationary": kmat(e00=s.nstat00, e02=s.nstat02, e20=s.nstat20,
+                                  e22=s.nstat22),
+        "chain": kmat(e00=s.chain00, e01=s.chain01, e10=s.chain10, e11=s.chain11),
+        "tangential": kmat(e00=k.tan00, e02=k.tan02, e10=k.tan10, e12=k.tan12,
+                           e20=k.tan20, e22=k.tan22),
+        "tangential_stationary": kmat(e00=s.tstat00, e02=s.tstat02, e10=s.tstat10,
+                                      e12=s.tstat12),
+    }
+    damping = {
+        "suspension": kmat(e00=c.c_s, e22=c.c_f),
+        "tangential": kmat(k.ctan00, k.ctan01, k.ctan02, k.ctan10, k.ctan11, k.ctan12,
+                           k.ctan20, k.ctan21, k.ctan22),
+        "gyro": kmat(e12=k.gyro12),
+    }
+    fz_row = (-c.k_z * s.dz_a, 0.0, -c.k_z * s.dz_p, 0.0, 0.0, 0.0)
+    return LinearModel(
+        M=np.diag([c.J_alpha, c.J_why, s.J_phi]),
+        C=sum(damping.values(), start=np.zeros((3, 3))),
+        K=sum(stiffness.values(), start=np.zeros((3, 3))),
+        stiffness=stiffness, damping=damping,
+        force_rows={"fx": a(k.dfx, dtype=float), "fy": a(k.dfy, dtype=float),
+                    "fz": a(fz_row, dtype=float)},
+    )

@@ -1,4 +1,4 @@
-"""The online fast path against the reference path (analysis.analyse and its parts)."""
+"""One point on the closed forms (point_analysis) against the reference analysis and its parts."""
 
 import dataclasses
 import math
@@ -17,18 +17,23 @@ from chatter_monitor.model import (
     linearise,
     solve_equilibrium,
 )
-from chatter_monitor.model.critical_speed import Crossing, critical_speed, driveline_real_part
-from chatter_monitor.model.errors import EquilibriumError, OperatingPointError, ParameterError
-from chatter_monitor.model.fast import FastModel, FastReport
-from chatter_monitor.model.fast_kernels import SCALAR, constants
-from chatter_monitor.model.risk import chatter_risk
-from chatter_monitor.model.tyre import (
-    EXAMPLE_TYRE,
-    TyreInverseError,
-    inverse_slips,
-    tyre_forces,
-    tyre_gradients,
+from chatter_monitor.model.critical_speed import (
+    Crossing,
+    critical_speed,
+    driveline_real_part,
+    warm_critical_speed,
 )
+from chatter_monitor.model.errors import (
+    EquilibriumError,
+    OperatingPointError,
+    ParameterError,
+    TyreInverseError,
+)
+from chatter_monitor.model.linearisation import constants
+from chatter_monitor.model.point_analysis import LazyPointReport, PointModel
+from chatter_monitor.model.risk import chatter_risk, real_part_sd
+from chatter_monitor.model.tyre import EXAMPLE_TYRE, TYRE_ON_FLOATS, tyre_forces, tyre_gradients
+from chatter_monitor.model.tyre_inverse import Warm, inverse_slips, warm_inverse_slips
 
 REL = 1e-9  # the brief's "equal to the reference to ~1e-9 relative"
 
@@ -46,7 +51,7 @@ def _close(a, b, rel=REL):
 
 def test_linear_model_equals_the_reference_linearisation_by_source(params, region,
                                                                    extra_points):
-    model = FastModel(params)
+    model = PointModel(params)
     for op in _points(region, extra_points):
         ref = linearise(solve_equilibrium(op, params), params)
         lm = model.analyse(op).report.linear
@@ -65,7 +70,7 @@ def test_linear_model_equals_the_reference_linearisation_by_source(params, regio
 
 
 def test_equilibrium_equals_the_reference_one(params, region, extra_points):
-    model = FastModel(params)
+    model = PointModel(params)
     for op in _points(region, extra_points):
         ref = solve_equilibrium(op, params)
         eq = model.analyse(op).report.equilibrium
@@ -84,7 +89,7 @@ def test_equilibrium_equals_the_reference_one(params, region, extra_points):
 
 
 def test_modes_and_labels_equal_the_reference_along_the_region(params, region):
-    model = FastModel(params)
+    model = PointModel(params)
     reference = analyse_sequence(region.points, params)
     previous = None
     for op, ref in zip(region.points, reference, strict=True):
@@ -104,7 +109,7 @@ def test_modes_and_labels_equal_the_reference_along_the_region(params, region):
 def test_tracking_from_a_reference_mode_set_equals_the_reference(params, region):
     ref_prev = analyse(region.points[3], params).modes
     ref = analyse(region.points[4], params, previous=ref_prev)
-    mine = FastModel(params).analyse(region.points[4], previous=ref_prev).report
+    mine = PointModel(params).analyse(region.points[4], previous=ref_prev).report
     for name in MODE_NAMES:
         assert mine.modes.by_name(name).eigenvalue == pytest.approx(
             ref.modes.by_name(name).eigenvalue, rel=REL)
@@ -112,11 +117,11 @@ def test_tracking_from_a_reference_mode_set_equals_the_reference(params, region)
 
 def test_the_report_is_a_point_report_with_the_reference_contents(params, region,
                                                                  extra_points):
-    model = FastModel(params)
+    model = PointModel(params)
     for op in _points(region, extra_points):
         report = model.analyse(op).report
         assert isinstance(report, PointReport)
-        assert isinstance(report, FastReport)
+        assert isinstance(report, LazyPointReport)
         mine, ref = report.to_dict(), analyse(op, params).to_dict()
         assert mine.keys() == ref.keys()
         assert mine["stable"] == ref["stable"]
@@ -138,7 +143,7 @@ def test_the_report_is_a_point_report_with_the_reference_contents(params, region
 
 
 def test_errors_are_the_references(params, region):
-    model = FastModel(params)
+    model = PointModel(params)
     op = region.points[0]
     cases = [
         op.replace(speed=-1.0),
@@ -165,7 +170,7 @@ def test_tyre_kernel_equals_the_reference_tyre_and_its_gradients():
         for _ in range(40):
             sx, sy = rng.uniform(-0.08, 0.08), rng.uniform(-0.1, 0.1)
             fz, camber = -rng.uniform(100.0, 2500.0), rng.uniform(-0.9, 0.9)
-            te = SCALAR.tyre(t, SCALAR.tyre_coefficients(t, fz, camber), sx, sy)
+            te = TYRE_ON_FLOATS.forces(t, TYRE_ON_FLOATS.coefficients(t, fz, camber), sx, sy)
             fx, fy = tyre_forces(sx, sy, fz, camber, t)
             assert te.fx == pytest.approx(float(fx), rel=1e-12, abs=1e-9)
             assert te.fy == pytest.approx(float(fy), rel=1e-12, abs=1e-9)
@@ -176,30 +181,29 @@ def test_tyre_kernel_equals_the_reference_tyre_and_its_gradients():
 
 
 def test_tyre_inverse_warm_or_cold_finds_the_reference_root(params, region):
-    from chatter_monitor.model import fast
 
     c = constants(params)
     previous = None
-    for op in fast_trajectory(region):
+    for op in trajectory(region):
         ref = inverse_slips(op.fx, op.fy, op.fz, op.roll, params.tyre)
         for warm in (None, previous):
-            sx, sy, te, correction = fast._inverse(c, op.fx, op.fy, op.fz, op.roll, warm)
+            sx, sy, te, correction = warm_inverse_slips(c.tyre, op.fx, op.fy, op.fz, op.roll, warm)
             assert sx == pytest.approx(ref[0], rel=1e-12)
             assert sy == pytest.approx(ref[1], rel=1e-12)
             assert te.fx == pytest.approx(op.fx, rel=1e-12)
-        previous = fast.Warm(op.fz, op.roll, sx, sy, te, correction)
+        previous = Warm(op.fz, op.roll, sx, sy, te, correction)
     # a wild correction makes the Newton start off its path: the plain prediction takes over
     op = region.points[3]
-    wild = fast.Warm(op.fz, op.roll, *fast._inverse(c, op.fx, op.fy, op.fz, op.roll,
+    wild = Warm(op.fz, op.roll, *warm_inverse_slips(c.tyre, op.fx, op.fy, op.fz, op.roll,
                                                      None)[:3], (5.0, -5.0))
     ref = inverse_slips(op.fx, op.fy, op.fz, op.roll, params.tyre)
-    assert fast._inverse(c, op.fx, op.fy, op.fz, op.roll, wild)[0] == pytest.approx(
+    assert warm_inverse_slips(c.tyre, op.fx, op.fy, op.fz, op.roll, wild)[0] == pytest.approx(
         ref[0], rel=1e-12)
     with pytest.raises(TyreInverseError, match="exceeds the available grip"):
-        fast._inverse(c, -1e4, 0.0, -100.0, 0.2, None)
+        warm_inverse_slips(c.tyre, -1e4, 0.0, -100.0, 0.2, None)
 
 
-def fast_trajectory(region, n=60):
+def trajectory(region, n=60):
     """The region's points interpolated: what the node sees cycle by cycle."""
     from chatter_monitor.bench.common import trajectory
 
@@ -207,7 +211,7 @@ def fast_trajectory(region, n=60):
 
 
 def test_real_part_at_another_speed_is_driveline_real_part(params, region, extra_points):
-    model = FastModel(params)
+    model = PointModel(params)
     for op in (region.points[0], region.points[7], *extra_points):
         point = model.analyse(op)
         for speed in (8.0, 35.0, 70.0, 140.0):
@@ -216,20 +220,20 @@ def test_real_part_at_another_speed_is_driveline_real_part(params, region, extra
 
 
 def test_critical_speed_is_the_root_of_the_reference_real_part(params, region):
-    model = FastModel(params)
+    model = PointModel(params)
     for op in (region.points[0], region.points[5], region.points[-1]):
-        result = model.critical_speed(op)
+        result = warm_critical_speed(model, op)[0]
         assert result.crossing is Crossing.FOUND
         exact = brentq(lambda v, op=op: driveline_real_part(op, params, v),
                        result.speed - 2.0, result.speed + 2.0, xtol=1e-12)
         assert result.speed == pytest.approx(exact, abs=1e-5)
         # warm-started from a neighbouring root, with and without last cycle's slope
-        warm, slope = model.warm_critical_speed(model.analyse(op), guess=exact + 0.3)
+        warm, slope = warm_critical_speed(model, model.analyse(op), guess=exact + 0.3)
         assert warm.crossing is Crossing.FOUND
         assert warm.speed == pytest.approx(exact, abs=1e-5)
         assert slope is not None
         assert slope > 0.0
-        again, _ = model.warm_critical_speed(model.analyse(op), guess=exact - 0.2, slope=slope)
+        again, _ = warm_critical_speed(model, model.analyse(op), guess=exact - 0.2, slope=slope)
         assert again.speed == pytest.approx(exact, abs=1e-5)
         # critical_speed.critical_speed runs this path
         assert critical_speed(op, params, guess=exact + 0.3).speed == pytest.approx(exact,
@@ -237,41 +241,41 @@ def test_critical_speed_is_the_root_of_the_reference_real_part(params, region):
 
 
 def test_a_guess_far_off_falls_back_to_the_full_search(params, region):
-    model = FastModel(params)
+    model = PointModel(params)
     op = region.points[5]
-    cold = model.critical_speed(op)
-    far = model.critical_speed(op, guess=cold.speed + 30.0)
+    cold = warm_critical_speed(model, op)[0]
+    far = warm_critical_speed(model, op, guess=cold.speed + 30.0)[0]
     assert far.speed == pytest.approx(cold.speed, abs=1e-5)
 
 
 def test_no_crossing_is_reported_as_the_reference_does(params, region):
-    model = FastModel(params)
+    model = PointModel(params)
     loaded = OperatingPoint(speed=40.0, roll=0.0, fx=-900.0, fy=0.0, fz=-1500.0)
-    assert model.critical_speed(loaded).crossing is Crossing.STABLE_THROUGHOUT
-    narrow = model.critical_speed(region.points[-1], speed_range=(60.0, 80.0))
+    assert warm_critical_speed(model, loaded)[0].crossing is Crossing.STABLE_THROUGHOUT
+    narrow = warm_critical_speed(model, region.points[-1], speed_range=(60.0, 80.0))[0]
     assert narrow.crossing is Crossing.UNSTABLE_THROUGHOUT
     # an operating point the model cannot solve: no speed is solved, nothing is found
-    unsolvable = model.critical_speed(region.points[0].replace(fx=-1e4))
+    unsolvable = warm_critical_speed(model, region.points[0].replace(fx=-1e4))[0]
     assert unsolvable.crossing is Crossing.STABLE_THROUGHOUT
     assert unsolvable.speed is None
     with pytest.raises(ValueError, match="speed range"):
-        model.critical_speed(region.points[0], speed_range=(50.0, 10.0))
+        warm_critical_speed(model, region.points[0], speed_range=(50.0, 10.0))[0]
 
 
 def test_real_part_sd_equals_the_reference_risk(params, region):
     # the file's sds, and one on a zero-valued parameter (stepped on its sd's scale)
     variants = [params, dataclasses.replace(params, sd={**params.sd, "tyre.e_x": 0.05})]
     for p in variants:
-        model = FastModel(p)
+        model = PointModel(p)
         for op in (region.points[2], region.points[5]):
             ref = chatter_risk(op, p).real_part_sd
-            assert model.real_part_sd(model.analyse(op)) == pytest.approx(ref, rel=1e-6)
+            assert real_part_sd(model, model.analyse(op)) == pytest.approx(ref, rel=1e-6)
 
 
 def test_real_part_sd_checks_the_standard_deviations(params, region):
-    point = FastModel(params).analyse(region.points[0])
-    assert FastModel(dataclasses.replace(params, sd={})).real_part_sd(point) == 0.0
+    point = PointModel(params).analyse(region.points[0])
+    assert real_part_sd(PointModel(dataclasses.replace(params, sd={})), point) == 0.0
     for sd in ({"nope": 1.0}, {"k_c": -1.0}, {"k_c": math.inf}):
-        model = FastModel(dataclasses.replace(params, sd=sd))
+        model = PointModel(dataclasses.replace(params, sd=sd))
         with pytest.raises(ParameterError):
-            model.real_part_sd(model.analyse(region.points[0]))
+            real_part_sd(model, model.analyse(region.points[0]))

@@ -1,4 +1,4 @@
-"""The offline (vectorised) fast path against the online one and the reference."""
+"""The analysis of arrays of points against one point at a time and the reference."""
 
 import math
 
@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from chatter_monitor.model import MODE_NAMES, OperatingPoint, analyse, solve_equilibrium
-from chatter_monitor.model.batched import OperatingPoints, analyse_batch, critical_speeds_batch
-from chatter_monitor.model.critical_speed import Crossing
+from chatter_monitor.model.analysis import analyse_points
+from chatter_monitor.model.critical_speed import Crossing, critical_speeds, warm_critical_speed
 from chatter_monitor.model.errors import ModelError
-from chatter_monitor.model.fast import FastModel
+from chatter_monitor.model.operating_point import OperatingPoints
+from chatter_monitor.model.point_analysis import PointModel
 
 REL = 1e-9
 
@@ -30,8 +31,8 @@ def _sample(region, extra, n=40, seed=7):
 
 
 def _assert_equal_to_online(points, p):
-    batch = analyse_batch(points, p)
-    model = FastModel(p)
+    batch = analyse_points(points, p)
+    model = PointModel(p)
     for i, op in enumerate(points):
         if not batch.ok[i]:
             with pytest.raises(ModelError) as err:
@@ -66,7 +67,7 @@ def test_batch_equals_the_online_path_on_a_sample(params, region, extra_points):
 
 def test_batch_equals_the_reference_analysis(params, region, extra_points):
     points = [*region.points, *extra_points]
-    batch = analyse_batch(points, params)
+    batch = analyse_points(points, params)
     for i, op in enumerate(points):
         ref = analyse(op, params)
         for k, name in enumerate(MODE_NAMES):
@@ -98,7 +99,7 @@ def test_failures_are_statuses_with_the_references_reasons(params, region):
     op = region.points[0]
     points = [op, op.replace(speed=-1.0), op.replace(fx=-1e4), op.replace(fz=3.0),
               op.replace(swingarm_angle=None, fz=-1e5), op]
-    batch = analyse_batch(points, params)
+    batch = analyse_points(points, params)
     assert list(batch.status) == ["ok", "invalid_input", "solver_failed", "invalid_input",
                                   "invalid_input", "ok"]
     for i in (1, 2, 3, 4):
@@ -121,19 +122,19 @@ def test_operating_points_round_trip(region, extra_points):
     assert math.isnan(built.swingarm_angle[0])
 
 
-def test_batched_critical_speeds_equal_the_online_search(params, region, extra_points):
+def test_array_critical_speeds_equal_the_one_point_search(params, region, extra_points):
     points = [*region.points[::2], *extra_points, region.points[0].replace(fx=-1e4)]
-    batch = critical_speeds_batch(points, params)
-    model = FastModel(params)
+    batch = critical_speeds(points, params)
+    model = PointModel(params)
     for i, op in enumerate(points):
-        ref = model.critical_speed(op)
+        ref = warm_critical_speed(model, op)[0]
         assert batch.crossing[i] is ref.crossing
         if ref.speed is None:
             assert math.isnan(batch.speed[i])
         else:
             assert batch.speed[i] == pytest.approx(ref.speed, abs=1e-5)
             assert batch.speed_margin[i] == pytest.approx(ref.speed_margin, abs=1e-5)
-    narrow = critical_speeds_batch(region.points[-1:], params, speed_range=(60.0, 80.0))
+    narrow = critical_speeds(region.points[-1:], params, speed_range=(60.0, 80.0))
     assert narrow.crossing == [Crossing.UNSTABLE_THROUGHOUT]
     with pytest.raises(ValueError, match="speed range"):
-        critical_speeds_batch(points, params, speed_range=(5.0, 1.0))
+        critical_speeds(points, params, speed_range=(5.0, 1.0))

@@ -1,0 +1,421 @@
+"""The tyre's inverse: the theoretical slips that give measured forces (section 2.4).
+
+Three entry points, one Jacobian (the closed form of :func:`~.tyre.make_tyre_kernels`):
+
+- :func:`inverse_slips`, the robust one: damped Newton kept on the rising branch and inside
+  the combined-slip envelope, with errors that say why no slips give the forces;
+- :func:`warm_inverse_slips`, one point a cycle: plain Newton (:func:`newton_slips`) from
+  the previous cycle's solution, :func:`inverse_slips` whenever it leaves its happy path;
+- :func:`inverse_slips_array`, many points: the same plain Newton on arrays, the rows it
+  cannot settle left to the scalar one.
+
+The region holds one preimage, so all three find the same root; each polishes it one Newton
+step past the tolerance.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+
+from chatter_monitor.model.errors import TyreInverseError
+from chatter_monitor.model.operating_point import take_rows
+from chatter_monitor.model.tyre import (
+    TYRE_ON_ARRAYS,
+    TYRE_ON_FLOATS,
+    TyreCoefficients,
+    TyreEvaluation,
+    sine_arguments,
+)
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
+
+    from chatter_monitor.model.tyre import TyreParameters
+
+__all__ = [
+    "INVERSE_TOL",
+    "Warm",
+    "inverse_slips",
+    "inverse_slips_array",
+    "newton_slips",
+    "warm_inverse_slips",
+]
+
+INVERSE_TOL = 1e-9
+"""Converged when |residual| <= INVERSE_TOL * max(load, 1 N)."""
+NEWTON_ITERATIONS = 8
+"""The plain Newton's iterations before it hands over to :func:`inverse_slips`."""
+ROUNDING = 1e-4
+"""A residual this small relative to the tolerance needs no polishing step (it would move the
+slips by ~1e-12 of themselves)."""
+_HALF_PI = 0.5 * math.pi
+#: A slip large enough to stand for "infinite" when probing the end of a branch.
+_HUGE = 1e15
+
+
+def _branch_limit(d: float, theta: float) -> float:
+    """The force ``d sin(theta)`` at the end of a branch, or the peak ``+-d`` if passed."""
+    if theta >= _HALF_PI:
+        return d
+    if theta <= -_HALF_PI:
+        return -d
+    return d * math.sin(theta)
+
+
+def _inverse_error(fx: float, fy: float, fz: float, camber: float, why: str) -> TyreInverseError:
+    """The error of :func:`inverse_slips`, naming the operating point and the cause."""
+    return TyreInverseError(
+        f"no tyre slips for fx={fx:.6g} N, fy={fy:.6g} N at fz={fz:.6g} N, "
+        f"camber={camber:.6g} rad: {why}"
+    )
+
+
+def inverse_slips(fx: float, fy: float, fz: float, camber: float, p: TyreParameters,
+                  tol: float = INVERSE_TOL, *, max_iterations: int = 50) -> tuple[float, float]:
+    """Theoretical slips that give measured forces, on the rising (pre-peak) branch.
+
+    Damped Newton on ``(sigma_x, sigma_y)`` with the closed-form Jacobian, from the linear
+    guess ``kappa = fx/K_x``, ``alpha = (fy - Fy(alpha=0))/(dFy/dalpha at alpha=0)`` (camber
+    thrust removed). Every iterate is kept on the rising branch: both sine arguments of the
+    Magic Formula (``c_x arctan(...)`` and, for Fy, ``c_y arctan(...) + c_gamma arctan(B_g
+    camber)``) stay strictly inside ``(-pi/2, pi/2)``, with ``sigma_x > -1`` and
+    ``|alpha| < pi/2``, and inside the combined-slip grip envelope, where the Jacobian
+    determinant is positive (beyond its fold the same forces have a second, larger-slip
+    preimage). A step that would leave that region or not reduce the residual is halved.
+    Typically 3-6 iterations.
+
+    Parameters
+    ----------
+    fx, fy : float
+        Measured SAE longitudinal and lateral forces (N).
+    fz : float
+        SAE normal force (N); must be negative (tyre loaded).
+    camber : float
+        Camber = roll angle (rad).
+    p : TyreParameters
+        Tyre coefficients.
+    tol : float, optional
+        Converged when ``hypot(Fx - fx, Fy - fy) <= tol * max(-fz, 1 N)``.
+    max_iterations : int, optional
+        Newton iterations before giving up.
+
+    Returns
+    -------
+    sigma_x, sigma_y : float
+        Theoretical slips (-).
+
+    Raises
+    ------
+    TyreInverseError
+        Non-finite input, no contact (``fz >= 0``), a model that is degenerate at this load
+        and camber, a force beyond the available grip, or no convergence (typically a force
+        pair inside the pure-slip limits but beyond the combined-slip grip).
+    """
+    fx, fy, fz, camber, tol = float(fx), float(fy), float(fz), float(camber), float(tol)
+
+    def fail(why: str) -> TyreInverseError:
+        """Error naming this call's inputs."""
+        return _inverse_error(fx, fy, fz, camber, why)
+
+    if not all(map(math.isfinite, (fx, fy, fz, camber))):
+        raise fail("non-finite input")
+    if fz >= 0.0:
+        raise fail("no contact: fz >= 0 (SAE fz is negative under load)")
+    if not (tol > 0.0 and math.isfinite(tol)):
+        raise ValueError(f"tol must be positive and finite, got {tol!r}")
+
+    c = TYRE_ON_FLOATS.coefficients(p, fz, camber)
+    if not (c.d_x > 0.0 and c.d_y > 0.0):
+        raise fail(f"non-positive peak force (D_x={c.d_x:.6g} N, D_y={c.d_y:.6g} N): the "
+                   "friction load/camber scaling is outside its valid range")
+    if not (c.b_x > 0.0 and c.b_y > 0.0):
+        raise fail(f"non-positive slip stiffness (B_x={c.b_x:.6g}, B_y={c.b_y:.6g}; "
+                   f"kx_camber*camber**2 = {p.kx_camber * camber * camber:.6g}): the model "
+                   "is invalid at this load and camber")
+
+    # Pure-slip grip on the rising branch: the peak D, or the force at the end of the slip
+    # range (kappa -> -1 locked wheel, kappa -> inf, |alpha| -> pi/2) if the peak lies beyond.
+    th_x_lo, th_y_lo = sine_arguments(-1.0, -_HALF_PI, c, p)
+    th_x_hi, th_y_hi = sine_arguments(_HUGE, _HALF_PI, c, p)
+    fx_lo, fx_hi = _branch_limit(c.d_x, th_x_lo), _branch_limit(c.d_x, th_x_hi)
+    fy_lo, fy_hi = _branch_limit(c.d_y, th_y_lo), _branch_limit(c.d_y, th_y_hi)
+    if not fx_lo <= fx <= fx_hi:
+        raise fail(f"requested |Fx| exceeds the available grip mu_x*load = {c.d_x:.6g} N "
+                   f"(pre-peak range {fx_lo:.6g} .. {fx_hi:.6g} N)")
+    if not fy_lo <= fy <= fy_hi:
+        raise fail(f"requested Fy is outside the available lateral grip, pre-peak range "
+                   f"{fy_lo:.6g} .. {fy_hi:.6g} N (mu_y*load = {c.d_y:.6g} N)")
+
+    def inside(kappa: float, alpha: float) -> bool:
+        """Whether practical slips are on the rising branch of both pure-slip curves."""
+        if not (kappa > -1.0 and -_HALF_PI < alpha < _HALF_PI):
+            return False
+        th_x, th_y = sine_arguments(kappa, alpha, c, p)
+        return -_HALF_PI < th_x < _HALF_PI and -_HALF_PI < th_y < _HALF_PI
+
+    # A point on the rising branch to pull outside guesses towards: kappa = 0 and the slip
+    # angle that cancels the camber part of the lateral sine argument if camber alone is
+    # past the peak (possible only with c_gamma > 1).
+    anchor_alpha = 0.0
+    if not inside(0.0, 0.0):
+        lo, hi = -_HALF_PI, _HALF_PI
+        for _ in range(60):
+            anchor_alpha = 0.5 * (lo + hi)
+            if sine_arguments(0.0, anchor_alpha, c, p)[1] > 0.0:
+                hi = anchor_alpha
+            else:
+                lo = anchor_alpha
+        if not inside(0.0, anchor_alpha):
+            raise fail("camber thrust alone is beyond the peak lateral force")
+
+    # Linear guess. dFx/dkappa = K_x = B_x c_x D_x at zero slip; dFy/dalpha at alpha = 0 is
+    # B_y c_y D_y cos(theta_gamma) and Fy(alpha = 0) = D_y sin(theta_gamma).
+    kappa = fx / (c.b_x * p.c_x * c.d_x)
+    cos_g = math.cos(c.theta_gamma)
+    alpha = anchor_alpha
+    if cos_g > 0.0:
+        alpha += (fy - c.d_y * math.sin(c.theta_gamma)) / (c.b_y * p.c_y * c.d_y * cos_g)
+    f_tol = tol * max(c.load, 1.0)
+
+    def evaluate(sx: float, sy: float) -> tuple[float, float, float, float, float, float]:
+        """Residual and Jacobian (rx, ry, dFx/dsx, dFx/dsy, dFy/dsx, dFy/dsy)."""
+        te = TYRE_ON_FLOATS.forces(p, c, sx, sy, full=False)
+        return te.fx - fx, te.fy - fy, te.c_sx_x, te.c_sy_x, te.c_sx_y, te.c_sy_y
+
+    # Pull the guess towards the anchor until it is on the rising branch (see ``inside``) and
+    # inside the combined-slip envelope (det J > 0).
+    t = 1.0
+    for _ in range(60):
+        kappa_t, alpha_t = t * kappa, anchor_alpha + t * (alpha - anchor_alpha)
+        if inside(kappa_t, alpha_t):
+            sx = -kappa_t / (1.0 + kappa_t)
+            sy = -math.tan(alpha_t) / (1.0 + kappa_t)
+            rx, ry, a11, a12, a21, a22 = evaluate(sx, sy)
+            if a11 * a22 - a12 * a21 > 0.0:
+                break
+        t *= 0.5
+    else:
+        raise fail("no starting point on the rising branch")
+    def polished(sx: float, sy: float, rx: float, ry: float, a11: float, a12: float,
+                 a21: float, a22: float) -> tuple[float, float]:
+        """One more Newton step past the tolerance, kept if it lowers the residual.
+
+        Newton converges quadratically here, so the step takes the residual to rounding:
+        what finite differences through the equilibrium (the sensitivities) need.
+        """
+        det = a11 * a22 - a12 * a21
+        if det == 0.0 or not math.isfinite(det):
+            return sx, sy
+        sx_new = sx + (a12 * ry - a22 * rx) / det
+        sy_new = sy + (a21 * rx - a11 * ry) / det
+        if 1.0 + sx_new <= 0.0:
+            return sx, sy
+        rx_n, ry_n, *_ = evaluate(sx_new, sy_new)
+        if rx_n * rx_n + ry_n * ry_n < rx * rx + ry * ry:
+            return sx_new, sy_new
+        return sx, sy
+
+    norm2 = rx * rx + ry * ry
+    for _ in range(max_iterations):
+        if norm2 <= f_tol * f_tol:
+            return polished(sx, sy, rx, ry, a11, a12, a21, a22)
+        det = a11 * a22 - a12 * a21
+        if not (det != 0.0 and math.isfinite(det)):
+            raise fail(f"singular Jacobian at sigma_x={sx:.6g}, sigma_y={sy:.6g} (at the "
+                       "combined-slip grip limit?)")
+        dsx = (a12 * ry - a22 * rx) / det
+        dsy = (a21 * rx - a11 * ry) / det
+        t = 1.0
+        while True:
+            sx_new, sy_new = sx + t * dsx, sy + t * dsy
+            one_plus = 1.0 + sx_new
+            if one_plus > 0.0 and inside(-sx_new / one_plus, -math.atan(sy_new / one_plus)):
+                rx_n, ry_n, b11, b12, b21, b22 = evaluate(sx_new, sy_new)
+                norm2_new = rx_n * rx_n + ry_n * ry_n
+                # Stay inside the combined-slip envelope (det J > 0: beyond its fold the same
+                # forces have a second, larger-slip preimage); Armijo condition on |r|^2.
+                if b11 * b22 - b12 * b21 > 0.0 and (
+                        norm2_new <= (1.0 - 1e-4 * t) * norm2 or norm2_new <= f_tol * f_tol):
+                    break
+            t *= 0.5
+            if t < 1e-6:
+                raise fail(f"Newton stalled at sigma_x={sx:.6g}, sigma_y={sy:.6g} with "
+                           f"residual {math.sqrt(norm2):.3g} N: the forces are probably "
+                           "beyond the combined-slip grip")
+        sx, sy, norm2 = sx_new, sy_new, norm2_new
+        rx, ry, a11, a12, a21, a22 = rx_n, ry_n, b11, b12, b21, b22
+    if norm2 <= f_tol * f_tol:
+        return polished(sx, sy, rx, ry, a11, a12, a21, a22)
+    raise fail(f"did not converge in {max_iterations} iterations (residual "
+               f"{math.sqrt(norm2):.3g} N > {f_tol:.3g} N); the forces are probably beyond "
+               "the combined-slip grip")
+
+
+class Warm(NamedTuple):
+    """A previous tyre-inverse solution, to start the next one from."""
+
+    fz: float
+    camber: float
+    sx: float
+    sy: float
+    tyre: TyreEvaluation
+    """the tyre there: its gradients predict the next solution"""
+    correction: tuple[float, float] = (0.0, 0.0)
+    """how far that prediction missed last time (added to the next: second order)"""
+
+
+def warm_inverse_slips(
+    t: TyreParameters, fx: float, fy: float, fz: float, camber: float, warm: Warm | None,
+) -> tuple[float, float, TyreEvaluation, tuple[float, float]]:
+    """The slips that give (fx, fy) at (fz, camber), the tyre there, and the prediction miss.
+
+    Newton from ``warm`` (a previous solution, whose gradients predict a first step, plus
+    the miss of the prediction before it) or from the linear guess. Every iterate must stay
+    on the rising branch and inside the combined-slip envelope (det J > 0) with the residual
+    falling; otherwise the reference :func:`inverse_slips` solves it (and raises its
+    errors). The region holds one preimage, so both find the same root; it is polished one
+    Newton step past the tolerance, as the reference does.
+    """
+    co = TYRE_ON_FLOATS.coefficients(t, fz, camber)
+    if co.mu_scale > 0.0 and co.b_x > 0.0 and co.b_y > 0.0 and co.load > 0.0:
+        f_tol = INVERSE_TOL * max(co.load, 1.0)
+        if warm is not None:
+            te = warm.tyre
+            # a Newton step from the previous solution, predicted from its gradients
+            rx = te.fx + te.c_fz_x * (fz - warm.fz) + te.c_phi_x * (camber - warm.camber) - fx
+            ry = te.fy + te.c_fz_y * (fz - warm.fz) + te.c_phi_y * (camber - warm.camber) - fy
+            a11, a12, a21, a22 = te.c_sx_x, te.c_sy_x, te.c_sx_y, te.c_sy_y
+            det = a11 * a22 - a12 * a21
+            sx = warm.sx + (a12 * ry - a22 * rx) / det
+            sy = warm.sy + (a21 * rx - a11 * ry) / det
+            dx, dy = warm.correction
+            solved = newton_slips(t, co, fx, fy, sx + dx, sy + dy, f_tol)
+            if solved is None and (dx or dy):
+                solved = newton_slips(t, co, fx, fy, sx, sy, f_tol)
+        else:
+            kappa = fx / (co.b_x * t.c_x * co.d_x)
+            alpha = 0.0
+            cos_g = math.cos(co.theta_gamma)
+            if cos_g > 0.0:
+                alpha = (fy - co.d_y * math.sin(co.theta_gamma)) / (co.b_y * t.c_y * co.d_y
+                                                                    * cos_g)
+            sx = -kappa / (1.0 + kappa) if kappa > -1.0 else math.nan
+            sy = -math.tan(alpha) / (1.0 + kappa) if abs(alpha) < _HALF_PI else math.nan
+            solved = newton_slips(t, co, fx, fy, sx, sy, f_tol)
+            if solved is not None:
+                return (*solved, (0.0, 0.0))
+        if solved is not None:
+            return (*solved, (solved[0] - sx, solved[1] - sy))
+    sx, sy = inverse_slips(fx, fy, fz, camber, t)
+    return sx, sy, TYRE_ON_FLOATS.forces(t, co, sx, sy), (0.0, 0.0)
+
+
+def newton_slips(t: TyreParameters, co: TyreCoefficients, fx: float, fy: float, sx: float,
+                 sy: float, f_tol: float) -> tuple[float, float, TyreEvaluation] | None:
+    """Plain Newton on the happy path; None as soon as it leaves it."""
+    tyre = TYRE_ON_FLOATS.forces
+    round_tol = f_tol * ROUNDING
+    norm2_prev = math.inf
+    for _ in range(NEWTON_ITERATIONS):
+        if not 1.0 + sx > 0.0:  # also catches NaN
+            return None
+        te = tyre(t, co, sx, sy)
+        # on the rising branch of both sines, inside the envelope (det J > 0)
+        a11, a12, a21, a22 = te.c_sx_x, te.c_sy_x, te.c_sx_y, te.c_sy_y
+        det = a11 * a22 - a12 * a21
+        if not (det > 0.0 and -_HALF_PI < te.theta_x < _HALF_PI
+                and -_HALF_PI < te.theta_y < _HALF_PI and -_HALF_PI < te.alpha_slip < _HALF_PI):
+            return None
+        rx, ry = te.fx - fx, te.fy - fy
+        norm2 = rx * rx + ry * ry
+        if not norm2 < norm2_prev:
+            return None
+        sx_new = sx + (a12 * ry - a22 * rx) / det
+        sy_new = sy + (a21 * rx - a11 * ry) / det
+        if norm2 <= f_tol * f_tol:
+            if norm2 <= round_tol * round_tol:
+                return sx, sy, te  # already at rounding: a polishing step moves nothing
+            # tyre.inverse_slips' polishing step: kept if it lowers the residual
+            if 1.0 + sx_new <= 0.0:
+                return sx, sy, te
+            te_new = tyre(t, co, sx_new, sy_new)
+            rx_n, ry_n = te_new.fx - fx, te_new.fy - fy
+            if rx_n * rx_n + ry_n * ry_n < norm2:
+                return sx_new, sy_new, te_new
+            return sx, sy, te
+        sx, sy, norm2_prev = sx_new, sy_new, norm2
+    return None
+
+
+def inverse_slips_array(t: TyreParameters, fx: NDArray, fy: NDArray, fz: NDArray,
+                        camber: NDArray) -> tuple[NDArray, NDArray, NDArray, TyreEvaluation | None]:
+    """Slips for many force pairs: plain Newton from the linear guess, vectorised.
+
+    Returns (sigma_x, sigma_y, done, tyre): rows not done left the happy path (see
+    :func:`newton_slips`) and are for the scalar inverse; ``tyre`` is the tyre at the slips when
+    every row finished in the same iteration without a polishing step (else None).
+    """
+    co = TYRE_ON_ARRAYS.coefficients(t, fz, camber)
+    f_tol = INVERSE_TOL * np.maximum(co.load, 1.0)
+    ftol2 = f_tol * f_tol
+    round2 = ftol2 * ROUNDING ** 2
+    last: TyreEvaluation | None = None
+    with np.errstate(all="ignore"):
+        good = (co.mu_scale > 0.0) & (co.b_x > 0.0) & (co.b_y > 0.0) & (co.load > 0.0)
+        kappa = fx / (co.b_x * t.c_x * co.d_x)
+        cos_g = np.cos(co.theta_gamma)
+        alpha = np.where(cos_g > 0.0, (fy - co.d_y * np.sin(co.theta_gamma))
+                         / (co.b_y * t.c_y * co.d_y * cos_g), 0.0)
+        good &= (kappa > -1.0) & (np.abs(alpha) < _HALF_PI)
+        one_plus = 1.0 + kappa
+        sx = np.where(good, -kappa / one_plus, 0.0)
+        sy = np.where(good, -np.tan(alpha) / one_plus, 0.0)
+        active = good
+        done = np.zeros_like(good)
+        norm2_prev = np.full(sx.shape, np.inf)
+        for _ in range(NEWTON_ITERATIONS):
+            te = TYRE_ON_ARRAYS.forces(t, co, sx, sy, full=False)
+            rx, ry = te.fx - fx, te.fy - fy
+            norm2 = rx * rx + ry * ry
+            a11, a12, a21, a22 = te.c_sx_x, te.c_sy_x, te.c_sx_y, te.c_sy_y
+            det = a11 * a22 - a12 * a21
+            active = (active & (sx > -1.0) & (np.abs(te.theta_x) < _HALF_PI)
+                      & (np.abs(te.theta_y) < _HALF_PI) & (det > 0.0) & (norm2 < norm2_prev))
+            conv = active & (norm2 <= ftol2)
+            if conv.all() and (norm2 <= round2).all():
+                # every row at rounding level at once: no polishing step
+                return sx, sy, conv, None
+            sx_new = sx + (a12 * ry - a22 * rx) / det
+            sy_new = sy + (a21 * rx - a11 * ry) / det
+            # converged rows: take the polishing step where it lowers the residual
+            polish = conv & (norm2 > round2) & (sx_new > -1.0)
+            if polish.all():
+                # every row converged at once (the usual case): polish them all together
+                te_p = TYRE_ON_ARRAYS.forces(t, co, sx_new, sy_new)
+                rxp, ryp = te_p.fx - fx, te_p.fy - fy
+                better = rxp * rxp + ryp * ryp < norm2
+                if better.all():
+                    return sx_new, sy_new, conv, te_p
+                sx = np.where(better, sx_new, sx)
+                sy = np.where(better, sy_new, sy)
+                return sx, sy, conv, None
+            if polish.any():
+                i = np.flatnonzero(polish)
+                te_p = TYRE_ON_ARRAYS.forces(t, take_rows(co, i), sx_new[i], sy_new[i])
+                rxp, ryp = te_p.fx - fx[i], te_p.fy - fy[i]
+                better = i[rxp * rxp + ryp * ryp < norm2[i]]
+                sx[better] = sx_new[better]
+                sy[better] = sy_new[better]
+            done |= conv
+            active &= ~conv
+            if not active.any():
+                break
+            if active.all():
+                sx, sy, norm2_prev = sx_new, sy_new, norm2
+            else:
+                sx[active], sy[active] = sx_new[active], sy_new[active]
+                norm2_prev[active] = norm2[active]
+    return sx, sy, done, last
