@@ -23,7 +23,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from chatter_monitor.model.analysis import PointReport
 from chatter_monitor.model.critical_speed import (
     DEFAULT_SPEED_RANGE,
     CriticalSpeed,
@@ -31,7 +30,7 @@ from chatter_monitor.model.critical_speed import (
     warm_critical_speed,
 )
 from chatter_monitor.model.errors import ModelError, OperatingPointError
-from chatter_monitor.model.point_analysis import AnalysedPoint, PointModel
+from chatter_monitor.model.point_analysis import AnalysedPoint, PointModel, PointReport
 from chatter_monitor.model.risk import probability_unstable, real_part_sd
 
 if TYPE_CHECKING:

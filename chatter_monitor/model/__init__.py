@@ -12,7 +12,6 @@ paths or loaded data.
 """
 
 from chatter_monitor.model.analysis import (
-    PointReport,
     PointsAnalysis,
     analyse,
     analyse_points,
@@ -33,7 +32,6 @@ from chatter_monitor.model.errors import (
     ParameterError,
     TyreInverseError,
 )
-from chatter_monitor.model.linear import linearise
 from chatter_monitor.model.linearisation import LinearModel
 from chatter_monitor.model.modes import MODE_NAMES, Mode, ModeSet, modal_analysis
 from chatter_monitor.model.operating_point import (
@@ -47,7 +45,7 @@ from chatter_monitor.model.parameters import (
     load_parameters,
     reference_parameters_path,
 )
-from chatter_monitor.model.point_analysis import AnalysedPoint, PointModel
+from chatter_monitor.model.point_analysis import AnalysedPoint, PointModel, PointReport
 from chatter_monitor.model.region import load_region, reference_region_path
 
 __all__ = [
@@ -76,7 +74,6 @@ __all__ = [
     "analyse_sequence",
     "critical_speed",
     "critical_speeds",
-    "linearise",
     "load_operating_point",
     "load_parameters",
     "load_region",

@@ -1,9 +1,9 @@
 """The path from an operating point to a report: one point, a sequence, or arrays of points.
 
-operating point -> equilibrium -> linear model -> modes -> verdict. :func:`analyse` is the
-reference (the nonlinear eqs (1)-(14), linearised by complex step); the node's cycle runs the
-same steps on the closed forms (:class:`~.point_analysis.PointModel`) and
-:func:`analyse_points` runs them on arrays of points: the tests hold the three together.
+operating point -> equilibrium -> linear model -> modes -> verdict, on the closed forms of
+:mod:`.linearisation`: :func:`analyse` and :func:`analyse_sequence` through
+:class:`~.point_analysis.PointModel` (the node's own, which keeps its warm starts from cycle
+to cycle), :func:`analyse_points` on arrays of points. The command-line tools call these.
 """
 
 from __future__ import annotations
@@ -16,36 +16,28 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from chatter_monitor.model.equilibrium import (
-    Equilibria,
-    Equilibrium,
-    inconsistent_measurements,
-    solve_equilibria,
-    solve_equilibrium,
-)
-from chatter_monitor.model.linear import linearise
+from chatter_monitor.model.equilibrium import Equilibria, solve_equilibria
 from chatter_monitor.model.linearisation import (
     LINEAR_ON_ARRAYS,
     Constants,
     Kinematic,
-    LinearModel,
     constants,
     state_matrices,
 )
 from chatter_monitor.model.mode_shapes import ShapeSource, stacked_modes
-from chatter_monitor.model.modes import DOF_NAMES, MODE_NAMES, ModeSet, modal_analysis
 from chatter_monitor.model.operating_point import OperatingPoints, take_rows
+from chatter_monitor.model.point_analysis import AnalysedPoint, PointModel, PointReport
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
 
     from numpy.typing import NDArray
 
+    from chatter_monitor.model.modes import ModeSet
     from chatter_monitor.model.operating_point import OperatingPoint
     from chatter_monitor.model.parameters import MotorcycleParameters
 
 __all__ = [
-    "PointReport",
     "PointsAnalysis",
     "analyse",
     "analyse_points",
@@ -56,80 +48,21 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True)
-class PointReport:
-    """Everything the model says about one operating point."""
-
-    equilibrium: Equilibrium
-    linear: LinearModel
-    modes: ModeSet
-
-    @property
-    def stable(self) -> bool:
-        """All modes decay (eigenvalues of the 6x6 system in the left half-plane)."""
-        return self.modes.stable
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form (SI units; angles in rad)."""
-        eq = self.equilibrium
-        modes = {}
-        for name in MODE_NAMES:
-            mode = self.modes.by_name(name)
-            modes[name] = {
-                "frequency_hz": mode.frequency_hz,
-                "damping_ratio": mode.damping_ratio,
-                "real_part": mode.real_part,
-                "eigenvalue": [mode.eigenvalue.real, mode.eigenvalue.imag],
-                "eigenvector": {d: mode.magnitudes[d] for d in DOF_NAMES},
-            }
-        g = eq.gradients
-        return {
-            "stable": self.stable,
-            "modes": modes,
-            "operating_point": dict(vars(eq.op)),
-            "equilibrium": {
-                "swingarm_angle": eq.alpha0,
-                "roll_joint_height": eq.inputs.z_f,
-                "sigma_x": eq.sigma_x0,
-                "sigma_y": eq.sigma_y0,
-                "wheel_speed": eq.omega0,
-                "lateral_speed": eq.inputs.V_fy,
-                "yaw_rate": eq.inputs.Omega_fz,
-                "chain_stretch": eq.chain_stretch,
-                "chain_angle": eq.psi0,
-                "chain_branch": "braking" if eq.inputs.delta > 0 else "drive",
-                "loaded_radius": eq.R_c0,
-                "rolling_radius": eq.R_R0,
-                "tyre_gradients": {k: getattr(g, k) for k in (
-                    "c_sx_x", "c_sy_x", "c_fz_x", "c_phi_x",
-                    "c_sx_y", "c_sy_y", "c_fz_y", "c_phi_y")},
-            },
-            "warnings": [
-                f"measured {k} differs from the one the tyre forces imply by {v:+.1%}"
-                for k, v in inconsistent_measurements(eq).items()
-            ],
-        }
-
-
-def _scale(eq: Equilibrium, p: MotorcycleParameters) -> tuple[float, float, float]:
-    """The lengths of eq (15): l_a = l_sa cos(alpha0), R_R0, l_f = L_R cos(phi0)."""
-    return (p.l_sa * math.cos(eq.alpha0), eq.R_R0, eq.L_R0 * math.cos(eq.phi0))
-
-
 def analyse(
     op: OperatingPoint, p: MotorcycleParameters, previous: ModeSet | None = None
 ) -> PointReport:
     """Analyse one operating point; ``previous`` makes mode labels follow a neighbour's."""
-    eq = solve_equilibrium(op, p)
-    lm = linearise(eq, p)
-    return PointReport(eq, lm, modal_analysis(lm.A, _scale(eq, p), previous=previous))
+    return PointModel(p).analyse(op, previous).report
 
 
 def analyse_sequence(ops: Iterable[OperatingPoint], p: MotorcycleParameters) -> list[PointReport]:
     """Analyse operating points in order, tracking the modes from one to the next."""
+    model = PointModel(p)
     out: list[PointReport] = []
+    previous: AnalysedPoint | None = None
     for op in ops:
-        out.append(analyse(op, p, previous=out[-1].modes if out else None))
+        previous = model.analyse(op, previous)
+        out.append(previous.report)
     return out
 
 

@@ -11,13 +11,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from chatter_monitor.model.analysis import PointReport, analyse
+from chatter_monitor.model.analysis import analyse
 from chatter_monitor.model.critical_speed import (
     DEFAULT_SPEED_RANGE,
     CriticalSpeed,
     critical_speed,
 )
 from chatter_monitor.model.energy import EnergyFlow, driveline_energy_flow
+from chatter_monitor.model.point_analysis import PointReport
 from chatter_monitor.model.risk import RiskReport, chatter_risk
 from chatter_monitor.model.routh_hurwitz import characteristic_polynomial, routh_hurwitz_stable
 from chatter_monitor.model.sensitivity import DrivelineSensitivity, driveline_sensitivity

@@ -22,8 +22,8 @@ from chatter_monitor.model.equations import tyre_levers
 
 if TYPE_CHECKING:
 
-    from chatter_monitor.model.analysis import PointReport
     from chatter_monitor.model.parameters import MotorcycleParameters
+    from chatter_monitor.model.point_analysis import PointReport
 
 __all__ = ["EnergyFlow", "driveline_energy_flow"]
 

@@ -3,9 +3,10 @@
 From the measured speed, roll, swingarm angle and tyre forces: the roll joint height
 (eq (6) with eq (11)) or the swingarm angle (eq (19)), the slips that give the measured
 forces (the tyre's inverse), the wheel speed, the chain stretch (eq (20)) and the spring
-preloads that make eqs (1)-(3) balance: :func:`solve_equilibrium` for one point, from the
-nonlinear eqs (1)-(14) the simulation integrates, and :func:`solve_equilibria` for arrays of
-points, with the closed forms of :mod:`.linearisation` (:func:`rest_residuals`).
+preloads that make eqs (1)-(3) balance (:func:`rest_residuals`): :func:`solve_point` and
+:func:`solve_equilibrium` for one point on Python floats, :func:`solve_equilibria` for arrays
+of points, both on the geometry of :mod:`.geometry` and the closed forms of
+:mod:`.linearisation`.
 """
 
 from __future__ import annotations
@@ -17,37 +18,38 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from chatter_monitor.model import geometry
-from chatter_monitor.model.equations import SteadyInputs, generalised_forces
-from chatter_monitor.model.errors import (
-    EquilibriumError,
-    ModelError,
-    OperatingPointError,
-    TyreInverseError,
+from chatter_monitor.model.equations import SteadyInputs
+from chatter_monitor.model.errors import EquilibriumError, ModelError, OperatingPointError
+from chatter_monitor.model.linearisation import (
+    LINEAR_ON_ARRAYS,
+    LINEAR_ON_FLOATS,
+    Constants,
+    Kinematic,
+    Static,
+    constants,
 )
-from chatter_monitor.model.linearisation import LINEAR_ON_ARRAYS
-from chatter_monitor.model.operating_point import take_rows
-from chatter_monitor.model.tyre import TYRE_ON_ARRAYS, TyreGradients, tyre_gradients
-from chatter_monitor.model.tyre_inverse import (
-    inverse_slips,
-    inverse_slips_array,
-    warm_inverse_slips,
-)
+from chatter_monitor.model.operating_point import is_valid, take_rows
+from chatter_monitor.model.tyre import TYRE_ON_ARRAYS, TyreEvaluation, TyreGradients
+from chatter_monitor.model.tyre_inverse import Warm, inverse_slips_array, warm_inverse_slips
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
-    from chatter_monitor.model.linearisation import Constants, Static
     from chatter_monitor.model.operating_point import OperatingPoint, OperatingPoints
     from chatter_monitor.model.parameters import MotorcycleParameters
-    from chatter_monitor.model.tyre import TyreEvaluation
 
 __all__ = [
     "Equilibria",
     "Equilibrium",
+    "PointEquilibrium",
+    "Slips",
+    "check_rolling",
+    "equilibrium_record",
     "inconsistent_measurements",
     "rest_residuals",
     "solve_equilibria",
     "solve_equilibrium",
+    "solve_point",
 ]
 
 # A measured wheel or lateral speed further than this from the one the forces imply is
@@ -96,6 +98,113 @@ class Equilibrium:
         return (self.alpha0, 0.0, self.phi0)
 
 
+class PointEquilibrium(NamedTuple):
+    """The equilibrium of one point and its linear model's parts, on Python floats."""
+
+    alpha0: float
+    z0: float
+    sx: float
+    sy: float
+    te: TyreEvaluation
+    r_c0: float
+    r_r0: float
+    delta: float
+    s: Static
+    kin: Kinematic
+    yaw_given: float | None
+    scale: tuple[float, float, float]
+    correction: tuple[float, float]
+
+
+
+Slips = tuple[float, float, "TyreEvaluation", tuple[float, float]]
+"""sigma_x, sigma_y, the tyre there and the warm start's prediction miss
+(:func:`~.tyre_inverse.warm_inverse_slips`)."""
+
+
+def solve_point(op: OperatingPoint, c: Constants, warm: Warm | None = None,
+                slips: Slips | None = None, validated: bool = False) -> PointEquilibrium:
+    """The equilibrium of one point on the closed forms, and its linear model's parts.
+
+    ``warm`` starts the tyre inverse from a previous solution; ``slips`` (with the tyre
+    there) skips it. ``validated``: the operating point is known to be valid.
+
+    Raises
+    ------
+    OperatingPointError
+        The operating point is invalid (names the field).
+    EquilibriumError
+        The tyre cannot give the measured forces, the rolling speed is not positive, or the
+        preloads cannot balance.
+    """
+    if not (validated or is_valid(op)):
+        op.validate()  # raises, naming the field
+    phi = op.roll
+    z0 = geometry.deflection(op.fz, c)
+    if op.swingarm_angle is None:
+        z_f = geometry.roll_joint_height(phi, c, math)
+        alpha0 = geometry.swingarm_angle_from_load(op.fz, phi, z_f, c)
+    else:
+        alpha0 = op.swingarm_angle
+        z_f = geometry.roll_joint_height_at(alpha0, phi, z0, c, math)
+    if slips is None:
+        try:
+            slips = warm_inverse_slips(c.tyre, op.fx, op.fy, op.fz, phi, warm)
+        except ModelError as err:  # the reference's TyreInverseError
+            raise EquilibriumError(f"equilibrium: {err}") from err
+    sx, sy, te, correction = slips
+    yaw_given = op.yaw_rate
+    yaw = yaw_given if yaw_given is not None else c.g * math.tan(phi) / op.speed
+    r_c0 = geometry.loaded_radius(z0, phi, c, math)
+    r_r0 = geometry.rolling_radius(z0, phi, c, math)
+    drive_moment = r_c0 * op.fx + op.brake_moment
+    delta = geometry.chain_branch(drive_moment)
+    stretch = geometry.chain_stretch(drive_moment, delta, c)
+    s = LINEAR_ON_FLOATS.static(c, alpha0, phi, z_f, delta, stretch, te)
+    kin = LINEAR_ON_FLOATS.kinematic(c, s, op.speed, yaw, sx, sy, te)
+    check_rolling(kin, op.speed, yaw, s, sx)
+    if c.k_f == 0.0 and abs(rest_residuals(c, s, te, op.brake_moment)[1]) > 1e-9:
+        raise EquilibriumError("equilibrium: the roll moment does not balance and k_f = 0 "
+                               "leaves nothing to balance it")
+    # eq (15)'s lengths: l_a, R_R0, l_f
+    return PointEquilibrium(alpha0, z0, sx, sy, te, r_c0, r_r0, delta, s, kin, yaw_given,
+                  (c.l_sa * s.ca, r_r0, s.L_R * s.cp), correction)
+
+
+def check_rolling(kin: Kinematic, speed: float, yaw: float, s: Static, sx: float) -> None:
+    """Raise EquilibriumError unless the rolling speed is positive."""
+    if not kin.v_r > 0.0:
+        v_cx0 = speed + yaw * s.L_R * s.sp
+        raise EquilibriumError(f"equilibrium: rolling speed {kin.v_r:.4g} m/s is not positive "
+                               f"(contact point speed {v_cx0:.4g} m/s, slip {sx:.4g})")
+
+
+def equilibrium_record(c: Constants, op: OperatingPoint, e: PointEquilibrium) -> Equilibrium:
+    """The :class:`Equilibrium` of :func:`solve_point`'s parts (preloads and all)."""
+    s, k, te = e.s, e.kin, e.te
+    res0, res2 = rest_residuals(c, s, te, op.brake_moment)
+    delta = e.delta
+    l_fc = geometry.chain_length(e.alpha0, 0.0, delta, c, math) - s.stretch
+    inputs = SteadyInputs(
+        V_fx=op.speed, V_fy=k.v_fy, Omega_fz=k.yaw_rate, omega_s=k.omega, z_f=s.z_f,
+        delta=delta, l_fc=l_fc, alpha_s0=e.alpha0 - res0 / c.k_s,
+        phi_f0=op.roll - res2 / c.k_f, M_brake=op.brake_moment)
+    consistency: dict[str, float] = {}
+    if op.wheel_speed is not None:
+        consistency["wheel_speed"] = op.wheel_speed / k.omega - 1.0
+    if op.lateral_speed is not None:
+        consistency["lateral_speed"] = (op.lateral_speed - k.v_fy) / op.speed
+    return Equilibrium(
+        op=op, alpha0=e.alpha0, phi0=op.roll, inputs=inputs, sigma_x0=e.sx,
+        sigma_y0=e.sy, omega0=k.omega, z0=e.z0, R_c0=e.r_c0, R_R0=e.r_r0,
+        L_R0=s.L_R, psi0=math.asin(s.sin_psi), chain_stretch=s.stretch,
+        gradients=TyreGradients(
+            c_sx_x=te.c_sx_x, c_sy_x=te.c_sy_x, c_fz_x=te.c_fz_x, c_phi_x=te.c_phi_x,
+            c_sx_y=te.c_sx_y, c_sy_y=te.c_sy_y, c_fz_y=te.c_fz_y, c_phi_y=te.c_phi_y),
+        consistency=consistency,
+    )
+
+
 def solve_equilibrium(op: OperatingPoint, p: MotorcycleParameters) -> Equilibrium:
     """Solve the quasistatic equilibrium of an operating point.
 
@@ -106,64 +215,8 @@ def solve_equilibrium(op: OperatingPoint, p: MotorcycleParameters) -> Equilibriu
     EquilibriumError
         The tyre cannot give the measured forces, or the preloads cannot balance.
     """
-    op.validate()
-    phi0 = op.roll
-    z0 = geometry.deflection(op.fz, p)
-    if op.swingarm_angle is None:
-        z_f = geometry.roll_joint_height(phi0, p, math)
-        alpha0 = geometry.swingarm_angle_from_load(op.fz, phi0, z_f, p)
-    else:
-        alpha0 = op.swingarm_angle
-        z_f = geometry.roll_joint_height_at(alpha0, phi0, z0, p, math)
-    try:
-        sigma_x0, sigma_y0 = inverse_slips(op.fx, op.fy, op.fz, phi0, p.tyre)
-    except TyreInverseError as err:
-        raise EquilibriumError(f"equilibrium: {err}") from err
-    omega_fz = op.yaw_rate if op.yaw_rate is not None else p.g * math.tan(phi0) / op.speed
-    l_r0 = geometry.toroid_centre_depth(alpha0, p, math)
-    r_c0 = geometry.loaded_radius(z0, phi0, p, math)
-    r_r0 = geometry.rolling_radius(z0, phi0, p, math)
-    v_cx0 = op.speed + omega_fz * l_r0 * math.sin(phi0)
-    v_r0 = v_cx0 / (1.0 + sigma_x0)
-    if v_r0 <= 0.0:
-        raise EquilibriumError(f"equilibrium: rolling speed {v_r0:.4g} m/s is not positive "
-                               f"(contact point speed {v_cx0:.4g} m/s, slip {sigma_x0:.4g})")
-    omega0 = v_r0 / r_r0
-    v_fy = sigma_y0 * v_r0 + omega_fz * (p.x_f + p.l_sa * math.cos(alpha0))
-    consistency: dict[str, float] = {}
-    if op.wheel_speed is not None:
-        consistency["wheel_speed"] = op.wheel_speed / omega0 - 1.0
-    if op.lateral_speed is not None:
-        consistency["lateral_speed"] = (op.lateral_speed - v_fy) / op.speed
-
-    # eq (2) at rest: -delta r_c k_c Delta_l - R_c F_x - M_brake = 0
-    drive_moment = r_c0 * op.fx + op.brake_moment
-    delta = geometry.chain_branch(drive_moment)
-    stretch = geometry.chain_stretch(drive_moment, delta, p)
-    l_fc = float(geometry.chain_length(alpha0, 0.0, delta, p)) - stretch
-
-    # the springs' preloads balance what is left of eqs (1) and (3)
-    unloaded = SteadyInputs(V_fx=op.speed, V_fy=v_fy, Omega_fz=omega_fz, omega_s=omega0,
-                            z_f=z_f, delta=delta, l_fc=l_fc, alpha_s0=alpha0, phi_f0=phi0,
-                            M_brake=op.brake_moment)
-    residual = generalised_forces((alpha0, 0.0, phi0), (0.0, 0.0, 0.0), unloaded, p).total()
-    if p.k_f == 0.0 and abs(residual[2]) > 1e-9:
-        raise EquilibriumError("equilibrium: the roll moment does not balance and k_f = 0 "
-                               "leaves nothing to balance it")
-    inputs = SteadyInputs(
-        V_fx=op.speed, V_fy=v_fy, Omega_fz=omega_fz, omega_s=omega0, z_f=z_f, delta=delta,
-        l_fc=l_fc,
-        alpha_s0=alpha0 - float(np.real(residual[0])) / p.k_s,
-        phi_f0=phi0 - float(np.real(residual[2])) / p.k_f,
-        M_brake=op.brake_moment,
-    )
-    return Equilibrium(
-        op=op, alpha0=alpha0, phi0=phi0, inputs=inputs, sigma_x0=sigma_x0, sigma_y0=sigma_y0,
-        omega0=omega0, z0=z0, R_c0=r_c0, R_R0=r_r0, L_R0=l_r0,
-        psi0=geometry.chain_angle(alpha0, delta, p, math), chain_stretch=stretch,
-        gradients=tyre_gradients(sigma_x0, sigma_y0, op.fz, phi0, p.tyre),
-        consistency=consistency,
-    )
+    c = constants(p)
+    return equilibrium_record(c, op, solve_point(op, c))
 
 
 def inconsistent_measurements(eq: Equilibrium) -> dict[str, float]:

@@ -38,8 +38,10 @@ __all__ = [
     "eigen_decomposition",
     "eigenvector",
     "label_modes",
+    "labels_of",
     "modal_analysis",
     "mode_candidates",
+    "mode_set",
     "track_modes",
 ]
 
@@ -105,24 +107,6 @@ class ModeSet:
         return mode
 
 
-def _normalise(v: NDArray) -> NDArray:
-    """Largest component 1 with zero phase."""
-    k = int(np.argmax(np.abs(v)))
-    return v / v[k]
-
-
-def _candidates(a: NDArray, scale: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-    """All six eigenvalues; per mode candidate (Im >= 0) its eigenvalue and eq (15) shape.
-
-    Shapes (6,), (n,), (n, 3).
-    """
-    everything, vectors = np.linalg.eig(a)
-    # a real eigenvalue of an overdamped pair is kept as its own candidate
-    keep = everything.imag >= 0.0
-    shapes = (scale[:, None] * vectors[:3, keep]).T
-    return everything, everything[keep], np.array([_normalise(s) for s in shapes])
-
-
 def modal_analysis(a: NDArray, scale: Sequence[float], previous: ModeSet | None = None) -> ModeSet:
     """Eigen-analyse the state matrix and label its modes.
 
@@ -136,26 +120,10 @@ def modal_analysis(a: NDArray, scale: Sequence[float], previous: ModeSet | None 
         The modes of a neighbouring operating point: labels then follow them (tracking)
         instead of being read afresh from the dominant coordinate.
     """
-    everything, values, shapes = _candidates(a, np.asarray(scale, dtype=float))
-    if previous is None:
-        # each mode takes the candidate in which its coordinate dominates most
-        share = np.abs(shapes) / np.linalg.norm(shapes, axis=1, keepdims=True)
-        cost = -np.array([share[:, d] for d in DOMINANT_DOF])
-    else:
-        cost = np.array([_tracking_cost(previous.by_name(name), values, shapes)
-                         for name in MODE_NAMES])
-    rows, cols = linear_sum_assignment(cost)
-    chosen = {MODE_NAMES[r]: Mode(MODE_NAMES[r], complex(values[c]), shapes[c])
-              for r, c in zip(rows, cols, strict=True)}
-    return ModeSet(eigenvalues=everything, **chosen)
-
-
-def _tracking_cost(prev: Mode, values: NDArray, shapes: NDArray) -> NDArray:
-    """1 - MAC of the eigenvectors plus the relative eigenvalue jump."""
-    mac = np.abs(shapes @ np.conj(prev.eigenvector)) ** 2 / (
-        np.sum(np.abs(shapes) ** 2, axis=1) * np.sum(np.abs(prev.eigenvector) ** 2))
-    jump = np.abs(values - prev.eigenvalue) / max(abs(prev.eigenvalue), 1.0)
-    return (1.0 - mac) + jump
+    wr, wi, vr = eigen_decomposition(np.array(a, dtype=float, order="F"))
+    l_a, r_r, l_f = (float(x) for x in scale)
+    labels = None if previous is None else labels_of(previous)
+    return mode_set(wr, wi, label_modes(*mode_candidates(wr, wi, vr, (l_a, r_r, l_f)), labels))
 
 
 def track_modes(
@@ -168,8 +136,21 @@ def track_modes(
     return out
 
 
+def mode_set(wr: NDArray, wi: NDArray, modes: LabelledModes) -> ModeSet:
+    """The :class:`ModeSet` of dgeev's eigenvalues and :func:`label_modes`' picks."""
+    named = {name: Mode(name, lam, np.array(shape, dtype=complex))
+             for name, (lam, shape, _) in zip(MODE_NAMES, modes, strict=True)}
+    return ModeSet(eigenvalues=wr + 1j * wi, **named)
+
+
+def labels_of(modes: ModeSet) -> LabelledModes:
+    """What :func:`label_modes` follows, from a :class:`ModeSet`."""
+    return tuple((m.eigenvalue, tuple(complex(x) for x in m.eigenvector),  # type: ignore[misc]
+                  float(np.sum(np.abs(m.eigenvector) ** 2))) for m in modes)
+
+
 # ---------------------------------------------------------------------------------------------
-# One point on Python floats: the labels of modal_analysis without building Mode records
+# One point on Python floats: the labels, without building Mode records
 # ---------------------------------------------------------------------------------------------
 
 

@@ -1,7 +1,7 @@
-"""One operating point to labelled modes in tens of microseconds: the node's cycle.
+"""One operating point to labelled modes in tens of microseconds, on Python floats.
 
-The analysis of :func:`chatter_monitor.model.analysis.analyse` (operating point ->
-equilibrium -> linear model -> eigenvalues -> mode labels) on Python floats:
+Operating point -> equilibrium -> linear model -> eigenvalues -> mode labels, for the node's
+cycle and for :func:`~.analysis.analyse`:
 
 - the equilibrium from the geometry of :mod:`.geometry` bound to :mod:`math`, the tyre
   inverse warm-started from the previous cycle's slips
@@ -14,28 +14,33 @@ equilibrium -> linear model -> eigenvalues -> mode labels) on Python floats:
   speed (:meth:`AnalysedPoint.real_part_at`) or many in one vectorised pass
   (:meth:`AnalysedPoint.real_parts_at`), for the critical speed of :mod:`.critical_speed`.
 
-The full :class:`~chatter_monitor.model.analysis.PointReport` (equilibrium, linear model by
-source, mode set) is built only when asked for (:attr:`AnalysedPoint.report`).
+The full :class:`PointReport` (equilibrium, linear model by source, mode set) is built only
+when asked for (:attr:`AnalysedPoint.report`).
 """
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any, NamedTuple
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from chatter_monitor.model import geometry
-from chatter_monitor.model.analysis import PointReport
-from chatter_monitor.model.equations import SteadyInputs
-from chatter_monitor.model.equilibrium import Equilibrium, rest_residuals
-from chatter_monitor.model.errors import EquilibriumError, ModelError
+from chatter_monitor.model.equilibrium import (
+    Equilibrium,
+    PointEquilibrium,
+    Slips,
+    check_rolling,
+    equilibrium_record,
+    inconsistent_measurements,
+    solve_point,
+)
 from chatter_monitor.model.linearisation import (
     LINEAR_ON_ARRAYS,
     LINEAR_ON_FLOATS,
+    Constants,
     Kinematic,
     LinearModel,
-    Static,
     constants,
     linear_model,
     parameter_values,
@@ -43,18 +48,18 @@ from chatter_monitor.model.linearisation import (
     stacked_state_matrices,
 )
 from chatter_monitor.model.modes import (
+    DOF_NAMES,
     MODE_NAMES,
     LabelledModes,
-    Mode,
     ModeSet,
     driveline_real_parts_by_dominance,
     eigen_decomposition,
     label_modes,
+    labels_of,
     mode_candidates,
+    mode_set,
 )
-from chatter_monitor.model.operating_point import is_valid
-from chatter_monitor.model.tyre import TyreEvaluation, TyreGradients
-from chatter_monitor.model.tyre_inverse import Warm, warm_inverse_slips
+from chatter_monitor.model.tyre_inverse import Warm
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
@@ -62,29 +67,66 @@ if TYPE_CHECKING:
     from chatter_monitor.model.operating_point import OperatingPoint
     from chatter_monitor.model.parameters import MotorcycleParameters
 
-__all__ = ["AnalysedPoint", "LazyPointReport", "PointModel"]
+__all__ = ["AnalysedPoint", "LazyPointReport", "PointModel", "PointReport"]
 
 # the full search's shortcut (AnalysedPoint.clearly_stable_at): how far left of the imaginary
 # axis, relative to the largest eigenvalue, every eigenvalue must lie
 _CLEARLY_STABLE = 1e-6
 
 
-class _Parts(NamedTuple):
-    """The equilibrium and linear model of a point, as AnalysedPoint keeps them."""
+@dataclass(frozen=True)
+class PointReport:
+    """Everything the model says about one operating point."""
 
-    alpha0: float
-    z0: float
-    sx: float
-    sy: float
-    te: TyreEvaluation
-    r_c0: float
-    r_r0: float
-    delta: float
-    s: Static
-    kin: Kinematic
-    yaw_given: float | None
-    scale: tuple[float, float, float]
-    correction: tuple[float, float]
+    equilibrium: Equilibrium
+    linear: LinearModel
+    modes: ModeSet
+
+    @property
+    def stable(self) -> bool:
+        """All modes decay (eigenvalues of the 6x6 system in the left half-plane)."""
+        return self.modes.stable
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form (SI units; angles in rad)."""
+        eq = self.equilibrium
+        modes = {}
+        for name in MODE_NAMES:
+            mode = self.modes.by_name(name)
+            modes[name] = {
+                "frequency_hz": mode.frequency_hz,
+                "damping_ratio": mode.damping_ratio,
+                "real_part": mode.real_part,
+                "eigenvalue": [mode.eigenvalue.real, mode.eigenvalue.imag],
+                "eigenvector": {d: mode.magnitudes[d] for d in DOF_NAMES},
+            }
+        g = eq.gradients
+        return {
+            "stable": self.stable,
+            "modes": modes,
+            "operating_point": dict(vars(eq.op)),
+            "equilibrium": {
+                "swingarm_angle": eq.alpha0,
+                "roll_joint_height": eq.inputs.z_f,
+                "sigma_x": eq.sigma_x0,
+                "sigma_y": eq.sigma_y0,
+                "wheel_speed": eq.omega0,
+                "lateral_speed": eq.inputs.V_fy,
+                "yaw_rate": eq.inputs.Omega_fz,
+                "chain_stretch": eq.chain_stretch,
+                "chain_angle": eq.psi0,
+                "chain_branch": "braking" if eq.inputs.delta > 0 else "drive",
+                "loaded_radius": eq.R_c0,
+                "rolling_radius": eq.R_R0,
+                "tyre_gradients": {k: getattr(g, k) for k in (
+                    "c_sx_x", "c_sy_x", "c_fz_x", "c_phi_x",
+                    "c_sx_y", "c_sy_y", "c_fz_y", "c_phi_y")},
+            },
+            "warnings": [
+                f"measured {k} differs from the one the tyre forces imply by {v:+.1%}"
+                for k, v in inconsistent_measurements(eq).items()
+            ],
+        }
 
 
 class AnalysedPoint:
@@ -92,13 +134,13 @@ class AnalysedPoint:
 
     __slots__ = (
         "_report", "alpha0", "c", "correction", "delta", "eigenvalues_im", "eigenvalues_re", "kin",
-        "model", "modes", "op", "r_c0", "r_r0", "s", "scale", "sx", "sy", "te", "yaw_given",
-        "z0",
+        "model", "modes", "op", "parts", "r_c0", "r_r0", "s", "scale", "sx", "sy", "te",
+        "yaw_given", "z0",
     )
 
-    def __init__(self, model: PointModel, c: Any, op: OperatingPoint, parts: _Parts,
+    def __init__(self, model: PointModel, c: Any, op: OperatingPoint, parts: PointEquilibrium,
                  wr: NDArray, wi: NDArray, modes: LabelledModes) -> None:
-        self.model, self.c, self.op = model, c, op
+        self.model, self.c, self.op, self.parts = model, c, op, parts
         (self.alpha0, self.z0, self.sx, self.sy, self.te, self.r_c0, self.r_r0, self.delta,
          self.s, self.kin, self.yaw_given, self.scale, self.correction) = parts
         self.eigenvalues_re, self.eigenvalues_im, self.modes = wr, wi, modes
@@ -159,7 +201,7 @@ class AnalysedPoint:
         yaw = self.yaw_given if self.yaw_given is not None else (
             c.g * math.tan(self.op.roll) / speed)
         kin = LINEAR_ON_FLOATS.kinematic(c, s, speed, yaw, self.sx, self.sy, self.te)
-        _check_rolling(kin, speed, yaw, s, self.sx)
+        check_rolling(kin, speed, yaw, s, self.sx)
         wr, wi, vr = eigen_decomposition(point_state_matrix(c.J_alpha, c.J_why, s.J_phi, c, s, kin))
         return label_modes(*mode_candidates(wr, wi, vr, self.scale), None)[2][0].real
 
@@ -264,45 +306,15 @@ class AnalysedPoint:
     # what the lazy report is built from
     def mode_set(self) -> ModeSet:
         """The labelled modes as :class:`~.modes.ModeSet`."""
-        modes = {name: Mode(name, lam, np.array(shape, dtype=complex))
-                 for name, (lam, shape, _) in zip(MODE_NAMES, self.modes, strict=True)}
-        return ModeSet(eigenvalues=self.eigenvalues_re + 1j * self.eigenvalues_im, **modes)
+        return mode_set(self.eigenvalues_re, self.eigenvalues_im, self.modes)
 
     def equilibrium(self) -> Equilibrium:
         """The :class:`~.equilibrium.Equilibrium` (preloads and all)."""
-        c, s, k, te, op = self.c, self.s, self.kin, self.te, self.op
-        res0, res2 = rest_residuals(c, s, te, op.brake_moment)
-        delta = self.delta
-        l_fc = geometry.chain_length(self.alpha0, 0.0, delta, c, math) - s.stretch
-        inputs = SteadyInputs(
-            V_fx=op.speed, V_fy=k.v_fy, Omega_fz=k.yaw_rate, omega_s=k.omega, z_f=s.z_f,
-            delta=delta, l_fc=l_fc, alpha_s0=self.alpha0 - res0 / c.k_s,
-            phi_f0=op.roll - res2 / c.k_f, M_brake=op.brake_moment)
-        consistency: dict[str, float] = {}
-        if op.wheel_speed is not None:
-            consistency["wheel_speed"] = op.wheel_speed / k.omega - 1.0
-        if op.lateral_speed is not None:
-            consistency["lateral_speed"] = (op.lateral_speed - k.v_fy) / op.speed
-        return Equilibrium(
-            op=op, alpha0=self.alpha0, phi0=op.roll, inputs=inputs, sigma_x0=self.sx,
-            sigma_y0=self.sy, omega0=k.omega, z0=self.z0, R_c0=self.r_c0, R_R0=self.r_r0,
-            L_R0=s.L_R, psi0=math.asin(s.sin_psi), chain_stretch=s.stretch,
-            gradients=TyreGradients(
-                c_sx_x=te.c_sx_x, c_sy_x=te.c_sy_x, c_fz_x=te.c_fz_x, c_phi_x=te.c_phi_x,
-                c_sx_y=te.c_sx_y, c_sy_y=te.c_sy_y, c_fz_y=te.c_fz_y, c_phi_y=te.c_phi_y),
-            consistency=consistency,
-        )
+        return equilibrium_record(self.c, self.op, self.parts)
 
     def linear(self) -> LinearModel:
         """The :class:`~.linearisation.LinearModel`, by source."""
         return linear_model(self.c, self.s, self.kin)
-
-
-def _check_rolling(kin: Kinematic, speed: float, yaw: float, s: Static, sx: float) -> None:
-    if not kin.v_r > 0.0:
-        v_cx0 = speed + yaw * s.L_R * s.sp
-        raise EquilibriumError(f"equilibrium: rolling speed {kin.v_r:.4g} m/s is not positive "
-                               f"(contact point speed {v_cx0:.4g} m/s, slip {sx:.4g})")
 
 
 class LazyPointReport(PointReport):
@@ -384,10 +396,7 @@ class PointModel:
             warm = Warm(previous.op.fz, previous.op.roll, previous.sx, previous.sy, previous.te,
                         previous.correction)
         elif previous is not None:
-            labels = tuple(
-                (m.eigenvalue, tuple(complex(x) for x in m.eigenvector),
-                 float(np.sum(np.abs(m.eigenvector) ** 2)))
-                for m in previous)  # type: ignore[misc]
+            labels = labels_of(previous)
         return self.solve(op, self.c, warm, labels)
 
     def solve(self, op: OperatingPoint, c: Any,
@@ -400,43 +409,10 @@ class PointModel:
         modes = label_modes(*mode_candidates(wr, wi, vr, parts.scale), labels)
         return AnalysedPoint(self, c, op, parts, wr, wi, modes)
 
-    def linear_parts(self, op: OperatingPoint, c: Any,
-                warm: Warm | None,
-                slips: tuple[float, float, TyreEvaluation, tuple[float, float]] | None,
-                validated: bool = False) -> _Parts:
-        """The equilibrium and the linear model's parts (solve_equilibrium, linearise)."""
-        if not (validated or is_valid(op)):
-            op.validate()  # raises, naming the field
-        phi = op.roll
-        z0 = geometry.deflection(op.fz, c)
-        if op.swingarm_angle is None:
-            z_f = geometry.roll_joint_height(phi, c, math)
-            alpha0 = geometry.swingarm_angle_from_load(op.fz, phi, z_f, c)
-        else:
-            alpha0 = op.swingarm_angle
-            z_f = geometry.roll_joint_height_at(alpha0, phi, z0, c, math)
-        if slips is None:
-            try:
-                slips = warm_inverse_slips(c.tyre, op.fx, op.fy, op.fz, phi, warm)
-            except ModelError as err:  # the reference's TyreInverseError
-                raise EquilibriumError(f"equilibrium: {err}") from err
-        sx, sy, te, correction = slips
-        yaw_given = op.yaw_rate
-        yaw = yaw_given if yaw_given is not None else c.g * math.tan(phi) / op.speed
-        r_c0 = geometry.loaded_radius(z0, phi, c, math)
-        r_r0 = geometry.rolling_radius(z0, phi, c, math)
-        drive_moment = r_c0 * op.fx + op.brake_moment
-        delta = geometry.chain_branch(drive_moment)
-        stretch = geometry.chain_stretch(drive_moment, delta, c)
-        s = LINEAR_ON_FLOATS.static(c, alpha0, phi, z_f, delta, stretch, te)
-        kin = LINEAR_ON_FLOATS.kinematic(c, s, op.speed, yaw, sx, sy, te)
-        _check_rolling(kin, op.speed, yaw, s, sx)
-        if c.k_f == 0.0 and abs(rest_residuals(c, s, te, op.brake_moment)[1]) > 1e-9:
-            raise EquilibriumError("equilibrium: the roll moment does not balance and k_f = 0 "
-                                   "leaves nothing to balance it")
-        # eq (15)'s lengths: l_a, R_R0, l_f
-        return _Parts(alpha0, z0, sx, sy, te, r_c0, r_r0, delta, s, kin, yaw_given,
-                      (c.l_sa * s.ca, r_r0, s.L_R * s.cp), correction)
+    def linear_parts(self, op: OperatingPoint, c: Constants, warm: Warm | None,
+                     slips: Slips | None, validated: bool = False) -> PointEquilibrium:
+        """The equilibrium and the linear model's parts (:func:`~.equilibrium.solve_point`)."""
+        return solve_point(op, c, warm, slips, validated)
 
 
 def _clearly_stable(matrices: NDArray | None) -> bool:

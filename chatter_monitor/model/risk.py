@@ -17,7 +17,6 @@ a Monte Carlo run of the full model.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -25,18 +24,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from chatter_monitor.model.analysis import analyse
-from chatter_monitor.model.errors import EquilibriumError, ModelError, ParameterError
-from chatter_monitor.model.linearisation import constants, point_state_matrix
+from chatter_monitor.model.errors import ParameterError
 from chatter_monitor.model.sensitivity import (
     DEFAULT_RELATIVE_STEP,
     DrivelineSensitivity,
     driveline_sensitivity,
-    eigenvalue_derivatives,
+    point_sensitivities,
 )
-from chatter_monitor.model.tyre_inverse import Warm, warm_inverse_slips
 
 if TYPE_CHECKING:
-    from numpy.typing import NDArray
 
     from chatter_monitor.model.modes import ModeSet
     from chatter_monitor.model.operating_point import OperatingPoint
@@ -207,9 +203,8 @@ def real_part_sd(
 ) -> float:
     """The driveline real part's first-order sd, :func:`chatter_risk`'s ``real_part_sd``.
 
-    Eq (25) on central differences of ``model``'s state matrix with the equilibrium
-    re-solved for each uncertain parameter (``p.sd``), as
-    :func:`~.sensitivity.driveline_sensitivity` does; the driveline is ``point``'s.
+    The sensitivities of :func:`~.sensitivity.point_sensitivities` for the uncertain
+    parameters (``p.sd``) at ``point``, the node's analysed point (its driveline label).
 
     Raises
     ------
@@ -222,42 +217,6 @@ def real_part_sd(
     uncertain = uncertain_parameters(model.params)
     if not uncertain:
         return 0.0
-    p = model.params
-    slopes = []
-    for name, sd in uncertain.items():
-        tau = p.value(name)
-        h = rel_step * (abs(tau) if tau != 0.0 else sd)
-        slopes.append((_perturbed_state_matrix(model, point, name, tau + h)
-                       - _perturbed_state_matrix(model, point, name, tau - h)) / (2.0 * h))
-    # eq (25) for every parameter at once, the driveline being the point's (its labels)
-    _, d_lambda = eigenvalue_derivatives(point.state_matrix(), np.stack(slopes),
-                                         point.driveline)
+    _, d_lambda = point_sensitivities(model, point, list(uncertain), rel_step, uncertain)
     terms = d_lambda.real * np.array(list(uncertain.values()))
     return math.sqrt(math.fsum((terms * terms).tolist()))
-
-
-def _perturbed_state_matrix(model: PointModel, point: AnalysedPoint, name: str,
-                            value: float) -> NDArray:
-    """The state matrix at ``point.op`` with one parameter set to ``value``."""
-    p = model.params
-    op = point.op
-    c = model.perturbed_constants.get((name, value))
-    if c is None:
-        if name.startswith("tyre."):
-            tyre = dataclasses.replace(p.tyre, **{name[5:]: value})
-            c = constants(p, model.values, tyre)
-        else:
-            c = constants(p, {**model.values, name: value})
-        model.perturbed_constants[name, value] = c
-    if name.startswith("tyre."):
-        try:
-            slips = warm_inverse_slips(c.tyre, op.fx, op.fy, op.fz, op.roll,
-                                       Warm(op.fz, op.roll, point.sx, point.sy, point.te))
-        except ModelError as err:
-            raise EquilibriumError(f"equilibrium: {err}") from err
-    else:
-        # the slips, and the tyre there, do not depend on the other parameters
-        slips = (point.sx, point.sy, point.te, (0.0, 0.0))
-    parts = model.linear_parts(op, c, None, slips, validated=True)
-    s = parts.s
-    return point_state_matrix(c.J_alpha, c.J_why, s.J_phi, c, s, parts.kin)

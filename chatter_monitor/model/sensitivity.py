@@ -15,21 +15,22 @@ the stabilising direction is a decrease (and vice versa).
 What "the model's stability at this measured state" depends on: the operating point (speed,
 roll, swingarm angle, tyre forces) is held and the equilibrium is re-solved with the changed
 parameter; the slips, preloads and chain stretch follow. dA/dtau is therefore a central
-finite difference of A(tau) = linearise(solve_equilibrium(op, p(tau))).A with a relative
-step (the equilibrium's tyre inverse is an iterative solve, so complex-step differentiation
-through it is not available). The default step 1e-5 balances truncation (O(h^2): results
-with h = 1e-4 differ by <~3e-8 1/s in the scaled sensitivity) against rounding and the
-tolerance of the equilibrium's tyre inverse (h = 1e-6 differs by <~3e-8 1/s, h = 1e-8 by
-~1e-5 1/s); against central differences of the eigenvalue itself (re-analysing with the
-parameter changed) the scaled sensitivities agree to < 1e-8 1/s
+finite difference of A(tau), the state matrix of the equilibrium re-solved with p(tau), with
+a relative step (the equilibrium's tyre inverse is an iterative solve, so complex-step
+differentiation through it is not available). The default step 1e-5 balances truncation
+(O(h^2): results with h = 1e-4 differ by <~3e-8 1/s in the scaled sensitivity) against
+rounding and the tolerance of the equilibrium's tyre inverse (h = 1e-6 differs by <~3e-8
+1/s, h = 1e-8 by ~1e-5 1/s); against central differences of the eigenvalue itself
+(re-analysing with the parameter changed) the scaled sensitivities agree to < 1e-8 1/s
 (``test/model/test_sensitivity.py``).
 
-Cost: two equilibria and linearisations per parameter, ~0.55 ms each: ~50 ms for the 46
-nonzero parameters of the reference set at one operating point.
+Cost: two equilibria and linearisations per parameter, on the closed forms of
+:mod:`.linearisation`.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
@@ -38,10 +39,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.linalg
 
-from chatter_monitor.model.analysis import analyse
-from chatter_monitor.model.equilibrium import solve_equilibrium
-from chatter_monitor.model.errors import ModelError, ParameterError
-from chatter_monitor.model.linear import linearise
+from chatter_monitor.model.errors import EquilibriumError, ModelError, ParameterError
+from chatter_monitor.model.linearisation import constants, point_state_matrix
+from chatter_monitor.model.point_analysis import PointModel
+from chatter_monitor.model.tyre_inverse import Warm, warm_inverse_slips
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
@@ -49,6 +50,7 @@ if TYPE_CHECKING:
     from chatter_monitor.model.modes import ModeSet
     from chatter_monitor.model.operating_point import OperatingPoint
     from chatter_monitor.model.parameters import MotorcycleParameters
+    from chatter_monitor.model.point_analysis import AnalysedPoint
 
 __all__ = [
     "DEFAULT_RELATIVE_STEP",
@@ -58,6 +60,8 @@ __all__ = [
     "driveline_sensitivity",
     "eigenvalue_derivatives",
     "largest_first",
+    "perturbed_state_matrix",
+    "point_sensitivities",
     "stabilising_directions",
     "state_matrix",
     "state_matrix_derivative",
@@ -149,7 +153,38 @@ class DrivelineSensitivity:
 
 def state_matrix(op: OperatingPoint, p: MotorcycleParameters) -> NDArray:
     """A(p): the 6x6 state matrix at the operating point, equilibrium re-solved for ``p``."""
-    return linearise(solve_equilibrium(op, p), p).A
+    return PointModel(p).analyse(op).state_matrix()
+
+
+def perturbed_state_matrix(model: PointModel, point: AnalysedPoint, name: str, value: float,
+                           ) -> NDArray:
+    """The state matrix at ``point.op`` with one parameter set to ``value``.
+
+    The equilibrium is re-solved with the parameter changed: the slips only for a tyre
+    parameter (warm from the point's), as the others do not change them.
+    """
+    p = model.params
+    op = point.op
+    c = model.perturbed_constants.get((name, value))
+    if c is None:
+        if name.startswith("tyre."):
+            tyre = dataclasses.replace(p.tyre, **{name[5:]: value})
+            c = constants(p, model.values, tyre)
+        else:
+            c = constants(p, {**model.values, name: value})
+        model.perturbed_constants[name, value] = c
+    if name.startswith("tyre."):
+        try:
+            slips = warm_inverse_slips(c.tyre, op.fx, op.fy, op.fz, op.roll,
+                                       Warm(op.fz, op.roll, point.sx, point.sy, point.te))
+        except ModelError as err:
+            raise EquilibriumError(f"equilibrium: {err}") from err
+    else:
+        # the slips, and the tyre there, do not depend on the other parameters
+        slips = (point.sx, point.sy, point.te, (0.0, 0.0))
+    parts = model.linear_parts(op, c, None, slips, validated=True)
+    s = parts.s
+    return point_state_matrix(c.J_alpha, c.J_why, s.J_phi, c, s, parts.kin)
 
 
 def _check_names(names: Iterable[str], p: MotorcycleParameters) -> list[str]:
@@ -168,20 +203,18 @@ def _step(value: float, rel_step: float, scale: float | None) -> float:
 
 
 def state_matrix_derivative(
-    op: OperatingPoint,
-    p: MotorcycleParameters,
+    model: PointModel,
+    point: AnalysedPoint,
     name: str,
     rel_step: float = DEFAULT_RELATIVE_STEP,
     scale: float | None = None,
 ) -> NDArray:
-    """dA/dtau by a central difference, the operating point held (module docstring).
+    """dA/dtau by a central difference at ``point``, its measured state held.
 
     Parameters
     ----------
-    op
-        The operating point; its measured state is held.
-    p
-        The parameter set.
+    model, point
+        The parameter set's model and the operating point analysed by it.
     name
         The parameter tau (``tyre.<name>`` for the tyre's).
     rel_step
@@ -194,12 +227,21 @@ def state_matrix_derivative(
     NDArray
         (6, 6) real matrix dA/dtau.
     """
-    _check_names([name], p)
-    tau = p.value(name)
+    tau = model.params.value(name)
     h = _step(tau, rel_step, scale)
-    a_plus = state_matrix(op, p.replace(**{name: tau + h}))
-    a_minus = state_matrix(op, p.replace(**{name: tau - h}))
-    return (a_plus - a_minus) / (2.0 * h)
+    return (perturbed_state_matrix(model, point, name, tau + h)
+            - perturbed_state_matrix(model, point, name, tau - h)) / (2.0 * h)
+
+
+def point_sensitivities(
+    model: PointModel, point: AnalysedPoint, names: list[str],
+    rel_step: float = DEFAULT_RELATIVE_STEP, step_scales: Mapping[str, float] | None = None,
+) -> tuple[complex, NDArray]:
+    """Eq (25) at an analysed point: its driveline eigenvalue and d lambda / d tau per name."""
+    scales = step_scales or {}
+    d_a = np.stack([state_matrix_derivative(model, point, n, rel_step, scales.get(n))
+                    for n in names]) if names else np.zeros((0, 6, 6))
+    return eigenvalue_derivatives(point.state_matrix(), d_a, point.driveline)
 
 
 def eigenvalue_derivatives(
@@ -287,13 +329,9 @@ def driveline_sensitivity(
     if names is None:
         names = [n for n in p.scalar_names() if p.value(n) != 0.0]
     names = _check_names(names, p)
-    scales = step_scales or {}
-    report = analyse(op, p, previous=previous)
-    d_a = np.zeros((len(names), 6, 6))
-    for k, name in enumerate(names):
-        d_a[k] = state_matrix_derivative(op, p, name, rel_step, scales.get(name))
-    eigenvalue, derivatives = eigenvalue_derivatives(
-        report.linear.A, d_a, report.modes.driveline.eigenvalue)
+    model = PointModel(p)
+    eigenvalue, derivatives = point_sensitivities(
+        model, model.analyse(op, previous), names, rel_step, step_scales)
     return DrivelineSensitivity(
         eigenvalue=eigenvalue,
         parameters={n: ParameterSensitivity(n, p.value(n), complex(d))

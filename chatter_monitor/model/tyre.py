@@ -13,8 +13,9 @@ the tyre, negative under load (``load = -fz``). ``camber`` is the roll angle ``p
 positive right side down, and gives positive camber thrust.
 
 The force functions use only analytic numpy operations (``np.sin``, ``np.cos``,
-``np.arctan``, arithmetic), so they accept float or complex scalars and arrays unchanged;
-:func:`tyre_gradients` uses that for exact complex-step derivatives.
+``np.arctan``, arithmetic), so they accept float or complex scalars and arrays unchanged (the
+tests differentiate them by complex step to check the closed-form gradients of
+:func:`make_tyre_kernels`).
 """
 
 from __future__ import annotations
@@ -41,12 +42,10 @@ __all__ = [
     "TyreParameters",
     "gradients_from_practical_eq18",
     "make_tyre_kernels",
-    "practical_gradients",
     "practical_slips",
     "sine_arguments",
     "theoretical_slips",
     "tyre_forces",
-    "tyre_gradients",
 ]
 
 Numeric: TypeAlias = float | complex | np.number[Any] | npt.NDArray[Any]
@@ -302,72 +301,6 @@ def theoretical_slips(kappa: Numeric, alpha_slip: Numeric) -> tuple[Any, Any]:
 # ---------------------------------------------------------------------------------------------
 
 
-def tyre_gradients(sigma_x: float, sigma_y: float, fz: float, camber: float,
-                   p: TyreParameters) -> TyreGradients:
-    """The paper's tyre force gradients, exact to rounding (complex-step differentiation).
-
-    One vectorised call of :func:`tyre_forces` on length-4 complex arrays, entry ``j``
-    carrying the perturbation ``i h`` (``h = 1e-30``) of input ``j``; then
-    ``df/dx_j = imag(f_j) / h``.
-
-    Parameters
-    ----------
-    sigma_x, sigma_y : float
-        Theoretical slips (-).
-    fz : float
-        SAE normal force (N), negative under load.
-    camber : float
-        Camber = roll angle (rad).
-    p : TyreParameters
-        Tyre coefficients.
-
-    Returns
-    -------
-    TyreGradients
-        The eight partial derivatives of Fx and Fy.
-    """
-    x0 = np.array([float(sigma_x), float(sigma_y), float(fz), float(camber)])
-    perturbed = x0[:, None] + 1j * _H * np.eye(4)  # row j: input j, entry k perturbs input k
-    fx, fy = tyre_forces(perturbed[0], perturbed[1], perturbed[2], perturbed[3], p)
-    gx = fx.imag / _H
-    gy = fy.imag / _H
-    return TyreGradients(
-        c_sx_x=float(gx[0]), c_sy_x=float(gx[1]), c_fz_x=float(gx[2]), c_phi_x=float(gx[3]),
-        c_sx_y=float(gy[0]), c_sy_y=float(gy[1]), c_fz_y=float(gy[2]), c_phi_y=float(gy[3]),
-    )
-
-
-def practical_gradients(kappa: float, alpha_slip: float, fz: float, camber: float,
-                        p: TyreParameters) -> PracticalGradients:
-    """Force gradients with respect to the practical slips (complex step, exact to rounding).
-
-    Parameters
-    ----------
-    kappa : float
-        Practical longitudinal slip (-).
-    alpha_slip : float
-        Slip angle (rad).
-    fz : float
-        SAE normal force (N), negative under load.
-    camber : float
-        Camber = roll angle (rad).
-    p : TyreParameters
-        Tyre coefficients.
-
-    Returns
-    -------
-    PracticalGradients
-        ``(C_kappa,x, C_alpha,x, C_kappa,y, C_alpha,y)``, a named tuple.
-    """
-    step = np.array([1j * _H, 0.0])
-    fx, fy = _forces_from_practical(float(kappa) + step, float(alpha_slip) + step[::-1],
-                                    float(fz), float(camber), p)
-    return PracticalGradients(
-        c_kappa_x=float(fx[0].imag / _H), c_alpha_x=float(fx[1].imag / _H),
-        c_kappa_y=float(fy[0].imag / _H), c_alpha_y=float(fy[1].imag / _H),
-    )
-
-
 def gradients_from_practical_eq18(
     c_kappa_x: Numeric, c_alpha_x: Numeric, c_kappa_y: Numeric, c_alpha_y: Numeric,
     kappa: Numeric, alpha_slip: Numeric,
@@ -380,7 +313,7 @@ def gradients_from_practical_eq18(
     sigma_x through ``1 + sigma_x``). ``C_sigma_y,*`` are therefore exact, while
     ``C_sigma_x,x`` and ``C_sigma_x,y`` are exact only at zero slip angle: they miss
     ``C_alpha,x dalpha/dsigma_x`` and ``C_alpha,y dalpha/dsigma_x``. The exact gradients
-    come from :func:`tyre_gradients`.
+    come from :func:`make_tyre_kernels`.
 
     Parameters
     ----------
@@ -462,7 +395,7 @@ def make_tyre_kernels(m: ModuleType) -> TyreKernels:
     """Bind the closed forms to elementary functions (:mod:`math` or numpy).
 
     The derivatives are written out by hand (forward mode through the Magic Formula of
-    :func:`tyre_forces`); the tests check them against :func:`tyre_gradients`.
+    :func:`tyre_forces`); the tests check them against complex-step derivatives.
     """
     sin, cos, atan, sqrt = m.sin, m.cos, m.atan, m.sqrt
     # the records are built positionally: a NamedTuple by keyword costs microseconds

@@ -6,16 +6,19 @@ import math
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
+from oracles import (
+    linearise,
+    reference_analyse,
+    reference_equilibrium,
+    reference_sequence,
+    tyre_gradients,
+)
 from scipy.optimize import brentq
 
 from chatter_monitor.model import (
     MODE_NAMES,
     OperatingPoint,
     PointReport,
-    analyse,
-    analyse_sequence,
-    linearise,
-    solve_equilibrium,
 )
 from chatter_monitor.model.critical_speed import (
     Crossing,
@@ -32,7 +35,7 @@ from chatter_monitor.model.errors import (
 from chatter_monitor.model.linearisation import constants
 from chatter_monitor.model.point_analysis import LazyPointReport, PointModel
 from chatter_monitor.model.risk import chatter_risk, real_part_sd
-from chatter_monitor.model.tyre import EXAMPLE_TYRE, TYRE_ON_FLOATS, tyre_forces, tyre_gradients
+from chatter_monitor.model.tyre import EXAMPLE_TYRE, TYRE_ON_FLOATS, tyre_forces
 from chatter_monitor.model.tyre_inverse import Warm, inverse_slips, warm_inverse_slips
 
 REL = 1e-9  # the brief's "equal to the reference to ~1e-9 relative"
@@ -53,7 +56,7 @@ def test_linear_model_equals_the_reference_linearisation_by_source(params, regio
                                                                    extra_points):
     model = PointModel(params)
     for op in _points(region, extra_points):
-        ref = linearise(solve_equilibrium(op, params), params)
+        ref = linearise(reference_equilibrium(op, params), params)
         lm = model.analyse(op).report.linear
         for name in ("M", "C", "K", "A"):
             _close(getattr(lm, name), getattr(ref, name))
@@ -72,7 +75,7 @@ def test_linear_model_equals_the_reference_linearisation_by_source(params, regio
 def test_equilibrium_equals_the_reference_one(params, region, extra_points):
     model = PointModel(params)
     for op in _points(region, extra_points):
-        ref = solve_equilibrium(op, params)
+        ref = reference_equilibrium(op, params)
         eq = model.analyse(op).report.equilibrium
         for name in ("alpha0", "phi0", "sigma_x0", "sigma_y0", "omega0", "z0", "R_c0",
                      "R_R0", "L_R0", "psi0", "chain_stretch"):
@@ -90,7 +93,7 @@ def test_equilibrium_equals_the_reference_one(params, region, extra_points):
 
 def test_modes_and_labels_equal_the_reference_along_the_region(params, region):
     model = PointModel(params)
-    reference = analyse_sequence(region.points, params)
+    reference = reference_sequence(region.points, params)
     previous = None
     for op, ref in zip(region.points, reference, strict=True):
         point = model.analyse(op, previous)
@@ -107,8 +110,8 @@ def test_modes_and_labels_equal_the_reference_along_the_region(params, region):
 
 
 def test_tracking_from_a_reference_mode_set_equals_the_reference(params, region):
-    ref_prev = analyse(region.points[3], params).modes
-    ref = analyse(region.points[4], params, previous=ref_prev)
+    ref_prev = reference_analyse(region.points[3], params).modes
+    ref = reference_analyse(region.points[4], params, previous=ref_prev)
     mine = PointModel(params).analyse(region.points[4], previous=ref_prev).report
     for name in MODE_NAMES:
         assert mine.modes.by_name(name).eigenvalue == pytest.approx(
@@ -122,7 +125,7 @@ def test_the_report_is_a_point_report_with_the_reference_contents(params, region
         report = model.analyse(op).report
         assert isinstance(report, PointReport)
         assert isinstance(report, LazyPointReport)
-        mine, ref = report.to_dict(), analyse(op, params).to_dict()
+        mine, ref = report.to_dict(), reference_analyse(op, params).to_dict()
         assert mine.keys() == ref.keys()
         assert mine["stable"] == ref["stable"]
         assert mine["warnings"] == ref["warnings"]
@@ -156,7 +159,7 @@ def test_errors_are_the_references(params, region):
     ]
     for bad in cases:
         with pytest.raises((OperatingPointError, EquilibriumError)) as ref:
-            solve_equilibrium(bad, params)
+            reference_equilibrium(bad, params)
         with pytest.raises(type(ref.value)) as mine:
             model.analyse(bad)
         assert str(mine.value) == str(ref.value)

@@ -9,11 +9,11 @@ import time
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
+from oracles import linearise
 
 from chatter_monitor.model import (
     OperatingPoint,
     analyse,
-    linearise,
     load_parameters,
     load_region,
     reference_parameters_path,

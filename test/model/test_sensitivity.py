@@ -18,6 +18,7 @@ from chatter_monitor.model import (
     reference_region_path,
 )
 from chatter_monitor.model.errors import ParameterError
+from chatter_monitor.model.point_analysis import PointModel
 from chatter_monitor.model.sensitivity import (
     DrivelineSensitivity,
     driveline_sensitivities,
@@ -124,8 +125,10 @@ def test_sensitivities_match_direct_differences(index):
 
 def test_state_matrix_derivative_is_step_independent():
     op = REGION.points[5]
-    coarse = state_matrix_derivative(op, P, "k_c", rel_step=1e-4)
-    fine = state_matrix_derivative(op, P, "k_c", rel_step=1e-6)
+    model = PointModel(P)
+    point = model.analyse(op)
+    coarse = state_matrix_derivative(model, point, "k_c", rel_step=1e-4)
+    fine = state_matrix_derivative(model, point, "k_c", rel_step=1e-6)
     np.testing.assert_allclose(fine, coarse, rtol=1e-6, atol=1e-9 * np.abs(coarse).max())
 
 

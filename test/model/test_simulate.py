@@ -8,10 +8,10 @@ import math
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
+from oracles import linearise
 
 from chatter_monitor.model import (
     analyse,
-    linearise,
 )
 from chatter_monitor.model.simulate import (
     STATE_NAMES,

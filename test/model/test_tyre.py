@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
+from oracles import practical_gradients, tyre_gradients
 from scipy.optimize import brentq
 
 from chatter_monitor.model.errors import ModelError, TyreInverseError
@@ -18,11 +19,9 @@ from chatter_monitor.model.tyre import (
     TyreGradients,
     TyreParameters,
     gradients_from_practical_eq18,
-    practical_gradients,
     practical_slips,
     theoretical_slips,
     tyre_forces,
-    tyre_gradients,
 )
 from chatter_monitor.model.tyre_inverse import inverse_slips
 
