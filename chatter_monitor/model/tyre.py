@@ -152,38 +152,8 @@ class PracticalGradients(NamedTuple):
 # ---------------------------------------------------------------------------------------------
 
 
-class _Coefficients(NamedTuple):
-    """The load- and camber-dependent Magic Formula factors at one (fz, camber)."""
-
-    load: Any
-    d_x: Any
-    d_y: Any
-    b_x: Any
-    b_y: Any
-    theta_gamma: Any
-
-
-def _coefficients(fz: Any, camber: Any, p: TyreParameters, atan: _Fn) -> _Coefficients:
-    """Peak values D, stiffness factors B and the camber part of the lateral sine argument.
-
-    ``B = K / (C D)`` is formed from the per-unit-load values (``K/load`` and ``D/load``),
-    which is algebraically the same and stays finite at zero load (the forces are then 0).
-    """
-    load = -fz
-    dfz = (load - p.fz_nominal) / p.fz_nominal
-    camber_sq = camber * camber
-    # rational camber laws: they fall with camber and never change sign
-    mu_scale = (1.0 + p.mu_load * dfz) / (1.0 + p.mu_camber * camber_sq)
-    mu_x = p.mu_x0 * mu_scale
-    mu_y = p.mu_y0 * mu_scale
-    b_x = p.kx0 / (1.0 + p.kx_camber * camber_sq) / (p.c_x * mu_x)
-    b_y = p.ky0 / (p.c_y * mu_y)
-    b_g = p.kgamma0 / (p.c_gamma * mu_y)
-    return _Coefficients(load, mu_x * load, mu_y * load, b_x, b_y, p.c_gamma * atan(b_g * camber))
-
-
-def sine_arguments(kappa: Any, alpha: Any, c: _Coefficients | TyreCoefficients,
-                   p: TyreParameters, atan: _Fn = math.atan) -> tuple[Any, Any]:
+def sine_arguments(kappa: Any, alpha: Any, c: TyreCoefficients, p: TyreParameters,
+                   atan: _Fn = math.atan) -> tuple[Any, Any]:
     """Arguments of the sines of Fx0 and Fy0 (the branch is rising while they are < pi/2)."""
     bk = c.b_x * kappa
     ba = c.b_y * alpha
@@ -192,32 +162,9 @@ def sine_arguments(kappa: Any, alpha: Any, c: _Coefficients | TyreCoefficients,
     return theta_x, theta_y
 
 
-def _forces(kappa: Any, alpha: Any, c: _Coefficients, p: TyreParameters,
-            sin: _Fn, cos: _Fn, atan: _Fn) -> tuple[Any, Any]:
-    """Combined-slip forces from practical slips and precomputed coefficients."""
-    theta_x, theta_y = sine_arguments(kappa, alpha, c, p, atan)
-    g_xa = cos(p.c_xa * atan(p.b_xa * alpha))
-    g_yk = cos(p.c_yk * atan(p.b_yk * kappa))
-    return g_xa * (c.d_x * sin(theta_x)), g_yk * (c.d_y * sin(theta_y))
-
-
-def _practical(sigma_x: Any, sigma_y: Any, atan: _Fn) -> tuple[Any, Any]:
-    """Practical slips from theoretical ones (shared by the numpy and scalar paths)."""
-    one_plus = 1.0 + sigma_x
-    return -sigma_x / one_plus, -atan(sigma_y / one_plus)
-
-
 def _as_numeric(x: Any) -> Any:
     """Lists and tuples become arrays; scalars and arrays pass unchanged (complex kept)."""
     return np.asarray(x) if isinstance(x, list | tuple) else x
-
-
-def _forces_from_practical(kappa: Numeric, alpha_slip: Numeric, fz: Numeric, camber: Numeric,
-                           p: TyreParameters) -> tuple[Any, Any]:
-    """Fx, Fy (N) from practical slips: the model of :func:`tyre_forces` without the slip map."""
-    kappa, alpha_slip = _as_numeric(kappa), _as_numeric(alpha_slip)
-    c = _coefficients(_as_numeric(fz), _as_numeric(camber), p, np.arctan)
-    return _forces(kappa, alpha_slip, c, p, np.sin, np.cos, np.arctan)
 
 
 def tyre_forces(sigma_x: Numeric, sigma_y: Numeric, fz: Numeric, camber: Numeric,
@@ -255,8 +202,10 @@ def tyre_forces(sigma_x: Numeric, sigma_y: Numeric, fz: Numeric, camber: Numeric
         inputs give the complex extension (complex-step differentiation). Nothing is checked:
         ``fz > 0`` gives meaningless (sign-reversed) forces and ``fz = 0`` gives zero.
     """
-    kappa, alpha = _practical(_as_numeric(sigma_x), _as_numeric(sigma_y), np.arctan)
-    return _forces_from_practical(kappa, alpha, fz, camber, p)
+    fz, camber = _as_numeric(fz), _as_numeric(camber)
+    co = TYRE_ON_ARRAYS.coefficients(p, fz, camber)
+    te = TYRE_ON_ARRAYS.forces(p, co, _as_numeric(sigma_x), _as_numeric(sigma_y), full=False)
+    return te.fx, te.fy
 
 
 def practical_slips(sigma_x: Numeric, sigma_y: Numeric) -> tuple[Any, Any]:
@@ -273,7 +222,8 @@ def practical_slips(sigma_x: Numeric, sigma_y: Numeric) -> tuple[Any, Any]:
         ``kappa = -sigma_x/(1 + sigma_x)`` (braking: ``kappa < 0``) and the slip angle
         ``alpha_slip = -arctan(sigma_y/(1 + sigma_x))`` (rad).
     """
-    return _practical(_as_numeric(sigma_x), _as_numeric(sigma_y), np.arctan)
+    one_plus = 1.0 + _as_numeric(sigma_x)
+    return -_as_numeric(sigma_x) / one_plus, -np.arctan(_as_numeric(sigma_y) / one_plus)
 
 
 def theoretical_slips(kappa: Numeric, alpha_slip: Numeric) -> tuple[Any, Any]:
