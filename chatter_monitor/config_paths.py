@@ -35,3 +35,13 @@ def _ament_prefixes() -> list[Path]:
 def config_file(name: str) -> Path:
     """Path of one bundled configuration file."""
     return config_dir() / name
+
+
+def reference_parameters_path() -> Path:
+    """Path of the bundled ``config/reference_motorcycle.yaml``."""
+    return config_file("reference_motorcycle.yaml")
+
+
+def reference_region_path() -> Path:
+    """Path of the bundled ``config/reference_braking_region.yaml``."""
+    return config_file("reference_braking_region.yaml")

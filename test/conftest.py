@@ -5,6 +5,7 @@ import sys
 
 import pytest
 
+from chatter_monitor.config_paths import reference_parameters_path, reference_region_path
 from chatter_monitor.model import (
     MotorcycleParameters,
     OperatingPoint,
@@ -12,8 +13,6 @@ from chatter_monitor.model import (
     analyse_sequence,
     load_parameters,
     load_region,
-    reference_parameters_path,
-    reference_region_path,
 )
 from chatter_monitor.model.region import Region
 

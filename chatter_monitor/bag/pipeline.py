@@ -54,8 +54,9 @@ from chatter_monitor.bag.cycle_runner import (
 from chatter_monitor.bag.cycles import CYCLE_FIELDS, OP_FIELDS, CycleRow, CycleTable
 from chatter_monitor.bag.errors import BagInputError, IncompleteBagError
 from chatter_monitor.bag.reader import BagReader
+from chatter_monitor.config_paths import reference_parameters_path
 from chatter_monitor.inputs import InputDispatcher
-from chatter_monitor.model import ModelError, load_parameters, reference_parameters_path
+from chatter_monitor.model import ModelError, load_parameters
 from chatter_monitor.node_config import load_node_config
 from msg_adapters import AdapterError, adapter_for, normalise_type_name
 from msg_adapters.cdr import BulkAdapter, bulk_adapter, float64_multiarray_rows

@@ -102,11 +102,10 @@ def interleaved(cases: dict[str, Callable[[], object]], rounds: int,
 
 def reference_inputs() -> tuple[MotorcycleParameters, list[OperatingPoint]]:
     """The bundled reference parameters and braking region."""
+    from chatter_monitor.config_paths import reference_parameters_path, reference_region_path
     from chatter_monitor.model import (
         load_parameters,
         load_region,
-        reference_parameters_path,
-        reference_region_path,
     )
 
     return (load_parameters(reference_parameters_path()),

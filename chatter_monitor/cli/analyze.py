@@ -23,12 +23,12 @@ import math
 import sys
 from typing import Any
 
+from chatter_monitor.config_paths import reference_parameters_path
 from chatter_monitor.model import (
     MODE_NAMES,
     ModelError,
     load_operating_point,
     load_parameters,
-    reference_parameters_path,
 )
 from chatter_monitor.model.assessment import assess
 from chatter_monitor.online import failure_status

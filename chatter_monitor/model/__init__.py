@@ -43,10 +43,9 @@ from chatter_monitor.model.operating_point import (
 from chatter_monitor.model.parameters import (
     MotorcycleParameters,
     load_parameters,
-    reference_parameters_path,
 )
 from chatter_monitor.model.point_analysis import AnalysedPoint, PointModel, PointReport
-from chatter_monitor.model.region import load_region, reference_region_path
+from chatter_monitor.model.region import load_region
 
 __all__ = [
     "MODE_NAMES",
@@ -79,7 +78,5 @@ __all__ = [
     "load_region",
     "modal_analysis",
     "operating_point_from_mapping",
-    "reference_parameters_path",
-    "reference_region_path",
     "solve_equilibrium",
 ]

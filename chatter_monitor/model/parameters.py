@@ -28,7 +28,6 @@ __all__ = [
     "MotorcycleParameters",
     "load_parameters",
     "parameters_from_mapping",
-    "reference_parameters_path",
 ]
 
 _INF = math.inf
@@ -145,13 +144,6 @@ _TYRE_BOUNDS: dict[str, tuple[float, float, bool]] = {
     "b_yk": (0.0, 100.0, False),
     "c_yk": (0.0, 2.0, False),
 }
-
-
-def reference_parameters_path() -> Path:
-    """Path of the bundled reference set ``config/reference_motorcycle.yaml``."""
-    from chatter_monitor.config_paths import config_file
-
-    return config_file("reference_motorcycle.yaml")
 
 
 def _number(where: str, key: str, raw: object) -> tuple[float, float | None]:

@@ -11,7 +11,7 @@ import yaml
 from chatter_monitor.model.errors import OperatingPointError
 from chatter_monitor.model.operating_point import OperatingPoint, operating_point_from_mapping
 
-__all__ = ["Region", "load_region", "reference_region_path"]
+__all__ = ["Region", "load_region"]
 
 
 @dataclass(frozen=True)
@@ -20,13 +20,6 @@ class Region:
 
     name: str
     points: tuple[OperatingPoint, ...]
-
-
-def reference_region_path() -> Path:
-    """Path of the bundled ``config/reference_braking_region.yaml``."""
-    from chatter_monitor.config_paths import config_file
-
-    return config_file("reference_braking_region.yaml")
 
 
 def load_region(path: str | Path) -> Region:

@@ -62,9 +62,10 @@ from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 
+from chatter_monitor.config_paths import reference_parameters_path
 from chatter_monitor.health import HealthMonitor, Level
 from chatter_monitor.inputs import InputDispatcher
-from chatter_monitor.model import ParameterError, load_parameters, reference_parameters_path
+from chatter_monitor.model import ParameterError, load_parameters
 from chatter_monitor.node_config import PARAMETERS, NodeConfig, check_value, config_from_values
 from chatter_monitor.online import CycleResult, OnlineAnalyzer
 from chatter_monitor.ros.diagnostics import RateMeter, diagnostic_array, driveline_key_values

@@ -40,13 +40,13 @@ from typing import Any
 
 import yaml
 
+from chatter_monitor.config_paths import reference_parameters_path
 from chatter_monitor.model import (
     MotorcycleParameters,
     OperatingPoint,
     OperatingPointError,
     ParameterError,
     operating_point_from_mapping,
-    reference_parameters_path,
 )
 from chatter_monitor.model.parameters import parameters_from_mapping
 from chatter_monitor.sessions import _fields

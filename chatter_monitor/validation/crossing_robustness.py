@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import sys
 
+from chatter_monitor.config_paths import reference_parameters_path, reference_region_path
 from chatter_monitor.model import (
     MotorcycleParameters,
     OperatingPoint,
     load_parameters,
     load_region,
-    reference_parameters_path,
-    reference_region_path,
 )
 from chatter_monitor.model.analysis import onset_fraction
 

@@ -8,13 +8,12 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure  # no pyplot: no global state, no display needed
 
+from chatter_monitor.config_paths import reference_parameters_path, reference_region_path
 from chatter_monitor.model import (
     MODE_NAMES,
     analyse_sequence,
     load_parameters,
     load_region,
-    reference_parameters_path,
-    reference_region_path,
 )
 
 COLOURS = {"bounce": "tab:green", "rear_hop": "tab:blue", "driveline": "tab:red"}

@@ -16,12 +16,11 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure  # no pyplot: no global state, no display needed
 
+from chatter_monitor.config_paths import reference_parameters_path, reference_region_path
 from chatter_monitor.model import (
     analyse_sequence,
     load_parameters,
     load_region,
-    reference_parameters_path,
-    reference_region_path,
 )
 from chatter_monitor.model.sensitivity import driveline_sensitivity
 

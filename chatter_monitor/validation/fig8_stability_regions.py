@@ -25,12 +25,11 @@ from matplotlib.figure import Figure  # no pyplot: no global state, no display n
 from matplotlib.patches import Rectangle
 from scipy.optimize import brentq
 
+from chatter_monitor.config_paths import reference_parameters_path, reference_region_path
 from chatter_monitor.model import (
     analyse,
     load_parameters,
     load_region,
-    reference_parameters_path,
-    reference_region_path,
 )
 from chatter_monitor.model.normalised import NormalisedModel, normalise
 from chatter_monitor.model.routh_hurwitz import (

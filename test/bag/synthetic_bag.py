@@ -17,7 +17,8 @@ import yaml
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
-from chatter_monitor.model import load_region, reference_region_path
+from chatter_monitor.config_paths import reference_region_path
+from chatter_monitor.model import load_region
 
 T0_NS = 1_700_000_000_000_000_000
 LATENCY_NS = 1_000_000

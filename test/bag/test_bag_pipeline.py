@@ -11,9 +11,10 @@ from synthetic_bag import write_session
 
 from chatter_monitor.bag import AnalysisSettings, BagInputError, run_session
 from chatter_monitor.bag.pipeline import CYCLE_FIELDS
+from chatter_monitor.config_paths import reference_parameters_path
 from chatter_monitor.estimator import OperatingPointEstimator
 from chatter_monitor.health import HealthMonitor
-from chatter_monitor.model import load_parameters, reference_parameters_path
+from chatter_monitor.model import load_parameters
 from chatter_monitor.node_config import load_node_config
 from chatter_monitor.online import OnlineAnalyzer
 from msg_adapters import adapter_for

@@ -66,7 +66,8 @@ def test_a_failing_child_is_reported_with_its_error(bag, settings, tmp_path):
 
 def test_a_reading_side_that_fails_ends_the_child(settings):
     from chatter_monitor.bag.cycle_runner import WorkerCycles
-    from chatter_monitor.model import load_parameters, reference_parameters_path
+    from chatter_monitor.config_paths import reference_parameters_path
+    from chatter_monitor.model import load_parameters
 
     params = load_parameters(reference_parameters_path())
     runner = WorkerCycles(params, settings.config, {"speed": 0.5})

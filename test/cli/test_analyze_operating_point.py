@@ -8,11 +8,11 @@ import pytest
 import yaml
 from ament_index_python.packages import get_package_prefix
 
+from chatter_monitor.config_paths import reference_parameters_path
 from chatter_monitor.model import (
     analyse,
     load_operating_point,
     load_parameters,
-    reference_parameters_path,
 )
 
 REPO = Path(__file__).resolve().parents[2]

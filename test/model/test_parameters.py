@@ -5,7 +5,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from chatter_monitor.model import ParameterError, load_parameters, reference_parameters_path
+from chatter_monitor.config_paths import reference_parameters_path
+from chatter_monitor.model import ParameterError, load_parameters
 from chatter_monitor.model.parameters import MotorcycleParameters, parameters_from_mapping
 
 

@@ -9,13 +9,12 @@ import math
 import numpy as np
 import pytest
 
+from chatter_monitor.config_paths import reference_parameters_path, reference_region_path
 from chatter_monitor.model import (
     analyse,
     analyse_sequence,
     load_parameters,
     load_region,
-    reference_parameters_path,
-    reference_region_path,
 )
 from chatter_monitor.model.errors import ParameterError
 from chatter_monitor.model.risk import chatter_risk, normal_quantile

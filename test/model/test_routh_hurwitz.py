@@ -11,13 +11,12 @@ import pytest
 from numpy.testing import assert_allclose
 from oracles import linearise
 
+from chatter_monitor.config_paths import reference_parameters_path, reference_region_path
 from chatter_monitor.model import (
     OperatingPoint,
     analyse,
     load_parameters,
     load_region,
-    reference_parameters_path,
-    reference_region_path,
     solve_equilibrium,
 )
 from chatter_monitor.model.errors import ModelError

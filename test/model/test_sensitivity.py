@@ -8,14 +8,13 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from chatter_monitor.config_paths import reference_parameters_path, reference_region_path
 from chatter_monitor.model import (
     OperatingPoint,
     analyse,
     analyse_sequence,
     load_parameters,
     load_region,
-    reference_parameters_path,
-    reference_region_path,
 )
 from chatter_monitor.model.errors import ParameterError
 from chatter_monitor.model.point_analysis import PointModel

@@ -37,7 +37,7 @@ from node_harness import (
 from rclpy.context import Context
 from rosgraph_msgs.msg import Clock
 
-from chatter_monitor.model import reference_parameters_path
+from chatter_monitor.config_paths import reference_parameters_path
 from chatter_monitor.online import CycleResult
 from chatter_monitor.ros.node import ChatterMonitorNode
 

@@ -14,8 +14,7 @@ import yaml
 from rclpy.context import Context
 from rclpy.parameter import Parameter
 
-from chatter_monitor.config_paths import config_file
-from chatter_monitor.model import reference_parameters_path
+from chatter_monitor.config_paths import config_file, reference_parameters_path
 from chatter_monitor.node_config import PARAMETERS, load_node_config
 from chatter_monitor.ros.errors import NodeConfigError
 from chatter_monitor.ros.node import ChatterMonitorNode, input_qos, message_class

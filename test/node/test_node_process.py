@@ -17,7 +17,8 @@ from ament_index_python.packages import get_package_share_directory
 from node_harness import DISCOVERY_TIMEOUT_S, Feeder, with_yaw_rate
 from rosgraph_msgs.msg import Clock
 
-from chatter_monitor.model import analyse, load_parameters, reference_parameters_path
+from chatter_monitor.config_paths import reference_parameters_path
+from chatter_monitor.model import analyse, load_parameters
 from chatter_monitor.model.critical_speed import critical_speed
 from chatter_monitor.model.risk import chatter_risk
 

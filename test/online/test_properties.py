@@ -20,12 +20,12 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from chatter_monitor.config_paths import reference_parameters_path
 from chatter_monitor.estimator import Estimate
 from chatter_monitor.model import (
     OperatingPoint,
     ParameterError,
     analyse,
-    reference_parameters_path,
 )
 from chatter_monitor.model.assessment import assess
 from chatter_monitor.model.parameters import parameters_from_mapping

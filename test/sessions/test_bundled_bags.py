@@ -16,7 +16,7 @@ from rosbags.typesys import Stores, get_typestore
 from scipy.signal import butter, sosfiltfilt
 from sessions_support import BAGS, MANOEUVRES, REPO
 
-from chatter_monitor.model import reference_parameters_path
+from chatter_monitor.config_paths import reference_parameters_path
 
 SESSIONS = {"braking_turn_chatter": "braking_turn.yaml",
             "braking_turn_stable": "braking_turn.yaml",

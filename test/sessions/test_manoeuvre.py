@@ -8,7 +8,8 @@ import math
 import pytest
 from sessions_support import MANOEUVRES, SHORT, write_manoeuvre
 
-from chatter_monitor.model import ParameterError, reference_parameters_path
+from chatter_monitor.config_paths import reference_parameters_path
+from chatter_monitor.model import ParameterError
 from chatter_monitor.sessions import (
     ManoeuvreError,
     load_manoeuvre,
