@@ -176,7 +176,7 @@ def analyse_points(ops: OperatingPoints | Sequence[OperatingPoint], p: Motorcycl
     if not rolling.all():
         for k in np.flatnonzero(~rolling).tolist():
             r = int(eqs.rows[k])
-            v_cx0 = float(eqs.ops.speed[k] + kin.yaw_rate[k] * eqs.s.L_R[k] * eqs.s.sp[k])
+            v_cx0 = float(eqs.ops.speed[k] + kin.yaw_rate[k] * eqs.s.L_R[k] * eqs.s.sin_phi[k])
             status[r] = "solver_failed"
             reasons[r] = (f"equilibrium: rolling speed {float(kin.v_r[k]):.4g} m/s is not "
                           f"positive (contact point speed {v_cx0:.4g} m/s, slip "

@@ -14,7 +14,8 @@ gyroscopic term of eq (2), whose sign is derived here (docs/model.md).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, NamedTuple
+from types import ModuleType
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
@@ -33,7 +34,9 @@ __all__ = [
     "contact_forces",
     "generalised_forces",
     "mass_diagonal",
+    "roll_inertia",
     "slips",
+    "swingarm_inertia",
     "tyre_levers",
 ]
 
@@ -83,14 +86,23 @@ class ForceSources(NamedTuple):
         return sum(self[1:], start=self[0])  # type: ignore[no-any-return]
 
 
+def swingarm_inertia(p: Any) -> float:
+    """J_alpha, the swingarm's and the wheel's inertia about the pivot, eq (A13)."""
+    # eq (A13)
+    return p.J_say + p.l_sa**2 * (p.m_sa * p.eta_sa**2 + p.m_wh)
+
+
+def roll_inertia(alpha: ArrayLike, p: Any, m: ModuleType = np) -> NDArray:
+    """J_phi(alpha), the rear's inertia about the roll axis, eq (A14)."""
+    # eq (A14)
+    return p.J_fxx + p.J_whx + p.J_sax * m.cos(alpha) ** 2 + p.J_saz * m.sin(alpha) ** 2
+
+
 def mass_diagonal(alpha: ArrayLike, p: MotorcycleParameters) -> NDArray:
     """(J_alpha, J_why, J_phi): the model's diagonal inertia, eqs (A13), (A14)."""
-    # eq (A13)
-    j_alpha = p.J_say + p.l_sa**2 * (p.m_sa * p.eta_sa**2 + p.m_wh)
-    # eq (A14)
-    j_phi = p.J_fxx + p.J_whx + p.J_sax * np.cos(alpha) ** 2 + p.J_saz * np.sin(alpha) ** 2
     alpha = np.asarray(alpha)
-    return np.stack(np.broadcast_arrays(j_alpha + 0 * alpha, p.J_why + 0 * alpha, j_phi))
+    return np.stack(np.broadcast_arrays(swingarm_inertia(p) + 0 * alpha, p.J_why + 0 * alpha,
+                                        roll_inertia(alpha, p)))
 
 
 def slips(

@@ -168,13 +168,13 @@ def solve_point(op: OperatingPoint, c: Constants, warm: Warm | None = None,
                                "leaves nothing to balance it")
     # eq (15)'s lengths: l_a, R_R0, l_f
     return PointEquilibrium(alpha0, z0, sx, sy, te, r_c0, r_r0, delta, s, kin, yaw_given,
-                  (c.l_sa * s.ca, r_r0, s.L_R * s.cp), correction)
+                  (c.l_sa * s.cos_alpha, r_r0, s.L_R * s.cos_phi), correction)
 
 
 def check_rolling(kin: Kinematic, speed: float, yaw: float, s: Static, sx: float) -> None:
     """Raise EquilibriumError unless the rolling speed is positive."""
     if not kin.v_r > 0.0:
-        v_cx0 = speed + yaw * s.L_R * s.sp
+        v_cx0 = speed + yaw * s.L_R * s.sin_phi
         raise EquilibriumError(f"equilibrium: rolling speed {kin.v_r:.4g} m/s is not positive "
                                f"(contact point speed {v_cx0:.4g} m/s, slip {sx:.4g})")
 
@@ -231,7 +231,7 @@ def rest_residuals(c: Constants, s: Static, te: TyreEvaluation, brake: float,
     The closed forms' equilibrium (``s``: :class:`~.linearisation.Static`, ``te`` the tyre
     there); the preloads are the angles less these over k_s and k_f.
     """
-    l_sa, sa, ca, sp, cp = c.l_sa, s.sa, s.ca, s.sp, s.cp
+    l_sa, sa, ca, sp, cp = c.l_sa, s.sin_alpha, s.cos_alpha, s.sin_phi, s.cos_phi
     res0 = (l_sa * ca * cp * c.m_a * c.g - l_sa * s.sin_psi * c.k_c * s.stretch
             + l_sa * ca * cp * s.fz0 + l_sa * sa * te.fx - l_sa * ca * sp * te.fy - brake)
     res2 = (-sp * (c.h_f * c.m_t + l_sa * sa * c.m_a) * c.g - s.L_R * sp * s.fz0
@@ -348,5 +348,5 @@ def solve_equilibria(ops: OperatingPoints, p: MotorcycleParameters, c: Constants
     s = LINEAR_ON_ARRAYS.static(c, alpha0, phi, z_f, delta, stretch, te)
     solved = Equilibria(rows=rows, ops=o, alpha0=alpha0, phi=phi, sx=sx, sy=sy, te=te, s=s,
                      r_r0=r_r0, yaw_given=o.yaw_rate,
-                     scale=(c.l_sa * s.ca, r_r0, s.L_R * s.cp))
+                     scale=(c.l_sa * s.cos_alpha, r_r0, s.L_R * s.cos_phi))
     return solved, status, reasons

@@ -26,12 +26,12 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import partial
-from types import ModuleType
+from types import ModuleType, SimpleNamespace
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
-from chatter_monitor.model import geometry
+from chatter_monitor.model import equations, geometry
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
@@ -113,8 +113,8 @@ class Constants(NamedTuple):
     l_p: float
     beta_p: float
     r_p: float
-    J_phi0: float
-    """J_fxx + J_whx, the constant part of eq (A14)"""
+    J_fxx: float
+    J_whx: float
     J_sax: float
     J_saz: float
     J_alpha: float
@@ -123,9 +123,9 @@ class Constants(NamedTuple):
     """m_wh + eta_sa m_sa, the mass the swingarm carries at its axle"""
     m_t: float
     """m_wh + m_sa + eta_fr m_fr, the mass of eq (3)'s gravity term"""
-    rpc: float
+    sprocket_radii_difference: float
     """r_p - r_c"""
-    r_off: float
+    toroid_offset: float
     """R_r - rho_r"""
     tyre: TyreParameters
 
@@ -152,11 +152,10 @@ def constants(
         eta=v["eta"], l_sa=l_sa, x_f=v["x_f"], h_f=v["h_f"], z_f_upright=v["z_f_upright"],
         k_s=v["k_s"], c_s=v["c_s"], k_f=v["k_f"], c_f=v["c_f"], k_c=v["k_c"], r_c=v["r_c"],
         l_p=v["l_p"], beta_p=v["beta_p"], r_p=v["r_p"],
-        J_phi0=v["J_fxx"] + v["J_whx"], J_sax=v["J_sax"], J_saz=v["J_saz"],
-        # eq (A13)
-        J_alpha=v["J_say"] + l_sa**2 * (m_sa * eta_sa**2 + m_wh),
+        J_fxx=v["J_fxx"], J_whx=v["J_whx"], J_sax=v["J_sax"], J_saz=v["J_saz"],
+        J_alpha=equations.swingarm_inertia(SimpleNamespace(**v)),
         m_a=m_wh + eta_sa * m_sa, m_t=m_wh + m_sa + v["eta_fr"] * v["m_fr"],
-        rpc=v["r_p"] - v["r_c"], r_off=v["R_r"] - v["rho_r"],
+        sprocket_radii_difference=v["r_p"] - v["r_c"], toroid_offset=v["R_r"] - v["rho_r"],
         tyre=p.tyre if tyre is None else tyre,
     )
 
@@ -164,10 +163,10 @@ def constants(
 class Static(NamedTuple):
     """The speed-independent part of the equilibrium and its linear model."""
 
-    sa: Any
-    ca: Any
-    sp: Any
-    cp: Any
+    sin_alpha: Any
+    cos_alpha: Any
+    sin_phi: Any
+    cos_phi: Any
     L_R: Any
     """eq (14) at alpha0 (m)"""
     z: Any
@@ -198,35 +197,35 @@ class Static(NamedTuple):
     fy_a: Any
     fy_p: Any
     # stiffness by source (only the entries that can be nonzero)
-    grav00: Any
-    grav02: Any
-    grav20: Any
-    grav22: Any
-    norm00: Any
-    norm02: Any
-    norm20: Any
-    norm22: Any
-    nstat00: Any
-    nstat02: Any
-    nstat20: Any
-    nstat22: Any
+    gravity00: Any
+    gravity02: Any
+    gravity20: Any
+    gravity22: Any
+    normal00: Any
+    normal02: Any
+    normal20: Any
+    normal22: Any
+    normal_stationary00: Any
+    normal_stationary02: Any
+    normal_stationary20: Any
+    normal_stationary22: Any
     chain00: Any
     chain01: Any
     chain10: Any
     chain11: Any
-    tstat00: Any
-    tstat02: Any
-    tstat10: Any
-    tstat12: Any
+    tangential_stationary00: Any
+    tangential_stationary02: Any
+    tangential_stationary10: Any
+    tangential_stationary12: Any
     # their sum with the springs' k_s, k_f
-    K00: Any
-    K01: Any
-    K02: Any
-    K10: Any
-    K11: Any
-    K12: Any
-    K20: Any
-    K22: Any
+    stiffness00: Any
+    stiffness01: Any
+    stiffness02: Any
+    stiffness10: Any
+    stiffness11: Any
+    stiffness12: Any
+    stiffness20: Any
+    stiffness22: Any
 
 
 class Kinematic(NamedTuple):
@@ -244,22 +243,22 @@ class Kinematic(NamedTuple):
     dfy: tuple[Any, ...]
     """dFy/d(...)"""
     # tangential stiffness (alpha and phi columns) and damping, and the gyroscopic damping
-    tan00: Any
-    tan02: Any
-    tan10: Any
-    tan12: Any
-    tan20: Any
-    tan22: Any
-    ctan00: Any
-    ctan01: Any
-    ctan02: Any
-    ctan10: Any
-    ctan11: Any
-    ctan12: Any
-    ctan20: Any
-    ctan21: Any
-    ctan22: Any
-    gyro12: Any
+    tangential00: Any
+    tangential02: Any
+    tangential10: Any
+    tangential12: Any
+    tangential20: Any
+    tangential22: Any
+    tangential_damping00: Any
+    tangential_damping01: Any
+    tangential_damping02: Any
+    tangential_damping10: Any
+    tangential_damping11: Any
+    tangential_damping12: Any
+    tangential_damping20: Any
+    tangential_damping21: Any
+    tangential_damping22: Any
+    gyro_damping12: Any
 
 
 class Kernels(NamedTuple):
@@ -311,11 +310,11 @@ def make_kernels(m: ModuleType) -> Kernels:
         d2_a = 2.0 * l_sa * l_p * sb
         l_tc = geometry.tangent_length(alpha, c, m)
         l_tc_a = 0.5 * d2_a / l_tc
-        num_a = l_tc_a * l_p * sb - l_tc * l_p * cb - delta * c.rpc * l_p * sb
+        num_a = l_tc_a * l_p * sb - l_tc * l_p * cb - delta * c.sprocket_radii_difference * l_p * sb
         sin_psi = geometry.sin_chain_angle(alpha, delta, c, m)
         sin_psi_a = (num_a - sin_psi * d2_a) / d2
         cos_psi = sqrt(1.0 - sin_psi * sin_psi)
-        ds_a = l_tc_a - delta * c.rpc * (1.0 + sin_psi_a / cos_psi)
+        ds_a = l_tc_a - delta * c.sprocket_radii_difference * (1.0 + sin_psi_a / cos_psi)
         kc_s = c.k_c * stretch
         chain00 = l_sa * (sin_psi_a * kc_s + sin_psi * c.k_c * ds_a)
         chain01 = l_sa * sin_psi * c.k_c * delta * c.r_c
@@ -323,26 +322,26 @@ def make_kernels(m: ModuleType) -> Kernels:
         chain11 = c.r_c * c.r_c * c.k_c * (delta * delta)
         # gravity, eqs (1) and (3)
         mg = c.m_a * c.g
-        grav00 = l_sa * sa * cp * mg
-        grav02 = lca * sp * mg
-        grav20 = sp * lca * mg
-        grav22 = cp * (c.h_f * c.m_t + l_sa * sa * c.m_a) * c.g
+        gravity00 = l_sa * sa * cp * mg
+        gravity02 = lca * sp * mg
+        gravity20 = sp * lca * mg
+        gravity22 = cp * (c.h_f * c.m_t + l_sa * sa * c.m_a) * c.g
         # the normal force through its levers: variation and stationary part
         b_az = lca * cp
         b_pz = -l_r * sp
-        norm00 = -b_az * dfz_a
-        norm02 = -b_az * dfz_p
-        norm20 = -b_pz * dfz_a
-        norm22 = -b_pz * dfz_p
-        nstat00 = l_sa * sa * cp * fz0
-        nstat02 = lca * sp * fz0
-        nstat20 = lca * sp * fz0
-        nstat22 = l_r * cp * fz0
+        normal00 = -b_az * dfz_a
+        normal02 = -b_az * dfz_p
+        normal20 = -b_pz * dfz_a
+        normal22 = -b_pz * dfz_p
+        normal_stationary00 = l_sa * sa * cp * fz0
+        normal_stationary02 = lca * sp * fz0
+        normal_stationary20 = lca * sp * fz0
+        normal_stationary22 = l_r * cp * fz0
         # the stationary tangential forces times their levers' derivatives
-        tstat00 = -(lca * fx0 + l_sa * sa * sp * fy0)
-        tstat02 = lca * cp * fy0
-        tstat10 = drc_a * fx0
-        tstat12 = drc_p * fx0
+        tangential_stationary00 = -(lca * fx0 + l_sa * sa * sp * fy0)
+        tangential_stationary02 = lca * cp * fy0
+        tangential_stationary10 = drc_a * fx0
+        tangential_stationary12 = drc_p * fx0
         return static_record((
             sa,
             ca,
@@ -353,7 +352,7 @@ def make_kernels(m: ModuleType) -> Kernels:
             r_c,  # R_c
             r_r,  # R_R
             z_f,
-            c.J_phi0 + c.J_sax * ca * ca + c.J_saz * sa * sa,  # J_phi
+            equations.roll_inertia(alpha, c, m),  # J_phi
             sin_psi,
             l_tc,
             stretch,
@@ -366,34 +365,36 @@ def make_kernels(m: ModuleType) -> Kernels:
             te.c_fz_x * dfz_p + te.c_phi_x,  # fx_p
             te.c_fz_y * dfz_a,  # fy_a
             te.c_fz_y * dfz_p + te.c_phi_y,  # fy_p
-            grav00,
-            grav02,
-            grav20,
-            grav22,
-            norm00,
-            norm02,
-            norm20,
-            norm22,
-            nstat00,
-            nstat02,
-            nstat20,
-            nstat22,
+            gravity00,
+            gravity02,
+            gravity20,
+            gravity22,
+            normal00,
+            normal02,
+            normal20,
+            normal22,
+            normal_stationary00,
+            normal_stationary02,
+            normal_stationary20,
+            normal_stationary22,
             chain00,
             chain01,
             chain10,
             chain11,
-            tstat00,
-            tstat02,
-            tstat10,
-            tstat12,
-            c.k_s + grav00 + norm00 + nstat00 + chain00 + tstat00,  # K00
-            chain01,  # K01
-            grav02 + norm02 + nstat02 + tstat02,  # K02
-            chain10 + tstat10,  # K10
-            chain11,  # K11
-            tstat12,  # K12
-            grav20 + norm20 + nstat20,  # K20
-            c.k_f + grav22 + norm22 + nstat22,  # K22
+            tangential_stationary00,
+            tangential_stationary02,
+            tangential_stationary10,
+            tangential_stationary12,
+            # stiffness00
+            c.k_s + gravity00 + normal00 + normal_stationary00 + chain00
+            + tangential_stationary00,
+            chain01,  # stiffness01
+            gravity02 + normal02 + normal_stationary02 + tangential_stationary02,  # stiffness02
+            chain10 + tangential_stationary10,  # stiffness10
+            chain11,  # stiffness11
+            tangential_stationary12,  # stiffness12
+            gravity20 + normal20 + normal_stationary20,  # stiffness20
+            c.k_f + gravity22 + normal22 + normal_stationary22,  # stiffness22
         ))
 
     def kinematic(c: Constants, s: Static, speed: Any, yaw_rate: Any, sx: Any, sy: Any,
@@ -403,7 +404,7 @@ def make_kernels(m: ModuleType) -> Kernels:
         ``sx``, ``sy`` are the equilibrium slips (speed-independent: the forces fix them).
         The rolling speed is returned unchecked (the caller rejects v_r <= 0).
         """
-        l_sa, sp, ca, sa = c.l_sa, s.sp, s.ca, s.sa
+        l_sa, sp, ca, sa = c.l_sa, s.sin_phi, s.cos_alpha, s.sin_alpha
         v_cx = speed + yaw_rate * s.L_R * sp
         v_r = v_cx / (1.0 + sx)
         omega = v_r / s.R_R
@@ -415,7 +416,7 @@ def make_kernels(m: ModuleType) -> Kernels:
         dvr_a = s.dRR_a * omega
         dvr_p = s.dRR_p * omega
         dsx_a = (yaw_rate * l_sa * ca * sp - opx * dvr_a) * inv
-        dsx_p = (yaw_rate * s.L_R * s.cp - opx * dvr_p) * inv
+        dsx_p = (yaw_rate * s.L_R * s.cos_phi - opx * dvr_p) * inv
         dsx_ad = l_sa * sa * inv
         dsx_td = -opx * s.R_R * inv
         dsy_a = (yaw_rate * l_sa * sa - sy * dvr_a) * inv
@@ -446,22 +447,22 @@ def make_kernels(m: ModuleType) -> Kernels:
             v_fy,
             (fx_a, zero, fx_p, fx_ad, fx_td, fx_pd),  # dfx
             (fy_a, zero, fy_p, fy_ad, fy_td, fy_pd),  # dfy
-            -(ba_x * fx_a - lcas * fy_a),  # tan00
-            -(ba_x * fx_p - lcas * fy_p),  # tan02
-            rc * fx_a,  # tan10
-            rc * fx_p,  # tan12
-            zf * fy_a,  # tan20
-            zf * fy_p,  # tan22
-            -(ba_x * fx_ad - lcas * fy_ad),  # ctan00
-            -(ba_x * fx_td - lcas * fy_td),  # ctan01
-            -(ba_x * fx_pd - lcas * fy_pd),  # ctan02
-            rc * fx_ad,  # ctan10
-            rc * fx_td,  # ctan11
-            rc * fx_pd,  # ctan12
-            zf * fy_ad,  # ctan20
-            zf * fy_td,  # ctan21
-            zf * fy_pd,  # ctan22
-            -c.J_why * s.cp * yaw_rate,  # gyro12
+            -(ba_x * fx_a - lcas * fy_a),  # tangential00
+            -(ba_x * fx_p - lcas * fy_p),  # tangential02
+            rc * fx_a,  # tangential10
+            rc * fx_p,  # tangential12
+            zf * fy_a,  # tangential20
+            zf * fy_p,  # tangential22
+            -(ba_x * fx_ad - lcas * fy_ad),  # tangential_damping00
+            -(ba_x * fx_td - lcas * fy_td),  # tangential_damping01
+            -(ba_x * fx_pd - lcas * fy_pd),  # tangential_damping02
+            rc * fx_ad,  # tangential_damping10
+            rc * fx_td,  # tangential_damping11
+            rc * fx_pd,  # tangential_damping12
+            zf * fy_ad,  # tangential_damping20
+            zf * fy_td,  # tangential_damping21
+            zf * fy_pd,  # tangential_damping22
+            -c.J_why * s.cos_phi * yaw_rate,  # gyro_damping12
         ))
 
     return Kernels(static, kinematic)
@@ -483,12 +484,31 @@ def state_entries(j_alpha: float, j_why: float, j_phi: float, c: Any, s: Static,
     """
     i0, i1, i2 = -1.0 / j_alpha, -1.0 / j_why, -1.0 / j_phi
     return [
-        0.0, 0.0, 0.0, (s.K00 + k.tan00) * i0, (s.K10 + k.tan10) * i1, (s.K20 + k.tan20) * i2,
-        0.0, 0.0, 0.0, s.K01 * i0, s.K11 * i1, 0.0,
-        0.0, 0.0, 0.0, (s.K02 + k.tan02) * i0, (s.K12 + k.tan12) * i1, (s.K22 + k.tan22) * i2,
-        1.0, 0.0, 0.0, (c.c_s + k.ctan00) * i0, k.ctan10 * i1, k.ctan20 * i2,
-        0.0, 1.0, 0.0, k.ctan01 * i0, k.ctan11 * i1, k.ctan21 * i2,
-        0.0, 0.0, 1.0, k.ctan02 * i0, (k.ctan12 + k.gyro12) * i1, (c.c_f + k.ctan22) * i2,
+        # column alpha
+        0.0, 0.0, 0.0,
+        (s.stiffness00 + k.tangential00) * i0,
+        (s.stiffness10 + k.tangential10) * i1,
+        (s.stiffness20 + k.tangential20) * i2,
+        # column theta
+        0.0, 0.0, 0.0, s.stiffness01 * i0, s.stiffness11 * i1, 0.0,
+        # column phi
+        0.0, 0.0, 0.0,
+        (s.stiffness02 + k.tangential02) * i0,
+        (s.stiffness12 + k.tangential12) * i1,
+        (s.stiffness22 + k.tangential22) * i2,
+        # columns alpha', theta', phi'
+        1.0, 0.0, 0.0,
+        (c.c_s + k.tangential_damping00) * i0,
+        k.tangential_damping10 * i1,
+        k.tangential_damping20 * i2,
+        0.0, 1.0, 0.0,
+        k.tangential_damping01 * i0,
+        k.tangential_damping11 * i1,
+        k.tangential_damping21 * i2,
+        0.0, 0.0, 1.0,
+        k.tangential_damping02 * i0,
+        (k.tangential_damping12 + k.gyro_damping12) * i1,
+        (c.c_f + k.tangential_damping22) * i2,
     ]
 
 
@@ -523,13 +543,13 @@ def state_matrices(c: Constants, s: Static, k: Kinematic, shape: tuple[int, ...]
         return np.broadcast_to(np.asarray(x, dtype=float), shape).ravel()
 
     K = [[flat(x) for x in row] for row in (
-        (s.K00 + k.tan00, s.K01, s.K02 + k.tan02),
-        (s.K10 + k.tan10, s.K11, s.K12 + k.tan12),
-        (s.K20 + k.tan20, 0.0, s.K22 + k.tan22))]
+        (s.stiffness00 + k.tangential00, s.stiffness01, s.stiffness02 + k.tangential02),
+        (s.stiffness10 + k.tangential10, s.stiffness11, s.stiffness12 + k.tangential12),
+        (s.stiffness20 + k.tangential20, 0.0, s.stiffness22 + k.tangential22))]
     C = [[flat(x) for x in row] for row in (
-        (c.c_s + k.ctan00, k.ctan01, k.ctan02),
-        (k.ctan10, k.ctan11, k.ctan12 + k.gyro12),
-        (k.ctan20, k.ctan21, c.c_f + k.ctan22))]
+        (c.c_s + k.tangential_damping00, k.tangential_damping01, k.tangential_damping02),
+        (k.tangential_damping10, k.tangential_damping11, k.tangential_damping12 + k.gyro_damping12),
+        (k.tangential_damping20, k.tangential_damping21, c.c_f + k.tangential_damping22))]
     masses = [flat(c.J_alpha), flat(c.J_why), flat(s.J_phi)]
     # entry-major (6, 6, m): contiguous writes; eigvals takes the (m, 6, 6) view as it is
     buf = np.zeros((6, 6, masses[0].size))
@@ -553,21 +573,24 @@ def linear_model(c: Constants, s: Static, k: Kinematic) -> LinearModel:
 
     stiffness = {
         "suspension": kmat(e00=c.k_s, e22=c.k_f),
-        "gravity": kmat(e00=s.grav00, e02=s.grav02, e20=s.grav20, e22=s.grav22),
-        "normal": kmat(e00=s.norm00, e02=s.norm02, e20=s.norm20, e22=s.norm22),
-        "normal_stationary": kmat(e00=s.nstat00, e02=s.nstat02, e20=s.nstat20,
-                                  e22=s.nstat22),
+        "gravity": kmat(e00=s.gravity00, e02=s.gravity02, e20=s.gravity20, e22=s.gravity22),
+        "normal": kmat(e00=s.normal00, e02=s.normal02, e20=s.normal20, e22=s.normal22),
+        "normal_stationary": kmat(e00=s.normal_stationary00, e02=s.normal_stationary02,
+                                  e20=s.normal_stationary20, e22=s.normal_stationary22),
         "chain": kmat(e00=s.chain00, e01=s.chain01, e10=s.chain10, e11=s.chain11),
-        "tangential": kmat(e00=k.tan00, e02=k.tan02, e10=k.tan10, e12=k.tan12,
-                           e20=k.tan20, e22=k.tan22),
-        "tangential_stationary": kmat(e00=s.tstat00, e02=s.tstat02, e10=s.tstat10,
-                                      e12=s.tstat12),
+        "tangential": kmat(e00=k.tangential00, e02=k.tangential02, e10=k.tangential10,
+                           e12=k.tangential12, e20=k.tangential20, e22=k.tangential22),
+        "tangential_stationary": kmat(
+            e00=s.tangential_stationary00, e02=s.tangential_stationary02,
+            e10=s.tangential_stationary10, e12=s.tangential_stationary12),
     }
     damping = {
         "suspension": kmat(e00=c.c_s, e22=c.c_f),
-        "tangential": kmat(k.ctan00, k.ctan01, k.ctan02, k.ctan10, k.ctan11, k.ctan12,
-                           k.ctan20, k.ctan21, k.ctan22),
-        "gyro": kmat(e12=k.gyro12),
+        "tangential": kmat(
+            k.tangential_damping00, k.tangential_damping01, k.tangential_damping02,
+            k.tangential_damping10, k.tangential_damping11, k.tangential_damping12,
+            k.tangential_damping20, k.tangential_damping21, k.tangential_damping22),
+        "gyro": kmat(e12=k.gyro_damping12),
     }
     fz_row = (-c.k_z * s.dz_a, 0.0, -c.k_z * s.dz_p, 0.0, 0.0, 0.0)
     return LinearModel(
