@@ -40,6 +40,7 @@ from __future__ import annotations
 import itertools
 import math
 import time
+from bisect import bisect_right
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, fields
 from typing import TYPE_CHECKING, NamedTuple, Protocol, TypeAlias
@@ -145,12 +146,19 @@ class PiecewiseLinear:
         object.__setattr__(self, "values", values)
 
     def __call__(self, t: float) -> float:
-        """The interpolated value at time t (s)."""
-        return float(np.interp(t, self.times, self.values))
+        """The interpolated value at time t (s), by bisection (O(log n) a call)."""
+        times, values = self.times, self.values
+        i = bisect_right(times, t)
+        if i == 0:
+            return values[0]
+        if i == len(times):
+            return values[-1]
+        t0, t1 = times[i - 1], times[i]
+        return values[i - 1] + (values[i] - values[i - 1]) / (t1 - t0) * (t - t0)
 
     def rate(self, t: float) -> float:
         """The slope of the segment holding t (the right-hand one at a knot); 0 outside."""
-        i = int(np.searchsorted(self.times, t, side="right"))
+        i = bisect_right(self.times, t)
         if i == 0 or i == len(self.times):
             return 0.0
         t0, t1 = self.times[i - 1], self.times[i]

@@ -27,8 +27,6 @@ transient, an unstable mode growing) is its own.
 
 from __future__ import annotations
 
-from bisect import bisect_right
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -48,7 +46,6 @@ if TYPE_CHECKING:
 
 __all__ = [
     "INPUT_STEP_S",
-    "TabulatedInput",
     "path_state",
     "tracking_inputs",
     "tracking_steady_inputs",
@@ -56,37 +53,6 @@ __all__ = [
 
 #: Spacing of the grid the inputs are solved on (s); linear in between.
 INPUT_STEP_S = 0.01
-
-
-@dataclass(frozen=True)
-class TabulatedInput(PiecewiseLinear):
-    """A PiecewiseLinear input of many knots, evaluated by bisection.
-
-    The same function as its base (linear between knots, held beyond the end knots; the
-    rate is the slope of the segment holding t, the right-hand one at a knot, 0 outside),
-    but each call costs O(log n): the base hands its knot tuples to numpy at every call,
-    which costs O(n), about 70 us per call with the ~1000 knots of a 10 s session, and
-    the integrator evaluates 10 inputs per right-hand side call.
-    """
-
-    def __call__(self, t: float) -> float:
-        """The interpolated value at time t (s)."""
-        times, values = self.times, self.values
-        i = bisect_right(times, t)
-        if i == 0:
-            return values[0]
-        if i == len(times):
-            return values[-1]
-        t0, t1 = times[i - 1], times[i]
-        return values[i - 1] + (values[i] - values[i - 1]) / (t1 - t0) * (t - t0)
-
-    def rate(self, t: float) -> float:
-        """The slope of the segment holding t (the right-hand one at a knot); 0 outside."""
-        times = self.times
-        i = bisect_right(times, t)
-        if i == 0 or i == len(times):
-            return 0.0
-        return (self.values[i] - self.values[i - 1]) / (times[i] - times[i - 1])
 
 
 def path_state(path: ManoeuvrePath, t: float) -> NDArray:
@@ -203,6 +169,6 @@ def tracking_inputs(
     times = tuple(float(x) for x in grid)
     names = ("V_fx", "V_fy", "Omega_fz", "omega_s", "z_f", "l_fc", "alpha_s0", "phi_f0",
              "M_brake")
-    signals = {n: TabulatedInput(times, tuple(float(x) for x in getattr(u, n)))
+    signals = {n: PiecewiseLinear(times, tuple(float(x) for x in getattr(u, n)))
                for n in names}
     return SimulationInputs(delta=Constant(float(u.delta)), **signals)

@@ -18,7 +18,7 @@ from chatter_monitor.model.equations import (
     generalised_forces,
     mass_diagonal,
 )
-from chatter_monitor.model.simulate import Constant
+from chatter_monitor.model.simulate import Constant, PiecewiseLinear
 from chatter_monitor.sessions import (
     ManoeuvreError,
     ManoeuvrePath,
@@ -31,7 +31,7 @@ from chatter_monitor.sessions import (
 )
 from chatter_monitor.sessions.drive import wheel_angle
 from chatter_monitor.sessions.path import PATH_FIELDS
-from chatter_monitor.sessions.tracking import TabulatedInput, tracking_steady_inputs
+from chatter_monitor.sessions.tracking import tracking_steady_inputs
 
 
 @pytest.fixture(scope="module")
@@ -99,7 +99,7 @@ def test_tracking_inputs_make_the_moving_path_satisfy_eqs_1_to_3(turn):
 def test_simulation_inputs_are_tabulated_with_one_chain_branch(turn):
     m, p, _, path = turn
     inputs = manoeuvre_inputs(m, path, p)
-    assert isinstance(inputs.omega_s, TabulatedInput)
+    assert isinstance(inputs.omega_s, PiecewiseLinear)
     assert isinstance(inputs.delta, Constant)
     assert inputs.delta.value == 1.0  # engine braking throughout
     assert inputs.M_brake(5.0) == 0.0
@@ -119,7 +119,7 @@ def test_a_chain_branch_switch_is_refused_naming_the_waypoint(tmp_path):
 
 
 def test_wheel_angle_integrates_the_imposed_spin_exactly():
-    knots = TabulatedInput((0.0, 1.2, 2.0, 2.55), (250.0, 240.0, 230.0, 229.0))
+    knots = PiecewiseLinear((0.0, 1.2, 2.0, 2.55), (250.0, 240.0, 230.0, 229.0))
     inputs = SimpleNamespace(omega_s=knots)
     t = np.linspace(0.0, 2.4, 241)
     theta = 1e-3 * np.sin(t)  # what the trajectory adds to the imposed rotation
