@@ -1,13 +1,13 @@
 """One analysis cycle, as the node and the offline tool both run it.
 
 estimate -> operating point -> equilibrium -> linear model -> modes -> critical speed -> risk,
-on one point's closed forms (:mod:`chatter_monitor.model.point_analysis`: the reference
-analysis' numbers to rounding, in tens of microseconds). The tyre inverse, the mode labels and
-the critical speed are warm-started from the previous cycle's (the critical speed from last
-cycle's root moved on by its last change, or, after a cycle stable throughout, by the
-clearly-stable shortcut); the risk's standard deviation (the slow part: ~16 linearisations) is
-refreshed from every ``risk_every``-th cycle's point and the probability recomputed every cycle
-from the current real part. The refresh is the cycle's deferred work:
+on one point's closed forms (:mod:`chatter_monitor.model.point_analysis`, the path of
+:func:`~chatter_monitor.model.analysis.analyse`, in tens of microseconds). The tyre inverse, the
+mode labels and the critical speed are warm-started from the previous cycle's (the critical
+speed from last cycle's root moved on by its last change, or, after a cycle stable throughout,
+by the clearly-stable shortcut); the risk's standard deviation (the slow part: ~16
+linearisations) is refreshed from every ``risk_every``-th cycle's point and the probability
+recomputed every cycle from the current real part. The refresh is the cycle's deferred work:
 :meth:`OnlineAnalyzer.finish` does it once the cycle's figures are out (the node calls it after
 publishing, so the slow cycles do not delay the figures), else the next cycle does it first;
 either way the refreshed value counts from the next cycle on, so the numbers do not depend on

@@ -158,7 +158,7 @@ def warm_critical_speed(
         try:
             solved = model.solve(op, model.c, None, None)
         except ModelError as err:
-            f = _failing(err)  # every speed fails, as the reference finds
+            f = _failing(err)  # the equilibrium fails at every speed
     if solved is not None:
         f = solved.real_part_at
         grid = solved.real_parts_unless_stable if stable_before else solved.real_parts_at
@@ -310,7 +310,7 @@ def critical_speeds(
     range ((n, 30) state matrices, one eigvals call), the first stable-to-unstable sign change
     (else the first unstable-to-stable one), refined to 1e-6 m/s by the Illinois method on
     all brackets at once. Points whose equilibrium cannot be solved are searched in vain at
-    every speed, as the reference does (``stable_throughout``).
+    every speed, as :func:`critical_speed` does (``stable_throughout``).
     """
     if not isinstance(ops, OperatingPoints):
         ops = OperatingPoints.from_points(list(ops))

@@ -6,7 +6,8 @@ relative to the rolling frame and against the steady rotation the front sprocket
 and the equations are autonomous. The frame moves at the stationary V_fx, V_fy, Omega_fz.
 
 Every function here is built from numpy ufuncs only: it broadcasts over arrays and accepts
-complex arguments, which is how ``linear.py`` differentiates it exactly (complex step).
+complex arguments, which is how the tests differentiate it exactly (complex step) to check
+the closed forms of :mod:`.linearisation`; the simulation integrates it.
 The inertial terms M_cent, M_cor and M_gyro are dropped as in the paper, except the
 gyroscopic term of eq (2), whose sign is derived here (docs/model.md).
 """

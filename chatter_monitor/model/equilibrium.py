@@ -150,7 +150,7 @@ def solve_point(op: OperatingPoint, c: Constants, warm: Warm | None = None,
     if slips is None:
         try:
             slips = warm_inverse_slips(c.tyre, op.fx, op.fy, op.fz, phi, warm)
-        except ModelError as err:  # the reference's TyreInverseError
+        except ModelError as err:  # inverse_slips' TyreInverseError
             raise EquilibriumError(f"equilibrium: {err}") from err
     sx, sy, te, correction = slips
     yaw_given = op.yaw_rate

@@ -5,7 +5,7 @@ one batched ``numpy.linalg.eigvals`` call, and the mode shapes the labels need n
 second eigen-solver run with vectors: with M diagonal, the eigenvector of eigenvalue lambda
 is the null vector of the 3x3 ``lambda^2 M + lambda C + K``, which a cross product of two of
 its rows gives. Each mode takes the candidate in which its coordinate dominates most; where
-two modes pick the same candidate, scipy's assignment solver decides, as the reference does.
+two modes pick the same candidate, scipy's assignment solver decides, as for one point.
 """
 
 from __future__ import annotations

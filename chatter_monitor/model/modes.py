@@ -265,7 +265,7 @@ def _assign(cost: list[list[float]]) -> list[int]:
     """The candidate of each mode minimising the summed cost (:func:`modal_analysis`).
 
     Each mode's cheapest candidate, when they are all different, is the optimum; otherwise
-    scipy's assignment solver decides, as the reference does.
+    scipy's assignment solver decides, as :func:`label_modes` does.
     """
     best = [row.index(min(row)) for row in cost]
     if len(set(best)) == len(best):

@@ -190,7 +190,8 @@ class AnalysedPoint:
         """The driveline real part with the speed moved (critical_speed.driveline_real_part).
 
         The forces fix the slips, load and camber, so only the speed-dependent part of the
-        linear model is re-evaluated; the modes are labelled afresh, as the reference does.
+        linear model is re-evaluated; the modes are labelled afresh, as
+        :func:`~.critical_speed.driveline_real_part` does.
 
         Raises
         ------
@@ -426,5 +427,5 @@ def _clearly_stable(matrices: NDArray | None) -> bool:
     try:
         w = np.linalg.eigvals(matrices)
     except np.linalg.LinAlgError:
-        return False  # real_parts_at raises it, as the reference does
+        return False  # real_parts_at raises it
     return bool((w.real.max(axis=1) < -_CLEARLY_STABLE * np.abs(w).max(axis=1)).all())

@@ -275,9 +275,9 @@ def warm_inverse_slips(
     Newton from ``warm`` (a previous solution, whose gradients predict a first step, plus
     the miss of the prediction before it) or from the linear guess. Every iterate must stay
     on the rising branch and inside the combined-slip envelope (det J > 0) with the residual
-    falling; otherwise the reference :func:`inverse_slips` solves it (and raises its
+    falling; otherwise :func:`inverse_slips` solves it (and raises its
     errors). The region holds one preimage, so both find the same root; it is polished one
-    Newton step past the tolerance, as the reference does.
+    Newton step past the tolerance, as :func:`inverse_slips` does.
     """
     co = TYRE_ON_FLOATS.coefficients(t, fz, camber)
     if co.mu_scale > 0.0 and co.b_x > 0.0 and co.b_y > 0.0 and co.load > 0.0:
