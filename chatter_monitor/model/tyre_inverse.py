@@ -16,7 +16,7 @@ step past the tolerance.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
@@ -41,6 +41,7 @@ __all__ = [
     "inverse_slips",
     "inverse_slips_array",
     "newton_slips",
+    "newton_step",
     "warm_inverse_slips",
 ]
 
@@ -71,6 +72,15 @@ def _inverse_error(fx: float, fy: float, fz: float, camber: float, why: str) -> 
         f"no tyre slips for fx={fx:.6g} N, fy={fy:.6g} N at fz={fz:.6g} N, "
         f"camber={camber:.6g} rad: {why}"
     )
+
+
+def newton_step(a11: Any, a12: Any, a21: Any, a22: Any, det: Any, rx: Any, ry: Any,
+                ) -> tuple[Any, Any]:
+    """The Newton step -J^-1 r on the slips, J = [[a11, a12], [a21, a22]], det = det J.
+
+    Floats or arrays alike: every tyre inverse below takes its steps here.
+    """
+    return (a12 * ry - a22 * rx) / det, (a21 * rx - a11 * ry) / det
 
 
 def inverse_slips(fx: float, fy: float, fz: float, camber: float, p: TyreParameters,
@@ -209,8 +219,8 @@ def inverse_slips(fx: float, fy: float, fz: float, camber: float, p: TyreParamet
         det = a11 * a22 - a12 * a21
         if det == 0.0 or not math.isfinite(det):
             return sx, sy
-        sx_new = sx + (a12 * ry - a22 * rx) / det
-        sy_new = sy + (a21 * rx - a11 * ry) / det
+        dsx, dsy = newton_step(a11, a12, a21, a22, det, rx, ry)
+        sx_new, sy_new = sx + dsx, sy + dsy
         if 1.0 + sx_new <= 0.0:
             return sx, sy
         rx_n, ry_n, *_ = evaluate(sx_new, sy_new)
@@ -226,8 +236,7 @@ def inverse_slips(fx: float, fy: float, fz: float, camber: float, p: TyreParamet
         if not (det != 0.0 and math.isfinite(det)):
             raise fail(f"singular Jacobian at sigma_x={sx:.6g}, sigma_y={sy:.6g} (at the "
                        "combined-slip grip limit?)")
-        dsx = (a12 * ry - a22 * rx) / det
-        dsy = (a21 * rx - a11 * ry) / det
+        dsx, dsy = newton_step(a11, a12, a21, a22, det, rx, ry)
         t = 1.0
         while True:
             sx_new, sy_new = sx + t * dsx, sy + t * dsy
@@ -289,8 +298,8 @@ def warm_inverse_slips(
             ry = te.fy + te.c_fz_y * (fz - warm.fz) + te.c_phi_y * (camber - warm.camber) - fy
             a11, a12, a21, a22 = te.c_sx_x, te.c_sy_x, te.c_sx_y, te.c_sy_y
             det = a11 * a22 - a12 * a21
-            sx = warm.sx + (a12 * ry - a22 * rx) / det
-            sy = warm.sy + (a21 * rx - a11 * ry) / det
+            dsx, dsy = newton_step(a11, a12, a21, a22, det, rx, ry)
+            sx, sy = warm.sx + dsx, warm.sy + dsy
             dx, dy = warm.correction
             solved = newton_slips(t, co, fx, fy, sx + dx, sy + dy, f_tol)
             if solved is None and (dx or dy):
@@ -333,8 +342,8 @@ def newton_slips(t: TyreParameters, co: TyreCoefficients, fx: float, fy: float, 
         norm2 = rx * rx + ry * ry
         if not norm2 < norm2_prev:
             return None
-        sx_new = sx + (a12 * ry - a22 * rx) / det
-        sy_new = sy + (a21 * rx - a11 * ry) / det
+        dsx, dsy = newton_step(a11, a12, a21, a22, det, rx, ry)
+        sx_new, sy_new = sx + dsx, sy + dsy
         if norm2 <= f_tol * f_tol:
             if norm2 <= round_tol * round_tol:
                 return sx, sy, te  # already at rounding: a polishing step moves nothing
@@ -388,8 +397,8 @@ def inverse_slips_array(t: TyreParameters, fx: NDArray, fy: NDArray, fz: NDArray
             if conv.all() and (norm2 <= round2).all():
                 # every row at rounding level at once: no polishing step
                 return sx, sy, conv, None
-            sx_new = sx + (a12 * ry - a22 * rx) / det
-            sy_new = sy + (a21 * rx - a11 * ry) / det
+            dsx, dsy = newton_step(a11, a12, a21, a22, det, rx, ry)
+            sx_new, sy_new = sx + dsx, sy + dsy
             # converged rows: take the polishing step where it lowers the residual
             polish = conv & (norm2 > round2) & (sx_new > -1.0)
             if polish.all():
