@@ -7,18 +7,20 @@
 - :func:`linearise`: eqs (1)-(3) linearised by complex step, f'(x) = Im f(x + ih) / h with
   h = 1e-30, on the same functions the simulator integrates: exact to rounding, split by
   physical source as the product's :class:`~chatter_monitor.model.linearisation.LinearModel`;
-- :func:`reference_analyse`: the three together, with the product's mode labels.
+- :func:`reference_analyse`: the three together, with the product's mode labels;
+- the paper's printed forms, to set against the exact ones: eq (12)'s linearised Fx row
+  (:func:`paper_fx_row`) and eq (18)'s gradients (:func:`gradients_from_practical_eq18`).
 """
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from chatter_monitor.model import geometry
-from chatter_monitor.model.analysis import PointReport
 from chatter_monitor.model.equations import (
     SteadyInputs,
     contact_forces,
@@ -30,9 +32,12 @@ from chatter_monitor.model.equilibrium import Equilibrium
 from chatter_monitor.model.errors import EquilibriumError, TyreInverseError
 from chatter_monitor.model.linearisation import LinearModel
 from chatter_monitor.model.modes import ModeSet, modal_analysis
+from chatter_monitor.model.normalised import CompactTerms
 from chatter_monitor.model.operating_point import OperatingPoint
 from chatter_monitor.model.parameters import MotorcycleParameters
+from chatter_monitor.model.point_analysis import PointReport
 from chatter_monitor.model.tyre import (
+    Numeric,
     PracticalGradients,
     TyreGradients,
     TyreParameters,
@@ -254,3 +259,50 @@ def reference_sequence(ops: list[OperatingPoint], p: MotorcycleParameters) -> li
     for op in ops:
         out.append(reference_analyse(op, p, previous=out[-1].modes if out else None))
     return out
+
+
+def paper_fx_row(t: CompactTerms, gradients_c_sx_x: float, gradients_c_sy_x: float,
+                 z_f: float) -> NDArray:
+    """Eq (12): dF_x/d(alpha, theta, phi, alpha', theta', phi') as the paper prints it."""
+    w = t.R_R0 * t.omega0
+    # eq (12)
+    return np.array([
+        -t.l_a * t.k * t.lambda_x1,
+        0.0,
+        t.l_f * t.k * t.lambda_x2,
+        t.l_a / w * (t.tau_a * gradients_c_sx_x - t.s_phi * gradients_c_sy_x),
+        -t.chi_x / t.omega0,
+        -z_f / w * gradients_c_sy_x,
+    ])
+
+
+def gradients_from_practical_eq18(
+    c_kappa_x: Numeric, c_alpha_x: Numeric, c_kappa_y: Numeric, c_alpha_y: Numeric,
+    kappa: Numeric, alpha_slip: Numeric,
+) -> tuple[Any, Any, Any, Any]:
+    """Theoretical-slip gradients from practical-slip ones, the paper's eq (18) as printed.
+
+    Eq (18) uses ``dkappa/dsigma_x = -(kappa + 1)^2`` and
+    ``dalpha/dsigma_y = -cos(alpha)^2 (kappa + 1)`` but drops the cross term
+    ``dalpha/dsigma_x = sigma_y / ((1 + sigma_x)^2 + sigma_y^2)`` (alpha depends on
+    sigma_x through ``1 + sigma_x``). ``C_sigma_y,*`` are therefore exact, while
+    ``C_sigma_x,x`` and ``C_sigma_x,y`` are exact only at zero slip angle: they miss
+    ``C_alpha,x dalpha/dsigma_x`` and ``C_alpha,y dalpha/dsigma_x``. The exact gradients
+    come from :func:`make_tyre_kernels`.
+
+    Parameters
+    ----------
+    c_kappa_x, c_alpha_x, c_kappa_y, c_alpha_y : float or numpy array
+        ``dFx/dkappa``, ``dFx/dalpha``, ``dFy/dkappa``, ``dFy/dalpha``.
+    kappa, alpha_slip : float or numpy array
+        The practical slips where they were evaluated.
+
+    Returns
+    -------
+    c_sx_x, c_sy_x, c_sx_y, c_sy_y : float or numpy array
+        ``dFx/dsigma_x``, ``dFx/dsigma_y``, ``dFy/dsigma_x``, ``dFy/dsigma_y`` per eq (18).
+    """
+    # eq (18), exactly as printed in the paper (no dalpha/dsigma_x cross term).
+    dk = -(kappa + 1.0) ** 2
+    da = -np.cos(alpha_slip) ** 2 * (kappa + 1.0)
+    return dk * c_kappa_x, da * c_alpha_x, dk * c_kappa_y, da * c_alpha_y

@@ -7,9 +7,9 @@ phi rows by m_alpha l_a, m_alpha R_c0 and m_alpha l_f: that is the only choice t
 eq (17)'s M = diag(1, I_theta, I_phi) with I_theta of (A15), so the eigenvalues are those of
 the dimensional model exactly.
 
-``compact_terms`` evaluates the appendix's symbols, and ``paper_blocks`` /
-``paper_fx_row`` build the closed forms the paper prints, so tests and docs can set them
-against the exact linearisation term by term.
+``compact_terms`` evaluates the appendix's symbols, and ``paper_blocks`` builds eq (17)'s
+closed forms as the paper prints them: the Routh-Hurwitz maps of Fig 8 move the normalised
+matrices with them, and the tests set them against the exact linearisation term by term.
 """
 
 from __future__ import annotations
@@ -36,7 +36,6 @@ __all__ = [
     "compact_terms",
     "normalise",
     "paper_blocks",
-    "paper_fx_row",
 ]
 
 
@@ -275,18 +274,3 @@ def paper_blocks(t: CompactTerms) -> dict[str, NDArray]:
             [-xz * t.lambda_y1, 0.0, xz * t.lambda_y2],
         ]),
     }
-
-
-def paper_fx_row(t: CompactTerms, gradients_c_sx_x: float, gradients_c_sy_x: float,
-                 z_f: float) -> NDArray:
-    """Eq (12): dF_x/d(alpha, theta, phi, alpha', theta', phi') as the paper prints it."""
-    w = t.R_R0 * t.omega0
-    # eq (12)
-    return np.array([
-        -t.l_a * t.k * t.lambda_x1,
-        0.0,
-        t.l_f * t.k * t.lambda_x2,
-        t.l_a / w * (t.tau_a * gradients_c_sx_x - t.s_phi * gradients_c_sy_x),
-        -t.chi_x / t.omega0,
-        -z_f / w * gradients_c_sy_x,
-    ])

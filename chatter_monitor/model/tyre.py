@@ -40,7 +40,6 @@ __all__ = [
     "TyreGradients",
     "TyreKernels",
     "TyreParameters",
-    "gradients_from_practical_eq18",
     "make_tyre_kernels",
     "practical_slips",
     "sine_arguments",
@@ -244,43 +243,6 @@ def theoretical_slips(kappa: Numeric, alpha_slip: Numeric) -> tuple[Any, Any]:
     kappa, alpha_slip = _as_numeric(kappa), _as_numeric(alpha_slip)
     one_plus = 1.0 + kappa
     return -kappa / one_plus, -np.tan(alpha_slip) / one_plus
-
-
-# ---------------------------------------------------------------------------------------------
-# Gradients
-# ---------------------------------------------------------------------------------------------
-
-
-def gradients_from_practical_eq18(
-    c_kappa_x: Numeric, c_alpha_x: Numeric, c_kappa_y: Numeric, c_alpha_y: Numeric,
-    kappa: Numeric, alpha_slip: Numeric,
-) -> tuple[Any, Any, Any, Any]:
-    """Theoretical-slip gradients from practical-slip ones, the paper's eq (18) as printed.
-
-    Eq (18) uses ``dkappa/dsigma_x = -(kappa + 1)^2`` and
-    ``dalpha/dsigma_y = -cos(alpha)^2 (kappa + 1)`` but drops the cross term
-    ``dalpha/dsigma_x = sigma_y / ((1 + sigma_x)^2 + sigma_y^2)`` (alpha depends on
-    sigma_x through ``1 + sigma_x``). ``C_sigma_y,*`` are therefore exact, while
-    ``C_sigma_x,x`` and ``C_sigma_x,y`` are exact only at zero slip angle: they miss
-    ``C_alpha,x dalpha/dsigma_x`` and ``C_alpha,y dalpha/dsigma_x``. The exact gradients
-    come from :func:`make_tyre_kernels`.
-
-    Parameters
-    ----------
-    c_kappa_x, c_alpha_x, c_kappa_y, c_alpha_y : float or numpy array
-        ``dFx/dkappa``, ``dFx/dalpha``, ``dFy/dkappa``, ``dFy/dalpha``.
-    kappa, alpha_slip : float or numpy array
-        The practical slips where they were evaluated.
-
-    Returns
-    -------
-    c_sx_x, c_sy_x, c_sx_y, c_sy_y : float or numpy array
-        ``dFx/dsigma_x``, ``dFx/dsigma_y``, ``dFy/dsigma_x``, ``dFy/dsigma_y`` per eq (18).
-    """
-    # eq (18), exactly as printed in the paper (no dalpha/dsigma_x cross term).
-    dk = -(kappa + 1.0) ** 2
-    da = -np.cos(alpha_slip) ** 2 * (kappa + 1.0)
-    return dk * c_kappa_x, da * c_alpha_x, dk * c_kappa_y, da * c_alpha_y
 
 
 # ---------------------------------------------------------------------------------------------

@@ -3,11 +3,11 @@ import math
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
-from oracles import linearise, reference_equilibrium
+from oracles import linearise, paper_fx_row, reference_equilibrium
 
 from chatter_monitor.model import analyse, geometry
 from chatter_monitor.model.equations import generalised_forces
-from chatter_monitor.model.normalised import normalise, paper_blocks, paper_fx_row
+from chatter_monitor.model.normalised import normalise, paper_blocks
 
 
 def _central_jacobian(eq, p):

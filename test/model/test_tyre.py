@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
-from oracles import practical_gradients, tyre_gradients
+from oracles import gradients_from_practical_eq18, practical_gradients, tyre_gradients
 from scipy.optimize import brentq
 
 from chatter_monitor.model.errors import ModelError, TyreInverseError
@@ -18,7 +18,6 @@ from chatter_monitor.model.tyre import (
     EXAMPLE_TYRE,
     TyreGradients,
     TyreParameters,
-    gradients_from_practical_eq18,
     practical_slips,
     theoretical_slips,
     tyre_forces,
