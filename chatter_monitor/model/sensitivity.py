@@ -37,10 +37,11 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.linalg
+from scipy.linalg import lapack
 
 from chatter_monitor.model.errors import EquilibriumError, ModelError, ParameterError
 from chatter_monitor.model.linearisation import constants, point_state_matrix
+from chatter_monitor.model.modes import eigenvector
 from chatter_monitor.model.point_analysis import PointModel
 from chatter_monitor.model.tyre_inverse import Warm, warm_inverse_slips
 
@@ -270,17 +271,21 @@ def eigenvalue_derivatives(
     ModelError
         The eigenvalue is (nearly) defective, so that y^T x ~ 0 and eq (25) fails.
     """
-    values, left, right = scipy.linalg.eig(a, left=True, right=True)
+    wr, wi, vl, vr, info = lapack.dgeev(np.array(a, dtype=float, order="F"), overwrite_a=1)
+    if info != 0:
+        raise np.linalg.LinAlgError("Eigenvalues did not converge")
+    values = wr + 1j * wi
     i = int(np.argmin(np.abs(values - target)))
-    x = right[:, i]
-    # scipy's left eigenvectors satisfy vl^H a = lambda vl^H, so y = conj(vl) has y^T a = lambda y^T
-    y = np.conj(left[:, i])
+    x = eigenvector(vr, wi, i)
+    # dgeev's left eigenvectors satisfy vl^H a = lambda vl^H, so y = conj(vl) has
+    # y^T a = lambda y^T
+    y = np.conj(eigenvector(vl, wi, i))
     yx = complex(y @ x)
     if abs(yx) < _MIN_EIGENVECTOR_PRODUCT * np.linalg.norm(x) * np.linalg.norm(y):
         raise ModelError(f"sensitivity: eigenvalue {values[i]:.6g} is (nearly) defective "
                          f"(y^T x = {yx:.3g}); eq (25) does not apply")
     # eq (25), with the normalisation y^T x = 1 applied as a division
-    derivatives = np.einsum("i,kij,j->k", y, np.asarray(d_a), x) / yx
+    derivatives = (np.asarray(d_a) @ x) @ y / yx
     return complex(values[i]), derivatives
 
 
