@@ -12,10 +12,6 @@ PRODUCT = ("chatter_monitor", "msg_adapters")
 ROS_TOPS = ("rclpy", "rosidl_runtime_py", "builtin_interfaces", "rcl_interfaces",
             "ament_index_python")
 """ROS's own Python packages (and every ``*_msgs``/``*_srvs``); rosbags and mcap are not ROS."""
-ALLOWED_CYCLES: list[set[str]] = [
-    {"chatter_monitor.model.critical_speed", "chatter_monitor.model.fast"},
-]
-"""Cycles the physics core still has; each must exist (a gone one is dropped from here)."""
 
 
 def module_name(path):
@@ -101,9 +97,7 @@ def test_the_cycle_finder_finds_a_cycle():
 
 
 def test_no_module_imports_itself_back_through_others():
-    found = cycles(import_graph())
-    assert [c for c in found if c not in ALLOWED_CYCLES] == []
-    assert all(c in found for c in ALLOWED_CYCLES), "a cycle is gone: drop it from ALLOWED_CYCLES"
+    assert cycles(import_graph()) == []
 
 
 @pytest.mark.parametrize("module", sorted(MODULES))
@@ -113,6 +107,14 @@ def test_no_private_name_is_imported_from_another_module(module):
                if target(mod, name) != module
                and (any(map(is_private, mod.split("."))) or (name and is_private(name)))]
     assert private == []
+
+
+@pytest.mark.parametrize("module", sorted(m for m in MODULES
+                                           if m.startswith("chatter_monitor.model")))
+def test_the_physics_core_imports_nothing_else_of_the_package(module):
+    outside = [mod for mod, _, _, _ in imports(module)
+               if mod.split(".")[0] in PRODUCT and not mod.startswith("chatter_monitor.model")]
+    assert outside == [], "pass paths or loaded data into the model instead"
 
 
 @pytest.mark.parametrize("module", sorted(m for m in MODULES if m.startswith("msg_adapters")))

@@ -48,7 +48,7 @@ if TYPE_CHECKING:
 
     from chatter_monitor.estimator import Estimate
     from chatter_monitor.model import MotorcycleParameters, OperatingPoint
-    from chatter_monitor.model.fast import FastPoint
+    from chatter_monitor.model.point_analysis import AnalysedPoint
     from chatter_monitor.node_config import NodeConfig
 
 __all__ = [
@@ -158,7 +158,7 @@ def _mode_figures(eigenvalues: NDArray) -> tuple[float, ...]:
     return tuple(out)
 
 
-def _point_figures(point: FastPoint) -> tuple[float, ...]:
+def _point_figures(point: AnalysedPoint) -> tuple[float, ...]:
     """:func:`_mode_figures` of a point on the node's path (its report's modes)."""
     modes = point.report.modes
     return _mode_figures(np.array([modes.by_name(name).eigenvalue for name in MODE_NAMES]))

@@ -1,8 +1,8 @@
 """The analysis cycles of a session: the model they call, and the rows kept by column.
 
 :class:`BlockModel` is every call the offline cycles make into the model, in one place: the
-array path for a block of operating points (:func:`analyse_batch`,
-:func:`critical_speeds_batch`) and the node's one-point path (:class:`FastModel`) where a
+array path for a block of operating points (:func:`analyse_points`,
+:func:`critical_speeds`) and the node's one-point path (:class:`PointModel`) where a
 cycle needs what the node computes from the previous one.
 
 One :class:`CycleRow` per cycle is what the report reads; a 30-minute session at 50 Hz has
@@ -18,8 +18,11 @@ from typing import TYPE_CHECKING, NamedTuple, overload
 
 import numpy as np
 
-from chatter_monitor.model.batched import OperatingPoints, analyse_batch, critical_speeds_batch
-from chatter_monitor.model.fast import FastModel
+from chatter_monitor.model.analysis import analyse_points
+from chatter_monitor.model.critical_speed import critical_speeds, warm_critical_speed
+from chatter_monitor.model.operating_point import OperatingPoints
+from chatter_monitor.model.point_analysis import PointModel
+from chatter_monitor.model.risk import real_part_sd
 
 if TYPE_CHECKING:
     from collections.abc import Iterator, Sequence
@@ -28,7 +31,7 @@ if TYPE_CHECKING:
 
     from chatter_monitor.model import MotorcycleParameters, OperatingPoint
     from chatter_monitor.model.critical_speed import CriticalSpeed, Crossing
-    from chatter_monitor.model.fast import FastPoint
+    from chatter_monitor.model.point_analysis import AnalysedPoint
 
 __all__ = ["CYCLE_FIELDS", "OP_FIELDS", "BlockModel", "CycleRow", "CycleTable"]
 
@@ -47,7 +50,7 @@ class BlockModel:
                  speed_range: tuple[float, float]) -> None:
         self.params = params
         self.speed_range = speed_range
-        self._fast = FastModel(params)
+        self._model = PointModel(params)
 
     @staticmethod
     def points(ops: Sequence[OperatingPoint]) -> OperatingPoints:
@@ -70,7 +73,7 @@ class BlockModel:
             # (not _replace: OperatingPoints' len is its number of points)
             points = OperatingPoints(**{**points._asdict(),
                                         "speed": np.asarray(speed, dtype=float)})
-        batch = analyse_batch(points, self.params)
+        batch = analyse_points(points, self.params)
         return batch.ok, batch.mode_eigenvalues
 
     def critical_speeds(self, points: OperatingPoints) -> tuple[list[Crossing], NDArray]:
@@ -78,22 +81,22 @@ class BlockModel:
 
         The speeds are refined to 1e-6 m/s; NaN without a root.
         """
-        found = critical_speeds_batch(points, self.params, self.speed_range)
+        found = critical_speeds(points, self.params, self.speed_range)
         return found.crossing, found.speed
 
-    def point(self, op: OperatingPoint) -> FastPoint:
+    def point(self, op: OperatingPoint) -> AnalysedPoint:
         """One point on the node's path (raises as the node's cycle does)."""
-        return self._fast.analyse(op)
+        return self._model.analyse(op)
 
-    def warm_critical_speed(self, point: FastPoint, guess: float | None,
+    def warm_critical_speed(self, point: AnalysedPoint, guess: float | None,
                             stable_before: bool) -> CriticalSpeed:
-        """The node's critical-speed search from last cycle's root (FastModel's)."""
-        return self._fast.warm_critical_speed(point, self.speed_range, guess=guess,
-                                              stable_before=stable_before)[0]
+        """The node's critical-speed search from last cycle's root."""
+        return warm_critical_speed(self._model, point, self.speed_range, guess=guess,
+                                   stable_before=stable_before)[0]
 
-    def real_part_sd(self, point: FastPoint) -> float:
-        """The risk's standard deviation of the driveline real part (FastModel's)."""
-        return self._fast.real_part_sd(point)
+    def real_part_sd(self, point: AnalysedPoint) -> float:
+        """The risk's standard deviation of the driveline real part, the node's."""
+        return real_part_sd(self._model, point)
 
 
 class CycleRow(NamedTuple):

@@ -3,27 +3,54 @@
 From the measured speed, roll, swingarm angle and tyre forces: the roll joint height
 (eq (6) with eq (11)) or the swingarm angle (eq (19)), the slips that give the measured
 forces (the tyre's inverse), the wheel speed, the chain stretch (eq (20)) and the spring
-preloads that make eqs (1)-(3) balance.
+preloads that make eqs (1)-(3) balance (:func:`rest_residuals`): :func:`solve_point` and
+:func:`solve_equilibrium` for one point on Python floats, :func:`solve_equilibria` for arrays
+of points, both on the geometry of :mod:`.geometry` and the closed forms of
+:mod:`.linearisation`.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
 from chatter_monitor.model import geometry
-from chatter_monitor.model.equations import SteadyInputs, generalised_forces
-from chatter_monitor.model.errors import EquilibriumError, TyreInverseError
-from chatter_monitor.model.tyre import TyreGradients, inverse_slips, tyre_gradients
+from chatter_monitor.model.equations import SteadyInputs
+from chatter_monitor.model.errors import EquilibriumError, ModelError, OperatingPointError
+from chatter_monitor.model.linearisation import (
+    LINEAR_ON_ARRAYS,
+    LINEAR_ON_FLOATS,
+    Constants,
+    Kinematic,
+    Static,
+    constants,
+)
+from chatter_monitor.model.operating_point import is_valid, take_rows
+from chatter_monitor.model.tyre import TYRE_ON_ARRAYS, TyreEvaluation, TyreGradients
+from chatter_monitor.model.tyre_inverse import Warm, inverse_slips_array, warm_inverse_slips
 
 if TYPE_CHECKING:
-    from chatter_monitor.model.operating_point import OperatingPoint
+    from numpy.typing import NDArray
+
+    from chatter_monitor.model.operating_point import OperatingPoint, OperatingPoints
     from chatter_monitor.model.parameters import MotorcycleParameters
 
-__all__ = ["Equilibrium", "solve_equilibrium"]
+__all__ = [
+    "Equilibria",
+    "Equilibrium",
+    "PointEquilibrium",
+    "Slips",
+    "check_rolling",
+    "equilibrium_record",
+    "inconsistent_measurements",
+    "rest_residuals",
+    "solve_equilibria",
+    "solve_equilibrium",
+    "solve_point",
+]
 
 # A measured wheel or lateral speed further than this from the one the forces imply is
 # reported: the operating point is then not self-consistent.
@@ -71,6 +98,113 @@ class Equilibrium:
         return (self.alpha0, 0.0, self.phi0)
 
 
+class PointEquilibrium(NamedTuple):
+    """The equilibrium of one point and its linear model's parts, on Python floats."""
+
+    alpha0: float
+    z0: float
+    sx: float
+    sy: float
+    te: TyreEvaluation
+    r_c0: float
+    r_r0: float
+    delta: float
+    s: Static
+    kin: Kinematic
+    yaw_given: float | None
+    scale: tuple[float, float, float]
+    correction: tuple[float, float]
+
+
+
+Slips = tuple[float, float, "TyreEvaluation", tuple[float, float]]
+"""sigma_x, sigma_y, the tyre there and the warm start's prediction miss
+(:func:`~.tyre_inverse.warm_inverse_slips`)."""
+
+
+def solve_point(op: OperatingPoint, c: Constants, warm: Warm | None = None,
+                slips: Slips | None = None, validated: bool = False) -> PointEquilibrium:
+    """The equilibrium of one point on the closed forms, and its linear model's parts.
+
+    ``warm`` starts the tyre inverse from a previous solution; ``slips`` (with the tyre
+    there) skips it. ``validated``: the operating point is known to be valid.
+
+    Raises
+    ------
+    OperatingPointError
+        The operating point is invalid (names the field).
+    EquilibriumError
+        The tyre cannot give the measured forces, the rolling speed is not positive, or the
+        preloads cannot balance.
+    """
+    if not (validated or is_valid(op)):
+        op.validate()  # raises, naming the field
+    phi = op.roll
+    z0 = geometry.deflection(op.fz, c)
+    if op.swingarm_angle is None:
+        z_f = geometry.roll_joint_height(phi, c, math)
+        alpha0 = geometry.swingarm_angle_from_load(op.fz, phi, z_f, c)
+    else:
+        alpha0 = op.swingarm_angle
+        z_f = geometry.roll_joint_height_at(alpha0, phi, z0, c, math)
+    if slips is None:
+        try:
+            slips = warm_inverse_slips(c.tyre, op.fx, op.fy, op.fz, phi, warm)
+        except ModelError as err:  # inverse_slips' TyreInverseError
+            raise EquilibriumError(f"equilibrium: {err}") from err
+    sx, sy, te, correction = slips
+    yaw_given = op.yaw_rate
+    yaw = yaw_given if yaw_given is not None else c.g * math.tan(phi) / op.speed
+    r_c0 = geometry.loaded_radius(z0, phi, c, math)
+    r_r0 = geometry.rolling_radius(z0, phi, c, math)
+    drive_moment = r_c0 * op.fx + op.brake_moment
+    delta = geometry.chain_branch(drive_moment)
+    stretch = geometry.chain_stretch(drive_moment, delta, c)
+    s = LINEAR_ON_FLOATS.static(c, alpha0, phi, z_f, delta, stretch, te)
+    kin = LINEAR_ON_FLOATS.kinematic(c, s, op.speed, yaw, sx, sy, te)
+    check_rolling(kin, op.speed, yaw, s, sx)
+    if c.k_f == 0.0 and abs(rest_residuals(c, s, te, op.brake_moment)[1]) > 1e-9:
+        raise EquilibriumError("equilibrium: the roll moment does not balance and k_f = 0 "
+                               "leaves nothing to balance it")
+    # eq (15)'s lengths: l_a, R_R0, l_f
+    return PointEquilibrium(alpha0, z0, sx, sy, te, r_c0, r_r0, delta, s, kin, yaw_given,
+                  (c.l_sa * s.cos_alpha, r_r0, s.L_R * s.cos_phi), correction)
+
+
+def check_rolling(kin: Kinematic, speed: float, yaw: float, s: Static, sx: float) -> None:
+    """Raise EquilibriumError unless the rolling speed is positive."""
+    if not kin.v_r > 0.0:
+        v_cx0 = speed + yaw * s.L_R * s.sin_phi
+        raise EquilibriumError(f"equilibrium: rolling speed {kin.v_r:.4g} m/s is not positive "
+                               f"(contact point speed {v_cx0:.4g} m/s, slip {sx:.4g})")
+
+
+def equilibrium_record(c: Constants, op: OperatingPoint, e: PointEquilibrium) -> Equilibrium:
+    """The :class:`Equilibrium` of :func:`solve_point`'s parts (preloads and all)."""
+    s, k, te = e.s, e.kin, e.te
+    res0, res2 = rest_residuals(c, s, te, op.brake_moment)
+    delta = e.delta
+    l_fc = geometry.chain_length(e.alpha0, 0.0, delta, c, math) - s.stretch
+    inputs = SteadyInputs(
+        V_fx=op.speed, V_fy=k.v_fy, Omega_fz=k.yaw_rate, omega_s=k.omega, z_f=s.z_f,
+        delta=delta, l_fc=l_fc, alpha_s0=e.alpha0 - res0 / c.k_s,
+        phi_f0=op.roll - res2 / c.k_f, M_brake=op.brake_moment)
+    consistency: dict[str, float] = {}
+    if op.wheel_speed is not None:
+        consistency["wheel_speed"] = op.wheel_speed / k.omega - 1.0
+    if op.lateral_speed is not None:
+        consistency["lateral_speed"] = (op.lateral_speed - k.v_fy) / op.speed
+    return Equilibrium(
+        op=op, alpha0=e.alpha0, phi0=op.roll, inputs=inputs, sigma_x0=e.sx,
+        sigma_y0=e.sy, omega0=k.omega, z0=e.z0, R_c0=e.r_c0, R_R0=e.r_r0,
+        L_R0=s.L_R, psi0=math.asin(s.sin_psi), chain_stretch=s.stretch,
+        gradients=TyreGradients(
+            c_sx_x=te.c_sx_x, c_sy_x=te.c_sy_x, c_fz_x=te.c_fz_x, c_phi_x=te.c_phi_x,
+            c_sx_y=te.c_sx_y, c_sy_y=te.c_sy_y, c_fz_y=te.c_fz_y, c_phi_y=te.c_phi_y),
+        consistency=consistency,
+    )
+
+
 def solve_equilibrium(op: OperatingPoint, p: MotorcycleParameters) -> Equilibrium:
     """Solve the quasistatic equilibrium of an operating point.
 
@@ -81,68 +215,138 @@ def solve_equilibrium(op: OperatingPoint, p: MotorcycleParameters) -> Equilibriu
     EquilibriumError
         The tyre cannot give the measured forces, or the preloads cannot balance.
     """
-    op.validate()
-    phi0 = op.roll
-    z0 = -op.fz / p.k_z  # eq (11)
-    if op.swingarm_angle is None:
-        z_f = float(geometry.roll_joint_height(phi0, p))
-        alpha0 = geometry.swingarm_angle_from_load(op.fz, phi0, z_f, p)  # eq (19)
-    else:
-        alpha0 = op.swingarm_angle
-        # eq (6) solved for z_f given alpha0 and z0
-        z_f = float(math.cos(phi0) * geometry.toroid_centre_depth(alpha0, p) + p.rho_r - z0)
-    try:
-        sigma_x0, sigma_y0 = inverse_slips(op.fx, op.fy, op.fz, phi0, p.tyre)
-    except TyreInverseError as err:
-        raise EquilibriumError(f"equilibrium: {err}") from err
-    omega_fz = op.yaw_rate if op.yaw_rate is not None else p.g * math.tan(phi0) / op.speed
-    l_r0 = float(geometry.toroid_centre_depth(alpha0, p))
-    r_c0 = float(geometry.loaded_radius(z0, phi0, p))
-    r_r0 = float(geometry.rolling_radius(z0, phi0, p))
-    v_cx0 = op.speed + omega_fz * l_r0 * math.sin(phi0)
-    v_r0 = v_cx0 / (1.0 + sigma_x0)
-    if v_r0 <= 0.0:
-        raise EquilibriumError(f"equilibrium: rolling speed {v_r0:.4g} m/s is not positive "
-                               f"(contact point speed {v_cx0:.4g} m/s, slip {sigma_x0:.4g})")
-    omega0 = v_r0 / r_r0
-    v_fy = sigma_y0 * v_r0 + omega_fz * (p.x_f + p.l_sa * math.cos(alpha0))
-    consistency: dict[str, float] = {}
-    if op.wheel_speed is not None:
-        consistency["wheel_speed"] = op.wheel_speed / omega0 - 1.0
-    if op.lateral_speed is not None:
-        consistency["lateral_speed"] = (op.lateral_speed - v_fy) / op.speed
-
-    # eq (2) at rest: -delta r_c k_c Delta_l - R_c F_x - M_brake = 0; delta picks the
-    # loaded branch so the stretch is positive (a chain cannot push), eq (20)
-    drive_moment = r_c0 * op.fx + op.brake_moment
-    delta = 1.0 if drive_moment <= 0.0 else -1.0
-    stretch = -drive_moment / (delta * p.r_c * p.k_c)  # eq (20) generalised
-    l_fc = float(geometry.chain_length(alpha0, 0.0, delta, p)) - stretch
-
-    # the springs' preloads balance what is left of eqs (1) and (3)
-    unloaded = SteadyInputs(V_fx=op.speed, V_fy=v_fy, Omega_fz=omega_fz, omega_s=omega0,
-                            z_f=z_f, delta=delta, l_fc=l_fc, alpha_s0=alpha0, phi_f0=phi0,
-                            M_brake=op.brake_moment)
-    residual = generalised_forces((alpha0, 0.0, phi0), (0.0, 0.0, 0.0), unloaded, p).total()
-    if p.k_f == 0.0 and abs(residual[2]) > 1e-9:
-        raise EquilibriumError("equilibrium: the roll moment does not balance and k_f = 0 "
-                               "leaves nothing to balance it")
-    inputs = SteadyInputs(
-        V_fx=op.speed, V_fy=v_fy, Omega_fz=omega_fz, omega_s=omega0, z_f=z_f, delta=delta,
-        l_fc=l_fc,
-        alpha_s0=alpha0 - float(np.real(residual[0])) / p.k_s,
-        phi_f0=phi0 - float(np.real(residual[2])) / p.k_f,
-        M_brake=op.brake_moment,
-    )
-    return Equilibrium(
-        op=op, alpha0=alpha0, phi0=phi0, inputs=inputs, sigma_x0=sigma_x0, sigma_y0=sigma_y0,
-        omega0=omega0, z0=z0, R_c0=r_c0, R_R0=r_r0, L_R0=l_r0,
-        psi0=float(geometry.chain_angle(alpha0, delta, p)), chain_stretch=stretch,
-        gradients=tyre_gradients(sigma_x0, sigma_y0, op.fz, phi0, p.tyre),
-        consistency=consistency,
-    )
+    c = constants(p)
+    return equilibrium_record(c, op, solve_point(op, c))
 
 
 def inconsistent_measurements(eq: Equilibrium) -> dict[str, float]:
     """The measured speeds that disagree with the forces by more than 2 %."""
     return {k: v for k, v in eq.consistency.items() if abs(v) > _CONSISTENCY_TOL}
+
+
+def rest_residuals(c: Constants, s: Static, te: TyreEvaluation, brake: float,
+                   ) -> tuple[float, float]:
+    """Eqs (1) and (3) at rest with the springs at their preload angles: what they balance.
+
+    The closed forms' equilibrium (``s``: :class:`~.linearisation.Static`, ``te`` the tyre
+    there); the preloads are the angles less these over k_s and k_f.
+    """
+    l_sa, sa, ca, sp, cp = c.l_sa, s.sin_alpha, s.cos_alpha, s.sin_phi, s.cos_phi
+    res0 = (l_sa * ca * cp * c.m_a * c.g - l_sa * s.sin_psi * c.k_c * s.stretch
+            + l_sa * ca * cp * s.fz0 + l_sa * sa * te.fx - l_sa * ca * sp * te.fy - brake)
+    res2 = (-sp * (c.h_f * c.m_t + l_sa * sa * c.m_a) * c.g - s.L_R * sp * s.fz0
+            - s.z_f * te.fy)
+    return res0, res2
+
+
+class Equilibria(NamedTuple):
+    """The equilibria of many operating points and their linear models' static parts.
+
+    Only the rows that could be solved; ``rows`` says which of the input they are.
+    """
+
+    rows: NDArray
+    """indices into the input of the rows below"""
+    ops: OperatingPoints
+    alpha0: NDArray
+    phi: NDArray
+    sx: NDArray
+    sy: NDArray
+    te: TyreEvaluation
+    s: Static
+    r_r0: NDArray
+    yaw_given: NDArray
+    scale: tuple[NDArray, NDArray, NDArray]
+
+    def take(self, keep: NDArray) -> Equilibria:
+        """The rows ``keep`` (indices or a mask) of these equilibria."""
+        return Equilibria(
+            rows=self.rows[keep], ops=self.ops.take(keep), alpha0=self.alpha0[keep],
+            phi=self.phi[keep], sx=self.sx[keep], sy=self.sy[keep],
+            te=take_rows(self.te, keep), s=take_rows(self.s, keep), r_r0=self.r_r0[keep],
+            yaw_given=self.yaw_given[keep],
+            scale=tuple(x[keep] for x in self.scale))  # type: ignore[arg-type]
+
+
+def solve_equilibria(ops: OperatingPoints, p: MotorcycleParameters, c: Constants,
+                     ) -> tuple[Equilibria, NDArray, dict[int, str]]:
+    """The equilibrium of every row that has one, as :func:`solve_equilibrium` finds it.
+
+    Returns the equilibria, each row's status (``ok``, ``invalid_input`` or
+    ``solver_failed``, as the online cycle names them) and why the failed rows failed. The
+    tyre inverse is :func:`~.tyre_inverse.inverse_slips_array`, its leftover rows finished by
+    :func:`~.tyre_inverse.warm_inverse_slips` (from cold).
+    """
+    n = len(ops)
+    status = np.full(n, "ok", dtype="<U13")
+    reasons: dict[int, str] = {}
+    valid = ops.valid_rows()
+    for r in np.flatnonzero(~valid).tolist():
+        try:
+            ops.point(r).validate()
+            why = "operating point: invalid"  # pragma: no cover - the checks are the same
+        except OperatingPointError as err:
+            why = str(err)
+        status[r], reasons[r] = "invalid_input", why
+    rows = np.arange(n)
+    o = ops
+    if not valid.all():
+        rows = rows[valid]
+        o = ops.take(rows)
+    phi = o.roll
+    z0 = geometry.deflection(o.fz, c)
+    measured = ~np.isnan(o.swingarm_angle)
+    z_f = np.empty_like(phi)
+    alpha0 = o.swingarm_angle.copy()
+    if not measured.all():
+        z_f_load = geometry.roll_joint_height(phi, c)
+        with np.errstate(invalid="ignore"):
+            sin_a = geometry.sin_swingarm_angle_from_load(o.fz, phi, z_f_load, c)
+        bad = ~measured & ~((sin_a > -1.0) & (sin_a < 1.0))
+        for k in np.flatnonzero(bad).tolist():
+            r = int(rows[k])
+            try:
+                geometry.swingarm_angle_from_load(float(o.fz[k]), float(phi[k]),
+                                                  float(z_f_load[k]), p)
+                why = "swingarm angle from eq (19) failed"  # pragma: no cover
+            except OperatingPointError as err:
+                why = str(err)
+            status[r], reasons[r] = "invalid_input", why
+        from_load = ~measured & ~bad
+        alpha0[from_load] = np.arcsin(sin_a[from_load])
+        z_f[~measured] = z_f_load[~measured]
+        if bad.any():
+            keep = ~bad
+            rows, o, phi, z0 = rows[keep], o.take(keep), phi[keep], z0[keep]
+            measured, alpha0, z_f = measured[keep], alpha0[keep], z_f[keep]
+    z_f = np.where(measured, geometry.roll_joint_height_at(alpha0, phi, z0, c), z_f)
+    # the tyre inverse: vectorised Newton, the scalar one for the rows it leaves
+    sx, sy, done, te = inverse_slips_array(c.tyre, o.fx, o.fy, o.fz, phi)
+    if not done.all():
+        te = None
+        unsolved = []
+        for k in np.flatnonzero(~done).tolist():
+            try:
+                sx[k], sy[k], _, _ = warm_inverse_slips(
+                    c.tyre, float(o.fx[k]), float(o.fy[k]), float(o.fz[k]), float(phi[k]), None)
+            except ModelError as err:
+                r = int(rows[k])
+                status[r], reasons[r] = "solver_failed", f"equilibrium: {err}"
+                unsolved.append(k)
+        if unsolved:
+            keep = np.ones(len(rows), dtype=bool)
+            keep[unsolved] = False
+            rows, o, phi, z0 = rows[keep], o.take(keep), phi[keep], z0[keep]
+            alpha0, z_f, sx, sy = alpha0[keep], z_f[keep], sx[keep], sy[keep]
+    if te is None:
+        te = TYRE_ON_ARRAYS.forces(c.tyre, TYRE_ON_ARRAYS.coefficients(c.tyre, o.fz, phi), sx, sy)
+    r_c0 = geometry.loaded_radius(z0, phi, c)
+    r_r0 = geometry.rolling_radius(z0, phi, c)
+    drive_moment = r_c0 * o.fx + o.brake_moment
+    delta = geometry.chain_branch(drive_moment)
+    stretch = geometry.chain_stretch(drive_moment, delta, c)
+    s = LINEAR_ON_ARRAYS.static(c, alpha0, phi, z_f, delta, stretch, te)
+    solved = Equilibria(rows=rows, ops=o, alpha0=alpha0, phi=phi, sx=sx, sy=sy, te=te, s=s,
+                     r_r0=r_r0, yaw_given=o.yaw_rate,
+                     scale=(c.l_sa * s.cos_alpha, r_r0, s.L_R * s.cos_phi))
+    return solved, status, reasons

@@ -27,8 +27,6 @@ transient, an unstable mode growing) is its own.
 
 from __future__ import annotations
 
-from bisect import bisect_right
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -37,7 +35,7 @@ from chatter_monitor.model import geometry
 from chatter_monitor.model.equations import SteadyInputs, generalised_forces, mass_diagonal
 from chatter_monitor.model.errors import TyreInverseError
 from chatter_monitor.model.simulate import Constant, PiecewiseLinear, SimulationInputs
-from chatter_monitor.model.tyre import inverse_slips
+from chatter_monitor.model.tyre_inverse import inverse_slips
 from chatter_monitor.sessions.errors import ManoeuvreError
 
 if TYPE_CHECKING:
@@ -48,7 +46,6 @@ if TYPE_CHECKING:
 
 __all__ = [
     "INPUT_STEP_S",
-    "TabulatedInput",
     "path_state",
     "tracking_inputs",
     "tracking_steady_inputs",
@@ -56,37 +53,6 @@ __all__ = [
 
 #: Spacing of the grid the inputs are solved on (s); linear in between.
 INPUT_STEP_S = 0.01
-
-
-@dataclass(frozen=True)
-class TabulatedInput(PiecewiseLinear):
-    """A PiecewiseLinear input of many knots, evaluated by bisection.
-
-    The same function as its base (linear between knots, held beyond the end knots; the
-    rate is the slope of the segment holding t, the right-hand one at a knot, 0 outside),
-    but each call costs O(log n): the base hands its knot tuples to numpy at every call,
-    which costs O(n), about 70 us per call with the ~1000 knots of a 10 s session, and
-    the integrator evaluates 10 inputs per right-hand side call.
-    """
-
-    def __call__(self, t: float) -> float:
-        """The interpolated value at time t (s)."""
-        times, values = self.times, self.values
-        i = bisect_right(times, t)
-        if i == 0:
-            return values[0]
-        if i == len(times):
-            return values[-1]
-        t0, t1 = times[i - 1], times[i]
-        return values[i - 1] + (values[i] - values[i - 1]) / (t1 - t0) * (t - t0)
-
-    def rate(self, t: float) -> float:
-        """The slope of the segment holding t (the right-hand one at a knot); 0 outside."""
-        times = self.times
-        i = bisect_right(times, t)
-        if i == 0 or i == len(times):
-            return 0.0
-        return (self.values[i] - self.values[i - 1]) / (times[i] - times[i - 1])
 
 
 def path_state(path: ManoeuvrePath, t: float) -> NDArray:
@@ -136,9 +102,9 @@ def tracking_steady_inputs(
     alpha_dd, phi_dd = col(acc, "swingarm_angle"), col(acc, "roll")
 
     # positions fix the load: eq (11) then eq (6) solved for z_f
-    z0 = -fz / p.k_z
+    z0 = geometry.deflection(fz, p)
     l_r = geometry.toroid_centre_depth(alpha, p)
-    z_f = np.cos(phi) * l_r + p.rho_r - z0
+    z_f = geometry.roll_joint_height_at(alpha, phi, z0, p)
     # the slips the forces need
     sigma = np.empty((2, t.size))
     for k in range(t.size):
@@ -159,7 +125,7 @@ def tracking_steady_inputs(
     # eq (2) with theta'' = 0: chain + tyre + brake + gyro = J_why (d omega_s/dt - ...)
     r_c = geometry.loaded_radius(z0, phi, p)
     drive_moment = r_c * fx + brake
-    deltas = np.where(drive_moment <= 0.0, 1.0, -1.0)
+    deltas = geometry.chain_branch(drive_moment)
     if np.any(deltas != deltas[0]):
         k = int(np.flatnonzero(deltas != deltas[0])[0])
         raise ManoeuvreError(f"the chain's loaded branch changes at t = {t[k]:.3f} s: keep fx "
@@ -167,7 +133,7 @@ def tracking_steady_inputs(
     delta = float(deltas[0])
     spin_rate = np.gradient(omega_s, t) - np.sin(phi) * yaw_d
     gyro = p.J_why * np.cos(phi) * yaw * phi_d
-    stretch = (-drive_moment + gyro - p.J_why * spin_rate) / (delta * p.r_c * p.k_c)
+    stretch = geometry.chain_stretch(drive_moment - gyro + p.J_why * spin_rate, delta, p)
     l_fc = geometry.chain_length(alpha, 0.0, delta, p) - stretch
 
     # eqs (1) and (3): the preloads balance what is left, dampers and inertia included
@@ -203,6 +169,6 @@ def tracking_inputs(
     times = tuple(float(x) for x in grid)
     names = ("V_fx", "V_fy", "Omega_fz", "omega_s", "z_f", "l_fc", "alpha_s0", "phi_f0",
              "M_brake")
-    signals = {n: TabulatedInput(times, tuple(float(x) for x in getattr(u, n)))
+    signals = {n: PiecewiseLinear(times, tuple(float(x) for x in getattr(u, n)))
                for n in names}
     return SimulationInputs(delta=Constant(float(u.delta)), **signals)

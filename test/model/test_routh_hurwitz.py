@@ -9,15 +9,14 @@ import time
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
+from oracles import linearise
 
+from chatter_monitor.config_paths import reference_parameters_path, reference_region_path
 from chatter_monitor.model import (
     OperatingPoint,
     analyse,
-    linearise,
     load_parameters,
     load_region,
-    reference_parameters_path,
-    reference_region_path,
     solve_equilibrium,
 )
 from chatter_monitor.model.errors import ModelError

@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
+from oracles import gradients_from_practical_eq18, practical_gradients, tyre_gradients
 from scipy.optimize import brentq
 
 from chatter_monitor.model.errors import ModelError, TyreInverseError
@@ -17,14 +18,11 @@ from chatter_monitor.model.tyre import (
     EXAMPLE_TYRE,
     TyreGradients,
     TyreParameters,
-    gradients_from_practical_eq18,
-    inverse_slips,
-    practical_gradients,
     practical_slips,
     theoretical_slips,
     tyre_forces,
-    tyre_gradients,
 )
+from chatter_monitor.model.tyre_inverse import inverse_slips
 
 P = EXAMPLE_TYRE
 #: EXAMPLE_TYRE with a milder camber sensitivity of K_x, for round trips out to 1 rad camber.
