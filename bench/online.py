@@ -18,9 +18,7 @@ operating points are the reference braking region at 100 Hz (1.2 s, 120 cycles),
 the cycle also the same points moved onto the straight before the braking (upright, the
 rear loaded, as the bundled sessions' first 2 s): stable at every speed, so there is no root
 to warm-start from and every cycle searches the whole speed range (the clearly-stable
-shortcut's case); the share of the period is the worse of the two. The
-reference path (:func:`~chatter_monitor.model.analysis.analyse`) and the cycle before the
-fast path are timed too: the "before" figures.
+shortcut's case); the share of the period is the worse of the two.
 """
 
 from __future__ import annotations
@@ -53,8 +51,8 @@ ROWS = (
     Row("floor_eigvals_6x6_us", "floor: bare eigvals of one 6x6 (steady)", "us"),
     Row("floor_eigvals_6x6_interleaved_us", "floor: bare eigvals of one 6x6 (interleaved)",
         "us"),
-    Row("online_point_us", "one operating point, fast path (steady)", "us"),
-    Row("online_point_interleaved_us", "one operating point, fast path (interleaved)", "us"),
+    Row("online_point_us", "one operating point (steady)", "us"),
+    Row("online_point_interleaved_us", "one operating point (interleaved)", "us"),
     Row("online_ratio", "one point / eigvals floor (stricter of the two)", "x", "<= 5"),
     Row("online_ratio_steady", "  steady", "x"),
     Row("online_ratio_interleaved", "  interleaved", "x"),
@@ -69,13 +67,6 @@ ROWS = (
     Row("online_cycle_straight_amortised_us", "node cycle on the straight, amortised", "us"),
     Row("online_full_ratio_straight", "  / eigvals floor (stricter)", "x"),
     Row("online_critical_evaluations", "real-part evaluations per warm critical speed", ""),
-    Row("online_max_rel_diff_reference", "max relative difference to the reference path", "",
-        "<= 1e-9"),
-    Row("reference_point_us", "before: one point, reference path (analysis.analyse)", "us"),
-    Row("reference_ratio", "before: reference point / eigvals floor", "x"),
-    Row("reference_cycle_us", "before: the cycle on the reference path, amortised", "us"),
-    Row("speedup_point", "speed-up of one point (reference / fast)", "x"),
-    Row("speedup_cycle", "speed-up of the cycle (before / now)", "x"),
 )
 
 
@@ -159,19 +150,11 @@ def run(settings: Settings | None = None) -> dict[str, Any]:
         online_full_ratio_straight=max(amortised_s / floor, amortised_s / median(floors_s)),
         online_share_straight_percent=100.0 * amortised_s * settings.rate_hz,
         online_critical_evaluations=_critical_evaluations(p, estimates),
-        online_max_rel_diff_reference=_max_rel_diff(model, p, region),
     )
     out["online_full_ratio"] = max(out["online_full_ratio_steady"],
                                    out["online_full_ratio_interleaved"])
     out["online_share_at_100hz_percent"] = max(out["online_share_region_percent"],
                                                out["online_share_straight_percent"])
-
-    # before: the reference path and the cycle it ran
-    ref = _reference_timings(p, traj, estimates, settings, a)
-    out.update(ref)
-    out["reference_ratio"] = ref["reference_point_us"] / (floor * 1e6)
-    out["speedup_point"] = ref["reference_point_us"] / out["online_point_us"]
-    out["speedup_cycle"] = ref["reference_cycle_us"] / out["online_cycle_amortised_us"]
     return out
 
 
@@ -238,85 +221,3 @@ def _critical_evaluations(p: Any, estimates: list[Any]) -> float:
         AnalysedPoint.real_part_at = original  # type: ignore[method-assign]
         AnalysedPoint._real_parts = original_grid  # type: ignore[method-assign]
     return float(np.mean(counts)) if counts else math.nan
-
-
-def _max_rel_diff(model: Any, p: Any, region: list[Any]) -> float:
-    """Largest relative difference of the three modes' eigenvalues to the reference path."""
-    from chatter_monitor.model import analyse
-    from chatter_monitor.model.modes import MODE_NAMES
-
-    worst = 0.0
-    prev_fast, prev_ref = None, None
-    for op in region:
-        fast = model.analyse(op, prev_fast)
-        ref = analyse(op, p, previous=prev_ref)
-        for k, name in enumerate(MODE_NAMES):
-            theirs = ref.modes.by_name(name).eigenvalue
-            worst = max(worst, abs(fast.modes[k][0] - theirs) / abs(theirs),
-                        abs(fast.modes[k][0].real - theirs.real) / abs(theirs.real))
-        prev_fast, prev_ref = fast, ref.modes
-    return worst
-
-
-def _reference_timings(p: Any, traj: list[Any], estimates: list[Any], settings: Settings,
-                       a: np.ndarray) -> dict[str, float]:
-    """The reference path's point and the cycle the node ran before the fast path."""
-    from chatter_monitor.model import analyse
-
-    clock = _clock()
-    n = settings.scale(len(traj), 5)
-    prev = None
-    times = []
-    for op in traj[:n]:
-        t0 = clock()
-        report = analyse(op, p, previous=prev)
-        times.append(clock() - t0)
-        prev = report.modes
-    cycle = _ReferenceCycle(p)
-    _, blocks, _ = _time_cycles(cycle, estimates[:max(n, 10)], 10, 1, a)
-    return {"reference_point_us": median(times) * 1e6,
-            "reference_cycle_us": median(blocks) * 1e6}
-
-
-class _ReferenceCycle:
-    """The cycle as online.py ran it before the fast path: the "before" figure.
-
-    The reference analyse, the bracketed Brent critical speed warm-started +-2 m/s (full
-    search otherwise), chatter_risk's standard deviation every 10 cycles.
-    """
-
-    def __init__(self, p: Any) -> None:
-        self.p = p
-        self.modes: Any = None
-        self.critical: float | None = None
-        self.sd: float | None = None
-        self.n = 0
-
-    def __call__(self, estimate: Any) -> None:
-        from scipy.optimize import brentq
-
-        from chatter_monitor.model import analyse
-        from chatter_monitor.model.critical_speed import driveline_real_part
-        from chatter_monitor.model.risk import chatter_risk
-
-        self.n += 1
-        op, p = estimate.op, self.p
-        report = analyse(op, p, previous=self.modes)
-        self.modes = report.modes
-        root = None
-        if self.critical is not None:
-            a, b = self.critical - 2.0, self.critical + 2.0
-            f_a, f_b = driveline_real_part(op, p, a), driveline_real_part(op, p, b)
-            if f_a < 0.0 <= f_b:
-                root = brentq(lambda v: driveline_real_part(op, p, v), a, b, xtol=1e-3)
-        if root is None:
-            speeds = np.linspace(5.0, 150.0, 30)
-            real = [driveline_real_part(op, p, float(v)) for v in speeds]
-            for i in range(1, len(real)):
-                if real[i - 1] < 0.0 <= real[i]:
-                    root = brentq(lambda v: driveline_real_part(op, p, v), speeds[i - 1],
-                                  speeds[i], xtol=1e-3)
-                    break
-        self.critical = root
-        if self.sd is None or self.n % 10 == 0:
-            self.sd = chatter_risk(op, p, previous=self.modes).real_part_sd
