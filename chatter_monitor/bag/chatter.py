@@ -27,12 +27,8 @@ where the envelope last was twice the quiet level to where it first reaches 30 %
 peak, before the limit cycle slows it): the observed frequency and growth rate, to set
 against the driveline mode's frequency and real part. No ROS here.
 
-Memory: a long session's envelope is computed a block of the grid at a time (with enough
-signal either side that each block equals the whole-length filtering to rounding, see
-:class:`_Envelope`), twice (the quiet level, then the threshold's crossings), and only
-the envelope decimated to ``envelope_rate_hz`` is kept; the signals are analysed one
-after the other. So what the detector holds beyond its input does not grow with the
-session, but for that decimated envelope (and the input arrays it is given).
+The envelope is computed a block of the grid at a time (:class:`_Envelope`) and only its
+decimation to ``envelope_rate_hz`` is kept, so memory does not grow with the session.
 """
 
 from __future__ import annotations
@@ -256,15 +252,10 @@ def _clean(t_s: ArrayLike, x: ArrayLike) -> tuple[NDArray, NDArray, bool]:
 class _Envelope:
     """A signal's band-passed signal and amplitude envelope on its even grid, by blocks.
 
-    The grid is cut into blocks of ``block`` samples. Each block is filtered forward and
-    backward with ``overlap`` samples of the resampled signal either side of it, long
-    enough for the filter's start-up transient at the ends of that stretch to decay by
-    e^-``_DECAY_NEPERS`` (about 4e-18) before the block, so each block equals the
-    whole-length filtering to rounding; at the signal's ends the stretch ends where the
-    signal does, and is padded as the whole-length filtering pads it. The RMS window sees
-    the same samples as over the whole length (the overlap is wider than the window). So
-    a session of any length takes a block's worth of temporaries, not the session's. A
-    signal of one block is filtered whole, exactly as it always was.
+    Each block of ``block`` samples is filtered forward and backward with ``overlap``
+    samples either side, long enough for the filter's start-up transient to decay by
+    e^-``_DECAY_NEPERS`` before the block and wider than the RMS window, so each block
+    equals the whole-length filtering to rounding. A signal of one block is filtered whole.
     """
 
     def __init__(self, t_s: NDArray, x: NDArray, settings: DetectorSettings) -> None:
@@ -442,8 +433,7 @@ def quiet_level(t: NDArray, amplitude: NDArray, window_s: float) -> float:
         return float(np.nanmedian(amplitude))
     quiet = _QuietLevel(1.0 / (t[1] - t[0]), window_s)
     quiet.add(0, amplitude)
-    level = quiet.level()
-    return float(np.nanmedian(amplitude)) if level is None else level
+    return float(np.nanmedian(amplitude)) if quiet.lowest is None else quiet.lowest
 
 
 class _QuietLevel:
@@ -460,6 +450,7 @@ class _QuietLevel:
         self.start = 0  # grid index of the next window and of ``self.held``'s first sample
         self.held = np.zeros(0)
         self.lowest: float | None = None
+        """the lowest median; None while no window counted"""
 
     def add(self, i: int, amplitude: NDArray) -> None:
         """The next piece, from grid index ``i`` (just after the previous one)."""
@@ -475,61 +466,22 @@ class _QuietLevel:
         self.held = have[k - self.start:].copy()  # k <= end: the step is under a window
         self.start = k
 
-    def level(self) -> float | None:
-        """The lowest median; None when no window counted."""
-        return self.lowest
 
-
-def split_sustained(t: NDArray, amplitude: NDArray, intervals: tuple[Interval, ...],
-                    min_duration: float, sustain_ratio: float
-                    ) -> tuple[tuple[Interval, ...], tuple[Interval, ...]]:
+def _split_env(env: _Envelope, intervals: tuple[Interval, ...], min_duration: float,
+               sustain_ratio: float) -> tuple[tuple[Interval, ...], tuple[Interval, ...]]:
     """Split intervals into (chatter, transients).
 
     An interval is chatter if ``min_duration`` after it starts the envelope is still
     ``sustain_ratio`` of the largest it reached since; else it died out: a transient.
     """
-    def sustained(a: float) -> bool:
-        k0 = int(np.searchsorted(t, a))
-        k1 = int(np.searchsorted(t, a + min_duration))
-        k1 = min(max(k1, k0 + 1), amplitude.size - 1)
-        return _sustained(amplitude[k0:k1 + 1], sustain_ratio)
-
-    return _split(intervals, sustained)
-
-
-def _sustained(since: NDArray, sustain_ratio: float) -> bool:
-    """Whether the envelope's last sample is still ``sustain_ratio`` of its peak."""
-    return bool(since[-1] >= sustain_ratio * float(np.nanmax(since)))
-
-
-def _split(intervals: tuple[Interval, ...], sustained: Callable[[float], bool]
-           ) -> tuple[tuple[Interval, ...], tuple[Interval, ...]]:
     chatter, transients = [], []
     for a, b in intervals:
-        (chatter if sustained(a) else transients).append((a, b))
-    return tuple(chatter), tuple(transients)
-
-
-def _split_env(env: _Envelope, intervals: tuple[Interval, ...], min_duration: float,
-               sustain_ratio: float) -> tuple[tuple[Interval, ...], tuple[Interval, ...]]:
-    """:func:`split_sustained` on the envelope by blocks."""
-    def sustained(a: float) -> bool:
         k0 = env.search(a)
         k1 = min(max(env.search(a + min_duration), k0 + 1), env.n - 1)
-        return _sustained(env.amplitude(k0, k1 + 1), sustain_ratio)
-
-    return _split(intervals, sustained)
-
-
-def _decimate(grid: NDArray, amplitude: NDArray, rate_hz: float) -> tuple[NDArray, NDArray]:
-    fs = 1.0 / (grid[1] - grid[0]) if grid.size > 1 else rate_hz
-    step = max(1, round(fs / rate_hz))
-    # the largest value of each block, so that no peak is lost from the figure
-    n = (amplitude.size // step) * step
-    if n == 0:
-        return grid, amplitude
-    blocks = np.fmax.reduce(amplitude[:n].reshape(-1, step), axis=1)  # NaN: a gap
-    return grid[:n:step], blocks
+        since = env.amplitude(k0, k1 + 1)
+        sustained = since[-1] >= sustain_ratio * float(np.nanmax(since))
+        (chatter if sustained else transients).append((a, b))
+    return tuple(chatter), tuple(transients)
 
 
 def _signal_chatter(name: str, unit: str, t_s: NDArray, x: NDArray,
@@ -550,18 +502,18 @@ def _signal_chatter(name: str, unit: str, t_s: NDArray, x: NDArray,
                 k_peak, peak = i + k, float(amplitude[k])
         if not short:
             quiet.add(i, amplitude)
-        if env.blocks == 1:
-            t_dec, a_dec = _decimate(env.times(0, env.n), amplitude, settings.envelope_rate_hz)
-        else:  # blocks of whole decimation steps: as decimating the whole envelope
-            m = amplitude.size // env.decimation * env.decimation
-            # (not a slice of the block's times: it would keep them all)
+        # the largest value of each step (NaN: a gap), so that no peak is lost from the figure
+        m = amplitude.size // env.decimation * env.decimation
+        if m == 0:  # shorter than one step: kept whole
+            t_dec, a_dec = env.times(i, i + amplitude.size), amplitude
+        else:  # blocks are whole steps: as decimating the whole envelope
             t_dec = env.t0 + np.arange(i, i + m, env.decimation) / env.fs
             a_dec = np.fmax.reduce(amplitude[:m].reshape(-1, env.decimation), axis=1)
         kept_t.append(t_dec)
         kept.append(a_dec)
     if k_peak < 0:
         raise ValueError(_NO_STRETCH)
-    level = None if short else quiet.level()
+    level = None if short else quiet.lowest
     if level is None:  # as quiet_level: the whole envelope's median
         level = float(np.nanmedian(env.amplitude(0, env.n)))
     threshold = max(settings.threshold_ratio * level, float(settings.floors.get(name, 0.0)))

@@ -407,7 +407,7 @@ def test_the_quiet_level_a_piece_at_a_time_is_the_same():
     cuts = [0, 7, 1000, 1001, 12_345, 29_999, 30_000]
     for a, b in itertools.pairwise(cuts):
         quiet.add(a, amp[a:b])
-    assert quiet.level() == _ref_quiet_level(t, amp, 2.0) == quiet_level(t, amp, 2.0)
+    assert quiet.lowest == _ref_quiet_level(t, amp, 2.0) == quiet_level(t, amp, 2.0)
 
 
 def test_the_gaps_are_found_across_blocks():
