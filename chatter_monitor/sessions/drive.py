@@ -13,6 +13,7 @@ excites, and the tyre leaving the ground bounds it into a limit cycle.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
@@ -48,6 +49,9 @@ __all__ = [
 
 #: Seconds of simulated time per integration segment (one progress report each).
 _SEGMENT_S = 0.5
+
+_SAMPLED = ("t", "x", "fx", "fy", "fz", "sigma_x", "sigma_y", "z", "wheel_speed")
+"""SimulationResult's arrays sampled at its times (along their last axis)"""
 
 Progress = Callable[[float, float], None]
 """Called with (simulated seconds done, seconds in all) as the integration goes on."""
@@ -123,24 +127,13 @@ def wheel_angle(inputs: SimulationInputs, result: SimulationResult) -> NDArray:
 
 
 def _concatenate(parts: Sequence[SimulationResult], wall: float) -> SimulationResult:
-    def cat(name: str) -> NDArray:
-        return np.concatenate([getattr(r, name) for r in parts], axis=-1)
-
-    return SimulationResult(
-        t=cat("t"), x=cat("x"), fx=cat("fx"), fy=cat("fy"), fz=cat("fz"),
-        sigma_x=cat("sigma_x"), sigma_y=cat("sigma_y"), z=cat("z"),
-        wheel_speed=cat("wheel_speed"), inputs=parts[0].inputs,
-        unilateral=parts[0].unilateral, nfev=sum(r.nfev for r in parts), wall_time=wall,
-    )
+    arrays = {n: np.concatenate([getattr(r, n) for r in parts], axis=-1) for n in _SAMPLED}
+    return dataclasses.replace(parts[0], **arrays, nfev=sum(r.nfev for r in parts),
+                               wall_time=wall)
 
 
 def _trim(r: SimulationResult, keep: NDArray) -> SimulationResult:
-    return SimulationResult(
-        t=r.t[keep], x=r.x[:, keep], fx=r.fx[keep], fy=r.fy[keep], fz=r.fz[keep],
-        sigma_x=r.sigma_x[keep], sigma_y=r.sigma_y[keep], z=r.z[keep],
-        wheel_speed=r.wheel_speed[keep], inputs=r.inputs, unilateral=r.unilateral,
-        nfev=r.nfev, wall_time=r.wall_time,
-    )
+    return dataclasses.replace(r, **{n: getattr(r, n)[..., keep] for n in _SAMPLED})
 
 
 def simulate_manoeuvre(
