@@ -309,9 +309,9 @@ def load_setup_parameters(setup: Setup, where: str) -> MotorcycleParameters:
                              f"{err.strerror}") from err
     except yaml.YAMLError as err:
         raise ParameterError(f"{path}: not valid YAML: {err}") from err
-    parameters_from_mapping(doc, where=str(path))  # the file alone must be valid
+    unchanged = parameters_from_mapping(doc, where=str(path))  # the file alone must be valid
     if not setup.changes:
-        return parameters_from_mapping(doc, where=str(path))
+        return unchanged
     changed = dict(doc)
     if isinstance(changed.get("tyre"), Mapping):
         changed["tyre"] = dict(changed["tyre"])

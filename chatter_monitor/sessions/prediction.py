@@ -142,8 +142,7 @@ def predict(
     if rising:
         row = path.operating_points(rising[0])[0]
         onset = Onset(rising[0], float(row[0]), float(row[1]))
-    starts = rising
     ends = [t for t, up in crossings if not up] + ([float(grid[-1])] if re[-1] > 0.0 else [])
     return Prediction(times=grid, real_part=re, frequency_hz=freq,
                       waypoint_real_part=at_waypoints, onset=onset,
-                      unstable_intervals=tuple(zip(starts, ends, strict=True)))
+                      unstable_intervals=tuple(zip(rising, ends, strict=True)))

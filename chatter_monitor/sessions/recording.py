@@ -90,8 +90,13 @@ def _rates(signal: Signal, t: NDArray) -> NDArray:
 class _Reader:
     """One sensor's readings of true values, noise streams keyed by (seed, sensor, name)."""
 
-    def __init__(self, seed: int, sensor: str, spec: SensorSpec) -> None:
+    def __init__(self, seed: int, sensor: str, spec: SensorSpec, grid: SampleGrid,
+                 start_ns: int) -> None:
         self.seed, self.sensor, self.spec = seed, sensor, spec
+        self.i = grid.index(sensor)
+        """the sensor's samples' positions in the grid's union"""
+        self.stamps = start_ns + grid.offsets_ns[sensor]
+        self.log = self.stamps + spec.latency_ns
 
     def read(self, quantity: str, true: NDArray, stream: str | None = None) -> NDArray:
         rng = noise_generator(self.seed, self.sensor, stream or quantity)
@@ -154,18 +159,16 @@ def record_session(
         return start_ns + grid.offsets_ns[name]
 
     # /vehicle/speed
-    i = grid.index("speed")
-    reader = _Reader(seed, "speed", sensors.speed)
-    speed = reader.read("speed", _values(inputs.V_fx, t_all[i]))
-    log = stamps("speed") + sensors.speed.latency_ns
+    reader = _Reader(seed, "speed", sensors.speed, grid, start_ns)
+    speed = reader.read("speed", _values(inputs.V_fx, t_all[reader.i]))
     records += [Record(int(lt), SPEED.name, factory.speed(int(st), v))
-                for st, lt, v in zip(stamps("speed"), log, speed, strict=True)]
+                for st, lt, v in zip(reader.stamps, reader.log, speed, strict=True)]
 
     # /vehicle/imu: roll and its rate from the state, yaw rate and specific force from the
     # frame's motion (level heading frame, SAE here; the factory turns it to REP-103)
-    i = grid.index("imu")
+    reader = _Reader(seed, "imu", sensors.imu, grid, start_ns)
+    i = reader.i
     t = t_all[i]
-    reader = _Reader(seed, "imu", sensors.imu)
     v, yaw = _values(inputs.V_fx, t), _values(inputs.Omega_fz, t)
     acc_true = (_rates(inputs.V_fx, t), v * yaw, np.full(t.shape, -p.g))
     roll = reader.read("roll", result.phi[i])
@@ -175,34 +178,31 @@ def record_session(
            for a, axis in zip(acc_true, "xyz", strict=True)]
     variances = (reader.variance("roll"), reader.variance("roll_rate"),
                  reader.variance("yaw_rate"), reader.variance("acceleration"))
-    log = stamps("imu") + sensors.imu.latency_ns
     records += [
-        Record(int(log[k]), IMU.name,
+        Record(int(reader.log[k]), IMU.name,
                factory.imu(int(st), roll[k], roll_rate[k], yaw_rate[k],
                            (acc[0][k], acc[1][k], acc[2][k]), variances))
-        for k, st in enumerate(stamps("imu"))
+        for k, st in enumerate(reader.stamps)
     ]
 
     # /rear_suspension/joint_states
-    i = grid.index("suspension")
-    reader = _Reader(seed, "suspension", sensors.suspension)
+    reader = _Reader(seed, "suspension", sensors.suspension, grid, start_ns)
+    i = reader.i
     columns = (reader.read("swingarm_angle", result.alpha[i]),
                reader.read("swingarm_rate", result.x[3, i]),
                reader.read("wheel_angle", angle[i]),
                reader.read("wheel_speed", result.wheel_speed[i]))
-    log = stamps("suspension") + sensors.suspension.latency_ns
     records += [Record(int(lt), SUSPENSION.name, factory.suspension(int(st), a, ad, w, wd))
-                for st, lt, a, ad, w, wd in zip(stamps("suspension"), log, *columns,
+                for st, lt, a, ad, w, wd in zip(reader.stamps, reader.log, *columns,
                                                 strict=True)]
 
     # /rear_tyre/wrench
-    i = grid.index("wrench")
-    reader = _Reader(seed, "wrench", sensors.wrench)
+    reader = _Reader(seed, "wrench", sensors.wrench, grid, start_ns)
+    i = reader.i
     forces = (reader.read("fx", result.fx[i]), reader.read("fy", result.fy[i]),
               reader.read("fz", result.fz[i]))
-    log = stamps("wrench") + sensors.wrench.latency_ns
     records += [Record(int(lt), WRENCH.name, factory.wrench(int(st), fx, fy, fz))
-                for st, lt, fx, fy, fz in zip(stamps("wrench"), log, *forces, strict=True)]
+                for st, lt, fx, fy, fz in zip(reader.stamps, reader.log, *forces, strict=True)]
 
     # ground truth: exact, logged at the stamp
     i = grid.index("ground_truth_state")

@@ -122,13 +122,6 @@ class SensorSuite:
     ground_truth: GroundTruthSpec
     """the ground-truth group"""
 
-    def sensor(self, name: str) -> SensorSpec:
-        """One sensor by its name in QUANTITIES."""
-        if name not in QUANTITIES:
-            raise KeyError(f"no sensor {name!r}; sensors: {', '.join(QUANTITIES)}")
-        spec: SensorSpec = getattr(self, name)
-        return spec
-
 
 DEFAULT_SENSORS = SensorSuite(
     # 100 Hz GPS/wheel-speed fusion: 5 cm/s noise, 1 cm/s steps
@@ -199,7 +192,7 @@ def sensor_suite_from_mapping(
     """
     data = yaml_fields.optional_mapping(where, "sensors", raw)
     yaml_fields.check_keys(where, "sensors", data, (*QUANTITIES, "ground_truth"))
-    sensors = {name: _sensor_from_mapping(where, name, data.get(name), default.sensor(name))
+    sensors = {name: _sensor_from_mapping(where, name, data.get(name), getattr(default, name))
                for name in QUANTITIES}
     gt = yaml_fields.optional_mapping(where, "sensors.ground_truth", data.get("ground_truth"))
     gt_names = tuple(f.name for f in dataclasses.fields(GroundTruthSpec))

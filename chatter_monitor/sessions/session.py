@@ -198,14 +198,10 @@ def make_session(
     inputs = manoeuvre_inputs(m, path, p)
     prediction = predict(path, p, m.duration)
     grid = sample_grid(m.sensors, m.duration)
-
-    def simulated(done: float, total: float) -> None:
-        if progress is not None:
-            progress("simulate", done, total)
-
-    result = simulate_manoeuvre(path, inputs, p, grid.times, m.duration, simulated)
-    if progress is not None:
-        progress("write", 0.0, 1.0)
+    report = progress or (lambda stage, done, total: None)
+    result = simulate_manoeuvre(path, inputs, p, grid.times, m.duration,
+                                lambda done, total: report("simulate", done, total))
+    report("write", 0.0, 1.0)
     setup_text = _dump(session_setup(out.name, m, setup, seed, prediction))
     factory = MessageFactory()
     records = record_session(grid=grid, result=result, inputs=inputs, path=path, p=p,
@@ -213,7 +209,6 @@ def make_session(
                              start_ns=m.start_time_ns, setup_text=setup_text, factory=factory)
     bag = write_bag(out, TOPICS, records, factory.typestore,
                     custom_data={SETUP_CUSTOM_DATA_KEY: setup_text}, force=force)
-    if progress is not None:
-        progress("write", 1.0, 1.0)
+    report("write", 1.0, 1.0)
     return SessionResult(bag=bag, setup=setup, seed=seed, prediction=prediction,
                          setup_text=setup_text, simulation_wall_s=result.wall_time)
