@@ -119,12 +119,11 @@ def playback_events(bag: BagReader, options: ReplayOptions,
 class Pacer:
     """Bag time <-> wall time at a rate, from an anchor (monotonic clock)."""
 
-    def __init__(self, bag_start_ns: int, rate: float, wall_start: float | None = None) -> None:
-        if rate <= 0.0:
-            raise ValueError(f"rate must be > 0, got {rate}")
+    def __init__(self, bag_start_ns: int, rate: float) -> None:
+        """Bag time ``bag_start_ns`` is now; ``rate`` (> 0) bag seconds a wall second."""
         self.bag_start_ns = bag_start_ns
         self.rate = rate
-        self.wall_start = time.monotonic() if wall_start is None else wall_start
+        self.wall_start = time.monotonic()
 
     def wall_at(self, bag_ns: int) -> float:
         """When (monotonic s) bag time ``bag_ns`` is due."""

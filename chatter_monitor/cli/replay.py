@@ -33,8 +33,9 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
+import threading
 import time
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from chatter_monitor.bag.errors import BagInputError, IncompleteBagError
 from chatter_monitor.bag.playback import (
@@ -47,9 +48,6 @@ from chatter_monitor.bag.playback import (
     unplayed,
 )
 from chatter_monitor.bag.reader import BagReader
-
-if TYPE_CHECKING:
-    from types import FrameType
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_INCOMPLETE", "EXIT_OK", "MATCH_SETTLE_S", "main"]
 
@@ -64,6 +62,10 @@ subscribers to see the publishers (the other half of discovery, which no API rep
 _PROG = "chatter_replay"
 _HEARTBEAT_S = 0.01  # wall seconds between /clock ticks while waiting for a late message
 _PROGRESS_S = 0.25  # wall seconds between progress-line updates
+
+
+def _say(text: str) -> None:
+    print(f"{_PROG}: {text}", file=sys.stderr)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -124,16 +126,6 @@ def _options(args: argparse.Namespace) -> ReplayOptions:
                          clock_hz=args.clock_hz)
 
 
-class _Stop:
-    """Set by SIGINT or SIGTERM: the replay ends after the current message."""
-
-    def __init__(self) -> None:
-        self.requested = False
-
-    def __call__(self, signum: int, frame: FrameType | None) -> None:
-        self.requested = True
-
-
 class _ProgressLine:
     def __init__(self, total_s: float, enabled: bool) -> None:
         self.total_s = total_s
@@ -161,23 +153,22 @@ def _play(args: argparse.Namespace, ros_args: list[str]) -> int:
     try:
         options = _options(args)
     except ValueError as err:
-        print(f"{_PROG}: error: {err}", file=sys.stderr)
+        _say(f"error: {err}")
         return EXIT_BAD_INPUT
     try:
         bag = BagReader(args.bag)
         bag.open()
     except BagInputError as err:
-        print(f"{_PROG}: error: {err}", file=sys.stderr)
+        _say(f"error: {err}")
         return EXIT_BAD_INPUT
     except IncompleteBagError as err:  # a storage rosbags cannot open (sqlite3 cut short)
-        print(f"{_PROG}: error: {err}", file=sys.stderr)
+        _say(f"error: {err}")
         return EXIT_INCOMPLETE
     try:
         for problem in bag.problems:
-            print(f"{_PROG}: warning: {problem}", file=sys.stderr)
+            _say(f"warning: {problem}")
         if bag.info.message_count == 0:
-            print(f"{_PROG}: error: {bag.path}: the bag holds no messages: nothing to play",
-                  file=sys.stderr)
+            _say(f"error: {bag.path}: the bag holds no messages: nothing to play")
             return EXIT_INCOMPLETE
         return _publish(bag, options, args, ros_args)
     finally:
@@ -199,23 +190,23 @@ def _publish(bag: BagReader, options: ReplayOptions, args: argparse.Namespace,
     try:
         plan = select_topics(info, options.topics, options.remaps)
     except BagInputError as err:
-        print(f"{_PROG}: error: {err}", file=sys.stderr)
+        _say(f"error: {err}")
         return EXIT_BAD_INPUT
     classes: dict[str, Any] = {}
     for topic, (_, msgtype) in plan.items():
         try:
             classes[topic] = message_class(msgtype)
         except NodeConfigError as err:
-            print(f"{_PROG}: warning: not publishing {topic}: {err}", file=sys.stderr)
+            _say(f"warning: not publishing {topic}: {err}")
     if not classes:
-        print(f"{_PROG}: error: no topic of {info.path} has an installed message type",
-              file=sys.stderr)
+        _say(f"error: no topic of {info.path} has an installed message type")
         return EXIT_BAD_INPUT
 
-    stop = _Stop()
+    stop = threading.Event()  # set by SIGINT or SIGTERM: the replay ends after this message
     rclpy.init(args=[_PROG, "--ros-args", *ros_args] if ros_args else None,
                signal_handler_options=SignalHandlerOptions.NO)
-    old = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    old = {s: signal.signal(s, lambda signum, frame: stop.set())
+           for s in (signal.SIGINT, signal.SIGTERM)}
     reliability = (ReliabilityPolicy.RELIABLE if args.qos == "reliable"
                    else ReliabilityPolicy.BEST_EFFORT)
     try:
@@ -236,8 +227,7 @@ def _publish(bag: BagReader, options: ReplayOptions, args: argparse.Namespace,
         missing = _wait_for(by_name, ["/" + t.lstrip("/") for t in args.wait_for],
                             args.wait_timeout, stop)
         if missing:
-            print(f"{_PROG}: error: no subscriber on {', '.join(missing)} after "
-                  f"{args.wait_timeout:g} s", file=sys.stderr)
+            _say(f"error: no subscriber on {', '.join(missing)} after {args.wait_timeout:g} s")
             return EXIT_BAD_INPUT
         if args.wait_for:
             time.sleep(MATCH_SETTLE_S)
@@ -255,13 +245,13 @@ def _publish(bag: BagReader, options: ReplayOptions, args: argparse.Namespace,
 
 
 def _wait_for(publishers: dict[str, Any], topics: list[str], timeout_s: float,
-              stop: _Stop) -> list[str]:
+              stop: threading.Event) -> list[str]:
     """Wait until each topic's publisher has a matched subscription; the ones that have not."""
     unknown = [t for t in topics if t not in publishers]
     if unknown:
         return [f"{t} (not published)" for t in unknown]
     end = time.monotonic() + timeout_s
-    while not stop.requested:
+    while not stop.is_set():
         missing = [t for t in topics if publishers[t].get_subscription_count() < 1]
         if not missing or time.monotonic() > end:
             return missing
@@ -270,7 +260,7 @@ def _wait_for(publishers: dict[str, Any], topics: list[str], timeout_s: float,
 
 
 def _loop(bag: BagReader, options: ReplayOptions, pubs: dict[str, Any], clock_pub: Any,
-          clock_type: Any, stop: _Stop) -> int:
+          clock_type: Any, stop: threading.Event) -> int:
     info = bag.info
     start_ns = info.start_ns + round(options.start_s * 1e9)
     end_ns = info.end_ns if options.duration_s is None else min(
@@ -289,12 +279,12 @@ def _loop(bag: BagReader, options: ReplayOptions, pubs: dict[str, Any], clock_pu
         last_clock[0] = bag_ns
 
     try:
-        while not stop.requested:
+        while not stop.is_set():
             loop += 1
             pacer = Pacer(start_ns, options.rate)
             for ev in playback_events(bag, options, tuple(pubs)):
                 due = pacer.wall_at(ev.bag_ns)
-                while not stop.requested:
+                while not stop.is_set():
                     now = time.monotonic()
                     if now >= due:
                         break
@@ -303,7 +293,7 @@ def _loop(bag: BagReader, options: ReplayOptions, pubs: dict[str, Any], clock_pu
                         tick(min(pacer.bag_at(time.monotonic()), ev.bag_ns))
                     else:
                         time.sleep(due - now)
-                if stop.requested:
+                if stop.is_set():
                     break
                 if ev.topic == CLOCK_TOPIC:
                     tick(ev.bag_ns)
@@ -318,20 +308,19 @@ def _loop(bag: BagReader, options: ReplayOptions, pubs: dict[str, Any], clock_pu
         progress.show((last_clock[0] - start_ns) * 1e-9, loop, sent, force=True)
     except IncompleteBagError as err:
         progress.end()
-        print(f"{_PROG}: error: {err}", file=sys.stderr)
+        _say(f"error: {err}")
         return EXIT_INCOMPLETE
     progress.end()
-    whole = (not stop.requested and options.start_s == 0.0 and options.duration_s is None
+    whole = (not stop.is_set() and options.start_s == 0.0 and options.duration_s is None
              and len(pubs) == len(info.topics))
     lines = unplayed(info, bag.lost, played, whole)
     if bag.unattributed:
         lines.append(f"not played: {bag.unattributed} messages on channels no surviving "
                      "channel record names")
     for line in lines:
-        print(f"{_PROG}: {line}", file=sys.stderr)
+        _say(line)
     if lines:
-        print(f"{_PROG}: the bag is damaged: played {sent} messages, what could be read",
-              file=sys.stderr)
+        _say(f"the bag is damaged: played {sent} messages, what could be read")
         return EXIT_INCOMPLETE
     return EXIT_OK
 
