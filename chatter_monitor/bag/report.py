@@ -12,6 +12,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+from collections import Counter
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -22,7 +23,7 @@ from chatter_monitor.health import Level
 from chatter_monitor.model import MODE_NAMES
 
 if TYPE_CHECKING:
-    from collections.abc import Iterator
+    from collections.abc import Iterable, Iterator
     from pathlib import Path
 
     from numpy.typing import NDArray
@@ -37,14 +38,12 @@ __all__ = [
     "ground_truth_errors",
     "predicted_intervals",
     "summarise",
-    "timeline_columns",
     "write_summary",
     "write_timeline",
 ]
 
 SUMMARY_VERSION = 2
-"""2: ``interrupted``, ``index``, ``skipped``, ``lost_storage``, ``inputs_missing``,
-``unknown_topics``, and per topic ``use``, ``listed``, ``analysed``, ``skipped``."""
+"""The version of summary.json's layout."""
 GROUND_TRUTH_FIELDS = ("speed", "roll", "swingarm_angle", "fx", "fy", "fz", "yaw_rate")
 """Operating-point fields compared with the ground truth when the bag has it."""
 
@@ -61,6 +60,10 @@ _SETTLE_S = 1.0  # s after the first estimate before comparing with the ground t
 
 def _t(x: float | None) -> float | None:
     return None if x is None else round(float(x), 4)
+
+
+def _spans(intervals: Iterable[tuple[float, float]]) -> list[list[float | None]]:
+    return [[_t(a), _t(b)] for a, b in intervals]
 
 
 def _finite(x: float) -> float | None:
@@ -151,20 +154,19 @@ def _observed(observed: ObservedChatter) -> dict[str, Any]:
     for name, sc in observed.signals.items():
         signals[name] = {
             "unit": sc.unit, "sample_rate_hz": round(sc.sample_rate_hz, 3),
-            "onset_s": _t(sc.onset_s), "intervals_s": [[_t(a), _t(b)] for a, b in sc.intervals],
-            "transients_s": [[_t(a), _t(b)] for a, b in sc.transients],
-            "gaps_s": [[_t(a), _t(b)] for a, b in sc.gaps],
+            "onset_s": _t(sc.onset_s), "intervals_s": _spans(sc.intervals),
+            "transients_s": _spans(sc.transients), "gaps_s": _spans(sc.gaps),
             "quiet_level": sc.quiet_level, "threshold": sc.threshold,
             "peak_amplitude": sc.peak_amplitude, "peak_time_s": _t(sc.peak_time_s),
         }
     growth = None
     if observed.growth is not None:
         g = observed.growth
-        growth = {"signal": g.signal, "window_s": [_t(g.window_s[0]), _t(g.window_s[1])],
+        growth = {"signal": g.signal, "window_s": _spans([g.window_s])[0],
                   "frequency_hz": g.frequency_hz, "growth_rate": g.growth_rate}
     return {
         "onset_s": _t(observed.onset_s),
-        "intervals_s": [[_t(a), _t(b)] for a, b in observed.intervals],
+        "intervals_s": _spans(observed.intervals),
         "signals": signals, "skipped_signals": observed.skipped, "growth": growth,
         "detector": {"band_hz": list(st.band_hz), "window_s": st.window_s,
                      "quiet_window_s": st.quiet_window_s,
@@ -183,7 +185,7 @@ def _gap_before(observed: ObservedChatter) -> list[float] | None:
     for sc in observed.signals.values():
         for a, b in sc.gaps:
             if b <= onset <= b + margin:
-                return [_t(a), _t(b)]
+                return _spans([(a, b)])[0]
     return None
 
 
@@ -264,9 +266,7 @@ def summarise(run: SessionRun, observed: ObservedChatter,
     first_warn = float(t[warn[0]]) if warn.size else None
     onset_obs = observed.onset_s
     lead = None if onset_pred is None or onset_obs is None else onset_obs - onset_pred
-    statuses: dict[str, int] = {}
-    for row in run.rows:
-        statuses[row.status] = statuses.get(row.status, 0) + 1
+    statuses = Counter(row.status for row in run.rows)
     delay = _estimator_delay_s(run)
     return {
         "summary_version": SUMMARY_VERSION,
@@ -294,13 +294,13 @@ def summarise(run: SessionRun, observed: ObservedChatter,
                    "rate_hz": run.rate_hz},
         "messages": _messages(run),
         "inputs": run.input_stats,
-        "cycles": {"count": len(run.rows), "statuses": statuses,
+        "cycles": {"count": len(run.rows), "statuses": dict(statuses),
                    "levels": {lv.name: int(np.count_nonzero(levels == int(lv))) for lv in Level},
                    "estimator_resets": run.estimator_resets,
                    "out_of_order_samples": run.out_of_order},
         "prediction": {
             "onset_s": _t(onset_pred),
-            "unstable_intervals_s": [[_t(a), _t(b)] for a, b in unstable],
+            "unstable_intervals_s": _spans(unstable),
             "first_warn_s": _t(first_warn),
             "driveline_frequency_hz_at_onset": _at(run, onset_pred, "driveline_frequency_hz"),
             "driveline_real_part_at_observed_onset": _at(run, onset_obs, "driveline_real_part"),
@@ -342,8 +342,7 @@ def _timeline_names(run: SessionRun, observed: ObservedChatter) -> list[str]:
 def _true_at(gt: GroundTruth, t_ns: NDArray, gt_t: NDArray) -> dict[str, NDArray]:
     """The ground truth at cycle times ``t_ns`` (float), NaN outside its time range.
 
-    Interpolated from the stretch of the ground truth around them only (what np.interp
-    uses of it: the two samples either side of each time), not the whole session's.
+    Interpolated from the stretch of the ground truth around them only, as np.interp would.
     """
     if t_ns.size == 0:
         return {label: np.zeros(0) for label in gt.labels}
@@ -374,18 +373,6 @@ def _timeline_chunks(run: SessionRun, observed: ObservedChatter, size: int
         yield cols
 
 
-def timeline_columns(run: SessionRun, observed: ObservedChatter) -> dict[str, NDArray]:
-    """timeline.csv's columns as whole-session arrays, in order.
-
-    (:func:`write_timeline` makes them a few thousand cycles at a time instead.)
-    """
-    names = _timeline_names(run, observed)
-    chunks = list(_timeline_chunks(run, observed, max(1, len(run.rows))))
-    if not chunks:  # no cycles: empty columns
-        return {n: np.zeros(0, dtype=object if n == "level" else float) for n in names}
-    return {n: chunks[0][n] for n in names}
-
-
 def _cells(column: NDArray) -> list[str]:
     """A column's cells: true/false, floats to 9 digits (empty where not finite), text."""
     if column.dtype == bool:
@@ -408,8 +395,7 @@ def write_timeline(path: Path, run: SessionRun, observed: ObservedChatter) -> No
         w = csv.writer(f)
         w.writerow(names)
         for cols in _timeline_chunks(run, observed, _TIMELINE_CHUNK):
-            # formatted a column at a time (plain floats, one comprehension each), then
-            # written a row at a time: a 30-minute session's 3.6 million cells in ~1 s
+            # formatted a column at a time (one comprehension each), then written by rows
             w.writerows(zip(*(_cells(cols[n]) for n in names), strict=True))
 
 

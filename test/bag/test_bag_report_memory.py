@@ -70,14 +70,6 @@ def test_the_timeline_written_a_piece_at_a_time_is_the_one_written_whole(
     assert (tmp_path / "pieces.csv").read_bytes() == (tmp_path / "whole.csv").read_bytes()
 
 
-def test_the_timeline_columns_are_whole_session_arrays(chatter_run):
-    run, observed = chatter_run
-    cols = report.timeline_columns(run, observed)
-    assert list(cols)[: len(TIMELINE_COLUMNS)] == list(TIMELINE_COLUMNS)
-    assert all(len(c) == len(run.rows) for c in cols.values())
-    np.testing.assert_array_equal(cols["time_s"], run.times_s())
-
-
 # --- the figures -------------------------------------------------------------------------
 
 def _series(n=90_000, seed=1):
