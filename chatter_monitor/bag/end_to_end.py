@@ -3,8 +3,8 @@
 :func:`analyse_bag` writes into ``out_dir``: ``summary.json``, ``timeline.csv``, the
 figures (:mod:`chatter_monitor.bag.figures`) and the results bag ``results/`` (MCAP:
 ``results/results.mcap``), and returns a small picklable :class:`BagOutcome` (the
-headline) that :mod:`chatter_monitor.bag.parallel` collects. Every file is written under a temporary
-name and renamed into place when whole (:class:`chatter_monitor.bag.outputs.ReportFiles`).
+headline) that :mod:`chatter_monitor.bag.parallel` collects. Every file is renamed into
+place when whole (:class:`chatter_monitor.bag.outputs.ReportFiles`).
 A run stopped by a signal writes ``summary.json`` and ``timeline.csv`` of what it analysed,
 marked ``interrupted`` (no figures, no results bag); an empty bag gets no figures.
 """
@@ -21,7 +21,7 @@ import numpy as np
 import yaml
 
 from chatter_monitor.bag.chatter import DetectorSettings, observe_chatter
-from chatter_monitor.bag.errors import BagError, BagInputError, IncompleteBagError
+from chatter_monitor.bag.errors import BagError, BagInputError
 from chatter_monitor.bag.figures import write_figures
 from chatter_monitor.bag.interrupt import exit_status
 from chatter_monitor.bag.outputs import RESULTS_DIR, SUMMARY, ReportFiles
@@ -195,9 +195,7 @@ def analyse_bag(
             run.interrupted = signum  # before the figures: what is done is reported
             run.problems.append("interrupted before the figures were drawn")
         observed = observe_run(run, detector)
-        # the raw signals are the largest thing the run holds, and nothing after the
-        # detector reads them: let them go before the report is written
-        run.signals = {}
+        run.signals = {}  # the largest thing the run holds, and read no more: let go
         outputs = {"summary": SUMMARY, "timeline": "timeline.csv"}
         written = [SUMMARY, "timeline.csv"]
         if not run.interrupted:
@@ -215,18 +213,13 @@ def analyse_bag(
         summary["results_counts"] = run.sink_counts if not run.interrupted else {}
         write_summary(files.path(SUMMARY), summary)
         files.commit(written)
-    except BagInputError as err:
+    except BaseException as err:  # also a second signal (KeyboardInterrupt): nothing half-named
         if files is not None:
             files.abort()
-        return BagOutcome(str(bag), str(out_dir), EXIT_BAD_INPUT, str(err))
-    except (IncompleteBagError, BagError) as err:
-        if files is not None:
-            files.abort()
-        return BagOutcome(str(bag), str(out_dir), EXIT_INCOMPLETE, str(err))
-    except BaseException:  # a second signal (KeyboardInterrupt) or a bug: nothing half-named
-        if files is not None:
-            files.abort()
-        raise
+        if not isinstance(err, BagError):
+            raise
+        code = EXIT_BAD_INPUT if isinstance(err, BagInputError) else EXIT_INCOMPLETE
+        return BagOutcome(str(bag), str(out_dir), code, str(err))
     if run.interrupted:
         code = exit_status(run.interrupted)
     else:

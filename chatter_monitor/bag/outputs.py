@@ -40,8 +40,8 @@ def _alive(pid: int) -> bool:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
-    except PermissionError:
-        return True
+    except PermissionError:  # alive, another user's
+        pass
     return True
 
 
@@ -108,13 +108,9 @@ class ReportFiles:
             target = self.out_dir / name
             if name in names:
                 src = self.tmp / name
-                if src.is_dir():
-                    if target.exists():
-                        old = self.tmp / f"{name}.previous"
-                        os.replace(target, old)
-                    os.replace(src, target)
-                else:
-                    os.replace(src, target)
+                if src.is_dir() and target.exists():  # a folder is not replaced: moved aside
+                    os.replace(target, self.tmp / f"{name}.previous")
+                os.replace(src, target)
             else:
                 _remove(target)
         if SUMMARY in names:

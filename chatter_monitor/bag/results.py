@@ -97,10 +97,7 @@ class ResultsWriter:
                  tb: TracebackType | None) -> None:
         self._writer.close()
 
-    def _write(self, topic: str, t_ns: int, msg: Any, msgtype: str) -> None:
-        self._write_raw(topic, t_ns, self._ts.serialize_cdr(msg, msgtype))
-
-    def _write_raw(self, topic: str, t_ns: int, raw: bytes) -> None:
+    def _write(self, topic: str, t_ns: int, raw: bytes) -> None:
         self._writer.write(self._conns[topic], t_ns, raw)
         self.counts[topic] += 1
 
@@ -110,7 +107,7 @@ class ResultsWriter:
         t_ns, estimate, ages, counts = inp
         self._cycles += 1
         for topic, attr in FIGURE_TOPICS.items():
-            self._write_raw(topic, t_ns, float64_cdr(float(getattr(result, attr))))
+            self._write(topic, t_ns, float64_cdr(float(getattr(result, attr))))
         periodic = self._last_diag is None or t_ns - self._last_diag >= self.period_ns
         if not (changed or periodic):
             return
@@ -138,4 +135,5 @@ class ResultsWriter:
             values=[kv(key=k, value=v) for k, v in values])
         array = types["diagnostic_msgs/msg/DiagnosticArray"](
             header=types["std_msgs/msg/Header"](stamp=stamp, frame_id=""), status=[status])
-        self._write(DIAGNOSTICS_TOPIC, t_ns, array, "diagnostic_msgs/msg/DiagnosticArray")
+        self._write(DIAGNOSTICS_TOPIC, t_ns,
+                    self._ts.serialize_cdr(array, "diagnostic_msgs/msg/DiagnosticArray"))
