@@ -19,10 +19,9 @@ from pathlib import Path
 from typing import Any
 
 from chatter_monitor.bag.live import LiveDiagnostic, run_live
+from chatter_monitor.health import Level
 
 __all__ = ["main"]
-
-_LEVELS = ("OK", "WARN", "ERROR", "STALE")
 
 
 def _s(x: float | None) -> str:
@@ -68,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
     def show(d: LiveDiagnostic) -> None:
         if not last or d.level != last[-1]:
             last.append(d.level)
-            print(f"  node  {(d.t_ns - t0) * 1e-9:6.2f} s  {_LEVELS[d.level]:<5} {d.message}",
+            print(f"  node  {(d.t_ns - t0) * 1e-9:6.2f} s  {Level(d.level).name:<5} {d.message}",
                   flush=True)
 
     run = run_live(summary["bag"]["path"],

@@ -160,9 +160,8 @@ def _spans(ax: Axes, spans: Sequence[tuple[float, float]], colour: str, *,
            ymin: float = 0.0, ymax: float = 1.0) -> None:
     """Bands from x = a to b, ``ymin`` to ``ymax`` of the height, as ``ax.axvspan`` draws.
 
-    One artist for all of them: a long session changes level thousands of times, and a
-    patch each would hold (and draw) thousands of artists. ``edge``: outlined in the
-    colour, as an axvspan given only a colour is.
+    One artist for all of them (a long session changes level thousands of times).
+    ``edge``: outlined in the colour, as an axvspan given only a colour is.
     """
     if not spans:
         return
@@ -178,11 +177,7 @@ def _spans(ax: Axes, spans: Sequence[tuple[float, float]], colour: str, *,
 
 
 def _save(fig: Figure, path: Path) -> None:
-    """Write the figure, then let go of what it draws.
-
-    Now, not at the next collection of cyclic garbage (the figure and its artists refer
-    to each other).
-    """
+    """Write the figure, then let go of what it draws now (not at the next collection)."""
     fig.savefig(path, dpi=_DPI)
     fig.clear()
 

@@ -48,21 +48,15 @@ def exit_status(signum: int) -> int:
     return 128 + int(signum)
 
 
-def _name(signum: int) -> str:
-    try:
-        return signal.Signals(signum).name
-    except ValueError:
-        return f"signal {signum}"
-
-
 def _handler(prog: str | None) -> signal.Handlers | object:
     def handle(signum: int, frame: FrameType | None) -> None:
         if _state["signum"]:
             raise KeyboardInterrupt
         _state["signum"] = signum
         if prog:
-            print(f"\n{prog}: {_name(signum)}: stopping; writing the partial report of what "
-                  "was analysed (again to abandon it)", file=sys.stderr, flush=True)
+            print(f"\n{prog}: {signal.Signals(signum).name}: stopping; writing the partial "
+                  "report of what was analysed (again to abandon it)", file=sys.stderr,
+                  flush=True)
     return handle
 
 

@@ -161,19 +161,23 @@ def analyse_bags(
     bar = Progress(sum(counts), "chatter_analyze", show_progress)
     jobs = max(1, min(len(bags), jobs or os.cpu_count() or 1))
     outcomes: list[BagOutcome | None] = [None] * len(bags)
+
+    def done(i: int, outcome: BagOutcome) -> None:
+        outcomes[i] = outcome
+        if on_done is not None:
+            with bar.cleared():
+                on_done(outcome)
+
     try:
         if jobs == 1:
             for i, (bag, out) in enumerate(zip(bags, out_dirs, strict=True)):
                 if interrupt.requested():
                     outcomes[i] = _interrupted(bag, out)
                     continue
-                done = sum(counts[:i])
-                outcomes[i] = analyse_bag(bag, out, settings,
-                                          progress=lambda n, d=done: bar.update_to(d + n),
-                                          stop=interrupt.requested)
-                if on_done is not None:
-                    with bar.cleared():
-                        on_done(outcomes[i])  # type: ignore[arg-type]
+                before = sum(counts[:i])
+                done(i, analyse_bag(bag, out, settings,
+                                    progress=lambda n, d=before: bar.update_to(d + n),
+                                    stop=interrupt.requested))
         else:
             ctx = multiprocessing.get_context("spawn")
             manager = SyncManager(ctx=ctx)
@@ -181,7 +185,7 @@ def analyse_bags(
             try:
                 with ProcessPoolExecutor(jobs, mp_context=ctx,
                                          initializer=interrupt.install_in_worker) as pool:
-                    _run_pool(pool, manager, bags, out_dirs, settings, bar, outcomes, on_done)
+                    _run_pool(pool, manager, bags, out_dirs, settings, bar, outcomes, done)
             finally:
                 manager.shutdown()
     finally:
@@ -191,8 +195,8 @@ def analyse_bags(
 
 def _run_pool(pool: ProcessPoolExecutor, manager: SyncManager, bags: Sequence[Path],
               out_dirs: Sequence[Path], settings: AnalysisSettings, bar: Progress,
-              outcomes: list[BagOutcome | None],
-              on_done: Callable[[BagOutcome], None] | None) -> None:
+              outcomes: list[BagOutcome | None], done: Callable[[int, BagOutcome], None]
+              ) -> None:
     q = manager.Queue()
     stop_event = manager.Event()
     futures: dict[Future[BagOutcome], int] = {
@@ -212,13 +216,10 @@ def _run_pool(pool: ProcessPoolExecutor, manager: SyncManager, bags: Sequence[Pa
                 outcomes[i] = _interrupted(bags[i], out_dirs[i])
                 continue
             try:
-                outcomes[i] = fut.result()
+                outcome = fut.result()
             except BagInputError as err:  # raised before the bag was opened
-                outcomes[i] = BagOutcome(str(bags[i]), str(out_dirs[i]), EXIT_BAD_INPUT,
-                                         str(err))
-            if on_done is not None:
-                with bar.cleared():
-                    on_done(outcomes[i])  # type: ignore[arg-type]
+                outcome = BagOutcome(str(bags[i]), str(out_dirs[i]), EXIT_BAD_INPUT, str(err))
+            done(i, outcome)
     _drain(q, bar)
 
 
