@@ -354,13 +354,11 @@ class _Envelope:
 
     def band(self, i: int, j: int) -> NDArray:
         """The band-passed signal from grid index ``i`` to ``j`` (excluded)."""
-        parts = [b for _, b, _ in self.pieces(i, j)]
-        return np.concatenate(parts) if parts else np.zeros(0)
+        return np.concatenate([np.zeros(0), *(b for _, b, _ in self.pieces(i, j))])
 
     def amplitude(self, i: int, j: int) -> NDArray:
         """The amplitude envelope from grid index ``i`` to ``j`` (excluded)."""
-        parts = [a for _, _, a in self.pieces(i, j)]
-        return np.concatenate(parts) if parts else np.zeros(0)
+        return np.concatenate([np.zeros(0), *(a for _, _, a in self.pieces(i, j))])
 
 
 def band_envelope(t_s: NDArray, x: NDArray, settings: DetectorSettings
