@@ -107,10 +107,6 @@ class Setup:
         """Freeze the changes."""
         object.__setattr__(self, "changes", MappingProxyType(dict(self.changes)))
 
-    def with_params(self, params: str, params_path: Path) -> Setup:
-        """The same changes applied to another parameter file."""
-        return Setup(params, params_path, self.changes)
-
     def with_changes(self, changes: Mapping[str, float]) -> Setup:
         """These changes added to (or replacing) the setup's own."""
         return Setup(self.params, self.params_path, {**self.changes, **changes})
@@ -145,11 +141,6 @@ class Manoeuvre:
     def times(self) -> tuple[float, ...]:
         """The waypoints' times (s)."""
         return tuple(w.time for w in self.waypoints)
-
-    @property
-    def operating_points(self) -> tuple[OperatingPoint, ...]:
-        """The waypoints' operating points."""
-        return tuple(w.op for w in self.waypoints)
 
 
 def _waypoint(where: str, index: int, raw: object) -> Waypoint:

@@ -23,7 +23,7 @@ from chatter_monitor.sessions.drive import (
     simulate_manoeuvre,
     waypoint_equilibria,
 )
-from chatter_monitor.sessions.manoeuvre import load_setup_parameters
+from chatter_monitor.sessions.manoeuvre import Setup, load_setup_parameters
 from chatter_monitor.sessions.messages import (
     GROUND_TRUTH_OPERATING_POINT,
     GROUND_TRUTH_STATE,
@@ -42,7 +42,7 @@ from chatter_monitor.sessions.recording import record_session, sample_grid
 if TYPE_CHECKING:
     from collections.abc import Callable, Mapping
 
-    from chatter_monitor.sessions.manoeuvre import Manoeuvre, Setup
+    from chatter_monitor.sessions.manoeuvre import Manoeuvre
     from chatter_monitor.sessions.sensors import SensorSuite
 
 __all__ = ["SETUP_CUSTOM_DATA_KEY", "SessionResult", "make_session", "session_setup"]
@@ -187,7 +187,7 @@ def make_session(
     out = Path(out)
     setup = m.setup
     if params is not None:
-        setup = setup.with_params(params, Path(params))
+        setup = Setup(params, Path(params), setup.changes)
     if changes:
         setup = setup.with_changes(changes)
     seed = m.seed if seed is None else seed
