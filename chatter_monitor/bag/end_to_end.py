@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import yaml
 
-from chatter_monitor.bag.chatter import DetectorSettings, observe_chatter
+from chatter_monitor.bag.chatter import observe_chatter
 from chatter_monitor.bag.errors import BagError, BagInputError
 from chatter_monitor.bag.figures import write_figures
 from chatter_monitor.bag.interrupt import exit_status
@@ -105,9 +105,9 @@ class _SignalsInSeconds(Mapping[str, tuple["NDArray", "NDArray", str]]):
         return len(self._signals)
 
 
-def observe_run(run: SessionRun, settings: DetectorSettings | None = None) -> ObservedChatter:
+def observe_run(run: SessionRun) -> ObservedChatter:
     """The observed-chatter detector on a run's raw signals (times in s since the start)."""
-    return observe_chatter(_SignalsInSeconds(run), settings)
+    return observe_chatter(_SignalsInSeconds(run))
 
 
 def write_parameters(path: Path, choice: ParameterChoice) -> bool:
@@ -174,7 +174,6 @@ def analyse_bag(
     out_dir: str | Path,
     settings: AnalysisSettings,
     *,
-    detector: DetectorSettings | None = None,
     progress: Callable[[int], None] | None = None,
     figures: bool = True,
     stop: Callable[[], int] | None = None,
@@ -194,7 +193,7 @@ def analyse_bag(
         if not run.interrupted and stop is not None and (signum := stop()):
             run.interrupted = signum  # before the figures: what is done is reported
             run.problems.append("interrupted before the figures were drawn")
-        observed = observe_run(run, detector)
+        observed = observe_run(run)
         run.signals = {}  # the largest thing the run holds, and read no more: let go
         outputs = {"summary": SUMMARY, "timeline": "timeline.csv"}
         written = [SUMMARY, "timeline.csv"]

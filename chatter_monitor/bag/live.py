@@ -108,9 +108,7 @@ def run_live(
     *,
     params_file: str | Path | None = None,
     rate: float = 0.5,
-    start_s: float = 0.0,
     duration_s: float | None = None,
-    node_args: Sequence[str] = (),
     replay_args: Sequence[str] = (),
     timeout_s: float = 180.0,
     on_diagnostic: Callable[[LiveDiagnostic], None] | None = None,
@@ -120,8 +118,7 @@ def run_live(
     The environment's ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE apply to all three
     processes. ``params_file`` is the node's ``motorcycle_params``. ``rate`` < 1 leaves
     the node time to keep up on a small machine (sim time makes its figures the same).
-    ``node_args`` are more ROS arguments of the node (``-p name:=value``), ``replay_args``
-    more options of chatter_replay (``--loop``); a replay still running after
+    ``replay_args`` are more options of chatter_replay (``--loop``); a replay still running after
     ``timeout_s`` is stopped (SIGINT), which is how a looping one ends.
     """
     import rclpy
@@ -157,7 +154,6 @@ def run_live(
                "-p", "qos.reliability:=reliable", "-p", "qos.depth:=1000"]
         if params_file is not None:
             cmd += ["-p", f"motorcycle_params:={params_file}"]
-        cmd += list(node_args)
         node_proc = subprocess.Popen(cmd, stdout=node_out, stderr=subprocess.STDOUT, text=True)
         deadline = time.monotonic() + min(60.0, timeout_s)
         ready = False
@@ -167,7 +163,7 @@ def run_live(
                      and listener.count_publishers("/diagnostics") >= 1)
         if ready:
             replay_cmd = [str(executable(_REPLAY)), str(bag), "--rate", repr(rate),
-                          "--start", repr(start_s), "--wait-for", *INPUT_TOPICS, "/clock"]
+                          "--wait-for", *INPUT_TOPICS, "/clock"]
             if duration_s is not None:
                 replay_cmd += ["--duration", repr(duration_s)]
             replay_cmd += list(replay_args)
