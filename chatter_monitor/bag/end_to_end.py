@@ -3,8 +3,8 @@
 :func:`analyse_bag` writes into ``out_dir``: ``summary.json``, ``timeline.csv``, the
 figures (:mod:`chatter_monitor.bag.figures`) and the results bag ``results/`` (MCAP:
 ``results/results.mcap``), and returns a small picklable :class:`BagOutcome` (the
-headline) that :mod:`chatter_monitor.bag.parallel` collects. Every file is written under a temporary
-name and renamed into place when whole (:class:`chatter_monitor.bag.outputs.ReportFiles`).
+headline) that :mod:`chatter_monitor.bag.parallel` collects. Every file is renamed into
+place when whole (:class:`chatter_monitor.bag.outputs.ReportFiles`).
 A run stopped by a signal writes ``summary.json`` and ``timeline.csv`` of what it analysed,
 marked ``interrupted`` (no figures, no results bag); an empty bag gets no figures.
 """
@@ -20,8 +20,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import yaml
 
-from chatter_monitor.bag.chatter import DetectorSettings, observe_chatter
-from chatter_monitor.bag.errors import BagError, BagInputError, IncompleteBagError
+from chatter_monitor.bag.chatter import observe_chatter
+from chatter_monitor.bag.errors import BagError, BagInputError
 from chatter_monitor.bag.figures import write_figures
 from chatter_monitor.bag.interrupt import exit_status
 from chatter_monitor.bag.outputs import RESULTS_DIR, SUMMARY, ReportFiles
@@ -105,9 +105,9 @@ class _SignalsInSeconds(Mapping[str, tuple["NDArray", "NDArray", str]]):
         return len(self._signals)
 
 
-def observe_run(run: SessionRun, settings: DetectorSettings | None = None) -> ObservedChatter:
+def observe_run(run: SessionRun) -> ObservedChatter:
     """The observed-chatter detector on a run's raw signals (times in s since the start)."""
-    return observe_chatter(_SignalsInSeconds(run), settings)
+    return observe_chatter(_SignalsInSeconds(run))
 
 
 def write_parameters(path: Path, choice: ParameterChoice) -> bool:
@@ -174,7 +174,6 @@ def analyse_bag(
     out_dir: str | Path,
     settings: AnalysisSettings,
     *,
-    detector: DetectorSettings | None = None,
     progress: Callable[[int], None] | None = None,
     figures: bool = True,
     stop: Callable[[], int] | None = None,
@@ -194,10 +193,8 @@ def analyse_bag(
         if not run.interrupted and stop is not None and (signum := stop()):
             run.interrupted = signum  # before the figures: what is done is reported
             run.problems.append("interrupted before the figures were drawn")
-        observed = observe_run(run, detector)
-        # the raw signals are the largest thing the run holds, and nothing after the
-        # detector reads them: let them go before the report is written
-        run.signals = {}
+        observed = observe_run(run)
+        run.signals = {}  # the largest thing the run holds, and read no more: let go
         outputs = {"summary": SUMMARY, "timeline": "timeline.csv"}
         written = [SUMMARY, "timeline.csv"]
         if not run.interrupted:
@@ -215,18 +212,13 @@ def analyse_bag(
         summary["results_counts"] = run.sink_counts if not run.interrupted else {}
         write_summary(files.path(SUMMARY), summary)
         files.commit(written)
-    except BagInputError as err:
+    except BaseException as err:  # also a second signal (KeyboardInterrupt): nothing half-named
         if files is not None:
             files.abort()
-        return BagOutcome(str(bag), str(out_dir), EXIT_BAD_INPUT, str(err))
-    except (IncompleteBagError, BagError) as err:
-        if files is not None:
-            files.abort()
-        return BagOutcome(str(bag), str(out_dir), EXIT_INCOMPLETE, str(err))
-    except BaseException:  # a second signal (KeyboardInterrupt) or a bug: nothing half-named
-        if files is not None:
-            files.abort()
-        raise
+        if not isinstance(err, BagError):
+            raise
+        code = EXIT_BAD_INPUT if isinstance(err, BagInputError) else EXIT_INCOMPLETE
+        return BagOutcome(str(bag), str(out_dir), code, str(err))
     if run.interrupted:
         code = exit_status(run.interrupted)
     else:

@@ -23,7 +23,7 @@ from chatter_monitor.sessions.drive import (
     simulate_manoeuvre,
     waypoint_equilibria,
 )
-from chatter_monitor.sessions.manoeuvre import load_setup_parameters
+from chatter_monitor.sessions.manoeuvre import Setup, load_setup_parameters
 from chatter_monitor.sessions.messages import (
     GROUND_TRUTH_OPERATING_POINT,
     GROUND_TRUTH_STATE,
@@ -42,7 +42,7 @@ from chatter_monitor.sessions.recording import record_session, sample_grid
 if TYPE_CHECKING:
     from collections.abc import Callable, Mapping
 
-    from chatter_monitor.sessions.manoeuvre import Manoeuvre, Setup
+    from chatter_monitor.sessions.manoeuvre import Manoeuvre
     from chatter_monitor.sessions.sensors import SensorSuite
 
 __all__ = ["SETUP_CUSTOM_DATA_KEY", "SessionResult", "make_session", "session_setup"]
@@ -187,7 +187,7 @@ def make_session(
     out = Path(out)
     setup = m.setup
     if params is not None:
-        setup = setup.with_params(params, Path(params))
+        setup = Setup(params, Path(params), setup.changes)
     if changes:
         setup = setup.with_changes(changes)
     seed = m.seed if seed is None else seed
@@ -198,14 +198,10 @@ def make_session(
     inputs = manoeuvre_inputs(m, path, p)
     prediction = predict(path, p, m.duration)
     grid = sample_grid(m.sensors, m.duration)
-
-    def simulated(done: float, total: float) -> None:
-        if progress is not None:
-            progress("simulate", done, total)
-
-    result = simulate_manoeuvre(path, inputs, p, grid.times, m.duration, simulated)
-    if progress is not None:
-        progress("write", 0.0, 1.0)
+    report = progress or (lambda stage, done, total: None)
+    result = simulate_manoeuvre(path, inputs, p, grid.times, m.duration,
+                                lambda done, total: report("simulate", done, total))
+    report("write", 0.0, 1.0)
     setup_text = _dump(session_setup(out.name, m, setup, seed, prediction))
     factory = MessageFactory()
     records = record_session(grid=grid, result=result, inputs=inputs, path=path, p=p,
@@ -213,7 +209,6 @@ def make_session(
                              start_ns=m.start_time_ns, setup_text=setup_text, factory=factory)
     bag = write_bag(out, TOPICS, records, factory.typestore,
                     custom_data={SETUP_CUSTOM_DATA_KEY: setup_text}, force=force)
-    if progress is not None:
-        progress("write", 1.0, 1.0)
+    report("write", 1.0, 1.0)
     return SessionResult(bag=bag, setup=setup, seed=seed, prediction=prediction,
                          setup_text=setup_text, simulation_wall_s=result.wall_time)
