@@ -1,26 +1,19 @@
 """The input adapters in bulk, straight from CDR bytes: numpy over fixed-layout messages.
 
-An offline analysis spends most of its reading time deserialising messages one by one, yet
-the inputs are fixed-layout messages: every message of a topic has the same frame_id length
-(and, for a JointState, the same joint names), so each value sits at the same byte offset in
-every message. :func:`bulk_adapter` gives, for a (role, message type) the per-message
-adapters of :mod:`msg_adapters.adapters` know, a :class:`BulkAdapter` that takes a batch of
-raw CDR messages of one topic and returns, per message, exactly what the per-message adapter
-and :func:`msg_adapters.adapters.channel_samples` return: the header stamp (None without one
-or with a zero stamp) and the (channel, value) samples, computed with the same float
-operations, so that the values are bit-identical.
-
-:meth:`BulkAdapter.decode_one` does the same for one message (the node's raw
-subscriptions): its layout is the last message's while the fixed bytes match, the doubles are
-read with ``struct`` and the values computed with the adapters' own :mod:`msg_adapters.frames`
-functions, skipping the deserialisation into a message object.
+Every message of an input topic has the same frame_id length (and, for a JointState, the
+same joint names), so each value sits at the same byte offset in every message.
+:func:`bulk_adapter` gives, for a (role, message type) of :mod:`msg_adapters.adapters`, a
+:class:`BulkAdapter` whose :meth:`~BulkAdapter.decode` takes a batch of raw CDR messages of
+one topic and :meth:`~BulkAdapter.decode_one` one message (the node's raw subscriptions).
+Both return what the per-message adapter and :func:`msg_adapters.adapters.channel_samples`
+return, the header stamp (None without one or with a zero stamp) and the (channel, value)
+samples, computed with the same float operations, so that the values are bit-identical.
 
 A batch is decoded in bulk only when its layout is provably fixed: little-endian CDR, every
 message of the same length, and every length and count field (and every joint name) equal
 to the first message's, whose layout is parsed field by field. Anything else (a different
 frame_id length, a truncated message, another joint list, a missing joint) returns None and
-the caller decodes that batch message by message, where the per-message path says what is
-wrong. No ROS here.
+the caller decodes message by message, where the per-message path says what is wrong.
 
 CDR (OMG XCDR1, as rmw serialises ROS 2 messages): a 4-byte encapsulation header (0x00 0x01
 for little-endian), then the fields in order, each aligned to its size relative to the end
@@ -47,7 +40,6 @@ Samples = tuple[tuple[str, float], ...]
 
 _LE = b"\x00\x01"  # CDR_LE encapsulation identifier
 _ORIGIN = 4  # alignment is relative to the end of the encapsulation header
-_HEADER_END = 16  # stamp.sec (4), stamp.nanosec (8), frame_id length (12), frame_id (16)
 _DOUBLE = struct.Struct("<d")
 _STAMP = struct.Struct("<iI")  # builtin_interfaces/Time: int32 sec, uint32 nanosec
 _STAMP_BE = struct.Struct(">iI")
@@ -76,6 +68,11 @@ class _Layout(NamedTuple):
     has_header: bool
 
 
+_LayoutParser = Callable[[bytes, Mapping[str, Any]], _Layout | None]
+_BatchValues = Callable[[dict[str, np.ndarray], Mapping[str, Any]], list[Samples]]
+_OneValue = Callable[[dict[str, float], Mapping[str, Any]], Samples]
+
+
 def _align(pos: int, n: int) -> int:
     return _ORIGIN + -(-(pos - _ORIGIN) // n) * n
 
@@ -84,24 +81,24 @@ def _u32(raw: bytes, pos: int) -> int:
     return int(struct.unpack_from("<I", raw, pos)[0])
 
 
-def _header(raw: bytes) -> tuple[int, list[tuple[int, int]]]:
-    """The position after std_msgs/Header and its fixed ranges (the frame_id).
+def _string(raw: bytes, pos: int) -> tuple[str, int]:
+    """The CDR string at ``pos`` (aligned to 4) and the position after it.
 
-    The frame_id must be the same in the whole batch, and valid, NUL-terminated UTF-8 (as a
-    deserialiser would insist): a batch that passes would deserialise message by message.
+    ValueError unless it is NUL-terminated UTF-8, as a deserialiser would insist: a batch
+    that passes would deserialise message by message.
     """
-    n = _u32(raw, 12)
-    frame = raw[_HEADER_END:_HEADER_END + n]
-    if n < 1 or len(frame) != n or frame[-1:] != b"\x00":
-        raise ValueError("not a NUL-terminated frame_id")
-    frame[:-1].decode("utf-8")
-    return _HEADER_END + n, [(0, 2), (12, _HEADER_END + n)]
+    pos = _align(pos, 4)
+    n = _u32(raw, pos)
+    text = raw[pos + 4:pos + 4 + n]
+    if n < 1 or len(text) != n or text[-1:] != b"\x00":
+        raise ValueError("not a NUL-terminated string")
+    return text[:-1].decode("utf-8"), pos + 4 + n
 
 
-def _vector_fields(names: Sequence[str], after: int) -> dict[str, int]:
-    """Byte offsets of consecutive float64 fields, the first aligned after ``after``."""
-    start = _align(after, 8)
-    return {name: start + 8 * i for i, name in enumerate(names)}
+def _header(raw: bytes) -> tuple[int, list[tuple[int, int]]]:
+    """The position after std_msgs/Header and its fixed ranges (encapsulation, frame_id)."""
+    _, end = _string(raw, 12)  # after stamp.sec and stamp.nanosec
+    return end, [(0, 2), (12, end)]
 
 
 def _ends_at(raw: bytes, end: int) -> bool:
@@ -109,31 +106,27 @@ def _ends_at(raw: bytes, end: int) -> bool:
     return 0 <= len(raw) - end < 8
 
 
-def _twist_layout(raw: bytes, options: Mapping[str, Any]) -> _Layout | None:
-    pos, fixed = _header(raw)
-    doubles = _vector_fields(("linear_x",), pos)
-    end = doubles["linear_x"] + 6 * 8  # twist: linear, angular
-    return _Layout(len(raw), tuple(fixed), doubles, True) if _ends_at(raw, end) else None
+def _stamped_layout(names: tuple[str | None, ...]) -> _LayoutParser:
+    """The layout of a header followed by the float64 fields ``names`` (None: not read)."""
+
+    def layout(raw: bytes, options: Mapping[str, Any]) -> _Layout | None:
+        pos, fixed = _header(raw)
+        start = _align(pos, 8)
+        if not _ends_at(raw, start + 8 * len(names)):
+            return None
+        doubles = {name: start + 8 * i for i, name in enumerate(names) if name is not None}
+        return _Layout(len(raw), tuple(fixed), doubles, True)
+
+    return layout
 
 
-def _wrench_layout(raw: bytes, options: Mapping[str, Any]) -> _Layout | None:
-    pos, fixed = _header(raw)
-    doubles = _vector_fields(("fx", "fy", "fz"), pos)
-    end = doubles["fx"] + 6 * 8  # wrench: force, torque
-    return _Layout(len(raw), tuple(fixed), doubles, True) if _ends_at(raw, end) else None
-
-
-def _imu_layout(raw: bytes, options: Mapping[str, Any]) -> _Layout | None:
-    pos, fixed = _header(raw)
-    # orientation (x, y, z, w), orientation_covariance[9], angular_velocity (x, y, z), its
-    # covariance[9], linear_acceleration (x, y, z), its covariance[9]
-    names = ("qx", "qy", "qz", "qw", *(f"c{i}" for i in range(9)), "wx", "wy", "wz")
-    fields = _vector_fields(names, pos)
-    if not _ends_at(raw, fields["qx"] + 37 * 8):
-        return None
-    return _Layout(len(raw), tuple(fixed),
-                   {k: v for k, v in fields.items() if k in ("qx", "qy", "qz", "qw", "wz")},
-                   True)
+_UNREAD3 = (None, None, None)
+_twist_layout = _stamped_layout(("linear_x", None, None, *_UNREAD3))  # linear, angular
+_wrench_layout = _stamped_layout(("fx", "fy", "fz", *_UNREAD3))  # force, torque
+# orientation (x, y, z, w), its covariance[9], angular_velocity (x, y, z), its covariance[9],
+# linear_acceleration (x, y, z), its covariance[9]
+_imu_layout = _stamped_layout(("qx", "qy", "qz", "qw", *(None,) * 9, None, None, "wz",
+                               *(None,) * 21))
 
 
 def _float64_layout(raw: bytes, options: Mapping[str, Any]) -> _Layout | None:
@@ -142,8 +135,7 @@ def _float64_layout(raw: bytes, options: Mapping[str, Any]) -> _Layout | None:
         raw, start + 8) else None
 
 
-def _joint_layout(array: str, default_joint: str) -> Callable[[bytes, Mapping[str, Any]],
-                                                                _Layout | None]:
+def _joint_layout(array: str, default_joint: str) -> _LayoutParser:
     """The layout of a JointState's ``array`` (position or velocity) at the chosen joint."""
 
     def layout(raw: bytes, options: Mapping[str, Any]) -> _Layout | None:
@@ -154,34 +146,30 @@ def _joint_layout(array: str, default_joint: str) -> Callable[[bytes, Mapping[st
         pos += 4
         names: list[str] = []
         for _ in range(count):
-            pos = _align(pos, 4)
-            n = _u32(raw, pos)
-            name = raw[pos + 4:pos + 4 + n]
-            if n < 1 or len(name) != n or name[-1:] != b"\x00":
-                return None
-            names.append(name[:-1].decode("utf-8"))
-            pos += 4 + n
+            name, pos = _string(raw, pos)
+            names.append(name)
         fixed.append((names_start, pos))  # the joint names: the same in every message
         joint = str(options.get("joint", default_joint))
         if joint not in names:
             return None  # the per-message adapter says so
         index = names.index(joint)
-        offsets: dict[str, int] = {}
+        value_at = 0
         for which in ("position", "velocity", "effort"):
             pos = _align(pos, 4)
             n = _u32(raw, pos)
             fixed.append((pos, pos + 4))
             pos += 4
             start = _align(pos, 8) if n else pos
-            offsets[which] = start
-            if which == array and index >= n:
-                return None  # no value for the joint: the per-message adapter says so
+            if which == array:
+                if index >= n:
+                    return None  # no value for the joint: the per-message adapter says so
+                value_at = start + 8 * index
             pos = start + 8 * n
         if not _ends_at(raw, pos):
             # more than alignment padding after it (Fast DDS pads an empty trailing array
             # to 8): not the layout parsed
             return None
-        return _Layout(len(raw), tuple(fixed), {"value": offsets[array] + 8 * index}, True)
+        return _Layout(len(raw), tuple(fixed), {"value": value_at}, True)
 
     return layout
 
@@ -189,13 +177,8 @@ def _joint_layout(array: str, default_joint: str) -> Callable[[bytes, Mapping[st
 class BulkAdapter:
     """Decodes batches of one (role, message type) from CDR (see the module docstring)."""
 
-    def __init__(self, role: str, type_name: str,
-                 layout: Callable[[bytes, Mapping[str, Any]], _Layout | None],
-                 values: Callable[[dict[str, np.ndarray], Mapping[str, Any]], list[Samples]],
-                 options: Mapping[str, Any],
-                 value: Callable[[dict[str, float], Mapping[str, Any]], Samples]) -> None:
-        self.role = role
-        self.type_name = type_name
+    def __init__(self, layout: _LayoutParser, values: _BatchValues, value: _OneValue,
+                 options: Mapping[str, Any]) -> None:
         self._layout = layout
         self._values = values
         self._value = value
@@ -264,16 +247,31 @@ class BulkAdapter:
         return stamp, self._value(fields, self._options)
 
 
-def _speed(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samples]:
-    return [(("speed", v),) for v in f["linear_x"].tolist()]
+# Per role, the samples from the float64 fields: of a batch (arrays, the same float
+# operations element by element) and of one message (the adapters' own frames functions).
 
+def _channel(channel: str, key: str) -> tuple[_BatchValues, _OneValue]:
+    """One channel, the field ``key`` as it is."""
 
-def _float64_channel(channel: str) -> Callable[[dict[str, np.ndarray], Mapping[str, Any]],
-                                               list[Samples]]:
     def values(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samples]:
-        return [((channel, v),) for v in f["data"].tolist()]
+        return [((channel, v),) for v in f[key].tolist()]
 
-    return values
+    def value(f: dict[str, float], options: Mapping[str, Any]) -> Samples:
+        return ((channel, f[key]),)
+
+    return values, value
+
+
+def _swingarm(key: str) -> tuple[_BatchValues, _OneValue]:
+    """The swingarm angle from the field ``key`` (adapters.swingarm_angle)."""
+
+    def values(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samples]:
+        return [(("swingarm_angle", swingarm_angle(v, options)),) for v in f[key].tolist()]
+
+    def value(f: dict[str, float], options: Mapping[str, Any]) -> Samples:
+        return (("swingarm_angle", swingarm_angle(f[key], options)),)
+
+    return values, value
 
 
 def _roll_imu(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samples]:
@@ -287,20 +285,9 @@ def _roll_imu(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samp
             for a, b, wz in zip(num, den, f["wz"].tolist(), strict=True)]
 
 
-def _roll_float64(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samples]:
-    return [(("roll", v),) for v in f["data"].tolist()]
-
-
-def _swingarm_from(key: str) -> Callable[[dict[str, np.ndarray], Mapping[str, Any]],
-                                         list[Samples]]:
-    def values(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samples]:
-        return [(("swingarm_angle", swingarm_angle(v, options)),) for v in f[key].tolist()]
-
-    return values
-
-
-def _wheel_joint(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samples]:
-    return [(("wheel_speed", v),) for v in f["value"].tolist()]
+def _roll_imu_one(f: dict[str, float], options: Mapping[str, Any]) -> Samples:
+    return (("roll", quaternion_roll(f["qx"], f["qy"], f["qz"], f["qw"])),
+            ("yaw_rate", rep103_to_sae_yaw_rate(f["wz"])))
 
 
 def _wrench(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samples]:
@@ -309,51 +296,25 @@ def _wrench(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Sample
             zip(f["fx"].tolist(), f["fy"].tolist(), f["fz"].tolist(), strict=True)]
 
 
-# One message: the per-message adapters' arithmetic, on the fields read from the bytes.
-
-def _one(channel: str, key: str) -> Callable[[dict[str, float], Mapping[str, Any]], Samples]:
-    def value(f: dict[str, float], options: Mapping[str, Any]) -> Samples:
-        return ((channel, f[key]),)
-
-    return value
-
-
-def _roll_imu_one(f: dict[str, float], options: Mapping[str, Any]) -> Samples:
-    return (("roll", quaternion_roll(f["qx"], f["qy"], f["qz"], f["qw"])),
-            ("yaw_rate", rep103_to_sae_yaw_rate(f["wz"])))
-
-
-def _swingarm_one(key: str) -> Callable[[dict[str, float], Mapping[str, Any]], Samples]:
-    def value(f: dict[str, float], options: Mapping[str, Any]) -> Samples:
-        return (("swingarm_angle", swingarm_angle(f[key], options)),)
-
-    return value
-
-
 def _wrench_one(f: dict[str, float], options: Mapping[str, Any]) -> Samples:
     fx, fy, fz = rep103_to_sae_vector(f["fx"], f["fy"], f["fz"])
     return (("fx", fx), ("fy", fy), ("fz", fz))
 
 
-_BULK: dict[tuple[str, str], tuple[Callable[..., _Layout | None], Callable[..., list[Samples]],
-                                   Callable[..., Samples]]]
-_BULK = {
-    ("speed", "geometry_msgs/msg/TwistStamped"): (_twist_layout, _speed,
-                                                  _one("speed", "linear_x")),
-    ("speed", "std_msgs/msg/Float64"): (_float64_layout, _float64_channel("speed"),
-                                        _one("speed", "data")),
+_BULK: dict[tuple[str, str], tuple[_LayoutParser, _BatchValues, _OneValue]] = {
+    ("speed", "geometry_msgs/msg/TwistStamped"): (_twist_layout,
+                                                  *_channel("speed", "linear_x")),
+    ("speed", "std_msgs/msg/Float64"): (_float64_layout, *_channel("speed", "data")),
     ("roll", "sensor_msgs/msg/Imu"): (_imu_layout, _roll_imu, _roll_imu_one),
-    ("roll", "std_msgs/msg/Float64"): (_float64_layout, _roll_float64, _one("roll", "data")),
+    ("roll", "std_msgs/msg/Float64"): (_float64_layout, *_channel("roll", "data")),
     ("suspension", "sensor_msgs/msg/JointState"): (_joint_layout("position", "swingarm"),
-                                                   _swingarm_from("value"),
-                                                   _swingarm_one("value")),
-    ("suspension", "std_msgs/msg/Float64"): (_float64_layout, _swingarm_from("data"),
-                                             _swingarm_one("data")),
+                                                   *_swingarm("value")),
+    ("suspension", "std_msgs/msg/Float64"): (_float64_layout, *_swingarm("data")),
     ("tyre_force", "geometry_msgs/msg/WrenchStamped"): (_wrench_layout, _wrench, _wrench_one),
     ("wheel_speed", "sensor_msgs/msg/JointState"): (_joint_layout("velocity", "rear_wheel"),
-                                                    _wheel_joint, _one("wheel_speed", "value")),
-    ("wheel_speed", "std_msgs/msg/Float64"): (_float64_layout, _float64_channel("wheel_speed"),
-                                              _one("wheel_speed", "data")),
+                                                    *_channel("wheel_speed", "value")),
+    ("wheel_speed", "std_msgs/msg/Float64"): (_float64_layout,
+                                              *_channel("wheel_speed", "data")),
 }
 
 BULK_TYPES = frozenset(_BULK)
@@ -366,27 +327,19 @@ def bulk_adapter(role: str, type_name: str,
 
     None if there is none (decode message by message).
     """
-    key = (role, normalise_type_name(type_name))
-    if key not in _BULK:
-        return None
-    layout, values, value = _BULK[key]
-    return BulkAdapter(role, key[1], layout, values, options or {}, value)
+    decoder = _BULK.get((role, normalise_type_name(type_name)))
+    return None if decoder is None else BulkAdapter(*decoder, options or {})
 
 
 def float64_cdr(value: float) -> bytes:
-    """std_msgs/Float64 as CDR (little-endian), as rmw and rosbags' serialize_cdr write it.
-
-    Six of these a cycle (the node's figures, the results bag's): packed directly, not
-    through a generic serialiser.
-    """
+    """std_msgs/Float64 as CDR (little-endian), as rmw and rosbags' serialize_cdr write it."""
     return _LE + b"\x00\x00" + _DOUBLE.pack(value)
 
 
 def clock_ns(raw: bytes) -> int | None:
     """rosgraph_msgs/Clock read from its CDR bytes (either byte order): the time in ns.
 
-    None if the bytes are not a Clock (another length or encapsulation). The node's own
-    /clock subscription reads every tick with it, in order with the inputs.
+    None if the bytes are not a Clock (another length or encapsulation).
     """
     if len(raw) != 4 + _STAMP.size:
         return None
@@ -416,14 +369,10 @@ def _multiarray_data_start(raw: bytes) -> tuple[str, int, int]:
     pos += 4
     label = ""
     for i in range(n_dims):  # MultiArrayDimension: string label, uint32 size, uint32 stride
-        pos = _align(pos, 4)
-        length = _u32(raw, pos)
-        text = raw[pos + 4:pos + 4 + length]
-        if length < 1 or len(text) != length or text[-1:] != b"\x00":
-            raise ValueError("not a NUL-terminated label")
+        text, pos = _string(raw, pos)
         if i == 0:
-            label = text[:-1].decode("utf-8")
-        pos = _align(pos + 4 + length, 4) + 8
+            label = text
+        pos = _align(pos, 4) + 8
     pos = _align(pos, 4) + 4  # layout.data_offset
     pos = _align(pos, 4)
     count = _u32(raw, pos)
