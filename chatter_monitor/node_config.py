@@ -19,9 +19,9 @@ import yaml
 
 from chatter_monitor.estimator import EstimatorSettings
 from chatter_monitor.health import Thresholds
+from msg_adapters import ROLES
 
 __all__ = [
-    "INPUT_ROLES",
     "PARAMETERS",
     "InputConfig",
     "NodeConfig",
@@ -29,10 +29,6 @@ __all__ = [
     "config_from_values",
     "load_node_config",
 ]
-
-INPUT_ROLES = ("speed", "roll", "suspension", "tyre_force", "wheel_speed")
-"""The node's inputs; ``wheel_speed`` is optional (empty topic: not subscribed)."""
-
 
 @dataclass(frozen=True)
 class ParameterSpec:
@@ -78,6 +74,11 @@ def _inputs() -> list[ParameterSpec]:
     return out
 
 
+def _threshold(name: str, description: str, lo: float, hi: float) -> ParameterSpec:
+    """``thresholds.<name>``, its default the :class:`~chatter_monitor.health.Thresholds` one."""
+    return ParameterSpec(f"thresholds.{name}", getattr(Thresholds, name), description, lo, hi)
+
+
 PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("motorcycle_params", "",
                   "motorcycle parameter file (YAML); empty: the bundled reference set"),
@@ -111,22 +112,15 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   0.5, 100.0),
     ParameterSpec("analysis.speed_max", 150.0,
                   "highest speed of the critical-speed search (m/s)", 1.0, 200.0),
-    ParameterSpec("thresholds.warn_speed_margin", 10.0,
-                  "WARN below this speed margin (m/s)", -100.0, 100.0),
-    ParameterSpec("thresholds.warn_damping_ratio", 0.005,
-                  "WARN below this driveline damping ratio", -1.0, 1.0),
-    ParameterSpec("thresholds.warn_chatter_risk", 0.2,
-                  "WARN above this chatter risk (probability)", 0.0, 1.0),
-    ParameterSpec("thresholds.error_real_part", 0.0,
-                  "ERROR above this driveline real part (1/s)", -10.0, 10.0),
-    ParameterSpec("thresholds.hysteresis_speed_margin", 2.0,
-                  "band that clears a speed-margin WARN (m/s)", 0.0, 100.0),
-    ParameterSpec("thresholds.hysteresis_damping_ratio", 0.001,
-                  "band that clears a damping WARN", 0.0, 1.0),
-    ParameterSpec("thresholds.hysteresis_chatter_risk", 0.05,
-                  "band that clears a risk WARN", 0.0, 1.0),
-    ParameterSpec("thresholds.hysteresis_real_part", 0.05,
-                  "band that clears an ERROR (1/s)", 0.0, 10.0),
+    _threshold("warn_speed_margin", "WARN below this speed margin (m/s)", -100.0, 100.0),
+    _threshold("warn_damping_ratio", "WARN below this driveline damping ratio", -1.0, 1.0),
+    _threshold("warn_chatter_risk", "WARN above this chatter risk (probability)", 0.0, 1.0),
+    _threshold("error_real_part", "ERROR above this driveline real part (1/s)", -10.0, 10.0),
+    _threshold("hysteresis_speed_margin", "band that clears a speed-margin WARN (m/s)",
+               0.0, 100.0),
+    _threshold("hysteresis_damping_ratio", "band that clears a damping WARN", 0.0, 1.0),
+    _threshold("hysteresis_chatter_risk", "band that clears a risk WARN", 0.0, 1.0),
+    _threshold("hysteresis_real_part", "band that clears an ERROR (1/s)", 0.0, 10.0),
 )
 """Every parameter of chatter_monitor_node."""
 
@@ -158,7 +152,7 @@ class NodeConfig:
     def inputs(self) -> tuple[InputConfig, ...]:
         """The subscribed inputs (wheel speed only when its topic is set)."""
         out = []
-        for role in INPUT_ROLES:
+        for role in ROLES:
             topic = self.values[f"inputs.{role}.topic"]
             if not topic:
                 continue

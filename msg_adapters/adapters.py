@@ -13,7 +13,6 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from msg_adapters.errors import AdapterError
 from msg_adapters.frames import quaternion_roll, rep103_to_sae_vector, rep103_to_sae_yaw_rate
 
 __all__ = [
@@ -21,6 +20,7 @@ __all__ = [
     "ROLES",
     "ROLE_CHANNELS",
     "Adapter",
+    "AdapterError",
     "RollSample",
     "adapter_for",
     "channel_samples",
@@ -28,6 +28,11 @@ __all__ = [
     "stamp_ns",
     "swingarm_angle",
 ]
+
+
+class AdapterError(ValueError):
+    """A message cannot be converted: wrong type for the role, missing joint or field."""
+
 
 Adapter = Callable[[Any, Mapping[str, Any]], tuple[int | None, Any]]
 
