@@ -1,13 +1,13 @@
 """Which executor spins the node, and the loop that spins it.
 
 rclpy's ``EventsExecutor`` keeps up with several 1 kHz inputs where the single-threaded
-executor drops messages (the README's measurement, "The node"), but this
-wheel's has a defect: ``spin()`` and ``spin_until_future_complete(timeout_sec=None)`` never
-run callbacks (they busy-loop), while ``spin_once(timeout_sec=...)`` in a loop works. So the
-node never calls ``spin()``: :func:`spin_until` calls ``spin_once`` with a finite timeout until
-asked to stop, and :func:`make_executor` first checks that the EventsExecutor really runs a
-callback that way, falling back to ``SingleThreadedExecutor`` when it is missing (an rclpy
-without ``rclpy.experimental``), fails to build, or does not run the check's timer.
+executor drops messages (docs/performance.md), but this wheel's has a defect: ``spin()`` and
+``spin_until_future_complete(timeout_sec=None)`` never run callbacks (they busy-loop), while
+``spin_once(timeout_sec=...)`` in a loop works. So the node never calls ``spin()``:
+:func:`spin_until` calls ``spin_once`` with a finite timeout until asked to stop, and
+:func:`make_executor` first checks that the EventsExecutor really runs a callback that way,
+falling back to ``SingleThreadedExecutor`` when it is missing (an rclpy without
+``rclpy.experimental``), fails to build, or does not run the check's timer.
 """
 
 from __future__ import annotations
@@ -116,8 +116,8 @@ def spin_until(executor: Executor, stop: threading.Event,
     """Spin with ``spin_once(timeout_sec=timeout_s)`` until ``stop`` is set (or shutdown).
 
     The context is asked whether it is still up every ``timeout_s`` rather than after each
-    callback: under a 4 kHz input load the question (a lock and a call) cost 8 % of the
-    thread.
+    callback: the question takes a lock and a call, which thousands of callbacks a second
+    would pay each time.
     """
     context, clock = executor.context, time.monotonic
     check_at = 0.0

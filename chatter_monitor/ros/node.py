@@ -67,7 +67,7 @@ from chatter_monitor.driveline_status import RateMeter, driveline_key_values
 from chatter_monitor.health import HealthMonitor, Level
 from chatter_monitor.inputs import InputDispatcher
 from chatter_monitor.model import ParameterError, load_parameters
-from chatter_monitor.node_config import PARAMETERS, NodeConfig, check_value, config_from_values
+from chatter_monitor.node_config import PARAMETERS, NodeConfig, config_from_values
 from chatter_monitor.online import CycleResult, OnlineAnalyzer
 from chatter_monitor.ros.diagnostics import diagnostic_array
 from chatter_monitor.ros.errors import NodeConfigError
@@ -505,27 +505,16 @@ class ChatterMonitorNode(Node):
         changes = {p.name: p.value for p in parameters if p.name in PARAMETER_NAMES}
         if not changes:
             return SetParametersResult(successful=True)
-        problem = None
-        for name, value in changes.items():
-            problem = check_value(name, value)
-            if problem is not None:
-                break
-        config = loaded = None
-        if problem is None:
-            try:
-                config = config_from_values({**self._config.values, **changes})
-            except ValueError as err:
-                problem = str(err)
-        if problem is None and config is not None and "motorcycle_params" in changes:
-            try:  # the same path again reloads the file
+        try:
+            config = config_from_values({**self._config.values, **changes})
+            loaded = None
+            if "motorcycle_params" in changes:  # the same path again reloads the file
                 loaded = load_motorcycle(config["motorcycle_params"])
-            except ParameterError as err:
-                problem = str(err)
-        if problem is not None or config is None:
-            self._last_rejected_change = f"{', '.join(changes)}: {problem}"
+        except (ValueError, ParameterError) as err:
+            self._last_rejected_change = f"{', '.join(changes)}: {err}"
             self.get_logger().warning(f"parameter change rejected, nothing changed: "
                                       f"{self._last_rejected_change}")
-            return SetParametersResult(successful=False, reason=problem or "")
+            return SetParametersResult(successful=False, reason=str(err))
         self._apply(config, loaded)
         self.get_logger().info("parameters changed: " + ", ".join(
             f"{name} = {value!r}" for name, value in changes.items()))
@@ -591,10 +580,9 @@ def main(args: list[str] | None = None) -> int:
             choice = make_executor(node, node.config["executor"])
             node.executor_name = choice.name
             node.get_logger().info(f"spinning with the {choice.name} executor: {choice.reason}")
-            # A full garbage collection walks every tracked object: after start-up (rclpy,
-            # numpy, scipy, the model) ~57 000 of them, 30-50 ms here, which a 10 ms cycle
-            # cannot hide (make soak: a 48 ms cycle, its missed cycles). They live as long as
-            # the node does, so the collector is told to leave them alone.
+            # A full garbage collection walks every tracked object, and after start-up (rclpy,
+            # numpy, scipy, the model) they are many enough for a pause longer than a cycle.
+            # They live as long as the node does, so the collector is told to leave them alone.
             gc.collect()
             gc.freeze()
             spin_until(choice.executor, stop)
