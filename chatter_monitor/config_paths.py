@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -18,18 +19,13 @@ def config_dir() -> Path:
     """
     if _SOURCE_CONFIG.is_dir():
         return _SOURCE_CONFIG
-    for prefix in (Path(sys.prefix), *_ament_prefixes()):
+    ament = [Path(p) for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+    for prefix in (Path(sys.prefix), *ament):
         candidate = prefix / "share" / "chatter_monitor" / "config"
         if candidate.is_dir():
             return candidate
     raise FileNotFoundError("chatter_monitor config/ folder not found in the source tree or "
                             "under share/chatter_monitor of any install prefix")
-
-
-def _ament_prefixes() -> list[Path]:
-    import os
-
-    return [Path(p) for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
 
 
 def config_file(name: str) -> Path:

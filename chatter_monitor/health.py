@@ -40,22 +40,20 @@ class Level(enum.IntEnum):
 
 @dataclass(frozen=True)
 class Thresholds:
-    """Where WARN and ERROR start, and the bands that clear them."""
+    """Where WARN and ERROR start, and the bands that clear them (in the figures' units).
+
+    Each field is the node parameter ``thresholds.<field>``, described in
+    :data:`chatter_monitor.node_config.PARAMETERS`.
+    """
 
     warn_speed_margin: float = 10.0
-    """WARN when the speed margin falls below this (m/s)"""
     warn_damping_ratio: float = 0.005
-    """WARN when the driveline damping ratio falls below this"""
     warn_chatter_risk: float = 0.2
-    """WARN when the chatter risk rises above this"""
     error_real_part: float = 0.0
-    """ERROR when the driveline real part rises above this (1/s)"""
     hysteresis_speed_margin: float = 2.0
-    """m/s"""
     hysteresis_damping_ratio: float = 0.001
     hysteresis_chatter_risk: float = 0.05
     hysteresis_real_part: float = 0.05
-    """1/s"""
 
 
 class HealthMonitor:
