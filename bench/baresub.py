@@ -35,11 +35,9 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     import rclpy
-    from geometry_msgs.msg import TwistStamped, WrenchStamped
     from rclpy.signals import SignalHandlerOptions
-    from sensor_msgs.msg import Imu, JointState
 
-    from bench.loadpub import TOPICS
+    from bench.loadpub import TOPICS, message_types
     from chatter_monitor.ros.executor import make_executor, spin_until
     from chatter_monitor.ros.node import input_qos
 
@@ -63,8 +61,7 @@ def main(argv: list[str] | None = None) -> int:
         timer_calls[0] += 1
 
     qos = input_qos("best_effort", 100)
-    types = {"speed": TwistStamped, "roll": Imu, "suspension": JointState,
-             "tyre_force": WrenchStamped}
+    types = message_types()
     subs = [node.create_subscription(types[role], topic, partial(on_message, role), qos)
             for role, topic in TOPICS.items()]
     node.create_timer(1.0 / RATE_HZ, on_timer)

@@ -26,7 +26,7 @@ import sys
 import time
 from array import array
 
-__all__ = ["TOPICS", "main"]
+__all__ = ["TOPICS", "main", "message_types"]
 
 TOPICS = {
     "speed": "/vehicle/speed",
@@ -49,14 +49,21 @@ def _args(argv: list[str] | None) -> argparse.Namespace:
     return ap.parse_args(argv)
 
 
+def message_types() -> dict[str, type]:
+    """The message type of each input topic, by role (the node's defaults)."""
+    from geometry_msgs.msg import TwistStamped, WrenchStamped
+    from sensor_msgs.msg import Imu, JointState
+
+    return {"speed": TwistStamped, "roll": Imu, "suspension": JointState,
+            "tyre_force": WrenchStamped}
+
+
 def main(argv: list[str] | None = None) -> int:
     """Publish the load (see the module docstring)."""
     args = _args(argv)
     import numpy as np
     import rclpy
-    from geometry_msgs.msg import TwistStamped, WrenchStamped
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-    from sensor_msgs.msg import Imu, JointState
 
     from bench.common import reference_inputs
 
@@ -71,15 +78,16 @@ def main(argv: list[str] | None = None) -> int:
     qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                      reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.VOLATILE)
-    pubs = {"speed": node.create_publisher(TwistStamped, TOPICS["speed"], qos),
-            "roll": node.create_publisher(Imu, TOPICS["roll"], qos),
-            "suspension": node.create_publisher(JointState, TOPICS["suspension"], qos),
-            "tyre_force": node.create_publisher(WrenchStamped, TOPICS["tyre_force"], qos)}
-    speed, imu, joint, wrench = TwistStamped(), Imu(), JointState(), WrenchStamped()
+    types = message_types()
+    pubs = [node.create_publisher(types[role], topic, qos) for role, topic in TOPICS.items()]
+    speed, imu, joint, wrench = msgs = [types[role]() for role in TOPICS]
+    sends = [(msg, pub.publish) for msg, pub in zip(msgs, pubs, strict=True)]
     joint.name = ["swingarm"]
+    imu.orientation.x, imu.orientation.w = math.sin(op.roll / 2.0), math.cos(op.roll / 2.0)
+    force = wrench.wrench.force
     try:
         deadline = time.monotonic() + WAIT_TIMEOUT_S
-        while any(p.get_subscription_count() < 1 for p in pubs.values()):
+        while any(p.get_subscription_count() < 1 for p in pubs):
             if time.monotonic() > deadline:
                 print("no subscriber on every topic within the wait timeout", file=sys.stderr)
                 return 2
@@ -89,8 +97,6 @@ def main(argv: list[str] | None = None) -> int:
 
         period_ns = round(1e9 / args.rate)
         clock = time.time_ns
-        publish = [pubs["speed"].publish, pubs["roll"].publish, pubs["suspension"].publish,
-                   pubs["tyre_force"].publish]
         sent = 0
         late = 0
         gaps = array("q")  # ns between consecutive ticks' sends
@@ -102,7 +108,6 @@ def main(argv: list[str] | None = None) -> int:
         next_ns = start
         last_tick = start
         k = 0
-        s_roll, c_roll = math.sin(op.roll / 2.0), math.cos(op.roll / 2.0)
         while True:
             now = clock()
             if now >= end_at:
@@ -118,32 +123,19 @@ def main(argv: list[str] | None = None) -> int:
                 next_ns = now
             n = noise[k & 4095]
             k += 1
-            stamp = clock()
-            if sent:
-                gaps.append(stamp - last_tick)
-            last_tick = stamp
-            sec, nsec = divmod(stamp, 1_000_000_000)
-            h = speed.header.stamp
-            h.sec, h.nanosec = sec, nsec
             speed.twist.linear.x = op.speed + 0.05 * n[0]
-            publish[0](speed)
-            stamp = clock()
-            h = imu.header.stamp
-            h.sec, h.nanosec = divmod(stamp, 1_000_000_000)
-            imu.orientation.x, imu.orientation.w = s_roll, c_roll
             imu.angular_velocity.z = -(yaw_rate + 0.002 * n[1])
-            publish[1](imu)
-            stamp = clock()
-            h = joint.header.stamp
-            h.sec, h.nanosec = divmod(stamp, 1_000_000_000)
             joint.position = [op.swingarm_angle + 2e-5 * n[2]]
-            publish[2](joint)
-            stamp = clock()
-            h = wrench.header.stamp
-            h.sec, h.nanosec = divmod(stamp, 1_000_000_000)
-            f = wrench.wrench.force
-            f.x, f.y, f.z = op.fx + 2.0 * n[3], -(op.fy + 2.0 * n[4]), -(op.fz + 2.0 * n[5])
-            publish[3](wrench)
+            force.x, force.y, force.z = (op.fx + 2.0 * n[3], -(op.fy + 2.0 * n[4]),
+                                         -(op.fz + 2.0 * n[5]))
+            tick = clock()
+            if sent:
+                gaps.append(tick - last_tick)
+            last_tick = tick
+            for msg, publish in sends:  # each stamped with its own send time
+                h = msg.header.stamp
+                h.sec, h.nanosec = divmod(clock(), 1_000_000_000)
+                publish(msg)
             sent += 1
             next_ns += period_ns
         stop = clock()
@@ -163,7 +155,6 @@ def main(argv: list[str] | None = None) -> int:
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
-
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -21,8 +21,7 @@ are matched. The figures, all over the load's window (its START to END):
 - latency: for each ``~/speed_margin`` arrival, minus the send stamp of the newest input the
   cycle that published it held (the input that completed its operating point): p50, p99;
   split into that input's age when the cycle started and the cycle start to the arrival;
-  the load's own gaps between sends say how much of the first part the load's stalls are
-  (a shared 2-core machine deschedules the publisher too);
+  the load's own gaps between sends say how much of the first part the load's stalls are;
 - CPU share: utime + stime from ``/proc/<pid>/stat`` over the window / its wall time (of one
   core); the node's over the best bare subscriber's;
 - RSS growth: the node's VmRSS at the end of the load minus after the warm-up (a sixth of
@@ -101,7 +100,7 @@ class _Lines:
         self.proc, self.name, self.log_dir = proc, name, log_dir
 
     def expect(self, word: str, timeout_s: float) -> str:
-        """The rest of the next line starting with ``word`` (other lines are skipped)."""
+        """The next line starting with ``word`` (other lines are skipped)."""
         deadline = time.monotonic() + timeout_s
         stream = self.proc.stdout
         assert stream is not None
@@ -122,7 +121,7 @@ class _Lines:
                 raise RuntimeError(f"{self.name} exited {self.proc.returncode} before "
                                    f"{word}{self._log()}")
             if line.startswith(word):
-                return line[len(word):].strip()
+                return line
 
     def _log(self) -> str:
         path = self.log_dir / f"{self.name}.log"
@@ -169,7 +168,7 @@ def _session(kind: str, seconds: float, warmup: float, log_dir: Path) -> dict[st
         load.expect("END", seconds + 60.0)
         cpu1, t1 = proc_cpu_s(subject.pid), time.perf_counter()
         rss_end = proc_rss_kb(subject.pid)
-        sent = json.loads(_json_line(load))
+        sent = json.loads(load.expect("{", 30.0))  # the load's final JSON line
         time.sleep(1.0)  # the last messages in flight
         code = children.stop(subject, 20.0)
         if kind == "node":
@@ -181,22 +180,6 @@ def _session(kind: str, seconds: float, warmup: float, log_dir: Path) -> dict[st
             "observer": json.loads(obs_out.read_text()) if kind == "node" else None,
             "load": sent, "cpu_share": (cpu1 - cpu0) / (t1 - t0), "rss_warm_kb": rss_warm,
             "rss_end_kb": rss_end, "exit": code}
-
-
-def _json_line(load: _Lines) -> str:
-    """The load's final JSON line."""
-    stream = load.proc.stdout
-    assert stream is not None
-    deadline = time.monotonic() + 30.0
-    while time.monotonic() < deadline:
-        ready, _, _ = select.select([stream], [], [], 0.5)
-        if ready:
-            line = stream.readline()
-            if not line:
-                break
-            if line.startswith("{"):
-                return line
-    raise RuntimeError(f"load: no result line{load._log()}")
 
 
 def _lost(session: dict[str, Any]) -> int:
@@ -254,19 +237,19 @@ def _node_figures(s: dict[str, Any]) -> dict[str, Any]:
         "node_missed_cycles": _missed(real, period),
         "node_missed_cycles_probe": _missed(st, period),
         "node_cycles": len(st),
-        "node_cycle_jitter_p99_ms": percentile(jitter.tolist(), 99),
-        "node_cycle_ms_p50": percentile(cycle_ms.tolist(), 50),
-        "node_cycle_ms_p99": percentile(cycle_ms.tolist(), 99),
+        "node_cycle_jitter_p99_ms": percentile(jitter, 99),
+        "node_cycle_ms_p50": percentile(cycle_ms, 50),
+        "node_cycle_ms_p99": percentile(cycle_ms, 99),
         "node_cycle_ms_max": float(cycle_ms.max()) if len(cycle_ms) else None,
         "node_gc_full_collections": sum(1 for gen, _ in pauses if gen == 2),
         "node_gc_pause_max_ms": max((ms for _, ms in pauses), default=0.0),
-        "node_latency_p50_ms": percentile(latency.tolist(), 50),
-        "node_latency_p99_ms": percentile(latency.tolist(), 99),
+        "node_latency_p50_ms": percentile(latency, 50),
+        "node_latency_p99_ms": percentile(latency, 99),
         "node_latency_max_ms": float(latency.max()) if len(latency) else None,
         "node_latency_samples": len(latency),
-        "node_publish_latency_p99_ms": percentile(publish.tolist(), 99),
-        "node_input_age_at_cycle_p99_ms": percentile(input_age.tolist(), 99),
-        "node_cycle_to_margin_p99_ms": percentile(to_arrival.tolist(), 99),
+        "node_publish_latency_p99_ms": percentile(publish, 99),
+        "node_input_age_at_cycle_p99_ms": percentile(input_age, 99),
+        "node_cycle_to_margin_p99_ms": percentile(to_arrival, 99),
         "node_load_send_gap_p99_ms": load.get("send_gap_p99_ms"),
         "node_load_send_gap_max_ms": load.get("send_gap_max_ms"),
         "node_load_send_gaps_over_2ms": load.get("send_gaps_over_2ms"),
