@@ -9,6 +9,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 if TYPE_CHECKING:
     from chatter_monitor.model.operating_point import OperatingPoint
     from chatter_monitor.model.parameters import MotorcycleParameters
@@ -71,15 +73,9 @@ def median(values: Sequence[float]) -> float:
     return statistics.median(values) if values else math.nan
 
 
-def percentile(values: Sequence[float], q: float) -> float:
-    """The ``q`` percentile (0-100), linear between order statistics."""
-    if not values:
-        return math.nan
-    ordered = sorted(values)
-    pos = (len(ordered) - 1) * q / 100.0
-    lo = math.floor(pos)
-    hi = min(lo + 1, len(ordered) - 1)
-    return ordered[lo] + (ordered[hi] - ordered[lo]) * (pos - lo)
+def percentile(values: Sequence[float] | np.ndarray, q: float) -> float:
+    """The ``q`` percentile (0-100), linear between order statistics (NaN of nothing)."""
+    return float(np.percentile(values, q)) if len(values) else math.nan
 
 
 def interleaved(cases: dict[str, Callable[[], object]], rounds: int,

@@ -59,18 +59,13 @@ class Measured:
     user_s: float
     system_s: float
     max_rss_kb: int
-    """peak resident set of the command: its VmHWM, read from /proc every 20 ms while it
-    runs (``ru_maxrss`` would not do: Linux carries the forking parent's resident set over
-    the exec into it)"""
-    ru_maxrss_kb: int
-    """``ru_maxrss`` from wait4, for reference (at least the parent's size at the fork)"""
+    """peak resident set of the command: its VmHWM, polled from /proc while it runs
+    (``ru_maxrss`` carries the forking parent's resident set over the exec)"""
     stdout: str
     stderr: str
     tree_peak_kb: int = 0
-    """peak resident set of the command and every process it started: the sum of each
-    one's own peak (VmHWM; the command's read every 20 ms, the others' every 0.2 s, as
-    looking for them costs more), an upper bound of their peak together (a command that
-    runs part of its work in a child is held to both; pages both map count twice)"""
+    """the sum of the peak resident sets (VmHWM) of the command and of every process it
+    started: an upper bound of their peak together (pages both map count twice)"""
 
 
 def run_measured(cmd: Sequence[str], *, env: Mapping[str, str] | None = None,
@@ -107,8 +102,7 @@ def run_measured(cmd: Sequence[str], *, env: Mapping[str, str] | None = None,
         out.seek(0)
         err.seek(0)
         return Measured(proc.returncode, wall, usage.ru_utime, usage.ru_stime,
-                        hwm, int(usage.ru_maxrss), out.read(), err.read(),
-                        hwm + sum(peaks.values()))
+                        hwm, out.read(), err.read(), hwm + sum(peaks.values()))
 
 
 def proc_cpu_s(pid: int) -> float:
