@@ -4,7 +4,7 @@ Each panel is one parameter's scaled sensitivity |tau| Re(d lambda / d tau): the
 the driveline real part (1/s) per unit fractional change of the parameter, positive meaning
 an increase destabilises. The parameters are the ones with the largest magnitude anywhere
 in the region; the vertical bar marks where the driveline mode crosses the stability
-boundary (linear interpolation of its real part between the region's points).
+boundary (:func:`~chatter_monitor.model.analysis.onset_fraction`).
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from matplotlib.figure import Figure  # no pyplot: no global state, no display n
 
 from chatter_monitor.config_paths import reference_parameters_path, reference_region_path
 from chatter_monitor.model import analyse_sequence, load_parameters, load_region
+from chatter_monitor.model.analysis import onset_fraction
 from chatter_monitor.model.sensitivity import driveline_sensitivity
 
 N_PARAMETERS = 10
@@ -47,15 +48,6 @@ SYMBOLS = {
 }
 
 
-def _crossing(progress: np.ndarray, real: np.ndarray) -> float | None:
-    """Progress at the first upward zero of the real part (linear interpolation), or None."""
-    for k in range(len(real) - 1):
-        if real[k] < 0.0 <= real[k + 1]:
-            t = -real[k] / (real[k + 1] - real[k])
-            return float(progress[k] + t * (progress[k + 1] - progress[k]))
-    return None
-
-
 def make(out_dir: Path) -> Path:
     """Draw the figure into ``out_dir/fig7_sensitivities.png`` and return its path."""
     p = load_parameters(reference_parameters_path())
@@ -67,8 +59,8 @@ def make(out_dir: Path) -> Path:
     table = np.array([[s.parameters[n].scaled for n in names] for s in sens])  # (points, params)
     order = np.argsort(-np.abs(table).max(axis=0))[:N_PARAMETERS]
     progress = np.linspace(0.0, 100.0, len(region.points))
-    real = np.array([s.real_part for s in sens])
-    cross = _crossing(progress, real)
+    onset = onset_fraction(list(region.points), p)
+    cross = None if onset is None else 100.0 * onset
 
     fig = Figure(figsize=(15, 7.2))
     FigureCanvasAgg(fig)
