@@ -37,7 +37,7 @@ def main(argv: list[str] | None = None) -> int:
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
-    from bench.loadpub import TOPICS, message_types
+    from bench.loadpub import default_inputs
     from chatter_monitor.ros.executor import make_executor, spin_until
     from chatter_monitor.ros.node import input_qos
 
@@ -46,7 +46,8 @@ def main(argv: list[str] | None = None) -> int:
         signal.signal(s, lambda *_: stop.set())
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("chatter_bench_bare")
-    counts = dict.fromkeys(TOPICS, 0)
+    inputs = default_inputs()
+    counts = dict.fromkeys(inputs, 0)
     latency_ns = array("q")
     clock = time.time_ns
 
@@ -61,9 +62,8 @@ def main(argv: list[str] | None = None) -> int:
         timer_calls[0] += 1
 
     qos = input_qos("best_effort", 100)
-    types = message_types()
-    subs = [node.create_subscription(types[role], topic, partial(on_message, role), qos)
-            for role, topic in TOPICS.items()]
+    subs = [node.create_subscription(cls, topic, partial(on_message, role), qos)
+            for role, (topic, cls) in inputs.items()]
     node.create_timer(1.0 / RATE_HZ, on_timer)
     executor, executor_name, _ = make_executor(node, args.executor)
     try:

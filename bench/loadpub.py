@@ -1,20 +1,18 @@
 """The node benchmark's load: the four inputs at a fixed rate each, from a process of its own.
 
-``python -m bench.loadpub --rate 1000 --duration 60 --warmup 10`` publishes
-geometry_msgs/TwistStamped on /vehicle/speed, sensor_msgs/Imu on /vehicle/imu,
-sensor_msgs/JointState on /rear_suspension/joint_states and geometry_msgs/WrenchStamped on
-/rear_tyre/wrench (the node's default inputs), ``--rate`` times a second each, on an absolute
-schedule (a late tick is caught up, a stall of more than 0.1 s restarts the schedule). Each
-message is stamped with its send time (``time.time_ns()``, the node's clock) and carries an
-operating point of the reference braking region (the middle one) with small noise, in the
-REP-103 frames the adapters read. Publishers are reliable, keep-last 100 (a best-effort
-subscriber takes them best effort).
+``python -m bench.loadpub --rate 1000 --duration 60 --warmup 10`` publishes the node's
+default inputs (speed, roll, suspension, tyre force), ``--rate`` times a second each, on an
+absolute schedule (a late tick is caught up, a stall of more than 0.1 s restarts the
+schedule). Each message is stamped with its send time (``time.time_ns()``, the node's clock)
+and carries an operating point of the reference braking region (the middle one) with small
+noise, in the REP-103 frames the adapters read. Publishers are reliable, keep-last 100 (a
+best-effort subscriber takes them best effort).
 
-It waits until every topic has a subscriber (``--subscribers`` each), then ``--settle``
-seconds for discovery to finish both ways, and prints lines the bench reads: ``READY``,
-``START <ns>``, ``WARM <ns>`` (``--warmup`` seconds in), ``END <ns>``, then one JSON line
-with the messages sent per topic, the schedule restarts and the gaps between ticks (how
-steady the load was: p99, largest, how many over 2 ms).
+It waits until every topic has a subscriber, then :data:`SETTLE_S` for discovery to finish
+both ways, and prints lines the bench reads: ``READY``, ``START <ns>``, ``WARM <ns>``
+(``--warmup`` seconds in), ``END <ns>``, then one JSON line with the messages sent per role,
+the schedule restarts and the gaps between ticks (how steady the load was: p99, largest, how
+many over 2 ms).
 """
 
 from __future__ import annotations
@@ -26,15 +24,8 @@ import sys
 import time
 from array import array
 
-__all__ = ["TOPICS", "main", "message_types"]
+__all__ = ["default_inputs", "main"]
 
-TOPICS = {
-    "speed": "/vehicle/speed",
-    "roll": "/vehicle/imu",
-    "suspension": "/rear_suspension/joint_states",
-    "tyre_force": "/rear_tyre/wrench",
-}
-"""The node's default input topics, by role."""
 WAIT_TIMEOUT_S = 60.0
 """Longest wait for a subscriber on every topic."""
 SETTLE_S = 1.0
@@ -49,13 +40,13 @@ def _args(argv: list[str] | None) -> argparse.Namespace:
     return ap.parse_args(argv)
 
 
-def message_types() -> dict[str, type]:
-    """The message type of each input topic, by role (the node's defaults)."""
-    from geometry_msgs.msg import TwistStamped, WrenchStamped
-    from sensor_msgs.msg import Imu, JointState
+def default_inputs() -> dict[str, tuple[str, type]]:
+    """The node's default inputs (the optional wheel speed is off): role -> (topic, type)."""
+    from chatter_monitor.node_config import config_from_values
+    from chatter_monitor.ros.node import message_class
 
-    return {"speed": TwistStamped, "roll": Imu, "suspension": JointState,
-            "tyre_force": WrenchStamped}
+    return {i.role: (i.topic, message_class(i.type_name))
+            for i in config_from_values({}).inputs}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -78,9 +69,9 @@ def main(argv: list[str] | None = None) -> int:
     qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                      reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.VOLATILE)
-    types = message_types()
-    pubs = [node.create_publisher(types[role], topic, qos) for role, topic in TOPICS.items()]
-    speed, imu, joint, wrench = msgs = [types[role]() for role in TOPICS]
+    inputs = default_inputs()
+    pubs = [node.create_publisher(cls, topic, qos) for topic, cls in inputs.values()]
+    speed, imu, joint, wrench = msgs = [cls() for _, cls in inputs.values()]
     sends = [(msg, pub.publish) for msg, pub in zip(msgs, pubs, strict=True)]
     joint.name = ["swingarm"]
     imu.orientation.x, imu.orientation.w = math.sin(op.roll / 2.0), math.cos(op.roll / 2.0)
@@ -140,7 +131,7 @@ def main(argv: list[str] | None = None) -> int:
             next_ns += period_ns
         stop = clock()
         print(f"END {stop}", flush=True)
-        print(json.dumps({"sent": dict.fromkeys(TOPICS, sent), "late_restarts": late,
+        print(json.dumps({"sent": dict.fromkeys(inputs, sent), "late_restarts": late,
                           "start_ns": start, "end_ns": stop, "rate_hz": args.rate,
                           "achieved_rate_hz": sent / ((stop - start) * 1e-9),
                           "send_gap_p99_ms": float(np.percentile(gaps, 99)) * 1e-6
