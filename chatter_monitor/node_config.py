@@ -30,6 +30,7 @@ __all__ = [
     "load_node_config",
 ]
 
+
 @dataclass(frozen=True)
 class ParameterSpec:
     """One parameter: name, default, description and (for numbers) its range."""
@@ -44,21 +45,21 @@ class ParameterSpec:
 
 def _inputs() -> list[ParameterSpec]:
     defaults = {
-        "speed": ("/vehicle/speed", "geometry_msgs/msg/TwistStamped", 0.5),
-        "roll": ("/vehicle/imu", "sensor_msgs/msg/Imu", 0.5),
-        "suspension": ("/rear_suspension/joint_states", "sensor_msgs/msg/JointState", 0.5),
-        "tyre_force": ("/rear_tyre/wrench", "geometry_msgs/msg/WrenchStamped", 0.5),
-        "wheel_speed": ("", "sensor_msgs/msg/JointState", 0.5),
+        "speed": ("/vehicle/speed", "geometry_msgs/msg/TwistStamped"),
+        "roll": ("/vehicle/imu", "sensor_msgs/msg/Imu"),
+        "suspension": ("/rear_suspension/joint_states", "sensor_msgs/msg/JointState"),
+        "tyre_force": ("/rear_tyre/wrench", "geometry_msgs/msg/WrenchStamped"),
+        "wheel_speed": ("", "sensor_msgs/msg/JointState"),
     }
     out: list[ParameterSpec] = []
-    for role, (topic, type_name, timeout) in defaults.items():
+    for role, (topic, type_name) in defaults.items():
         out += [
             ParameterSpec(f"inputs.{role}.topic", topic,
                           f"topic of the {role} input" + (" (empty: not used)"
                                                           if role == "wheel_speed" else "")),
             ParameterSpec(f"inputs.{role}.type", type_name,
                           f"message type of the {role} input (see msg_adapters)"),
-            ParameterSpec(f"inputs.{role}.timeout", timeout,
+            ParameterSpec(f"inputs.{role}.timeout", 0.5,
                           f"the {role} input is STALE when older than this (s)", 0.01, 60.0),
         ]
     out += [

@@ -1,11 +1,8 @@
 """ROS parameter declarations, from the one schema in :mod:`chatter_monitor.node_config`.
 
-Every entry of :data:`~chatter_monitor.node_config.PARAMETERS` becomes a ROS parameter with a
-:class:`~rcl_interfaces.msg.ParameterDescriptor`: its description, its range as a
-``FloatingPointRange`` or ``IntegerRange`` (so ``ros2 param describe`` shows it and rclpy
-refuses values outside it), its choices in ``additional_constraints``, and ``read_only`` for
-what only a restart can change (topics, message types, QoS, the estimator's filter, the
-executor). Values come from ``--ros-args -p``/``--params-file`` overrides, else the defaults.
+Each parameter gets a :class:`~rcl_interfaces.msg.ParameterDescriptor` (so ``ros2 param
+describe`` shows it and rclpy refuses values outside its range); values come from
+``--ros-args -p``/``--params-file`` overrides, else the defaults.
 """
 
 from __future__ import annotations
