@@ -85,20 +85,21 @@ class HealthMonitor:
         ``notes``: what is known to be wrong with an input (role -> text), added to the
         message when that input is stale.
         """
+        self.level, self.message = self._judge(result, ages, timeouts, notes or {})
+        return self.level, self.message
+
+    def _judge(self, result: CycleResult, ages: Mapping[str, float | None],
+               timeouts: Mapping[str, float], notes: Mapping[str, str]) -> tuple[Level, str]:
         stale = [name for name, timeout in timeouts.items()
                  if ages.get(name) is None or ages[name] > timeout]  # type: ignore[operator]
         if stale:
-            notes = notes or {}
-            self.level = Level.STALE
-            self.message = "no recent data on " + ", ".join(
+            return Level.STALE, "no recent data on " + ", ".join(
                 f"{n} ({'never' if ages.get(n) is None else f'{ages[n]:.2f} s old'}"
                 f"{'; ' + notes[n] if notes.get(n) else ''})"
                 for n in stale)
-            return self.level, self.message
         t = self.thresholds
         if not result.analysed:
-            self.level, self.message = Level.WARN, f"{result.status}: {result.reason}"
-            return self.level, self.message
+            return Level.WARN, f"{result.status}: {result.reason}"
         unstable = self._latch("unstable", result.real_part > t.error_real_part,
                                result.real_part < t.error_real_part - t.hysteresis_real_part)
         margin = result.speed_margin
@@ -111,17 +112,14 @@ class HealthMonitor:
         risky = self._latch("risk", result.chatter_risk > t.warn_chatter_risk,
                             result.chatter_risk < t.warn_chatter_risk - t.hysteresis_chatter_risk)
         if unstable:
-            self.level = Level.ERROR
-            self.message = (f"driveline unstable: grows at {result.real_part:+.2f} 1/s at "
-                            f"{result.frequency_hz:.1f} Hz (chatter)")
-        elif low_margin or low_damping or risky or result.status != "ok":
-            reasons = [text for flag, text in (
-                (low_margin, f"speed margin {margin:.1f} m/s"),
-                (low_damping, f"driveline damping ratio {result.damping_ratio:.4f}"),
-                (risky, f"chatter risk {100 * result.chatter_risk:.0f} %"),
-                (result.status != "ok", result.reason),
-            ) if flag]
-            self.level, self.message = Level.WARN, "; ".join(reasons)
-        else:
-            self.level, self.message = Level.OK, "driveline stable"
-        return self.level, self.message
+            return Level.ERROR, (f"driveline unstable: grows at {result.real_part:+.2f} 1/s at "
+                                 f"{result.frequency_hz:.1f} Hz (chatter)")
+        reasons = [text for flag, text in (
+            (low_margin, f"speed margin {margin:.1f} m/s"),
+            (low_damping, f"driveline damping ratio {result.damping_ratio:.4f}"),
+            (risky, f"chatter risk {100 * result.chatter_risk:.0f} %"),
+            (result.status != "ok", result.reason),
+        ) if flag]
+        if reasons:
+            return Level.WARN, "; ".join(reasons)
+        return Level.OK, "driveline stable"
