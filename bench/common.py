@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import statistics
 import time
@@ -121,10 +122,9 @@ def trajectory(points: Sequence[OperatingPoint], rate_hz: float = 100.0,
         t = x - k
         a, b = points[k], points[k + 1]
         fields: dict[str, float | None] = {}
-        for name in ("speed", "roll", "fx", "fy", "fz", "swingarm_angle", "yaw_rate",
-                     "lateral_speed", "wheel_speed", "brake_moment"):
-            va, vb = getattr(a, name), getattr(b, name)
-            fields[name] = None if va is None or vb is None else va + t * (vb - va)
+        for f in dataclasses.fields(a):
+            va, vb = getattr(a, f.name), getattr(b, f.name)
+            fields[f.name] = None if va is None or vb is None else va + t * (vb - va)
         out.append(a.replace(**fields))
     return out
 

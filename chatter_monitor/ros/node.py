@@ -8,29 +8,22 @@ std_msgs/Float64 figures every cycle and a diagnostic_msgs/DiagnosticArray on
 node's clock, so with ``use_sim_time`` and a replay's ``/clock`` the ages, the timers and the
 rates follow bag time.
 
-On the wall clock (a bike) the cycle timer runs the cycle on everything received so far, as
-a ROS timer does: when it fires late it fires once, the freshest data first. On sim time (a
-replay) the node reproduces the recording instead, as the offline analysis runs it: the
-cycle at t_k = t0 + k / ``rate_hz`` (t0 the first /clock) runs on the inputs published
-before the /clock tick that reached t_k and none after. The node reads every tick from a
-/clock subscription of its own, queued as deep as the inputs and taken in turn with them,
-and runs each cycle a tick passes from that tick's callback, late if need be, and the
-periodic status when it is due. Neither a timer (which fires late, and once, on a loaded
-machine) nor rclpy's clock (its /clock subscription keeps only the newest tick, so behind a
-backlog it leaps ahead of the inputs still queued) decides which inputs a cycle sees. Only
-cycles more than ``CATCH_UP_S`` overdue are dropped. The diagnostics count those, and the
-ones run late; on the wall clock the cycle rate shows what a late timer skipped.
+On the wall clock (a bike) the cycle timer runs the cycle on everything received so far. On
+sim time (a replay) the node reproduces the recording, as the offline analysis does: the
+cycle at t_k (t0 the first /clock) runs on the inputs published before the /clock tick that
+reached t_k and none after. So the node takes every tick from a /clock subscription of its
+own, queued as deep as the inputs and taken in turn with them, and runs the cycles a tick
+passes (late if need be) and the periodic status from that tick's callback: a timer fires
+late, and once, on a loaded machine, and rclpy's clock keeps only the newest tick, ahead of
+inputs still queued. Cycles more than ``CATCH_UP_S`` overdue are dropped; the diagnostics
+count those and the ones run late.
 
 Exit status: 0 stopped by SIGINT or SIGTERM (or a ROS shutdown); 2 it could not start: a bad
 parameter, a message type with no adapter, a missing or invalid motorcycle parameter file
-(the message names the file and the key).
-
-Once running it keeps running whatever arrives: a bad message is counted and refused (the
-dispatcher says why), time going back restarts the estimator once, a publisher of another
-message type on an input topic is named in the diagnostics (DDS never delivers its
-messages), a bad parameter change is refused keeping the old values, and an exception in a
-callback is logged (with its traceback, once per place and kind) and counted rather than
-ending the spin.
+(the message names the file and the key). Once running it keeps running whatever arrives: a
+bad message, time going back (the estimator restarts), a publisher of another type on an
+input topic (DDS never delivers its messages), a bad parameter change (refused) and an
+exception in a callback are counted, logged once and shown in the diagnostics.
 """
 
 from __future__ import annotations
@@ -298,11 +291,7 @@ class ChatterMonitorNode(Node):
             self._clock_subscription = None
 
     def _on_clock(self, raw: bytes) -> None:
-        """A /clock tick: run, before any input published after it, the cycles it passes.
-
-        And the periodic status when it is due, so that on sim time the status too follows
-        the ticks the node has taken, not rclpy's clock (which may be ahead of them).
-        """
+        """A /clock tick: the cycles it passes and the periodic status, if due, run now."""
         t_ns = clock_ns(raw)
         if t_ns is None:
             self._unreadable_ticks += 1
