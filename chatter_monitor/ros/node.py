@@ -131,8 +131,9 @@ def load_motorcycle(value: str) -> tuple[MotorcycleParameters, Path]:
 class ChatterMonitorNode(Node):
     """The node: subscriptions, estimator, analysis timer, figures and diagnostics.
 
-    Raises NodeConfigError (after destroying itself) when it cannot start with its
-    parameters.
+    ``config`` holds the parameter values in force, ``motorcycle_path`` the motorcycle
+    parameter file in use. Raises NodeConfigError (after destroying itself) when it cannot
+    start with its parameters.
     """
 
     def __init__(self, **node_kwargs: Any) -> None:
@@ -148,28 +149,28 @@ class ChatterMonitorNode(Node):
     def _setup(self) -> None:
         values = declare_parameters(self)
         try:
-            self._config = config_from_values(values)
+            self.config: NodeConfig = config_from_values(values)
         except ValueError as err:
             raise NodeConfigError(str(err)) from err
         try:
-            params, self._motorcycle_path = load_motorcycle(self._config["motorcycle_params"])
+            params, self.motorcycle_path = load_motorcycle(self.config["motorcycle_params"])
         except ParameterError as err:
             raise NodeConfigError(f"motorcycle parameters: {err}") from err
         try:
-            self._dispatcher = InputDispatcher(self._config)
+            self._dispatcher = InputDispatcher(self.config)
         except AdapterError as err:
             raise NodeConfigError(f"inputs: {err}") from err
-        classes = {i.role: message_class(i.type_name) for i in self._config.inputs}
+        classes = {i.role: message_class(i.type_name) for i in self.config.inputs}
 
-        self._analyzer = OnlineAnalyzer(params, risk_every=int(self._config["analysis.risk_every"]),
-                                        speed_range=self._config.speed_range)
-        self._health = HealthMonitor(self._config.thresholds)
+        self._analyzer = OnlineAnalyzer(params, risk_every=int(self.config["analysis.risk_every"]),
+                                        speed_range=self.config.speed_range)
+        self._health = HealthMonitor(self.config.thresholds)
         self._level: Level | None = None
         self._estimate: Estimate | None = None
         self._result: CycleResult | None = None
         self._ages: dict[str, float | None] = dict.fromkeys(self._dispatcher.timeouts())
         self._cycles = 0
-        self._period_ns = round(1e9 / self._config["rate_hz"])
+        self._period_ns = round(1e9 / self.config["rate_hz"])
         self._next_cycle_ns: int | None = None
         """t_k of the next cycle; None until the clock is first read (sim time: a /clock)"""
         self._last_cycle_ns = 0
@@ -185,7 +186,7 @@ class ChatterMonitorNode(Node):
         self._cycles_dropped = 0
         self._cycle_ms = float("nan")
         self._cycle_ms_max = 0.0
-        window = _RATE_WINDOW * self._config["diagnostics_period"]
+        window = _RATE_WINDOW * self.config["diagnostics_period"]
         self._cycle_meter = RateMeter(window)
         self._input_meters = {role: RateMeter(window) for role in self._ages}
         self._logged_errors: set[tuple[str, str]] = set()
@@ -200,7 +201,7 @@ class ChatterMonitorNode(Node):
         self._figure_publishers: list[tuple[str, Publisher]] = [
             (field, self.create_publisher(Float64, topic, 10)) for topic, field in FIGURE_TOPICS]
         self._diagnostics_publisher = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        qos = input_qos(self._config["qos.reliability"], self._config["qos.depth"])
+        qos = input_qos(self.config["qos.reliability"], self.config["qos.depth"])
         # raw: the dispatcher reads fixed-layout messages straight from their CDR bytes (a
         # fraction of the cost of building an rclpy message), the others it deserialises
         self._deserialisers = {role: partial(deserialize_message, message_type=cls)
@@ -210,31 +211,21 @@ class ChatterMonitorNode(Node):
                 classes[i.role], i.topic,
                 partial(self._guarded, f"{i.role} input", self._on_message, i.role), qos,
                 raw=True)
-            for i in self._config.inputs}
+            for i in self.config.inputs}
         self._follow_sim_time(self.get_clock().ros_time_is_active)
         self._cycle_timer = self.create_timer(
-            1.0 / self._config["rate_hz"], partial(self._guarded, "cycle timer",
+            1.0 / self.config["rate_hz"], partial(self._guarded, "cycle timer",
                                                    self._on_cycle_timer))
         self._diagnostics_timer = self.create_timer(
-            self._config["diagnostics_period"],
+            self.config["diagnostics_period"],
             partial(self._guarded, "diagnostics", self._on_diagnostics_timer))
         self.add_on_set_parameters_callback(self._on_set_parameters)
         inputs = ", ".join(f"{i.role} <- {i.topic} ({normalise_type_name(i.type_name)})"
-                           for i in self._config.inputs)
+                           for i in self.config.inputs)
         self.get_logger().info(
-            f"inputs: {inputs}; {self._config['qos.reliability']} QoS, depth "
-            f"{self._config['qos.depth']}; {self._config['rate_hz']:g} cycles/s; motorcycle "
-            f"parameters {self._motorcycle_path}")
-
-    @property
-    def config(self) -> NodeConfig:
-        """The parameter values in force."""
-        return self._config
-
-    @property
-    def motorcycle_path(self) -> Path:
-        """The motorcycle parameter file in use."""
-        return self._motorcycle_path
+            f"inputs: {inputs}; {self.config['qos.reliability']} QoS, depth "
+            f"{self.config['qos.depth']}; {self.config['rate_hz']:g} cycles/s; motorcycle "
+            f"parameters {self.motorcycle_path}")
 
     # -- callbacks ------------------------------------------------------------------------
 
@@ -285,7 +276,7 @@ class ChatterMonitorNode(Node):
             self._next_status_ns = None
             self._clock_subscription = self.create_subscription(
                 Clock, CLOCK_TOPIC, partial(self._guarded, "clock", self._on_clock),
-                input_qos("best_effort", self._config["qos.depth"]), raw=True)
+                input_qos("best_effort", self.config["qos.depth"]), raw=True)
         elif not active and self._clock_subscription is not None:
             self.destroy_subscription(self._clock_subscription)
             self._clock_subscription = None
@@ -301,7 +292,7 @@ class ChatterMonitorNode(Node):
             return
         self._stream_clock_ns = t_ns
         self._run_due_cycles(t_ns)
-        period = round(self._config["diagnostics_period"] * 1e9)
+        period = round(self.config["diagnostics_period"] * 1e9)
         due = self._next_status_ns
         if due is None or t_ns < due - period:  # the first tick, or the clock went back
             self._next_status_ns = t_ns + period
@@ -461,7 +452,7 @@ class ChatterMonitorNode(Node):
             "analysis cycles run late": str(self._cycles_late),
             "analysis cycles dropped": str(self._cycles_dropped),
             "unreadable clock messages": str(self._unreadable_ticks),
-            "motorcycle parameters": str(self._motorcycle_path),
+            "motorcycle parameters": str(self.motorcycle_path),
             "executor": self.executor_name,
             "estimator resets": str(d.estimator.resets),
             "estimator out-of-order samples": str(d.estimator.rejected_out_of_order),
@@ -485,7 +476,7 @@ class ChatterMonitorNode(Node):
         stamp = Time(nanoseconds=stamp_ns, clock_type=self.get_clock().clock_type).to_msg()
         self._diagnostics_publisher.publish(diagnostic_array(
             stamp, self._health.level, self._health.message,
-            self._config["hardware_id"], key_values))
+            self.config["hardware_id"], key_values))
 
     # -- parameters -----------------------------------------------------------------------
 
@@ -495,7 +486,7 @@ class ChatterMonitorNode(Node):
         if not changes:
             return SetParametersResult(successful=True)
         try:
-            config = config_from_values({**self._config.values, **changes})
+            config = config_from_values({**self.config.values, **changes})
             loaded = None
             if "motorcycle_params" in changes:  # the same path again reloads the file
                 loaded = load_motorcycle(config["motorcycle_params"])
@@ -511,10 +502,10 @@ class ChatterMonitorNode(Node):
 
     def _apply(self, config: NodeConfig,
                loaded: tuple[MotorcycleParameters, Path] | None) -> None:
-        old, self._config = self._config, config
+        old, self.config = self.config, config
         if loaded is not None:
             self._analyzer.set_parameters(loaded[0])
-            self._motorcycle_path = loaded[1]
+            self.motorcycle_path = loaded[1]
             self.get_logger().info(f"motorcycle parameters loaded from {loaded[1]}")
         self._analyzer.risk_every = max(1, int(config["analysis.risk_every"]))
         self._analyzer.speed_range = config.speed_range
