@@ -108,25 +108,24 @@ class _Lines:
             left = deadline - time.monotonic()
             if left <= 0:
                 raise RuntimeError(f"{self.name}: no {word} within {timeout_s:.0f} s"
-                                   f"{self._log()}")
+                                   f"{_log_tail(self.log_dir, self.name)}")
             ready, _, _ = select.select([stream], [], [], min(left, 0.5))
-            if not ready:
-                if self.proc.poll() is not None:
-                    raise RuntimeError(f"{self.name} exited {self.proc.returncode} before "
-                                       f"{word}{self._log()}")
+            if not ready and self.proc.poll() is None:
                 continue
-            line = stream.readline()
-            if not line:
+            line = stream.readline() if ready else ""
+            if not line:  # the end of its output: it has exited or is exiting
                 self.proc.wait(timeout=5)
                 raise RuntimeError(f"{self.name} exited {self.proc.returncode} before "
-                                   f"{word}{self._log()}")
+                                   f"{word}{_log_tail(self.log_dir, self.name)}")
             if line.startswith(word):
                 return line
 
-    def _log(self) -> str:
-        path = self.log_dir / f"{self.name}.log"
-        text = path.read_text(errors="replace")[-1500:] if path.exists() else ""
-        return f": {text}" if text else ""
+
+def _log_tail(log_dir: Path, name: str) -> str:
+    """': ' and the end of a child's log, to say why it failed ('' without a log)."""
+    path = log_dir / f"{name}.log"
+    text = path.read_text(errors="replace")[-1500:] if path.exists() else ""
+    return f": {text}" if text else ""
 
 
 def _py(module: str, *args: str) -> list[str]:
@@ -174,8 +173,7 @@ def _session(kind: str, seconds: float, warmup: float, log_dir: Path) -> dict[st
         if kind == "node":
             children.stop(observer.proc, 20.0)
     if not out.is_file():
-        raise RuntimeError(f"{kind} wrote no results (exit {code}): "
-                           f"{(log_dir / f'{kind}.log').read_text(errors='replace')[-1500:]}")
+        raise RuntimeError(f"{kind} wrote no results (exit {code}){_log_tail(log_dir, kind)}")
     return {"result": json.loads(out.read_text()),
             "observer": json.loads(obs_out.read_text()) if kind == "node" else None,
             "load": sent, "cpu_share": (cpu1 - cpu0) / (t1 - t0), "rss_warm_kb": rss_warm,

@@ -6,10 +6,9 @@ spin loop) with one addition: around each analysis cycle (``ChatterMonitorNode._
 notes the wall clock (``time.time_ns()``, the clock the load is stamped with) at the start
 and the end of the cycle and the stamp of the newest input the cycle's estimate holds (its
 ``now_ns`` less the smallest input age): the send time of the input that completed the
-operating point. A few microseconds a cycle. It also notes each garbage collection
-(``gc.callbacks``: generation, when, how long). When the node stops (SIGINT) it writes
-``FILE`` (JSON: those per cycle, the collections, the messages received per role, the
-executor).
+operating point. It also notes each garbage collection (``gc.callbacks``: generation, when,
+how long). When the node stops (SIGINT) it writes ``FILE`` (JSON: those per cycle, the
+collections, the messages received per role, the executor).
 """
 
 from __future__ import annotations
