@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import statistics
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
+
+import numpy as np
 
 if TYPE_CHECKING:
     from chatter_monitor.model.operating_point import OperatingPoint
@@ -71,15 +74,9 @@ def median(values: Sequence[float]) -> float:
     return statistics.median(values) if values else math.nan
 
 
-def percentile(values: Sequence[float], q: float) -> float:
-    """The ``q`` percentile (0-100), linear between order statistics."""
-    if not values:
-        return math.nan
-    ordered = sorted(values)
-    pos = (len(ordered) - 1) * q / 100.0
-    lo = math.floor(pos)
-    hi = min(lo + 1, len(ordered) - 1)
-    return ordered[lo] + (ordered[hi] - ordered[lo]) * (pos - lo)
+def percentile(values: Sequence[float] | np.ndarray, q: float) -> float:
+    """The ``q`` percentile (0-100), linear between order statistics (NaN of nothing)."""
+    return float(np.percentile(values, q)) if len(values) else math.nan
 
 
 def interleaved(cases: dict[str, Callable[[], object]], rounds: int,
@@ -125,10 +122,9 @@ def trajectory(points: Sequence[OperatingPoint], rate_hz: float = 100.0,
         t = x - k
         a, b = points[k], points[k + 1]
         fields: dict[str, float | None] = {}
-        for name in ("speed", "roll", "fx", "fy", "fz", "swingarm_angle", "yaw_rate",
-                     "lateral_speed", "wheel_speed", "brake_moment"):
-            va, vb = getattr(a, name), getattr(b, name)
-            fields[name] = None if va is None or vb is None else va + t * (vb - va)
+        for f in dataclasses.fields(a):
+            va, vb = getattr(a, f.name), getattr(b, f.name)
+            fields[f.name] = None if va is None or vb is None else va + t * (vb - va)
         out.append(a.replace(**fields))
     return out
 

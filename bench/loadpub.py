@@ -1,20 +1,18 @@
 """The node benchmark's load: the four inputs at a fixed rate each, from a process of its own.
 
-``python -m bench.loadpub --rate 1000 --duration 60 --warmup 10`` publishes
-geometry_msgs/TwistStamped on /vehicle/speed, sensor_msgs/Imu on /vehicle/imu,
-sensor_msgs/JointState on /rear_suspension/joint_states and geometry_msgs/WrenchStamped on
-/rear_tyre/wrench (the node's default inputs), ``--rate`` times a second each, on an absolute
-schedule (a late tick is caught up, a stall of more than 0.1 s restarts the schedule). Each
-message is stamped with its send time (``time.time_ns()``, the node's clock) and carries an
-operating point of the reference braking region (the middle one) with small noise, in the
-REP-103 frames the adapters read. Publishers are reliable, keep-last 100 (a best-effort
-subscriber takes them best effort).
+``python -m bench.loadpub --rate 1000 --duration 60 --warmup 10`` publishes the node's
+default inputs (speed, roll, suspension, tyre force), ``--rate`` times a second each, on an
+absolute schedule (a late tick is caught up, a stall of more than 0.1 s restarts the
+schedule). Each message is stamped with its send time (``time.time_ns()``, the node's clock)
+and carries an operating point of the reference braking region (the middle one) with small
+noise, in the REP-103 frames the adapters read. Publishers are reliable, keep-last 100 (a
+best-effort subscriber takes them best effort).
 
-It waits until every topic has a subscriber (``--subscribers`` each), then ``--settle``
-seconds for discovery to finish both ways, and prints lines the bench reads: ``READY``,
-``START <ns>``, ``WARM <ns>`` (``--warmup`` seconds in), ``END <ns>``, then one JSON line
-with the messages sent per topic, the schedule restarts and the gaps between ticks (how
-steady the load was: p99, largest, how many over 2 ms).
+It waits until every topic has a subscriber, then :data:`SETTLE_S` for discovery to finish
+both ways, and prints lines the bench reads: ``READY``, ``START <ns>``, ``WARM <ns>``
+(``--warmup`` seconds in), ``END <ns>``, then one JSON line with the messages sent per role,
+the schedule restarts and the gaps between ticks (how steady the load was: p99, largest, how
+many over 2 ms).
 """
 
 from __future__ import annotations
@@ -26,15 +24,8 @@ import sys
 import time
 from array import array
 
-__all__ = ["TOPICS", "main"]
+__all__ = ["default_inputs", "main"]
 
-TOPICS = {
-    "speed": "/vehicle/speed",
-    "roll": "/vehicle/imu",
-    "suspension": "/rear_suspension/joint_states",
-    "tyre_force": "/rear_tyre/wrench",
-}
-"""The node's default input topics, by role."""
 WAIT_TIMEOUT_S = 60.0
 """Longest wait for a subscriber on every topic."""
 SETTLE_S = 1.0
@@ -49,14 +40,21 @@ def _args(argv: list[str] | None) -> argparse.Namespace:
     return ap.parse_args(argv)
 
 
+def default_inputs() -> dict[str, tuple[str, type]]:
+    """The node's default inputs (the optional wheel speed is off): role -> (topic, type)."""
+    from chatter_monitor.node_config import config_from_values
+    from chatter_monitor.ros.node import message_class
+
+    return {i.role: (i.topic, message_class(i.type_name))
+            for i in config_from_values({}).inputs}
+
+
 def main(argv: list[str] | None = None) -> int:
     """Publish the load (see the module docstring)."""
     args = _args(argv)
     import numpy as np
     import rclpy
-    from geometry_msgs.msg import TwistStamped, WrenchStamped
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-    from sensor_msgs.msg import Imu, JointState
 
     from bench.common import reference_inputs
 
@@ -71,15 +69,16 @@ def main(argv: list[str] | None = None) -> int:
     qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                      reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.VOLATILE)
-    pubs = {"speed": node.create_publisher(TwistStamped, TOPICS["speed"], qos),
-            "roll": node.create_publisher(Imu, TOPICS["roll"], qos),
-            "suspension": node.create_publisher(JointState, TOPICS["suspension"], qos),
-            "tyre_force": node.create_publisher(WrenchStamped, TOPICS["tyre_force"], qos)}
-    speed, imu, joint, wrench = TwistStamped(), Imu(), JointState(), WrenchStamped()
+    inputs = default_inputs()
+    pubs = [node.create_publisher(cls, topic, qos) for topic, cls in inputs.values()]
+    speed, imu, joint, wrench = msgs = [cls() for _, cls in inputs.values()]
+    sends = [(msg, pub.publish) for msg, pub in zip(msgs, pubs, strict=True)]
     joint.name = ["swingarm"]
+    imu.orientation.x, imu.orientation.w = math.sin(op.roll / 2.0), math.cos(op.roll / 2.0)
+    force = wrench.wrench.force
     try:
         deadline = time.monotonic() + WAIT_TIMEOUT_S
-        while any(p.get_subscription_count() < 1 for p in pubs.values()):
+        while any(p.get_subscription_count() < 1 for p in pubs):
             if time.monotonic() > deadline:
                 print("no subscriber on every topic within the wait timeout", file=sys.stderr)
                 return 2
@@ -89,8 +88,6 @@ def main(argv: list[str] | None = None) -> int:
 
         period_ns = round(1e9 / args.rate)
         clock = time.time_ns
-        publish = [pubs["speed"].publish, pubs["roll"].publish, pubs["suspension"].publish,
-                   pubs["tyre_force"].publish]
         sent = 0
         late = 0
         gaps = array("q")  # ns between consecutive ticks' sends
@@ -102,7 +99,6 @@ def main(argv: list[str] | None = None) -> int:
         next_ns = start
         last_tick = start
         k = 0
-        s_roll, c_roll = math.sin(op.roll / 2.0), math.cos(op.roll / 2.0)
         while True:
             now = clock()
             if now >= end_at:
@@ -118,37 +114,24 @@ def main(argv: list[str] | None = None) -> int:
                 next_ns = now
             n = noise[k & 4095]
             k += 1
-            stamp = clock()
-            if sent:
-                gaps.append(stamp - last_tick)
-            last_tick = stamp
-            sec, nsec = divmod(stamp, 1_000_000_000)
-            h = speed.header.stamp
-            h.sec, h.nanosec = sec, nsec
             speed.twist.linear.x = op.speed + 0.05 * n[0]
-            publish[0](speed)
-            stamp = clock()
-            h = imu.header.stamp
-            h.sec, h.nanosec = divmod(stamp, 1_000_000_000)
-            imu.orientation.x, imu.orientation.w = s_roll, c_roll
             imu.angular_velocity.z = -(yaw_rate + 0.002 * n[1])
-            publish[1](imu)
-            stamp = clock()
-            h = joint.header.stamp
-            h.sec, h.nanosec = divmod(stamp, 1_000_000_000)
             joint.position = [op.swingarm_angle + 2e-5 * n[2]]
-            publish[2](joint)
-            stamp = clock()
-            h = wrench.header.stamp
-            h.sec, h.nanosec = divmod(stamp, 1_000_000_000)
-            f = wrench.wrench.force
-            f.x, f.y, f.z = op.fx + 2.0 * n[3], -(op.fy + 2.0 * n[4]), -(op.fz + 2.0 * n[5])
-            publish[3](wrench)
+            force.x, force.y, force.z = (op.fx + 2.0 * n[3], -(op.fy + 2.0 * n[4]),
+                                         -(op.fz + 2.0 * n[5]))
+            tick = clock()
+            if sent:
+                gaps.append(tick - last_tick)
+            last_tick = tick
+            for msg, publish in sends:  # each stamped with its own send time
+                h = msg.header.stamp
+                h.sec, h.nanosec = divmod(clock(), 1_000_000_000)
+                publish(msg)
             sent += 1
             next_ns += period_ns
         stop = clock()
         print(f"END {stop}", flush=True)
-        print(json.dumps({"sent": dict.fromkeys(TOPICS, sent), "late_restarts": late,
+        print(json.dumps({"sent": dict.fromkeys(inputs, sent), "late_restarts": late,
                           "start_ns": start, "end_ns": stop, "rate_hz": args.rate,
                           "achieved_rate_hz": sent / ((stop - start) * 1e-9),
                           "send_gap_p99_ms": float(np.percentile(gaps, 99)) * 1e-6
@@ -163,7 +146,6 @@ def main(argv: list[str] | None = None) -> int:
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
-
 
 if __name__ == "__main__":
     raise SystemExit(main())

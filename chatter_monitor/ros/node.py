@@ -8,29 +8,22 @@ std_msgs/Float64 figures every cycle and a diagnostic_msgs/DiagnosticArray on
 node's clock, so with ``use_sim_time`` and a replay's ``/clock`` the ages, the timers and the
 rates follow bag time.
 
-On the wall clock (a bike) the cycle timer runs the cycle on everything received so far, as
-a ROS timer does: when it fires late it fires once, the freshest data first. On sim time (a
-replay) the node reproduces the recording instead, as the offline analysis runs it: the
-cycle at t_k = t0 + k / ``rate_hz`` (t0 the first /clock) runs on the inputs published
-before the /clock tick that reached t_k and none after. The node reads every tick from a
-/clock subscription of its own, queued as deep as the inputs and taken in turn with them,
-and runs each cycle a tick passes from that tick's callback, late if need be, and the
-periodic status when it is due. Neither a timer (which fires late, and once, on a loaded
-machine) nor rclpy's clock (its /clock subscription keeps only the newest tick, so behind a
-backlog it leaps ahead of the inputs still queued) decides which inputs a cycle sees. Only
-cycles more than ``CATCH_UP_S`` overdue are dropped. The diagnostics count those, and the
-ones run late; on the wall clock the cycle rate shows what a late timer skipped.
+On the wall clock (a bike) the cycle timer runs the cycle on everything received so far. On
+sim time (a replay) the node reproduces the recording, as the offline analysis does: the
+cycle at t_k (t0 the first /clock) runs on the inputs published before the /clock tick that
+reached t_k and none after. So the node takes every tick from a /clock subscription of its
+own, queued as deep as the inputs and taken in turn with them, and runs the cycles a tick
+passes (late if need be) and the periodic status from that tick's callback: a timer fires
+late, and once, on a loaded machine, and rclpy's clock keeps only the newest tick, ahead of
+inputs still queued. Cycles more than ``CATCH_UP_S`` overdue are dropped; the diagnostics
+count those and the ones run late.
 
 Exit status: 0 stopped by SIGINT or SIGTERM (or a ROS shutdown); 2 it could not start: a bad
 parameter, a message type with no adapter, a missing or invalid motorcycle parameter file
-(the message names the file and the key).
-
-Once running it keeps running whatever arrives: a bad message is counted and refused (the
-dispatcher says why), time going back restarts the estimator once, a publisher of another
-message type on an input topic is named in the diagnostics (DDS never delivers its
-messages), a bad parameter change is refused keeping the old values, and an exception in a
-callback is logged (with its traceback, once per place and kind) and counted rather than
-ending the spin.
+(the message names the file and the key). Once running it keeps running whatever arrives: a
+bad message, time going back (the estimator restarts), a publisher of another type on an
+input topic (DDS never delivers its messages), a bad parameter change (refused) and an
+exception in a callback are counted, logged once and shown in the diagnostics.
 """
 
 from __future__ import annotations
@@ -67,7 +60,7 @@ from chatter_monitor.driveline_status import RateMeter, driveline_key_values
 from chatter_monitor.health import HealthMonitor, Level
 from chatter_monitor.inputs import InputDispatcher
 from chatter_monitor.model import ParameterError, load_parameters
-from chatter_monitor.node_config import PARAMETERS, NodeConfig, check_value, config_from_values
+from chatter_monitor.node_config import PARAMETERS, NodeConfig, config_from_values
 from chatter_monitor.online import CycleResult, OnlineAnalyzer
 from chatter_monitor.ros.diagnostics import diagnostic_array
 from chatter_monitor.ros.errors import NodeConfigError
@@ -138,8 +131,9 @@ def load_motorcycle(value: str) -> tuple[MotorcycleParameters, Path]:
 class ChatterMonitorNode(Node):
     """The node: subscriptions, estimator, analysis timer, figures and diagnostics.
 
-    Raises NodeConfigError (after destroying itself) when it cannot start with its
-    parameters.
+    ``config`` holds the parameter values in force, ``motorcycle_path`` the motorcycle
+    parameter file in use. Raises NodeConfigError (after destroying itself) when it cannot
+    start with its parameters.
     """
 
     def __init__(self, **node_kwargs: Any) -> None:
@@ -155,28 +149,28 @@ class ChatterMonitorNode(Node):
     def _setup(self) -> None:
         values = declare_parameters(self)
         try:
-            self._config = config_from_values(values)
+            self.config: NodeConfig = config_from_values(values)
         except ValueError as err:
             raise NodeConfigError(str(err)) from err
         try:
-            params, self._motorcycle_path = load_motorcycle(self._config["motorcycle_params"])
+            params, self.motorcycle_path = load_motorcycle(self.config["motorcycle_params"])
         except ParameterError as err:
             raise NodeConfigError(f"motorcycle parameters: {err}") from err
         try:
-            self._dispatcher = InputDispatcher(self._config)
+            self._dispatcher = InputDispatcher(self.config)
         except AdapterError as err:
             raise NodeConfigError(f"inputs: {err}") from err
-        classes = {i.role: message_class(i.type_name) for i in self._config.inputs}
+        classes = {i.role: message_class(i.type_name) for i in self.config.inputs}
 
-        self._analyzer = OnlineAnalyzer(params, risk_every=int(self._config["analysis.risk_every"]),
-                                        speed_range=self._config.speed_range)
-        self._health = HealthMonitor(self._config.thresholds)
+        self._analyzer = OnlineAnalyzer(params, risk_every=int(self.config["analysis.risk_every"]),
+                                        speed_range=self.config.speed_range)
+        self._health = HealthMonitor(self.config.thresholds)
         self._level: Level | None = None
         self._estimate: Estimate | None = None
         self._result: CycleResult | None = None
         self._ages: dict[str, float | None] = dict.fromkeys(self._dispatcher.timeouts())
         self._cycles = 0
-        self._period_ns = round(1e9 / self._config["rate_hz"])
+        self._period_ns = round(1e9 / self.config["rate_hz"])
         self._next_cycle_ns: int | None = None
         """t_k of the next cycle; None until the clock is first read (sim time: a /clock)"""
         self._last_cycle_ns = 0
@@ -192,7 +186,7 @@ class ChatterMonitorNode(Node):
         self._cycles_dropped = 0
         self._cycle_ms = float("nan")
         self._cycle_ms_max = 0.0
-        window = _RATE_WINDOW * self._config["diagnostics_period"]
+        window = _RATE_WINDOW * self.config["diagnostics_period"]
         self._cycle_meter = RateMeter(window)
         self._input_meters = {role: RateMeter(window) for role in self._ages}
         self._logged_errors: set[tuple[str, str]] = set()
@@ -207,7 +201,7 @@ class ChatterMonitorNode(Node):
         self._figure_publishers: list[tuple[str, Publisher]] = [
             (field, self.create_publisher(Float64, topic, 10)) for topic, field in FIGURE_TOPICS]
         self._diagnostics_publisher = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        qos = input_qos(self._config["qos.reliability"], self._config["qos.depth"])
+        qos = input_qos(self.config["qos.reliability"], self.config["qos.depth"])
         # raw: the dispatcher reads fixed-layout messages straight from their CDR bytes (a
         # fraction of the cost of building an rclpy message), the others it deserialises
         self._deserialisers = {role: partial(deserialize_message, message_type=cls)
@@ -217,31 +211,21 @@ class ChatterMonitorNode(Node):
                 classes[i.role], i.topic,
                 partial(self._guarded, f"{i.role} input", self._on_message, i.role), qos,
                 raw=True)
-            for i in self._config.inputs}
+            for i in self.config.inputs}
         self._follow_sim_time(self.get_clock().ros_time_is_active)
         self._cycle_timer = self.create_timer(
-            1.0 / self._config["rate_hz"], partial(self._guarded, "cycle timer",
+            1.0 / self.config["rate_hz"], partial(self._guarded, "cycle timer",
                                                    self._on_cycle_timer))
         self._diagnostics_timer = self.create_timer(
-            self._config["diagnostics_period"],
+            self.config["diagnostics_period"],
             partial(self._guarded, "diagnostics", self._on_diagnostics_timer))
         self.add_on_set_parameters_callback(self._on_set_parameters)
         inputs = ", ".join(f"{i.role} <- {i.topic} ({normalise_type_name(i.type_name)})"
-                           for i in self._config.inputs)
+                           for i in self.config.inputs)
         self.get_logger().info(
-            f"inputs: {inputs}; {self._config['qos.reliability']} QoS, depth "
-            f"{self._config['qos.depth']}; {self._config['rate_hz']:g} cycles/s; motorcycle "
-            f"parameters {self._motorcycle_path}")
-
-    @property
-    def config(self) -> NodeConfig:
-        """The parameter values in force."""
-        return self._config
-
-    @property
-    def motorcycle_path(self) -> Path:
-        """The motorcycle parameter file in use."""
-        return self._motorcycle_path
+            f"inputs: {inputs}; {self.config['qos.reliability']} QoS, depth "
+            f"{self.config['qos.depth']}; {self.config['rate_hz']:g} cycles/s; motorcycle "
+            f"parameters {self.motorcycle_path}")
 
     # -- callbacks ------------------------------------------------------------------------
 
@@ -292,17 +276,13 @@ class ChatterMonitorNode(Node):
             self._next_status_ns = None
             self._clock_subscription = self.create_subscription(
                 Clock, CLOCK_TOPIC, partial(self._guarded, "clock", self._on_clock),
-                input_qos("best_effort", self._config["qos.depth"]), raw=True)
+                input_qos("best_effort", self.config["qos.depth"]), raw=True)
         elif not active and self._clock_subscription is not None:
             self.destroy_subscription(self._clock_subscription)
             self._clock_subscription = None
 
     def _on_clock(self, raw: bytes) -> None:
-        """A /clock tick: run, before any input published after it, the cycles it passes.
-
-        And the periodic status when it is due, so that on sim time the status too follows
-        the ticks the node has taken, not rclpy's clock (which may be ahead of them).
-        """
+        """A /clock tick: the cycles it passes and the periodic status, if due, run now."""
         t_ns = clock_ns(raw)
         if t_ns is None:
             self._unreadable_ticks += 1
@@ -312,7 +292,7 @@ class ChatterMonitorNode(Node):
             return
         self._stream_clock_ns = t_ns
         self._run_due_cycles(t_ns)
-        period = round(self._config["diagnostics_period"] * 1e9)
+        period = round(self.config["diagnostics_period"] * 1e9)
         due = self._next_status_ns
         if due is None or t_ns < due - period:  # the first tick, or the clock went back
             self._next_status_ns = t_ns + period
@@ -472,7 +452,7 @@ class ChatterMonitorNode(Node):
             "analysis cycles run late": str(self._cycles_late),
             "analysis cycles dropped": str(self._cycles_dropped),
             "unreadable clock messages": str(self._unreadable_ticks),
-            "motorcycle parameters": str(self._motorcycle_path),
+            "motorcycle parameters": str(self.motorcycle_path),
             "executor": self.executor_name,
             "estimator resets": str(d.estimator.resets),
             "estimator out-of-order samples": str(d.estimator.rejected_out_of_order),
@@ -496,7 +476,7 @@ class ChatterMonitorNode(Node):
         stamp = Time(nanoseconds=stamp_ns, clock_type=self.get_clock().clock_type).to_msg()
         self._diagnostics_publisher.publish(diagnostic_array(
             stamp, self._health.level, self._health.message,
-            self._config["hardware_id"], key_values))
+            self.config["hardware_id"], key_values))
 
     # -- parameters -----------------------------------------------------------------------
 
@@ -505,27 +485,16 @@ class ChatterMonitorNode(Node):
         changes = {p.name: p.value for p in parameters if p.name in PARAMETER_NAMES}
         if not changes:
             return SetParametersResult(successful=True)
-        problem = None
-        for name, value in changes.items():
-            problem = check_value(name, value)
-            if problem is not None:
-                break
-        config = loaded = None
-        if problem is None:
-            try:
-                config = config_from_values({**self._config.values, **changes})
-            except ValueError as err:
-                problem = str(err)
-        if problem is None and config is not None and "motorcycle_params" in changes:
-            try:  # the same path again reloads the file
+        try:
+            config = config_from_values({**self.config.values, **changes})
+            loaded = None
+            if "motorcycle_params" in changes:  # the same path again reloads the file
                 loaded = load_motorcycle(config["motorcycle_params"])
-            except ParameterError as err:
-                problem = str(err)
-        if problem is not None or config is None:
-            self._last_rejected_change = f"{', '.join(changes)}: {problem}"
+        except (ValueError, ParameterError) as err:
+            self._last_rejected_change = f"{', '.join(changes)}: {err}"
             self.get_logger().warning(f"parameter change rejected, nothing changed: "
                                       f"{self._last_rejected_change}")
-            return SetParametersResult(successful=False, reason=problem or "")
+            return SetParametersResult(successful=False, reason=str(err))
         self._apply(config, loaded)
         self.get_logger().info("parameters changed: " + ", ".join(
             f"{name} = {value!r}" for name, value in changes.items()))
@@ -533,10 +502,10 @@ class ChatterMonitorNode(Node):
 
     def _apply(self, config: NodeConfig,
                loaded: tuple[MotorcycleParameters, Path] | None) -> None:
-        old, self._config = self._config, config
+        old, self.config = self.config, config
         if loaded is not None:
             self._analyzer.set_parameters(loaded[0])
-            self._motorcycle_path = loaded[1]
+            self.motorcycle_path = loaded[1]
             self.get_logger().info(f"motorcycle parameters loaded from {loaded[1]}")
         self._analyzer.risk_every = max(1, int(config["analysis.risk_every"]))
         self._analyzer.speed_range = config.speed_range
@@ -591,10 +560,9 @@ def main(args: list[str] | None = None) -> int:
             choice = make_executor(node, node.config["executor"])
             node.executor_name = choice.name
             node.get_logger().info(f"spinning with the {choice.name} executor: {choice.reason}")
-            # A full garbage collection walks every tracked object: after start-up (rclpy,
-            # numpy, scipy, the model) ~57 000 of them, 30-50 ms here, which a 10 ms cycle
-            # cannot hide (make soak: a 48 ms cycle, its missed cycles). They live as long as
-            # the node does, so the collector is told to leave them alone.
+            # A full garbage collection walks every tracked object, and after start-up (rclpy,
+            # numpy, scipy, the model) they are many enough for a pause longer than a cycle.
+            # They live as long as the node does, so the collector is told to leave them alone.
             gc.collect()
             gc.freeze()
             spin_until(choice.executor, stop)
