@@ -99,10 +99,11 @@ def check_cycle(result):
         for name in FIGURES:
             assert math.isfinite(getattr(result, name)), name
         assert 0.0 <= result.chatter_risk <= 1.0
-        # a missing critical speed is explained by the search's result
-        found = result.crossing == "found"
-        assert math.isfinite(result.critical_speed) == found, result.crossing
-        assert math.isfinite(result.speed_margin) == found, result.crossing
+        # a missing critical speed is explained by the search's result: only a crossing
+        # (stable to unstable or, alone in the range, unstable to stable) has a root
+        crossed = result.crossing in ("found", "unstable_below")
+        assert math.isfinite(result.critical_speed) == crossed, result.crossing
+        assert math.isfinite(result.speed_margin) == crossed, result.crossing
     else:
         assert result.status != "ok"
         for name in (*FIGURES, "critical_speed", "speed_margin"):
