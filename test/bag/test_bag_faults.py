@@ -21,6 +21,7 @@ from ament_index_python.packages import get_package_prefix
 from faults_support import FAULTS
 from mcap.reader import make_reader
 
+from bench.procs import proc_cpu_s
 from chatter_monitor.bag import BagInputError, BagReader, analyse_bag
 from chatter_monitor.bag.mcap_storage import McapStorage
 from chatter_monitor.bag.outputs import TEMP_PREFIX, ReportFiles, check_outputs
@@ -258,6 +259,23 @@ def wait_for_temp(out_dirs, timeout=90.0):
     raise AssertionError("the analysis did not start")
 
 
+def wait_for_work(out_dirs, cpu_s=1.0, timeout=90.0):
+    """Until each analysis has spent ``cpu_s`` of CPU since it opened its outputs.
+
+    CPU time, not wall time: on a loaded machine a fixed sleep can end before an analysis
+    has read a message. The outputs' temporary folder is named after the analysing process.
+    """
+    wait_for_temp(out_dirs, timeout)
+    pids = [int(next(d.glob(f"{TEMP_PREFIX}*")).name[len(TEMP_PREFIX):]) for d in out_dirs]
+    start = {pid: proc_cpu_s(pid) for pid in pids}
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if all(proc_cpu_s(pid) - start[pid] >= cpu_s for pid in pids):
+            return
+        time.sleep(0.02)
+    raise AssertionError("the analysis made no progress")
+
+
 def check_partial(out, duration_s):
     names = {p.name for p in out.iterdir()}
     assert names == {"summary.json", "timeline.csv"}, names  # no temporary, nothing stale
@@ -285,8 +303,7 @@ def test_sigint_leaves_a_partial_report_marked_partial(long_bag, tmp_path):
     proc = subprocess.Popen([str(exe("chatter_analyze")), str(long_bag), "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        wait_for_temp([out])
-        time.sleep(1.0)
+        wait_for_work([out])
         proc.send_signal(signal.SIGINT)
         stdout, stderr = proc.communicate(timeout=120)
     finally:
@@ -310,8 +327,7 @@ def test_sigint_to_a_parallel_run_stops_every_bag_with_a_partial_report(long_bag
                              "--jobs", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
     try:
-        wait_for_temp([out / "a", out / "b"])
-        time.sleep(1.0)
+        wait_for_work([out / "a", out / "b"])
         proc.send_signal(signal.SIGINT)  # to the parent alone: it tells the workers
         _, stderr = proc.communicate(timeout=120)
     finally:
