@@ -256,7 +256,7 @@ _INDEX_NOTES = {
 
 def summarise(run: SessionRun, observed: ObservedChatter,
               outputs: dict[str, str] | None = None) -> dict[str, Any]:
-    """The summary as a JSON-ready dict (keys: README, 'Sessions')."""
+    """The summary as a JSON-ready dict (keys: docs/offline_analysis.md, 'summary.json')."""
     info = run.info
     t = run.times_s() if run.rows else np.zeros(0)
     levels = run.column("level") if run.rows else np.zeros(0)

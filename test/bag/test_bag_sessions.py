@@ -2,7 +2,7 @@
 
 Tolerances of the estimated operating point against the ground truth, compared with the
 truth the estimator's low-pass delay earlier (4 sections of 2 Hz: 0.32 s), RMS over each
-session from 1 s after the first estimate (README, 'Sessions'):
+session from 1 s after the first estimate (docs/offline_analysis.md):
 """
 
 import json

@@ -12,7 +12,7 @@ H = 1e-30
 @pytest.mark.parametrize("alpha", [0.05, 0.2, 0.3])
 @pytest.mark.parametrize("delta", [1.0, -1.0])
 def test_chain_length_derivatives_are_the_levers_of_eqs_1_and_2(params, alpha, delta):
-    # MODEL_NOTES 8: with theta relative to the rolling frame, dl_c/dalpha = l_sa sin(psi)
+    # with theta relative to the rolling frame, dl_c/dalpha = l_sa sin(psi)
     # and dl_c/dtheta = delta r_c, exactly; eqs (1) and (2) use these levers
     dl_da = np.imag(geometry.chain_length(alpha + 1j * H, 0.0, delta, params)) / H
     dl_dt = np.imag(geometry.chain_length(alpha, 1j * H, delta, params)) / H
@@ -31,7 +31,7 @@ def test_sprocket_distance_matches_coordinates(params):
 
 
 def test_chain_angle_is_a_few_degrees_in_the_region(params):
-    # MODEL_NOTES 8: psi about 4 deg in braking; the paper's frozen sigma is 0.23
+    # psi about 4 deg in braking; the paper's frozen sigma is 0.23
     psi = [math.degrees(geometry.chain_angle(a, 1.0, params)) for a in (0.185, 0.25)]
     assert all(3.0 < x < 6.0 for x in psi)
 

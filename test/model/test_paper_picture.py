@@ -1,4 +1,4 @@
-"""The paper's picture (section 3.2, Fig 5; MODEL_NOTES section 5) with the reference set."""
+"""The paper's picture (section 3.2, Fig 5) with the reference set."""
 
 import math
 
