@@ -5,7 +5,8 @@ between the message adapters and the model. Each channel is low-passed by a casc
 first-order sections on the samples' own time stamps (irregular rates are fine): four
 sections at 2 Hz attenuate the 17-22 Hz chatter band by more than 70 dB, so chatter in the
 signals does not leak into the operating point (paper section 2.4: frozen-time
-eigenvalues take the slow part alone). The price is a group delay of about 0.3 s, small next to the seconds a braking region lasts.
+eigenvalues take the slow part alone). The price is a group delay of about 0.3 s, small
+next to the seconds a braking region lasts.
 
 The quasistatic check: frozen-time eigenvalues hold where the operating point varies slowly
 compared with the mode (Rosenbrock, paper section 2.4). Each channel's filtered rate of
