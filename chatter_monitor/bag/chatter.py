@@ -43,7 +43,6 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
-from scipy.signal import butter, sosfiltfilt
 
 from chatter_monitor.model.simulate import fit_oscillation
 
@@ -276,6 +275,8 @@ class _Envelope:
         if fs < 2.5 * hi:
             raise ValueError(f"sampled at {fs:.0f} Hz: too slow for the {lo:g}-{hi:g} Hz band")
         n = math.floor((t_s[-1] - t_s[0]) * fs) + 1
+        from scipy.signal import butter  # loaded when a signal is analysed, not on import
+
         sos = butter(settings.filter_order, (lo, hi), btype="bandpass", fs=fs, output="sos")
         if n <= 3 * (2 * sos.shape[0] + 1):
             raise ValueError(f"{n} samples: too short to filter")
@@ -328,6 +329,8 @@ class _Envelope:
         e0, e1 = max(0, c0 - self.overlap), min(self.n, c1 + self.overlap)
         grid = self.times(e0, e1)
         y = np.interp(grid, self.t_s, self.x)
+        from scipy.signal import sosfiltfilt
+
         band = sosfiltfilt(self.sos, y - (np.mean(y) if self.blocks == 1 else self.mean))
         del y
         w = self.width

@@ -22,7 +22,7 @@ import yaml
 
 from chatter_monitor.bag.chatter import DetectorSettings, observe_chatter
 from chatter_monitor.bag.errors import BagError, BagInputError, IncompleteBagError
-from chatter_monitor.bag.figures import write_figures
+from chatter_monitor.bag.heap import return_freed_memory
 from chatter_monitor.bag.interrupt import exit_status
 from chatter_monitor.bag.outputs import RESULTS_DIR, SUMMARY, ReportFiles
 from chatter_monitor.bag.pipeline import AnalysisSettings, run_session
@@ -198,6 +198,7 @@ def analyse_bag(
         # the raw signals are the largest thing the run holds, and nothing after the
         # detector reads them: let them go before the report is written
         run.signals = {}
+        return_freed_memory()
         outputs = {"summary": SUMMARY, "timeline": "timeline.csv"}
         written = [SUMMARY, "timeline.csv"]
         if not run.interrupted:
@@ -208,6 +209,9 @@ def analyse_bag(
                 written.append(PARAMETERS_FILE)
         write_timeline(files.path("timeline.csv"), run, observed)
         if figures and run.rows and not run.interrupted:
+            # matplotlib is loaded here, not with the module: only a report that draws pays
+            from chatter_monitor.bag.figures import write_figures
+
             for p in write_figures(run, observed, files.tmp):
                 outputs[p.stem] = p.name
                 written.append(p.name)

@@ -56,6 +56,7 @@ from chatter_monitor.bag.cycle_runner import (
 )
 from chatter_monitor.bag.cycles import CYCLE_FIELDS, OP_FIELDS, CycleRow, CycleTable
 from chatter_monitor.bag.errors import BagInputError, IncompleteBagError
+from chatter_monitor.bag.heap import return_freed_memory
 from chatter_monitor.bag.reader import BagReader
 from chatter_monitor.inputs import InputDispatcher
 from chatter_monitor.model import ModelError, load_parameters, reference_parameters_path
@@ -973,5 +974,7 @@ def run_session(
                        for role in dispatcher.received}
     run.estimator_resets = dispatcher.estimator.resets
     run.out_of_order = dispatcher.estimator.rejected_out_of_order
+    # the reading's buffers are freed: what the report's stages allocate next reuses them
+    return_freed_memory()
     run.wall_time_s = time.perf_counter() - wall0
     return run
