@@ -331,7 +331,7 @@ def test_a_run_abandoned_mid_write_leaves_the_previous_report_whole(quiet_bag, t
     def abandon(*args, **kwargs):
         raise KeyboardInterrupt  # a second Ctrl-C while the figures are drawn
 
-    monkeypatch.setattr("chatter_monitor.bag.end_to_end.write_figures", abandon)
+    monkeypatch.setattr("chatter_monitor.bag.figures.write_figures", abandon)
     with pytest.raises(KeyboardInterrupt):
         analyse_bag(quiet_bag, out, settings)
     assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before
