@@ -15,8 +15,8 @@ key-values (:mod:`chatter_monitor.driveline_status`).
 
 Importing the package imports none of its modules: each public name below is looked up in
 its module when first used (:func:`__getattr__`), so that a command loads what it runs and
-no more (the observed-chatter detector's scipy.signal and the figures' matplotlib, about
-50 MB between them, only when a report gets to them).
+no more (the observed-chatter detector's scipy.signal and the figures' matplotlib, the
+largest of its imports, only when a report gets to them).
 """
 
 from __future__ import annotations
