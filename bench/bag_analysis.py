@@ -16,7 +16,8 @@ Each command runs in a fresh process, one after the other in the same run:
 ``bag_ratio_to_rosbags_read`` is the analysis's wall time over the bare read's (both whole
 processes, start-up included), on the 30-minute session; ``bag_realtime_factor`` the session's
 duration over the analysis's wall time; ``bag_memory_ratio_30_to_1`` the analysis's peak
-resident set on the 30-minute session over the 1-minute one's: the VmHWM of the command's
+resident set on the 30-minute session over the 1-minute one's, and
+``bag_memory_ratio_to_rosbags_read`` over the bare read's: the VmHWM of the command's
 processes as polled from /proc while they run, summed (``Measured.tree_peak_kb``; the
 analysis runs in one).
 ``--quick`` uses 24 s and 12 s sessions.
@@ -52,6 +53,8 @@ ROWS = (
     Row("bag_analysis_reader_peak_mb_long", "  of its main process (its VmHWM)", "MB"),
     Row("bag_analysis_peak_mb_short", "analysis peak RSS, 1-min session", "MB"),
     Row("bag_floor_peak_mb_long", "bare read peak RSS, long session", "MB"),
+    Row("bag_memory_ratio_to_rosbags_read", "analysis peak RSS / bare read's, long session",
+        "x", "<= 3"),
     Row("bag_memory_ratio_30_to_1", "peak memory, 30-min session / 1-min session", "x",
         "<= 1.5"),
 )
@@ -106,6 +109,7 @@ def run(settings: Settings | None = None) -> dict[str, Any]:
         "bag_analysis_reader_peak_mb_long": analysis.max_rss_kb / 1024.0,
         "bag_analysis_peak_mb_short": short.tree_peak_kb / 1024.0,
         "bag_floor_peak_mb_long": floor.max_rss_kb / 1024.0,
+        "bag_memory_ratio_to_rosbags_read": analysis.tree_peak_kb / floor.max_rss_kb,
         "bag_memory_ratio_30_to_1": analysis.tree_peak_kb / short.tree_peak_kb,
         "bag_analysis_cpu_s": analysis.user_s + analysis.system_s,
         "bag_floor_cpu_s": floor.user_s + floor.system_s,
