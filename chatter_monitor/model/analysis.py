@@ -26,7 +26,12 @@ from chatter_monitor.model.linearisation import (
 )
 from chatter_monitor.model.mode_shapes import ShapeSource, stacked_modes
 from chatter_monitor.model.operating_point import OperatingPoints, take_rows
-from chatter_monitor.model.point_analysis import AnalysedPoint, PointModel, PointReport
+from chatter_monitor.model.point_analysis import (
+    AnalysedPoint,
+    PointModel,
+    PointReport,
+    clearly_stable,
+)
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
@@ -43,6 +48,7 @@ __all__ = [
     "analyse_points",
     "analyse_sequence",
     "driveline_real_parts",
+    "driveline_real_parts_unless_stable",
     "kinematic_at",
     "onset_fraction",
 ]
@@ -108,6 +114,8 @@ class PointsAnalysis:
     sigma_y0: NDArray
     omega0: NDArray
     """wheel spin speed (rad/s)"""
+    equilibria: Equilibria = field(repr=False, compare=False)
+    """the analysed rows' (``ok``) equilibria, for their real parts at other speeds"""
     _shapes: ShapeSource = field(repr=False, compare=False)
     _rows: NDArray = field(repr=False, compare=False)
 
@@ -197,7 +205,7 @@ def analyse_points(ops: OperatingPoints | Sequence[OperatingPoint], p: Motorcycl
         w, mv, alpha0, sx, sy, omega = out
     return PointsAnalysis(ok=ok, status=status, reasons=reasons, eigenvalues=w,
                          mode_eigenvalues=mv, alpha0=alpha0, sigma_x0=sx, sigma_y0=sy,
-                         omega0=omega, _shapes=shapes, _rows=eqs.rows)
+                         omega0=omega, equilibria=eqs, _shapes=shapes, _rows=eqs.rows)
 
 
 def kinematic_at(c: Constants, eqs: Equilibria, speed: NDArray) -> Kinematic:
@@ -221,13 +229,47 @@ def _column(nt: Any) -> Any:
 
 def driveline_real_parts(c: Constants, eqs: Equilibria, speed: NDArray) -> NDArray:
     """Driveline real parts at ``speed`` ((m,) or (m, k)); NaN where unsolved (v_r <= 0)."""
+    return driveline_real_parts_unless_stable(c, eqs, speed, shortcut=False)[0]
+
+
+def driveline_real_parts_unless_stable(c: Constants, eqs: Equilibria, speed: NDArray,
+                                       shortcut: bool = True) -> tuple[NDArray, NDArray]:
+    """:func:`driveline_real_parts` but for the rows (of (m, k) speeds) clearly stable.
+
+    The node's shortcut of the full search
+    (:meth:`~.point_analysis.AnalysedPoint.clearly_stable_at`) on a grid of points: a row
+    whose every rolling speed has every eigenvalue clearly stable needs no labels (its
+    search says ``stable_throughout`` either way); its real parts are left NaN. Returns
+    the real parts and those rows ((m,) bool; none without ``shortcut``).
+    """
     kin = kinematic_at(c, eqs, speed)
     two = speed.ndim == 2
     s = _column(eqs.s) if two else eqs.s
     shape = speed.shape
     a, K, C, masses = state_matrices(c, s, kin, shape)
     scale = tuple(np.broadcast_to(x[:, None] if two else x, shape).ravel() for x in eqs.scale)
-    _, mv, _ = stacked_modes(a, K, C, masses, scale)  # type: ignore[arg-type]
-    real = mv[:, 2].real.reshape(shape)
     with np.errstate(invalid="ignore"):
-        return np.where(np.broadcast_to(kin.v_r, shape) > 0.0, real, math.nan)
+        rolling = np.broadcast_to(kin.v_r, shape) > 0.0
+    stable = np.zeros(shape[0] if two else 0, dtype=bool)
+    if not (shortcut and two):
+        _, mv, _ = stacked_modes(a, K, C, masses, scale)  # type: ignore[arg-type]
+        return np.where(rolling, mv[:, 2].real.reshape(shape), math.nan), stable
+    w = np.linalg.eigvals(a)
+    if w.dtype != complex:
+        w = w.astype(complex)
+    clear = clearly_stable(w).reshape(shape) | ~rolling
+    stable = clear.all(axis=1) & rolling.any(axis=1)
+    real = np.full(shape, math.nan)
+    labelled = np.flatnonzero(~stable)
+    if labelled.size:
+        at = (labelled[:, None] * shape[1] + np.arange(shape[1])).ravel()
+        if labelled.size < shape[0]:
+            a, w = a[at], w[at]
+            K = [[x[at] for x in row] for row in K]
+            C = [[x[at] for x in row] for row in C]
+            masses = [x[at] for x in masses]
+            scale = tuple(x[at] for x in scale)
+        _, mv, _ = stacked_modes(a, K, C, masses, scale, w)  # type: ignore[arg-type]
+        real[labelled] = np.where(rolling[labelled],
+                                  mv[:, 2].real.reshape(labelled.size, shape[1]), math.nan)
+    return real, stable

@@ -30,7 +30,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.optimize import brentq
 
-from chatter_monitor.model.analysis import analyse, driveline_real_parts
+from chatter_monitor.model.analysis import (
+    analyse,
+    driveline_real_parts,
+    driveline_real_parts_unless_stable,
+)
 from chatter_monitor.model.equilibrium import solve_equilibria
 from chatter_monitor.model.errors import ModelError
 from chatter_monitor.model.linearisation import constants
@@ -56,6 +60,7 @@ __all__ = [
     "critical_speed",
     "critical_speeds",
     "driveline_real_part",
+    "equilibria_critical_speeds",
     "full_search",
     "warm_critical_speed",
 ]
@@ -320,12 +325,45 @@ def critical_speeds(
     c = constants(p)
     n = len(ops)
     eqs, _, _ = solve_equilibria(ops, p, c)
-    m = len(eqs.rows)
-    speeds = np.linspace(lo, hi, SAMPLES)
-    grid = np.broadcast_to(speeds, (m, speeds.size)).copy()
-    real = driveline_real_parts(c, eqs, grid)
+    kinds, roots, matrices = _search(c, eqs, speed_range)
     crossing = [Crossing.STABLE_THROUGHOUT] * n
     speed = np.full(n, math.nan)
+    for k, r in enumerate(eqs.rows.tolist()):
+        crossing[r] = kinds[k]
+    speed[eqs.rows] = roots
+    return CriticalSpeeds(crossing=crossing, speed=speed, current_speed=ops.speed.copy(),
+                          speed_range=speed_range, matrices=matrices)
+
+
+def equilibria_critical_speeds(eqs: Equilibria, p: MotorcycleParameters,
+                               speed_range: tuple[float, float] = DEFAULT_SPEED_RANGE,
+                               ) -> CriticalSpeeds:
+    """:func:`critical_speeds` of solved equilibria (one result per row of ``eqs``).
+
+    For points already analysed (:attr:`~.analysis.PointsAnalysis.equilibria`): the
+    equilibrium is not solved again.
+    """
+    lo, hi = speed_range
+    if not 0.0 < lo < hi:
+        raise ValueError(f"speed range must satisfy 0 < low < high, got {speed_range!r}")
+    kinds, roots, matrices = _search(constants(p), eqs, speed_range)
+    return CriticalSpeeds(crossing=kinds, speed=roots, current_speed=eqs.ops.speed.copy(),
+                          speed_range=speed_range, matrices=matrices)
+
+
+def _search(c: Constants, eqs: Equilibria, speed_range: tuple[float, float],
+            ) -> tuple[list[Crossing], NDArray, int]:
+    """The search of :func:`critical_speeds` for every row of ``eqs``.
+
+    Returns each row's crossing, its root (NaN without one) and how many state matrices
+    were eigen-analysed. A row clearly stable at every speed of the grid
+    (:func:`~.analysis.driveline_real_parts_unless_stable`) is stable throughout without
+    its labels, as the node's search finds it.
+    """
+    m = len(eqs.rows)
+    speeds = np.linspace(*speed_range, SAMPLES)
+    grid = np.broadcast_to(speeds, (m, speeds.size)).copy()
+    real, clearly_stable = driveline_real_parts_unless_stable(c, eqs, grid)
     # per row: the bracket of the first rising (else falling) sign change among solved samples
     a_v = np.full(m, math.nan)
     b_v = np.full(m, math.nan)
@@ -333,6 +371,9 @@ def critical_speeds(
     fb = np.full(m, math.nan)
     kinds: list[Crossing | None] = [None] * m
     for k in range(m):
+        if clearly_stable[k]:
+            kinds[k] = Crossing.STABLE_THROUGHOUT
+            continue
         f = real[k]
         solved = np.flatnonzero(~np.isnan(f))
         v, fv = speeds[solved], f[solved]
@@ -355,11 +396,9 @@ def critical_speeds(
         a_v[k], b_v[k], fa[k], fb[k] = v[i], v[i + 1], fv[i], fv[i + 1]
     todo = np.flatnonzero(~np.isnan(a_v))
     roots, refined = _illinois(c, eqs, todo, a_v[todo], b_v[todo], fa[todo], fb[todo])
-    for k in range(m):
-        crossing[int(eqs.rows[k])] = kinds[k]  # type: ignore[assignment]
-    speed[eqs.rows[todo]] = roots
-    return CriticalSpeeds(crossing=crossing, speed=speed, current_speed=ops.speed.copy(),
-                               speed_range=speed_range, matrices=grid.size + refined)
+    speed = np.full(m, math.nan)
+    speed[todo] = roots
+    return kinds, speed, grid.size + refined  # type: ignore[return-value]
 
 
 def _illinois(c: Constants, eqs: Equilibria, rows: NDArray, a: NDArray, b: NDArray, fa: NDArray,

@@ -269,13 +269,15 @@ class Equilibria(NamedTuple):
 
 
 def solve_equilibria(ops: OperatingPoints, p: MotorcycleParameters, c: Constants,
+                     slips: tuple[NDArray, NDArray] | None = None,
                      ) -> tuple[Equilibria, NDArray, dict[int, str]]:
     """The equilibrium of every row that has one, as :func:`solve_equilibrium` finds it.
 
     Returns the equilibria, each row's status (``ok``, ``invalid_input`` or
     ``solver_failed``, as the online cycle names them) and why the failed rows failed. The
     tyre inverse is :func:`~.tyre_inverse.inverse_slips_array`, its leftover rows finished by
-    :func:`~.tyre_inverse.warm_inverse_slips` (from cold).
+    :func:`~.tyre_inverse.warm_inverse_slips` (from cold); ``slips`` (sigma_x, sigma_y per
+    row) skips it, as :func:`solve_point`'s.
     """
     n = len(ops)
     status = np.full(n, "ok", dtype="<U13")
@@ -320,8 +322,11 @@ def solve_equilibria(ops: OperatingPoints, p: MotorcycleParameters, c: Constants
             rows, o, phi, z0 = rows[keep], o.take(keep), phi[keep], z0[keep]
             measured, alpha0, z_f = measured[keep], alpha0[keep], z_f[keep]
     z_f = np.where(measured, geometry.roll_joint_height_at(alpha0, phi, z0, c), z_f)
-    # the tyre inverse: vectorised Newton, the scalar one for the rows it leaves
-    sx, sy, done, te = inverse_slips_array(c.tyre, o.fx, o.fy, o.fz, phi)
+    if slips is not None:
+        sx, sy = slips[0][rows], slips[1][rows]
+        done, te = np.ones(len(rows), dtype=bool), None
+    else:  # the tyre inverse: vectorised Newton, the scalar one for the rows it leaves
+        sx, sy, done, te = inverse_slips_array(c.tyre, o.fx, o.fy, o.fz, phi)
     if not done.all():
         te = None
         unsolved = []

@@ -131,10 +131,15 @@ def _normalised(shp: NDArray, m2: NDArray, pick: NDArray) -> NDArray:
 
 
 def stacked_modes(a: NDArray, K: list[list[NDArray]], C: list[list[NDArray]], masses: list[NDArray],
-           scale: tuple[NDArray, NDArray, NDArray]) -> tuple[NDArray, NDArray, ShapeSource]:
-    """Eigenvalues (m, 6), mode eigenvalues (m, 3) by dominance labels, and their shapes."""
+           scale: tuple[NDArray, NDArray, NDArray], w: NDArray | None = None,
+           ) -> tuple[NDArray, NDArray, ShapeSource]:
+    """Eigenvalues (m, 6), mode eigenvalues (m, 3) by dominance labels, and their shapes.
+
+    ``w``: the eigenvalues of ``a`` where the caller has them already.
+    """
     m = a.shape[0]
-    w = np.linalg.eigvals(a)
+    if w is None:
+        w = np.linalg.eigvals(a)
     if w.dtype != complex:
         w = w.astype(complex)
     im = w.imag

@@ -67,7 +67,7 @@ if TYPE_CHECKING:
     from chatter_monitor.model.operating_point import OperatingPoint
     from chatter_monitor.model.parameters import MotorcycleParameters
 
-__all__ = ["AnalysedPoint", "LazyPointReport", "PointModel", "PointReport"]
+__all__ = ["AnalysedPoint", "LazyPointReport", "PointModel", "PointReport", "clearly_stable"]
 
 # the full search's shortcut (AnalysedPoint.clearly_stable_at): how far left of the imaginary
 # axis, relative to the largest eigenvalue, every eigenvalue must lie
@@ -428,4 +428,13 @@ def _clearly_stable(matrices: NDArray | None) -> bool:
         w = np.linalg.eigvals(matrices)
     except np.linalg.LinAlgError:
         return False  # real_parts_at raises it
-    return bool((w.real.max(axis=1) < -_CLEARLY_STABLE * np.abs(w).max(axis=1)).all())
+    return bool(clearly_stable(w).all())
+
+
+def clearly_stable(eigenvalues: NDArray) -> NDArray:
+    """Per stacked matrix ((m, 6) eigenvalues): every one left of the axis by the margin.
+
+    The shortcut's test (AnalysedPoint.clearly_stable_at), for one point's speed grid and
+    for the array search's (:func:`~.analysis.driveline_real_parts`) alike.
+    """
+    return eigenvalues.real.max(axis=1) < -_CLEARLY_STABLE * np.abs(eigenvalues).max(axis=1)

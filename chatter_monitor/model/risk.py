@@ -23,17 +23,22 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from chatter_monitor.model.analysis import analyse
-from chatter_monitor.model.errors import ParameterError
+from chatter_monitor.model.analysis import analyse, kinematic_at
+from chatter_monitor.model.errors import ModelError, ParameterError
+from chatter_monitor.model.linearisation import state_matrices
 from chatter_monitor.model.sensitivity import (
     DEFAULT_RELATIVE_STEP,
     DrivelineSensitivity,
     driveline_sensitivity,
+    eigenvalue_derivatives,
     point_sensitivities,
+    state_matrix_derivatives,
 )
 
 if TYPE_CHECKING:
+    from numpy.typing import NDArray
 
+    from chatter_monitor.model.equilibrium import Equilibria
     from chatter_monitor.model.modes import ModeSet
     from chatter_monitor.model.operating_point import OperatingPoint
     from chatter_monitor.model.parameters import MotorcycleParameters
@@ -45,6 +50,7 @@ __all__ = [
     "normal_quantile",
     "probability_unstable",
     "real_part_sd",
+    "real_part_sds",
     "uncertain_parameters",
 ]
 
@@ -218,5 +224,47 @@ def real_part_sd(
     if not uncertain:
         return 0.0
     _, d_lambda = point_sensitivities(model, point, list(uncertain), rel_step, uncertain)
+    return _propagated_sd(d_lambda, uncertain)
+
+
+def _propagated_sd(d_lambda: NDArray, uncertain: dict[str, float]) -> float:
+    """sqrt(sum_i (dRe(lambda)/dtau_i * sd_i)^2): the module docstring's variance."""
     terms = d_lambda.real * np.array(list(uncertain.values()))
     return math.sqrt(math.fsum((terms * terms).tolist()))
+
+
+def real_part_sds(
+    model: PointModel, eqs: Equilibria, driveline: NDArray,
+    rel_step: float = DEFAULT_RELATIVE_STEP,
+) -> NDArray:
+    """:func:`real_part_sd` of analysed points on arrays, NaN where it cannot say.
+
+    ``eqs`` are the points' equilibria (:attr:`~.analysis.PointsAnalysis.equilibria`),
+    ``driveline`` their driveline eigenvalues (Im >= 0). The perturbed state matrices of
+    every point at once (:func:`~.sensitivity.state_matrix_derivatives`), eq (25) point by
+    point. NaN for a point whose perturbed equilibrium fails or whose eigenvalue is
+    defective: :func:`real_part_sd` of its point says why.
+
+    Raises
+    ------
+    ParameterError
+        A standard deviation is negative, non-finite or names an unknown parameter.
+    """
+    uncertain = uncertain_parameters(model.params)
+    m = len(eqs.rows)
+    if not uncertain:
+        return np.zeros(m)
+    out = np.full(m, math.nan)
+    if not m:
+        return out
+    d_a = state_matrix_derivatives(model, eqs, list(uncertain), rel_step, uncertain)
+    c = model.c
+    a, _, _, _ = state_matrices(c, eqs.s, kinematic_at(c, eqs, eqs.ops.speed), (m,))
+    finite = np.isfinite(d_a).all(axis=(1, 2, 3)) & np.isfinite(a).all(axis=(1, 2))
+    for j in np.flatnonzero(finite).tolist():
+        try:
+            _, d_lambda = eigenvalue_derivatives(a[j], d_a[j], complex(driveline[j]))
+        except (ModelError, np.linalg.LinAlgError):
+            continue
+        out[j] = _propagated_sd(d_lambda, uncertain)
+    return out

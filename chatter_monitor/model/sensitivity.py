@@ -39,15 +39,21 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.linalg import lapack
 
+from chatter_monitor.model.analysis import kinematic_at
+from chatter_monitor.model.equilibrium import solve_equilibria
 from chatter_monitor.model.errors import EquilibriumError, ModelError, ParameterError
-from chatter_monitor.model.linearisation import constants, point_state_matrix
+from chatter_monitor.model.linearisation import constants, point_state_matrix, state_matrices
 from chatter_monitor.model.modes import eigenvector
 from chatter_monitor.model.point_analysis import PointModel
 from chatter_monitor.model.tyre_inverse import Warm, warm_inverse_slips
 
 if TYPE_CHECKING:
+    from collections.abc import Callable
+
     from numpy.typing import NDArray
 
+    from chatter_monitor.model.equilibrium import Equilibria
+    from chatter_monitor.model.linearisation import Constants
     from chatter_monitor.model.modes import ModeSet
     from chatter_monitor.model.operating_point import OperatingPoint
     from chatter_monitor.model.parameters import MotorcycleParameters
@@ -61,11 +67,13 @@ __all__ = [
     "driveline_sensitivity",
     "eigenvalue_derivatives",
     "largest_first",
+    "perturbed_state_matrices",
     "perturbed_state_matrix",
     "point_sensitivities",
     "stabilising_directions",
     "state_matrix",
     "state_matrix_derivative",
+    "state_matrix_derivatives",
 ]
 
 DEFAULT_RELATIVE_STEP = 1e-5
@@ -164,16 +172,8 @@ def perturbed_state_matrix(model: PointModel, point: AnalysedPoint, name: str, v
     The equilibrium is re-solved with the parameter changed: the slips only for a tyre
     parameter (warm from the point's), as the others do not change them.
     """
-    p = model.params
     op = point.op
-    c = model.perturbed_constants.get((name, value))
-    if c is None:
-        if name.startswith("tyre."):
-            tyre = dataclasses.replace(p.tyre, **{name[5:]: value})
-            c = constants(p, model.values, tyre)
-        else:
-            c = constants(p, {**model.values, name: value})
-        model.perturbed_constants[name, value] = c
+    c = _perturbed_constants(model, name, value)
     if name.startswith("tyre."):
         try:
             slips = warm_inverse_slips(c.tyre, op.fx, op.fy, op.fz, op.roll,
@@ -186,6 +186,61 @@ def perturbed_state_matrix(model: PointModel, point: AnalysedPoint, name: str, v
     parts = model.linear_parts(op, c, None, slips, validated=True)
     s = parts.s
     return point_state_matrix(c.J_alpha, c.J_why, s.J_phi, c, s, parts.kin)
+
+
+def _perturbed_constants(model: PointModel, name: str, value: float) -> Constants:
+    """The model's constants with one parameter set to ``value`` (kept for the next call)."""
+    p = model.params
+    c = model.perturbed_constants.get((name, value))
+    if c is None:
+        if name.startswith("tyre."):
+            tyre = dataclasses.replace(p.tyre, **{name[5:]: value})
+            c = constants(p, model.values, tyre)
+        else:
+            c = constants(p, {**model.values, name: value})
+        model.perturbed_constants[name, value] = c
+    return c
+
+
+def perturbed_state_matrices(model: PointModel, eqs: Equilibria, name: str, value: float,
+                             ) -> NDArray:
+    """:func:`perturbed_state_matrix` of every row of ``eqs`` (analysed points), (m, 6, 6).
+
+    The measured state held, the slips re-solved for a tyre parameter (warm from each
+    row's); NaN matrices for the rows whose equilibrium then fails.
+    """
+    c = _perturbed_constants(model, name, value)
+    m = len(eqs.rows)
+    out = np.full((m, 6, 6), math.nan)
+    if c.k_f == 0.0:  # solve_point's roll-moment check: left to the one-point path
+        return out
+    sx, sy = eqs.sx, eqs.sy
+    failed: list[int] = []
+    if name.startswith("tyre."):
+        sx, sy = sx.copy(), sy.copy()
+        o = eqs.ops
+        for k in range(m):
+            te = type(eqs.te)(*(float(x[k]) if np.ndim(x) else x for x in eqs.te))
+            warm = Warm(float(o.fz[k]), float(o.roll[k]), float(eqs.sx[k]), float(eqs.sy[k]),
+                        te)
+            try:
+                sx[k], sy[k], _, _ = warm_inverse_slips(c.tyre, float(o.fx[k]), float(o.fy[k]),
+                                                        float(o.fz[k]), float(o.roll[k]), warm)
+            except ModelError:
+                failed.append(k)
+    solved, _, _ = solve_equilibria(eqs.ops, model.params, c, (sx, sy))
+    kin = kinematic_at(c, solved, solved.ops.speed)
+    a, _, _, _ = state_matrices(c, solved.s, kin, (len(solved.rows),))
+    with np.errstate(invalid="ignore"):
+        rolling = kin.v_r > 0.0  # solve_point's check_rolling
+    out[solved.rows[rolling]] = a[rolling]
+    out[failed] = math.nan
+    return out
+
+
+def _central_difference(f: Callable[[float], NDArray], tau: float, h: float) -> NDArray:
+    """(f(tau + h) - f(tau - h)) / 2h."""
+    return (f(tau + h) - f(tau - h)) / (2.0 * h)
 
 
 def _check_names(names: Iterable[str], p: MotorcycleParameters) -> list[str]:
@@ -229,9 +284,26 @@ def state_matrix_derivative(
         (6, 6) real matrix dA/dtau.
     """
     tau = model.params.value(name)
-    h = _step(tau, rel_step, scale)
-    return (perturbed_state_matrix(model, point, name, tau + h)
-            - perturbed_state_matrix(model, point, name, tau - h)) / (2.0 * h)
+    return _central_difference(lambda v: perturbed_state_matrix(model, point, name, v), tau,
+                               _step(tau, rel_step, scale))
+
+
+def state_matrix_derivatives(
+    model: PointModel, eqs: Equilibria, names: list[str],
+    rel_step: float = DEFAULT_RELATIVE_STEP, step_scales: Mapping[str, float] | None = None,
+) -> NDArray:
+    """:func:`state_matrix_derivative` of every row of ``eqs`` for each name: (m, k, 6, 6).
+
+    NaN where a perturbed equilibrium fails (:func:`perturbed_state_matrices`).
+    """
+    scales = step_scales or {}
+    out = np.empty((len(eqs.rows), len(names), 6, 6))
+    for i, name in enumerate(names):
+        tau = model.params.value(name)
+        out[:, i] = _central_difference(
+            lambda v, name=name: perturbed_state_matrices(model, eqs, name, v), tau,  # type: ignore[misc]
+            _step(tau, rel_step, scales.get(name)))
+    return out
 
 
 def point_sensitivities(
