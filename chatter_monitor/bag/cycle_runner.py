@@ -206,14 +206,14 @@ class _Evaluator:
         self.model = model
         self.risk_every = max(1, risk_every)
         self.state = _NodeState()
+        self._known_sd: dict[int, float] = {}  # id(op) -> the risk's sd there, from arrays
 
     # -- the arrays ------------------------------------------------------------------------
 
     def _real_parts(self, points: Any, speed: NDArray) -> NDArray:
         """Driveline real parts of ``points`` at ``speed``; NaN where not solved there."""
         with np.errstate(all="ignore"):
-            solved, eigenvalues = self.model.modes(points, speed)
-        return np.where(solved, eigenvalues[:, 2].real, _NAN)
+            return self.model.real_parts(points, speed)
 
     def _refine(self, points: Any, x0: NDArray,
                 step: float = _SECANT_STEP) -> tuple[NDArray, NDArray, NDArray]:
@@ -251,7 +251,7 @@ class _Evaluator:
 
     def crossings(self, points: Any) -> _Crossings:
         """The critical speed of every point of the block, as far as the arrays tell."""
-        m = len(points)
+        m = len(points.rows)
         take = self.model.take
         kind: list[Crossing | None] = [None] * m
         speed = np.full(m, _NAN)
@@ -303,6 +303,9 @@ class _Evaluator:
 
     def _sd(self, op: OperatingPoint) -> float:
         """OnlineAnalyzer._real_part_sd at ``op``'s point on the node's path."""
+        known = self._known_sd.get(id(op))
+        if known is not None:
+            return known
         try:
             return self.model.real_part_sd(self.model.point(op))
         except _EXPECTED:
@@ -336,11 +339,13 @@ class _Evaluator:
         rows = [i for i, e in enumerate(estimates) if e.op is not None
                 and not (math.isfinite(e.op.fz) and e.op.fz >= 0.0)]
         points = self.model.points([estimates[i].op for i in rows]) if rows else None
-        ok, eigenvalues = self.model.modes(points) if rows else (np.zeros(0, bool), None)
+        ok, eigenvalues, states = (self.model.modes(points) if points is not None
+                                   else (np.zeros(0, bool), None, None))
         solved = np.flatnonzero(ok)
-        crossings = self.crossings(self.model.take(points, solved)) if solved.size else None
+        crossings = self.crossings(states) if solved.size else None
         at = {r: k for k, r in enumerate(rows)}
         solved_at = {int(k): j for j, k in enumerate(solved.tolist())}
+        self._refresh_sds(estimates, at, solved_at, states, eigenvalues)
         out = []
         for i, e in enumerate(estimates):
             self._finish()
@@ -358,6 +363,24 @@ class _Evaluator:
             else:
                 out.append(self._from_arrays(e, eigenvalues[k], crossings, solved_at[k]))
         return out
+
+    def _refresh_sds(self, estimates: list[Estimate], at: dict[int, int],
+                     solved_at: dict[int, int], states: Any, eigenvalues: Any) -> None:
+        """The risk's sd at the block's refresh points (:meth:`_risk`), on arrays."""
+        s = self.state
+        pending = s.refresh_from
+        kept = {} if pending is None or id(pending) not in self._known_sd else {
+            id(pending): self._known_sd[id(pending)]}
+        cycles = [i for i in range(len(estimates))
+                  if (s.cycles + i + 1) % self.risk_every == 0 and at.get(i) in solved_at]
+        if cycles:
+            js = np.array([solved_at[at[i]] for i in cycles])
+            ks = np.array([at[i] for i in cycles])
+            sds = self.model.real_part_sds(self.model.take(states, js), eigenvalues[ks, 2])
+            for i, sd in zip(cycles, sds.tolist(), strict=True):
+                if not math.isnan(sd):
+                    kept[id(estimates[i].op)] = sd
+        self._known_sd = kept
 
     def _status(self, e: Estimate) -> tuple[str, str]:
         if e.quasistatic:
