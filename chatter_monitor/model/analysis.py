@@ -27,11 +27,13 @@ from chatter_monitor.model.linearisation import (
 from chatter_monitor.model.mode_shapes import ShapeSource, stacked_modes
 from chatter_monitor.model.operating_point import OperatingPoints, take_rows
 from chatter_monitor.model.point_analysis import (
+    CLEARLY_STABLE,
     AnalysedPoint,
     PointModel,
     PointReport,
     clearly_stable,
 )
+from chatter_monitor.model.routh_hurwitz import stable_beyond
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
@@ -241,6 +243,10 @@ def driveline_real_parts_unless_stable(c: Constants, eqs: Equilibria, speed: NDA
     whose every rolling speed has every eigenvalue clearly stable needs no labels (its
     search says ``stable_throughout`` either way); its real parts are left NaN. Returns
     the real parts and those rows ((m,) bool; none without ``shortcut``).
+
+    A row is first judged without eigenvalues: every root left of ``CLEARLY_STABLE``
+    times a bound on the largest (the state matrix's row-sum norm) by Routh-Hurwitz
+    (:func:`~.routh_hurwitz.stable_beyond`); the rest by their eigenvalues.
     """
     kin = kinematic_at(c, eqs, speed)
     two = speed.ndim == 2
@@ -250,26 +256,47 @@ def driveline_real_parts_unless_stable(c: Constants, eqs: Equilibria, speed: NDA
     scale = tuple(np.broadcast_to(x[:, None] if two else x, shape).ravel() for x in eqs.scale)
     with np.errstate(invalid="ignore"):
         rolling = np.broadcast_to(kin.v_r, shape) > 0.0
-    stable = np.zeros(shape[0] if two else 0, dtype=bool)
     if not (shortcut and two):
         _, mv, _ = stacked_modes(a, K, C, masses, scale)  # type: ignore[arg-type]
-        return np.where(rolling, mv[:, 2].real.reshape(shape), math.nan), stable
-    w = np.linalg.eigvals(a)
-    if w.dtype != complex:
-        w = w.astype(complex)
-    clear = clearly_stable(w).reshape(shape) | ~rolling
-    stable = clear.all(axis=1) & rolling.any(axis=1)
+        return np.where(rolling, mv[:, 2].real.reshape(shape), math.nan), np.zeros(0, bool)
+    m, k = shape
+    with np.errstate(all="ignore"):
+        bound = np.maximum(1.0, np.max(
+            [sum(np.abs(K[i][j]) + np.abs(C[i][j]) for j in range(3)) / masses[i]
+             for i in range(3)], axis=0))
+        certain = stable_beyond(np.stack(masses, axis=-1),
+                                np.stack([np.stack(row, axis=-1) for row in C], axis=-2),
+                                np.stack([np.stack(row, axis=-1) for row in K], axis=-2),
+                                CLEARLY_STABLE * bound)
+    stable = (certain.reshape(shape) | ~rolling).all(axis=1) & rolling.any(axis=1)
     real = np.full(shape, math.nan)
-    labelled = np.flatnonzero(~stable)
-    if labelled.size:
-        at = (labelled[:, None] * shape[1] + np.arange(shape[1])).ravel()
-        if labelled.size < shape[0]:
-            a, w = a[at], w[at]
-            K = [[x[at] for x in row] for row in K]
-            C = [[x[at] for x in row] for row in C]
-            masses = [x[at] for x in masses]
-            scale = tuple(x[at] for x in scale)
-        _, mv, _ = stacked_modes(a, K, C, masses, scale, w)  # type: ignore[arg-type]
-        real[labelled] = np.where(rolling[labelled],
-                                  mv[:, 2].real.reshape(labelled.size, shape[1]), math.nan)
+    rest = np.flatnonzero(~stable)  # judged by their eigenvalues, labelled if need be
+    if rest.size:
+        grid = (a, K, C, masses, scale)
+        if rest.size < m:
+            grid = _grid_rows(rest, k, *grid)
+        w = np.linalg.eigvals(grid[0])
+        if w.dtype != complex:
+            w = w.astype(complex)
+        clear = ((clearly_stable(w).reshape(rest.size, k) | ~rolling[rest]).all(axis=1)
+                 & rolling[rest].any(axis=1))
+        stable[rest] = clear
+        keep = np.flatnonzero(~clear)
+        if keep.size:
+            if keep.size < rest.size:
+                grid = _grid_rows(keep, k, *grid)
+                w = w.reshape(rest.size, k, -1)[keep].reshape(keep.size * k, -1)
+            _, mv, _ = stacked_modes(*grid, w)  # type: ignore[arg-type]
+            done = rest[keep]
+            real[done] = np.where(rolling[done], mv[:, 2].real.reshape(done.size, k), math.nan)
     return real, stable
+
+
+def _grid_rows(rows: NDArray, k: int, a: NDArray, K: list[list[NDArray]],
+               C: list[list[NDArray]], masses: list[NDArray], scale: tuple[NDArray, ...],
+               ) -> tuple[NDArray, list[list[NDArray]], list[list[NDArray]], list[NDArray],
+                          tuple[NDArray, ...]]:
+    """The matrices (flat, k speeds a row) of some rows of a grid, and their parts."""
+    at = (rows[:, None] * k + np.arange(k)).ravel()
+    return (a[at], [[x[at] for x in row] for row in K], [[x[at] for x in row] for row in C],
+            [x[at] for x in masses], tuple(x[at] for x in scale))

@@ -297,7 +297,7 @@ class CriticalSpeeds:
     current_speed: NDArray
     speed_range: tuple[float, float]
     matrices: int = 0
-    """how many state matrices the search eigen-analysed"""
+    """how many state matrices the search built"""
 
     @property
     def speed_margin(self) -> NDArray:

@@ -67,11 +67,18 @@ if TYPE_CHECKING:
     from chatter_monitor.model.operating_point import OperatingPoint
     from chatter_monitor.model.parameters import MotorcycleParameters
 
-__all__ = ["AnalysedPoint", "LazyPointReport", "PointModel", "PointReport", "clearly_stable"]
+__all__ = [
+    "CLEARLY_STABLE",
+    "AnalysedPoint",
+    "LazyPointReport",
+    "PointModel",
+    "PointReport",
+    "clearly_stable",
+]
 
-# the full search's shortcut (AnalysedPoint.clearly_stable_at): how far left of the imaginary
-# axis, relative to the largest eigenvalue, every eigenvalue must lie
-_CLEARLY_STABLE = 1e-6
+CLEARLY_STABLE = 1e-6
+"""The full search's shortcut (AnalysedPoint.clearly_stable_at): how far left of the
+imaginary axis, relative to the largest eigenvalue, every eigenvalue must lie."""
 
 
 @dataclass(frozen=True)
@@ -265,7 +272,7 @@ class AnalysedPoint:
         eigen-analyses only to find every driveline real part negative. Here the stacked
         eigenvalues alone (no vectors, no labels: a third of the cost) are judged; if every
         eigenvalue of every solved speed lies left of the imaginary axis by more than
-        ``_CLEARLY_STABLE`` of its matrix's largest, the driveline is stable at each of them
+        ``CLEARLY_STABLE`` of its matrix's largest, the driveline is stable at each of them
         whatever the labels, and the labelled search would say ``stable_throughout``: the
         margin is orders of magnitude above the rounding by which eigvals and eig (the same
         Hessenberg QR, with and without vectors) can differ. False (search in full) when
@@ -419,7 +426,7 @@ class PointModel:
 def _clearly_stable(matrices: NDArray | None) -> bool:
     """Every eigenvalue of each stacked matrix left of the axis by a margin.
 
-    The margin is ``_CLEARLY_STABLE`` of the matrix's largest eigenvalue
+    The margin is ``CLEARLY_STABLE`` of the matrix's largest eigenvalue
     (AnalysedPoint.clearly_stable_at); False for no matrices or a non-finite one.
     """
     if matrices is None:
@@ -437,4 +444,4 @@ def clearly_stable(eigenvalues: NDArray) -> NDArray:
     The shortcut's test (AnalysedPoint.clearly_stable_at), for one point's speed grid and
     for the array search's (:func:`~.analysis.driveline_real_parts`) alike.
     """
-    return eigenvalues.real.max(axis=1) < -_CLEARLY_STABLE * np.abs(eigenvalues).max(axis=1)
+    return eigenvalues.real.max(axis=1) < -CLEARLY_STABLE * np.abs(eigenvalues).max(axis=1)

@@ -38,6 +38,7 @@ __all__ = [
     "routh_hurwitz_stable",
     "routh_hurwitz_stable_array",
     "stability_map",
+    "stable_beyond",
     "vary",
 ]
 
@@ -222,6 +223,28 @@ def routh_hurwitz_stable_array(coeffs: ArrayLike, rtol: float = DEFAULT_RTOL) ->
     # the necessary condition too: all coefficients of a Hurwitz polynomial share one sign
     necessary = np.all(signed > 0.0, axis=-1)
     return necessary & np.all(column > 0.0, axis=-1)
+
+
+def stable_beyond(masses: NDArray, C: NDArray, K: NDArray, shift: NDArray,
+                  rtol: float = 1e-9) -> NDArray:
+    """Every root of det(s^2 M + s C + K) left of -``shift``, per stacked model (bool).
+
+    M diagonal (``masses`` (..., 3)), C and K (..., 3, 3): with s = mu - shift the
+    polynomial is det(mu^2 M + mu (C - 2 shift M) + (K - shift C + shift^2 M)), whose
+    Routh-Hurwitz verdict this is. False for a model that is not finite.
+    """
+    m = np.zeros(C.shape)
+    for i in range(3):
+        m[..., i, i] = masses[..., i]
+    h = shift[..., None, None]
+    c_shift = C - 2.0 * h * m
+    k_shift = K - h * C + h * h * m
+    finite = np.isfinite(c_shift).all(axis=(-2, -1)) & np.isfinite(k_shift).all(axis=(-2, -1))
+    out = np.zeros(finite.shape, dtype=bool)
+    if finite.any():
+        coeffs = characteristic_polynomial(m[finite], c_shift[finite], k_shift[finite])
+        out[finite] = routh_hurwitz_stable_array(coeffs, rtol)
+    return out
 
 
 def routh_hurwitz_stable(coeffs: ArrayLike, rtol: float = DEFAULT_RTOL) -> bool:

@@ -32,6 +32,7 @@ from chatter_monitor.model.routh_hurwitz import (
     routh_hurwitz_stable,
     routh_hurwitz_stable_array,
     stability_map,
+    stable_beyond,
     vary,
 )
 
@@ -80,6 +81,29 @@ def test_polynomial_of_random_matrices_matches_their_eigenvalues():
         for s in (0.3, -1.7, 2.0 + 1.0j):
             direct = np.linalg.det(s * s * M + s * C + K)
             assert np.polyval(coeffs, s) == pytest.approx(direct, rel=1e-9, abs=1e-9)
+
+
+def test_stable_beyond_a_shift_is_every_eigenvalue_left_of_it():
+    # diagonal positive masses, random damping and stiffness: the verdict against the
+    # eigenvalues of the state matrix, away from the boundary (1e-6 of the shift's scale)
+    rng = np.random.default_rng(11)
+    n = 4000
+    masses = rng.uniform(0.2, 3.0, size=(n, 3))
+    C = rng.normal(size=(n, 3, 3)) + np.eye(3) * rng.uniform(0.0, 4.0, size=(n, 1, 1))
+    K = rng.normal(size=(n, 3, 3)) + np.eye(3) * rng.uniform(0.0, 4.0, size=(n, 1, 1))
+    shift = rng.uniform(0.0, 0.5, size=n)
+    a = np.zeros((n, 6, 6))
+    a[:, :3, 3:] = np.eye(3)
+    a[:, 3:, :3] = -K / masses[:, :, None]
+    a[:, 3:, 3:] = -C / masses[:, :, None]
+    rightmost = np.linalg.eigvals(a).real.max(axis=1)
+    clear = np.abs(rightmost + shift) > 1e-6
+    got = stable_beyond(masses, C, K, shift)
+    assert clear.sum() > 0.99 * n
+    assert (got[clear] == (rightmost < -shift)[clear]).all()
+    assert 0 < got.sum() < n  # both verdicts occur
+    K[0, 1, 1] = math.inf
+    assert not stable_beyond(masses[:1], C[:1], K[:1], shift[:1])[0]
 
 
 def test_polynomial_batches_broadcast():
