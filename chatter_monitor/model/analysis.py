@@ -26,7 +26,14 @@ from chatter_monitor.model.linearisation import (
 )
 from chatter_monitor.model.mode_shapes import ShapeSource, stacked_modes
 from chatter_monitor.model.operating_point import OperatingPoints, take_rows
-from chatter_monitor.model.point_analysis import AnalysedPoint, PointModel, PointReport
+from chatter_monitor.model.point_analysis import (
+    CLEARLY_STABLE,
+    AnalysedPoint,
+    PointModel,
+    PointReport,
+    clearly_stable,
+)
+from chatter_monitor.model.routh_hurwitz import stable_beyond
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
@@ -43,6 +50,7 @@ __all__ = [
     "analyse_points",
     "analyse_sequence",
     "driveline_real_parts",
+    "driveline_real_parts_unless_stable",
     "kinematic_at",
     "onset_fraction",
 ]
@@ -108,6 +116,8 @@ class PointsAnalysis:
     sigma_y0: NDArray
     omega0: NDArray
     """wheel spin speed (rad/s)"""
+    equilibria: Equilibria = field(repr=False, compare=False)
+    """the analysed rows' (``ok``) equilibria, for their real parts at other speeds"""
     _shapes: ShapeSource = field(repr=False, compare=False)
     _rows: NDArray = field(repr=False, compare=False)
 
@@ -197,7 +207,7 @@ def analyse_points(ops: OperatingPoints | Sequence[OperatingPoint], p: Motorcycl
         w, mv, alpha0, sx, sy, omega = out
     return PointsAnalysis(ok=ok, status=status, reasons=reasons, eigenvalues=w,
                          mode_eigenvalues=mv, alpha0=alpha0, sigma_x0=sx, sigma_y0=sy,
-                         omega0=omega, _shapes=shapes, _rows=eqs.rows)
+                         omega0=omega, equilibria=eqs, _shapes=shapes, _rows=eqs.rows)
 
 
 def kinematic_at(c: Constants, eqs: Equilibria, speed: NDArray) -> Kinematic:
@@ -221,13 +231,72 @@ def _column(nt: Any) -> Any:
 
 def driveline_real_parts(c: Constants, eqs: Equilibria, speed: NDArray) -> NDArray:
     """Driveline real parts at ``speed`` ((m,) or (m, k)); NaN where unsolved (v_r <= 0)."""
+    return driveline_real_parts_unless_stable(c, eqs, speed, shortcut=False)[0]
+
+
+def driveline_real_parts_unless_stable(c: Constants, eqs: Equilibria, speed: NDArray,
+                                       shortcut: bool = True) -> tuple[NDArray, NDArray]:
+    """:func:`driveline_real_parts` but for the rows (of (m, k) speeds) clearly stable.
+
+    The node's shortcut of the full search
+    (:meth:`~.point_analysis.AnalysedPoint.clearly_stable_at`) on a grid of points: a row
+    whose every rolling speed has every eigenvalue clearly stable needs no labels (its
+    search says ``stable_throughout`` either way); its real parts are left NaN. Returns
+    the real parts and those rows ((m,) bool; none without ``shortcut``).
+
+    A row is first judged without eigenvalues: every root left of ``CLEARLY_STABLE``
+    times a bound on the largest (the state matrix's row-sum norm) by Routh-Hurwitz
+    (:func:`~.routh_hurwitz.stable_beyond`); the rest by their eigenvalues.
+    """
     kin = kinematic_at(c, eqs, speed)
     two = speed.ndim == 2
     s = _column(eqs.s) if two else eqs.s
     shape = speed.shape
     a, K, C, masses = state_matrices(c, s, kin, shape)
     scale = tuple(np.broadcast_to(x[:, None] if two else x, shape).ravel() for x in eqs.scale)
-    _, mv, _ = stacked_modes(a, K, C, masses, scale)  # type: ignore[arg-type]
-    real = mv[:, 2].real.reshape(shape)
     with np.errstate(invalid="ignore"):
-        return np.where(np.broadcast_to(kin.v_r, shape) > 0.0, real, math.nan)
+        rolling = np.broadcast_to(kin.v_r, shape) > 0.0
+    if not (shortcut and two):
+        _, mv, _ = stacked_modes(a, K, C, masses, scale)  # type: ignore[arg-type]
+        return np.where(rolling, mv[:, 2].real.reshape(shape), math.nan), np.zeros(0, bool)
+    m, k = shape
+    with np.errstate(all="ignore"):
+        bound = np.maximum(1.0, np.max(
+            [sum(np.abs(K[i][j]) + np.abs(C[i][j]) for j in range(3)) / masses[i]
+             for i in range(3)], axis=0))
+        certain = stable_beyond(np.stack(masses, axis=-1),
+                                np.stack([np.stack(row, axis=-1) for row in C], axis=-2),
+                                np.stack([np.stack(row, axis=-1) for row in K], axis=-2),
+                                CLEARLY_STABLE * bound)
+    stable = (certain.reshape(shape) | ~rolling).all(axis=1) & rolling.any(axis=1)
+    real = np.full(shape, math.nan)
+    rest = np.flatnonzero(~stable)  # judged by their eigenvalues, labelled if need be
+    if rest.size:
+        grid = (a, K, C, masses, scale)
+        if rest.size < m:
+            grid = _grid_rows(rest, k, *grid)
+        w = np.linalg.eigvals(grid[0])
+        if w.dtype != complex:
+            w = w.astype(complex)
+        clear = ((clearly_stable(w).reshape(rest.size, k) | ~rolling[rest]).all(axis=1)
+                 & rolling[rest].any(axis=1))
+        stable[rest] = clear
+        keep = np.flatnonzero(~clear)
+        if keep.size:
+            if keep.size < rest.size:
+                grid = _grid_rows(keep, k, *grid)
+                w = w.reshape(rest.size, k, -1)[keep].reshape(keep.size * k, -1)
+            _, mv, _ = stacked_modes(*grid, w)  # type: ignore[arg-type]
+            done = rest[keep]
+            real[done] = np.where(rolling[done], mv[:, 2].real.reshape(done.size, k), math.nan)
+    return real, stable
+
+
+def _grid_rows(rows: NDArray, k: int, a: NDArray, K: list[list[NDArray]],
+               C: list[list[NDArray]], masses: list[NDArray], scale: tuple[NDArray, ...],
+               ) -> tuple[NDArray, list[list[NDArray]], list[list[NDArray]], list[NDArray],
+                          tuple[NDArray, ...]]:
+    """The matrices (flat, k speeds a row) of some rows of a grid, and their parts."""
+    at = (rows[:, None] * k + np.arange(k)).ravel()
+    return (a[at], [[x[at] for x in row] for row in K], [[x[at] for x in row] for row in C],
+            [x[at] for x in masses], tuple(x[at] for x in scale))
