@@ -25,7 +25,6 @@ import numpy as np
 
 from chatter_monitor.model.critical_speed import (
     DEFAULT_SPEED_RANGE,
-    CriticalSpeed,
     Crossing,
     warm_critical_speed,
 )
@@ -37,7 +36,7 @@ if TYPE_CHECKING:
     from chatter_monitor.estimator import Estimate
     from chatter_monitor.model.parameters import MotorcycleParameters
 
-__all__ = ["STATUSES", "CycleResult", "OnlineAnalyzer", "failure_status"]
+__all__ = ["STATUSES", "CycleResult", "OnlineAnalyzer", "WarmStart", "failure_status"]
 
 STATUSES = ("ok", "no_contact", "invalid_input", "not_quasistatic", "solver_failed")
 """What a cycle's ``status`` may be; every status other than ok has a ``reason``."""
@@ -96,6 +95,49 @@ class CycleResult:
         return self.report is not None
 
 
+@dataclass
+class WarmStart:
+    """What the critical-speed search carries from one cycle to the next.
+
+    The critical speed moves smoothly from cycle to cycle (the estimator's operating point
+    is low-passed), so last cycle's root plus its change over the cycle before lands the
+    Newton step within rounding of this cycle's root: two evaluations of the real part
+    instead of three at 100 Hz, a few 1e-9 m/s from the exact root either way. A root
+    older than last cycle's is used as it is. Cycles are counted by the caller.
+    """
+
+    critical: float | None = None
+    """the last critical speed found (a FOUND crossing), m/s"""
+    trend: float | None = None
+    """its change between the two cycles before, m/s"""
+    found_at: int = -1
+    """the cycle whose search found ``critical``"""
+    stable_before: bool = False
+    """the last search found the driveline stable throughout"""
+
+    def guess(self, cycle: int) -> float | None:
+        """Where cycle ``cycle``'s search starts (None: a full search)."""
+        if self.critical is None or self.found_at != cycle - 1 or self.trend is None:
+            return self.critical
+        return self.critical + self.trend
+
+    def remember(self, cycle: int, crossing: Crossing, speed: float | None) -> None:
+        """Keep what cycle ``cycle``'s search found, for the next one."""
+        found = speed if crossing is Crossing.FOUND else None
+        consecutive = self.found_at == cycle - 1
+        self.trend = (found - self.critical if found is not None and consecutive
+                      and self.critical is not None else None)
+        self.critical = found
+        if found is not None:
+            self.found_at = cycle
+        self.stable_before = crossing is Crossing.STABLE_THROUGHOUT
+
+    def forget(self) -> None:
+        """The search failed: the next one starts afresh."""
+        self.critical = self.trend = None
+        self.stable_before = False
+
+
 class OnlineAnalyzer:
     """Runs the cycle, keeping what warm-starts the next one (modes, critical speed, risk)."""
 
@@ -111,11 +153,8 @@ class OnlineAnalyzer:
         self.speed_range = speed_range
         self._model = PointModel(p)
         self._point: AnalysedPoint | None = None
-        self._critical: float | None = None
-        self._trend: float | None = None  # the critical speed's change over the last cycle
+        self._warm = WarmStart()
         self._slope: float | None = None
-        self._stable_before = False  # last cycle's search: stable throughout
-        self._found_at = -1  # the cycle whose search found self._critical
         self._risk_sd: float | None = None
         self._refresh_from: AnalysedPoint | None = None  # the deferred refresh's point
         self._cycles = 0
@@ -124,9 +163,8 @@ class OnlineAnalyzer:
         """Use a new parameter set from the next cycle on (warm starts are dropped)."""
         self.params = p
         self._model = PointModel(p)
-        self._point, self._critical, self._slope, self._risk_sd = None, None, None, None
-        self._trend, self._found_at = None, -1
-        self._stable_before = False
+        self._point, self._slope, self._risk_sd = None, None, None
+        self._warm = WarmStart()
         self._refresh_from = None
 
     def finish(self) -> None:
@@ -155,13 +193,13 @@ class OnlineAnalyzer:
         drive = point  # the driveline figures, as report.modes.driveline gives them
         try:
             crit, self._slope = warm_critical_speed(
-                self._model, point, self.speed_range, guess=self._guess(),
-                slope=self._slope, stable_before=self._stable_before)
+                self._model, point, self.speed_range, guess=self._warm.guess(self._cycles),
+                slope=self._slope, stable_before=self._warm.stable_before)
         except _EXPECTED_FAILURES as err:
-            self._critical = self._slope = self._trend = None
-            self._stable_before = False
+            self._warm.forget()
+            self._slope = None
             return CycleResult("solver_failed", f"critical speed search: {err}")
-        self._remember(crit)
+        self._warm.remember(self._cycles, crit.crossing, crit.speed)
         risk = self._risk(point, drive.real_part)
         status, reason = "ok", ""
         if not estimate.quasistatic:
@@ -175,30 +213,6 @@ class OnlineAnalyzer:
             speed_margin=_NAN if crit.speed_margin is None else crit.speed_margin,
             chatter_risk=risk, crossing=crit.crossing.value, report=report,
         )
-
-    def _guess(self) -> float | None:
-        """Where the critical speed search starts: last cycle's, moved on by its last change.
-
-        The critical speed moves smoothly from cycle to cycle (the estimator's operating
-        point is low-passed), so last cycle's root plus its change over the cycle before
-        lands the Newton step within rounding of this cycle's root: two evaluations of the
-        real part instead of three at 100 Hz, a few 1e-9 m/s from the exact root either
-        way. A root older than last cycle's is used as it is.
-        """
-        if self._critical is None or self._found_at != self._cycles - 1 or self._trend is None:
-            return self._critical
-        return self._critical + self._trend
-
-    def _remember(self, crit: CriticalSpeed) -> None:
-        """Keep what warm-starts the next cycle's search."""
-        found = crit.speed if crit.crossing is Crossing.FOUND else None
-        consecutive = self._found_at == self._cycles - 1
-        self._trend = (found - self._critical if found is not None and consecutive
-                       and self._critical is not None else None)
-        self._critical = found
-        if found is not None:
-            self._found_at = self._cycles
-        self._stable_before = crit.crossing is Crossing.STABLE_THROUGHOUT
 
     def _real_part_sd(self, point: AnalysedPoint) -> float:
         try:

@@ -38,7 +38,8 @@ from chatter_monitor.bag.cycles import OP_FIELDS, BlockModel, CycleRow, CycleTab
 from chatter_monitor.health import HealthMonitor, Level
 from chatter_monitor.model import MODE_NAMES
 from chatter_monitor.model.critical_speed import Crossing
-from chatter_monitor.online import CycleResult, failure_status
+from chatter_monitor.model.risk import probability_unstable
+from chatter_monitor.online import CycleResult, WarmStart, failure_status
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -169,34 +170,9 @@ class _NodeState:
 
     def __init__(self) -> None:
         self.cycles = 0
-        self.critical: float | None = None
-        self.trend: float | None = None
-        self.found_at = -1
-        self.stable_before = False
+        self.warm = WarmStart()
         self.risk_sd: float | None = None
         self.refresh_from: OperatingPoint | None = None
-
-    def guess(self) -> float | None:
-        """OnlineAnalyzer._guess."""
-        if self.critical is None or self.found_at != self.cycles - 1 or self.trend is None:
-            return self.critical
-        return self.critical + self.trend
-
-    def remember(self, crossing: Crossing, speed: float | None) -> None:
-        """OnlineAnalyzer._remember."""
-        found = speed if crossing is Crossing.FOUND else None
-        consecutive = self.found_at == self.cycles - 1
-        self.trend = (found - self.critical if found is not None and consecutive
-                      and self.critical is not None else None)
-        self.critical = found
-        if found is not None:
-            self.found_at = self.cycles
-        self.stable_before = crossing is Crossing.STABLE_THROUGHOUT
-
-    def forget(self) -> None:
-        """The critical-speed search failed (OnlineAnalyzer.cycle)."""
-        self.critical = self.trend = None
-        self.stable_before = False
 
 
 class _Evaluator:
@@ -322,10 +298,7 @@ class _Evaluator:
             s.risk_sd = self._sd(op)
         elif s.cycles % self.risk_every == 0:
             s.refresh_from = op
-        sd = s.risk_sd
-        if sd == 0.0:
-            return 1.0 if real_part > 0.0 else 0.0
-        return 0.5 * math.erfc(-real_part / (sd * math.sqrt(2.0)))
+        return probability_unstable(real_part, s.risk_sd)
 
     def _finish(self) -> None:
         """OnlineAnalyzer.finish: the deferred refresh of the risk's band."""
@@ -393,7 +366,7 @@ class _Evaluator:
                 speed: float | None) -> BlockResult:
         """The node's result of an analysed cycle, its crossing known."""
         assert e.op is not None
-        self.state.remember(crossing, speed)
+        self.state.warm.remember(self.state.cycles, crossing, speed)
         real = modes[8]
         risk = self._risk(e.op, real)
         status, reason = self._status(e)
@@ -419,11 +392,12 @@ class _Evaluator:
             return BlockResult(*got)
         s = self.state
         try:
-            crit = self.model.warm_critical_speed(point, s.guess(), s.stable_before)
+            crit = self.model.warm_critical_speed(point, s.warm.guess(s.cycles),
+                                                   s.warm.stable_before)
         except Exception as err:
             if failure_status(err) is None:
                 raise
-            s.forget()
+            s.warm.forget()
             return BlockResult("solver_failed", f"critical speed search: {err}")
         return self._result(e, _point_figures(point), crit.crossing, crit.speed)
 
@@ -433,7 +407,7 @@ class _Evaluator:
         assert crossings is not None
         s = self.state
         lo, hi = self.model.speed_range
-        guess = s.guess()
+        guess = s.warm.guess(s.cycles)
         kind, speed = crossings.kind[j], float(crossings.speed[j])
         if guess is not None and lo < guess < hi:
             # the node's search starts from last cycle's root: the crossing within its
