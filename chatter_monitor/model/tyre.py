@@ -42,6 +42,7 @@ __all__ = [
     "TyreParameters",
     "make_tyre_kernels",
     "practical_slips",
+    "sine_argument",
     "sine_arguments",
     "theoretical_slips",
     "tyre_forces",
@@ -151,13 +152,23 @@ class PracticalGradients(NamedTuple):
 # ---------------------------------------------------------------------------------------------
 
 
+def sine_argument(c: float, e: float, b_slip: Any, atan: _Fn = math.atan) -> tuple[Any, Any]:
+    """The Magic Formula's theta = C atan(B s - E (B s - atan(B s))) and d theta / d(B s).
+
+    ``b_slip`` is B kappa (Fx) or B alpha (Fy); with E = 0 the same in fewer steps.
+    """
+    if e == 0.0:
+        return c * atan(b_slip), c / (1.0 + b_slip * b_slip)
+    inner = b_slip - e * (b_slip - atan(b_slip))
+    slope = c / (1.0 + inner * inner) * (1.0 - e * (1.0 - 1.0 / (1.0 + b_slip * b_slip)))
+    return c * atan(inner), slope
+
+
 def sine_arguments(kappa: Any, alpha: Any, c: TyreCoefficients, p: TyreParameters,
                    atan: _Fn = math.atan) -> tuple[Any, Any]:
     """Arguments of the sines of Fx0 and Fy0 (the branch is rising while they are < pi/2)."""
-    bk = c.b_x * kappa
-    ba = c.b_y * alpha
-    theta_x = p.c_x * atan(bk - p.e_x * (bk - atan(bk)))
-    theta_y = p.c_y * atan(ba - p.e_y * (ba - atan(ba))) + c.theta_gamma
+    theta_x = sine_argument(p.c_x, p.e_x, c.b_x * kappa, atan)[0]
+    theta_y = sine_argument(p.c_y, p.e_y, c.b_y * alpha, atan)[0] + c.theta_gamma
     return theta_x, theta_y
 
 
@@ -381,25 +392,10 @@ def make_tyre_kernels(m: ModuleType) -> TyreKernels:
         a_u = -1.0 / (1.0 + u * u)
         a_sx = a_u * (-u / one_plus)
         a_sy = a_u / one_plus
-        # the sine arguments and their derivatives with respect to B_x kappa, B_y alpha:
-        # theta = c atan(b - e (b - atan(b))) (the same in fewer steps where e = 0)
-        bk = co.b_x * kappa
-        e = t.e_x
-        if e == 0.0:
-            th_x, w_x = t.c_x * atan(bk), t.c_x / (1.0 + bk * bk)
-        else:
-            inner = bk - e * (bk - atan(bk))
-            th_x = t.c_x * atan(inner)
-            w_x = t.c_x / (1.0 + inner * inner) * (1.0 - e * (1.0 - 1.0 / (1.0 + bk * bk)))
+        # the sine arguments and their derivatives with respect to B_x kappa, B_y alpha
+        th_x, w_x = sine_argument(t.c_x, t.e_x, co.b_x * kappa, atan)
         th_x_sx = w_x * co.b_x * k_sx
-        ba = co.b_y * alpha
-        e = t.e_y
-        if e == 0.0:
-            th_y, w_y = t.c_y * atan(ba), t.c_y / (1.0 + ba * ba)
-        else:
-            inner = ba - e * (ba - atan(ba))
-            th_y = t.c_y * atan(inner)
-            w_y = t.c_y / (1.0 + inner * inner) * (1.0 - e * (1.0 - 1.0 / (1.0 + ba * ba)))
+        th_y, w_y = sine_argument(t.c_y, t.e_y, co.b_y * alpha, atan)
         th_y = th_y + co.theta_gamma
         wb_y = w_y * co.b_y
         th_y_sx = wb_y * a_sx
