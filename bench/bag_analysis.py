@@ -47,7 +47,7 @@ ROWS = (
     Row("bag_floor_messages_per_s", "  messages per second (its read loop)", "1/s"),
     Row("bag_analysis_s", "chatter_analyze on the long session, whole process", "s"),
     Row("bag_analysis_pipeline_s", "  of which the pipeline (summary wall_time_s)", "s"),
-    Row("bag_ratio_to_rosbags_read", "analysis / bare rosbags read", "x", "<= 1.3"),
+    Row("bag_ratio_to_rosbags_read", "analysis / bare rosbags read", "x", "<= 0.8"),
     Row("bag_realtime_factor", "session duration / analysis wall time", "x"),
     Row("bag_analysis_peak_mb_long", "analysis peak RSS, long session", "MB"),
     Row("bag_analysis_reader_peak_mb_long", "  of its main process (its VmHWM)", "MB"),
