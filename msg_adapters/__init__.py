@@ -1,33 +1,7 @@
 """Message -> model-quantity conversions shared by the node and the bag tools (no ROS)."""
 
-from msg_adapters.adapters import (
-    ADAPTERS,
-    ROLE_CHANNELS,
-    ROLES,
-    Adapter,
-    AdapterError,
-    RollSample,
-    adapter_for,
-    channel_samples,
-    normalise_type_name,
-    stamp_ns,
-    swingarm_angle,
-)
-from msg_adapters.frames import quaternion_roll, rep103_to_sae_vector, rep103_to_sae_yaw_rate
+from msg_adapters import adapters, frames
+from msg_adapters.adapters import *  # noqa: F403 - the package's API is its modules' __all__
+from msg_adapters.frames import *  # noqa: F403
 
-__all__ = [
-    "ADAPTERS",
-    "ROLES",
-    "ROLE_CHANNELS",
-    "Adapter",
-    "AdapterError",
-    "RollSample",
-    "adapter_for",
-    "channel_samples",
-    "normalise_type_name",
-    "quaternion_roll",
-    "rep103_to_sae_vector",
-    "rep103_to_sae_yaw_rate",
-    "stamp_ns",
-    "swingarm_angle",
-]
+__all__ = [*adapters.__all__, *frames.__all__]

@@ -1,14 +1,8 @@
-"""Driving the nonlinear simulator through a manoeuvre.
+"""Driving the nonlinear simulator through a manoeuvre (bags/README.md: how a session is made).
 
-Each waypoint's operating point is solved for its quasistatic equilibrium with the
-session's parameters (the chain branch delta must be the same at every one). The waypoints
-make the manoeuvre's path (:mod:`~chatter_monitor.sessions.path`: linear in time between
-them, corners rounded over 0.2 s), and the inputs of eqs (1)-(3) are those that hold the
-path's motion, a moving equilibrium (:mod:`~chatter_monitor.sessions.tracking`). The motion
-starts in the path's state at time 0 and is integrated nonlinearly, with unilateral tyre
-contact, over the whole session. Nothing is added to the result: where the setup is
-unstable, the driveline oscillation grows out of the small transients the manoeuvre itself
-excites, and the tyre leaving the ground bounds it into a limit cycle.
+The waypoints' equilibria make the path, the tracking inputs hold its motion, and eqs (1)-(3)
+are integrated from the path's state at time 0 with unilateral tyre contact; nothing is added
+to the motion.
 """
 
 from __future__ import annotations
@@ -29,7 +23,6 @@ from chatter_monitor.model.simulate import (
     simulate,
 )
 from chatter_monitor.sessions.errors import ManoeuvreError, SimulationError
-from chatter_monitor.sessions.path import ManoeuvrePath
 from chatter_monitor.sessions.tracking import path_state, tracking_inputs
 
 if TYPE_CHECKING:
@@ -37,11 +30,11 @@ if TYPE_CHECKING:
 
     from chatter_monitor.model import MotorcycleParameters
     from chatter_monitor.sessions.manoeuvre import Manoeuvre
+    from chatter_monitor.sessions.path import ManoeuvrePath
 
 __all__ = [
     "Progress",
     "manoeuvre_inputs",
-    "manoeuvre_path",
     "simulate_manoeuvre",
     "waypoint_equilibria",
     "wheel_angle",
@@ -60,13 +53,8 @@ Progress = Callable[[float, float], None]
 def waypoint_equilibria(m: Manoeuvre, p: MotorcycleParameters) -> tuple[Equilibrium, ...]:
     """The quasistatic equilibrium of every waypoint with the parameters ``p``.
 
-    Raises
-    ------
-    ManoeuvreError
-        A waypoint has no equilibrium (e.g. forces the tyre cannot give), or the chain's
-        loaded branch differs between waypoints (the drive moment R_c Fx + M_brake changes
-        sign: a switch between engine braking and drive is not modelled). Names the file and
-        the waypoint.
+    ManoeuvreError (naming the file and the waypoint) where one has none, or where the chain's
+    loaded branch changes (R_c Fx + M_brake changes sign: not modelled).
     """
     out: list[Equilibrium] = []
     for i, w in enumerate(m.waypoints):
@@ -83,21 +71,10 @@ def waypoint_equilibria(m: Manoeuvre, p: MotorcycleParameters) -> tuple[Equilibr
     return tuple(out)
 
 
-def manoeuvre_path(m: Manoeuvre, equilibria: Sequence[Equilibrium]) -> ManoeuvrePath:
-    """The manoeuvre's path through its waypoints' equilibria."""
-    return ManoeuvrePath(m.times, equilibria)
-
-
 def manoeuvre_inputs(
     m: Manoeuvre, path: ManoeuvrePath, p: MotorcycleParameters
 ) -> SimulationInputs:
-    """The inputs that hold the path's motion over the session (tracking inputs).
-
-    Raises
-    ------
-    ManoeuvreError
-        The tyre cannot give the path's forces somewhere (names the file).
-    """
+    """The tracking inputs over the session (ManoeuvreError names the file)."""
     try:
         return tracking_inputs(path, p, m.duration)
     except ManoeuvreError as err:
@@ -144,35 +121,10 @@ def simulate_manoeuvre(
     duration: float,
     progress: Progress | None = None,
 ) -> SimulationResult:
-    """Integrate eqs (1)-(3) from the path's state at time 0 over (0, duration).
+    """Integrate eqs (1)-(3) from the path's state at time 0, sampled at ``t_eval`` (s).
 
-    The integration runs in segments of 0.5 s (each starts from the state the previous one
-    ended in), so that ``progress`` can be told how far it is; the result is deterministic.
-
-    Parameters
-    ----------
-    path
-        The manoeuvre's path; the motion starts in its state (alpha, 0, phi) with its rates.
-    inputs
-        The inputs (:func:`manoeuvre_inputs`).
-    p
-        The session's parameters.
-    t_eval
-        Output times (s), increasing, within [0, duration].
-    duration
-        Simulated time (s).
-    progress
-        Called after each segment with (seconds done, duration).
-
-    Returns
-    -------
-    SimulationResult
-        The trajectory at ``t_eval`` (unilateral contact, RK45, 1 ms largest step).
-
-    Raises
-    ------
-    SimulationError
-        The integration failed.
+    In segments of 0.5 s (each from the state the previous one ended in), ``progress`` told
+    (seconds done, duration) after each; SimulationError if the integration fails.
     """
     t_eval = np.asarray(t_eval, dtype=float)
     if t_eval.size == 0 or t_eval[0] < 0.0 or t_eval[-1] > duration:

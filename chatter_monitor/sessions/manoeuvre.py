@@ -1,11 +1,8 @@
 """The manoeuvre file: waypoints of the quasistatic operating point in time, and the setup.
 
-A manoeuvre is what the rider does (speed, roll, the rear's load as the bike pitches under
-braking, the engine-braking force through the chain) as waypoints in time; between them
-every quantity changes linearly (the path's corners rounded over 0.2 s, see
-:mod:`~chatter_monitor.sessions.path`). The setup says which motorcycle rides it: a parameter file
-and changes to it. A YAML file, SAE axes (x forward, y right, z down) and SI units, as the
-operating point files::
+What the rider does, as waypoints in time (linear between them, see
+:mod:`~chatter_monitor.sessions.path`), and the setup: which motorcycle rides it (a parameter
+file and changes to it). YAML, SAE axes and SI units, as the operating point files::
 
     name: braking_turn
     description: straight, braking into a corner while roll builds, the corner
@@ -21,11 +18,7 @@ operating point files::
       - ...
     sensors: {...}               # optional, see chatter_monitor.sessions.sensors
 
-Waypoint keys are the operating point's (``chatter_analyze --operating-point``): ``time``
-(s), ``speed`` (m/s), ``roll`` (rad), ``swingarm_angle`` (rad; optional, absent or null:
-eq (19) from ``fz``), ``fx`` (N: the engine-braking force the chain carries, < 0; it sets
-the chain stretch), ``fy``, ``fz`` (N, < 0 under load), ``yaw_rate`` (rad/s; optional,
-absent: the steady turn's) and ``brake_moment`` (N m, optional, default 0).
+Waypoint keys are ``time`` (s) and the operating point file's (docs/operating_point.md).
 """
 
 from __future__ import annotations
@@ -191,23 +184,11 @@ def _setup(where: str, raw: object, base_dir: Path) -> Setup:
 def manoeuvre_from_mapping(
     data: object, where: str = "<mapping>", base_dir: Path | None = None, sha256: str = ""
 ) -> Manoeuvre:
-    """Validate a parsed manoeuvre document.
+    """Validate a parsed manoeuvre document read from ``where`` (for messages).
 
-    Parameters
-    ----------
-    data
-        The parsed YAML.
-    where
-        Where it came from, for messages (the file's path).
-    base_dir
-        What a relative ``setup.params`` is relative to (default: the working folder).
-    sha256
-        Hash of the file's bytes, kept for the session record.
-
-    Raises
-    ------
-    ManoeuvreError
-        A missing, unknown, non-numeric or non-physical key (names ``where`` and the key).
+    A relative ``setup.params`` is relative to ``base_dir`` (default: the working folder);
+    ``sha256`` is the file's, for the session record. ManoeuvreError names ``where`` and the
+    key.
     """
     if data is None:
         raise ManoeuvreError(f"{where}: empty manoeuvre file")
@@ -243,10 +224,7 @@ def manoeuvre_from_mapping(
 def load_manoeuvre(path: str | Path) -> Manoeuvre:
     """Load and validate a manoeuvre file (a relative ``setup.params`` is the file's sibling).
 
-    Raises
-    ------
-    ManoeuvreError
-        The file cannot be read, is not YAML, or a key is wrong (names the file and the key).
+    ManoeuvreError if it cannot be read, is not YAML, or a key is wrong.
     """
     path = Path(path)
     try:
@@ -275,22 +253,8 @@ def load_setup_parameters(setup: Setup, where: str) -> MotorcycleParameters:
     """The parameter set of a setup: its file, validated, with the changes applied.
 
     The changes go into the parsed file before validation, so a change is held to the same
-    physical ranges and consistency rules as a value in the file.
-
-    Parameters
-    ----------
-    setup
-        The setup.
-    where
-        The manoeuvre file, for messages about the changes.
-
-    Raises
-    ------
-    ParameterError
-        The parameter file is unreadable or invalid (names the file and the key).
-    ManoeuvreError
-        A change makes the set non-physical (names the manoeuvre file, the parameter file
-        and the key).
+    rules as a value in the file. ParameterError if the file is unreadable or invalid;
+    ManoeuvreError (naming the manoeuvre file ``where``) if a change makes it so.
     """
     path = setup.params_path
     try:

@@ -43,32 +43,21 @@ BLEND_HALF_WIDTH_S = 0.1
 class ManoeuvrePath:
     """The operating point along a manoeuvre, rounded at the waypoints.
 
-    Parameters
-    ----------
-    times
-        The waypoints' times (s), increasing.
-    equilibria
-        Their equilibria: the swingarm angle and yaw rate are the equilibria's (eq (19) or
-        the steady turn where the waypoint left them out).
-    half_width
-        Half the width of the rounding window (s); 0 keeps the corners.
+    ``times`` (s, increasing) are the waypoints', ``equilibria`` their equilibria (the
+    swingarm angle and yaw rate are theirs: eq (19) or the steady turn where the waypoint
+    left them out).
     """
 
-    def __init__(
-        self,
-        times: Sequence[float],
-        equilibria: Sequence[Equilibrium],
-        half_width: float = BLEND_HALF_WIDTH_S,
-    ) -> None:
+    half_width = BLEND_HALF_WIDTH_S
+    """half the width of the rounding window (s)"""
+
+    def __init__(self, times: Sequence[float], equilibria: Sequence[Equilibrium]) -> None:
         """Tabulate the waypoints' values."""
         self.times = np.asarray(times, dtype=float)
         if self.times.ndim != 1 or self.times.size != len(equilibria) or self.times.size < 1:
             raise ValueError("ManoeuvrePath: need as many times as equilibria, at least one")
         if np.any(np.diff(self.times) <= 0.0):
             raise ValueError("ManoeuvrePath: times must increase")
-        if half_width < 0.0:
-            raise ValueError("ManoeuvrePath: half_width must be >= 0")
-        self.half_width = float(half_width)
         self.knots = np.array([[eq.op.speed, eq.phi0, eq.alpha0, eq.op.fx, eq.op.fy, eq.op.fz,
                                 eq.inputs.Omega_fz, eq.op.brake_moment] for eq in equilibria])
         """waypoint values, shape (waypoints, 8), columns in PATH_FIELDS order"""
@@ -101,42 +90,24 @@ class ManoeuvrePath:
 
     def values(self, t: ArrayLike) -> NDArray:
         """The path at times t, shape (n, 8), columns in PATH_FIELDS order."""
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        h = self.half_width
-        if h == 0.0:
-            return self._linear(t)
+        t, h = np.atleast_1d(np.asarray(t, dtype=float)), self.half_width
         return (self._integral(t + h) - self._integral(t - h)) / (2.0 * h)
 
     def rates(self, t: ArrayLike) -> NDArray:
         """Its time derivative at t (units per second), shape (n, 8)."""
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        h = self.half_width
-        if h == 0.0:
-            return self._slope(t)
+        t, h = np.atleast_1d(np.asarray(t, dtype=float)), self.half_width
         return (self._linear(t + h) - self._linear(t - h)) / (2.0 * h)
 
     def accelerations(self, t: ArrayLike) -> NDArray:
-        """Its second time derivative at t (units per second squared), shape (n, 8).
-
-        Zero on the linear segments, constant inside each rounding window (and zero
-        everywhere when the corners are kept).
-        """
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        h = self.half_width
-        if h == 0.0:
-            return np.zeros((t.size, self.knots.shape[1]))
+        """Its second time derivative at t, shape (n, 8): zero outside the rounding windows."""
+        t, h = np.atleast_1d(np.asarray(t, dtype=float)), self.half_width
         return (self._slope(t + h) - self._slope(t - h)) / (2.0 * h)
 
     def operating_points(self, t: ArrayLike) -> NDArray:
         """The true operating point at t, shape (n, 7), OPERATING_POINT_FIELDS order."""
         return self.values(t)[:, : len(OPERATING_POINT_FIELDS)]
 
-    def column(self, name: str) -> int:
-        """The column of a field."""
-        return PATH_FIELDS.index(name)
-
     def corners(self) -> NDArray:
         """Where the path's acceleration changes: each waypoint +- the half width (s)."""
-        h = self.half_width
-        inner = self.times if h == 0.0 else np.concatenate([self.times - h, self.times + h])
-        return np.unique(inner)
+        return np.unique(np.concatenate([self.times - self.half_width,
+                                         self.times + self.half_width]))

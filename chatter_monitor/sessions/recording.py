@@ -1,8 +1,7 @@
 """What the sensors record of a simulated session: the bag's records, topic by topic.
 
-Each sensor samples the trajectory on its own grid (``sensors.sample_offsets_ns``), reads it
-through its noise and quantisation, and its messages are logged at stamp + latency. The
-ground-truth topics carry the exact values, logged at their stamps.
+Each sensor reads the trajectory on its own grid through its noise and quantisation, logged
+at stamp + latency; the ground-truth topics carry the exact values, logged at their stamps.
 """
 
 from __future__ import annotations
@@ -12,7 +11,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from chatter_monitor.model.simulate import Constant, PiecewiseLinear
+from chatter_monitor.model.simulate import PiecewiseLinear
 from chatter_monitor.sessions.bag_writer import Record
 from chatter_monitor.sessions.drive import wheel_angle
 from chatter_monitor.sessions.messages import (
@@ -72,19 +71,14 @@ def sample_grid(sensors: SensorSuite, duration: float) -> SampleGrid:
 
 
 def _values(signal: Signal, t: NDArray) -> NDArray:
-    """A piecewise linear or constant input at the times ``t``, vectorised."""
-    if isinstance(signal, PiecewiseLinear):
-        return np.interp(t, signal.times, signal.values)
-    if isinstance(signal, Constant):
-        return np.full(t.shape, signal.value)
-    return np.array([float(signal(ti)) for ti in t])
+    """A piecewise linear input (the tracking inputs' form) at the times ``t``."""
+    assert isinstance(signal, PiecewiseLinear)
+    return np.interp(t, signal.times, signal.values)
 
 
 def _rates(signal: Signal, t: NDArray) -> NDArray:
-    rate = getattr(signal, "rate", None)
-    if rate is None:
-        raise TypeError("the input must know its own rate")
-    return np.array([float(rate(ti)) for ti in t])
+    assert isinstance(signal, PiecewiseLinear)
+    return np.array([signal.rate(ti) for ti in t])
 
 
 class _Reader:
@@ -119,35 +113,10 @@ def record_session(
     setup_text: str,
     factory: MessageFactory,
 ) -> list[Record]:
-    """The bag's records of one simulated session.
+    """The bag's records of one simulated session, unsorted (the writer orders them).
 
-    Parameters
-    ----------
-    grid
-        The sample instants; ``result`` is the trajectory at ``grid.times``.
-    result
-        The simulated trajectory.
-    inputs
-        The inputs it was driven by (frame speed, yaw rate and their rates).
-    path
-        The manoeuvre's path (the true operating point).
-    p
-        The session's parameters (g for the specific force).
-    sensors
-        The sensor models.
-    seed
-        The noise seed.
-    start_ns
-        Header stamp of the session's first instant (ns since the epoch).
-    setup_text
-        The /session/setup message's YAML.
-    factory
-        Builds and serialises the messages.
-
-    Returns
-    -------
-    list[Record]
-        Unsorted; the bag writer orders them by log time.
+    ``result`` is the trajectory at ``grid.times``, driven by ``inputs`` along ``path``;
+    ``start_ns`` is the header stamp of the session's first instant.
     """
     if result.t.shape != grid.union_ns.shape:
         raise ValueError("record_session: the trajectory must be sampled on grid.times")

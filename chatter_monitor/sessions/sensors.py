@@ -1,14 +1,9 @@
 """The sensor model: sample rate, Gaussian noise, quantisation and latency per sensor.
 
-A sensor samples the true signal at its own rate, on a grid that starts at the session's
-first instant: sample k is taken at t_k = k / rate_hz, which is what its header stamp says.
-The reading is the true value plus Gaussian noise of standard deviation ``noise_sd``,
-rounded to a multiple of ``resolution`` (0: no rounding). It arrives ``latency_s`` later:
-the bag's log time is stamp + latency.
-
-Noise comes from a numpy ``Generator`` seeded by (session seed, sensor, quantity), so each
-quantity's noise depends on the seed alone, not on which other sensors exist or in which
-order they are read. Nothing here looks at the wall clock.
+Sample k is taken (and stamped) at k / rate_hz from the session's first instant; the reading
+is the true value plus Gaussian noise (``noise_sd``) rounded to a multiple of ``resolution``
+(0: none), logged ``latency_s`` after its stamp. Each quantity's noise has a generator of its
+own, seeded by (session seed, sensor, quantity), so it depends on the seed alone.
 
 In a manoeuvre file (all keys optional; what is absent keeps the default below)::
 
@@ -184,11 +179,8 @@ def sensor_suite_from_mapping(
 ) -> SensorSuite:
     """Read a manoeuvre file's ``sensors`` section over ``default``.
 
-    Raises
-    ------
-    ManoeuvreError
-        An unknown key, a non-number, a rate outside (0, 10 kHz], a latency outside
-        [0, 1 s], a negative noise or resolution (names ``where`` and the key).
+    ManoeuvreError on an unknown key, a non-number, a rate outside (0, 10 kHz], a latency
+    outside [0, 1 s], a negative noise or resolution.
     """
     data = yaml_fields.optional_mapping(where, "sensors", raw)
     yaml_fields.check_keys(where, "sensors", data, (*QUANTITIES, "ground_truth"))
@@ -205,13 +197,7 @@ def sensor_suite_from_mapping(
 
 
 def sample_offsets_ns(rate_hz: float, duration_s: float) -> NDArray:
-    """Sample instants k / rate_hz for 0 <= t <= duration_s, integer ns from the start.
-
-    Returns
-    -------
-    NDArray
-        int64, shape (n,), n = floor(duration_s rate_hz) + 1.
-    """
+    """Sample instants k / rate_hz for 0 <= t <= duration_s, int64 ns from the start."""
     n = int(np.floor(duration_s * rate_hz + 1e-9)) + 1
     return np.round(np.arange(n, dtype=np.float64) * (_NS_PER_S / rate_hz)).astype(np.int64)
 
@@ -230,25 +216,11 @@ def quantise(values: ArrayLike, step: float) -> NDArray:
     return np.round(values / step) * step
 
 
-def measure(
-    true: ArrayLike, spec: QuantitySpec, rng: np.random.Generator
-) -> NDArray:
+def measure(true: ArrayLike, spec: QuantitySpec, rng: np.random.Generator) -> NDArray:
     """A sensor's readings of ``true``: plus Gaussian noise, then quantised.
 
-    Parameters
-    ----------
-    true
-        The true values at the sample instants, shape (n,).
-    spec
-        The quantity's noise and resolution.
-    rng
-        Where the noise comes from (see :func:`noise_generator`); n normal draws are taken
-        even when ``noise_sd`` is 0, so a stream does not depend on the others' settings.
-
-    Returns
-    -------
-    NDArray
-        The readings, shape (n,).
+    n normal draws are taken from ``rng`` even when ``noise_sd`` is 0, so that a stream does
+    not depend on the others' settings.
     """
     true = np.asarray(true, dtype=float)
     noise = rng.standard_normal(true.shape)

@@ -1,8 +1,7 @@
 """Making a session: manoeuvre and setup in, a rosbag2 MCAP bag out.
 
-manoeuvre file -> parameters with the setup's changes -> waypoint equilibria -> the path
-(the true operating point) -> the inputs that hold its motion -> the linear prediction along
-it -> the nonlinear simulation -> sensor readings -> the bag, with the setup recorded on
+parameters with the setup's changes -> waypoint equilibria -> path -> tracking inputs ->
+prediction -> nonlinear simulation -> sensor readings -> the bag, the setup recorded on
 ``/session/setup`` and in metadata.yaml's ``custom_data``.
 """
 
@@ -19,7 +18,6 @@ import yaml
 from chatter_monitor.sessions.bag_writer import BagSummary, prepare_output, write_bag
 from chatter_monitor.sessions.drive import (
     manoeuvre_inputs,
-    manoeuvre_path,
     simulate_manoeuvre,
     waypoint_equilibria,
 )
@@ -36,6 +34,7 @@ from chatter_monitor.sessions.messages import (
     WRENCH,
     MessageFactory,
 )
+from chatter_monitor.sessions.path import ManoeuvrePath
 from chatter_monitor.sessions.prediction import Prediction, predict
 from chatter_monitor.sessions.recording import record_session, sample_grid
 
@@ -43,9 +42,10 @@ if TYPE_CHECKING:
     from collections.abc import Callable, Mapping
 
     from chatter_monitor.sessions.manoeuvre import Manoeuvre
+    from chatter_monitor.sessions.messages import Topic
     from chatter_monitor.sessions.sensors import SensorSuite
 
-__all__ = ["SETUP_CUSTOM_DATA_KEY", "SessionResult", "make_session", "session_setup"]
+__all__ = ["SETUP_CUSTOM_DATA_KEY", "SessionResult", "make_session"]
 
 #: The metadata.yaml ``custom_data`` key holding the setup (the same YAML as /session/setup).
 SETUP_CUSTOM_DATA_KEY = "chatter_monitor.setup"
@@ -69,10 +69,6 @@ class SessionResult:
     """seconds the integration took"""
 
 
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
 def _package_version(name: str) -> str:
     try:
         return version(name)
@@ -81,11 +77,11 @@ def _package_version(name: str) -> str:
 
 
 def _topics_record(sensors: SensorSuite) -> dict[str, Any]:
-    def sensor(topic: str, msgtype: str, rate: float, latency: float) -> dict[str, Any]:
-        return {"topic": topic, "type": msgtype, "rate_hz": rate, "latency_s": latency}
+    def sensor(t: Topic, rate: float, latency: float) -> dict[str, Any]:
+        return {"topic": t.name, "type": t.msgtype, "rate_hz": rate, "latency_s": latency}
 
     out = {
-        name: {**sensor(t.name, t.msgtype, s.rate_hz, s.latency_s),
+        name: {**sensor(t, s.rate_hz, s.latency_s),
                "noise": {q: {"noise_sd": v.noise_sd, "resolution": v.resolution}
                          for q, v in s.quantities.items()}}
         for name, t, s in (("speed", SPEED, sensors.speed), ("imu", IMU, sensors.imu),
@@ -93,18 +89,15 @@ def _topics_record(sensors: SensorSuite) -> dict[str, Any]:
                            ("wrench", WRENCH, sensors.wrench))
     }
     gt = sensors.ground_truth
-    out["ground_truth_state"] = sensor(GROUND_TRUTH_STATE.name, GROUND_TRUTH_STATE.msgtype,
-                                       gt.state_rate_hz, 0.0)
+    out["ground_truth_state"] = sensor(GROUND_TRUTH_STATE, gt.state_rate_hz, 0.0)
     out["ground_truth_operating_point"] = {
-        **sensor(GROUND_TRUTH_OPERATING_POINT.name, GROUND_TRUTH_OPERATING_POINT.msgtype,
-                 gt.operating_point_rate_hz, 0.0),
+        **sensor(GROUND_TRUTH_OPERATING_POINT, gt.operating_point_rate_hz, 0.0),
         "fields": OPERATING_POINT_LABEL, "convention": "SAE (x forward, y right, z down), SI"}
-    out["setup"] = {"topic": SESSION_SETUP.name, "type": SESSION_SETUP.msgtype,
-                    "messages": 1}
+    out["setup"] = {"topic": SESSION_SETUP.name, "type": SESSION_SETUP.msgtype, "messages": 1}
     return out
 
 
-def session_setup(
+def _session_setup(
     name: str, m: Manoeuvre, setup: Setup, seed: int, prediction: Prediction
 ) -> dict[str, Any]:
     """The setup record of a session (what /session/setup and custom_data carry).
@@ -116,7 +109,8 @@ def session_setup(
         "session": name,
         "manoeuvre": {"name": m.name, "file": m.source, "sha256": m.sha256,
                       "description": m.description},
-        "parameters": {"file": setup.params, "sha256": _sha256(setup.params_path),
+        "parameters": {"file": setup.params,
+                       "sha256": hashlib.sha256(setup.params_path.read_bytes()).hexdigest(),
                        "changes": dict(setup.changes)},
         "seed": seed,
         "start_time_ns": m.start_time_ns,
@@ -139,10 +133,6 @@ def session_setup(
     }
 
 
-def _dump(record: Mapping[str, Any]) -> str:
-    return yaml.safe_dump(dict(record), sort_keys=False, default_flow_style=None, width=100)
-
-
 def make_session(
     m: Manoeuvre,
     out: Path,
@@ -153,36 +143,13 @@ def make_session(
     force: bool = False,
     progress: Callable[[str, float, float], None] | None = None,
 ) -> SessionResult:
-    """Simulate a manoeuvre and write it as a rosbag2 MCAP bag.
+    """Simulate a manoeuvre and write it as a rosbag2 MCAP bag at ``out``.
 
-    Parameters
-    ----------
-    m
-        The manoeuvre.
-    out
-        The bag folder to create (its name is the session's name).
-    seed
-        The noise seed (default: the manoeuvre's).
-    params
-        A parameter file replacing the setup's (its changes still apply).
-    changes
-        Parameter changes added to the setup's (replacing those of the same name).
-    force
-        Replace an existing bag at ``out``.
-    progress
-        Called with (stage, done, total): ``simulate`` in simulated seconds, then
-        ``write`` (0, 1) and (1, 1).
-
-    Raises
-    ------
-    ManoeuvreError, ModelError
-        Bad input: the setup, a waypoint or a change (names the file and the key).
-    OutputExistsError
-        ``out`` is in the way.
-    SimulationError
-        The integration failed.
-    BagWriteError
-        The bag could not be written.
+    ``seed``, ``params`` (a parameter file replacing the setup's) and ``changes`` (added to
+    the setup's) override the manoeuvre's, as ``chatter_simulate``'s options do; ``progress``
+    is called with (stage, done, total): ``simulate`` in simulated seconds, then ``write``.
+    Raises ManoeuvreError or ModelError on bad input, OutputExistsError, SimulationError,
+    BagWriteError.
     """
     out = Path(out)
     setup = m.setup
@@ -194,7 +161,7 @@ def make_session(
     p = load_setup_parameters(setup, m.source)
     prepare_output(out, force=force)  # refuse before the long part
 
-    path = manoeuvre_path(m, waypoint_equilibria(m, p))
+    path = ManoeuvrePath(m.times, waypoint_equilibria(m, p))
     inputs = manoeuvre_inputs(m, path, p)
     prediction = predict(path, p, m.duration)
     grid = sample_grid(m.sensors, m.duration)
@@ -202,7 +169,8 @@ def make_session(
     result = simulate_manoeuvre(path, inputs, p, grid.times, m.duration,
                                 lambda done, total: report("simulate", done, total))
     report("write", 0.0, 1.0)
-    setup_text = _dump(session_setup(out.name, m, setup, seed, prediction))
+    setup_text = yaml.safe_dump(_session_setup(out.name, m, setup, seed, prediction),
+                                sort_keys=False, default_flow_style=None, width=100)
     factory = MessageFactory()
     records = record_session(grid=grid, result=result, inputs=inputs, path=path, p=p,
                              sensors=m.sensors, seed=seed,

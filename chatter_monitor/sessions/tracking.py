@@ -1,28 +1,17 @@
 """The inputs that make eqs (1)-(3) follow a manoeuvre's path: a moving equilibrium.
 
-An equilibrium (section 2.4) holds the bike still in its operating point. Along a manoeuvre
-the swingarm and the roll move and the wheel decelerates, and eqs (1)-(3) then carry terms
-a still equilibrium has none of: the dampers (c_s alpha', c_f phi'), the slip the axle's
-and the roll's motion add, the torque that decelerates the wheel (eq (2)'s
-J_why (d omega_s/dt - sin(phi) d Omega_fz/dt)) and the bodies' inertia. Inputs made of the
-waypoints' still equilibria leave the bike lagging its path: on the braking region with
-c_s = 350 N m s/rad, by 15-20 N of rear load (about 15 %) and 5 N of braking force.
+Along a manoeuvre the swingarm and the roll move and the wheel decelerates, so the dampers,
+the motion's extra slip, the wheel's deceleration torque and the inertia enter eqs (1)-(3);
+inputs made of the waypoints' still equilibria would leave the bike lagging its path. Here
+the inputs are solved, on a 10 ms grid, so that the path's state with its rates and
+accelerations satisfies eqs (1)-(3) with the path's tyre forces:
 
-Here the inputs are solved, on a 10 ms grid, so that the path's state (alpha, theta = 0,
-phi) with its rates and accelerations satisfies eqs (1)-(3) with the path's tyre forces,
-as the equilibrium does at rest:
-
-* z_f from eq (6) with the deflection eq (11) gives the load (positions fix the load);
-* the slips the forces need (the tyre's inverse), and from them the imposed wheel spin
-  omega_s and the lateral speed V_fy, with the axle's alpha' and the roll rate's z_f phi'
-  in the contact point's speed;
+* z_f from eq (6) with the deflection eq (11) (positions fix the load);
+* the slips the forces need (the tyre's inverse), and from them omega_s and V_fy;
 * the chain's free length l_fc from eq (2), with the wheel's deceleration torque;
-* the preloads alpha_s0 and phi_f0 from eqs (1) and (3), with the dampers and the inertia
-  J alpha'', J phi''.
+* the preloads alpha_s0 and phi_f0 from eqs (1) and (3), dampers and inertia included.
 
-At rest (all rates zero) these are exactly the equilibrium's inputs. Nothing is added to
-the motion itself: the model still integrates freely, and what departs from the path (a
-transient, an unstable mode growing) is its own.
+At rest these are exactly the equilibrium's inputs. The motion itself is integrated freely.
 """
 
 from __future__ import annotations
@@ -37,6 +26,7 @@ from chatter_monitor.model.errors import TyreInverseError
 from chatter_monitor.model.simulate import Constant, PiecewiseLinear, SimulationInputs
 from chatter_monitor.model.tyre_inverse import inverse_slips
 from chatter_monitor.sessions.errors import ManoeuvreError
+from chatter_monitor.sessions.path import PATH_FIELDS
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -58,7 +48,7 @@ INPUT_STEP_S = 0.01
 def path_state(path: ManoeuvrePath, t: float) -> NDArray:
     """The path's state at t: (alpha, 0, phi, alpha', 0, phi'), shape (6,)."""
     v, r = path.values(t)[0], path.rates(t)[0]
-    a, f = path.column("swingarm_angle"), path.column("roll")
+    a, f = PATH_FIELDS.index("swingarm_angle"), PATH_FIELDS.index("roll")
     return np.array([v[a], 0.0, v[f], r[a], 0.0, r[f]])
 
 
@@ -67,25 +57,9 @@ def tracking_steady_inputs(
 ) -> SteadyInputs:
     """The inputs of eqs (1)-(3) that hold the path's motion at times t (module docstring).
 
-    Parameters
-    ----------
-    path
-        The manoeuvre's path.
-    p
-        The motorcycle parameters.
-    t
-        Times (s), increasing, at least two (the imposed spin's rate is their central
-        difference).
-
-    Returns
-    -------
-    SteadyInputs
-        Fields are arrays of shape (n,); delta is the one chain branch (a float).
-
-    Raises
-    ------
-    ManoeuvreError
-        The tyre cannot give the path's forces somewhere, or the chain branch changes.
+    ``t`` increasing, at least two (the spin's rate is their central difference); the fields
+    are arrays of shape (n,) but delta, the one chain branch. ManoeuvreError where the tyre
+    cannot give the path's forces or the chain branch changes.
     """
     t = np.atleast_1d(np.asarray(t, dtype=float))
     if t.size < 2:
@@ -93,7 +67,7 @@ def tracking_steady_inputs(
     val, rate, acc = path.values(t), path.rates(t), path.accelerations(t)
 
     def col(a: NDArray, name: str) -> NDArray:
-        return a[:, path.column(name)]
+        return a[:, PATH_FIELDS.index(name)]
 
     speed, phi, alpha = col(val, "speed"), col(val, "roll"), col(val, "swingarm_angle")
     fx, fy, fz = col(val, "fx"), col(val, "fy"), col(val, "fz")

@@ -14,7 +14,8 @@ from mcap_ros2.reader import read_ros2_messages
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
-from chatter_monitor.sessions import OPERATING_POINT_LABEL, SETUP_CUSTOM_DATA_KEY, TOPICS
+from chatter_monitor.sessions.messages import OPERATING_POINT_LABEL, TOPICS
+from chatter_monitor.sessions.session import SETUP_CUSTOM_DATA_KEY
 
 START_NS = 1_700_000_000 * 10**9
 

@@ -19,18 +19,11 @@ from chatter_monitor.model.equations import (
     mass_diagonal,
 )
 from chatter_monitor.model.simulate import Constant, PiecewiseLinear
-from chatter_monitor.sessions import (
-    ManoeuvreError,
-    ManoeuvrePath,
-    load_manoeuvre,
-    load_setup_parameters,
-    manoeuvre_inputs,
-    manoeuvre_path,
-    predict,
-    waypoint_equilibria,
-)
-from chatter_monitor.sessions.drive import wheel_angle
-from chatter_monitor.sessions.path import PATH_FIELDS
+from chatter_monitor.sessions.drive import manoeuvre_inputs, waypoint_equilibria, wheel_angle
+from chatter_monitor.sessions.errors import ManoeuvreError
+from chatter_monitor.sessions.manoeuvre import load_manoeuvre, load_setup_parameters
+from chatter_monitor.sessions.path import PATH_FIELDS, ManoeuvrePath
+from chatter_monitor.sessions.prediction import predict
 from chatter_monitor.sessions.tracking import tracking_steady_inputs
 
 
@@ -39,7 +32,7 @@ def turn():
     m = load_manoeuvre(MANOEUVRES / "braking_turn.yaml")
     p = load_setup_parameters(m.setup, m.source)
     eqs = waypoint_equilibria(m, p)
-    return m, p, eqs, manoeuvre_path(m, eqs)
+    return m, p, eqs, ManoeuvrePath(m.times, eqs)
 
 
 def test_path_is_linear_between_waypoints_and_rounded_at_them(turn):
@@ -51,9 +44,9 @@ def test_path_is_linear_between_waypoints_and_rounded_at_them(turn):
                     np.interp(t, m.times, [eq.op.fz for eq in eqs]), rtol=1e-12)
     # at a corner the value, the rate and (by halves) the acceleration are continuous
     corner = m.times[2]
-    lin = ManoeuvrePath(m.times, eqs, half_width=0.0)
     for h in (path.half_width, -path.half_width):
-        assert_allclose(path.values(corner + h), lin.values(corner + h), rtol=1e-12)
+        linear = [np.interp(corner + h, path.times, column) for column in path.knots.T]
+        assert_allclose(path.values(corner + h)[0], linear, rtol=1e-12)
     eps = 1e-9
     assert_allclose(path.rates(corner - eps), path.rates(corner + eps), rtol=1e-6, atol=1e-9)
     # the rate is the derivative of the value, the acceleration that of the rate
@@ -152,7 +145,7 @@ def test_stabilised_setup_predicts_no_instability(turn):
     m, _, _, _ = turn
     setup = m.setup.with_changes({"c_s": 1000.0})
     p = load_setup_parameters(setup, m.source)
-    pred = predict(manoeuvre_path(m, waypoint_equilibria(m, p)), p, m.duration)
+    pred = predict(ManoeuvrePath(m.times, waypoint_equilibria(m, p)), p, m.duration)
     assert pred.onset is None
     assert pred.unstable_intervals == ()
     assert pred.max_real_part < -0.3

@@ -10,11 +10,8 @@ from sessions_support import MANOEUVRES, SHORT, write_manoeuvre
 
 from chatter_monitor.config_paths import reference_parameters_path
 from chatter_monitor.model import ParameterError
-from chatter_monitor.sessions import (
-    ManoeuvreError,
-    load_manoeuvre,
-    load_setup_parameters,
-)
+from chatter_monitor.sessions.errors import ManoeuvreError
+from chatter_monitor.sessions.manoeuvre import load_manoeuvre, load_setup_parameters
 from chatter_monitor.sessions.sensors import DEFAULT_SENSORS
 
 
