@@ -1,10 +1,9 @@
 """The bag benchmark's floor: read and deserialise every message of a bag with rosbags alone.
 
-``python -m bench.bagread BAG`` reads every message in log-time order with
-``rosbags.highlevel.AnyReader`` (as :class:`chatter_monitor.bag.reader.BagReader` opens it:
-the ROS 2 Jazzy typestore as the default) and deserialises each with ``deserialize``,
-keeping nothing, then prints one JSON line: ``messages``, ``read_s`` (the loop's time) and
-``messages_per_s``. The bench runs it in a fresh process beside ``chatter_analyze``.
+``python -m bench.bagread BAG`` reads every message with ``AnyReader`` (the ROS 2 Jazzy
+typestore as the default, as :class:`chatter_monitor.bag.reader.BagReader` opens it),
+deserialises each, keeps nothing, and prints one JSON line: ``messages``, ``read_s``,
+``messages_per_s``.
 """
 
 from __future__ import annotations

@@ -1,13 +1,9 @@
 """The node benchmark's floor: a bare rclpy subscriber taking the same load, no processing.
 
-``python -m bench.baresub --executor events|single_threaded --out FILE``
-subscribes to the four input topics with the node's input QoS (best effort, keep last 100:
-:func:`chatter_monitor.ros.node.input_qos` at the node's defaults), each callback only
-counting the message and noting its latency (receive time minus the header stamp, the send
-time), plus an empty timer at :data:`RATE_HZ` as the node's cycle timer; its executor made
-and spun as the node's is (:mod:`chatter_monitor.ros.executor`). On SIGINT or SIGTERM it
-writes ``FILE`` (JSON: messages received per topic, the latencies in microseconds, timer
-calls) and exits.
+``python -m bench.baresub --executor events|single_threaded --out FILE`` subscribes to the
+four inputs with the node's input QoS, each callback noting the latency (receive time minus
+the header stamp), beside an empty timer at :data:`RATE_HZ`, on the node's executor. On
+SIGINT or SIGTERM it writes ``FILE`` (JSON: counts per topic, latencies in us, timer calls).
 """
 
 from __future__ import annotations

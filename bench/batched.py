@@ -1,11 +1,7 @@
-"""The array path: many operating points evaluated at once.
+"""The array path: many operating points at once, against one batched ``eigvals``.
 
-Floor: one batched ``numpy.linalg.eigvals`` call on an ``(n, 6, 6)`` stack of the same
-points' state matrices (C-contiguous), timed in rounds alternating with
-:func:`~chatter_monitor.model.analysis.analyse_points` on the ``n`` points (equilibrium,
-linear model, eigenvalues, mode labels, margins). The figure is throughput relative to the
-floor: eigvals time / analysis time (1 = as fast as the eigenvalues alone). The batched
-critical-speed search is set against eigvals on as many matrices as it analysed. The
+The figure is throughput relative to eigvals on the same points' ``(n, 6, 6)`` stack; the
+batched critical-speed search against eigvals on as many matrices as it analysed. The
 points are the reference region's, spread by up to +-30 % in speed, roll and forces.
 """
 

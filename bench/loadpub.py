@@ -1,18 +1,11 @@
 """The node benchmark's load: the four inputs at a fixed rate each, from a process of its own.
 
-``python -m bench.loadpub --rate 1000 --duration 60 --warmup 10`` publishes the node's
-default inputs (speed, roll, suspension, tyre force), ``--rate`` times a second each, on an
-absolute schedule (a late tick is caught up, a stall of more than 0.1 s restarts the
-schedule). Each message is stamped with its send time (``time.time_ns()``, the node's clock)
-and carries an operating point of the reference braking region (the middle one) with small
-noise, in the REP-103 frames the adapters read. Publishers are reliable, keep-last 100 (a
-best-effort subscriber takes them best effort).
-
-It waits until every topic has a subscriber, then :data:`SETTLE_S` for discovery to finish
-both ways, and prints lines the bench reads: ``READY``, ``START <ns>``, ``WARM <ns>``
-(``--warmup`` seconds in), ``END <ns>``, then one JSON line with the messages sent per role,
-the schedule restarts and the gaps between ticks (how steady the load was: p99, largest, how
-many over 2 ms).
+``python -m bench.loadpub --rate 1000 --duration 60 --warmup 10`` publishes the node's default
+inputs on an absolute schedule (a stall over 0.1 s restarts it), each stamped with its send
+time (``time.time_ns()``) and holding the reference region's middle point with small noise.
+Once every topic has a subscriber (and :data:`SETTLE_S` more) it prints ``READY``,
+``START <ns>``, ``WARM <ns>``, ``END <ns>``, then a JSON line: messages sent per role,
+schedule restarts and the gaps between ticks.
 """
 
 from __future__ import annotations

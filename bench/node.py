@@ -1,33 +1,11 @@
-"""The live node under a 4 x 1 kHz load, against bare rclpy subscribers.
+"""The live node under a 4 x 1 kHz load, against bare rclpy subscribers (docs/performance.md).
 
-Three sessions, one after the other in the same run, each in a ROS domain of its own
-(loopback discovery), every process started by the bench and ended by it:
-
-- ``bare_events``, ``bare_single_threaded``: :mod:`bench.baresub`, a bare
-  subscriber (no processing) on the EventsExecutor, then on the single-threaded executor;
-- ``node``: the node (:mod:`bench.nodeprobe`: ``chatter_monitor_node``'s
-  own main with a probe on its cycle) at ``rate_hz`` 100 and the bundled parameter file
-  otherwise, with :mod:`bench.observer` noting when its figures arrive.
-
-In each, :mod:`bench.loadpub` (another process) sends the four inputs at
-1 kHz each, stamped with their send time, for ``node_seconds`` (60 s in ``make bench``, 600 s
-in ``make soak``; the bare subscribers a third of it, 20 to 60 s) after the subscribers
-are matched. The figures, all over the load's window (its START to END):
-
-- messages lost: sent minus received (the node's own input counters, the bare subscriber's);
-- cycles missed: ``~/driveline/real_part`` arrivals against one per 10 ms over the span of
-  the window's arrivals (and the same from the probe's cycle starts);
-- cycle period jitter: p99 of |period - 10 ms| between the probe's cycle starts;
-- latency: for each ``~/speed_margin`` arrival, minus the send stamp of the newest input the
-  cycle that published it held (the input that completed its operating point): p50, p99;
-  split into that input's age when the cycle started and the cycle start to the arrival;
-  the load's own gaps between sends say how much of the first part the load's stalls are;
-- CPU share: utime + stime from ``/proc/<pid>/stat`` over the window / its wall time (of one
-  core); the node's over the best bare subscriber's;
-- RSS growth: the node's VmRSS at the end of the load minus after the warm-up (a sixth of
-  the run, 10 s at most);
-- garbage collections in the node during the load (the probe's ``gc.callbacks``): how many
-  of the oldest generation, and the longest pause, which a cycle waits out.
+Three sessions, each in a ROS domain of its own: ``bare_events`` and ``bare_single_threaded``
+(:mod:`bench.baresub`), then ``node`` (:mod:`bench.nodeprobe` at ``rate_hz`` 100, with
+:mod:`bench.observer` noting when its figures arrive), each loaded by :mod:`bench.loadpub`.
+The figures are over the load's window (its START to END); latency is from the send stamp of
+the newest input the publishing cycle held to the margin's arrival, split at the cycle start;
+RSS growth from the end of the warm-up (a sixth of the run, 10 s at most) to the end.
 """
 
 from __future__ import annotations

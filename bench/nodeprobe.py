@@ -1,14 +1,9 @@
 """``chatter_monitor_node`` with a probe on its analysis cycle, for the node benchmark.
 
-``python -m bench.nodeprobe --probe-out FILE --ros-args ...`` runs the node's
-own ``main()`` (:mod:`chatter_monitor.ros.node`: the same parameters, executor choice and
-spin loop) with one addition: around each analysis cycle (``ChatterMonitorNode._cycle``) it
-notes the wall clock (``time.time_ns()``, the clock the load is stamped with) at the start
-and the end of the cycle and the stamp of the newest input the cycle's estimate holds (its
-``now_ns`` less the smallest input age): the send time of the input that completed the
-operating point. It also notes each garbage collection (``gc.callbacks``: generation, when,
-how long). When the node stops (SIGINT) it writes ``FILE`` (JSON: those per cycle, the
-collections, the messages received per role, the executor).
+``python -m bench.nodeprobe --probe-out FILE --ros-args ...`` runs the node's own ``main()``
+and notes, per cycle, the wall clock (``time.time_ns()``, the load's clock) at its start and
+end and the stamp of the newest input its estimate holds, and each garbage collection. On
+SIGINT it writes ``FILE`` (JSON: those, the messages received per role, the executor).
 """
 
 from __future__ import annotations

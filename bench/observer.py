@@ -1,10 +1,8 @@
 """The node benchmark's observer: when the node's figures arrive, in a process of its own.
 
-``python -m bench.observer --out FILE`` subscribes (reliable, keep last 1000)
-to the node's ``~/speed_margin`` and ``~/driveline/real_part`` (the node named
-``chatter_monitor``) and notes each message's arrival on the wall clock (``time.time_ns()``,
-the clock the load is stamped with). It prints ``READY`` once both topics have their
-publisher, and on SIGINT or SIGTERM writes ``FILE`` (JSON: the arrival times per topic).
+``python -m bench.observer --out FILE`` notes the wall-clock arrival (``time.time_ns()``) of
+each ``~/speed_margin`` and ``~/driveline/real_part`` message, prints ``READY`` once both have
+a publisher, and on SIGINT or SIGTERM writes ``FILE`` (JSON: the arrivals per topic).
 """
 
 from __future__ import annotations

@@ -1,30 +1,18 @@
-"""The online path: one operating point, and the node's whole cycle.
+"""The online path: one operating point, and the node's whole cycle (docs/performance.md).
 
-Floor: a bare ``numpy.linalg.eigvals`` of one 6x6 state matrix, timed in the same run two
-ways, and each figure is set against the floor timed the same way:
-
-- *steady*: in a tight loop of its own (caches hot for it alone; the usual way of timing a
-  call), in rounds alternating with a tight loop of the path over the trajectory;
-- *interleaved*: one eigvals call, then one step of the path, cycle after cycle (every
-  call in the conditions the node's cycle gives it).
-
-The headline ratios are the larger (stricter) of the two. The path is
-:meth:`PointModel.analyse` (operating point -> equilibrium -> linear model -> eigenvalues ->
-mode labels -> margins) with the previous cycle's point (warm start, tracked labels); the
-full cycle is :meth:`OnlineAnalyzer.cycle` (plus the critical speed warm-started from the
-previous cycle and the risk, its standard deviation refreshed every ``risk_every``
-cycles), judged amortised over blocks of ``risk_every`` cycles: the refresh included. The
-operating points are the reference braking region at 100 Hz (1.2 s, 120 cycles), and for
-the cycle also the same points moved onto the straight before the braking (upright, the
-rear loaded, as the bundled sessions' first 2 s): stable at every speed, so there is no root
-to warm-start from and every cycle searches the whole speed range (the clearly-stable
-shortcut's case); the share of the period is the worse of the two.
+Floor: one ``numpy.linalg.eigvals`` of a 6x6 state matrix, timed *steady* (tight loops in
+alternating rounds) and *interleaved* (one eigvals call, then one step of the path); each
+headline ratio is the stricter of the two. The point is :meth:`PointModel.analyse` warm from
+the previous cycle; the cycle is :meth:`OnlineAnalyzer.cycle`, amortised over blocks of
+``risk_every`` cycles, through the reference region at 100 Hz and on the straight before it
+(stable at every speed: every cycle searches the whole speed range).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -106,19 +94,10 @@ def run(settings: Settings | None = None) -> dict[str, Any]:
     point = median(tight["path"]) / len(traj)
 
     # one point, interleaved call by call
-    per_floor: list[float] = []
-    per_point: list[float] = []
-    clock = _clock()
-    prev = state["prev"]
-    for _ in range(settings.scale(10, 1)):
-        for op in traj:
-            t0 = clock()
-            eigvals(a)
-            t1 = clock()
-            prev = model.analyse(op, prev)
-            t2 = clock()
-            per_floor.append(t1 - t0)
-            per_point.append(t2 - t1)
+    def step(op: Any) -> None:
+        state["prev"] = model.analyse(op, state["prev"])
+
+    per_point, _, per_floor = _time_cycles(step, traj, 1, settings.scale(10, 1), a)
     floor_i, point_i = median(per_floor), median(per_point)
     out.update(
         floor_eigvals_6x6_us=floor * 1e6, floor_eigvals_6x6_interleaved_us=floor_i * 1e6,
@@ -158,16 +137,10 @@ def run(settings: Settings | None = None) -> dict[str, Any]:
     return out
 
 
-def _clock() -> Callable[[], float]:
-    import time
-
-    return time.perf_counter
-
-
 def _time_cycles(cycle: Callable[[Any], object], estimates: list[Any], block: int,
                  passes: int, a: np.ndarray) -> tuple[list[float], list[float], list[float]]:
     """Per-cycle times, per-block mean cycle times, and the floor timed between cycles."""
-    clock = _clock()
+    clock = time.perf_counter
     eigvals = np.linalg.eigvals
     for e in estimates[:block]:  # warm starts in place, as a running node has them
         cycle(e)

@@ -1,9 +1,7 @@
 """Child processes of the bench: ROS environment, measured runs, clean ends.
 
-Every process the bench starts runs with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and a
-``ROS_DOMAIN_ID`` of its own (:func:`ros_env`, :func:`bench.ros_domains.lease_domain_id`), is
-waited for with a deadline, and is killed if it overruns (:class:`Children` ends every
-process it started, whatever happens).
+Every child runs with loopback discovery and a domain of its own (:func:`ros_env`), is waited
+for with a deadline, and is killed if it overruns (:class:`Children` ends what it started).
 """
 
 from __future__ import annotations

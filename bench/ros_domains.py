@@ -1,9 +1,7 @@
 """ROS domain ids leased per process, so that runs on one machine never share a DDS graph.
 
-The bench's children and the node tests' processes each run in a ``ROS_DOMAIN_ID`` that no
-other process on this machine holds: a lock file per id under the temporary directory, held
-for as long as the id is in use (with LOCALHOST discovery only this machine's processes can
-meet). The tests import this module from the repository, as they import the bench.
+A lock file per id under the temporary directory, held while the id is in use; the bench's
+children and the node tests' processes take their ids here.
 """
 
 from __future__ import annotations

@@ -1,10 +1,7 @@
 """Fig 7 remade: the driveline's eigenvalue sensitivities, eqs (25)-(26), along the region.
 
-Each panel is one parameter's scaled sensitivity |tau| Re(d lambda / d tau): the change of
-the driveline real part (1/s) per unit fractional change of the parameter, positive meaning
-an increase destabilises. The parameters are the ones with the largest magnitude anywhere
-in the region; the vertical bar marks where the driveline mode crosses the stability
-boundary (:func:`~chatter_monitor.model.analysis.onset_fraction`).
+Each panel is one of the largest parameters' |tau| Re(d lambda / d tau) (1/s per unit
+fractional change; positive: an increase destabilises); the bar marks the region's crossing.
 """
 
 from __future__ import annotations

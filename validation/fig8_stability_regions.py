@@ -1,15 +1,10 @@
 """Fig 8 remade: Routh-Hurwitz stability regions in the tyre-gradient plane (lambda_x1, gamma_xx).
 
-At the reference region's critical point (the operating point, interpolated between the
-region's last stable and first unstable points, where the driveline mode is neutrally
-stable) the exact normalised model of eq (16) is moved over a grid of lambda_x1 (A4) and
-gamma_xx (A9) and judged by the Routh array (``chatter_monitor.model.routh_hurwitz``). Each
-panel varies one nondimensional parameter by +-10 % as the paper does: I_theta (its
-J_theta), Phi_c, nu_x, xi_R, sigma and zeta, entering as the exact linearisation has them
-(``routh_hurwitz.vary``: xi_R divides the chain coupling where eq (17) prints it as a factor,
-nu_x also scales the whole tyre damping, zeta scales all of eq (16)'s damping at fixed
-tyre gradients). The black dot is the linearisation point, the dashed line the manoeuvre's
-path through the plane (the 11 region points) and the dotted box the range it covers.
+At the reference region's critical point (where the driveline is neutrally stable) the exact
+normalised model of eq (16) is judged by the Routh array over a grid of lambda_x1 (A4) and
+gamma_xx (A9), one nondimensional parameter varied by +-10 % per panel
+(``routh_hurwitz.vary``); the dot is the linearisation point, the dashed line the
+manoeuvre's path, the dotted box its range (docs/validation.md).
 """
 
 from __future__ import annotations
@@ -76,22 +71,8 @@ def _max_real_part(op: OperatingPoint, p: MotorcycleParameters) -> float:
 def critical_point(region: Region, p: MotorcycleParameters) -> tuple[OperatingPoint, float]:
     """Where the region first turns unstable, and how far through it that is (0..1).
 
-    Bisects (Brent) between the last stable and the first unstable region point, on a
-    straight line between them; without a crossing, the point closest to neutral.
-
-    Parameters
-    ----------
-    region : Region
-        The manoeuvre's operating points, in order.
-    p : MotorcycleParameters
-        The parameter set.
-
-    Returns
-    -------
-    op : OperatingPoint
-        The critical operating point (largest real part zero, to ~1e-10 of the way).
-    progress : float
-        Its position along the region, 0 at the first point and 1 at the last.
+    Brent between the last stable and the first unstable region point, on the straight line
+    between them; without a crossing, the point closest to neutral.
     """
     points = region.points
     growth = [_max_real_part(op, p) for op in points]
@@ -122,18 +103,7 @@ def _boundary(ax: Axes, nm: NormalisedModel, lx: np.ndarray, gx: np.ndarray, col
 
 
 def make(out_dir: Path) -> Path:
-    """Draw the figure into ``out_dir/fig8_stability_regions.png``.
-
-    Parameters
-    ----------
-    out_dir : pathlib.Path
-        Existing directory to write into (``docs/figures`` for ``make figures``).
-
-    Returns
-    -------
-    pathlib.Path
-        The PNG written.
-    """
+    """Draw the figure into ``out_dir/fig8_stability_regions.png``."""
     p = load_parameters(reference_parameters_path())
     region = load_region(reference_region_path())
     op, progress = critical_point(region, p)

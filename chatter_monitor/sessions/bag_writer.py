@@ -1,13 +1,8 @@
 """Writing a rosbag2 bag with MCAP storage (metadata.yaml plus one .mcap) with rosbags.
 
-The records are written in log-time order (ties in the order given), into zstd-compressed
-MCAP chunks. The bag depends on its records and on the versions of rosbags and zstd alone:
-rosbags puts no creation time into either file (its MCAP header names the library,
-``rosbags-<version>``, and metadata.yaml has ``ros_distro: rosbags``), so the same records
-give the same bytes.
-
-The folder is written under a temporary name beside the target and renamed into place when
-complete, so an interrupted run leaves no half bag under the target's name.
+Records go in log-time order into zstd MCAP chunks; rosbags writes no creation time, so the
+same records give the same bytes. The folder is written under a temporary name and renamed
+into place when complete, so an interrupted run leaves no half bag.
 """
 
 from __future__ import annotations
@@ -63,14 +58,7 @@ class BagSummary:
 
 
 def prepare_output(path: Path, *, force: bool) -> None:
-    """Check that a bag may be written to ``path``.
-
-    Raises
-    ------
-    OutputExistsError
-        ``path`` exists and ``force`` is not set, or it exists and is neither a bag folder
-        nor an empty folder (never deleted, even with ``force``).
-    """
+    """OutputExistsError if ``path`` exists, unless ``force`` and it is a bag folder or empty."""
     if not path.exists():
         return
     if not force:
@@ -79,10 +67,6 @@ def prepare_output(path: Path, *, force: bool) -> None:
         return
     raise OutputExistsError(f"{path}: exists and is not a rosbag2 folder (no metadata.yaml); "
                             f"not replacing it even with --force")
-
-
-def _folder_size(path: Path) -> int:
-    return sum(f.stat().st_size for f in path.rglob("*") if f.is_file())
 
 
 def write_bag(
@@ -94,30 +78,10 @@ def write_bag(
     custom_data: Mapping[str, str] | None = None,
     force: bool = False,
 ) -> BagSummary:
-    """Write ``records`` to a new rosbag2 MCAP bag at ``path``.
+    """Write ``records`` (any order) to a new rosbag2 MCAP bag at ``path``.
 
-    Parameters
-    ----------
-    path
-        The bag folder to create; its .mcap is named after it.
-    topics
-        Every topic that may appear, in connection order (a topic without records still
-        gets a connection).
-    records
-        The messages, any order; written sorted by log time (stable).
-    typestore
-        Gives the message definitions and type hashes of the connections.
-    custom_data
-        Key-value strings for metadata.yaml's ``custom_data``.
-    force
-        Replace an existing bag at ``path`` (see :func:`prepare_output`).
-
-    Raises
-    ------
-    OutputExistsError
-        ``path`` is in the way.
-    BagWriteError
-        rosbags or the file system refused.
+    ``topics`` are every topic that may appear, in connection order; ``force`` replaces a bag
+    at ``path`` (:func:`prepare_output`). BagWriteError if rosbags or the disk refuses.
     """
     prepare_output(path, force=force)
     ordered = sorted(records, key=lambda r: r.log_time_ns)
@@ -149,5 +113,5 @@ def write_bag(
         path=path, message_counts=counts,
         start_ns=ordered[0].log_time_ns if ordered else 0,
         end_ns=ordered[-1].log_time_ns if ordered else 0,
-        size_bytes=_folder_size(path),
+        size_bytes=sum(f.stat().st_size for f in path.rglob("*") if f.is_file()),
     )

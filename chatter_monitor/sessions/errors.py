@@ -1,9 +1,4 @@
-"""Errors raised while making a session.
-
-A small hierarchy: callers catch ``SessionError`` for everything a session can refuse, and
-tell a bad manoeuvre file (bad input, names the file and the key) from an output folder that
-is in the way and from a failure while simulating or writing.
-"""
+"""Errors raised while making a session: bad input, an output in the way, a failed step."""
 
 from __future__ import annotations
 
@@ -21,10 +16,7 @@ class SessionError(Exception):
 
 
 class ManoeuvreError(SessionError):
-    """A manoeuvre file, or a setup it names, is missing, malformed or non-physical.
-
-    The message names the file, the key and the offending value.
-    """
+    """A manoeuvre file, or a setup it names, is missing, malformed or non-physical."""
 
 
 class OutputExistsError(SessionError):

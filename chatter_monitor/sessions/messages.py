@@ -1,36 +1,9 @@
-"""The session's topics and their ROS 2 messages, in REP-103 frames.
+"""The session's topics and their ROS 2 messages, in REP-103 frames (bags/README.md's table).
 
 The model works in the paper's SAE axes (x forward, y right, z down); ROS messages use
-REP-103 (x forward, y left, z up). Vectors turn by negating y and z, a yaw rate by negating
-it; the roll angle is the same number in both (positive right side down is a positive
-rotation about a forward x in either). Quantities that are not vectors (the swingarm angle,
-the wheel's spin, the true operating point) keep the paper's conventions, as stated per
-topic below.
-
-Topics (the node's defaults) and what they carry:
-
-``/vehicle/speed``, geometry_msgs/msg/TwistStamped
-    twist.linear.x = V_fx (m/s); frame ``base_link``.
-``/vehicle/imu``, sensor_msgs/msg/Imu
-    orientation: the roll (zero pitch and heading); angular_velocity = (roll rate, 0, yaw
-    rate) and linear_acceleration = the frame's specific force (dV_fx/dt, the turn's
-    centripetal part, g), both resolved in the level heading frame (REP-103), so that
-    angular_velocity.z is the yaw rate, -Omega_fz; frame ``base_link``.
-``/rear_suspension/joint_states``, sensor_msgs/msg/JointState
-    ``swingarm``: position alpha (rad, the paper's: positive with the axle below the pivot),
-    velocity alpha' (rad/s); ``rear_wheel``: position its angle (rad, 0 at the start),
-    velocity its spin relative to the frame (rad/s, positive rolling forward).
-``/rear_tyre/wrench``, geometry_msgs/msg/WrenchStamped
-    the ground's force on the rear tyre in frame ``rear_contact`` (REP-103):
-    force = (Fx, -Fy, -Fz) (N), so the ground pushing up is positive z; torque 0.
-``/ground_truth/joint_states``, sensor_msgs/msg/JointState
-    the simulated state, exact: joints ``alpha``, ``theta``, ``phi`` (rad) and their rates
-    (rad/s), the paper's coordinates.
-``/ground_truth/operating_point``, std_msgs/msg/Float64MultiArray
-    the true quasistatic operating point, SAE and SI as in an operating point file; its
-    ``layout.dim[0].label`` names the fields: ``speed,roll,swingarm_angle,fx,fy,fz,yaw_rate``.
-``/session/setup``, std_msgs/msg/String
-    one message at the start: the setup record as YAML.
+REP-103 (x forward, y left, z up): vectors negate y and z, a yaw rate is negated, the roll is
+the same number in both. The swingarm angle, the wheel's spin and the ground truth keep the
+paper's conventions.
 """
 
 from __future__ import annotations
@@ -47,7 +20,6 @@ if TYPE_CHECKING:
     from rosbags.typesys.store import Typestore
 
 __all__ = [
-    "GROUND_TRUTH_JOINTS",
     "GROUND_TRUTH_OPERATING_POINT",
     "GROUND_TRUTH_STATE",
     "IMU",
@@ -55,11 +27,8 @@ __all__ = [
     "SESSION_SETUP",
     "SPEED",
     "SUSPENSION",
-    "SUSPENSION_JOINTS",
     "TOPICS",
-    "TYPESTORE",
     "WRENCH",
-    "WRENCH_FRAME",
     "MessageFactory",
     "Topic",
 ]
@@ -109,11 +78,7 @@ def _diagonal(*variances: float) -> np.ndarray:
 
 
 class MessageFactory:
-    """Builds the session's messages and serialises them to CDR with rosbags' type store.
-
-    Every method takes values in the model's SAE convention and SI units, converts them to
-    the topic's frame (module docstring) and returns the serialised message.
-    """
+    """Builds the session's messages from SAE, SI values and serialises them to CDR."""
 
     def __init__(self, typestore: Typestore | None = None) -> None:
         """Use ``typestore`` (default: ROS 2 Jazzy's)."""
@@ -160,9 +125,8 @@ class MessageFactory:
     ) -> bytes:
         """/vehicle/imu: roll (rad), roll rate and SAE yaw rate (rad/s), SAE specific force.
 
-        ``variances`` are those of roll, roll rate, yaw rate and acceleration, put on the
-        covariance diagonals (the unmeasured heading gets 1e6 rad^2, the pitch rate the
-        roll rate's).
+        ``variances`` (roll, roll rate, yaw rate, acceleration) go on the covariance diagonals
+        (the unmeasured heading: 1e6 rad^2; the pitch rate: the roll rate's).
         """
         var_roll, var_rate, var_yaw, var_acc = variances
         ax, ay, az = acceleration_sae

@@ -101,37 +101,18 @@ def _crossings(t: NDArray, re: NDArray) -> list[tuple[float, bool]]:
     return out
 
 
-def _operating_point(row: NDArray) -> OperatingPoint:
-    values = dict(zip(OPERATING_POINT_FIELDS, (float(v) for v in row), strict=True))
-    return OperatingPoint(**values)
-
-
-def predict(
-    path: ManoeuvrePath,
-    p: MotorcycleParameters,
-    duration: float,
-) -> Prediction:
+def predict(path: ManoeuvrePath, p: MotorcycleParameters, duration: float) -> Prediction:
     """The driveline's real part along a manoeuvre and where it turns unstable.
 
-    Parameters
-    ----------
-    path
-        The manoeuvre's path (its waypoints' equilibria with the session's parameters).
-    p
-        The session's parameters.
-    duration
-        The session's length (s).
-
-    Returns
-    -------
-    Prediction
-        On a 0.05 s grid over [0, duration] plus the waypoints.
+    On a 0.05 s grid over [0, duration] plus the waypoints, with the session's parameters.
     """
     times = [float(t) for t in path.times if t <= duration]
     grid = np.unique(np.round(np.concatenate([np.arange(0.0, duration, _GRID_S), [duration],
                                               times]), 9))
     rows = path.operating_points(grid)
-    reports = analyse_sequence([_operating_point(r) for r in rows], p)
+    points = [OperatingPoint(**dict(zip(OPERATING_POINT_FIELDS, map(float, r), strict=True)))
+              for r in rows]
+    reports = analyse_sequence(points, p)
     re = np.array([r.modes.driveline.real_part for r in reports])
     freq = np.array([r.modes.driveline.frequency_hz for r in reports])
     at_waypoints = tuple(float(re[np.searchsorted(grid, round(t, 9))]) for t in times)
