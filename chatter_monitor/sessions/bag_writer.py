@@ -24,7 +24,7 @@ if TYPE_CHECKING:
 
     from chatter_monitor.sessions.messages import Topic
 
-__all__ = ["ROSBAG2_VERSION", "BagSummary", "Record", "prepare_output", "write_bag"]
+__all__ = ["BagSummary", "Record", "prepare_output", "write_bag"]
 
 #: metadata.yaml version: 8 is what ROS 2 Jazzy's rosbag2 writes and reads.
 ROSBAG2_VERSION = 8

@@ -32,13 +32,7 @@ if TYPE_CHECKING:
     from chatter_monitor.sessions.manoeuvre import Manoeuvre
     from chatter_monitor.sessions.path import ManoeuvrePath
 
-__all__ = [
-    "Progress",
-    "manoeuvre_inputs",
-    "simulate_manoeuvre",
-    "waypoint_equilibria",
-    "wheel_angle",
-]
+__all__ = ["manoeuvre_inputs", "simulate_manoeuvre", "waypoint_equilibria", "wheel_angle"]
 
 #: Seconds of simulated time per integration segment (one progress report each).
 _SEGMENT_S = 0.5

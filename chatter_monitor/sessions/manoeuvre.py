@@ -50,17 +50,7 @@ from chatter_monitor.sessions.sensors import (
     sensor_suite_from_mapping,
 )
 
-__all__ = [
-    "DEFAULT_START_TIME_S",
-    "REFERENCE",
-    "Manoeuvre",
-    "Setup",
-    "Waypoint",
-    "describe_changes",
-    "load_manoeuvre",
-    "load_setup_parameters",
-    "manoeuvre_from_mapping",
-]
+__all__ = ["Manoeuvre", "Setup", "describe_changes", "load_manoeuvre", "load_setup_parameters"]
 
 #: ``setup.params`` naming the bundled reference parameter set.
 REFERENCE = "reference"

@@ -29,7 +29,7 @@ if TYPE_CHECKING:
 
     from chatter_monitor.model import Equilibrium
 
-__all__ = ["BLEND_HALF_WIDTH_S", "OPERATING_POINT_FIELDS", "PATH_FIELDS", "ManoeuvrePath"]
+__all__ = ["OPERATING_POINT_FIELDS", "PATH_FIELDS", "ManoeuvrePath"]
 
 #: The true operating point's fields (SAE, SI): forward speed, roll, swingarm angle, the
 #: three ground forces on the rear tyre, yaw rate.

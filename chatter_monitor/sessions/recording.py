@@ -34,7 +34,7 @@ if TYPE_CHECKING:
     from chatter_monitor.sessions.path import ManoeuvrePath
     from chatter_monitor.sessions.sensors import SensorSpec, SensorSuite
 
-__all__ = ["SampleGrid", "record_session", "sample_grid"]
+__all__ = ["record_session", "sample_grid"]
 
 _NS_PER_S = 1_000_000_000
 

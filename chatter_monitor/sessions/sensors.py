@@ -33,8 +33,6 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DEFAULT_SENSORS",
-    "QUANTITIES",
-    "GroundTruthSpec",
     "QuantitySpec",
     "SensorSpec",
     "SensorSuite",

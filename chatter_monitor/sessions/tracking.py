@@ -34,12 +34,7 @@ if TYPE_CHECKING:
     from chatter_monitor.model import MotorcycleParameters
     from chatter_monitor.sessions.path import ManoeuvrePath
 
-__all__ = [
-    "INPUT_STEP_S",
-    "path_state",
-    "tracking_inputs",
-    "tracking_steady_inputs",
-]
+__all__ = ["path_state", "tracking_inputs", "tracking_steady_inputs"]
 
 #: Spacing of the grid the inputs are solved on (s); linear in between.
 INPUT_STEP_S = 0.01
