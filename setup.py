@@ -1,6 +1,5 @@
 """Build script for the chatter_monitor ament_python package (colcon and pip)."""
 
-from glob import glob
 from pathlib import Path
 
 from setuptools import find_packages, setup
@@ -11,11 +10,8 @@ package_name = 'chatter_monitor'
 def _config_data_files() -> list[tuple[str, list[str]]]:
     """Install every file under ``config/`` into ``share/<pkg>/config``, keeping sub-folders."""
     by_dir: dict[str, list[str]] = {}
-    for name in sorted(glob('config/**/*', recursive=True)):
-        path = Path(name)
-        if path.is_file():
-            target = Path('share', package_name) / path.parent
-            by_dir.setdefault(target.as_posix(), []).append(path.as_posix())
+    for path in sorted(p for p in Path('config').rglob('*') if p.is_file()):
+        by_dir.setdefault(f'share/{package_name}/{path.parent.as_posix()}', []).append(str(path))
     return sorted(by_dir.items())
 
 

@@ -25,14 +25,6 @@ SETTLE_S = 1.0
 """Seconds between matching the subscriber and the load (its side of discovery)."""
 
 
-def _args(argv: list[str] | None) -> argparse.Namespace:
-    ap = argparse.ArgumentParser(prog="python -m bench.loadpub")
-    ap.add_argument("--rate", type=float, default=1000.0, help="messages per second per topic")
-    ap.add_argument("--duration", type=float, default=60.0, help="seconds of load")
-    ap.add_argument("--warmup", type=float, default=10.0, help="seconds to the WARM line")
-    return ap.parse_args(argv)
-
-
 def default_inputs() -> dict[str, tuple[str, type]]:
     """The node's default inputs (the optional wheel speed is off): role -> (topic, type)."""
     from chatter_monitor.node_config import config_from_values
@@ -44,7 +36,11 @@ def default_inputs() -> dict[str, tuple[str, type]]:
 
 def main(argv: list[str] | None = None) -> int:
     """Publish the load (see the module docstring)."""
-    args = _args(argv)
+    ap = argparse.ArgumentParser(prog="python -m bench.loadpub")
+    ap.add_argument("--rate", type=float, default=1000.0, help="messages per second per topic")
+    ap.add_argument("--duration", type=float, default=60.0, help="seconds of load")
+    ap.add_argument("--warmup", type=float, default=10.0, help="seconds to the WARM line")
+    args = ap.parse_args(argv)
     import numpy as np
     import rclpy
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy

@@ -24,6 +24,7 @@ import numpy as np
 from bench.common import Row, Settings, percentile
 from bench.procs import Children, proc_cpu_s, proc_rss_kb, ros_env
 from bench.ros_domains import lease_domain_id
+from chatter_monitor.bag.live import stop_process
 
 if TYPE_CHECKING:
     import subprocess
@@ -147,9 +148,9 @@ def _session(kind: str, seconds: float, warmup: float, log_dir: Path) -> dict[st
         rss_end = proc_rss_kb(subject.pid)
         sent = json.loads(load.expect("{", 30.0))  # the load's final JSON line
         time.sleep(1.0)  # the last messages in flight
-        code = children.stop(subject, 20.0)
+        code = stop_process(subject, 20.0)
         if kind == "node":
-            children.stop(observer.proc, 20.0)
+            stop_process(observer.proc, 20.0)
     if not out.is_file():
         raise RuntimeError(f"{kind} wrote no results (exit {code}){_log_tail(log_dir, kind)}")
     return {"result": json.loads(out.read_text()),

@@ -176,15 +176,11 @@ class Children:
         self.procs.append(proc)
         return proc
 
-    def stop(self, proc: subprocess.Popen[Any], timeout_s: float | None = None) -> int:
-        """SIGINT, wait, SIGKILL past the deadline; returns the exit status."""
-        return stop_process(proc, self.grace_s if timeout_s is None else timeout_s)
-
     def stop_all(self) -> None:
-        """End every process started (see :meth:`stop`) and close the logs."""
+        """End every process started (SIGINT, SIGKILL past ``grace_s``), close the logs."""
         for proc in reversed(self.procs):
             with contextlib.suppress(Exception):
-                self.stop(proc)
+                stop_process(proc, self.grace_s)
         for proc in self.procs:
             if proc.stdout is not None:
                 with contextlib.suppress(Exception):

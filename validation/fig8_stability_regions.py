@@ -90,6 +90,11 @@ def critical_point(region: Region, p: MotorcycleParameters) -> tuple[OperatingPo
     return points[i], i / max(n, 1)
 
 
+def _normalised(op: OperatingPoint, p: MotorcycleParameters) -> NormalisedModel:
+    report = analyse(op, p)
+    return normalise(report.linear, report.equilibrium, p)
+
+
 def _boundary(ax: Axes, nm: NormalisedModel, lx: np.ndarray, gx: np.ndarray, colour: str,
               style: str, label: str, fill: bool = False) -> None:
     """Draw the Routh-Hurwitz stability boundary of ``nm`` (and shade its stable side)."""
@@ -107,12 +112,8 @@ def make(out_dir: Path) -> Path:
     p = load_parameters(reference_parameters_path())
     region = load_region(reference_region_path())
     op, progress = critical_point(region, p)
-    report = analyse(op, p)
-    nm = normalise(report.linear, report.equilibrium, p)
-    path_terms = []
-    for point in region.points:
-        r = analyse(point, p)
-        path_terms.append(normalise(r.linear, r.equilibrium, p).terms)
+    nm = _normalised(op, p)
+    path_terms = [_normalised(point, p).terms for point in region.points]
     path_l = np.array([t.lambda_x1 for t in path_terms])
     path_g = np.array([t.gamma_xx for t in path_terms])
 

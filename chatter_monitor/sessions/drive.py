@@ -16,7 +16,6 @@ import numpy as np
 
 from chatter_monitor.model import Equilibrium, ModelError, solve_equilibrium
 from chatter_monitor.model.simulate import (
-    Constant,
     PiecewiseLinear,
     SimulationInputs,
     SimulationResult,
@@ -83,18 +82,14 @@ def wheel_angle(inputs: SimulationInputs, result: SimulationResult) -> NDArray:
     exact (trapezoids between the knots and the sample times).
     """
     omega_s = inputs.omega_s
-    if not isinstance(omega_s, PiecewiseLinear | Constant):
-        raise TypeError("wheel_angle: omega_s must be PiecewiseLinear or Constant")
+    if not isinstance(omega_s, PiecewiseLinear):
+        raise TypeError("wheel_angle: omega_s must be PiecewiseLinear (the tracking inputs)")
     t = result.t
-    if isinstance(omega_s, Constant):
-        spun = omega_s.value * (t - t[0])
-    else:
-        grid = np.union1d(t, [k for k in omega_s.times if t[0] < k < t[-1]])
-        values = np.interp(grid, omega_s.times, omega_s.values)
-        cumulative = np.concatenate([[0.0], np.cumsum(np.diff(grid) * 0.5
-                                                      * (values[1:] + values[:-1]))])
-        spun = cumulative[np.searchsorted(grid, t)]
-    return spun + result.theta - result.theta[0]
+    grid = np.union1d(t, [k for k in omega_s.times if t[0] < k < t[-1]])
+    values = np.interp(grid, omega_s.times, omega_s.values)
+    cumulative = np.concatenate([[0.0], np.cumsum(np.diff(grid) * 0.5
+                                                  * (values[1:] + values[:-1]))])
+    return cumulative[np.searchsorted(grid, t)] + result.theta - result.theta[0]
 
 
 def _concatenate(parts: Sequence[SimulationResult], wall: float) -> SimulationResult:
