@@ -79,15 +79,13 @@ def main(argv: list[str] | None = None) -> int:
         clock = time.time_ns
         sent = 0
         late = 0
-        gaps = array("q")  # ns between consecutive ticks' sends
+        ticks = array("q")  # when each tick's sends began
         start = clock()
         warm_at = start + round(args.warmup * 1e9)
         end_at = start + round(args.duration * 1e9)
         warned = False
         print(f"START {start}", flush=True)
         next_ns = start
-        last_tick = start
-        k = 0
         while True:
             now = clock()
             if now >= end_at:
@@ -101,17 +99,13 @@ def main(argv: list[str] | None = None) -> int:
             if now - next_ns > 100_000_000:  # a stall: start the schedule again from now
                 late += 1
                 next_ns = now
-            n = noise[k & 4095]
-            k += 1
+            n = noise[sent & 4095]
             speed.twist.linear.x = op.speed + 0.05 * n[0]
             imu.angular_velocity.z = -(yaw_rate + 0.002 * n[1])
             joint.position = [op.swingarm_angle + 2e-5 * n[2]]
             force.x, force.y, force.z = (op.fx + 2.0 * n[3], -(op.fy + 2.0 * n[4]),
                                          -(op.fz + 2.0 * n[5]))
-            tick = clock()
-            if sent:
-                gaps.append(tick - last_tick)
-            last_tick = tick
+            ticks.append(clock())
             for msg, publish in sends:  # each stamped with its own send time
                 h = msg.header.stamp
                 h.sec, h.nanosec = divmod(clock(), 1_000_000_000)
@@ -120,13 +114,14 @@ def main(argv: list[str] | None = None) -> int:
             next_ns += period_ns
         stop = clock()
         print(f"END {stop}", flush=True)
+        gaps = np.diff(ticks)
         print(json.dumps({"sent": dict.fromkeys(inputs, sent), "late_restarts": late,
                           "start_ns": start, "end_ns": stop, "rate_hz": args.rate,
                           "achieved_rate_hz": sent / ((stop - start) * 1e-9),
                           "send_gap_p99_ms": float(np.percentile(gaps, 99)) * 1e-6
                           if len(gaps) else None,
-                          "send_gap_max_ms": max(gaps) * 1e-6 if len(gaps) else None,
-                          "send_gaps_over_2ms": sum(1 for g in gaps if g > 2_000_000)}),
+                          "send_gap_max_ms": float(gaps.max()) * 1e-6 if len(gaps) else None,
+                          "send_gaps_over_2ms": int(np.sum(gaps > 2_000_000))}),
               flush=True)
         time.sleep(0.5)  # let the last reliable samples go out before the writers vanish
     except KeyboardInterrupt:
@@ -135,6 +130,7 @@ def main(argv: list[str] | None = None) -> int:
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
 
 if __name__ == "__main__":
     raise SystemExit(main())

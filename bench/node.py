@@ -2,7 +2,7 @@
 
 Three sessions, each in a ROS domain of its own: ``bare_events`` and ``bare_single_threaded``
 (:mod:`bench.baresub`), then ``node`` (:mod:`bench.nodeprobe` at ``rate_hz`` 100, with
-:mod:`bench.observer` noting when its figures arrive), each loaded by :mod:`bench.loadpub`.
+``bench.baresub --observe`` noting when its figures arrive), each loaded by :mod:`bench.loadpub`.
 The figures are over the load's window (its START to END); latency is from the send stamp of
 the newest input the publishing cycle held to the margin's arrival, split at the cycle start;
 RSS growth from the end of the warm-up (a sixth of the run, 10 s at most) to the end.
@@ -128,7 +128,7 @@ def _session(kind: str, seconds: float, warmup: float, log_dir: Path) -> dict[st
         if kind == "node":
             subject = children.start("node", _node_command(out), env)
             observer = _Lines(children.start("observer", _py(
-                "bench.observer", "--out", str(obs_out)), env, lines=True),
+                "bench.baresub", "--observe", "--out", str(obs_out)), env, lines=True),
                 "observer", log_dir)
             observer.expect("READY", _START_TIMEOUT_S)
         else:
