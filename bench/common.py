@@ -81,11 +81,7 @@ def percentile(values: Sequence[float] | np.ndarray, q: float) -> float:
 
 def interleaved(cases: dict[str, Callable[[], object]], rounds: int,
                 number: int = 1) -> dict[str, list[float]]:
-    """Time each case ``number`` times per round, the cases in turn, for ``rounds`` rounds.
-
-    Returns per case the seconds per call of every round. Interleaving puts every case in
-    the same conditions (load, frequency, caches) as the others, round by round.
-    """
+    """Per case the seconds per call of each round, the cases in turn (the same conditions)."""
     out: dict[str, list[float]] = {k: [] for k in cases}
     clock = time.perf_counter
     for _ in range(rounds):
@@ -108,11 +104,7 @@ def reference_inputs() -> tuple[MotorcycleParameters, list[OperatingPoint]]:
 
 def trajectory(points: Sequence[OperatingPoint], rate_hz: float = 100.0,
                duration_s: float = 1.2) -> list[OperatingPoint]:
-    """The operating points a node sees at ``rate_hz`` while the bike passes ``points``.
-
-    The reference region (260 -> 220 km/h braking into a turn) lasts about 1.2 s; its
-    points are interpolated linearly, every field, one per cycle.
-    """
+    """The operating points at ``rate_hz`` over ``duration_s``, linear between ``points``."""
     n = max(2, round(rate_hz * duration_s))
     out = []
     last = len(points) - 1
@@ -130,9 +122,5 @@ def trajectory(points: Sequence[OperatingPoint], rate_hz: float = 100.0,
 
 
 def on_the_straight(op: OperatingPoint) -> OperatingPoint:
-    """``op`` upright with the rear loaded, as on the straight before the braking.
-
-    As in the bundled sessions' first 2 s: the driveline stable at every speed, so there is
-    no critical speed.
-    """
+    """``op`` upright, the rear loaded, as before the braking: stable at every speed."""
     return op.replace(roll=0.0, yaw_rate=None, fy=0.0, fx=-45.6, fz=-592.0)

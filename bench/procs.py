@@ -147,11 +147,7 @@ def proc_rss_kb(pid: int) -> int:
 
 
 class Children:
-    """The long-running processes of one measurement; ends them all on exit.
-
-    ``start`` launches one (stdout a pipe when ``lines``, else a log file); on leaving the
-    ``with`` block each still running gets SIGINT, then SIGKILL after ``grace_s``.
-    """
+    """The long-running processes of one measurement, ended (SIGINT, SIGKILL) on exit."""
 
     def __init__(self, log_dir: Path, grace_s: float = 10.0) -> None:
         self.log_dir = log_dir

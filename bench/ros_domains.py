@@ -26,11 +26,7 @@ _leases = itertools.count()
 
 @contextlib.contextmanager
 def lease_domain_id() -> Iterator[int]:
-    """A ROS_DOMAIN_ID no other bench or test process on this machine holds, while inside.
-
-    The search starts from the pid and a counter, so each lease of a process tries a fresh id
-    first.
-    """
+    """A ROS_DOMAIN_ID no other bench or test process on this machine holds, while inside."""
     LOCK_DIR.mkdir(exist_ok=True)
     start = os.getpid() * 7 + next(_leases)
     for k in range(len(DOMAINS)):

@@ -92,13 +92,8 @@ def render_table(ran: list[tuple[ModuleType, dict[str, Any]]], missing: dict[str
 
 
 def _goals(ran: list[tuple[ModuleType, dict[str, Any]]]) -> dict[str, bool]:
-    out = {}
-    for module, got in ran:
-        for row in module.ROWS:
-            met = row.met(got.get(row.key))
-            if met is not None:
-                out[row.key] = met
-    return out
+    return {row.key: met for module, got in ran for row in module.ROWS
+            if (met := row.met(got.get(row.key))) is not None}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -23,13 +23,13 @@ Waypoint keys are ``time`` (s) and the operating point file's (docs/operating_po
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import itertools
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any
 
 import yaml
 
@@ -229,16 +229,6 @@ def load_manoeuvre(path: str | Path) -> Manoeuvre:
                                   sha256=hashlib.sha256(raw).hexdigest())
 
 
-def _set_change(doc: dict[str, Any], name: str, value: float) -> None:
-    """Put one change into a parsed parameter document, keeping a ``{value, sd}`` form."""
-    section, key = (doc.setdefault("tyre", {}), name[5:]) if name.startswith("tyre.") \
-        else (doc, name)
-    if not isinstance(section, dict):  # a malformed file: let the validator say so
-        return
-    old = section.get(key)
-    section[key] = {**old, "value": value} if isinstance(old, dict) else value
-
-
 def load_setup_parameters(setup: Setup, where: str) -> MotorcycleParameters:
     """The parameter set of a setup: its file, validated, with the changes applied.
 
@@ -257,11 +247,13 @@ def load_setup_parameters(setup: Setup, where: str) -> MotorcycleParameters:
     unchanged = parameters_from_mapping(doc, where=str(path))  # the file alone must be valid
     if not setup.changes:
         return unchanged
-    changed = dict(doc)
-    if isinstance(changed.get("tyre"), Mapping):
-        changed["tyre"] = dict(changed["tyre"])
-    for name, value in setup.changes.items():
-        _set_change(changed, name, value)
+    changed = copy.deepcopy(doc)
+    for name, value in setup.changes.items():  # keeping a ``{value, sd}`` form
+        tyre = name.startswith("tyre.")
+        section, key = (changed.setdefault("tyre", {}), name[5:]) if tyre else (changed, name)
+        if isinstance(section, dict):  # else a malformed file: the validator says so
+            old = section.get(key)
+            section[key] = {**old, "value": value} if isinstance(old, dict) else value
     try:
         return parameters_from_mapping(changed, where=f"{path} with the changes of {where}")
     except ParameterError as err:
