@@ -79,17 +79,15 @@ def percentile(values: Sequence[float] | np.ndarray, q: float) -> float:
     return float(np.percentile(values, q)) if len(values) else math.nan
 
 
-def interleaved(cases: dict[str, Callable[[], object]], rounds: int,
-                number: int = 1) -> dict[str, list[float]]:
-    """Per case the seconds per call of each round, the cases in turn (the same conditions)."""
+def interleaved(cases: dict[str, Callable[[], object]], rounds: int) -> dict[str, list[float]]:
+    """Per case the seconds of one call each round, the cases in turn (the same conditions)."""
     out: dict[str, list[float]] = {k: [] for k in cases}
     clock = time.perf_counter
     for _ in range(rounds):
         for name, fn in cases.items():
             t0 = clock()
-            for _ in range(number):
-                fn()
-            out[name].append((clock() - t0) / number)
+            fn()
+            out[name].append(clock() - t0)
     return out
 
 

@@ -73,9 +73,8 @@ def main(argv: list[str] | None = None) -> int:
         out.write_text(json.dumps({
             "cycle_start_ns": list(starts), "cycle_end_ns": list(ends),
             "newest_input_ns": list(newest),
-            "received": dict(getattr(dispatcher, "received", {}) or {}),
-            "rejected": dict(getattr(dispatcher, "rejected", {}) or {}),
-            "unreadable": dict(getattr(dispatcher, "unreadable", {}) or {}),
+            **{counts: dict(getattr(dispatcher, counts, {}) or {})
+               for counts in ("received", "rejected", "unreadable")},
             "executor": getattr(node, "executor_name", None),
             "gc_pauses": gc_pauses,
         }))

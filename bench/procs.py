@@ -26,8 +26,7 @@ __all__ = ["Children", "Measured", "proc_cpu_s", "proc_rss_kb", "ros_env", "run_
 _CLK_TCK = os.sysconf("SC_CLK_TCK")
 
 
-def ros_env(domain_id: int | None = None, extra: Mapping[str, str] | None = None
-            ) -> dict[str, str]:
+def ros_env(domain_id: int | None = None) -> dict[str, str]:
     """The environment of a bench child: loopback discovery, its own domain, the venv's RMW."""
     env = dict(os.environ)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -44,7 +43,6 @@ def ros_env(domain_id: int | None = None, extra: Mapping[str, str] | None = None
     paths = [p for p in env.get("AMENT_PREFIX_PATH", "").split(":") if p]
     if venv not in paths:
         env["AMENT_PREFIX_PATH"] = ":".join([venv, *paths])
-    env.update(extra or {})
     return env
 
 

@@ -77,9 +77,8 @@ def manoeuvre_inputs(
 def wheel_angle(inputs: SimulationInputs, result: SimulationResult) -> NDArray:
     """The rear wheel's angle relative to the frame (rad), 0 at the start.
 
-    theta is measured against the rotation the drivetrain imposes, so the wheel's angle is
-    integral(omega_s dt) + theta - theta(0); omega_s is piecewise linear, so the integral is
-    exact (trapezoids between the knots and the sample times).
+    integral(omega_s dt) + theta - theta(0) (theta is measured against the imposed spin),
+    exact: trapezoids between omega_s's knots and the sample times.
     """
     omega_s = inputs.omega_s
     if not isinstance(omega_s, PiecewiseLinear):

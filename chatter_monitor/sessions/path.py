@@ -1,19 +1,13 @@
 """The manoeuvre's path: the operating point in time, with its rates and accelerations.
 
-Between waypoints every quantity changes linearly in time; a real motorcycle cannot turn a
-corner of such a path (roll rate or swingarm rate changing at once), so the path rounds
-each corner over +-0.1 s: it is the piecewise-linear interpolation averaged over a moving
-window of 0.2 s. The result is continuous with a continuous first derivative (quadratic
-blends inside the windows, the linear segments outside them untouched), and its value,
-rate and acceleration are exact closed forms:
+The piecewise-linear interpolation f of the waypoints (held beyond the ends) with its corners
+rounded, so that no rate jumps: its moving average over 2h = 0.2 s, whose value, rate and
+acceleration are closed forms (F the integral of f):
 
     g(t) = (F(t + h) - F(t - h)) / 2h,  g'(t) = (f(t + h) - f(t - h)) / 2h,
-    g''(t) = (f'(t + h) - f'(t - h)) / 2h,
+    g''(t) = (f'(t + h) - f'(t - h)) / 2h.
 
-with f the piecewise-linear interpolation (held beyond the end waypoints), F its integral
-and h = 0.1 s. This path is the session's true quasistatic operating point (the
-``/ground_truth/operating_point`` topic), what the inputs are made to follow, and what the
-prediction analyses.
+It is the session's true operating point (``/ground_truth/operating_point``).
 """
 
 from __future__ import annotations

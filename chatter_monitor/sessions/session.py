@@ -63,8 +63,6 @@ class SessionResult:
     """the noise seed used"""
     prediction: Prediction
     """the linear driveline along the session"""
-    setup_text: str
-    """the YAML recorded on /session/setup"""
     simulation_wall_s: float
     """seconds the integration took"""
 
@@ -179,4 +177,4 @@ def make_session(
                     custom_data={SETUP_CUSTOM_DATA_KEY: setup_text}, force=force)
     report("write", 1.0, 1.0)
     return SessionResult(bag=bag, setup=setup, seed=seed, prediction=prediction,
-                         setup_text=setup_text, simulation_wall_s=result.wall_time)
+                         simulation_wall_s=result.wall_time)

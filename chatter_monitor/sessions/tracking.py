@@ -125,10 +125,9 @@ def tracking_steady_inputs(
 def tracking_inputs(
     path: ManoeuvrePath, p: MotorcycleParameters, duration: float
 ) -> SimulationInputs:
-    """The simulation's inputs over [0, duration]: tracking inputs on a 10 ms grid.
+    """The simulation's inputs over [0, duration], linear between those of a 10 ms grid.
 
-    The grid also holds the path's corners (where its acceleration changes), and every
-    input but delta is linear between grid points.
+    The grid also holds the path's corners, where its acceleration changes.
     """
     corners = path.corners()
     grid = np.concatenate([np.arange(0.0, duration, INPUT_STEP_S), [duration],
