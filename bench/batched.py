@@ -7,6 +7,7 @@ points are the reference region's, spread by up to +-30 % in speed, roll and for
 
 from __future__ import annotations
 
+import time
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -104,8 +105,6 @@ def run(settings: Settings | None = None) -> dict[str, Any]:
     model = PointModel(p)
     k = settings.scale(200, 20)
     worst = 0.0
-    import time
-
     t0 = time.perf_counter()
     for i in range(k):
         point = model.analyse(ops.point(i))

@@ -23,7 +23,6 @@ Waypoint keys are ``time`` (s) and the operating point file's (docs/operating_po
 
 from __future__ import annotations
 
-import copy
 import hashlib
 import itertools
 from collections.abc import Mapping
@@ -39,16 +38,13 @@ from chatter_monitor.model import (
     OperatingPoint,
     OperatingPointError,
     ParameterError,
+    load_parameters,
     operating_point_from_mapping,
 )
 from chatter_monitor.model.parameters import parameters_from_mapping
 from chatter_monitor.sessions import yaml_fields
 from chatter_monitor.sessions.errors import ManoeuvreError
-from chatter_monitor.sessions.sensors import (
-    DEFAULT_SENSORS,
-    SensorSuite,
-    sensor_suite_from_mapping,
-)
+from chatter_monitor.sessions.sensors import DEFAULT_SENSORS, SensorSuite, sensor_suite_from_mapping
 
 __all__ = ["Manoeuvre", "Setup", "describe_changes", "load_manoeuvre", "load_setup_parameters"]
 
@@ -238,16 +234,12 @@ def load_setup_parameters(setup: Setup, where: str) -> MotorcycleParameters:
     """
     path = setup.params_path
     try:
-        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as err:
-        raise ParameterError(f"{path}: cannot read parameter file (setup.params of {where}): "
-                             f"{err.strerror}") from err
-    except yaml.YAMLError as err:
-        raise ParameterError(f"{path}: not valid YAML: {err}") from err
-    unchanged = parameters_from_mapping(doc, where=str(path))  # the file alone must be valid
+        unchanged = load_parameters(path)  # the file alone must be valid
+    except ParameterError as err:
+        raise ParameterError(f"{err} (setup.params of {where})") from err
     if not setup.changes:
         return unchanged
-    changed = copy.deepcopy(doc)
+    changed = yaml.safe_load(path.read_text(encoding="utf-8"))
     for name, value in setup.changes.items():  # keeping a ``{value, sd}`` form
         tyre = name.startswith("tyre.")
         section, key = (changed.setdefault("tyre", {}), name[5:]) if tyre else (changed, name)

@@ -9,15 +9,12 @@ paper's conventions.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 from rosbags.typesys import Stores, get_typestore
 
 from chatter_monitor.sessions.path import OPERATING_POINT_FIELDS
-
-if TYPE_CHECKING:
-    from rosbags.typesys.store import Typestore
 
 __all__ = [
     "GROUND_TRUTH_OPERATING_POINT",
@@ -32,10 +29,6 @@ __all__ = [
     "MessageFactory",
     "Topic",
 ]
-
-TYPESTORE = Stores.ROS2_JAZZY
-"""The rosbags type store the messages are serialised with (ROS 2 Jazzy's definitions)."""
-
 
 class Topic(NamedTuple):
     """A topic of the session's bag."""
@@ -80,9 +73,9 @@ def _diagonal(*variances: float) -> np.ndarray:
 class MessageFactory:
     """Builds the session's messages from SAE, SI values and serialises them to CDR."""
 
-    def __init__(self, typestore: Typestore | None = None) -> None:
-        """Use ``typestore`` (default: ROS 2 Jazzy's)."""
-        self.typestore = typestore if typestore is not None else get_typestore(TYPESTORE)
+    def __init__(self) -> None:
+        """Take the message classes from rosbags' ROS 2 Jazzy type store."""
+        self.typestore = get_typestore(Stores.ROS2_JAZZY)
         t = self.typestore.types
         self._time = t["builtin_interfaces/msg/Time"]
         self._header = t["std_msgs/msg/Header"]

@@ -124,9 +124,6 @@ def record_session(
     angle = wheel_angle(inputs, result)
     records = [Record(start_ns, SESSION_SETUP.name, factory.setup(setup_text))]
 
-    def stamps(name: str) -> NDArray:
-        return start_ns + grid.offsets_ns[name]
-
     # /vehicle/speed
     reader = _Reader(seed, "speed", sensors.speed, grid, start_ns)
     speed = reader.read("speed", _values(inputs.V_fx, t_all[reader.i]))
@@ -175,11 +172,12 @@ def record_session(
 
     # ground truth: exact, logged at the stamp
     i = grid.index("ground_truth_state")
+    stamps = start_ns + grid.offsets_ns["ground_truth_state"]
     records += [Record(int(st), GROUND_TRUTH_STATE.name,
                        factory.ground_truth_state(int(st), result.x[:, k]))
-                for st, k in zip(stamps("ground_truth_state"), i, strict=True)]
+                for st, k in zip(stamps, i, strict=True)]
     i = grid.index("ground_truth_operating_point")
-    ops = path.operating_points(t_all[i])
+    stamps = start_ns + grid.offsets_ns["ground_truth_operating_point"]
     records += [Record(int(st), GROUND_TRUTH_OPERATING_POINT.name, factory.operating_point(row))
-                for st, row in zip(stamps("ground_truth_operating_point"), ops, strict=True)]
+                for st, row in zip(stamps, path.operating_points(t_all[i]), strict=True)]
     return records

@@ -16,11 +16,7 @@ from typing import TYPE_CHECKING, Any
 import yaml
 
 from chatter_monitor.sessions.bag_writer import BagSummary, prepare_output, write_bag
-from chatter_monitor.sessions.drive import (
-    manoeuvre_inputs,
-    simulate_manoeuvre,
-    waypoint_equilibria,
-)
+from chatter_monitor.sessions.drive import manoeuvre_inputs, simulate_manoeuvre, waypoint_equilibria
 from chatter_monitor.sessions.manoeuvre import Setup, load_setup_parameters
 from chatter_monitor.sessions.messages import (
     GROUND_TRUTH_OPERATING_POINT,
