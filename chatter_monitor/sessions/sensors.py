@@ -46,6 +46,8 @@ __all__ = [
 _NS_PER_S = 1_000_000_000
 _MAX_RATE_HZ = 10_000.0
 _MAX_LATENCY_S = 1.0
+_SENSORS = ("speed", "imu", "suspension", "wrench")
+"""SensorSuite's sensors (its fields but the ground truth)"""
 
 
 @dataclass(frozen=True)
@@ -67,7 +69,7 @@ class SensorSpec:
     latency_s: float
     """delay from the sample instant (the stamp) to the bag's log time"""
     quantities: Mapping[str, QuantitySpec]
-    """quantity name -> noise and resolution (the names are fixed per sensor, QUANTITIES)"""
+    """quantity name -> noise and resolution (the names are DEFAULT_SENSORS', per sensor)"""
 
     def __post_init__(self) -> None:
         """Freeze the quantity mapping."""
@@ -87,17 +89,6 @@ class GroundTruthSpec:
     """the simulated state alpha, theta, phi and their rates"""
     operating_point_rate_hz: float = 50.0
     """the true quasistatic operating point"""
-
-
-#: The quantities each sensor measures, with their units.
-QUANTITIES: Mapping[str, Mapping[str, str]] = MappingProxyType({
-    "speed": {"speed": "m/s"},
-    "imu": {"roll": "rad", "roll_rate": "rad/s", "yaw_rate": "rad/s",
-            "acceleration": "m/s^2"},
-    "suspension": {"swingarm_angle": "rad", "swingarm_rate": "rad/s", "wheel_angle": "rad",
-                   "wheel_speed": "rad/s"},
-    "wrench": {"fx": "N", "fy": "N", "fz": "N"},
-})
 
 
 @dataclass(frozen=True)
@@ -148,10 +139,11 @@ def _rate(where: str, key: str, raw: object) -> float:
     return yaml_fields.number(where, key, raw, lo=0.0, hi=_MAX_RATE_HZ, lo_open=True)
 
 
-def _sensor_from_mapping(where: str, name: str, raw: object, default: SensorSpec) -> SensorSpec:
+def _sensor_from_mapping(where: str, name: str, raw: object) -> SensorSpec:
     key = f"sensors.{name}"
     data = yaml_fields.optional_mapping(where, key, raw)
-    names = tuple(QUANTITIES[name])
+    default: SensorSpec = getattr(DEFAULT_SENSORS, name)
+    names = tuple(default.quantities)
     yaml_fields.check_keys(where, key, data, ("rate_hz", "latency_s", *names))
     rate = _rate(where, f"{key}.rate_hz", data.get("rate_hz", default.rate_hz))
     latency = yaml_fields.number(where, f"{key}.latency_s",
@@ -172,23 +164,21 @@ def _sensor_from_mapping(where: str, name: str, raw: object, default: SensorSpec
     return SensorSpec(rate, latency, quantities)
 
 
-def sensor_suite_from_mapping(
-    raw: object, where: str, default: SensorSuite = DEFAULT_SENSORS
-) -> SensorSuite:
-    """Read a manoeuvre file's ``sensors`` section over ``default``.
+def sensor_suite_from_mapping(raw: object, where: str) -> SensorSuite:
+    """Read a manoeuvre file's ``sensors`` section over DEFAULT_SENSORS.
 
     ManoeuvreError on an unknown key, a non-number, a rate outside (0, 10 kHz], a latency
     outside [0, 1 s], a negative noise or resolution.
     """
     data = yaml_fields.optional_mapping(where, "sensors", raw)
-    yaml_fields.check_keys(where, "sensors", data, (*QUANTITIES, "ground_truth"))
-    sensors = {name: _sensor_from_mapping(where, name, data.get(name), getattr(default, name))
-               for name in QUANTITIES}
+    yaml_fields.check_keys(where, "sensors", data, (*_SENSORS, "ground_truth"))
+    sensors = {name: _sensor_from_mapping(where, name, data.get(name)) for name in _SENSORS}
     gt = yaml_fields.optional_mapping(where, "sensors.ground_truth", data.get("ground_truth"))
     gt_names = tuple(f.name for f in dataclasses.fields(GroundTruthSpec))
     yaml_fields.check_keys(where, "sensors.ground_truth", gt, gt_names)
     ground_truth = GroundTruthSpec(**{
-        n: _rate(where, f"sensors.ground_truth.{n}", gt.get(n, getattr(default.ground_truth, n)))
+        n: _rate(where, f"sensors.ground_truth.{n}",
+                 gt.get(n, getattr(DEFAULT_SENSORS.ground_truth, n)))
         for n in gt_names
     })
     return SensorSuite(**sensors, ground_truth=ground_truth)
