@@ -25,6 +25,7 @@ from bench.common import Row, Settings, percentile
 from bench.procs import Children, proc_cpu_s, proc_rss_kb, ros_env
 from bench.ros_domains import lease_domain_id
 from chatter_monitor.bag.live import stop_process
+from chatter_monitor.config_paths import config_file
 
 if TYPE_CHECKING:
     import subprocess
@@ -111,14 +112,6 @@ def _py(module: str, *args: str) -> list[str]:
     return [sys.executable, "-m", module, *args]
 
 
-def _node_command(out: Path) -> list[str]:
-    from chatter_monitor.config_paths import config_file
-
-    return _py("bench.nodeprobe", "--probe-out", str(out), "--ros-args",
-               "--params-file", str(config_file("chatter_monitor.yaml")),
-               "-p", f"rate_hz:={NODE_RATE_HZ!r}")
-
-
 def _session(kind: str, seconds: float, warmup: float, log_dir: Path) -> dict[str, Any]:
     """One subject under the load: its output file, the load's counts, CPU and RSS."""
     out = log_dir / f"{kind}.json"
@@ -126,7 +119,9 @@ def _session(kind: str, seconds: float, warmup: float, log_dir: Path) -> dict[st
     with lease_domain_id() as domain, Children(log_dir) as children:
         env = ros_env(domain)
         if kind == "node":
-            subject = children.start("node", _node_command(out), env)
+            subject = children.start("node", _py(
+                "bench.nodeprobe", "--probe-out", str(out), "--ros-args", "--params-file",
+                str(config_file("chatter_monitor.yaml")), "-p", f"rate_hz:={NODE_RATE_HZ!r}"), env)
             observer = _Lines(children.start("observer", _py(
                 "bench.baresub", "--observe", "--out", str(obs_out)), env, lines=True),
                 "observer", log_dir)

@@ -56,10 +56,6 @@ def collect(parts: Sequence[str], settings: Settings, log: TextIO | None = None,
 def _fmt(value: Any) -> str:
     if value is None:
         return "null"
-    if isinstance(value, bool):
-        return str(value)
-    if isinstance(value, int):
-        return f"{value:d}"
     if isinstance(value, float):
         if not math.isfinite(value):
             return str(value)

@@ -76,36 +76,26 @@ class MessageFactory:
     def __init__(self) -> None:
         """Take the message classes from rosbags' ROS 2 Jazzy type store."""
         self.typestore = get_typestore(Stores.ROS2_JAZZY)
-        t = self.typestore.types
-        self._time = t["builtin_interfaces/msg/Time"]
-        self._header = t["std_msgs/msg/Header"]
-        self._vector = t["geometry_msgs/msg/Vector3"]
-        self._quaternion = t["geometry_msgs/msg/Quaternion"]
-        self._twist = t["geometry_msgs/msg/Twist"]
-        self._twist_stamped = t[SPEED.msgtype]
-        self._imu = t[IMU.msgtype]
-        self._joint_state = t[SUSPENSION.msgtype]
-        self._wrench = t["geometry_msgs/msg/Wrench"]
-        self._wrench_stamped = t[WRENCH.msgtype]
-        self._dimension = t["std_msgs/msg/MultiArrayDimension"]
-        self._layout = t["std_msgs/msg/MultiArrayLayout"]
-        self._float_array = t[GROUND_TRUTH_OPERATING_POINT.msgtype]
-        self._string = t[SESSION_SETUP.msgtype]
+        self._types = self.typestore.types
+
+    def _serialise(self, msgtype: str, **fields: object) -> bytes:
+        msg = self._types[msgtype](**fields)
+        return bytes(self.typestore.serialize_cdr(msg, msgtype))
+
+    def _vector(self, x: float, y: float, z: float) -> object:
+        return self._types["geometry_msgs/msg/Vector3"](x=x, y=y, z=z)
 
     def _stamp(self, stamp_ns: int, frame_id: str) -> object:
         sec, nanosec = divmod(int(stamp_ns), _NS_PER_S)
-        return self._header(stamp=self._time(sec=sec, nanosec=nanosec), frame_id=frame_id)
-
-    def _serialise(self, msg: object, msgtype: str) -> bytes:
-        return bytes(self.typestore.serialize_cdr(msg, msgtype))
+        stamp = self._types["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec)
+        return self._types["std_msgs/msg/Header"](stamp=stamp, frame_id=frame_id)
 
     def speed(self, stamp_ns: int, speed: float) -> bytes:
         """/vehicle/speed: forward speed V_fx (m/s)."""
-        zero = self._vector(x=0.0, y=0.0, z=0.0)
-        msg = self._twist_stamped(
-            header=self._stamp(stamp_ns, BODY_FRAME),
-            twist=self._twist(linear=self._vector(x=float(speed), y=0.0, z=0.0), angular=zero))
-        return self._serialise(msg, SPEED.msgtype)
+        twist = self._types["geometry_msgs/msg/Twist"](linear=self._vector(float(speed), 0.0, 0.0),
+                                                       angular=self._vector(0.0, 0.0, 0.0))
+        return self._serialise(SPEED.msgtype, header=self._stamp(stamp_ns, BODY_FRAME),
+                               twist=twist)
 
     def imu(
         self,
@@ -123,28 +113,27 @@ class MessageFactory:
         """
         var_roll, var_rate, var_yaw, var_acc = variances
         ax, ay, az = acceleration_sae
-        msg = self._imu(
+        return self._serialise(
+            IMU.msgtype,
             header=self._stamp(stamp_ns, BODY_FRAME),
-            orientation=self._quaternion(x=math.sin(0.5 * roll), y=0.0, z=0.0,
-                                         w=math.cos(0.5 * roll)),
+            orientation=self._types["geometry_msgs/msg/Quaternion"](
+                x=math.sin(0.5 * roll), y=0.0, z=0.0, w=math.cos(0.5 * roll)),
             orientation_covariance=_diagonal(var_roll, var_roll, _UNKNOWN_VARIANCE),
-            angular_velocity=self._vector(x=float(roll_rate), y=0.0, z=-float(yaw_rate_sae)),
+            angular_velocity=self._vector(float(roll_rate), 0.0, -float(yaw_rate_sae)),
             angular_velocity_covariance=_diagonal(var_rate, var_rate, var_yaw),
-            linear_acceleration=self._vector(x=float(ax), y=-float(ay), z=-float(az)),
+            linear_acceleration=self._vector(float(ax), -float(ay), -float(az)),
             linear_acceleration_covariance=_diagonal(var_acc, var_acc, var_acc),
         )
-        return self._serialise(msg, IMU.msgtype)
 
     def _joint_states(
         self, stamp_ns: int, names: tuple[str, ...], position: list[float],
         velocity: list[float],
     ) -> bytes:
-        msg = self._joint_state(
-            header=self._stamp(stamp_ns, ""), name=list(names),
+        return self._serialise(
+            SUSPENSION.msgtype, header=self._stamp(stamp_ns, ""), name=list(names),
             position=np.array(position, dtype=np.float64),
             velocity=np.array(velocity, dtype=np.float64),
             effort=np.zeros(0, dtype=np.float64))
-        return self._serialise(msg, SUSPENSION.msgtype)
 
     def suspension(
         self, stamp_ns: int, alpha: float, alpha_rate: float, wheel_angle: float,
@@ -156,12 +145,11 @@ class MessageFactory:
 
     def wrench(self, stamp_ns: int, fx: float, fy: float, fz: float) -> bytes:
         """/rear_tyre/wrench: the SAE ground forces (N), sent as (Fx, -Fy, -Fz)."""
-        zero = self._vector(x=0.0, y=0.0, z=0.0)
-        msg = self._wrench_stamped(
-            header=self._stamp(stamp_ns, WRENCH_FRAME),
-            wrench=self._wrench(force=self._vector(x=float(fx), y=-float(fy), z=-float(fz)),
-                                torque=zero))
-        return self._serialise(msg, WRENCH.msgtype)
+        wrench = self._types["geometry_msgs/msg/Wrench"](
+            force=self._vector(float(fx), -float(fy), -float(fz)),
+            torque=self._vector(0.0, 0.0, 0.0))
+        return self._serialise(WRENCH.msgtype, header=self._stamp(stamp_ns, WRENCH_FRAME),
+                               wrench=wrench)
 
     def ground_truth_state(self, stamp_ns: int, state: np.ndarray) -> bytes:
         """/ground_truth/joint_states: state (alpha, theta, phi, alpha', theta', phi')."""
@@ -171,12 +159,13 @@ class MessageFactory:
     def operating_point(self, values: np.ndarray) -> bytes:
         """/ground_truth/operating_point: the 7 OPERATING_POINT_FIELDS values (SAE, SI)."""
         n = len(OPERATING_POINT_FIELDS)
-        msg = self._float_array(
-            layout=self._layout(dim=[self._dimension(label=OPERATING_POINT_LABEL, size=n,
-                                                     stride=n)], data_offset=0),
+        dim = self._types["std_msgs/msg/MultiArrayDimension"](label=OPERATING_POINT_LABEL,
+                                                              size=n, stride=n)
+        return self._serialise(
+            GROUND_TRUTH_OPERATING_POINT.msgtype,
+            layout=self._types["std_msgs/msg/MultiArrayLayout"](dim=[dim], data_offset=0),
             data=np.asarray(values, dtype=np.float64).reshape(n).copy())
-        return self._serialise(msg, GROUND_TRUTH_OPERATING_POINT.msgtype)
 
     def setup(self, text: str) -> bytes:
         """/session/setup: the setup, YAML text."""
-        return self._serialise(self._string(data=text), SESSION_SETUP.msgtype)
+        return self._serialise(SESSION_SETUP.msgtype, data=text)
