@@ -157,7 +157,13 @@ class Children:
         return self
 
     def __exit__(self, *exc: object) -> None:
-        self.stop_all()
+        """End every process started (SIGINT, SIGKILL past ``grace_s``), close the logs."""
+        for proc in reversed(self.procs):
+            with contextlib.suppress(Exception):
+                stop_process(proc, self.grace_s)
+        for f in self._files:
+            with contextlib.suppress(Exception):
+                f.close()
 
     def start(self, name: str, cmd: Sequence[str], env: Mapping[str, str],
               lines: bool = False) -> subprocess.Popen[Any]:
@@ -168,17 +174,6 @@ class Children:
                                 stdout=subprocess.PIPE if lines else log, stderr=log,
                                 text=True, bufsize=1)
         self.procs.append(proc)
+        if proc.stdout is not None:
+            self._files.append(proc.stdout)
         return proc
-
-    def stop_all(self) -> None:
-        """End every process started (SIGINT, SIGKILL past ``grace_s``), close the logs."""
-        for proc in reversed(self.procs):
-            with contextlib.suppress(Exception):
-                stop_process(proc, self.grace_s)
-        for proc in self.procs:
-            if proc.stdout is not None:
-                with contextlib.suppress(Exception):
-                    proc.stdout.close()
-        for f in self._files:
-            with contextlib.suppress(Exception):
-                f.close()

@@ -9,7 +9,6 @@ between grid points, with the speed and roll there.
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -94,11 +93,9 @@ class Prediction:
 
 def _crossings(t: NDArray, re: NDArray) -> list[tuple[float, bool]]:
     """(time, rising) of each zero crossing, linear between grid points."""
-    out = []
-    for i, (a, b) in enumerate(itertools.pairwise(re)):
-        if (a < 0.0) != (b < 0.0):
-            out.append((float(t[i] + (t[i + 1] - t[i]) * -a / (b - a)), bool(a < 0.0)))
-    return out
+    i = np.flatnonzero((re[:-1] < 0.0) != (re[1:] < 0.0))
+    at = t[i] + (t[i + 1] - t[i]) * -re[i] / (re[i + 1] - re[i])
+    return list(zip(at.tolist(), (re[i] < 0.0).tolist(), strict=True))
 
 
 def predict(path: ManoeuvrePath, p: MotorcycleParameters, duration: float) -> Prediction:
