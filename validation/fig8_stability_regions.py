@@ -80,11 +80,8 @@ def critical_point(region: Region, p: MotorcycleParameters) -> tuple[OperatingPo
     for i in range(n):
         if growth[i] < 0.0 <= growth[i + 1]:
             a, b = points[i], points[i + 1]
-
-            def growth_between(v: float, a: OperatingPoint = a, b: OperatingPoint = b) -> float:
-                return _max_real_part(_interpolate(a, b, v), p)
-
-            u = brentq(growth_between, 0.0, 1.0, xtol=1e-10)
+            u = brentq(lambda v, a=a, b=b: _max_real_part(_interpolate(a, b, v), p), 0.0, 1.0,
+                       xtol=1e-10)
             return _interpolate(a, b, u), (i + u) / max(n, 1)
     i = int(np.argmin(np.abs(growth)))
     return points[i], i / max(n, 1)

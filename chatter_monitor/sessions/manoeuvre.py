@@ -1,24 +1,13 @@
 """The manoeuvre file: waypoints of the quasistatic operating point in time, and the setup.
 
-What the rider does, as waypoints in time (linear between them, see
-:mod:`~chatter_monitor.sessions.path`), and the setup: which motorcycle rides it (a parameter
-file and changes to it). YAML, SAE axes and SI units, as the operating point files::
-
-    name: braking_turn
-    description: straight, braking into a corner while roll builds, the corner
-    seed: 1                      # the sensor noise; --seed overrides
-    start_time_s: 1700000000     # header stamp of the first sample (s since the epoch)
-    duration: 11.5               # s; default: the last waypoint's time
-    setup:
-      params: reference          # or a parameter file, relative to this file
-      changes: {c_s: 350.0}      # parameter name -> value (``tyre.kx0`` for the tyre's)
-    waypoints:                   # the first at time 0, times increasing
-      - {time: 0.0, speed: 74.44, roll: 0.0, swingarm_angle: 0.2269,
-         fx: -42.0, fy: 0.0, fz: -600.0}
-      - ...
-    sensors: {...}               # optional, see chatter_monitor.sessions.sensors
-
-Waypoint keys are ``time`` (s) and the operating point file's (docs/operating_point.md).
+YAML, SAE axes and SI units (``config/manoeuvres/braking_turn.yaml`` is an example): ``name``,
+``description``, ``seed`` (of the sensor noise), ``start_time_s`` (the first header stamp),
+``duration`` (default: the last waypoint's time), ``setup`` (``params``: ``reference`` or a
+parameter file relative to this one; ``changes``: parameter name -> value, ``tyre.kx0`` for
+the tyre's), ``waypoints`` (the first at time 0, times increasing; ``time`` and the operating
+point file's keys, docs/operating_point.md; linear between them, see
+:mod:`~chatter_monitor.sessions.path`) and optional ``sensors``
+(:mod:`~chatter_monitor.sessions.sensors`).
 """
 
 from __future__ import annotations

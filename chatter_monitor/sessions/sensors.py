@@ -5,14 +5,8 @@ is the true value plus Gaussian noise (``noise_sd``) rounded to a multiple of ``
 (0: none), logged ``latency_s`` after its stamp. Each quantity's noise has a generator of its
 own, seeded by (session seed, sensor, quantity), so it depends on the seed alone.
 
-In a manoeuvre file (all keys optional; what is absent keeps the default below)::
-
-    sensors:
-      imu:
-        rate_hz: 200
-        latency_s: 0.002
-        roll: {noise_sd: 0.005, resolution: 1.0e-4}
-      ground_truth: {state_rate_hz: 500, operating_point_rate_hz: 50}
+A manoeuvre file's ``sensors`` changes what it names, e.g. ``{imu: {rate_hz: 200,
+roll: {noise_sd: 0.005}}, ground_truth: {state_rate_hz: 500}}``; the rest is DEFAULT_SENSORS'.
 """
 
 from __future__ import annotations
