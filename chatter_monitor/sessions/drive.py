@@ -39,9 +39,6 @@ _SEGMENT_S = 0.5
 _SAMPLED = ("t", "x", "fx", "fy", "fz", "sigma_x", "sigma_y", "z", "wheel_speed")
 """SimulationResult's arrays sampled at its times (along their last axis)"""
 
-Progress = Callable[[float, float], None]
-"""Called with (simulated seconds done, seconds in all) as the integration goes on."""
-
 
 def waypoint_equilibria(m: Manoeuvre, p: MotorcycleParameters) -> tuple[Equilibrium, ...]:
     """The quasistatic equilibrium of every waypoint with the parameters ``p``.
@@ -107,7 +104,7 @@ def simulate_manoeuvre(
     p: MotorcycleParameters,
     t_eval: ArrayLike,
     duration: float,
-    progress: Progress | None = None,
+    progress: Callable[[float, float], None] | None = None,
 ) -> SimulationResult:
     """Integrate eqs (1)-(3) from the path's state at time 0, sampled at ``t_eval`` (s).
 

@@ -1,8 +1,7 @@
 """Reading validated values out of a parsed YAML document, with errors that name the key.
 
-Every reader takes ``where`` (the file, for the message) and ``key`` (the dotted path of the
-value inside the document, e.g. ``sensors.imu.rate_hz``), and raises
-:class:`~chatter_monitor.sessions.errors.ManoeuvreError` with both in the message.
+Every reader takes ``where`` (the file) and ``key`` (the value's dotted path in the document,
+``sensors.imu.rate_hz``) and raises ManoeuvreError naming both.
 """
 
 from __future__ import annotations
