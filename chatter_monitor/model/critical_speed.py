@@ -1,22 +1,12 @@
 """Critical speed and stability margins: how far an operating point is from chatter.
 
-The critical speed is the forward speed at which the driveline mode's real part is zero,
-with the rest of the operating point held (roll, swingarm angle, forces; the slips, wheel
-speed and, if it was not measured, the steady-turn yaw rate are re-derived at each speed):
-the paper's V_k of Fig 11. The slip damping of the driveline falls as 1/V, so in the
-reference region the driveline is stable below the critical speed and unstable above it.
-
-The search is bracketed: the real part is sampled over a stated speed range, the first
-sign change from stable to unstable is refined with Brent's method, and "no crossing in
-range" is reported as such (stable throughout, or unstable throughout), never guessed.
-
-Margins (all about the driveline mode):
-
-- ``damping_ratio``: -Re / |lambda|, negative when unstable;
-- ``real_part``: Re(lambda) (1/s), the growth rate when positive;
-- ``speed_margin``: critical speed minus current speed (m/s): how much faster the bike can go
-  at this roll, load and engine braking before the driveline turns unstable; negative when
-  it is already past it; None when there is no crossing in the range.
+The critical speed (the paper's V_k, Fig 11) is the forward speed at which the driveline's
+real part is zero, the rest of the operating point held (roll, swingarm angle, forces; the
+slips, wheel speed and the steady-turn yaw rate re-derived at each speed). The slip damping
+falls as 1/V, so in the region the driveline is stable below it and unstable above. The
+search samples the real part over a stated range and refines the first stable-to-unstable
+sign change with Brent's method; "no crossing in range" is reported as such, never guessed.
+``speed_margin`` is the critical minus the current speed (m/s), None without a crossing.
 """
 
 from __future__ import annotations
@@ -122,14 +112,9 @@ def critical_speed(
 ) -> CriticalSpeed:
     """Find the speed at which the driveline turns unstable, holding the rest of ``op``.
 
-    Speeds at which the equilibrium cannot be solved (e.g. the tyre cannot give the forces)
-    are skipped; a crossing is only ever taken between two solved samples, and refined to
-    1e-6 m/s. With ``guess`` (the previous cycle's critical speed, as the node runs it) a
-    secant from it inside +-2 m/s is tried first, three evaluations instead of thirty, then
-    that bracket; if neither holds a stable-to-unstable crossing the full range is searched.
-
-    The real part is evaluated by :class:`~.point_analysis.PointModel`:
-    :func:`driveline_real_part`'s numbers to rounding, re-solving only what the speed changes.
+    Speeds whose equilibrium cannot be solved are skipped; a crossing is only taken between
+    two solved samples, refined to 1e-6 m/s. With ``guess`` (last cycle's critical speed) a
+    secant inside +-2 m/s is tried first, then that bracket, then the full range.
     """
     return warm_critical_speed(PointModel(p), op, speed_range, guess)[0]
 
@@ -139,21 +124,13 @@ def warm_critical_speed(
     speed_range: tuple[float, float] = DEFAULT_SPEED_RANGE, guess: float | None = None,
     slope: float | None = None, *, stable_before: bool = False,
 ) -> tuple[CriticalSpeed, float | None]:
-    """The critical speed, warm-started from last cycle's root and slope, and the slope.
+    """The node's critical speed, warm-started from last cycle's root and slope; the slope.
 
-    The node's search (:func:`critical_speed` is its cold start): the real part on
-    ``model``'s point (:meth:`~.point_analysis.AnalysedPoint.real_part_at`).
-
-    ``guess`` is last cycle's critical speed, ``slope`` the driveline real part's speed
-    derivative there (what this returns, for the next cycle; None when the search did
-    not measure it). ``stable_before``: last cycle's search found the driveline stable
-    throughout, so the full search first tries the clearly-stable shortcut
-    (:meth:`~.point_analysis.AnalysedPoint.clearly_stable_at`; the answer is the same
-    either way, only cheaper where it holds and dearer by one eigvals pass where it does not).
+    ``slope``: dRe/dV at ``guess`` (returned for the next cycle; None when not measured).
+    ``stable_before``: last cycle found the driveline stable throughout, so the full search
+    tries the clearly-stable shortcut first (the same answer, cheaper where it holds).
     """
-    lo, hi = speed_range
-    if not 0.0 < lo < hi:
-        raise ValueError(f"speed range must satisfy 0 < low < high, got {speed_range!r}")
+    lo, hi = _check_range(speed_range)
     grid: Callable[[NDArray], NDArray | None] | None = None
     solved: AnalysedPoint | None = None
     if isinstance(point, AnalysedPoint):
@@ -174,6 +151,14 @@ def warm_critical_speed(
     return full_search(f, speed_range, op.speed, grid), None
 
 
+def _check_range(speed_range: tuple[float, float]) -> tuple[float, float]:
+    """The range (low, high), unless it is not 0 < low < high."""
+    lo, hi = speed_range
+    if not 0.0 < lo < hi:
+        raise ValueError(f"speed range must satisfy 0 < low < high, got {speed_range!r}")
+    return lo, hi
+
+
 def _failing(err: ModelError) -> Callable[[float], float]:
     def f(_speed: float) -> float:
         raise err
@@ -184,10 +169,8 @@ def _warm_crossing(f: Callable[[float], float], guess: float, lo: float, hi: flo
                    slope: float | None = None) -> tuple[float, float | None] | None:
     """The crossing near ``guess`` and the real part's slope there, or None.
 
-    A secant from last cycle's root, its first step a Newton step on last cycle's slope
-    (``slope``, dRe/dV) when there is one; it must stay inside guess +- 2 m/s with a rising
-    real part (stable below, unstable above): two or three evaluations. If it does not
-    converge there, the bracket +- 2 m/s is tried, as the cold search would.
+    A secant from last cycle's root (first step a Newton step on ``slope``) that must stay
+    inside guess +- 2 m/s with a rising real part; failing that, Brent on that bracket.
     """
     a, b = max(lo, guess - _WARM_BRACKET), min(hi, guess + _WARM_BRACKET)
     try:
@@ -233,19 +216,11 @@ def _samples(lo: float, hi: float) -> NDArray:
 def full_search(f: Callable[[float], float], speed_range: tuple[float, float],
                  current_speed: float,
                  grid: Callable[[NDArray], NDArray | None] | None = None) -> CriticalSpeed:
-    """The bracketed search over the range (module docstring).
+    """The bracketed search: ``SAMPLES`` speeds, the first rising (else falling) sign change.
 
-    The real part at ``SAMPLES`` speeds over the range, the speeds that cannot be solved
-    skipped; the first stable-to-unstable sign change between solved samples (else the
-    first unstable-to-stable one) refined by Brent's method on the scalar ``f``.
-
-    ``grid`` (:meth:`~.point_analysis.AnalysedPoint.real_parts_unless_stable`) takes the
-    samples in one vectorised call, NaN marking the unsolved speeds, or says every mode is
-    clearly stable at every one (None: stable throughout, what the labelled samples would
-    say); without it
-    ``f`` takes them one by one, skipping the speeds where it raises ModelError (the search
-    as it always was, kept for the point that cannot be solved at all and as the tests'
-    reference).
+    ``grid`` takes the samples in one call (NaN: unsolved; None: clearly stable throughout);
+    without it ``f`` takes them one by one, skipping those where it raises ModelError. The
+    bracket is refined by Brent's method on ``f``.
     """
     speeds = _samples(*speed_range)
     real: list[float] = []
@@ -309,43 +284,30 @@ def critical_speeds(
     ops: OperatingPoints | Sequence[OperatingPoint], p: MotorcycleParameters,
     speed_range: tuple[float, float] = DEFAULT_SPEED_RANGE,
 ) -> CriticalSpeeds:
-    """The critical speed of every point (:func:`critical_speed` without a guess).
+    """The critical speed of every point (:func:`critical_speed` without a guess), on arrays.
 
-    The same search for all points together: the driveline real part at 30 speeds over the
-    range ((n, 30) state matrices, one eigvals call), the first stable-to-unstable sign change
-    (else the first unstable-to-stable one), refined to 1e-6 m/s by the Illinois method on
-    all brackets at once. Points whose equilibrium cannot be solved are searched in vain at
-    every speed, as :func:`critical_speed` does (``stable_throughout``).
+    The (n, 30) state matrices at once, the brackets refined together by the Illinois
+    method; an unsolvable point is ``stable_throughout``, as :func:`critical_speed` says.
     """
     if not isinstance(ops, OperatingPoints):
         ops = OperatingPoints.from_points(list(ops))
-    lo, hi = speed_range
-    if not 0.0 < lo < hi:
-        raise ValueError(f"speed range must satisfy 0 < low < high, got {speed_range!r}")
-    c = constants(p)
-    n = len(ops)
-    eqs, _, _ = solve_equilibria(ops, p, c)
-    kinds, roots, matrices = _search(c, eqs, speed_range)
-    crossing = [Crossing.STABLE_THROUGHOUT] * n
-    speed = np.full(n, math.nan)
+    _check_range(speed_range)
+    eqs, _, _ = solve_equilibria(ops, p, constants(p))
+    solved = equilibria_critical_speeds(eqs, p, speed_range)
+    crossing = [Crossing.STABLE_THROUGHOUT] * len(ops)
     for k, r in enumerate(eqs.rows.tolist()):
-        crossing[r] = kinds[k]
-    speed[eqs.rows] = roots
+        crossing[r] = solved.crossing[k]
+    speed = np.full(len(ops), math.nan)
+    speed[eqs.rows] = solved.speed
     return CriticalSpeeds(crossing=crossing, speed=speed, current_speed=ops.speed.copy(),
-                          speed_range=speed_range, matrices=matrices)
+                          speed_range=speed_range, matrices=solved.matrices)
 
 
 def equilibria_critical_speeds(eqs: Equilibria, p: MotorcycleParameters,
                                speed_range: tuple[float, float] = DEFAULT_SPEED_RANGE,
                                ) -> CriticalSpeeds:
-    """:func:`critical_speeds` of solved equilibria (one result per row of ``eqs``).
-
-    For points already analysed (:attr:`~.analysis.PointsAnalysis.equilibria`): the
-    equilibrium is not solved again.
-    """
-    lo, hi = speed_range
-    if not 0.0 < lo < hi:
-        raise ValueError(f"speed range must satisfy 0 < low < high, got {speed_range!r}")
+    """:func:`critical_speeds` of solved equilibria (one result per row of ``eqs``)."""
+    _check_range(speed_range)
     kinds, roots, matrices = _search(constants(p), eqs, speed_range)
     return CriticalSpeeds(crossing=kinds, speed=roots, current_speed=eqs.ops.speed.copy(),
                           speed_range=speed_range, matrices=matrices)
@@ -353,13 +315,7 @@ def equilibria_critical_speeds(eqs: Equilibria, p: MotorcycleParameters,
 
 def _search(c: Constants, eqs: Equilibria, speed_range: tuple[float, float],
             ) -> tuple[list[Crossing], NDArray, int]:
-    """The search of :func:`critical_speeds` for every row of ``eqs``.
-
-    Returns each row's crossing, its root (NaN without one) and how many state matrices
-    were eigen-analysed. A row clearly stable at every speed of the grid
-    (:func:`~.analysis.driveline_real_parts_unless_stable`) is stable throughout without
-    its labels, as the node's search finds it.
-    """
+    """Each row's crossing, root (NaN without one), and how many state matrices were built."""
     m = len(eqs.rows)
     speeds = np.linspace(*speed_range, SAMPLES)
     grid = np.broadcast_to(speeds, (m, speeds.size)).copy()
@@ -403,10 +359,7 @@ def _search(c: Constants, eqs: Equilibria, speed_range: tuple[float, float],
 
 def _illinois(c: Constants, eqs: Equilibria, rows: NDArray, a: NDArray, b: NDArray, fa: NDArray,
               fb: NDArray) -> tuple[NDArray, int]:
-    """Roots of the driveline real part in the brackets [a, b], all rows together.
-
-    Also returns how many real parts (state matrices) it evaluated.
-    """
+    """Roots of the driveline real part in the brackets [a, b], and how many it evaluated."""
     if rows.size == 0:
         return np.zeros(0), 0
     sub = eqs.take(rows)

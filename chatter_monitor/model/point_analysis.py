@@ -1,27 +1,18 @@
 """One operating point to labelled modes in tens of microseconds, on Python floats.
 
-Operating point -> equilibrium -> linear model -> eigenvalues -> mode labels, for the node's
-cycle and for :func:`~.analysis.analyse`:
-
-- the equilibrium from the geometry of :mod:`.geometry` bound to :mod:`math`, the tyre
-  inverse warm-started from the previous cycle's slips
-  (:func:`~.tyre_inverse.warm_inverse_slips`);
-- the linear model from the closed forms of :mod:`.linearisation`, written straight into
-  the 6x6 state matrix;
-- one LAPACK ``dgeev`` call (eigenvalues and right eigenvectors) and the labels of
-  :func:`~.modes.label_modes`, which need no assignment solver when the choice is clear;
-- the driveline real part at other speeds re-evaluating only the speed-dependent part, one
-  speed (:meth:`AnalysedPoint.real_part_at`) or many in one vectorised pass
-  (:meth:`AnalysedPoint.real_parts_at`), for the critical speed of :mod:`.critical_speed`.
-
-The full :class:`PointReport` (equilibrium, linear model by source, mode set) is built only
-when asked for (:attr:`AnalysedPoint.report`).
+The node's path (and :func:`~.analysis.analyse`'s): the equilibrium of :mod:`.equilibrium`
+with the tyre inverse warm-started from the previous cycle, the closed forms of
+:mod:`.linearisation` written straight into the 6x6 state matrix, one LAPACK ``dgeev`` and the
+labels of :func:`~.modes.label_modes`; the driveline real part at other speeds re-evaluating
+only the speed-dependent part, for :mod:`.critical_speed`. The full :class:`PointReport` is
+built only when asked for (:attr:`AnalysedPoint.report`).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -29,7 +20,6 @@ import numpy as np
 from chatter_monitor.model.equilibrium import (
     Equilibrium,
     PointEquilibrium,
-    Slips,
     check_rolling,
     equilibrium_record,
     inconsistent_measurements,
@@ -38,7 +28,6 @@ from chatter_monitor.model.equilibrium import (
 from chatter_monitor.model.linearisation import (
     LINEAR_ON_ARRAYS,
     LINEAR_ON_FLOATS,
-    Constants,
     Kinematic,
     LinearModel,
     constants,
@@ -194,11 +183,9 @@ class AnalysedPoint:
         return point_state_matrix(c.J_alpha, c.J_why, s.J_phi, c, s, self.kin)
 
     def real_part_at(self, speed: float) -> float:
-        """The driveline real part with the speed moved (critical_speed.driveline_real_part).
+        """The driveline real part with the speed moved, the modes labelled afresh.
 
-        The forces fix the slips, load and camber, so only the speed-dependent part of the
-        linear model is re-evaluated; the modes are labelled afresh, as
-        :func:`~.critical_speed.driveline_real_part` does.
+        The forces fix the slips, load and camber: only the speed-dependent part is redone.
 
         Raises
         ------
@@ -214,19 +201,12 @@ class AnalysedPoint:
         return label_modes(*mode_candidates(wr, wi, vr, self.scale), None)[2][0].real
 
     def real_parts_at(self, speeds: NDArray) -> NDArray:
-        """:meth:`real_part_at` at many speeds at once; NaN where that one raises.
+        """:meth:`real_part_at` at many speeds at once; NaN where the rolling speed is not > 0.
 
-        The critical speed's full search samples 30 speeds of one point, and one by one
-        each costs more in Python (the kinematic part, the matrix, dgeev's wrapper, the
-        labels) than in LAPACK. Here the kinematic part is evaluated on the speed array
-        (plain arithmetic, elementwise: every state matrix is the scalar path's to the bit),
-        the matrices go to one stacked ``numpy.linalg.eig`` call (dgeev with right vectors,
-        as :func:`~.modes.eigen_decomposition`) and the labels are read on arrays by the same
-        dominance rule (:func:`~.modes.driveline_real_parts_by_dominance`); a speed whose
-        labels it cannot settle to rounding is redone by :meth:`real_part_at`.
-
-        A speed whose rolling speed is not positive (where :meth:`real_part_at` raises
-        EquilibriumError) gives NaN and never reaches the eigen solver.
+        The kinematic part on the speed array (every matrix the scalar path's to the bit),
+        one stacked ``numpy.linalg.eig`` and the labels of
+        :func:`~.modes.driveline_real_parts_by_dominance`; a speed whose labels that cannot
+        settle to rounding is redone by :meth:`real_part_at`.
 
         Raises
         ------
@@ -255,38 +235,26 @@ class AnalysedPoint:
         return out.reshape(np.shape(speeds))
 
     def real_parts_unless_stable(self, speeds: NDArray) -> NDArray | None:
-        """:meth:`real_parts_at`, or None where :meth:`clearly_stable_at`.
-
-        The full search's grid after a stable cycle: the matrices are built once for both.
-        """
+        """:meth:`real_parts_at`, or None where :meth:`clearly_stable_at` (matrices built once)."""
         v, rows, matrices = self._grid_matrices(speeds)
         if _clearly_stable(matrices):
             return None
         return self._real_parts(speeds, v, rows, matrices)
 
     def clearly_stable_at(self, speeds: NDArray) -> bool:
-        """Every mode clearly stable at every speed of ``speeds`` that can be solved.
+        """Every mode clearly stable at every solvable speed of ``speeds`` (the shortcut).
 
-        The full search's shortcut where the bike is far from chatter (upright, on the
-        straight: the state it is in most of a lap): there :meth:`real_parts_at` labels 30
-        eigen-analyses only to find every driveline real part negative. Here the stacked
-        eigenvalues alone (no vectors, no labels: a third of the cost) are judged; if every
-        eigenvalue of every solved speed lies left of the imaginary axis by more than
-        ``CLEARLY_STABLE`` of its matrix's largest, the driveline is stable at each of them
-        whatever the labels, and the labelled search would say ``stable_throughout``: the
-        margin is orders of magnitude above the rounding by which eigvals and eig (the same
-        Hessenberg QR, with and without vectors) can differ. False (search in full) when
-        it is not, when no speed can be solved or when a matrix is not finite.
+        Judged on the stacked eigenvalues alone (no vectors, no labels): every one left of
+        the axis by ``CLEARLY_STABLE`` of its matrix's largest, orders of magnitude above
+        the rounding by which eigvals and eig can differ, so the labelled search would say
+        ``stable_throughout``. False when no speed can be solved or a matrix is not finite.
         """
         return _clearly_stable(self._grid_matrices(speeds)[2])
 
     def _grid_matrices(self, speeds: NDArray) -> tuple[NDArray, NDArray | None, NDArray | None]:
         """The speeds (flat), the rows of the rolling ones (None: all) and their matrices.
 
-        The kinematic part is evaluated on the speed array (plain arithmetic, elementwise:
-        every state matrix is the scalar path's to the bit); a speed whose rolling speed is
-        not positive (where :meth:`real_part_at` raises EquilibriumError) gets no matrix.
-        The matrices are None when no speed rolls.
+        A speed whose rolling speed is not positive gets no matrix; None when none rolls.
         """
         c, s = self.c, self.s
         v = np.asarray(speeds, dtype=float).ravel()
@@ -311,57 +279,36 @@ class AnalysedPoint:
         n = v.size if rows is None else rows.size
         return v, rows, stacked_state_matrices(c.J_alpha, c.J_why, s.J_phi, c, s, kin, n)
 
-    # what the lazy report is built from
-    def mode_set(self) -> ModeSet:
-        """The labelled modes as :class:`~.modes.ModeSet`."""
-        return mode_set(self.eigenvalues_re, self.eigenvalues_im, self.modes)
-
-    def equilibrium(self) -> Equilibrium:
-        """The :class:`~.equilibrium.Equilibrium` (preloads and all)."""
-        return equilibrium_record(self.c, self.op, self.parts)
-
-    def linear(self) -> LinearModel:
-        """The :class:`~.linearisation.LinearModel`, by source."""
-        return linear_model(self.c, self.s, self.kin)
-
 
 class LazyPointReport(PointReport):
     """The :class:`PointReport` of a :class:`AnalysedPoint`, each part built on first use.
 
-    Behaves as a ``PointReport`` (the same attributes, ``stable``, ``to_dict``); it is
-    built from its point, so ``dataclasses.replace`` does not apply to it.
+    Behaves as a ``PointReport``; built from its point, so ``dataclasses.replace`` does not
+    apply to it.
     """
 
     def __init__(self, point: AnalysedPoint) -> None:
         object.__setattr__(self, "_point", point)
-        object.__setattr__(self, "_parts", {})
 
-    def _part(self, name: str) -> Any:
-        parts: dict[str, Any] = self.__dict__["_parts"]
-        if name not in parts:
-            parts[name] = getattr(self.__dict__["_point"], _BUILDERS[name])()
-        return parts[name]
+    @cached_property
+    def equilibrium(self) -> Equilibrium:  # type: ignore[override]
+        """The equilibrium (preloads and all)."""
+        point = self._point
+        return equilibrium_record(point.c, point.op, point.parts)
 
-    @property  # type: ignore[override]
-    def equilibrium(self) -> Equilibrium:
-        """The equilibrium."""
-        return self._part("equilibrium")  # type: ignore[no-any-return]
+    @cached_property
+    def linear(self) -> LinearModel:  # type: ignore[override]
+        """The linear model, by source."""
+        return linear_model(self._point.c, self._point.s, self._point.kin)
 
-    @property  # type: ignore[override]
-    def linear(self) -> LinearModel:
-        """The linear model."""
-        return self._part("linear")  # type: ignore[no-any-return]
-
-    @property  # type: ignore[override]
-    def modes(self) -> ModeSet:
+    @cached_property
+    def modes(self) -> ModeSet:  # type: ignore[override]
         """The labelled modes."""
-        return self._part("modes")  # type: ignore[no-any-return]
+        point = self._point
+        return mode_set(point.eigenvalues_re, point.eigenvalues_im, point.modes)
 
     def __repr__(self) -> str:
-        return f"LazyPointReport(op={self.__dict__['_point'].op!r})"
-
-
-_BUILDERS = {"equilibrium": "equilibrium", "linear": "linear", "modes": "mode_set"}
+        return f"LazyPointReport(op={self._point.op!r})"
 
 
 class PointModel:
@@ -376,7 +323,6 @@ class PointModel:
     def __init__(self, p: MotorcycleParameters) -> None:
         self.params = p
         self.values = parameter_values(p)
-        self.known_names = frozenset(p.scalar_names())
         self.c = constants(p, self.values)
         # the risk's perturbed parameter sets: the same two per uncertain parameter at every
         # refresh (they depend on the parameters alone), so built once
@@ -410,25 +356,16 @@ class PointModel:
     def solve(self, op: OperatingPoint, c: Any,
                warm: Warm | None, labels: LabelledModes | None) -> AnalysedPoint:
         """The equilibrium (solve_equilibrium), linear model and labelled modes."""
-        parts = self.linear_parts(op, c, warm, None)
+        parts = solve_point(op, c, warm)
         s = parts.s
         a = point_state_matrix(c.J_alpha, c.J_why, s.J_phi, c, s, parts.kin)
         wr, wi, vr = eigen_decomposition(a)
         modes = label_modes(*mode_candidates(wr, wi, vr, parts.scale), labels)
         return AnalysedPoint(self, c, op, parts, wr, wi, modes)
 
-    def linear_parts(self, op: OperatingPoint, c: Constants, warm: Warm | None,
-                     slips: Slips | None, validated: bool = False) -> PointEquilibrium:
-        """The equilibrium and the linear model's parts (:func:`~.equilibrium.solve_point`)."""
-        return solve_point(op, c, warm, slips, validated)
-
 
 def _clearly_stable(matrices: NDArray | None) -> bool:
-    """Every eigenvalue of each stacked matrix left of the axis by a margin.
-
-    The margin is ``CLEARLY_STABLE`` of the matrix's largest eigenvalue
-    (AnalysedPoint.clearly_stable_at); False for no matrices or a non-finite one.
-    """
+    """:func:`clearly_stable` of every stacked matrix; False for none or a non-finite one."""
     if matrices is None:
         return False
     try:
@@ -441,7 +378,6 @@ def _clearly_stable(matrices: NDArray | None) -> bool:
 def clearly_stable(eigenvalues: NDArray) -> NDArray:
     """Per stacked matrix ((m, 6) eigenvalues): every one left of the axis by the margin.
 
-    The shortcut's test (AnalysedPoint.clearly_stable_at), for one point's speed grid and
-    for the array search's (:func:`~.analysis.driveline_real_parts`) alike.
+    The shortcut's test, for one point's speed grid and for the array search alike.
     """
     return eigenvalues.real.max(axis=1) < -CLEARLY_STABLE * np.abs(eigenvalues).max(axis=1)

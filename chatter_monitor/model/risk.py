@@ -1,18 +1,12 @@
 """Chatter risk: the driveline verdict with the parameters' uncertainty propagated.
 
-Near the stability boundary the sign of the driveline real part is only as good as the
-parameters. With the standard deviations a parameter file gives (``p.sd``, keyed ``k_c``
-or ``tyre.kx0``), the real part's uncertainty follows to first order from the
-eigenvalue sensitivities of eqs (25)-(26) (:mod:`chatter_monitor.model.sensitivity`),
-the parameters taken as independent::
+With the standard deviations of ``p.sd`` (keyed ``k_c`` or ``tyre.kx0``), the parameters
+independent, the real part's variance follows to first order from eqs (25)-(26)::
 
     var(Re lambda) = sum_i (dRe(lambda)/dtau_i * sd_i)^2
 
-and the chatter risk is P(Re lambda > 0) under the normal approximation,
-``Phi(mu / s)`` with ``mu`` the nominal real part and ``s`` its propagated standard
-deviation. Both approximations (linear in the parameters, normal) hold while the sds are
-small enough that Re(lambda) is nearly linear over a few sds; the tests check them against
-a Monte Carlo run of the full model.
+and the risk is P(Re lambda > 0) = Phi(mu / s) under the normal approximation (valid while
+Re(lambda) is nearly linear over a few sds; the tests check it by Monte Carlo).
 """
 
 from __future__ import annotations
@@ -135,31 +129,13 @@ def chatter_risk(
     coverage: float = 0.90,
     previous: ModeSet | None = None,
 ) -> RiskReport:
-    """The chatter risk at an operating point from the parameters' standard deviations.
+    """The chatter risk at an operating point from the standard deviations of ``p.sd``.
 
-    Parameters
-    ----------
-    op
-        The measured operating point.
-    p
-        The parameter set; ``p.sd`` maps parameter names (``k_c``, ``tyre.kx0``) to their
-        standard deviations. The parameters are taken as independent.
-    sensitivities
-        Eq (25) sensitivities already computed at ``op`` with ``p``
-        (:func:`~chatter_monitor.model.sensitivity.driveline_sensitivity`); any uncertain
-        parameter missing from it is differentiated here. Default: computed here for the
-        uncertain parameters only.
-    coverage
-        Probability of the reported band of the real part (0.90: the 5-95 % interval).
-    previous
-        Modes of a neighbouring operating point, to track the driveline label.
-
-    Returns
-    -------
-    RiskReport
-        With no standard deviation given (or all zero, or none that reaches the driveline
-        mode) the real part's sd is 0, the band collapses to the nominal real part and the
-        risk is 1 if the real part is positive and 0 otherwise: the plain verdict.
+    ``sensitivities``: eq (25) sensitivities already computed at ``op`` (the uncertain
+    parameters missing from them are differentiated here). ``coverage``: the probability of
+    the reported band (0.90: the 5-95 % interval). ``previous``: a neighbour's modes, to
+    track the driveline label. With no sd that reaches the driveline the result is the plain
+    verdict (sd 0, risk 0 or 1).
 
     Raises
     ------
@@ -207,10 +183,7 @@ def chatter_risk(
 def real_part_sd(
     model: PointModel, point: AnalysedPoint, rel_step: float = DEFAULT_RELATIVE_STEP,
 ) -> float:
-    """The driveline real part's first-order sd, :func:`chatter_risk`'s ``real_part_sd``.
-
-    The sensitivities of :func:`~.sensitivity.point_sensitivities` for the uncertain
-    parameters (``p.sd``) at ``point``, the node's analysed point (its driveline label).
+    """:func:`chatter_risk`'s ``real_part_sd`` at the node's analysed ``point``.
 
     Raises
     ------
@@ -237,13 +210,9 @@ def real_part_sds(
     model: PointModel, eqs: Equilibria, driveline: NDArray,
     rel_step: float = DEFAULT_RELATIVE_STEP,
 ) -> NDArray:
-    """:func:`real_part_sd` of analysed points on arrays, NaN where it cannot say.
+    """:func:`real_part_sd` of analysed points (``eqs``, driveline eigenvalues) on arrays.
 
-    ``eqs`` are the points' equilibria (:attr:`~.analysis.PointsAnalysis.equilibria`),
-    ``driveline`` their driveline eigenvalues (Im >= 0). The perturbed state matrices of
-    every point at once (:func:`~.sensitivity.state_matrix_derivatives`), eq (25) point by
-    point. NaN for a point whose perturbed equilibrium fails or whose eigenvalue is
-    defective: :func:`real_part_sd` of its point says why.
+    NaN where a perturbed equilibrium fails or the eigenvalue is defective.
 
     Raises
     ------

@@ -1,15 +1,10 @@
 """Routh-Hurwitz stability of the linear model, and stability maps like the paper's Fig 8.
 
-The eigenvalue verdict (``analyse``, ``ModeSet.stable``) and this module's verdict come from
-the same matrices but by independent arithmetic: here the characteristic polynomial
-det(s^2 M + s C + K) is expanded exactly (cofactor expansion with polynomial products of the
-entries, no eigenvalues) and tested with the Routh array. The paper uses the criterion on
-the normalised eq (16) to draw its stability regions in the plane of the nondimensional tyre
-gradients (lambda_x1, gamma_xx), section 3.4 and Fig 8; :func:`stability_map` does the same
-on the exact normalised matrices of :func:`chatter_monitor.model.normalised.normalise`.
-
-Every function that takes matrices or coefficients also takes stacks of them (leading axes),
-so a 200 x 200 map is a handful of array operations.
+The characteristic polynomial det(s^2 M + s C + K) is expanded exactly (no eigenvalues) and
+tested with the Routh array: a verdict independent of the eigenvalues'. :func:`stability_map`
+draws the paper's stability regions in the (lambda_x1, gamma_xx) plane (section 3.4, Fig 8)
+on the exact normalised matrices of :func:`~.normalised.normalise`. Every function takes
+stacks of matrices or coefficients (leading axes).
 """
 
 from __future__ import annotations
@@ -65,23 +60,9 @@ def _pmul(a: NDArray, b: NDArray) -> NDArray:
 
 
 def characteristic_polynomial(M: ArrayLike, C: ArrayLike, K: ArrayLike) -> NDArray:
-    """Coefficients of det(s^2 M + s C + K), highest power first.
+    """Coefficients (..., 7) of det(s^2 M + s C + K), s^6 first; M, C, K (..., 3, 3).
 
-    The determinant of the 3x3 polynomial matrix is expanded by cofactors along its first
-    row, the entries' products being exact polynomial products (discrete convolutions of
-    the coefficient vectors): no eigenvalue enters, so the Routh-Hurwitz verdict built on
-    it is independent of the eigenvalue one.
-
-    Parameters
-    ----------
-    M, C, K : array_like, shape (..., 3, 3)
-        Mass, damping and stiffness matrices of M q'' + C q' + K q = 0; leading axes
-        broadcast (a stack of models gives a stack of polynomials).
-
-    Returns
-    -------
-    numpy.ndarray, shape (..., 7)
-        Coefficients of s^6, s^5, ..., s^0. The leading one is det(M), the last det(K).
+    Cofactor expansion along the first row with exact polynomial products of the entries.
     """
     m, c, k = (np.asarray(x, dtype=float) for x in (M, C, K))
     if m.shape[-2:] != (3, 3) or c.shape[-2:] != (3, 3) or k.shape[-2:] != (3, 3):
@@ -102,27 +83,9 @@ def characteristic_polynomial(M: ArrayLike, C: ArrayLike, K: ArrayLike) -> NDArr
 def normalised_characteristic_polynomial(
     M: ArrayLike, C: ArrayLike, K: ArrayLike, zeta: float, omega_n: float = 1.0
 ) -> NDArray:
-    """Characteristic polynomial of the paper's normalised eq (16), highest power first.
+    """det(s^2 M + s 2 zeta omega_n C + omega_n^2 K) of eq (16), s^6 first.
 
-    Eq (16) reads M q'' + C 2 zeta omega_n q' + K omega_n^2 q = 0 (C and K there are the
-    totals C + C_tyre and K + K_chain + K_tyre), so the polynomial is
-    det(s^2 M + s 2 zeta omega_n C + omega_n^2 K). With ``omega_n = 1`` it is the
-    polynomial in the nondimensional s / omega_n, whose roots are the eigenvalues divided
-    by omega_n > 0: the same stability verdict, better scaled coefficients.
-
-    Parameters
-    ----------
-    M, C, K : array_like, shape (..., 3, 3)
-        The normalised matrices, e.g. ``NormalisedModel.M``, ``.C``, ``.K``.
-    zeta : float
-        Damping ratio of the normalisation, (A12).
-    omega_n : float, optional
-        Natural frequency of the normalisation, (A12) (rad/s); 1 for nondimensional time.
-
-    Returns
-    -------
-    numpy.ndarray, shape (..., 7)
-        Coefficients of s^6, ..., s^0.
+    ``zeta``, ``omega_n`` of (A12); ``omega_n = 1``: in the nondimensional s / omega_n.
     """
     c_scale, k_scale = 2.0 * zeta * omega_n, omega_n**2
     return characteristic_polynomial(M, c_scale * np.asarray(C, dtype=float),
@@ -135,29 +98,12 @@ def normalised_characteristic_polynomial(
 
 
 def routh_first_column(coeffs: ArrayLike, rtol: float = DEFAULT_RTOL) -> NDArray:
-    """First column of the Routh array, for inspection.
+    """First column (..., n + 1) of the Routh array of ``coeffs`` (..., n + 1), s^n first.
 
-    The coefficients are first multiplied by the sign of the leading one, so the column
-    starts positive; the polynomial is Hurwitz (all roots with negative real part) exactly
-    when every entry is positive, and without zeros the number of sign changes is the
-    number of roots in the right half-plane. An entry that is zero (a coefficient exactly,
-    a computed entry to within ``rtol`` of the magnitudes it was formed from) makes the
-    array undefined below it: the entry is returned as 0.0 and the rest as NaN, the
-    marginal case (roots on or, within rounding, at the imaginary axis).
-
-    Parameters
-    ----------
-    coeffs : array_like, shape (..., n + 1)
-        Polynomial coefficients, highest power first, leading axes a batch. A single
-        polynomial (1-D) may have leading zeros (they are dropped); in a batch the leading
-        coefficient must be nonzero.
-    rtol : float, optional
-        Relative size below which a computed first-column entry counts as zero.
-
-    Returns
-    -------
-    numpy.ndarray, shape (..., n + 1)
-        The first column, row s^n first.
+    The coefficients are signed so the column starts positive: Hurwitz exactly when every
+    entry is positive. A zero entry (within ``rtol`` of the magnitudes it was formed from)
+    is returned as 0.0 and the rest as NaN (the marginal case). A single polynomial may
+    have leading zeros; in a batch the leading coefficient must be nonzero.
     """
     c = np.asarray(coeffs, dtype=float)
     if c.ndim == 1:
@@ -201,20 +147,7 @@ def routh_first_column(coeffs: ArrayLike, rtol: float = DEFAULT_RTOL) -> NDArray
 
 
 def routh_hurwitz_stable_array(coeffs: ArrayLike, rtol: float = DEFAULT_RTOL) -> NDArray:
-    """Routh-Hurwitz verdicts for a batch of polynomials (last axis: coefficients).
-
-    Parameters
-    ----------
-    coeffs : array_like, shape (..., n + 1)
-        Coefficients, highest power first, leading coefficient nonzero.
-    rtol : float, optional
-        See :func:`routh_first_column`.
-
-    Returns
-    -------
-    numpy.ndarray of bool, shape (...)
-        True where every root has a negative real part; marginal cases are False.
-    """
+    """Per polynomial of ``coeffs`` (..., n + 1): every root in the open left half-plane."""
     c = np.asarray(coeffs, dtype=float)
     if c.ndim == 1:
         c = np.trim_zeros(c, "f")
@@ -248,22 +181,7 @@ def stable_beyond(masses: NDArray, C: NDArray, K: NDArray, shift: NDArray,
 
 
 def routh_hurwitz_stable(coeffs: ArrayLike, rtol: float = DEFAULT_RTOL) -> bool:
-    """Whether every root of one polynomial has a negative real part (Routh array).
-
-    Parameters
-    ----------
-    coeffs : array_like, shape (n + 1,)
-        Coefficients, highest power first; leading zeros are dropped, the sign of the
-        leading coefficient does not matter.
-    rtol : float, optional
-        See :func:`routh_first_column`.
-
-    Returns
-    -------
-    bool
-        True if Hurwitz. A zero in the first column (a root on the imaginary axis, or a
-        pair of roots symmetric about the origin) is reported as not stable.
-    """
+    """Whether every root of one polynomial (highest power first) has a negative real part."""
     c = np.trim_zeros(np.asarray(coeffs, dtype=float).ravel(), "f")
     if c.size == 0:
         raise ValueError("the zero polynomial has no roots to judge")
@@ -278,22 +196,13 @@ def routh_hurwitz_stable(coeffs: ArrayLike, rtol: float = DEFAULT_RTOL) -> bool:
 def _tyre_damping(t: CompactTerms) -> NDArray:
     """The tyre damping block as the exact linearisation has it: nu_x times eq (17)'s C_tyre.
 
-    The exact normalised tyre damping is nu_x times eq (17)'s C_tyre with (A9)'s gamma_ij,
-    entry by entry: the slip velocities are divided by the rolling speed
-    R_R0 omega0 = V_fx / nu_x where (A9) divides by V_fx (docs/model.md; eq (27)'s
-    2 zeta nu_x omega_n prefactor carries the same extra nu_x).
+    (docs/model.md: the slip velocities divide by R_R0 omega0 = V_fx / nu_x, not V_fx.)
     """
     return t.nu_x * paper_blocks(t)["C_tyre"]
 
 
 def _chain_block(t: CompactTerms) -> NDArray:
-    """The chain block as the exact linearisation has it, less its chain-curvature term.
-
-    Phi_c [[sigma^2 / xi_R, delta sigma, 0], [delta sigma / xi_R, 1, 0], [0, 0, 0]]: xi_R
-    divides where eq (17) prints it as a factor (docs/model.md); the [0, 0] curvature term
-    (eq (17)'s sigma' part) does not depend on xi_R or sigma and is left out, so that it is
-    held when they vary.
-    """
+    """The chain block as the exact linearisation has it, less its curvature term (held)."""
     return t.Phi_c * np.array([
         [t.sigma**2 / t.xi_R, t.delta * t.sigma, 0.0],
         [t.delta * t.sigma / t.xi_R, 1.0, 0.0],
@@ -302,26 +211,9 @@ def _chain_block(t: CompactTerms) -> NDArray:
 
 
 def gradient_directions(t: CompactTerms) -> tuple[NDArray, NDArray]:
-    """How eq (16)'s normalised matrices change with lambda_x1 and with gamma_xx.
+    """dK/dlambda_x1 and dC/dgamma_xx (3, 3) of eq (16)'s normalised matrices, eq (17).
 
-    lambda_x1 (A4) enters only K_tyre's alpha column, (tau_a lambda_x1 - s_phi lambda_y1,
-    -lambda_x1, -xi_z lambda_y1), eq (17), so dK/dlambda_x1 has the column (tau_a, -1, 0).
-    gamma_xx (A9) enters C_tyre directly and through Gamma_x (A10), with
-    dGamma_x/dgamma_xx = nu_x + tau_phi l_phi nu_psi =: G, so eq (17) gives dC/dgamma_xx
-    rows (-tau_a^2, tau_a G, 0), (tau_a, -G, 0), (0, 0, 0); these are multiplied by nu_x,
-    the factor by which the exact linearisation's tyre damping exceeds eq (17)'s printed
-    C_tyre (see ``_tyre_damping``). The closed forms are linear in lambda_x1 and
-    affine in gamma_xx, so the directions are exact for them.
-
-    Parameters
-    ----------
-    t : CompactTerms
-        The compact terms at the operating point.
-
-    Returns
-    -------
-    dK_dlambda_x1, dC_dgamma_xx : numpy.ndarray, shape (3, 3)
-        In eq (16)'s normalisation (C multiplies 2 zeta omega_n, K omega_n^2).
+    Exact: the closed forms are linear in both (derivation in docs/model.md).
     """
     d_gamma_x = t.nu_x + t.tau_phi * t.l_f * t.nu_psi  # (A10)
     d_k = np.zeros((3, 3))
@@ -337,26 +229,9 @@ def gradient_directions(t: CompactTerms) -> tuple[NDArray, NDArray]:
 def perturbed_matrices(
     nm: NormalisedModel, lambda_x1: ArrayLike, gamma_xx: ArrayLike
 ) -> tuple[NDArray, NDArray, NDArray]:
-    """The exact normalised matrices moved to other values of lambda_x1 and gamma_xx.
+    """``nm``'s M, C, K (..., 3, 3) moved to other lambda_x1, gamma_xx (broadcast), eq (17).
 
-    M, C, K of ``nm`` (the exact linearisation, normalised) plus the change that eq (17)'s
-    closed forms give for lambda_x1 - nm.terms.lambda_x1 and gamma_xx - nm.terms.gamma_xx
-    (see :func:`gradient_directions`, with the exact model's factor nu_x on C_tyre); all
-    other terms are held. At the model's own values
-    the matrices are ``nm``'s unchanged. lambda_x1 and gamma_xx are treated as independent
-    coordinates, as the paper's Fig 8 does.
-
-    Parameters
-    ----------
-    nm : NormalisedModel
-        The normalised model at the operating point.
-    lambda_x1, gamma_xx : array_like
-        Target values; broadcast against each other.
-
-    Returns
-    -------
-    M, C, K : numpy.ndarray, shape (..., 3, 3)
-        Eq (16)'s normalised matrices (C to multiply 2 zeta omega_n, K omega_n^2).
+    Along :func:`gradient_directions`, all other terms held (the two independent, as in Fig 8).
     """
     t = nm.terms
     d_k, d_c = gradient_directions(t)
@@ -372,27 +247,10 @@ def stability_map(
     nm: NormalisedModel, lambda_x1_grid: ArrayLike, gamma_xx_grid: ArrayLike,
     rtol: float = DEFAULT_RTOL,
 ) -> NDArray:
-    """Routh-Hurwitz stability over a grid of (lambda_x1, gamma_xx), as in the paper's Fig 8.
+    """Routh-Hurwitz stability over a grid of (lambda_x1 (A4), gamma_xx (A9)), Fig 8.
 
-    At each grid point the exact normalised matrices are moved by
-    :func:`perturbed_matrices` and the characteristic polynomial of eq (16) (in
-    nondimensional time s / omega_n) is tested with the Routh array.
-
-    Parameters
-    ----------
-    nm : NormalisedModel
-        The normalised model at the operating point (possibly :func:`vary`-ed).
-    lambda_x1_grid, gamma_xx_grid : array_like, 1-D
-        Grid values of lambda_x1 (A4) and gamma_xx (A9).
-    rtol : float, optional
-        See :func:`routh_first_column`.
-
-    Returns
-    -------
-    numpy.ndarray of bool, shape (len(lambda_x1_grid), len(gamma_xx_grid))
-        ``out[i, j]`` is True where the model with ``lambda_x1_grid[i]`` and
-        ``gamma_xx_grid[j]`` is stable (marginal points are False). For
-        ``matplotlib.contour(x, y, z)`` pass ``z = out.T``.
+    ``out[i, j]`` (bool) is the verdict at ``lambda_x1_grid[i]``, ``gamma_xx_grid[j]``
+    (marginal points False); for ``matplotlib.contour(x, y, z)`` pass ``z = out.T``.
     """
     lx = np.asarray(lambda_x1_grid, dtype=float).ravel()
     gx = np.asarray(gamma_xx_grid, dtype=float).ravel()
@@ -406,26 +264,9 @@ def critical_lambda_x1(
     nm: NormalisedModel, gamma_xx: float, lo: float = -1.0, hi: float = 3.0,
     tol: float = 1e-7,
 ) -> float:
-    """The lambda_x1 at which the Routh-Hurwitz verdict turns unstable, at one gamma_xx.
+    """The lambda_x1 where :func:`stability_map`'s boundary crosses gamma_xx = const.
 
-    Bisection on the verdict of :func:`perturbed_matrices` between ``lo`` and ``hi``: the
-    point where the boundary of :func:`stability_map` crosses the line gamma_xx = const.
-
-    Parameters
-    ----------
-    nm : NormalisedModel
-        The normalised model (possibly :func:`vary`-ed).
-    gamma_xx : float
-        The line of the plane to search along.
-    lo, hi : float, optional
-        Bracket: ``lo`` must be stable and ``hi`` unstable, otherwise the result is NaN.
-    tol : float, optional
-        Width of the final bracket.
-
-    Returns
-    -------
-    float
-        The critical lambda_x1, or NaN if the bracket does not straddle the boundary.
+    Bisection to ``tol`` between ``lo`` (stable) and ``hi`` (unstable); NaN if they are not.
     """
 
     def stable(lam: float) -> bool:
@@ -442,38 +283,11 @@ def critical_lambda_x1(
 
 
 def vary(nm: NormalisedModel, parameter: str, factor: float) -> NormalisedModel:
-    """The normalised model with one nondimensional parameter of eq (16) scaled.
+    """The normalised model with one of :data:`VARIABLE_PARAMETERS` times ``factor``.
 
-    The exact matrices change by what the parameter's entries change in eq (17)'s closed
-    forms, in the placement the exact linearisation has them (docs/model.md), everything
-    else held (the paper's practice in Fig 8 of varying one parameter by +-10 %):
-
-    * ``I_theta`` (the paper's J_theta, (A15)): M[1, 1];
-    * ``Phi_c`` (A16): the whole (exact) chain block, K_chain being proportional to it;
-    * ``nu_x`` (A1): Gamma_x and Gamma_y, (A10)-(A11), in C_tyre's theta column, and the
-      factor nu_x of the whole exact C_tyre (see :func:`gradient_directions`); its small
-      eta-weighted part in lambda_ij through chi_x, chi_y of (A2)-(A7) is held;
-    * ``xi_R`` (A20) and ``sigma`` (A8): their entries of K_chain, with xi_R dividing the
-      [1, 0] and sigma^2 [0, 0] entries as in the exact model (eq (17) prints it as a
-      factor: the two agree at xi_R = 1 but move in opposite directions), the chain
-      curvature term (sigma') held;
-    * ``zeta`` (A12): the damping of eq (16) as a whole, (C + C_tyre) 2 zeta omega_n, at
-      fixed nondimensional tyre gradients.
-
-    Parameters
-    ----------
-    nm : NormalisedModel
-        The normalised model.
-    parameter : str
-        One of :data:`VARIABLE_PARAMETERS`.
-    factor : float
-        Multiplier, e.g. 1.1 for +10 %.
-
-    Returns
-    -------
-    NormalisedModel
-        A copy with M, C, K, the changed source block and ``terms`` updated (``A`` stays
-        consistent with them).
+    The matrices change by what the parameter's entries change in eq (17)'s closed forms,
+    placed as the exact linearisation has them, everything else held (Fig 8's +-10 %); what
+    each parameter moves is in docs/model.md.
     """
     if parameter not in VARIABLE_PARAMETERS:
         raise ValueError(f"unknown parameter {parameter!r}; expected one of "

@@ -1,31 +1,10 @@
-"""Eigenvalue sensitivity of the driveline mode to the model parameters (paper section 3.4).
+"""Eigenvalue sensitivity of the driveline mode to the model parameters (section 3.4).
 
-For the driveline eigenvalue lambda of the 6x6 state matrix A, eq (25) gives its derivative
-with respect to a parameter tau from the right and left eigenvectors x, y (normalised so
-that y^T x = 1)::
-
-    d lambda / d tau = y^T (dA/dtau) x                                         (25)
-
-Its real part (eq (26)) is the sensitivity of the stability boundary; scaled by |tau| it
-is the change of Re(lambda) per unit *fractional* change of the parameter,
-``|tau| Re(d lambda/d tau)`` in 1/s, so parameters of any unit can be ranked together
-(the paper's Fig 7). A positive value means an increase of the parameter destabilises, so
-the stabilising direction is a decrease (and vice versa).
-
-What "the model's stability at this measured state" depends on: the operating point (speed,
-roll, swingarm angle, tyre forces) is held and the equilibrium is re-solved with the changed
-parameter; the slips, preloads and chain stretch follow. dA/dtau is therefore a central
-finite difference of A(tau), the state matrix of the equilibrium re-solved with p(tau), with
-a relative step (the equilibrium's tyre inverse is an iterative solve, so complex-step
-differentiation through it is not available). The default step 1e-5 balances truncation
-(O(h^2): results with h = 1e-4 differ by <~3e-8 1/s in the scaled sensitivity) against
-rounding and the tolerance of the equilibrium's tyre inverse (h = 1e-6 differs by <~3e-8
-1/s, h = 1e-8 by ~1e-5 1/s); against central differences of the eigenvalue itself
-(re-analysing with the parameter changed) the scaled sensitivities agree to < 1e-8 1/s
-(``test/model/test_sensitivity.py``).
-
-Cost: two equilibria and linearisations per parameter, on the closed forms of
-:mod:`.linearisation`.
+Eq (25): d lambda / d tau = y^T (dA/dtau) x with y^T x = 1 (x, y the right and left
+eigenvectors); its real part, eq (26), scaled by |tau| ranks parameters of any unit together
+(Fig 7): positive means an increase destabilises. The operating point is held and the
+equilibrium re-solved with the changed parameter, so dA/dtau is a central difference of the
+state matrix with a relative step (the choice of step is in docs/model.md).
 """
 
 from __future__ import annotations
@@ -40,7 +19,7 @@ import numpy as np
 from scipy.linalg import lapack
 
 from chatter_monitor.model.analysis import kinematic_at
-from chatter_monitor.model.equilibrium import solve_equilibria
+from chatter_monitor.model.equilibrium import solve_equilibria, solve_point
 from chatter_monitor.model.errors import EquilibriumError, ModelError, ParameterError
 from chatter_monitor.model.linearisation import constants, point_state_matrix, state_matrices
 from chatter_monitor.model.modes import eigenvector
@@ -63,14 +42,11 @@ __all__ = [
     "DEFAULT_RELATIVE_STEP",
     "DrivelineSensitivity",
     "ParameterSensitivity",
-    "driveline_sensitivities",
     "driveline_sensitivity",
     "eigenvalue_derivatives",
-    "largest_first",
     "perturbed_state_matrices",
     "perturbed_state_matrix",
     "point_sensitivities",
-    "stabilising_directions",
     "state_matrix",
     "state_matrix_derivative",
     "state_matrix_derivatives",
@@ -101,10 +77,7 @@ class ParameterSensitivity:
 
     @property
     def scaled(self) -> float:
-        """|tau| Re(d lambda / d tau) (1/s per unit fractional change of tau).
-
-        Positive: increasing the parameter destabilises the driveline mode.
-        """
+        """|tau| Re(d lambda / d tau) (1/s per fractional change of tau); > 0 destabilises."""
         return abs(self.value) * float(self.derivative.real)
 
     @property
@@ -116,8 +89,7 @@ class ParameterSensitivity:
     def stabilising_direction(self) -> int:
         """-1: decrease the parameter to stabilise; +1: increase it; 0: no first-order effect.
 
-        Taken from the sign of the derivative itself, so it is defined also for a parameter
-        whose nominal value is zero (where :attr:`scaled` is 0).
+        From the derivative's sign, so defined also where the value is zero.
         """
         d = self.real_derivative
         return 0 if d == 0.0 else (-1 if d > 0.0 else 1)
@@ -147,14 +119,10 @@ class DrivelineSensitivity:
         return ranked if n is None else ranked[:n]
 
     def stabilising(self, n: int | None = None) -> list[tuple[str, int, float]]:
-        """The ``n`` most effective stabilising changes, largest first.
+        """The ``n`` most effective stabilising changes, largest first: (name, direction, gain).
 
-        Returns
-        -------
-        list of (name, direction, gain)
-            ``direction`` is -1 (decrease) or +1 (increase); ``gain`` = |scaled| is the
-            decrease of Re(lambda) (1/s) per unit fractional change in that direction.
-            Parameters without a first-order effect are left out.
+        ``gain`` = |scaled|, the decrease of Re(lambda) (1/s) per unit fractional change in
+        ``direction``; parameters without a first-order effect are left out.
         """
         return [(s.name, s.stabilising_direction, abs(s.scaled))
                 for s in self.largest(n) if s.stabilising_direction != 0 and s.scaled != 0.0]
@@ -183,7 +151,7 @@ def perturbed_state_matrix(model: PointModel, point: AnalysedPoint, name: str, v
     else:
         # the slips, and the tyre there, do not depend on the other parameters
         slips = (point.sx, point.sy, point.te, (0.0, 0.0))
-    parts = model.linear_parts(op, c, None, slips, validated=True)
+    parts = solve_point(op, c, None, slips, validated=True)
     s = parts.s
     return point_state_matrix(c.J_alpha, c.J_why, s.J_phi, c, s, parts.kin)
 
@@ -265,23 +233,9 @@ def state_matrix_derivative(
     rel_step: float = DEFAULT_RELATIVE_STEP,
     scale: float | None = None,
 ) -> NDArray:
-    """dA/dtau by a central difference at ``point``, its measured state held.
+    """dA/dtau (6, 6) by a central difference at ``point``, its measured state held.
 
-    Parameters
-    ----------
-    model, point
-        The parameter set's model and the operating point analysed by it.
-    name
-        The parameter tau (``tyre.<name>`` for the tyre's).
-    rel_step
-        Step relative to |tau|.
-    scale
-        The step's base when tau = 0 (default 1 in the parameter's unit).
-
-    Returns
-    -------
-    NDArray
-        (6, 6) real matrix dA/dtau.
+    The step is ``rel_step`` times |tau|, or times ``scale`` (default 1) where tau = 0.
     """
     tau = model.params.value(name)
     return _central_difference(lambda v: perturbed_state_matrix(model, point, name, v), tau,
@@ -320,23 +274,9 @@ def point_sensitivities(
 def eigenvalue_derivatives(
     a: NDArray, d_a: NDArray, target: complex
 ) -> tuple[complex, NDArray]:
-    """Eq (25) for the eigenvalue of ``a`` nearest ``target``, for a stack of dA/dtau.
+    """Eq (25) for the eigenvalue of ``a`` nearest ``target``, for dA/dtau ``d_a`` (k, n, n).
 
-    Parameters
-    ----------
-    a
-        (n, n) matrix.
-    d_a
-        (k, n, n) derivatives of ``a`` with respect to k parameters.
-    target
-        Picks the eigenvalue (the nearest to it).
-
-    Returns
-    -------
-    eigenvalue : complex
-        The eigenvalue lambda of ``a``.
-    derivatives : NDArray
-        (k,) complex d lambda / d tau_j = y^T (dA/dtau_j) x with y^T x = 1.
+    Returns the eigenvalue and the (k,) d lambda / d tau_j = y^T (dA/dtau_j) x, y^T x = 1.
 
     Raises
     ------
@@ -372,28 +312,9 @@ def driveline_sensitivity(
 ) -> DrivelineSensitivity:
     """Eq (25)-(26) sensitivities of the driveline eigenvalue at an operating point.
 
-    Parameters
-    ----------
-    op
-        The measured operating point (held while a parameter changes).
-    p
-        The parameter set.
-    names
-        Parameters to differentiate; default every scalar parameter (the tyre's as
-        ``tyre.<name>``) whose value is nonzero (for a zero value the scaled sensitivity
-        |tau| Re(lambda') is 0 by definition).
-    rel_step
-        Central-difference step of dA/dtau relative to |tau|.
-    step_scales
-        Per parameter, the step's base where its value is 0 (e.g. its standard deviation).
-    previous
-        Modes of a neighbouring operating point, so that the driveline label is tracked
-        (see :func:`chatter_monitor.model.analysis.analyse`).
-
-    Returns
-    -------
-    DrivelineSensitivity
-        The eigenvalue and, per parameter, the complex d lambda / d tau.
+    ``names``: default every scalar parameter (``tyre.<name>`` for the tyre's) whose value
+    is nonzero. ``step_scales``: per parameter, the step's base where its value is 0.
+    ``previous``: a neighbour's modes, so that the driveline label is tracked.
 
     Raises
     ------
@@ -414,30 +335,3 @@ def driveline_sensitivity(
         parameters={n: ParameterSensitivity(n, p.value(n), complex(d))
                     for n, d in zip(names, derivatives, strict=True)},
     )
-
-
-def driveline_sensitivities(
-    op: OperatingPoint, p: MotorcycleParameters, names: Iterable[str] | None = None
-) -> dict[str, float]:
-    """Map name -> |tau| Re(d lambda / d tau) of the driveline mode, eqs (25)-(26) (1/s).
-
-    The change of the driveline real part per unit fractional change of each parameter;
-    positive means an increase destabilises. See :func:`driveline_sensitivity`.
-    """
-    return driveline_sensitivity(op, p, names).scaled()
-
-
-def largest_first(sensitivities: Mapping[str, float], n: int | None = None
-                  ) -> list[tuple[str, float]]:
-    """(name, value) pairs sorted by |value|, largest first, the first ``n`` (default all)."""
-    ranked = sorted(sensitivities.items(), key=lambda kv: abs(kv[1]), reverse=True)
-    return ranked if n is None else ranked[:n]
-
-
-def stabilising_directions(sensitivities: Mapping[str, float]) -> dict[str, int]:
-    """Map name -> -1 (decrease stabilises), +1 (increase stabilises) or 0 (no effect).
-
-    A positive scaled sensitivity means stability decreases with an increase of the
-    parameter (paper section 3.4), so the stabilising direction is the opposite sign.
-    """
-    return {n: (0 if s == 0.0 else (-1 if s > 0.0 else 1)) for n, s in sensitivities.items()}

@@ -1,38 +1,12 @@
 """Time integration of the nonlinear eqs (1)-(3), and the fit of a growing or decaying mode.
 
-The simulator integrates the state x = (alpha, theta, phi, alpha', theta', phi') of the
-3-DOF model with ``scipy.integrate.solve_ivp``, calling
-:func:`~chatter_monitor.model.equations.accelerations`, built on the same
-``generalised_forces`` that the linearisation differentiates, so a simulation and an
-eigenvalue can be set against each other (the "nonlinear check"). The tyre leaves the
-ground when its deflection z < 0 (unilateral contact, the default), which is what bounds
-real chatter into a limit cycle.
-
-What the model holds constant in :class:`~chatter_monitor.model.equations.SteadyInputs`
-is here a function of time (:class:`SimulationInputs`), so that the same simulator can
-drive a whole manoeuvre.
-
-Time-varying inputs
--------------------
-theta is the wheel angle relative to the rolling frame measured against the rotation the
-infinite-inertia drivetrain imposes, theta = theta_wheel - integral(omega_s dt). With
-that reading:
-
-* the chain term of eqs (1), (2) keeps its form, delta r_c theta in eq (7), because the
-  front sprocket turns at omega_s(t) r_c / r_p and its angle is the same integral;
-* the wheel spins at omega_s(t) + theta' relative to the frame (the slips use that);
-* the wheel's spin about its axle is omega_s + theta' - Omega_fz sin(phi) (SAE axes: the
-  frame's yaw rate has the component Omega_fz sin(phi) along the rolled axle, and theta
-  turns about -y); eq (2)'s gyroscopic term +J_why cos(phi) Omega_fz phi' is J_why times
-  the rate of Omega_fz sin(phi) at constant Omega_fz. The rate of the whole spin, times
-  J_why, is what eq (2) balances, so eq (2) gains -J_why (d omega_s/dt - sin(phi)
-  d Omega_fz/dt) on its right-hand side. Both vanish for constant inputs, and the
-  equilibria and the linearisation are unchanged.
-
-The frame's own acceleration (dV_fx/dt, dV_fy/dt) is not applied to the bodies: the paper
-drops the inertial terms M_cent, M_cor, and a manoeuvre passes its quasistatic
-d'Alembert loads in through the preloads alpha_s0(t), phi_f0(t) and z_f(t) that the
-equilibrium of each operating point gives.
+:func:`simulate` integrates x = (alpha, theta, phi, alpha', theta', phi') with
+``scipy.integrate.solve_ivp`` on :func:`~.equations.accelerations`, the forces the
+linearisation differentiates, so a simulation and an eigenvalue can be set against each
+other. The tyre leaves the ground when z < 0 (unilateral contact, the default), which bounds
+chatter into a limit cycle. The steady inputs are functions of time
+(:class:`SimulationInputs`), so one simulator drives a whole manoeuvre; how eq (2) reads
+then (the spin-rate term) is in docs/model.md.
 """
 
 from __future__ import annotations
@@ -120,18 +94,12 @@ class Constant:
 
 @dataclass(frozen=True)
 class PiecewiseLinear:
-    """An input interpolated linearly between knots and held beyond the end knots.
-
-    Parameters
-    ----------
-    times
-        Knot times (s), strictly increasing.
-    values
-        Values at the knots, as many as ``times``.
-    """
+    """An input interpolated linearly between knots and held beyond the end knots."""
 
     times: tuple[float, ...]
+    """knot times (s), strictly increasing"""
     values: tuple[float, ...]
+    """values at the knots, as many as ``times``"""
 
     def __post_init__(self) -> None:
         """Check the knots and store them as float tuples."""
@@ -176,12 +144,10 @@ def _rate(f: Signal, t: float) -> float:
 
 @dataclass(frozen=True)
 class SimulationInputs:
-    """The inputs of eqs (1)-(3) as functions of time t (s) -> value.
+    """The inputs of eqs (1)-(3) as functions of time t (s), as :class:`~.equations.SteadyInputs`.
 
-    One field per field of :class:`~chatter_monitor.model.equations.SteadyInputs`, with
-    the same meaning and units. Inputs should be continuous in time; omega_s and
-    Omega_fz enter eq (2) through their rates too (module docstring), so they should be
-    smooth or piecewise linear, and a step in either is not supported.
+    omega_s and Omega_fz enter eq (2) through their rates too, so a step in either is not
+    supported.
     """
 
     V_fx: Signal
@@ -223,20 +189,11 @@ class SimulationInputs:
         return SteadyInputs(**{f.name: float(getattr(self, f.name)(t)) for f in fields(self)})
 
     def spin_rate_term(self, t: float, phi: float) -> float:
-        """The rate term d omega_s/dt - sin(phi) d Omega_fz/dt at t (1/s^2), module doc.
-
-        eq (2) gains -J_why times this: the wheel's inertia resists the change of the
-        imposed spin and of the frame's yaw rate component about the axle.
-        """
+        """The rate d omega_s/dt - sin(phi) d Omega_fz/dt (1/s^2): eq (2) gains -J_why times it."""
         return _rate(self.omega_s, t) - math.sin(phi) * _rate(self.Omega_fz, t)
 
     def sampled(self, t: ArrayLike) -> SteadyInputs:
-        """The steady inputs at each time of ``t``: a SteadyInputs whose fields are arrays.
-
-        The model's functions broadcast, so this evaluates forces and slips along a whole
-        trajectory at once. Each input is called once per sample (scalar t), so inputs
-        need not accept arrays.
-        """
+        """The steady inputs at each time of ``t``, as arrays (each input called per sample)."""
         times = np.atleast_1d(np.asarray(t, dtype=float))
         arrays = {f.name: np.array([float(getattr(self, f.name)(ti)) for ti in times])
                   for f in fields(self)}
@@ -245,11 +202,7 @@ class SimulationInputs:
 
 @dataclass(frozen=True)
 class SimulationResult:
-    """A trajectory of eqs (1)-(3) and what a sensor model needs along it.
-
-    Arrays are sampled at ``t`` (length n). Forces are the ground's on the tyre, SAE axes
-    (F_z < 0 under load, 0 when the tyre is off the ground with unilateral contact).
-    """
+    """A trajectory of eqs (1)-(3) and the ground forces on the tyre along it (SAE)."""
 
     t: NDArray
     """sample times (s), shape (n,)"""
@@ -311,22 +264,9 @@ def equilibrium_state(eq: Equilibrium) -> NDArray:
 def perturbed_state(
     eq: Equilibrium, amplitude: float, component: str = "theta_d"
 ) -> NDArray:
-    """An equilibrium's state with one component perturbed.
+    """An equilibrium's state, shape (6,), with ``amplitude`` added to ``component``.
 
-    Parameters
-    ----------
-    eq
-        The equilibrium.
-    amplitude
-        What to add to the component (rad or rad/s).
-    component
-        The component, one of STATE_NAMES. The default, the wheel spin rate theta',
-        excites mainly the driveline mode (with a little rear hop, which dies out fast).
-
-    Returns
-    -------
-    NDArray
-        The state, shape (6,).
+    The default, theta', excites mainly the driveline mode.
     """
     if component not in STATE_NAMES:
         raise ValueError(f"perturbed_state: component {component!r} is not one of "
@@ -367,39 +307,11 @@ def simulate(
     atol: float = 1e-10,
     max_step: float = 1e-3,
 ) -> SimulationResult:
-    """Integrate eqs (1)-(3) from the state ``x0`` over ``t_span``.
+    """Integrate eqs (1)-(3) from the state ``x0`` (shape (6,)) over ``t_span`` (s).
 
-    Parameters
-    ----------
-    x0
-        Initial state (alpha, theta, phi, alpha', theta', phi'), shape (6,), rad and rad/s.
-    t_span
-        (t0, t1), s.
-    inputs
-        The inputs as functions of time.
-    p
-        Motorcycle parameters.
-    t_eval
-        Output times inside ``t_span``; None: the integrator's own steps.
-    unilateral
-        The tyre leaves the ground when z < 0 (True, as real chatter does) or holds on to it
-        with the smooth law the linearisation uses (False).
-    method
-        A ``solve_ivp`` method. The fastest modes are the driveline (~19 Hz) and the heavily
-        damped rear hop (~17 Hz, ~50 1/s): not stiff, so an explicit Runge-Kutta suits.
-        RK45 with the default tolerances takes ~0.6 s of computing per simulated second
-        in the linear range and ~1 s in a limit cycle (the contact kinks shorten the
-        steps); "LSODA" (Adams) is 2-4 times faster and about 100 times less accurate.
-    rtol, atol
-        Integrator tolerances (atol on rad and rad/s).
-    max_step
-        Largest step (s). 1 ms is ~50 steps per driveline cycle and resolves the kinks of
-        the unilateral contact.
-
-    Returns
-    -------
-    SimulationResult
-        States, ground forces, slips, deflection and wheel speed at the output times.
+    ``t_eval``: output times (None: the integrator's steps). ``unilateral``: the tyre leaves
+    the ground when z < 0, else the smooth law the linearisation uses. ``method``, ``rtol``,
+    ``atol`` (rad, rad/s), ``max_step`` (s) go to ``solve_ivp`` (docs/model.md).
 
     Raises
     ------
@@ -493,32 +405,12 @@ def _basis(tau: NDArray, f: float, s: float) -> NDArray:
 def fit_oscillation(
     t: ArrayLike, signal: ArrayLike, f_guess: float | None = None, *, band: float = 0.2
 ) -> OscillationFit:
-    """Fit a growing or decaying sinusoid plus an offset to a sampled signal.
+    """Fit a exp(s tau) cos(2 pi f tau + phase) + offset, tau = t - t[0], to a signal.
 
-    The model is a exp(s tau) cos(2 pi f tau + phase) + offset with tau = t - t[0]. The
-    frequency starts at the spectrum's peak (near ``f_guess`` if given), the growth rate
-    at the log ratio of the signal's RMS in its two halves, the linear coefficients at
-    their least-squares values; then ``scipy.optimize.least_squares`` refines all five.
-
-    Give it a window where one mode dominates: after faster-decaying modes have died out,
-    or a band-passed signal (a linear filter keeps each mode's exponent).
-
-    Parameters
-    ----------
-    t
-        Sample times (s), increasing and evenly spaced (the initial guess uses an FFT),
-        shape (n,), n >= 8.
-    signal
-        Samples, shape (n,).
-    f_guess
-        Expected frequency (Hz); None: the largest peak of the whole spectrum.
-    band
-        With ``f_guess``, look for the spectral peak within f_guess (1 +- band).
-
-    Returns
-    -------
-    OscillationFit
-        The fitted parameters; ``eigenvalue`` compares with a linear mode's.
+    ``t`` evenly spaced (s), n >= 8. The frequency starts at the spectrum's peak (within
+    ``f_guess`` (1 +- ``band``) if given), the growth rate at the log ratio of the RMS of
+    the two halves, the linear coefficients at least squares; ``least_squares`` refines all
+    five. Give it a window where one mode dominates (or a band-passed signal).
 
     Examples
     --------
@@ -564,10 +456,6 @@ def fit_oscillation(
 def fit_driveline(
     result: SimulationResult, window: Sequence[float], f_guess: float
 ) -> OscillationFit:
-    """Fit the wheel spin rate theta' of a simulation over ``window`` = (t_start, t_end).
-
-    A convenience for the nonlinear check: theta' is dominated by the driveline mode once
-    the rear hop (~50 1/s) has died out.
-    """
+    """Fit theta' over ``window`` = (t_start, t_end): the driveline once the rear hop has died."""
     keep = (result.t >= window[0]) & (result.t <= window[1])
     return fit_oscillation(result.t[keep], result.state("theta_d")[keep], f_guess)

@@ -1,21 +1,11 @@
 """Rear-tyre force model: a simplified motorcycle Magic Formula and its gradients.
 
-Conventions follow the paper: SAE axes (x forward, y right, z down) and *theoretical* slips
-
-* ``sigma_x = V_sx / V_r`` with ``V_sx = V_cx - V_r`` (contact-point forward speed minus
-  rolling speed), so braking gives ``sigma_x > 0`` and ``Fx < 0``;
-* ``sigma_y = V_sy / V_r`` with ``V_sy = V_cy`` (lateral speed of the contact point, positive
-  to the right), so a contact point sliding right gives ``Fy < 0``.
-
-Pacejka's *practical* slips are ``kappa = -sigma_x / (1 + sigma_x)`` and
-``alpha = -arctan(sigma_y / (1 + sigma_x))``. ``fz`` is the SAE normal force of the ground on
-the tyre, negative under load (``load = -fz``). ``camber`` is the roll angle ``phi`` (rad),
-positive right side down, and gives positive camber thrust.
-
-The force functions use only analytic numpy operations (``np.sin``, ``np.cos``,
-``np.arctan``, arithmetic), so they accept float or complex scalars and arrays unchanged (the
-tests differentiate them by complex step to check the closed-form gradients of
-:func:`make_tyre_kernels`).
+SAE axes and the paper's theoretical slips sigma_x = V_sx / V_r (braking: sigma_x > 0,
+Fx < 0), sigma_y = V_sy / V_r; Pacejka's practical slips kappa, alpha (docs/model.md).
+``fz`` is the SAE normal force, negative under load; ``camber`` is the roll angle (rad),
+positive right side down. :func:`tyre_forces` uses analytic numpy operations only, so it
+takes floats, complex numbers and arrays (the tests differentiate it by complex step to check
+the closed-form gradients of :func:`make_tyre_kernels`).
 """
 
 from __future__ import annotations
@@ -59,11 +49,9 @@ _H = 1e-30
 
 @dataclass(frozen=True, slots=True)
 class TyreParameters:
-    """Coefficients of the simplified motorcycle Magic Formula (SI units).
+    """Coefficients of the simplified motorcycle Magic Formula (SI units, docs/model.md).
 
-    The model is the one written out in :func:`tyre_forces`. The values are not checked
-    here (``chatter_monitor.model.parameters`` validates them); the shape factors ``c_x``,
-    ``c_y``, ``c_gamma`` must be non-zero and the curvatures ``e_x``, ``e_y`` at most 1.
+    Validated by :mod:`.parameters`: shape factors non-zero, curvatures at most 1.
     """
 
     fz_nominal: float
@@ -179,38 +167,10 @@ def _as_numeric(x: Any) -> Any:
 
 def tyre_forces(sigma_x: Numeric, sigma_y: Numeric, fz: Numeric, camber: Numeric,
                 p: TyreParameters) -> tuple[Any, Any]:
-    """Longitudinal and lateral tyre forces of the simplified motorcycle Magic Formula.
+    """SAE forces (fx, fy) (N) of the Magic Formula written out in docs/model.md.
 
-    With ``load = -fz``, ``dfz = (load - fz_nominal)/fz_nominal`` and the practical slips
-    ``kappa``, ``alpha`` of :func:`practical_slips`::
-
-        mu_x = mu_x0 (1 + mu_load dfz)/(1 + mu_camber camber^2),   D_x = mu_x load
-        K_x  = kx0 load/(1 + kx_camber camber^2),                B_x = K_x / (c_x D_x)
-        Fx0  = D_x sin(c_x arctan(B_x kappa - e_x (B_x kappa - arctan(B_x kappa))))
-        Fx   = cos(c_xa arctan(b_xa alpha)) Fx0
-        mu_y = mu_y0 (1 + mu_load dfz)/(1 + mu_camber camber^2),   D_y = mu_y load
-        B_y  = ky0 load / (c_y D_y),   B_g = kgamma0 load / (c_gamma D_y)
-        Fy0  = D_y sin(c_y arctan(B_y alpha - e_y (B_y alpha - arctan(B_y alpha)))
-                       + c_gamma arctan(B_g camber))
-        Fy   = cos(c_yk arctan(b_yk kappa)) Fy0
-
-    Parameters
-    ----------
-    sigma_x, sigma_y : float, complex or numpy array
-        Theoretical longitudinal and lateral slips (-), ``sigma_x > -1``.
-    fz : float, complex or numpy array
-        SAE normal force of the ground on the tyre (N), negative under load.
-    camber : float, complex or numpy array
-        Camber = roll angle (rad), positive right side down.
-    p : TyreParameters
-        Tyre coefficients.
-
-    Returns
-    -------
-    fx, fy : same kind as the inputs (broadcast)
-        SAE longitudinal and lateral forces (N). Only analytic operations are used, so complex
-        inputs give the complex extension (complex-step differentiation). Nothing is checked:
-        ``fz > 0`` gives meaningless (sign-reversed) forces and ``fz = 0`` gives zero.
+    Theoretical slips ``sigma_x > -1``, ``sigma_y``; ``fz`` < 0 under load (N); camber
+    (rad). Floats, complex numbers or arrays (broadcast); nothing is checked.
     """
     fz, camber = _as_numeric(fz), _as_numeric(camber)
     co = TYRE_ON_ARRAYS.coefficients(p, fz, camber)
@@ -219,38 +179,13 @@ def tyre_forces(sigma_x: Numeric, sigma_y: Numeric, fz: Numeric, camber: Numeric
 
 
 def practical_slips(sigma_x: Numeric, sigma_y: Numeric) -> tuple[Any, Any]:
-    """Pacejka's practical slips from the paper's theoretical slips.
-
-    Parameters
-    ----------
-    sigma_x, sigma_y : float, complex or numpy array
-        Theoretical slips (-), ``sigma_x > -1``.
-
-    Returns
-    -------
-    kappa, alpha_slip : same kind as the inputs
-        ``kappa = -sigma_x/(1 + sigma_x)`` (braking: ``kappa < 0``) and the slip angle
-        ``alpha_slip = -arctan(sigma_y/(1 + sigma_x))`` (rad).
-    """
+    """Practical slips kappa = -sigma_x/(1 + sigma_x), alpha = -atan(sigma_y/(1 + sigma_x))."""
     one_plus = 1.0 + _as_numeric(sigma_x)
     return -_as_numeric(sigma_x) / one_plus, -np.arctan(_as_numeric(sigma_y) / one_plus)
 
 
 def theoretical_slips(kappa: Numeric, alpha_slip: Numeric) -> tuple[Any, Any]:
-    """The paper's theoretical slips from practical ones (inverse of :func:`practical_slips`).
-
-    Parameters
-    ----------
-    kappa : float, complex or numpy array
-        Practical longitudinal slip (-), ``kappa > -1``.
-    alpha_slip : float, complex or numpy array
-        Slip angle (rad), ``|alpha_slip| < pi/2``.
-
-    Returns
-    -------
-    sigma_x, sigma_y : same kind as the inputs
-        ``sigma_x = -kappa/(1 + kappa)`` and ``sigma_y = -tan(alpha_slip)/(1 + kappa)``.
-    """
+    """Theoretical slips sigma_x = -kappa/(1 + kappa), sigma_y = -tan(alpha_slip)/(1 + kappa)."""
     kappa, alpha_slip = _as_numeric(kappa), _as_numeric(alpha_slip)
     one_plus = 1.0 + kappa
     return -kappa / one_plus, -np.tan(alpha_slip) / one_plus

@@ -20,11 +20,8 @@ from chatter_monitor.model.errors import ParameterError
 from chatter_monitor.model.point_analysis import PointModel
 from chatter_monitor.model.sensitivity import (
     DrivelineSensitivity,
-    driveline_sensitivities,
     driveline_sensitivity,
     eigenvalue_derivatives,
-    largest_first,
-    stabilising_directions,
     state_matrix_derivative,
 )
 
@@ -169,14 +166,12 @@ def test_parameters_that_do_not_reach_a_measured_state():
 def test_sorted_helpers(critical):
     _, sens = critical
     scaled = sens.scaled()
-    assert scaled == driveline_sensitivities(critical[0], P)
-    ranked = largest_first(scaled)
-    magnitudes = [abs(v) for _, v in ranked]
+    ranked = sens.largest()
+    magnitudes = [abs(s.scaled) for s in ranked]
     assert magnitudes == sorted(magnitudes, reverse=True)
-    assert [s.name for s in sens.largest(5)] == [n for n, _ in ranked[:5]]
-    directions = stabilising_directions(scaled)
+    assert [s.name for s in sens.largest(5)] == [s.name for s in ranked[:5]]
     for name, direction, gain in sens.stabilising():
-        assert direction == directions[name] == -np.sign(scaled[name])
+        assert direction == sens.parameters[name].stabilising_direction == -np.sign(scaled[name])
         assert gain == abs(scaled[name])
 
 
@@ -203,9 +198,8 @@ def test_paper_signs_at_the_crossing(critical):
     assert s["m_wh"] < 0.0
     # suspension damping stabilises
     assert s["c_s"] < 0.0
-    directions = stabilising_directions(s)
-    assert (directions["k_c"], directions["r_c"], directions["J_why"], directions["c_s"]) \
-        == (1, 1, -1, 1)
+    directions = [sens.parameters[n].stabilising_direction for n in ("k_c", "r_c", "J_why", "c_s")]
+    assert directions == [1, 1, -1, 1]
 
 
 def test_frequency_parameters_dominate(critical):
