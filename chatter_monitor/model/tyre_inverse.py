@@ -1,27 +1,24 @@
 """The tyre's inverse: the theoretical slips that give measured forces (section 2.4).
 
-Three entry points, one Jacobian (the closed form of :func:`~.tyre.make_tyre_kernels`):
-
 - :func:`inverse_slips`, the robust one: damped Newton kept on the rising branch and inside
   the combined-slip envelope, with errors that say why no slips give the forces;
-- :func:`warm_inverse_slips`, one point a cycle: plain Newton (:func:`newton_slips`) from
-  the previous cycle's solution, :func:`inverse_slips` whenever it leaves its happy path;
-- :func:`inverse_slips_array`, many points: the same plain Newton on arrays, the rows it
-  cannot settle left to the scalar one.
+- the plain Newton of :func:`make_inverse_kernels`, one text bound to :mod:`math` for one
+  point a cycle (:func:`warm_inverse_slips`, warm from the previous cycle) and to numpy for
+  many (:func:`inverse_slips_array`); the rows it cannot settle go to :func:`inverse_slips`.
 
-The region holds one preimage, so all three find the same root; each polishes it one Newton
-step past the tolerance.
+The region holds one preimage, so all find the same root (docs/model.md).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from types import ModuleType
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
 from chatter_monitor.model.errors import TyreInverseError
-from chatter_monitor.model.operating_point import take_rows
 from chatter_monitor.model.tyre import (
     TYRE_ON_ARRAYS,
     TYRE_ON_FLOATS,
@@ -36,11 +33,14 @@ if TYPE_CHECKING:
     from chatter_monitor.model.tyre import TyreParameters
 
 __all__ = [
+    "INVERSE_ON_ARRAYS",
+    "INVERSE_ON_FLOATS",
     "INVERSE_TOL",
+    "InverseKernels",
     "Warm",
     "inverse_slips",
     "inverse_slips_array",
-    "newton_slips",
+    "make_inverse_kernels",
     "newton_step",
     "warm_inverse_slips",
 ]
@@ -85,37 +85,11 @@ def newton_step(a11: Any, a12: Any, a21: Any, a22: Any, det: Any, rx: Any, ry: A
 
 def inverse_slips(fx: float, fy: float, fz: float, camber: float, p: TyreParameters,
                   tol: float = INVERSE_TOL, *, max_iterations: int = 50) -> tuple[float, float]:
-    """Theoretical slips that give measured forces, on the rising (pre-peak) branch.
+    """Theoretical slips (sigma_x, sigma_y) that give SAE forces ``fx``, ``fy`` (N), pre-peak.
 
-    Damped Newton on ``(sigma_x, sigma_y)`` with the closed-form Jacobian, from the linear
-    guess ``kappa = fx/K_x``, ``alpha = (fy - Fy(alpha=0))/(dFy/dalpha at alpha=0)`` (camber
-    thrust removed). Every iterate is kept on the rising branch: both sine arguments of the
-    Magic Formula (``c_x arctan(...)`` and, for Fy, ``c_y arctan(...) + c_gamma arctan(B_g
-    camber)``) stay strictly inside ``(-pi/2, pi/2)``, with ``sigma_x > -1`` and
-    ``|alpha| < pi/2``, and inside the combined-slip grip envelope, where the Jacobian
-    determinant is positive (beyond its fold the same forces have a second, larger-slip
-    preimage). A step that would leave that region or not reduce the residual is halved.
-    Typically 3-6 iterations.
-
-    Parameters
-    ----------
-    fx, fy : float
-        Measured SAE longitudinal and lateral forces (N).
-    fz : float
-        SAE normal force (N); must be negative (tyre loaded).
-    camber : float
-        Camber = roll angle (rad).
-    p : TyreParameters
-        Tyre coefficients.
-    tol : float, optional
-        Converged when ``hypot(Fx - fx, Fy - fy) <= tol * max(-fz, 1 N)``.
-    max_iterations : int, optional
-        Newton iterations before giving up.
-
-    Returns
-    -------
-    sigma_x, sigma_y : float
-        Theoretical slips (-).
+    Damped Newton from the linear guess, every iterate on the rising branch and inside the
+    combined-slip envelope (docs/model.md); ``fz`` < 0 (N), camber (rad); converged when
+    ``hypot(Fx - fx, Fy - fy) <= tol * max(-fz, 1 N)``, typically in 3-6 iterations.
 
     Raises
     ------
@@ -211,11 +185,7 @@ def inverse_slips(fx: float, fy: float, fz: float, camber: float, p: TyreParamet
         raise fail("no starting point on the rising branch")
     def polished(sx: float, sy: float, rx: float, ry: float, a11: float, a12: float,
                  a21: float, a22: float) -> tuple[float, float]:
-        """One more Newton step past the tolerance, kept if it lowers the residual.
-
-        Newton converges quadratically here, so the step takes the residual to rounding:
-        what finite differences through the equilibrium (the sensitivities) need.
-        """
+        """One more Newton step past the tolerance, kept if it lowers the residual."""
         det = a11 * a22 - a12 * a21
         if det == 0.0 or not math.isfinite(det):
             return sx, sy
@@ -281,15 +251,13 @@ def warm_inverse_slips(
 ) -> tuple[float, float, TyreEvaluation, tuple[float, float]]:
     """The slips that give (fx, fy) at (fz, camber), the tyre there, and the prediction miss.
 
-    Newton from ``warm`` (a previous solution, whose gradients predict a first step, plus
-    the miss of the prediction before it) or from the linear guess. Every iterate must stay
-    on the rising branch and inside the combined-slip envelope (det J > 0) with the residual
-    falling; otherwise :func:`inverse_slips` solves it (and raises its
-    errors). The region holds one preimage, so both find the same root; it is polished one
-    Newton step past the tolerance, as :func:`inverse_slips` does.
+    The plain Newton from ``warm`` (a previous solution, whose gradients predict a first
+    step, plus the miss of the prediction before it) or from the linear guess; where it
+    leaves its happy path, :func:`inverse_slips` (and its errors).
     """
     co = TYRE_ON_FLOATS.coefficients(t, fz, camber)
-    if co.mu_scale > 0.0 and co.b_x > 0.0 and co.b_y > 0.0 and co.load > 0.0:
+    newton = INVERSE_ON_FLOATS.newton
+    if INVERSE_ON_FLOATS.usable(co):
         f_tol = INVERSE_TOL * max(co.load, 1.0)
         if warm is not None:
             te = warm.tyre
@@ -301,130 +269,137 @@ def warm_inverse_slips(
             dsx, dsy = newton_step(a11, a12, a21, a22, det, rx, ry)
             sx, sy = warm.sx + dsx, warm.sy + dsy
             dx, dy = warm.correction
-            solved = newton_slips(t, co, fx, fy, sx + dx, sy + dy, f_tol)
-            if solved is None and (dx or dy):
-                solved = newton_slips(t, co, fx, fy, sx, sy, f_tol)
+            solved = newton(t, co, fx, fy, sx + dx, sy + dy, f_tol)
+            if not solved[2] and (dx or dy):
+                solved = newton(t, co, fx, fy, sx, sy, f_tol)
+            if solved[2]:
+                sx_new, sy_new, _, tyre = solved
+                return sx_new, sy_new, tyre, (sx_new - sx, sy_new - sy)  # type: ignore[return-value]
         else:
-            kappa = fx / (co.b_x * t.c_x * co.d_x)
-            alpha = 0.0
-            cos_g = math.cos(co.theta_gamma)
-            if cos_g > 0.0:
-                alpha = (fy - co.d_y * math.sin(co.theta_gamma)) / (co.b_y * t.c_y * co.d_y
-                                                                    * cos_g)
-            sx = -kappa / (1.0 + kappa) if kappa > -1.0 else math.nan
-            sy = -math.tan(alpha) / (1.0 + kappa) if abs(alpha) < _HALF_PI else math.nan
-            solved = newton_slips(t, co, fx, fy, sx, sy, f_tol)
-            if solved is not None:
-                return (*solved, (0.0, 0.0))
-        if solved is not None:
-            return (*solved, (solved[0] - sx, solved[1] - sy))
+            sx, sy, ok, tyre = newton(t, co, fx, fy, *INVERSE_ON_FLOATS.linear_guess(t, co, fx, fy),
+                                      f_tol)
+            if ok:
+                return sx, sy, tyre, (0.0, 0.0)  # type: ignore[return-value]
     sx, sy = inverse_slips(fx, fy, fz, camber, t)
     return sx, sy, TYRE_ON_FLOATS.forces(t, co, sx, sy), (0.0, 0.0)
 
 
-def newton_slips(t: TyreParameters, co: TyreCoefficients, fx: float, fy: float, sx: float,
-                 sy: float, f_tol: float) -> tuple[float, float, TyreEvaluation] | None:
-    """Plain Newton on the happy path; None as soon as it leaves it."""
-    tyre = TYRE_ON_FLOATS.forces
-    round_tol = f_tol * ROUNDING
-    norm2_prev = math.inf
-    for _ in range(NEWTON_ITERATIONS):
-        if not 1.0 + sx > 0.0:  # also catches NaN
-            return None
-        te = tyre(t, co, sx, sy)
-        # on the rising branch of both sines, inside the envelope (det J > 0)
-        a11, a12, a21, a22 = te.c_sx_x, te.c_sy_x, te.c_sx_y, te.c_sy_y
-        det = a11 * a22 - a12 * a21
-        if not (det > 0.0 and -_HALF_PI < te.theta_x < _HALF_PI
-                and -_HALF_PI < te.theta_y < _HALF_PI and -_HALF_PI < te.alpha_slip < _HALF_PI):
-            return None
-        rx, ry = te.fx - fx, te.fy - fy
-        norm2 = rx * rx + ry * ry
-        if not norm2 < norm2_prev:
-            return None
-        dsx, dsy = newton_step(a11, a12, a21, a22, det, rx, ry)
-        sx_new, sy_new = sx + dsx, sy + dsy
-        if norm2 <= f_tol * f_tol:
-            if norm2 <= round_tol * round_tol:
-                return sx, sy, te  # already at rounding: a polishing step moves nothing
-            # tyre.inverse_slips' polishing step: kept if it lowers the residual
-            if 1.0 + sx_new <= 0.0:
-                return sx, sy, te
-            te_new = tyre(t, co, sx_new, sy_new)
-            rx_n, ry_n = te_new.fx - fx, te_new.fy - fy
-            if rx_n * rx_n + ry_n * ry_n < norm2:
-                return sx_new, sy_new, te_new
-            return sx, sy, te
-        sx, sy, norm2_prev = sx_new, sy_new, norm2
-    return None
+class InverseKernels(NamedTuple):
+    """The plain Newton of the tyre inverse, bound to one set of elementary functions."""
+
+    usable: Callable[[TyreCoefficients], Any]
+    linear_guess: Callable[..., tuple[Any, Any]]
+    newton: Callable[..., tuple[Any, Any, Any, TyreEvaluation | None]]
 
 
-def inverse_slips_array(t: TyreParameters, fx: NDArray, fy: NDArray, fz: NDArray,
-                        camber: NDArray) -> tuple[NDArray, NDArray, NDArray, TyreEvaluation | None]:
-    """Slips for many force pairs: plain Newton from the linear guess, vectorised.
+def _pick(condition: bool, a: float, b: float) -> float:
+    """numpy.where for one point."""
+    return a if condition else b
 
-    Returns (sigma_x, sigma_y, done, tyre): rows not done left the happy path (see
-    :func:`newton_slips`) and are for the scalar inverse; ``tyre`` is the tyre at the slips when
-    every row finished in the same iteration without a polishing step (else None).
+
+def make_inverse_kernels(m: ModuleType) -> InverseKernels:
+    """The plain Newton on the slips, bound to :mod:`math` (one point) or numpy (arrays).
+
+    On arrays each row is an independent problem; a condition is then a mask and a branch
+    taken when it holds for some or every row.
     """
-    co = TYRE_ON_ARRAYS.coefficients(t, fz, camber)
-    f_tol = INVERSE_TOL * np.maximum(co.load, 1.0)
-    ftol2 = f_tol * f_tol
-    round2 = ftol2 * ROUNDING ** 2
-    last: TyreEvaluation | None = None
-    with np.errstate(all="ignore"):
-        good = (co.mu_scale > 0.0) & (co.b_x > 0.0) & (co.b_y > 0.0) & (co.load > 0.0)
+    on_floats = m is math
+    tyre = TYRE_ON_FLOATS.forces if on_floats else TYRE_ON_ARRAYS.forces
+    where = _pick if on_floats else np.where
+    some = bool if on_floats else np.any
+    every = bool if on_floats else np.all
+    # one point keeps the tyre at its solution with every gradient; arrays re-evaluate it
+    full = on_floats
+
+    def usable(co: TyreCoefficients) -> Any:
+        """Whether the Magic Formula has a rising branch at this load and camber."""
+        return (co.mu_scale > 0.0) & (co.b_x > 0.0) & (co.b_y > 0.0) & (co.load > 0.0)
+
+    def linear_guess(t: TyreParameters, co: TyreCoefficients, fx: Any, fy: Any,
+                     ) -> tuple[Any, Any]:
+        """The slips of the linear range (camber thrust removed); NaN off the rising branch."""
         kappa = fx / (co.b_x * t.c_x * co.d_x)
-        cos_g = np.cos(co.theta_gamma)
-        alpha = np.where(cos_g > 0.0, (fy - co.d_y * np.sin(co.theta_gamma))
-                         / (co.b_y * t.c_y * co.d_y * cos_g), 0.0)
-        good &= (kappa > -1.0) & (np.abs(alpha) < _HALF_PI)
-        one_plus = 1.0 + kappa
-        sx = np.where(good, -kappa / one_plus, 0.0)
-        sy = np.where(good, -np.tan(alpha) / one_plus, 0.0)
-        active = good
-        done = np.zeros_like(good)
-        norm2_prev = np.full(sx.shape, np.inf)
+        cos_g = m.cos(co.theta_gamma)
+        alpha = where(cos_g > 0.0, (fy - co.d_y * m.sin(co.theta_gamma))
+                      / (co.b_y * t.c_y * co.d_y * cos_g), 0.0)
+        good = (kappa > -1.0) & (abs(alpha) < _HALF_PI)
+        one_plus = where(good, 1.0 + kappa, math.nan)
+        return -kappa / one_plus, -m.tan(where(good, alpha, 0.0)) / one_plus
+
+    def newton(t: TyreParameters, co: TyreCoefficients, fx: Any, fy: Any, sx: Any, sy: Any,
+               f_tol: Any) -> tuple[Any, Any, Any, TyreEvaluation | None]:
+        """Plain Newton from (sx, sy) while it stays on the happy path: (sx, sy, done, tyre).
+
+        Every iterate on the rising branch of both sines, inside the envelope (det J > 0),
+        the residual falling; a converged row takes one polishing step where it lowers the
+        residual (unless already at rounding). ``tyre`` is the tyre at the slips, with
+        every gradient, when every row finished together (always for one point), else None.
+        """
+        ftol2 = f_tol * f_tol
+        round2 = ftol2 * ROUNDING**2
+        active = sx > -1.0  # also catches NaN
+        done = active & False
+        norm2_prev = math.inf
         for _ in range(NEWTON_ITERATIONS):
-            te = TYRE_ON_ARRAYS.forces(t, co, sx, sy, full=False)
+            if not some(active):
+                break
+            te = tyre(t, co, sx, sy, full)
             rx, ry = te.fx - fx, te.fy - fy
             norm2 = rx * rx + ry * ry
             a11, a12, a21, a22 = te.c_sx_x, te.c_sy_x, te.c_sx_y, te.c_sy_y
             det = a11 * a22 - a12 * a21
-            active = (active & (sx > -1.0) & (np.abs(te.theta_x) < _HALF_PI)
-                      & (np.abs(te.theta_y) < _HALF_PI) & (det > 0.0) & (norm2 < norm2_prev))
-            conv = active & (norm2 <= ftol2)
-            if conv.all() and (norm2 <= round2).all():
-                # every row at rounding level at once: no polishing step
-                return sx, sy, conv, None
+            active = (active & (det > 0.0) & (abs(te.theta_x) < _HALF_PI)
+                      & (abs(te.theta_y) < _HALF_PI) & (norm2 < norm2_prev))
+            if not some(active):
+                break
             dsx, dsy = newton_step(a11, a12, a21, a22, det, rx, ry)
             sx_new, sy_new = sx + dsx, sy + dsy
-            # converged rows: take the polishing step where it lowers the residual
-            polish = conv & (norm2 > round2) & (sx_new > -1.0)
-            if polish.all():
-                # every row converged at once (the usual case): polish them all together
-                te_p = TYRE_ON_ARRAYS.forces(t, co, sx_new, sy_new)
-                rxp, ryp = te_p.fx - fx, te_p.fy - fy
-                better = rxp * rxp + ryp * ryp < norm2
-                if better.all():
-                    return sx_new, sy_new, conv, te_p
-                sx = np.where(better, sx_new, sx)
-                sy = np.where(better, sy_new, sy)
-                return sx, sy, conv, None
-            if polish.any():
-                i = np.flatnonzero(polish)
-                te_p = TYRE_ON_ARRAYS.forces(t, take_rows(co, i), sx_new[i], sy_new[i])
-                rxp, ryp = te_p.fx - fx[i], te_p.fy - fy[i]
-                better = i[rxp * rxp + ryp * ryp < norm2[i]]
-                sx[better] = sx_new[better]
-                sy[better] = sy_new[better]
-            done |= conv
-            active &= ~conv
-            if not active.any():
-                break
-            if active.all():
-                sx, sy, norm2_prev = sx_new, sy_new, norm2
-            else:
-                sx[active], sy[active] = sx_new[active], sy_new[active]
-                norm2_prev[active] = norm2[active]
-    return sx, sy, done, last
+            conv = active & (norm2 <= ftol2)
+            if some(conv):
+                polish = conv & (norm2 > round2) & (sx_new > -1.0)
+                if every(polish):  # every row converged here (one point: always)
+                    te_p = tyre(t, co, sx_new, sy_new)
+                    rxp, ryp = te_p.fx - fx, te_p.fy - fy
+                    better = rxp * rxp + ryp * ryp < norm2
+                    if every(better):
+                        return sx_new, sy_new, conv, te_p
+                    return (where(better, sx_new, sx), where(better, sy_new, sy), conv,
+                            te if full else None)
+                if every(conv) and not some(polish):  # at rounding: nothing to polish
+                    return sx, sy, conv, te if full else None
+                if some(polish):  # some rows of many converged
+                    te_p = tyre(t, co, sx_new, sy_new, False)
+                    rxp, ryp = te_p.fx - fx, te_p.fy - fy
+                    better = polish & (rxp * rxp + ryp * ryp < norm2)
+                    sx, sy = where(better, sx_new, sx), where(better, sy_new, sy)
+                done = done | conv
+                active = active & (norm2 > ftol2)
+            sx, sy = where(active, sx_new, sx), where(active, sy_new, sy)
+            norm2_prev = where(active, norm2, norm2_prev)
+            active = active & (sx > -1.0)
+        return sx, sy, done, None
+
+    return InverseKernels(usable, linear_guess, newton)
+
+
+INVERSE_ON_FLOATS = make_inverse_kernels(math)
+"""The plain Newton on Python floats (one point)."""
+
+INVERSE_ON_ARRAYS = make_inverse_kernels(np)
+"""The plain Newton on numpy arrays (many points)."""
+
+
+def inverse_slips_array(t: TyreParameters, fx: NDArray, fy: NDArray, fz: NDArray,
+                        camber: NDArray) -> tuple[NDArray, NDArray, NDArray, TyreEvaluation | None]:
+    """Slips for many force pairs: the plain Newton from the linear guess, on arrays.
+
+    Returns (sigma_x, sigma_y, done, tyre): the rows not done are for the scalar inverse;
+    ``tyre`` as :func:`make_inverse_kernels`' Newton returns it.
+    """
+    co = TYRE_ON_ARRAYS.coefficients(t, fz, camber)
+    with np.errstate(all="ignore"):
+        sx, sy = INVERSE_ON_ARRAYS.linear_guess(t, co, fx, fy)
+        usable = INVERSE_ON_ARRAYS.usable(co)
+        sx, sy = np.where(usable, sx, math.nan), np.where(usable, sy, math.nan)
+        return INVERSE_ON_ARRAYS.newton(t, co, fx, fy, sx, sy,
+                                        INVERSE_TOL * np.maximum(co.load, 1.0))
