@@ -194,17 +194,18 @@ def generalised_forces(
     *,
     unilateral: bool = False,
 ) -> ForceSources:
-    """Right-hand sides of eqs (1)-(3), split by source. Arrays broadcast; complex allowed."""
+    """Right-hand sides of eqs (1)-(3), split by source. Arrays broadcast; complex allowed.
+
+    ``p``: a parameter set or the linearisation's :class:`~.linearisation.Constants`.
+    """
     alpha, theta, phi = (np.asarray(x) for x in q)
     alpha_d, _theta_d, phi_d = (np.asarray(x) for x in qd)
     zero = 0.0 * (alpha + theta + phi + alpha_d + phi_d)
-    m_a = p.m_wh + p.eta_sa * p.m_sa
     # eq (1) and eq (3), gravity terms
     gravity = np.array([
-        p.l_sa * np.cos(alpha) * np.cos(phi) * m_a * p.g + zero,
+        p.l_sa * np.cos(alpha) * np.cos(phi) * p.m_a * p.g + zero,
         zero,
-        -np.sin(phi) * (p.h_f * (p.m_wh + p.m_sa + p.eta_fr * p.m_fr)
-                        + p.l_sa * np.sin(alpha) * m_a) * p.g,
+        -np.sin(phi) * (p.h_f * p.m_t + p.l_sa * np.sin(alpha) * p.m_a) * p.g,
     ])
     # eq (1) k_s, c_s; eq (3) k_f, c_f
     suspension = np.array([

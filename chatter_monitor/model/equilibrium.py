@@ -1,24 +1,25 @@
 """The quasistatic equilibrium behind an operating point (paper section 2.4).
 
-From the measured speed, roll, swingarm angle and tyre forces: the roll joint height
-(eq (6) with eq (11)) or the swingarm angle (eq (19)), the slips that give the measured
-forces (the tyre's inverse), the wheel speed, the chain stretch (eq (20)) and the spring
-preloads that make eqs (1)-(3) balance (:func:`rest_residuals`): :func:`solve_point` and
-:func:`solve_equilibrium` for one point on Python floats, :func:`solve_equilibria` for arrays
-of points, both on the geometry of :mod:`.geometry` and the closed forms of
-:mod:`.linearisation`.
+From the measured speed, roll, swingarm angle and tyre forces: the roll joint height (eq (6)
+with eq (11)) or the swingarm angle (eq (19)), the slips that give the measured forces (the
+tyre's inverse), the wheel speed, the chain stretch (eq (20)) and the spring preloads that
+make eqs (1)-(3) balance: :func:`solve_point` for one point on Python floats,
+:func:`solve_equilibria` for arrays of points, both on :mod:`.geometry` and the closed forms
+of :mod:`.linearisation`.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, NamedTuple
+from types import ModuleType
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
 from chatter_monitor.model import geometry
-from chatter_monitor.model.equations import SteadyInputs
+from chatter_monitor.model.equations import SteadyInputs, generalised_forces
 from chatter_monitor.model.errors import EquilibriumError, ModelError, OperatingPointError
 from chatter_monitor.model.linearisation import (
     LINEAR_ON_ARRAYS,
@@ -155,20 +156,28 @@ def solve_point(op: OperatingPoint, c: Constants, warm: Warm | None = None,
     sx, sy, te, correction = slips
     yaw_given = op.yaw_rate
     yaw = yaw_given if yaw_given is not None else c.g * math.tan(phi) / op.speed
-    r_c0 = geometry.loaded_radius(z0, phi, c, math)
-    r_r0 = geometry.rolling_radius(z0, phi, c, math)
-    drive_moment = r_c0 * op.fx + op.brake_moment
-    delta = geometry.chain_branch(drive_moment)
-    stretch = geometry.chain_stretch(drive_moment, delta, c)
-    s = LINEAR_ON_FLOATS.static(c, alpha0, phi, z_f, delta, stretch, te)
+    r_c0, r_r0, delta, s = _static(c, alpha0, phi, z_f, z0, op.fx, op.brake_moment, te, math)
     kin = LINEAR_ON_FLOATS.kinematic(c, s, op.speed, yaw, sx, sy, te)
     check_rolling(kin, op.speed, yaw, s, sx)
-    if c.k_f == 0.0 and abs(rest_residuals(c, s, te, op.brake_moment)[1]) > 1e-9:
+    # eq (15)'s lengths: l_a, R_R0, l_f
+    e = PointEquilibrium(alpha0, z0, sx, sy, te, r_c0, r_r0, delta, s, kin, yaw_given,
+                         (c.l_sa * s.cos_alpha, r_r0, s.L_R * s.cos_phi), correction)
+    if c.k_f == 0.0 and abs(rest_residuals(c, op, e)[1]) > 1e-9:
         raise EquilibriumError("equilibrium: the roll moment does not balance and k_f = 0 "
                                "leaves nothing to balance it")
-    # eq (15)'s lengths: l_a, R_R0, l_f
-    return PointEquilibrium(alpha0, z0, sx, sy, te, r_c0, r_r0, delta, s, kin, yaw_given,
-                  (c.l_sa * s.cos_alpha, r_r0, s.L_R * s.cos_phi), correction)
+    return e
+
+
+def _static(c: Constants, alpha0: Any, phi: Any, z_f: Any, z0: Any, fx: Any, brake: Any,
+            te: TyreEvaluation, m: ModuleType) -> tuple[Any, Any, Any, Static]:
+    """The radii (eq (5)), the chain branch and stretch (eq (20)) and the static part."""
+    r_c0 = geometry.loaded_radius(z0, phi, c, m)
+    r_r0 = geometry.rolling_radius(z0, phi, c, m)
+    drive_moment = r_c0 * fx + brake
+    delta = geometry.chain_branch(drive_moment)
+    stretch = geometry.chain_stretch(drive_moment, delta, c)
+    linear = LINEAR_ON_FLOATS if m is math else LINEAR_ON_ARRAYS
+    return r_c0, r_r0, delta, linear.static(c, alpha0, phi, z_f, delta, stretch, te)
 
 
 def check_rolling(kin: Kinematic, speed: float, yaw: float, s: Static, sx: float) -> None:
@@ -182,13 +191,9 @@ def check_rolling(kin: Kinematic, speed: float, yaw: float, s: Static, sx: float
 def equilibrium_record(c: Constants, op: OperatingPoint, e: PointEquilibrium) -> Equilibrium:
     """The :class:`Equilibrium` of :func:`solve_point`'s parts (preloads and all)."""
     s, k, te = e.s, e.kin, e.te
-    res0, res2 = rest_residuals(c, s, te, op.brake_moment)
-    delta = e.delta
-    l_fc = geometry.chain_length(e.alpha0, 0.0, delta, c, math) - s.stretch
-    inputs = SteadyInputs(
-        V_fx=op.speed, V_fy=k.v_fy, Omega_fz=k.yaw_rate, omega_s=k.omega, z_f=s.z_f,
-        delta=delta, l_fc=l_fc, alpha_s0=e.alpha0 - res0 / c.k_s,
-        phi_f0=op.roll - res2 / c.k_f, M_brake=op.brake_moment)
+    res0, res2 = rest_residuals(c, op, e)
+    inputs = dataclasses.replace(_unloaded_springs(c, op, e), alpha_s0=e.alpha0 - res0 / c.k_s,
+                                 phi_f0=op.roll - res2 / c.k_f)
     consistency: dict[str, float] = {}
     if op.wheel_speed is not None:
         consistency["wheel_speed"] = op.wheel_speed / k.omega - 1.0
@@ -224,19 +229,23 @@ def inconsistent_measurements(eq: Equilibrium) -> dict[str, float]:
     return {k: v for k, v in eq.consistency.items() if abs(v) > _CONSISTENCY_TOL}
 
 
-def rest_residuals(c: Constants, s: Static, te: TyreEvaluation, brake: float,
-                   ) -> tuple[float, float]:
-    """Eqs (1) and (3) at rest with the springs at their preload angles: what they balance.
+def _unloaded_springs(c: Constants, op: OperatingPoint, e: PointEquilibrium) -> SteadyInputs:
+    """The equilibrium's steady inputs with the springs unloaded at its angles."""
+    k = e.kin
+    return SteadyInputs(
+        V_fx=op.speed, V_fy=k.v_fy, Omega_fz=k.yaw_rate, omega_s=k.omega, z_f=e.s.z_f,
+        delta=e.delta, l_fc=geometry.chain_length(e.alpha0, 0.0, e.delta, c, math) - e.s.stretch,
+        alpha_s0=e.alpha0, phi_f0=op.roll, M_brake=op.brake_moment)
 
-    The closed forms' equilibrium (``s``: :class:`~.linearisation.Static`, ``te`` the tyre
-    there); the preloads are the angles less these over k_s and k_f.
+
+def rest_residuals(c: Constants, op: OperatingPoint, e: PointEquilibrium) -> tuple[float, float]:
+    """Eqs (1) and (3) at rest with the springs unloaded: what the preloads balance.
+
+    The preloads are the angles less these over k_s and k_f.
     """
-    l_sa, sa, ca, sp, cp = c.l_sa, s.sin_alpha, s.cos_alpha, s.sin_phi, s.cos_phi
-    res0 = (l_sa * ca * cp * c.m_a * c.g - l_sa * s.sin_psi * c.k_c * s.stretch
-            + l_sa * ca * cp * s.fz0 + l_sa * sa * te.fx - l_sa * ca * sp * te.fy - brake)
-    res2 = (-sp * (c.h_f * c.m_t + l_sa * sa * c.m_a) * c.g - s.L_R * sp * s.fz0
-            - s.z_f * te.fy)
-    return res0, res2
+    forces = generalised_forces((e.alpha0, 0.0, op.roll), (0.0, 0.0, 0.0),
+                                _unloaded_springs(c, op, e), c).total()
+    return float(forces[0]), float(forces[2])
 
 
 class Equilibria(NamedTuple):
@@ -345,12 +354,7 @@ def solve_equilibria(ops: OperatingPoints, p: MotorcycleParameters, c: Constants
             alpha0, z_f, sx, sy = alpha0[keep], z_f[keep], sx[keep], sy[keep]
     if te is None:
         te = TYRE_ON_ARRAYS.forces(c.tyre, TYRE_ON_ARRAYS.coefficients(c.tyre, o.fz, phi), sx, sy)
-    r_c0 = geometry.loaded_radius(z0, phi, c)
-    r_r0 = geometry.rolling_radius(z0, phi, c)
-    drive_moment = r_c0 * o.fx + o.brake_moment
-    delta = geometry.chain_branch(drive_moment)
-    stretch = geometry.chain_stretch(drive_moment, delta, c)
-    s = LINEAR_ON_ARRAYS.static(c, alpha0, phi, z_f, delta, stretch, te)
+    _, r_r0, _, s = _static(c, alpha0, phi, z_f, z0, o.fx, o.brake_moment, te, np)
     solved = Equilibria(rows=rows, ops=o, alpha0=alpha0, phi=phi, sx=sx, sy=sy, te=te, s=s,
                      r_r0=r_r0, yaw_given=o.yaw_rate,
                      scale=(c.l_sa * s.cos_alpha, r_r0, s.L_R * s.cos_phi))

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from chatter_monitor.model.equations import roll_inertia, swingarm_inertia
 from chatter_monitor.model.geometry import chain_length
 from chatter_monitor.model.linearisation import state_matrix
 
@@ -130,12 +131,12 @@ class CompactTerms:
 def compact_terms(eq: Equilibrium, p: MotorcycleParameters) -> CompactTerms:
     """Evaluate (A1)-(A20) at an equilibrium."""
     a0, f0 = eq.alpha0, eq.phi0
-    c_a, s_a, t_a = math.cos(a0), math.sin(a0), math.tan(a0)
+    c_a, t_a = math.cos(a0), math.tan(a0)
     c_f, s_f, t_f = math.cos(f0), math.sin(f0), math.tan(f0)
     u, gr = eq.inputs, eq.gradients
     l_a = p.l_sa * c_a  # eq (15)
     l_f = eq.L_R0 * c_f  # eq (15)
-    m_a = p.eta_sa * p.m_sa + p.m_wh
+    m_a = p.m_a
     v_r = eq.R_R0 * eq.omega0
     # (A1)
     nu_x, nu_y, nu_psi = u.V_fx / v_r, u.V_fy / v_r, u.Omega_fz / v_r
@@ -147,13 +148,12 @@ def compact_terms(eq: Equilibrium, p: MotorcycleParameters) -> CompactTerms:
         gr.c_sx_y * s_f * eq.L_R0 - gr.c_sy_y * yaw_lever) * nu_psi
     # (A17)
     k = p.k_s / l_a**2 + p.k_z * c_f**2 + t_a * c_f * m_a * p.g / l_a
-    # (A13), (A15), (A12)
-    j_alpha = p.J_say + p.l_sa**2 * (p.m_sa * p.eta_sa**2 + p.m_wh)
-    m_alpha = j_alpha / l_a**2
+    # (A15), (A12)
+    m_alpha = swingarm_inertia(p) / l_a**2
     omega_n = math.sqrt(k / m_alpha)
     zeta = p.c_s / (2.0 * l_a**2 * math.sqrt(k * m_alpha))
-    # (A14), (A15)
-    j_phi = p.J_fxx + p.J_whx + p.J_sax * c_a**2 + p.J_saz * s_a**2
+    # (A15)
+    j_phi = roll_inertia(a0, p, math)
     i_theta = p.J_why / (m_alpha * eq.R_c0 * eq.R_R0)
     i_phi = j_phi / (m_alpha * l_f**2)
     # (A16), (A18), (A19), (A20)
@@ -162,8 +162,7 @@ def compact_terms(eq: Equilibrium, p: MotorcycleParameters) -> CompactTerms:
     phi_z = p.k_z / k
     phi_f = p.k_f / (k * l_f**2)
     g_mphi = m_a * p.g / (k * l_f)
-    g_phi = c_f * ((p.eta_fr * p.m_fr + p.m_sa + p.m_wh) * p.h_f + t_a * m_a * l_a) * p.g / (
-        k * l_f**2)
+    g_phi = c_f * (p.m_t * p.h_f + t_a * m_a * l_a) * p.g / (k * l_f**2)
     xi_z = u.z_f / l_f
     xi_r = eq.R_c0 / eq.R_R0
     # (A8)

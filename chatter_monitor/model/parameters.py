@@ -108,6 +108,16 @@ class MotorcycleParameters:
             own["tyre"] = dataclasses.replace(self.tyre, **tyre_changes)
         return dataclasses.replace(self, **own)
 
+    @property
+    def m_a(self) -> float:
+        """m_wh + eta_sa m_sa, the mass the swingarm carries at its axle (kg)."""
+        return self.m_wh + self.eta_sa * self.m_sa
+
+    @property
+    def m_t(self) -> float:
+        """m_wh + m_sa + eta_fr m_fr, the mass of eq (3)'s gravity term (kg)."""
+        return self.m_wh + self.m_sa + self.eta_fr * self.m_fr
+
     def value(self, name: str) -> float:
         """The value of a scalar parameter by name (``tyre.kx0`` for the tyre's)."""
         if name.startswith("tyre."):
