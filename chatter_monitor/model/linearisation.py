@@ -56,6 +56,7 @@ __all__ = [
     "state_entries",
     "state_matrices",
     "state_matrix",
+    "stiffness_and_damping",
 ]
 
 
@@ -475,65 +476,57 @@ LINEAR_ON_ARRAYS = make_kernels(np)
 """The closed forms on numpy arrays (many points, or one point at many speeds)."""
 
 
-def state_entries(j_alpha: float, j_why: float, j_phi: float, c: Any, s: Static,
-                   k: Kinematic) -> list[Any]:
+def stiffness_and_damping(c: Constants, s: Static, k: Kinematic) -> tuple[Any, Any]:
+    """K and C (3x3 nested tuples, entries floats or arrays) of the closed forms, summed."""
+    K = ((s.stiffness00 + k.tangential00, s.stiffness01, s.stiffness02 + k.tangential02),
+         (s.stiffness10 + k.tangential10, s.stiffness11, s.stiffness12 + k.tangential12),
+         (s.stiffness20 + k.tangential20, 0.0, s.stiffness22 + k.tangential22))
+    C = ((c.c_s + k.tangential_damping00, k.tangential_damping01, k.tangential_damping02),
+         (k.tangential_damping10, k.tangential_damping11,
+          k.tangential_damping12 + k.gyro_damping12),
+         (k.tangential_damping20, k.tangential_damping21, c.c_f + k.tangential_damping22))
+    return K, C
+
+
+def state_entries(c: Constants, s: Static, k: Kinematic) -> list[Any]:
     """The 36 entries of [[0, I], [-M^-1 K, -M^-1 C]], column by column (Fortran order).
 
     Plain arithmetic on ``k``'s fields: floats for one speed, arrays for many, the same
     operations either way, so a stacked matrix is the scalar one to the bit.
     """
-    i0, i1, i2 = -1.0 / j_alpha, -1.0 / j_why, -1.0 / j_phi
+    K, C = stiffness_and_damping(c, s, k)
+    (k00, k01, k02), (k10, k11, k12), (k20, k21, k22) = K
+    (c00, c01, c02), (c10, c11, c12), (c20, c21, c22) = C
+    i0, i1, i2 = -1.0 / c.J_alpha, -1.0 / c.J_why, -1.0 / s.J_phi
     return [
-        # column alpha
-        0.0, 0.0, 0.0,
-        (s.stiffness00 + k.tangential00) * i0,
-        (s.stiffness10 + k.tangential10) * i1,
-        (s.stiffness20 + k.tangential20) * i2,
-        # column theta
-        0.0, 0.0, 0.0, s.stiffness01 * i0, s.stiffness11 * i1, 0.0,
-        # column phi
-        0.0, 0.0, 0.0,
-        (s.stiffness02 + k.tangential02) * i0,
-        (s.stiffness12 + k.tangential12) * i1,
-        (s.stiffness22 + k.tangential22) * i2,
-        # columns alpha', theta', phi'
-        1.0, 0.0, 0.0,
-        (c.c_s + k.tangential_damping00) * i0,
-        k.tangential_damping10 * i1,
-        k.tangential_damping20 * i2,
-        0.0, 1.0, 0.0,
-        k.tangential_damping01 * i0,
-        k.tangential_damping11 * i1,
-        k.tangential_damping21 * i2,
-        0.0, 0.0, 1.0,
-        k.tangential_damping02 * i0,
-        (k.tangential_damping12 + k.gyro_damping12) * i1,
-        (c.c_f + k.tangential_damping22) * i2,
+        0.0, 0.0, 0.0, k00 * i0, k10 * i1, k20 * i2,  # column alpha
+        0.0, 0.0, 0.0, k01 * i0, k11 * i1, k21 * i2,  # column theta
+        0.0, 0.0, 0.0, k02 * i0, k12 * i1, k22 * i2,  # column phi
+        1.0, 0.0, 0.0, c00 * i0, c10 * i1, c20 * i2,  # column alpha'
+        0.0, 1.0, 0.0, c01 * i0, c11 * i1, c21 * i2,  # column theta'
+        0.0, 0.0, 1.0, c02 * i0, c12 * i1, c22 * i2,  # column phi'
     ]
 
 
-def point_state_matrix(
-    j_alpha: float, j_why: float, j_phi: float, c: Any, s: Static, k: Kinematic,
-) -> NDArray:
+def point_state_matrix(c: Constants, s: Static, k: Kinematic) -> NDArray:
     """The 6x6 [[0, I], [-M^-1 K, -M^-1 C]], Fortran order, built from its 36 entries."""
-    entries = state_entries(j_alpha, j_why, j_phi, c, s, k)
+    entries = state_entries(c, s, k)
     if not math.isfinite(sum(entries)):  # NaN or inf anywhere (numpy.linalg.eig's check)
         raise np.linalg.LinAlgError("Array must not contain infs or NaNs")
     return np.array(entries).reshape(6, 6, order="F")
 
 
-def stacked_state_matrices(
-    j_alpha: float, j_why: float, j_phi: float, c: Any, s: Static, k: Kinematic, n: int,
-) -> NDArray:
-    """``n`` stacked :func:`point_state_matrix` ``(n, 6, 6)``: ``k`` holds arrays of ``n`` speeds.
+def stacked_state_matrices(c: Constants, s: Static, k: Kinematic, shape: tuple[int, ...],
+                           ) -> NDArray:
+    """:func:`point_state_matrix` stacked ``(m, 6, 6)``, m = prod(shape), ``k`` on arrays.
 
     The same entries (:func:`state_entries`), written column by column into one buffer
-    (contiguous runs of n; the eigen solver takes the transposed view as it is).
+    (contiguous runs of m; the eigen solver takes the transposed view as it is).
     """
-    buf = np.empty((36, n))
-    for i, entry in enumerate(state_entries(j_alpha, j_why, j_phi, c, s, k)):
+    buf = np.empty((36, *shape))
+    for i, entry in enumerate(state_entries(c, s, k)):
         buf[i] = entry
-    return buf.reshape(6, 6, n).transpose(2, 1, 0)  # (column, row, n) -> (n, row, column)
+    return buf.reshape(6, 6, -1).transpose(2, 1, 0)  # (column, row, m) -> (m, row, column)
 
 
 def state_matrices(c: Constants, s: Static, k: Kinematic, shape: tuple[int, ...],
@@ -542,24 +535,10 @@ def state_matrices(c: Constants, s: Static, k: Kinematic, shape: tuple[int, ...]
     def flat(x: Any) -> NDArray:
         return np.broadcast_to(np.asarray(x, dtype=float), shape).ravel()
 
-    K = [[flat(x) for x in row] for row in (
-        (s.stiffness00 + k.tangential00, s.stiffness01, s.stiffness02 + k.tangential02),
-        (s.stiffness10 + k.tangential10, s.stiffness11, s.stiffness12 + k.tangential12),
-        (s.stiffness20 + k.tangential20, 0.0, s.stiffness22 + k.tangential22))]
-    C = [[flat(x) for x in row] for row in (
-        (c.c_s + k.tangential_damping00, k.tangential_damping01, k.tangential_damping02),
-        (k.tangential_damping10, k.tangential_damping11, k.tangential_damping12 + k.gyro_damping12),
-        (k.tangential_damping20, k.tangential_damping21, c.c_f + k.tangential_damping22))]
-    masses = [flat(c.J_alpha), flat(c.J_why), flat(s.J_phi)]
-    # entry-major (6, 6, m): contiguous writes; eigvals takes the (m, 6, 6) view as it is
-    buf = np.zeros((6, 6, masses[0].size))
-    buf[0, 3] = buf[1, 4] = buf[2, 5] = 1.0
-    for i in range(3):
-        inv = -1.0 / masses[i]
-        for j in range(3):
-            np.multiply(K[i][j], inv, out=buf[3 + i, j])
-            np.multiply(C[i][j], inv, out=buf[3 + i, 3 + j])
-    return buf.transpose(2, 0, 1), K, C, masses
+    K, C = stiffness_and_damping(c, s, k)
+    return (stacked_state_matrices(c, s, k, shape), [[flat(x) for x in row] for row in K],
+            [[flat(x) for x in row] for row in C],
+            [flat(c.J_alpha), flat(c.J_why), flat(s.J_phi)])
 
 
 def linear_model(c: Constants, s: Static, k: Kinematic) -> LinearModel:

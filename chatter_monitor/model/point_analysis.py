@@ -180,7 +180,7 @@ class AnalysedPoint:
     def state_matrix(self) -> NDArray:
         """The 6x6 state matrix (a new array)."""
         c, s = self.c, self.s
-        return point_state_matrix(c.J_alpha, c.J_why, s.J_phi, c, s, self.kin)
+        return point_state_matrix(c, s, self.kin)
 
     def real_part_at(self, speed: float) -> float:
         """The driveline real part with the speed moved, the modes labelled afresh.
@@ -197,7 +197,7 @@ class AnalysedPoint:
             c.g * math.tan(self.op.roll) / speed)
         kin = LINEAR_ON_FLOATS.kinematic(c, s, speed, yaw, self.sx, self.sy, self.te)
         check_rolling(kin, speed, yaw, s, self.sx)
-        wr, wi, vr = eigen_decomposition(point_state_matrix(c.J_alpha, c.J_why, s.J_phi, c, s, kin))
+        wr, wi, vr = eigen_decomposition(point_state_matrix(c, s, kin))
         return label_modes(*mode_candidates(wr, wi, vr, self.scale), None)[2][0].real
 
     def real_parts_at(self, speeds: NDArray) -> NDArray:
@@ -277,7 +277,7 @@ class AnalysedPoint:
                 return v, rows, None
             kin = kinematic(v[rows])
         n = v.size if rows is None else rows.size
-        return v, rows, stacked_state_matrices(c.J_alpha, c.J_why, s.J_phi, c, s, kin, n)
+        return v, rows, stacked_state_matrices(c, s, kin, (n,))
 
 
 class LazyPointReport(PointReport):
@@ -358,7 +358,7 @@ class PointModel:
         """The equilibrium (solve_equilibrium), linear model and labelled modes."""
         parts = solve_point(op, c, warm)
         s = parts.s
-        a = point_state_matrix(c.J_alpha, c.J_why, s.J_phi, c, s, parts.kin)
+        a = point_state_matrix(c, s, parts.kin)
         wr, wi, vr = eigen_decomposition(a)
         modes = label_modes(*mode_candidates(wr, wi, vr, parts.scale), labels)
         return AnalysedPoint(self, c, op, parts, wr, wi, modes)

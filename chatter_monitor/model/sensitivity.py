@@ -153,7 +153,7 @@ def perturbed_state_matrix(model: PointModel, point: AnalysedPoint, name: str, v
         slips = (point.sx, point.sy, point.te, (0.0, 0.0))
     parts = solve_point(op, c, None, slips, validated=True)
     s = parts.s
-    return point_state_matrix(c.J_alpha, c.J_why, s.J_phi, c, s, parts.kin)
+    return point_state_matrix(c, s, parts.kin)
 
 
 def _perturbed_constants(model: PointModel, name: str, value: float) -> Constants:

@@ -114,7 +114,7 @@ def test_grid_labels_settle_the_assignment_as_the_scalar_path_does(params, extra
     contested = 0
     for v in speeds.tolist():
         kin = LINEAR_ON_FLOATS.kinematic(c, s, v, point.yaw_given, point.sx, point.sy, point.te)
-        wr, wi, vr = eigen_decomposition(point_state_matrix(c.J_alpha, c.J_why, s.J_phi, c, s, kin))
+        wr, wi, vr = eigen_decomposition(point_state_matrix(c, s, kin))
         shares = mode_candidates(wr, wi, vr, point.scale)[3]
         # each mode's candidate of largest share (max takes the first of equal ones)
         best = [max(range(len(shares)), key=lambda k, d=d: shares[k][d])
