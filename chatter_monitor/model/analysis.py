@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -24,7 +23,7 @@ from chatter_monitor.model.linearisation import (
     constants,
     state_matrices,
 )
-from chatter_monitor.model.mode_shapes import ShapeSource, stacked_modes
+from chatter_monitor.model.mode_shapes import stacked_modes
 from chatter_monitor.model.operating_point import OperatingPoints, take_rows
 from chatter_monitor.model.point_analysis import (
     CLEARLY_STABLE,
@@ -118,18 +117,6 @@ class PointsAnalysis:
     """wheel spin speed (rad/s)"""
     equilibria: Equilibria = field(repr=False, compare=False)
     """the analysed rows' (``ok``) equilibria, for their real parts at other speeds"""
-    _shapes: ShapeSource = field(repr=False, compare=False)
-    _rows: NDArray = field(repr=False, compare=False)
-
-    @cached_property
-    def mode_shapes(self) -> NDArray:
-        """(n, 3, 3) complex eq (15) shapes [row, mode, dof], largest component 1."""
-        shapes = self._shapes.shapes()
-        if shapes.shape[0] == len(self.ok):
-            return shapes
-        out = np.full((len(self.ok), 3, 3), complex(math.nan, math.nan))
-        out[self._rows] = shapes
-        return out
 
     @property
     def real_part(self) -> NDArray:
@@ -163,17 +150,8 @@ def analyse_points(ops: OperatingPoints | Sequence[OperatingPoint], p: Motorcycl
                    ) -> PointsAnalysis:
     """Analyse every operating point (:func:`analyse` with ``previous=None``), on arrays.
 
-    The equilibria of :func:`~.equilibrium.solve_equilibria`, the closed-form linear model
-    of :mod:`.linearisation` on numpy arrays, one stacked ``(n, 6, 6)`` state matrix and the
-    labelled modes of :func:`~.mode_shapes.stacked_modes`: the numbers of the node's
-    :class:`~.point_analysis.PointModel` to rounding (the tests check them at 1e-9).
-
-    Parameters
-    ----------
-    ops
-        The points, as :class:`OperatingPoints` or a sequence of :class:`OperatingPoint`.
-    p
-        The parameter set.
+    :func:`~.equilibrium.solve_equilibria`, the closed forms on arrays and
+    :func:`~.mode_shapes.stacked_modes`: the node's numbers to rounding (tested at 1e-9).
     """
     if not isinstance(ops, OperatingPoints):
         ops = OperatingPoints.from_points(list(ops))
@@ -195,7 +173,7 @@ def analyse_points(ops: OperatingPoints | Sequence[OperatingPoint], p: Motorcycl
         kin = take_rows(kin, rolling)
     m = len(eqs.rows)
     a, K, C, masses = state_matrices(c, eqs.s, kin, (m,))
-    w, mv, shapes = stacked_modes(a, K, C, masses, eqs.scale)
+    w, mv = stacked_modes(a, K, C, masses, eqs.scale)
     ok = status == "ok"
     alpha0, sx, sy, omega = eqs.alpha0, eqs.sx, eqs.sy, kin.omega
     if m < n:  # NaN rows for the points not analysed
@@ -207,7 +185,7 @@ def analyse_points(ops: OperatingPoints | Sequence[OperatingPoint], p: Motorcycl
         w, mv, alpha0, sx, sy, omega = out
     return PointsAnalysis(ok=ok, status=status, reasons=reasons, eigenvalues=w,
                          mode_eigenvalues=mv, alpha0=alpha0, sigma_x0=sx, sigma_y0=sy,
-                         omega0=omega, equilibria=eqs, _shapes=shapes, _rows=eqs.rows)
+                         omega0=omega, equilibria=eqs)
 
 
 def kinematic_at(c: Constants, eqs: Equilibria, speed: NDArray) -> Kinematic:
@@ -236,17 +214,11 @@ def driveline_real_parts(c: Constants, eqs: Equilibria, speed: NDArray) -> NDArr
 
 def driveline_real_parts_unless_stable(c: Constants, eqs: Equilibria, speed: NDArray,
                                        shortcut: bool = True) -> tuple[NDArray, NDArray]:
-    """:func:`driveline_real_parts` but for the rows (of (m, k) speeds) clearly stable.
+    """:func:`driveline_real_parts`, but NaN for the rows (of (m, k) speeds) clearly stable.
 
-    The node's shortcut of the full search
-    (:meth:`~.point_analysis.AnalysedPoint.clearly_stable_at`) on a grid of points: a row
-    whose every rolling speed has every eigenvalue clearly stable needs no labels (its
-    search says ``stable_throughout`` either way); its real parts are left NaN. Returns
-    the real parts and those rows ((m,) bool; none without ``shortcut``).
-
-    A row is first judged without eigenvalues: every root left of ``CLEARLY_STABLE``
-    times a bound on the largest (the state matrix's row-sum norm) by Routh-Hurwitz
-    (:func:`~.routh_hurwitz.stable_beyond`); the rest by their eigenvalues.
+    The node's shortcut on a grid of points; returns the real parts and those rows ((m,)
+    bool). A row is judged first by Routh-Hurwitz (every root left of ``CLEARLY_STABLE``
+    times the row-sum norm, :func:`~.routh_hurwitz.stable_beyond`), then by its eigenvalues.
     """
     kin = kinematic_at(c, eqs, speed)
     two = speed.ndim == 2
@@ -257,7 +229,7 @@ def driveline_real_parts_unless_stable(c: Constants, eqs: Equilibria, speed: NDA
     with np.errstate(invalid="ignore"):
         rolling = np.broadcast_to(kin.v_r, shape) > 0.0
     if not (shortcut and two):
-        _, mv, _ = stacked_modes(a, K, C, masses, scale)  # type: ignore[arg-type]
+        _, mv = stacked_modes(a, K, C, masses, scale)  # type: ignore[arg-type]
         return np.where(rolling, mv[:, 2].real.reshape(shape), math.nan), np.zeros(0, bool)
     m, k = shape
     with np.errstate(all="ignore"):
@@ -286,7 +258,7 @@ def driveline_real_parts_unless_stable(c: Constants, eqs: Equilibria, speed: NDA
             if keep.size < rest.size:
                 grid = _grid_rows(keep, k, *grid)
                 w = w.reshape(rest.size, k, -1)[keep].reshape(keep.size * k, -1)
-            _, mv, _ = stacked_modes(*grid, w)  # type: ignore[arg-type]
+            _, mv = stacked_modes(*grid, w)  # type: ignore[arg-type]
             done = rest[keep]
             real[done] = np.where(rolling[done], mv[:, 2].real.reshape(done.size, k), math.nan)
     return real, stable

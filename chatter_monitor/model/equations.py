@@ -1,15 +1,10 @@
 """The nonlinear 3-DOF model, eqs (1)-(14): generalised forces, slips and accelerations.
 
-Coordinates q = (alpha, theta, phi): swingarm angle, wheel angle, roll. theta is measured
-relative to the rolling frame and against the steady rotation the front sprocket imposes
-(the drivetrain has infinite inertia), so the wheel's spin speed is omega_s + theta_dot
-and the equations are autonomous. The frame moves at the stationary V_fx, V_fy, Omega_fz.
-
-Every function here is built from numpy ufuncs only: it broadcasts over arrays and accepts
-complex arguments, which is how the tests differentiate it exactly (complex step) to check
-the closed forms of :mod:`.linearisation`; the simulation integrates it.
-The inertial terms M_cent, M_cor and M_gyro are dropped as in the paper, except the
-gyroscopic term of eq (2), whose sign is derived here (docs/model.md).
+q = (alpha, theta, phi): swingarm angle, wheel angle against the sprocket's imposed rotation
+(docs/model.md), roll; the frame moves at the stationary V_fx, V_fy, Omega_fz. numpy ufuncs
+only, so arrays broadcast and complex arguments pass (the tests' complex-step check of
+:mod:`.linearisation`). M_cent, M_cor, M_gyro are dropped as in the paper, except eq (2)'s
+gyroscopic term, with the derived sign.
 """
 
 from __future__ import annotations
@@ -110,12 +105,9 @@ def slips(
     alpha: ArrayLike, phi: ArrayLike, alpha_d: ArrayLike, theta_d: ArrayLike,
     phi_d: ArrayLike, u: SteadyInputs, p: MotorcycleParameters,
 ) -> tuple[NDArray, NDArray]:
-    """Theoretical slips (sigma_x, sigma_y) at the contact point (paper section 2.2).
+    """Theoretical slips (sigma_x, sigma_y) at the contact point, eqs (12)-(13) unlinearised.
 
-    The paper prints only their linearisation, eqs (12)-(13). The contact point's speed
-    is the frame's transport speed at C plus the axle's motion from alpha_dot and the
-    wheel body's roll rate; the rolling speed is R_R omega. The phi_dot lever equals z_f
-    exactly because C lies on the ground, z_f below F.
+    The kinematics are in docs/model.md (the paper prints only their linearisation).
     """
     l_r = geometry.toroid_centre_depth(alpha, p)
     # contact point velocity, frame axes; eq (12)-(13)'s alpha_dot, phi_dot levers

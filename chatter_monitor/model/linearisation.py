@@ -1,23 +1,12 @@
 """The linearisation of eqs (1)-(14) about an equilibrium, in closed form.
 
-The derivatives of eqs (1)-(14) are written out by hand (chain rule through eqs (5)-(14) and
-the Magic Formula of :mod:`.tyre`), so one operating point costs a few hundred float
-operations. The functions are built by :func:`make_kernels` from a set of elementary
-functions: with :mod:`math` they run on Python floats (one point a cycle), with numpy on
-arrays of operating points (or one point over an array of speeds). The arithmetic is the
-same text in both, so the two give the same numbers; the tests check both against an
-independent complex-step linearisation of the nonlinear eqs (1)-(14).
-
-The linear model splits in two parts:
-
-- ``static``: what depends on the measured state only (geometry, chain, the normal load, the
-  tyre force gradients, the stationary tyre forces): the same at every forward speed;
-- ``kinematic``: what the forward speed changes (yaw rate, wheel spin, the slips'
-  derivatives, the tangential tyre terms, the gyroscopic coupling). A critical-speed search
-  re-evaluates only this part.
-
-Entries are named ``<part><row><column>`` with rows and columns 0, 1, 2 for alpha, theta,
-phi (stiffness) or their rates (damping), as :class:`LinearModel` keeps them by source.
+The derivatives are written out by hand (chain rule through eqs (5)-(14) and the Magic
+Formula) in :func:`make_kernels`, one text bound to :mod:`math` (one point a cycle) and to
+numpy (arrays of points, or one point over an array of speeds); the tests check both against
+a complex-step linearisation of the nonlinear eqs (1)-(14). ``static`` is what the measured
+state fixes (the same at every speed); ``kinematic`` what the forward speed changes, all a
+critical-speed search re-evaluates. Entries are named ``<part><row><column>``, rows and
+columns 0, 1, 2 for alpha, theta, phi or their rates.
 """
 
 from __future__ import annotations

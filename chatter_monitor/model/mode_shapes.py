@@ -1,17 +1,16 @@
 """The labelled modes of many state matrices at once (stacked ``(m, 6, 6)``).
 
 :func:`stacked_modes` is :func:`~.modes.modal_analysis` with no previous modes, on arrays:
-one batched ``numpy.linalg.eigvals`` call, and the mode shapes the labels need not from a
-second eigen-solver run with vectors: with M diagonal, the eigenvector of eigenvalue lambda
-is the null vector of the 3x3 ``lambda^2 M + lambda C + K``, which a cross product of two of
-its rows gives. Each mode takes the candidate in which its coordinate dominates most; where
-two modes pick the same candidate, scipy's assignment solver decides, as for one point.
+one batched ``numpy.linalg.eigvals``, and the shapes the labels need from the null vector of
+the 3x3 ``lambda^2 M + lambda C + K`` (M diagonal), a cross product of two of its rows. Each
+mode takes the candidate in which its coordinate dominates most; where two pick the same,
+scipy's assignment solver decides, as for one point.
 """
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
@@ -23,7 +22,7 @@ if TYPE_CHECKING:
 
     from numpy.typing import NDArray
 
-__all__ = ["ShapeSource", "stacked_modes"]
+__all__ = ["stacked_modes"]
 
 
 # Everything below works on 1-D arrays, one per candidate eigenvalue (numpy's mixed
@@ -59,10 +58,8 @@ def _null_vector(lam: NDArray, K: list[list[NDArray]], C: list[list[NDArray]],
                  masses: list[NDArray]) -> tuple[NDArray, NDArray, NDArray]:
     """The null vector of lambda^2 M + lambda C + K for each eigenvalue of ``lam`` (1-D).
 
-    The cross product of two independent rows of a singular 3x3 matrix spans its null
-    space. Rows alpha and theta are taken; where they are nearly parallel (the cross
-    product below 1e-6 of their lengths' product) the largest of the three row pairs'
-    cross products is.
+    The cross product of rows alpha and theta; where they are nearly parallel (below 1e-6
+    of their lengths' product), the largest of the three row pairs' cross products.
     """
     lam2 = lam * lam
     r0 = _q_row(0, lam, lam2, K, C, masses)
@@ -105,35 +102,10 @@ def _argmax(values: Sequence[NDArray]) -> NDArray:
     return best
 
 
-class ShapeSource(NamedTuple):
-    """What the normalised mode shapes are formed from, when asked for."""
-
-    m: int
-    groups: list[tuple[Any, NDArray, NDArray, NDArray]]
-    """per group of rows: (rows, shapes and their |.|^2 (cand, dof, r), pick (mode, r))"""
-
-    def shapes(self) -> NDArray:
-        """(m, 3, 3) complex shapes [row, mode, dof], the first largest component 1."""
-        if len(self.groups) == 1 and isinstance(self.groups[0][0], slice):
-            return _normalised(*self.groups[0][1:])
-        out = np.full((self.m, 3, 3), complex(math.nan, math.nan))
-        for rows, shp, m2, pick in self.groups:
-            out[rows] = _normalised(shp, m2, pick)
-        return out
-
-
-def _normalised(shp: NDArray, m2: NDArray, pick: NDArray) -> NDArray:
-    cols = np.arange(pick.shape[1])
-    sh = np.stack([shp[pick[k], :, cols] for k in range(3)], axis=1)  # (r, mode, dof)
-    mm = np.stack([m2[pick[k], :, cols] for k in range(3)], axis=1)
-    sh /= np.take_along_axis(sh, np.argmax(mm, axis=2)[:, :, None], axis=2)  # largest 1 (modes)
-    return sh
-
-
 def stacked_modes(a: NDArray, K: list[list[NDArray]], C: list[list[NDArray]], masses: list[NDArray],
            scale: tuple[NDArray, NDArray, NDArray], w: NDArray | None = None,
-           ) -> tuple[NDArray, NDArray, ShapeSource]:
-    """Eigenvalues (m, 6), mode eigenvalues (m, 3) by dominance labels, and their shapes.
+           ) -> tuple[NDArray, NDArray]:
+    """Eigenvalues (m, 6) and the mode eigenvalues (m, 3) by dominance labels.
 
     ``w``: the eigenvalues of ``a`` where the caller has them already.
     """
@@ -153,7 +125,6 @@ def stacked_modes(a: NDArray, K: list[list[NDArray]], C: list[list[NDArray]], ma
         groups = [(np.flatnonzero(regular), [0, 2, 4]),
                   (np.flatnonzero(~regular), [0, 1, 2, 3, 4, 5])]
         mode_values = np.full((m, 3), complex(math.nan, math.nan))
-    source = ShapeSource(m, [])
     for rows, columns in groups:
         wr = w[rows]
         if wr.shape[0] == 0:
@@ -182,12 +153,11 @@ def stacked_modes(a: NDArray, K: list[list[NDArray]], C: list[list[NDArray]], ma
             r_idx, c_idx = linear_sum_assignment(-share.T)
             for r_i, c_i in zip(r_idx.tolist(), c_idx.tolist(), strict=True):
                 pick[r_i, j] = ok_c[c_i]
-        source.groups.append((rows, shp, m2, pick))
         cols = np.arange(lams.shape[1])
         chosen = np.stack([lams[pick[k], cols] for k in range(3)], axis=1)
         if mode_values is None:
-            return w, chosen, source
+            return w, chosen
         mode_values[rows] = chosen
     assert mode_values is not None
-    return w, mode_values, source
+    return w, mode_values
 

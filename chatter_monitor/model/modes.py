@@ -1,14 +1,8 @@
-"""Modes of the linear model: eigenvalues, eigenvectors, labels and tracking.
+"""Modes of the linear model: eigenvalues, eigenvectors, labels and tracking (section 3.2).
 
-The 6x6 first-order system has three modes. They are labelled from their eigenvectors
-expressed in the paper's normalised coordinates, eq (15): (l_a alpha, R_R0 theta, l_f phi),
-so that the three components are comparable lengths. ``bounce`` is the roll-dominated
-pseudo-mode, ``rear_hop`` the swingarm-dominated one and ``driveline`` the wheel-spin one
-(paper section 3.2). Along a sequence of operating points the labels follow the modes by
-eigenvector likeness and eigenvalue proximity, so they do not swap where two frequencies
-come close.
-
-Reported per mode as ``control.damp`` does: damped frequency (Hz), damping ratio, real part.
+Labelled from the eigenvectors in eq (15)'s coordinates (l_a alpha, R_R0 theta, l_f phi):
+``bounce`` roll-dominated, ``rear_hop`` swingarm-dominated, ``driveline`` wheel-spin; along a
+sequence the labels follow the modes (docs/model.md). Reported as ``control.damp`` does.
 """
 
 from __future__ import annotations
@@ -108,17 +102,10 @@ class ModeSet:
 
 
 def modal_analysis(a: NDArray, scale: Sequence[float], previous: ModeSet | None = None) -> ModeSet:
-    """Eigen-analyse the state matrix and label its modes.
+    """Eigen-analyse the (6, 6) state matrix and label its modes.
 
-    Parameters
-    ----------
-    a
-        (6, 6) state matrix for x = (alpha, theta, phi, alpha', theta', phi').
-    scale
-        (l_a, R_R0, l_f): the lengths of eq (15) that make the coordinates comparable.
-    previous
-        The modes of a neighbouring operating point: labels then follow them (tracking)
-        instead of being read afresh from the dominant coordinate.
+    ``scale``: eq (15)'s (l_a, R_R0, l_f). ``previous``: a neighbour's modes, which the
+    labels then follow (tracking) instead of reading the dominant coordinate afresh.
     """
     wr, wi, vr = eigen_decomposition(np.array(a, dtype=float, order="F"))
     l_a, r_r, l_f = (float(x) for x in scale)
@@ -222,15 +209,10 @@ def driveline_real_parts_by_dominance(w: NDArray, v: NDArray, scale: tuple[float
                             ) -> tuple[NDArray, NDArray]:
     """Driveline real parts of ``n`` eigen-analyses labelled afresh, and the rows left unsure.
 
-    ``w`` (n, 6) and ``v`` (n, 6, 6) are numpy.linalg.eig's: the same dgeev as
-    :func:`eigen_decomposition`, its complex vectors assembled from the real packing as
-    :func:`mode_candidates` does. The candidates (Im >= 0), their eq (15) shares and the
-    picks are :func:`mode_candidates` and :func:`label_modes` with no previous modes, the same
-    arithmetic on arrays: each mode takes the candidate in which its coordinate dominates
-    most (the first of equal shares). Where two modes pick the same candidate, the
-    assignment of largest summed share (scipy's optimum, when it is unique) is found by
-    trying every one. A row is left to the scalar path (``unsure``) when two assignments'
-    sums are within rounding of each other or a shape has no (alpha, theta, phi) part.
+    ``w`` (n, 6), ``v`` (n, 6, 6) of numpy.linalg.eig. :func:`mode_candidates` and
+    :func:`label_modes` without previous modes on arrays; where two modes pick the same
+    candidate every assignment is tried. ``unsure``: two assignments within rounding of
+    each other, or a shape with no (alpha, theta, phi) part (for the scalar path).
     """
     n = w.shape[0]
     cand = w.imag >= 0.0  # (n, 6)

@@ -1,15 +1,10 @@
 """The paper's normalised form, eqs (15)-(17), and its compact terms, (A1)-(A20).
 
-``normalise`` scales the exact dimensional linear model into eq (16)'s form,
-M q'' + (C + C_tyre) 2 zeta omega_n q' + (K + K_chain + K_tyre) omega_n^2 q = 0, with
-q = (l_a alpha, R_R0 theta, l_f phi) of eq (15). The scaling divides the alpha, theta and
-phi rows by m_alpha l_a, m_alpha R_c0 and m_alpha l_f: that is the only choice that gives
-eq (17)'s M = diag(1, I_theta, I_phi) with I_theta of (A15), so the eigenvalues are those of
-the dimensional model exactly.
-
-``compact_terms`` evaluates the appendix's symbols, and ``paper_blocks`` builds eq (17)'s
-closed forms as the paper prints them: the Routh-Hurwitz maps of Fig 8 move the normalised
-matrices with them, and the tests set them against the exact linearisation term by term.
+``normalise`` scales the exact linear model into eq (16)'s form in eq (15)'s coordinates
+(rows divided by m_alpha l_a, m_alpha R_c0, m_alpha l_f: the only choice giving eq (17)'s
+M = diag(1, I_theta, I_phi), docs/model.md), the eigenvalues unchanged. ``compact_terms``
+evaluates the appendix's symbols and ``paper_blocks`` eq (17)'s closed forms as printed,
+which the Fig 8 maps move the matrices with.
 """
 
 from __future__ import annotations

@@ -44,10 +44,9 @@ def _assert_equal_to_online(points, p):
         assert batch.ok[i], batch.reasons.get(i)
         assert batch.status[i] == "ok"
         for k in range(3):
-            lam, shape, _ = point.modes[k]
+            lam = point.modes[k][0]
             assert batch.mode_eigenvalues[i, k] == pytest.approx(lam, rel=REL)
             assert batch.real_part[i, k] == pytest.approx(lam.real, rel=REL)
-            np.testing.assert_allclose(batch.mode_shapes[i, k], shape, atol=1e-9)
         np.testing.assert_allclose(np.sort_complex(batch.eigenvalues[i]),
                                    np.sort_complex(point.eigenvalues_re
                                                    + 1j * point.eigenvalues_im),
