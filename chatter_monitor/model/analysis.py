@@ -87,9 +87,7 @@ def onset_fraction(points: list[OperatingPoint], p: MotorcycleParameters) -> flo
     return None
 
 
-# ---------------------------------------------------------------------------------------------
 # Arrays of operating points
-# ---------------------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)

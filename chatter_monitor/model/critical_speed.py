@@ -257,9 +257,7 @@ def full_search(f: Callable[[float], float], speed_range: tuple[float, float],
     return CriticalSpeed(crossing, None, speed_range, current_speed)
 
 
-# ---------------------------------------------------------------------------------------------
 # Arrays of operating points
-# ---------------------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)

@@ -1,13 +1,9 @@
 """Energy flow into the driveline mode, eqs (21)-(24) (paper section 3.3, Fig 6).
 
-In a harmonic motion along the mode, the tyre's oscillating forces F_x, F_y do work on the
-system at the rate F_x V_sx + F_y V_sy, where V_sx = a . q' and V_sy = b . q' are the
-contact point's oscillating virtual velocities, a and b the levers of F_x and F_y in eqs
-(1)-(3) (eq (24)). Over a cycle the mean power is |F||V| cos(offset) / 2: energy flows in
-when the phase offset between force and velocity lies within +-90 deg and is dissipated
-outside. F_x is split into its slip part (C_sigma_x,x sigma_x + C_sigma_y,x sigma_y, the
-camber part C_phi,x phi with it) and its normal-load part (C_Fz,x F_z): the paper finds
-the slip part dissipative (180 deg) and the normal-load part carrying the instability.
+Along the mode the tyre's forces do work at the rate F_x V_sx + F_y V_sy, V_sx = a . q'
+and V_sy = b . q' with a, b the levers of eqs (1)-(3) (eq (24)); the mean power over a cycle
+is |F||V| cos(offset) / 2, energy flowing in while the phase offset is within +-90 deg. F_x
+is split into its slip part (with the camber part) and its normal-load part C_Fz,x F_z.
 """
 
 from __future__ import annotations

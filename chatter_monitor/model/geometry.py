@@ -1,14 +1,9 @@
 """Rear geometry: the chain, eqs (7)-(10), (20), the toroidal tyre, eqs (5), (6), (11), (14), (19).
 
-Every function is one expression of its equation, written once and evaluated with the
-elementary functions ``m`` it is given: numpy (the default) for arrays and complex arguments
-(the tests differentiate them by complex step), :mod:`math` for one point on Python floats
-(the node's cycle). ``p`` is anything carrying the parameters by their names: a
-:class:`~chatter_monitor.model.parameters.MotorcycleParameters` or the linearisation's
-:class:`~chatter_monitor.model.linearisation.Constants`.
-
-Angles: ``alpha`` swingarm angle (positive with the axle below the pivot), ``phi`` roll
-(positive right side down), both in rad. Lengths in m.
+Each function is its equation once, on the elementary functions ``m`` it is given: numpy
+(the default; arrays, complex arguments) or :mod:`math` (one point on floats). ``p`` carries
+the parameters by name (a parameter set or the linearisation's Constants). ``alpha`` > 0
+with the axle below the pivot, ``phi`` > 0 right side down (rad); lengths in m.
 """
 
 from __future__ import annotations
@@ -81,11 +76,8 @@ def chain_length(alpha: ArrayLike, theta: ArrayLike, delta: Any, p: _P,
                  m: ModuleType = np) -> NDArray:
     """l_c(alpha, theta), stretched length of the chain, eq (7), up to a constant.
 
-    theta is the wheel angle relative to the rolling frame, measured against the steady
-    rotation that the (infinite-inertia) front sprocket imposes, so eq (7)'s
-    ``r_p theta_p - r_c theta`` reduces to ``-r_c theta`` plus a constant. The constant,
-    with eq (7)'s psi(0), is absorbed into the free length l_fc, which the equilibrium
-    sets from the chain stretch of eq (20).
+    With theta against the sprocket's imposed rotation, eq (7)'s ``r_p theta_p - r_c theta``
+    is ``-r_c theta`` plus a constant, absorbed in l_fc (docs/model.md).
     """
     # eq (7), constant terms dropped (see docstring)
     return (
@@ -145,10 +137,7 @@ def loaded_radius(z: ArrayLike, phi: ArrayLike, p: _P, m: ModuleType = np) -> ND
 def rolling_radius(z: ArrayLike, phi: ArrayLike, p: _P, m: ModuleType = np) -> NDArray:
     """R_R, the effective rolling radius: eq (5) with only a fraction eta of the deflection.
 
-    The paper leaves the law open (its eta of (A4)-(A7)). A cambered rigid torus rolls on
-    its geometric radius R_r - rho_r + cos(phi) rho_r; a loaded tyre rolls on a radius
-    between its free and loaded ones, so only ``eta`` of the normal deflection counts.
-    At zero camber this is the usual R_R = R_r - eta z.
+    The paper leaves the law open (its eta of (A4)-(A7)); the reading is in docs/model.md.
     """
     return p.R_r - p.rho_r + m.cos(phi) * (p.rho_r - p.eta * z)
 

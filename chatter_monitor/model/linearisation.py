@@ -41,6 +41,7 @@ __all__ = [
     "make_kernels",
     "parameter_values",
     "point_state_matrix",
+    "stacked_parts",
     "stacked_state_matrices",
     "state_entries",
     "state_matrices",
@@ -518,16 +519,21 @@ def stacked_state_matrices(c: Constants, s: Static, k: Kinematic, shape: tuple[i
     return buf.reshape(6, 6, -1).transpose(2, 1, 0)  # (column, row, m) -> (m, row, column)
 
 
-def state_matrices(c: Constants, s: Static, k: Kinematic, shape: tuple[int, ...],
-              ) -> tuple[NDArray, list[list[NDArray]], list[list[NDArray]], list[NDArray]]:
-    """Stacked state matrices (m, 6, 6), m = prod(shape), and their K, C and masses (m,)."""
+def stacked_parts(c: Constants, s: Static, k: Kinematic, shape: tuple[int, ...],
+                  ) -> tuple[list[list[NDArray]], list[list[NDArray]], list[NDArray]]:
+    """K, C and the masses of :func:`stacked_state_matrices`, each entry flat (m,)."""
     def flat(x: Any) -> NDArray:
         return np.broadcast_to(np.asarray(x, dtype=float), shape).ravel()
 
     K, C = stiffness_and_damping(c, s, k)
-    return (stacked_state_matrices(c, s, k, shape), [[flat(x) for x in row] for row in K],
-            [[flat(x) for x in row] for row in C],
+    return ([[flat(x) for x in row] for row in K], [[flat(x) for x in row] for row in C],
             [flat(c.J_alpha), flat(c.J_why), flat(s.J_phi)])
+
+
+def state_matrices(c: Constants, s: Static, k: Kinematic, shape: tuple[int, ...],
+              ) -> tuple[NDArray, list[list[NDArray]], list[list[NDArray]], list[NDArray]]:
+    """Stacked state matrices (m, 6, 6), m = prod(shape), and their K, C and masses (m,)."""
+    return (stacked_state_matrices(c, s, k, shape), *stacked_parts(c, s, k, shape))
 
 
 def linear_model(c: Constants, s: Static, k: Kinematic) -> LinearModel:

@@ -7,7 +7,6 @@ sequence the labels follow the modes (docs/model.md). Reported as ``control.damp
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -28,7 +27,6 @@ __all__ = [
     "Mode",
     "ModeSet",
     "Shape",
-    "driveline_real_parts_by_dominance",
     "eigen_decomposition",
     "eigenvector",
     "label_modes",
@@ -36,7 +34,6 @@ __all__ = [
     "modal_analysis",
     "mode_candidates",
     "mode_set",
-    "track_modes",
 ]
 
 MODE_NAMES = ("bounce", "rear_hop", "driveline")
@@ -113,16 +110,6 @@ def modal_analysis(a: NDArray, scale: Sequence[float], previous: ModeSet | None 
     return mode_set(wr, wi, label_modes(*mode_candidates(wr, wi, vr, (l_a, r_r, l_f)), labels))
 
 
-def track_modes(
-    matrices: Iterable[tuple[NDArray, Sequence[float]]],
-) -> list[ModeSet]:
-    """Label the modes along a sequence of operating points, following each mode."""
-    out: list[ModeSet] = []
-    for a, scale in matrices:
-        out.append(modal_analysis(a, scale, previous=out[-1] if out else None))
-    return out
-
-
 def mode_set(wr: NDArray, wi: NDArray, modes: LabelledModes) -> ModeSet:
     """The :class:`ModeSet` of dgeev's eigenvalues and :func:`label_modes`' picks."""
     named = {name: Mode(name, lam, np.array(shape, dtype=complex))
@@ -136,21 +123,10 @@ def labels_of(modes: ModeSet) -> LabelledModes:
                   float(np.sum(np.abs(m.eigenvector) ** 2))) for m in modes)
 
 
-# ---------------------------------------------------------------------------------------------
 # One point on Python floats: the labels, without building Mode records
-# ---------------------------------------------------------------------------------------------
 
 
 _dgeev = lapack.dgeev
-# the labels on arrays (driveline_real_parts_by_dominance): every assignment of the three
-# modes to three of the six eigenvalues (bounce, rear hop, driveline), and how much better
-# than the next the best one's summed share must be for it to be the assignment solver's
-# optimum too
-_TRIPLES = np.array(list(itertools.permutations(range(6), 3)))
-# ... as indices into a row's (coordinate, candidate) shares
-_TRIPLE_INDEX = (np.array(DOMINANT_DOF)[:, None] * 6 + _TRIPLES.T)
-_ASSIGNMENT_GAP = 1e-12
-
 Shape = tuple[complex, complex, complex]
 LabelledModes = tuple[tuple[complex, Shape, float], ...]
 """Per mode in MODE_NAMES order: its eigenvalue, eq (15) shape (largest component 1) and
@@ -203,44 +179,6 @@ def mode_candidates(wr: NDArray, wi: NDArray, vr: NDArray, scale: tuple[float, f
         norms.append(n2)
         shares.append((m0 * inv, m1 * inv, m2 * inv))
     return values, shapes, norms, shares
-
-
-def driveline_real_parts_by_dominance(w: NDArray, v: NDArray, scale: tuple[float, float, float],
-                            ) -> tuple[NDArray, NDArray]:
-    """Driveline real parts of ``n`` eigen-analyses labelled afresh, and the rows left unsure.
-
-    ``w`` (n, 6), ``v`` (n, 6, 6) of numpy.linalg.eig. :func:`mode_candidates` and
-    :func:`label_modes` without previous modes on arrays; where two modes pick the same
-    candidate every assignment is tried. ``unsure``: two assignments within rounding of
-    each other, or a shape with no (alpha, theta, phi) part (for the scalar path).
-    """
-    n = w.shape[0]
-    cand = w.imag >= 0.0  # (n, 6)
-    # eq (15) shapes (alpha l_a, theta R_R0, phi l_f), the largest magnitude 1, and each
-    # coordinate's share of the norm: (n, coordinate, candidate), _candidates' arithmetic
-    # (the sum of squares is added in coordinate order, as there)
-    a = np.abs(v[:, :3, :] * np.array(scale)[:, None])
-    big = a.max(axis=1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        m = a / big[:, None, :]
-        inv = 1.0 / np.sqrt((m * m).sum(axis=1))
-    shares = np.where(cand[:, None, :], m * inv[:, None, :], -math.inf)
-    picks = shares.argmax(axis=2)  # (n, coordinate)
-    p0, p1, p2 = picks[:, 0], picks[:, 1], picks[:, 2]
-    # a candidate with no (alpha, theta, phi) part: the scalar path divides by zero there
-    unsure = np.zeros(n, dtype=bool) if big.all() else ((big == 0.0) & cand).any(axis=1)
-    shared = ((p0 == p1) | (p1 == p2) | (p0 == p2)) & ~unsure
-    if shared.any():
-        rows = np.flatnonzero(shared)
-        r = np.arange(rows.size)
-        # summed shares of every assignment (bounce, rear hop, driveline: DOMINANT_DOF order)
-        total = shares[rows].reshape(rows.size, 18)[:, _TRIPLE_INDEX].sum(axis=1)
-        best = total.argmax(axis=1)  # the first of equal sums
-        top = total[r, best]
-        total[r, best] = -math.inf
-        unsure[rows] = ~(top - total.max(axis=1) > _ASSIGNMENT_GAP)
-        p1[rows] = _TRIPLES[best, 2]
-    return w.real[np.arange(n), p1], unsure
 
 
 def _assign(cost: list[list[float]]) -> list[int]:

@@ -1,12 +1,9 @@
 """The motorcycle parameter set: every quantity eqs (1)-(20) and the appendix use.
 
-Values are SI (m, kg, s, rad, N). A parameter file is YAML: a flat mapping of the names
-below plus a nested ``tyre:`` mapping of the Magic Formula coefficients. Any value may be
-given with an uncertainty as ``{value: 760e3, sd: 76e3}``; the standard deviations are kept
-in ``MotorcycleParameters.sd`` for the risk analysis and never change the nominal model.
-
-Validation is strict: a missing, unknown, non-numeric, non-finite or non-physical value is
-a ``ParameterError`` that names the file, the key and the value.
+SI values. A parameter file is YAML: the names below and a nested ``tyre:`` mapping; a
+value may carry an uncertainty, ``{value: 760e3, sd: 76e3}`` (kept in ``sd`` for the risk,
+never in the nominal model). A missing, unknown, non-numeric, non-finite or non-physical
+value is a ``ParameterError`` naming the file, the key and the value.
 """
 
 from __future__ import annotations
@@ -218,12 +215,7 @@ def _read_section(
 def parameters_from_mapping(data: object, where: str = "<mapping>") -> MotorcycleParameters:
     """Validate a parsed parameter mapping and build the parameter set.
 
-    Parameters
-    ----------
-    data
-        The parsed YAML document.
-    where
-        Where it came from, for error messages (usually the file path).
+    ``where``: where it came from, for the error messages (usually the file path).
     """
     if not isinstance(data, Mapping):
         raise ParameterError(

@@ -10,6 +10,7 @@ built only when asked for (:attr:`AnalysedPoint.report`).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from functools import cached_property
@@ -34,14 +35,15 @@ from chatter_monitor.model.linearisation import (
     linear_model,
     parameter_values,
     point_state_matrix,
+    stacked_parts,
     stacked_state_matrices,
 )
+from chatter_monitor.model.mode_shapes import stacked_modes
 from chatter_monitor.model.modes import (
     DOF_NAMES,
     MODE_NAMES,
     LabelledModes,
     ModeSet,
-    driveline_real_parts_by_dominance,
     eigen_decomposition,
     label_modes,
     labels_of,
@@ -114,9 +116,7 @@ class PointReport:
                 "chain_branch": "braking" if eq.inputs.delta > 0 else "drive",
                 "loaded_radius": eq.R_c0,
                 "rolling_radius": eq.R_R0,
-                "tyre_gradients": {k: getattr(g, k) for k in (
-                    "c_sx_x", "c_sy_x", "c_fz_x", "c_phi_x",
-                    "c_sx_y", "c_sy_y", "c_fz_y", "c_phi_y")},
+                "tyre_gradients": dataclasses.asdict(g),
             },
             "warnings": [
                 f"measured {k} differs from the one the tyre forces imply by {v:+.1%}"
@@ -203,10 +203,8 @@ class AnalysedPoint:
     def real_parts_at(self, speeds: NDArray) -> NDArray:
         """:meth:`real_part_at` at many speeds at once; NaN where the rolling speed is not > 0.
 
-        The kinematic part on the speed array (every matrix the scalar path's to the bit),
-        one stacked ``numpy.linalg.eig`` and the labels of
-        :func:`~.modes.driveline_real_parts_by_dominance`; a speed whose labels that cannot
-        settle to rounding is redone by :meth:`real_part_at`.
+        The kinematic part on the speed array (every matrix the scalar path's to the bit)
+        and the labels of the array path, :func:`~.mode_shapes.stacked_modes`.
 
         Raises
         ------
@@ -214,45 +212,41 @@ class AnalysedPoint:
             A state matrix is not finite or its eigenvalues did not converge (as
             :meth:`real_part_at` at that speed).
         """
-        return self._real_parts(speeds, *self._grid_matrices(speeds))
+        return self._real_parts(speeds, *self._grid_matrices(speeds), None)
 
     def _real_parts(self, speeds: NDArray, v: NDArray, rows: NDArray | None,
-                    matrices: NDArray | None) -> NDArray:
+                    kin: Kinematic, matrices: NDArray | None, w: NDArray | None) -> NDArray:
         out = np.full(v.shape, math.nan)
-        if matrices is None:
-            return out.reshape(np.shape(speeds))
-        w, vectors = np.linalg.eig(matrices)
-        if w.dtype != complex:  # every eigenvalue of the stack real: eig returns real arrays
-            w, vectors = w.astype(complex), vectors.astype(complex)
-        real, unsure = driveline_real_parts_by_dominance(w, vectors, self.scale)
-        speed_of = v if rows is None else v[rows]
-        for j in np.flatnonzero(unsure).tolist():
-            real[j] = self.real_part_at(float(speed_of[j]))
-        if rows is None:
-            out[:] = real
-        else:
-            out[rows] = real
+        if matrices is not None:
+            n = matrices.shape[0]
+            K, C, masses = stacked_parts(self.c, self.s, kin, (n,))
+            scale = tuple(np.full(n, x) for x in self.scale)
+            out[slice(None) if rows is None else rows] = stacked_modes(
+                matrices, K, C, masses, scale, w)[1][:, 2].real  # type: ignore[arg-type]
         return out.reshape(np.shape(speeds))
 
     def real_parts_unless_stable(self, speeds: NDArray) -> NDArray | None:
-        """:meth:`real_parts_at`, or None where :meth:`clearly_stable_at` (matrices built once)."""
-        v, rows, matrices = self._grid_matrices(speeds)
-        if _clearly_stable(matrices):
+        """:meth:`real_parts_at`, or None where :meth:`clearly_stable_at` (eigenvalues once)."""
+        v, rows, kin, matrices = self._grid_matrices(speeds)
+        w = _eigenvalues(matrices)
+        if w is not None and clearly_stable(w).all():
             return None
-        return self._real_parts(speeds, v, rows, matrices)
+        return self._real_parts(speeds, v, rows, kin, matrices, w)
 
     def clearly_stable_at(self, speeds: NDArray) -> bool:
         """Every mode clearly stable at every solvable speed of ``speeds`` (the shortcut).
 
-        Judged on the stacked eigenvalues alone (no vectors, no labels): every one left of
-        the axis by ``CLEARLY_STABLE`` of its matrix's largest, orders of magnitude above
-        the rounding by which eigvals and eig can differ, so the labelled search would say
-        ``stable_throughout``. False when no speed can be solved or a matrix is not finite.
+        Judged on the stacked eigenvalues alone (no labels): every one left of the axis by
+        ``CLEARLY_STABLE`` of its matrix's largest, orders of magnitude above rounding, so
+        the labelled search would say ``stable_throughout``. False when no speed can be
+        solved or a matrix is not finite.
         """
-        return _clearly_stable(self._grid_matrices(speeds)[2])
+        w = _eigenvalues(self._grid_matrices(speeds)[3])
+        return w is not None and bool(clearly_stable(w).all())
 
-    def _grid_matrices(self, speeds: NDArray) -> tuple[NDArray, NDArray | None, NDArray | None]:
-        """The speeds (flat), the rows of the rolling ones (None: all) and their matrices.
+    def _grid_matrices(self, speeds: NDArray,
+                       ) -> tuple[NDArray, NDArray | None, Kinematic, NDArray | None]:
+        """The speeds (flat), the rows of the rolling ones (None: all), their kinematics, matrices.
 
         A speed whose rolling speed is not positive gets no matrix; None when none rolls.
         """
@@ -274,10 +268,10 @@ class AnalysedPoint:
             # (at v_r = 0, infinite entries) reaches the eigen solver
             rows = np.flatnonzero(rolling)
             if rows.size == 0:
-                return v, rows, None
+                return v, rows, kin, None
             kin = kinematic(v[rows])
         n = v.size if rows is None else rows.size
-        return v, rows, stacked_state_matrices(c, s, kin, (n,))
+        return v, rows, kin, stacked_state_matrices(c, s, kin, (n,))
 
 
 class LazyPointReport(PointReport):
@@ -312,13 +306,7 @@ class LazyPointReport(PointReport):
 
 
 class PointModel:
-    """The analysis of single operating points for one parameter set.
-
-    Parameters
-    ----------
-    p
-        The parameter set (its constants are computed once here).
-    """
+    """The analysis of single operating points for one parameter set (constants built once)."""
 
     def __init__(self, p: MotorcycleParameters) -> None:
         self.params = p
@@ -364,15 +352,14 @@ class PointModel:
         return AnalysedPoint(self, c, op, parts, wr, wi, modes)
 
 
-def _clearly_stable(matrices: NDArray | None) -> bool:
-    """:func:`clearly_stable` of every stacked matrix; False for none or a non-finite one."""
+def _eigenvalues(matrices: NDArray | None) -> NDArray | None:
+    """The stacked matrices' eigenvalues (complex); None for none or a non-finite one."""
     if matrices is None:
-        return False
+        return None
     try:
-        w = np.linalg.eigvals(matrices)
+        return np.linalg.eigvals(matrices).astype(complex, copy=False)
     except np.linalg.LinAlgError:
-        return False  # real_parts_at raises it
-    return bool(clearly_stable(w).all())
+        return None  # real_parts_at raises it
 
 
 def clearly_stable(eigenvalues: NDArray) -> NDArray:

@@ -45,9 +45,7 @@ DEFAULT_RTOL = 1e-12
 VARIABLE_PARAMETERS = ("I_theta", "Phi_c", "nu_x", "xi_R", "sigma", "zeta")
 
 
-# ---------------------------------------------------------------------------------------------
 # Characteristic polynomial
-# ---------------------------------------------------------------------------------------------
 
 
 def _pmul(a: NDArray, b: NDArray) -> NDArray:
@@ -92,9 +90,7 @@ def normalised_characteristic_polynomial(
                                      k_scale * np.asarray(K, dtype=float))
 
 
-# ---------------------------------------------------------------------------------------------
 # Routh array
-# ---------------------------------------------------------------------------------------------
 
 
 def routh_first_column(coeffs: ArrayLike, rtol: float = DEFAULT_RTOL) -> NDArray:
@@ -188,9 +184,7 @@ def routh_hurwitz_stable(coeffs: ArrayLike, rtol: float = DEFAULT_RTOL) -> bool:
     return bool(routh_hurwitz_stable_array(c, rtol))
 
 
-# ---------------------------------------------------------------------------------------------
 # Stability maps in the tyre-gradient plane (paper section 3.4, Fig 8)
-# ---------------------------------------------------------------------------------------------
 
 
 def _tyre_damping(t: CompactTerms) -> NDArray:

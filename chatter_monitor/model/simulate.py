@@ -17,7 +17,7 @@ import time
 from bisect import bisect_right
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, fields
-from typing import TYPE_CHECKING, NamedTuple, Protocol, TypeAlias
+from typing import TYPE_CHECKING, NamedTuple, TypeAlias
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -43,7 +43,6 @@ __all__ = [
     "Constant",
     "OscillationFit",
     "PiecewiseLinear",
-    "RatedInput",
     "Signal",
     "SimulationInputs",
     "SimulationResult",
@@ -58,23 +57,11 @@ STATE_NAMES = ("alpha", "theta", "phi", "alpha_d", "theta_d", "phi_d")
 """The state's components in order; ``_d`` is the time derivative."""
 
 #: Step (s) of the central difference that gives d omega_s/dt and d Omega_fz/dt of an
-#: input that does not know its own rate (see :class:`RatedInput`).
+#: input without a ``rate(t)`` method.
 _RATE_STEP = 1e-5
 
 Signal: TypeAlias = Callable[[float], float]
 """An input as a function of time t (s)."""
-
-
-class RatedInput(Protocol):
-    """An input that knows its own time derivative (used for omega_s and Omega_fz)."""
-
-    def __call__(self, t: float) -> float:
-        """The value at time t (s)."""
-        ...
-
-    def rate(self, t: float) -> float:
-        """The time derivative at time t (s)."""
-        ...
 
 
 @dataclass(frozen=True, slots=True)
@@ -175,14 +162,6 @@ class SimulationInputs:
     def constant(cls, u: SteadyInputs) -> SimulationInputs:
         """Inputs that hold the steady inputs ``u`` (e.g. an equilibrium's) at all times."""
         return cls(**{f.name: Constant(float(getattr(u, f.name))) for f in fields(u)})
-
-    def replace(self, **changes: Signal) -> SimulationInputs:
-        """A copy with some inputs changed (the others are shared, not copied)."""
-        values = {f.name: getattr(self, f.name) for f in fields(self)}
-        unknown = set(changes) - set(values)
-        if unknown:
-            raise TypeError(f"SimulationInputs.replace: unknown input(s) {sorted(unknown)}")
-        return SimulationInputs(**{**values, **changes})
 
     def at(self, t: float) -> SteadyInputs:
         """The steady inputs eqs (1)-(3) see at time t (s)."""

@@ -135,9 +135,7 @@ class PracticalGradients(NamedTuple):
     """C_alpha,y = dFy/dalpha (N/rad)."""
 
 
-# ---------------------------------------------------------------------------------------------
 # The model: numpy ufuncs, so floats, complex numbers and arrays alike
-# ---------------------------------------------------------------------------------------------
 
 
 def sine_argument(c: float, e: float, b_slip: Any, atan: _Fn = math.atan) -> tuple[Any, Any]:
@@ -191,9 +189,7 @@ def theoretical_slips(kappa: Numeric, alpha_slip: Numeric) -> tuple[Any, Any]:
     return -kappa / one_plus, -np.tan(alpha_slip) / one_plus
 
 
-# ---------------------------------------------------------------------------------------------
 # The closed-form forces and gradients: one text for a point (math) and for arrays (numpy)
-# ---------------------------------------------------------------------------------------------
 
 
 class TyreCoefficients(NamedTuple):

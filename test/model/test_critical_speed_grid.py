@@ -14,7 +14,6 @@ from hypothesis import strategies as st
 from scipy.optimize import brentq
 
 from bench.common import on_the_straight
-from chatter_monitor.model import modes
 from chatter_monitor.model.critical_speed import (
     DEFAULT_SPEED_RANGE,
     SAMPLES,
@@ -134,12 +133,6 @@ def test_grid_labels_settle_the_assignment_as_the_scalar_path_does(params, extra
     grid = point.real_parts_at(speeds)
     assert calls == []
     assert grid == pytest.approx(scalar, rel=REL, abs=1e-12)
-    # rows it cannot settle (here: every contested one, the gap made impossible to clear)
-    # are redone by the scalar path, with the same answer
-    monkeypatch.setattr(modes, "_ASSIGNMENT_GAP", math.inf)
-    again = point.real_parts_at(speeds)
-    assert len(calls) == contested
-    assert again == pytest.approx(scalar, rel=REL, abs=1e-12)
 
 
 def test_grid_keeps_the_shape_and_marks_every_unsolvable_speed(params, region):

@@ -6,7 +6,6 @@ from numpy.testing import assert_allclose
 
 from chatter_monitor.model import MODE_NAMES, modal_analysis
 from chatter_monitor.model.linearisation import state_matrix
-from chatter_monitor.model.modes import track_modes
 
 
 def test_mode_figures_follow_their_definitions(region_reports):
@@ -45,7 +44,11 @@ def _rotating_pair(angle: float):
 def test_tracking_keeps_labels_where_mode_shapes_turn_into_each_other():
     angles = np.radians(np.linspace(30.0, 60.0, 31))
     systems = [(_rotating_pair(a), (1.0, 1.0, 1.0)) for a in angles]
-    tracked = [m.driveline.eigenvalue for m in track_modes(systems)]
+    modes = None
+    tracked = []
+    for a, s in systems:  # each point labelled from the previous one's modes
+        modes = modal_analysis(a, s, previous=modes)
+        tracked.append(modes.driveline.eigenvalue)
     fresh = [modal_analysis(a, s).driveline.eigenvalue for a, s in systems]
     # followed along the sequence, the driveline stays on one eigenvalue branch...
     assert np.max(np.abs(np.diff(tracked))) < 0.5

@@ -3,6 +3,7 @@ the limit cycle of unilateral contact, time-varying inputs and the oscillation f
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -141,11 +142,11 @@ def test_constant_inputs_reproduce_the_steady_inputs(params, region):
 def test_replace_changes_only_the_named_inputs(params, region):
     u = analyse(region.points[0], params).equilibrium.inputs
     inputs = SimulationInputs.constant(u)
-    changed = inputs.replace(M_brake=Constant(5.0))
+    changed = dataclasses.replace(inputs, M_brake=Constant(5.0))
     assert changed.at(0.0).M_brake == 5.0
     assert changed.at(0.0).V_fx == u.V_fx
     with pytest.raises(TypeError, match="speed"):
-        inputs.replace(speed=Constant(1.0))
+        dataclasses.replace(inputs, speed=Constant(1.0))
 
 
 def test_piecewise_linear_interpolates_holds_and_knows_its_rate():
@@ -164,8 +165,8 @@ def test_more_speed_at_the_same_wheel_speed_brakes_harder_and_winds_the_chain(pa
     eq = report.equilibrium
     u = eq.inputs
     # V_fx up by 0.5 m/s over 1 s with omega_s held: more longitudinal slip
-    inputs = SimulationInputs.constant(u).replace(
-        V_fx=PiecewiseLinear((0.2, 1.2), (u.V_fx, u.V_fx + 0.5)))
+    inputs = dataclasses.replace(
+        SimulationInputs.constant(u), V_fx=PiecewiseLinear((0.2, 1.2), (u.V_fx, u.V_fx + 0.5)))
     t_end = 3.0
     res = simulate(equilibrium_state(eq), (0.0, t_end), inputs, params,
                    t_eval=np.arange(0.0, t_end, DT))
@@ -199,8 +200,8 @@ def test_deceleration_loads_the_chain_by_the_wheel_inertia(params, region):
     def scaled(value: float):
         return lambda t: value * scale(t)
 
-    inputs = SimulationInputs.constant(u).replace(
-        **{name: scaled(getattr(u, name)) for name in ("V_fx", "V_fy", "Omega_fz", "omega_s")})
+    ramped = {name: scaled(getattr(u, name)) for name in ("V_fx", "V_fy", "Omega_fz", "omega_s")}
+    inputs = dataclasses.replace(SimulationInputs.constant(u), **ramped)
     t_end = 2.0
     res = simulate(equilibrium_state(eq), (0.0, t_end), inputs, params,
                    t_eval=np.arange(0.0, t_end, DT))
