@@ -93,11 +93,6 @@ class Equilibrium:
     consistency: dict[str, float]
     """relative mismatch of measured wheel / lateral speed against the implied ones"""
 
-    @property
-    def q0(self) -> tuple[float, float, float]:
-        """Equilibrium coordinates (alpha0, theta0 = 0, phi0)."""
-        return (self.alpha0, 0.0, self.phi0)
-
 
 class PointEquilibrium(NamedTuple):
     """The equilibrium of one point and its linear model's parts, on Python floats."""

@@ -109,17 +109,6 @@ class RiskReport:
     contributions: dict[str, float]
     """per uncertain parameter, its fraction of var(Re), largest first (sums to 1)"""
 
-    @property
-    def margin(self) -> float:
-        """-mu / s: the nominal real part's distance from the boundary in sds (inf if s = 0)."""
-        if self.real_part_sd == 0.0:
-            return math.copysign(math.inf, -self.real_part) if self.real_part != 0.0 else 0.0
-        return -self.real_part / self.real_part_sd
-
-    def dominant(self, n: int = 5) -> list[tuple[str, float]]:
-        """The ``n`` parameters that carry most of the variance: (name, fraction)."""
-        return list(self.contributions.items())[:n]
-
 
 def chatter_risk(
     op: OperatingPoint,

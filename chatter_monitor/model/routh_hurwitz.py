@@ -178,10 +178,7 @@ def stable_beyond(masses: NDArray, C: NDArray, K: NDArray, shift: NDArray,
 
 def routh_hurwitz_stable(coeffs: ArrayLike, rtol: float = DEFAULT_RTOL) -> bool:
     """Whether every root of one polynomial (highest power first) has a negative real part."""
-    c = np.trim_zeros(np.asarray(coeffs, dtype=float).ravel(), "f")
-    if c.size == 0:
-        raise ValueError("the zero polynomial has no roots to judge")
-    return bool(routh_hurwitz_stable_array(c, rtol))
+    return bool(routh_hurwitz_stable_array(np.ravel(coeffs), rtol))
 
 
 # Stability maps in the tyre-gradient plane (paper section 3.4, Fig 8)

@@ -15,7 +15,7 @@ import itertools
 import math
 import time
 from bisect import bisect_right
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 from typing import TYPE_CHECKING, NamedTuple, TypeAlias
 
@@ -47,7 +47,6 @@ __all__ = [
     "SimulationInputs",
     "SimulationResult",
     "equilibrium_state",
-    "fit_driveline",
     "fit_oscillation",
     "perturbed_state",
     "simulate",
@@ -430,11 +429,3 @@ def fit_oscillation(
         offset=float(off), t0=float(t[0]),
         rms_residual=float(np.sqrt(np.mean((residual(sol.x) * scale) ** 2))),
     )
-
-
-def fit_driveline(
-    result: SimulationResult, window: Sequence[float], f_guess: float
-) -> OscillationFit:
-    """Fit theta' over ``window`` = (t_start, t_end): the driveline once the rear hop has died."""
-    keep = (result.t >= window[0]) & (result.t <= window[1])
-    return fit_oscillation(result.t[keep], result.state("theta_d")[keep], f_guess)

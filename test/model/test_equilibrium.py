@@ -21,7 +21,8 @@ def _all_points(region, extra):
 def test_nonlinear_equations_balance_at_the_equilibrium(params, region, extra_points):
     for op in _all_points(region, extra_points):
         eq = solve_equilibrium(op, params)
-        sources = generalised_forces(eq.q0, (0.0, 0.0, 0.0), eq.inputs, params)
+        sources = generalised_forces((eq.alpha0, 0.0, eq.phi0), (0.0, 0.0, 0.0), eq.inputs,
+                                     params)
         scale = max(float(np.max(np.abs(s))) for s in sources)
         # eqs (1)-(3) with zero velocities and accelerations: the residual is rounding and
         # the tyre inverse's tolerance, against terms of size `scale`
@@ -31,7 +32,8 @@ def test_nonlinear_equations_balance_at_the_equilibrium(params, region, extra_po
 def test_kinematic_slips_reproduce_the_measured_forces(params, region, extra_points):
     for op in _all_points(region, extra_points):
         eq = solve_equilibrium(op, params)
-        fx, fy, fz = contact_forces(eq.q0, (0.0, 0.0, 0.0), eq.inputs, params)
+        fx, fy, fz = contact_forces((eq.alpha0, 0.0, eq.phi0), (0.0, 0.0, 0.0), eq.inputs,
+                                    params)
         assert_allclose([fx, fy, fz], [op.fx, op.fy, op.fz], rtol=1e-9, atol=1e-6)
 
 

@@ -105,7 +105,6 @@ def test_no_uncertainty_gives_the_plain_verdict(sd, index, expected):
     assert report.real_part == analyse(op, P).modes.driveline.real_part
     assert report.band == (report.real_part, report.real_part)
     assert report.contributions == {}
-    assert math.isinf(report.margin)
 
 
 def test_one_parameter_by_hand():
@@ -135,8 +134,7 @@ def test_band_contributions_and_reuse():
     assert sum(shares) == pytest.approx(1.0)
     assert shares == sorted(shares, reverse=True)
     assert set(report.contributions) == set(SMALL_SD)
-    assert report.dominant(1)[0][0] == "k_z"
-    assert report.margin == pytest.approx(-report.real_part / report.real_part_sd)
+    assert next(iter(report.contributions)) == "k_z"
 
 
 def test_coverage_changes_only_the_band():

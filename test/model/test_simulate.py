@@ -20,7 +20,6 @@ from chatter_monitor.model.simulate import (
     PiecewiseLinear,
     SimulationInputs,
     equilibrium_state,
-    fit_driveline,
     fit_oscillation,
     perturbed_state,
     simulate,
@@ -68,7 +67,9 @@ def test_small_oscillation_matches_the_linear_driveline_eigenvalue(params, regio
     assert res.unilateral
     assert np.all(res.fz < 0.0)
     # after 0.2 s the rear hop (~50 1/s) has died out; theta' is then the driveline
-    fit = fit_driveline(res, (0.2, t_end), f_guess=eigenvalue.imag / (2.0 * math.pi))
+    late = res.t >= 0.2
+    f_guess = eigenvalue.imag / (2.0 * math.pi)
+    fit = fit_oscillation(res.t[late], res.state("theta_d")[late], f_guess)
     assert_allclose(fit.frequency_hz, eigenvalue.imag / (2.0 * math.pi), rtol=0.01)
     assert_allclose(fit.growth_rate, eigenvalue.real,
                     atol=max(0.1 * abs(eigenvalue.real), 0.2))
