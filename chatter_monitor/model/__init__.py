@@ -1,14 +1,9 @@
 """The physics core: the paper's 3-DOF rear-driveline model, pure numpy/scipy, no ROS.
 
-Layers, bottom up: ``parameters`` and ``operating_point`` (inputs, one point or arrays),
-``geometry`` (eqs (5)-(11), (14), (19), (20)), ``tyre`` (the Magic Formula, its gradients,
-eq (18)) and ``tyre_inverse``, ``equations`` (the nonlinear eqs (1)-(14)), ``equilibrium``
-(section 2.4), ``linearisation`` (eqs (1)-(14) linearised in closed form), ``modes`` and
-``mode_shapes`` (labelled, tracked modes), ``point_analysis`` (one point a cycle),
-``analysis`` (the path from operating points to a report), ``critical_speed``,
-``sensitivity`` (eqs (25)-(26)), ``risk``, ``energy``, ``normalised`` (eqs (15)-(17)) and
-``routh_hurwitz``, ``simulate``. Nothing here imports the rest of the package: callers pass
-paths or loaded data.
+One module per concept, bottom up from ``parameters``, ``operating_point``, ``geometry``,
+``tyre`` and ``tyre_inverse`` to ``equations``, ``equilibrium``, ``linearisation``, ``modes``,
+the analyses and ``simulate`` (docs/model.md has the map and each equation's place). Nothing
+here imports the rest of the package: callers pass paths or loaded data.
 """
 
 from chatter_monitor.model.analysis import (

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from chatter_monitor.model.equilibrium import Equilibria, solve_equilibria
+from chatter_monitor.model.equilibrium import Equilibria, rolling_failure, solve_equilibria
 from chatter_monitor.model.linearisation import (
     LINEAR_ON_ARRAYS,
     Constants,
@@ -134,11 +134,6 @@ class PointsAnalysis:
             return np.where(mag > 0.0, -self.mode_eigenvalues.real / mag, 1.0)
 
     @property
-    def driveline_real_part(self) -> NDArray:
-        """(n,) the driveline real part (1/s)."""
-        return self.mode_eigenvalues[:, 2].real
-
-    @property
     def stable(self) -> NDArray:
         """(n,) every eigenvalue in the left half-plane (False where not analysed)."""
         return self.ok & np.all(np.nan_to_num(self.eigenvalues.real, nan=1.0) < 0.0, axis=1)
@@ -162,11 +157,10 @@ def analyse_points(ops: OperatingPoints | Sequence[OperatingPoint], p: Motorcycl
     if not rolling.all():
         for k in np.flatnonzero(~rolling).tolist():
             r = int(eqs.rows[k])
-            v_cx0 = float(eqs.ops.speed[k] + kin.yaw_rate[k] * eqs.s.L_R[k] * eqs.s.sin_phi[k])
             status[r] = "solver_failed"
-            reasons[r] = (f"equilibrium: rolling speed {float(kin.v_r[k]):.4g} m/s is not "
-                          f"positive (contact point speed {v_cx0:.4g} m/s, slip "
-                          f"{float(eqs.sx[k]):.4g})")
+            reasons[r] = rolling_failure(float(kin.v_r[k]), float(eqs.ops.speed[k]),
+                                         float(kin.yaw_rate[k]), take_rows(eqs.s, k),
+                                         float(eqs.sx[k]))
         eqs = eqs.take(rolling)
         kin = take_rows(kin, rolling)
     m = len(eqs.rows)

@@ -1,12 +1,10 @@
 """Critical speed and stability margins: how far an operating point is from chatter.
 
 The critical speed (the paper's V_k, Fig 11) is the forward speed at which the driveline's
-real part is zero, the rest of the operating point held (roll, swingarm angle, forces; the
-slips, wheel speed and the steady-turn yaw rate re-derived at each speed). The slip damping
-falls as 1/V, so in the region the driveline is stable below it and unstable above. The
-search samples the real part over a stated range and refines the first stable-to-unstable
-sign change with Brent's method; "no crossing in range" is reported as such, never guessed.
-``speed_margin`` is the critical minus the current speed (m/s), None without a crossing.
+real part is zero, the rest of the operating point held (the slips, wheel speed and
+steady-turn yaw rate re-derived at each speed); in the region the driveline is stable below
+it. The real part is sampled over a stated range and the first stable-to-unstable sign
+change refined by Brent's method; "no crossing in range" is reported as such, never guessed.
 """
 
 from __future__ import annotations

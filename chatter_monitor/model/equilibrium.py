@@ -1,11 +1,9 @@
 """The quasistatic equilibrium behind an operating point (paper section 2.4).
 
-From the measured speed, roll, swingarm angle and tyre forces: the roll joint height (eq (6)
-with eq (11)) or the swingarm angle (eq (19)), the slips that give the measured forces (the
-tyre's inverse), the wheel speed, the chain stretch (eq (20)) and the spring preloads that
-make eqs (1)-(3) balance: :func:`solve_point` for one point on Python floats,
-:func:`solve_equilibria` for arrays of points, both on :mod:`.geometry` and the closed forms
-of :mod:`.linearisation`.
+The roll joint height (eq (6) with eq (11)) or the swingarm angle (eq (19)), the slips that
+give the measured forces, the wheel speed, the chain stretch (eq (20)) and the preloads that
+make eqs (1)-(3) balance: :func:`solve_point` for one point on floats,
+:func:`solve_equilibria` for arrays, on the same geometry and closed forms.
 """
 
 from __future__ import annotations
@@ -48,6 +46,7 @@ __all__ = [
     "equilibrium_record",
     "inconsistent_measurements",
     "rest_residuals",
+    "rolling_failure",
     "solve_equilibria",
     "solve_equilibrium",
     "solve_point",
@@ -178,9 +177,14 @@ def _static(c: Constants, alpha0: Any, phi: Any, z_f: Any, z0: Any, fx: Any, bra
 def check_rolling(kin: Kinematic, speed: float, yaw: float, s: Static, sx: float) -> None:
     """Raise EquilibriumError unless the rolling speed is positive."""
     if not kin.v_r > 0.0:
-        v_cx0 = speed + yaw * s.L_R * s.sin_phi
-        raise EquilibriumError(f"equilibrium: rolling speed {kin.v_r:.4g} m/s is not positive "
-                               f"(contact point speed {v_cx0:.4g} m/s, slip {sx:.4g})")
+        raise EquilibriumError(rolling_failure(kin.v_r, speed, yaw, s, sx))
+
+
+def rolling_failure(v_r: float, speed: float, yaw: float, s: Static, sx: float) -> str:
+    """Why an equilibrium whose rolling speed ``v_r`` is not positive fails."""
+    v_cx0 = speed + yaw * s.L_R * s.sin_phi
+    return (f"equilibrium: rolling speed {v_r:.4g} m/s is not positive (contact point speed "
+            f"{v_cx0:.4g} m/s, slip {sx:.4g})")
 
 
 def equilibrium_record(c: Constants, op: OperatingPoint, e: PointEquilibrium) -> Equilibrium:

@@ -7,12 +7,17 @@ measured force.
 
 from __future__ import annotations
 
+from pathlib import Path
+
+import yaml
+
 __all__ = [
     "EquilibriumError",
     "ModelError",
     "OperatingPointError",
     "ParameterError",
     "TyreInverseError",
+    "read_yaml",
 ]
 
 
@@ -37,3 +42,13 @@ class TyreInverseError(ModelError):
 
 class EquilibriumError(ModelError):
     """The quasistatic equilibrium cannot be completed from the operating point."""
+
+
+def read_yaml(path: Path, what: str, error: type[ModelError]) -> object:
+    """The parsed YAML file ``path`` (a ``what`` file); ``error`` says why it cannot be read."""
+    try:
+        return yaml.safe_load(path.read_text(encoding="utf-8"))
+    except OSError as err:
+        raise error(f"{path}: cannot read {what} file: {err.strerror}") from err
+    except yaml.YAMLError as err:
+        raise error(f"{path}: not valid YAML: {err}") from err

@@ -1,10 +1,7 @@
 """The operating point: what the bike's sensors say about the quasistatic state.
 
-In the paper's SAE convention and SI units: speed V_fx (m/s), roll phi (rad, positive right
-side down), swingarm angle alpha (rad, optional: eq (19) from Fz when absent), the ground's
-force on the rear tyre Fx, Fy, Fz (N; Fz < 0 under load, Fx < 0 braking), and optionally
-yaw rate Omega_fz (rad/s), lateral speed V_fy (m/s), wheel spin speed omega (rad/s) and
-rear brake moment (N m).
+SAE axes, SI units: speed, roll, optional swingarm angle (else eq (19)), the ground's force on
+the rear tyre, and optionally yaw rate, lateral speed, wheel speed and rear brake moment.
 """
 
 from __future__ import annotations
@@ -17,9 +14,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
-import yaml
 
-from chatter_monitor.model.errors import OperatingPointError
+from chatter_monitor.model.errors import OperatingPointError, read_yaml
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
@@ -216,11 +212,5 @@ def operating_point_from_mapping(data: object, where: str = "<mapping>") -> Oper
 def load_operating_point(path: str | Path) -> OperatingPoint:
     """Load an operating point YAML file (keys as the OperatingPoint fields)."""
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as err:
-        raise OperatingPointError(f"{path}: cannot read operating point file: "
-                                  f"{err.strerror}") from err
-    except yaml.YAMLError as err:
-        raise OperatingPointError(f"{path}: not valid YAML: {err}") from err
+    data = read_yaml(path, "operating point", OperatingPointError)
     return operating_point_from_mapping(data, where=str(path))

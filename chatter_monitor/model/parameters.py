@@ -16,9 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from chatter_monitor.model.errors import ParameterError
+from chatter_monitor.model.errors import ParameterError, read_yaml
 from chatter_monitor.model.tyre import TyreParameters
 
 __all__ = [
@@ -253,12 +251,5 @@ def _check_consistency(where: str, p: MotorcycleParameters) -> None:
 def load_parameters(path: str | Path) -> MotorcycleParameters:
     """Load and validate a motorcycle parameter file (YAML)."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as err:
-        raise ParameterError(f"{path}: cannot read parameter file: {err.strerror}") from err
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        raise ParameterError(f"{path}: not valid YAML: {err}") from err
+    data = read_yaml(path, "parameter", ParameterError)
     return parameters_from_mapping(data, where=str(path))

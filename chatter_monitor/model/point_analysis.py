@@ -1,11 +1,9 @@
 """One operating point to labelled modes in tens of microseconds, on Python floats.
 
-The node's path (and :func:`~.analysis.analyse`'s): the equilibrium of :mod:`.equilibrium`
-with the tyre inverse warm-started from the previous cycle, the closed forms of
-:mod:`.linearisation` written straight into the 6x6 state matrix, one LAPACK ``dgeev`` and the
-labels of :func:`~.modes.label_modes`; the driveline real part at other speeds re-evaluating
-only the speed-dependent part, for :mod:`.critical_speed`. The full :class:`PointReport` is
-built only when asked for (:attr:`AnalysedPoint.report`).
+The node's path: the equilibrium with the tyre inverse warm-started from the previous cycle,
+the closed forms written straight into the 6x6 state matrix, one LAPACK ``dgeev`` and the
+labels of :func:`~.modes.label_modes`; the real part at other speeds re-evaluates only the
+speed-dependent part. The full :class:`PointReport` is built only when asked for.
 """
 
 from __future__ import annotations

@@ -6,9 +6,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
-
-from chatter_monitor.model.errors import OperatingPointError
+from chatter_monitor.model.errors import OperatingPointError, read_yaml
 from chatter_monitor.model.operating_point import OperatingPoint, operating_point_from_mapping
 
 __all__ = ["Region", "load_region"]
@@ -25,12 +23,7 @@ class Region:
 def load_region(path: str | Path) -> Region:
     """Load a region file: ``name`` and ``points``, a list of operating point mappings."""
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as err:
-        raise OperatingPointError(f"{path}: cannot read region file: {err.strerror}") from err
-    except yaml.YAMLError as err:
-        raise OperatingPointError(f"{path}: not valid YAML: {err}") from err
+    data = read_yaml(path, "region", OperatingPointError)
     if not isinstance(data, Mapping) or not isinstance(data.get("points"), list):
         raise OperatingPointError(f"{path}: expected a mapping with a 'points' list")
     points = tuple(

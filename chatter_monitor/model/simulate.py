@@ -1,12 +1,9 @@
 """Time integration of the nonlinear eqs (1)-(3), and the fit of a growing or decaying mode.
 
-:func:`simulate` integrates x = (alpha, theta, phi, alpha', theta', phi') with
-``scipy.integrate.solve_ivp`` on :func:`~.equations.accelerations`, the forces the
-linearisation differentiates, so a simulation and an eigenvalue can be set against each
-other. The tyre leaves the ground when z < 0 (unilateral contact, the default), which bounds
-chatter into a limit cycle. The steady inputs are functions of time
-(:class:`SimulationInputs`), so one simulator drives a whole manoeuvre; how eq (2) reads
-then (the spin-rate term) is in docs/model.md.
+:func:`simulate` integrates x = (alpha, theta, phi, alpha', theta', phi') with ``solve_ivp``
+on :func:`~.equations.accelerations` (the forces the linearisation differentiates), the tyre
+leaving the ground when z < 0, which bounds chatter into a limit cycle. The inputs are
+functions of time (:class:`SimulationInputs`; eq (2)'s spin-rate term in docs/model.md).
 """
 
 from __future__ import annotations

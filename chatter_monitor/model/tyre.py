@@ -1,11 +1,8 @@
 """Rear-tyre force model: a simplified motorcycle Magic Formula and its gradients.
 
-SAE axes and the paper's theoretical slips sigma_x = V_sx / V_r (braking: sigma_x > 0,
-Fx < 0), sigma_y = V_sy / V_r; Pacejka's practical slips kappa, alpha (docs/model.md).
-``fz`` is the SAE normal force, negative under load; ``camber`` is the roll angle (rad),
-positive right side down. :func:`tyre_forces` uses analytic numpy operations only, so it
-takes floats, complex numbers and arrays (the tests differentiate it by complex step to check
-the closed-form gradients of :func:`make_tyre_kernels`).
+SAE axes, the paper's theoretical slips (braking: sigma_x > 0, Fx < 0; docs/model.md), ``fz``
+negative under load, ``camber`` the roll angle (rad). :func:`tyre_forces` is analytic numpy
+(floats, complex numbers, arrays: the tests' complex-step check of :func:`make_tyre_kernels`).
 """
 
 from __future__ import annotations
