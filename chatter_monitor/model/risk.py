@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+from scipy import special
 
 from chatter_monitor.model.analysis import analyse, kinematic_at
 from chatter_monitor.model.errors import ModelError, ParameterError
@@ -58,11 +59,9 @@ def _normal_cdf(x: float) -> float:
 
 def normal_quantile(prob: float) -> float:
     """Phi^-1(prob), the standard normal quantile (0 < prob < 1)."""
-    from scipy.special import ndtri
-
     if not 0.0 < prob < 1.0:
         raise ValueError(f"probability must be in (0, 1), got {prob!r}")
-    return float(ndtri(prob))
+    return float(special.ndtri(prob))
 
 
 def uncertain_parameters(p: MotorcycleParameters) -> dict[str, float]:

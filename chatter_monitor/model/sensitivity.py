@@ -211,15 +211,6 @@ def _central_difference(f: Callable[[float], NDArray], tau: float, h: float) -> 
     return (f(tau + h) - f(tau - h)) / (2.0 * h)
 
 
-def _check_names(names: Iterable[str], p: MotorcycleParameters) -> list[str]:
-    known = set(p.scalar_names())
-    names = list(names)
-    unknown = [n for n in names if n not in known]
-    if unknown:
-        raise ParameterError(f"sensitivity: unknown parameter(s): {', '.join(unknown)}")
-    return names
-
-
 def _step(value: float, rel_step: float, scale: float | None) -> float:
     """The finite-difference step: ``rel_step`` times |value|, or times ``scale`` at 0."""
     base = abs(value) if value != 0.0 else (scale if scale and scale > 0.0 else 1.0)
@@ -326,7 +317,10 @@ def driveline_sensitivity(
     """
     if names is None:
         names = [n for n in p.scalar_names() if p.value(n) != 0.0]
-    names = _check_names(names, p)
+    names = list(names)
+    unknown = [n for n in names if n not in p.scalar_names()]
+    if unknown:
+        raise ParameterError(f"sensitivity: unknown parameter(s): {', '.join(unknown)}")
     model = PointModel(p)
     eigenvalue, derivatives = point_sensitivities(
         model, model.analyse(op, previous), names, rel_step, step_scales)

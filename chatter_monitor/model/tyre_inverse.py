@@ -66,14 +66,6 @@ def _branch_limit(d: float, theta: float) -> float:
     return d * math.sin(theta)
 
 
-def _inverse_error(fx: float, fy: float, fz: float, camber: float, why: str) -> TyreInverseError:
-    """The error of :func:`inverse_slips`, naming the operating point and the cause."""
-    return TyreInverseError(
-        f"no tyre slips for fx={fx:.6g} N, fy={fy:.6g} N at fz={fz:.6g} N, "
-        f"camber={camber:.6g} rad: {why}"
-    )
-
-
 def newton_step(a11: Any, a12: Any, a21: Any, a22: Any, det: Any, rx: Any, ry: Any,
                 ) -> tuple[Any, Any]:
     """The Newton step -J^-1 r on the slips, J = [[a11, a12], [a21, a22]], det = det J.
@@ -101,8 +93,9 @@ def inverse_slips(fx: float, fy: float, fz: float, camber: float, p: TyreParamet
     fx, fy, fz, camber, tol = float(fx), float(fy), float(fz), float(camber), float(tol)
 
     def fail(why: str) -> TyreInverseError:
-        """Error naming this call's inputs."""
-        return _inverse_error(fx, fy, fz, camber, why)
+        """Error naming this call's inputs and the cause."""
+        return TyreInverseError(f"no tyre slips for fx={fx:.6g} N, fy={fy:.6g} N at "
+                                f"fz={fz:.6g} N, camber={camber:.6g} rad: {why}")
 
     if not all(map(math.isfinite, (fx, fy, fz, camber))):
         raise fail("non-finite input")
@@ -183,25 +176,16 @@ def inverse_slips(fx: float, fy: float, fz: float, camber: float, p: TyreParamet
         t *= 0.5
     else:
         raise fail("no starting point on the rising branch")
-    def polished(sx: float, sy: float, rx: float, ry: float, a11: float, a12: float,
-                 a21: float, a22: float) -> tuple[float, float]:
-        """One more Newton step past the tolerance, kept if it lowers the residual."""
-        det = a11 * a22 - a12 * a21
-        if det == 0.0 or not math.isfinite(det):
-            return sx, sy
-        dsx, dsy = newton_step(a11, a12, a21, a22, det, rx, ry)
-        sx_new, sy_new = sx + dsx, sy + dsy
-        if 1.0 + sx_new <= 0.0:
-            return sx, sy
-        rx_n, ry_n, *_ = evaluate(sx_new, sy_new)
-        if rx_n * rx_n + ry_n * ry_n < rx * rx + ry * ry:
-            return sx_new, sy_new
-        return sx, sy
+
+    def polished(sx: float, sy: float) -> tuple[float, float]:
+        """The plain Newton's polishing step past the tolerance, where it lowers the residual."""
+        sx_p, sy_p, done, _ = INVERSE_ON_FLOATS.newton(p, c, fx, fy, sx, sy, f_tol)
+        return (sx_p, sy_p) if done else (sx, sy)
 
     norm2 = rx * rx + ry * ry
     for _ in range(max_iterations):
         if norm2 <= f_tol * f_tol:
-            return polished(sx, sy, rx, ry, a11, a12, a21, a22)
+            return polished(sx, sy)
         det = a11 * a22 - a12 * a21
         if not (det != 0.0 and math.isfinite(det)):
             raise fail(f"singular Jacobian at sigma_x={sx:.6g}, sigma_y={sy:.6g} (at the "
@@ -227,7 +211,7 @@ def inverse_slips(fx: float, fy: float, fz: float, camber: float, p: TyreParamet
         sx, sy, norm2 = sx_new, sy_new, norm2_new
         rx, ry, a11, a12, a21, a22 = rx_n, ry_n, b11, b12, b21, b22
     if norm2 <= f_tol * f_tol:
-        return polished(sx, sy, rx, ry, a11, a12, a21, a22)
+        return polished(sx, sy)
     raise fail(f"did not converge in {max_iterations} iterations (residual "
                f"{math.sqrt(norm2):.3g} N > {f_tol:.3g} N); the forces are probably beyond "
                "the combined-slip grip")
