@@ -74,10 +74,7 @@ def analyse_sequence(ops: Iterable[OperatingPoint], p: MotorcycleParameters) -> 
 
 
 def onset_fraction(points: list[OperatingPoint], p: MotorcycleParameters) -> float | None:
-    """Where the driveline first turns unstable, 0..1 along the points, linearly interpolated.
-
-    None when it does not cross from stable to unstable inside the sequence.
-    """
+    """Where the driveline first turns unstable, 0..1 along the points (None: it does not)."""
     real = [r.modes.driveline.real_part for r in analyse_sequence(points, p)]
     where = np.linspace(0.0, 1.0, len(real))
     for i in range(1, len(real)):

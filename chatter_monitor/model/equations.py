@@ -186,10 +186,7 @@ def generalised_forces(
     *,
     unilateral: bool = False,
 ) -> ForceSources:
-    """Right-hand sides of eqs (1)-(3), split by source. Arrays broadcast; complex allowed.
-
-    ``p``: a parameter set or the linearisation's :class:`~.linearisation.Constants`.
-    """
+    """Right-hand sides of eqs (1)-(3) by source; ``p`` a parameter set or the Constants."""
     alpha, theta, phi = (np.asarray(x) for x in q)
     alpha_d, _theta_d, phi_d = (np.asarray(x) for x in qd)
     zero = 0.0 * (alpha + theta + phi + alpha_d + phi_d)

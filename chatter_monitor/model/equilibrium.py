@@ -238,20 +238,14 @@ def _unloaded_springs(c: Constants, op: OperatingPoint, e: PointEquilibrium) -> 
 
 
 def rest_residuals(c: Constants, op: OperatingPoint, e: PointEquilibrium) -> tuple[float, float]:
-    """Eqs (1) and (3) at rest with the springs unloaded: what the preloads balance.
-
-    The preloads are the angles less these over k_s and k_f.
-    """
+    """Eqs (1) and (3) at rest with the springs unloaded: what the preloads balance."""
     forces = generalised_forces((e.alpha0, 0.0, op.roll), (0.0, 0.0, 0.0),
                                 _unloaded_springs(c, op, e), c).total()
     return float(forces[0]), float(forces[2])
 
 
 class Equilibria(NamedTuple):
-    """The equilibria of many operating points and their linear models' static parts.
-
-    Only the rows that could be solved; ``rows`` says which of the input they are.
-    """
+    """The equilibria of the rows that could be solved, and their linear models' static parts."""
 
     rows: NDArray
     """indices into the input of the rows below"""

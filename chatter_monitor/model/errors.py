@@ -1,9 +1,4 @@
-"""Errors raised by the physics core.
-
-A small hierarchy, so that callers can catch the whole core with ``ModelError`` and still
-tell a bad parameter file from a bad operating point or a tyre that cannot give the
-measured force.
-"""
+"""Errors raised by the physics core: ``ModelError`` and what it can be."""
 
 from __future__ import annotations
 
@@ -26,10 +21,7 @@ class ModelError(Exception):
 
 
 class ParameterError(ModelError):
-    """A parameter file or value is missing, malformed or non-physical.
-
-    The message names the file (when there is one), the key and the offending value.
-    """
+    """A parameter file or value is missing, malformed or non-physical (the message says which)."""
 
 
 class OperatingPointError(ModelError):

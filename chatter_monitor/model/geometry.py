@@ -57,10 +57,7 @@ def tangent_length(alpha: ArrayLike, p: _P, m: ModuleType = np) -> NDArray:
 
 
 def sin_chain_angle(alpha: ArrayLike, delta: Any, p: _P, m: ModuleType = np) -> NDArray:
-    """The sine of psi(alpha), eq (8).
-
-    ``delta`` is +1 with the branch loaded by engine braking, -1 in drive.
-    """
+    """The sine of psi(alpha), eq (8); ``delta`` +1 with engine braking, -1 in drive."""
     d2 = sprocket_distance_sq(alpha, p, m)
     # eq (8)
     return (m.sqrt(d2 - (p.r_p - p.r_c) ** 2) * p.l_p * m.sin(p.beta_p - alpha)

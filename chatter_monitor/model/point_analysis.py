@@ -273,11 +273,7 @@ class AnalysedPoint:
 
 
 class LazyPointReport(PointReport):
-    """The :class:`PointReport` of a :class:`AnalysedPoint`, each part built on first use.
-
-    Behaves as a ``PointReport``; built from its point, so ``dataclasses.replace`` does not
-    apply to it.
-    """
+    """The :class:`PointReport` of a :class:`AnalysedPoint`, each part built on first use."""
 
     def __init__(self, point: AnalysedPoint) -> None:
         object.__setattr__(self, "_point", point)
@@ -361,8 +357,5 @@ def _eigenvalues(matrices: NDArray | None) -> NDArray | None:
 
 
 def clearly_stable(eigenvalues: NDArray) -> NDArray:
-    """Per stacked matrix ((m, 6) eigenvalues): every one left of the axis by the margin.
-
-    The shortcut's test, for one point's speed grid and for the array search alike.
-    """
+    """Per stacked matrix ((m, 6) eigenvalues): every one left of the axis by the margin."""
     return eigenvalues.real.max(axis=1) < -CLEARLY_STABLE * np.abs(eigenvalues).max(axis=1)

@@ -136,21 +136,18 @@ def chatter_risk(
         raise ValueError(f"coverage must be in (0, 1), got {coverage!r}")
     uncertain = uncertain_parameters(p)
 
-    if not uncertain and sensitivities is None:
+    have = {} if sensitivities is None else sensitivities.parameters
+    missing = [n for n in uncertain if n not in have]
+    if sensitivities is None and not uncertain:
         real_part = analyse(op, p, previous=previous).modes.driveline.real_part
-        derivatives: dict[str, float] = {}
-    else:
-        have = sensitivities.parameters if sensitivities is not None else {}
-        missing = [n for n in uncertain if n not in have]
-        if sensitivities is None or missing:
-            # a zero-valued parameter is stepped on the scale of its sd
-            extra = driveline_sensitivity(op, p, missing, step_scales=uncertain,
-                                          previous=previous)
-            real_part = extra.real_part
-            have = {**have, **extra.parameters}
-        if sensitivities is not None:
-            real_part = sensitivities.real_part
-        derivatives = {n: have[n].real_derivative for n in uncertain}  # eq (26)
+    elif sensitivities is None or missing:
+        # a zero-valued parameter is stepped on the scale of its sd
+        extra = driveline_sensitivity(op, p, missing, step_scales=uncertain, previous=previous)
+        real_part = extra.real_part
+        have = {**have, **extra.parameters}
+    if sensitivities is not None:
+        real_part = sensitivities.real_part
+    derivatives = {n: have[n].real_derivative for n in uncertain}  # eq (26)
 
     # first-order propagation, independent parameters
     terms = {n: derivatives[n] * uncertain[n] for n in uncertain}
