@@ -219,8 +219,9 @@ class AnalysedPoint:
             n = matrices.shape[0]
             K, C, masses = stacked_parts(self.c, self.s, kin, (n,))
             scale = tuple(np.full(n, x) for x in self.scale)
-            out[slice(None) if rows is None else rows] = stacked_modes(
-                matrices, K, C, masses, scale, w)[1][:, 2].real  # type: ignore[arg-type]
+            with np.errstate(all="ignore"):  # a matrix far out of range labels as NaN, quietly
+                out[slice(None) if rows is None else rows] = stacked_modes(
+                    matrices, K, C, masses, scale, w)[1][:, 2].real  # type: ignore[arg-type]
         return out.reshape(np.shape(speeds))
 
     def real_parts_unless_stable(self, speeds: NDArray) -> NDArray | None:
