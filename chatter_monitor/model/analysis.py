@@ -11,12 +11,11 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from chatter_monitor.model.equilibrium import Equilibria, solve_equilibria
+from chatter_monitor.model.equilibrium import Equilibria, rolling_failure, solve_equilibria
 from chatter_monitor.model.linearisation import (
     LINEAR_ON_ARRAYS,
     Constants,
@@ -24,7 +23,7 @@ from chatter_monitor.model.linearisation import (
     constants,
     state_matrices,
 )
-from chatter_monitor.model.mode_shapes import ShapeSource, stacked_modes
+from chatter_monitor.model.mode_shapes import stacked_modes
 from chatter_monitor.model.operating_point import OperatingPoints, take_rows
 from chatter_monitor.model.point_analysis import (
     CLEARLY_STABLE,
@@ -75,10 +74,7 @@ def analyse_sequence(ops: Iterable[OperatingPoint], p: MotorcycleParameters) -> 
 
 
 def onset_fraction(points: list[OperatingPoint], p: MotorcycleParameters) -> float | None:
-    """Where the driveline first turns unstable, 0..1 along the points, linearly interpolated.
-
-    None when it does not cross from stable to unstable inside the sequence.
-    """
+    """Where the driveline first turns unstable, 0..1 along the points (None: it does not)."""
     real = [r.modes.driveline.real_part for r in analyse_sequence(points, p)]
     where = np.linspace(0.0, 1.0, len(real))
     for i in range(1, len(real)):
@@ -88,9 +84,7 @@ def onset_fraction(points: list[OperatingPoint], p: MotorcycleParameters) -> flo
     return None
 
 
-# ---------------------------------------------------------------------------------------------
 # Arrays of operating points
-# ---------------------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
@@ -118,18 +112,6 @@ class PointsAnalysis:
     """wheel spin speed (rad/s)"""
     equilibria: Equilibria = field(repr=False, compare=False)
     """the analysed rows' (``ok``) equilibria, for their real parts at other speeds"""
-    _shapes: ShapeSource = field(repr=False, compare=False)
-    _rows: NDArray = field(repr=False, compare=False)
-
-    @cached_property
-    def mode_shapes(self) -> NDArray:
-        """(n, 3, 3) complex eq (15) shapes [row, mode, dof], largest component 1."""
-        shapes = self._shapes.shapes()
-        if shapes.shape[0] == len(self.ok):
-            return shapes
-        out = np.full((len(self.ok), 3, 3), complex(math.nan, math.nan))
-        out[self._rows] = shapes
-        return out
 
     @property
     def real_part(self) -> NDArray:
@@ -149,11 +131,6 @@ class PointsAnalysis:
             return np.where(mag > 0.0, -self.mode_eigenvalues.real / mag, 1.0)
 
     @property
-    def driveline_real_part(self) -> NDArray:
-        """(n,) the driveline real part (1/s)."""
-        return self.mode_eigenvalues[:, 2].real
-
-    @property
     def stable(self) -> NDArray:
         """(n,) every eigenvalue in the left half-plane (False where not analysed)."""
         return self.ok & np.all(np.nan_to_num(self.eigenvalues.real, nan=1.0) < 0.0, axis=1)
@@ -163,17 +140,8 @@ def analyse_points(ops: OperatingPoints | Sequence[OperatingPoint], p: Motorcycl
                    ) -> PointsAnalysis:
     """Analyse every operating point (:func:`analyse` with ``previous=None``), on arrays.
 
-    The equilibria of :func:`~.equilibrium.solve_equilibria`, the closed-form linear model
-    of :mod:`.linearisation` on numpy arrays, one stacked ``(n, 6, 6)`` state matrix and the
-    labelled modes of :func:`~.mode_shapes.stacked_modes`: the numbers of the node's
-    :class:`~.point_analysis.PointModel` to rounding (the tests check them at 1e-9).
-
-    Parameters
-    ----------
-    ops
-        The points, as :class:`OperatingPoints` or a sequence of :class:`OperatingPoint`.
-    p
-        The parameter set.
+    :func:`~.equilibrium.solve_equilibria`, the closed forms on arrays and
+    :func:`~.mode_shapes.stacked_modes`: the node's numbers to rounding (tested at 1e-9).
     """
     if not isinstance(ops, OperatingPoints):
         ops = OperatingPoints.from_points(list(ops))
@@ -186,16 +154,15 @@ def analyse_points(ops: OperatingPoints | Sequence[OperatingPoint], p: Motorcycl
     if not rolling.all():
         for k in np.flatnonzero(~rolling).tolist():
             r = int(eqs.rows[k])
-            v_cx0 = float(eqs.ops.speed[k] + kin.yaw_rate[k] * eqs.s.L_R[k] * eqs.s.sin_phi[k])
             status[r] = "solver_failed"
-            reasons[r] = (f"equilibrium: rolling speed {float(kin.v_r[k]):.4g} m/s is not "
-                          f"positive (contact point speed {v_cx0:.4g} m/s, slip "
-                          f"{float(eqs.sx[k]):.4g})")
+            reasons[r] = rolling_failure(float(kin.v_r[k]), float(eqs.ops.speed[k]),
+                                         float(kin.yaw_rate[k]), take_rows(eqs.s, k),
+                                         float(eqs.sx[k]))
         eqs = eqs.take(rolling)
         kin = take_rows(kin, rolling)
     m = len(eqs.rows)
     a, K, C, masses = state_matrices(c, eqs.s, kin, (m,))
-    w, mv, shapes = stacked_modes(a, K, C, masses, eqs.scale)
+    w, mv = stacked_modes(a, K, C, masses, eqs.scale)
     ok = status == "ok"
     alpha0, sx, sy, omega = eqs.alpha0, eqs.sx, eqs.sy, kin.omega
     if m < n:  # NaN rows for the points not analysed
@@ -207,7 +174,7 @@ def analyse_points(ops: OperatingPoints | Sequence[OperatingPoint], p: Motorcycl
         w, mv, alpha0, sx, sy, omega = out
     return PointsAnalysis(ok=ok, status=status, reasons=reasons, eigenvalues=w,
                          mode_eigenvalues=mv, alpha0=alpha0, sigma_x0=sx, sigma_y0=sy,
-                         omega0=omega, equilibria=eqs, _shapes=shapes, _rows=eqs.rows)
+                         omega0=omega, equilibria=eqs)
 
 
 def kinematic_at(c: Constants, eqs: Equilibria, speed: NDArray) -> Kinematic:
@@ -236,17 +203,11 @@ def driveline_real_parts(c: Constants, eqs: Equilibria, speed: NDArray) -> NDArr
 
 def driveline_real_parts_unless_stable(c: Constants, eqs: Equilibria, speed: NDArray,
                                        shortcut: bool = True) -> tuple[NDArray, NDArray]:
-    """:func:`driveline_real_parts` but for the rows (of (m, k) speeds) clearly stable.
+    """:func:`driveline_real_parts`, but NaN for the rows (of (m, k) speeds) clearly stable.
 
-    The node's shortcut of the full search
-    (:meth:`~.point_analysis.AnalysedPoint.clearly_stable_at`) on a grid of points: a row
-    whose every rolling speed has every eigenvalue clearly stable needs no labels (its
-    search says ``stable_throughout`` either way); its real parts are left NaN. Returns
-    the real parts and those rows ((m,) bool; none without ``shortcut``).
-
-    A row is first judged without eigenvalues: every root left of ``CLEARLY_STABLE``
-    times a bound on the largest (the state matrix's row-sum norm) by Routh-Hurwitz
-    (:func:`~.routh_hurwitz.stable_beyond`); the rest by their eigenvalues.
+    The node's shortcut on a grid of points; returns the real parts and those rows ((m,)
+    bool). A row is judged first by Routh-Hurwitz (every root left of ``CLEARLY_STABLE``
+    times the row-sum norm, :func:`~.routh_hurwitz.stable_beyond`), then by its eigenvalues.
     """
     kin = kinematic_at(c, eqs, speed)
     two = speed.ndim == 2
@@ -257,7 +218,7 @@ def driveline_real_parts_unless_stable(c: Constants, eqs: Equilibria, speed: NDA
     with np.errstate(invalid="ignore"):
         rolling = np.broadcast_to(kin.v_r, shape) > 0.0
     if not (shortcut and two):
-        _, mv, _ = stacked_modes(a, K, C, masses, scale)  # type: ignore[arg-type]
+        _, mv = stacked_modes(a, K, C, masses, scale)  # type: ignore[arg-type]
         return np.where(rolling, mv[:, 2].real.reshape(shape), math.nan), np.zeros(0, bool)
     m, k = shape
     with np.errstate(all="ignore"):
@@ -286,7 +247,7 @@ def driveline_real_parts_unless_stable(c: Constants, eqs: Equilibria, speed: NDA
             if keep.size < rest.size:
                 grid = _grid_rows(keep, k, *grid)
                 w = w.reshape(rest.size, k, -1)[keep].reshape(keep.size * k, -1)
-            _, mv, _ = stacked_modes(*grid, w)  # type: ignore[arg-type]
+            _, mv = stacked_modes(*grid, w)  # type: ignore[arg-type]
             done = rest[keep]
             real[done] = np.where(rolling[done], mv[:, 2].real.reshape(done.size, k), math.nan)
     return real, stable

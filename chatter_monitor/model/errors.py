@@ -1,11 +1,10 @@
-"""Errors raised by the physics core.
-
-A small hierarchy, so that callers can catch the whole core with ``ModelError`` and still
-tell a bad parameter file from a bad operating point or a tyre that cannot give the
-measured force.
-"""
+"""Errors raised by the physics core: ``ModelError`` and what it can be."""
 
 from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
 
 __all__ = [
     "EquilibriumError",
@@ -13,6 +12,7 @@ __all__ = [
     "OperatingPointError",
     "ParameterError",
     "TyreInverseError",
+    "read_yaml",
 ]
 
 
@@ -21,10 +21,7 @@ class ModelError(Exception):
 
 
 class ParameterError(ModelError):
-    """A parameter file or value is missing, malformed or non-physical.
-
-    The message names the file (when there is one), the key and the offending value.
-    """
+    """A parameter file or value is missing, malformed or non-physical (the message says which)."""
 
 
 class OperatingPointError(ModelError):
@@ -37,3 +34,13 @@ class TyreInverseError(ModelError):
 
 class EquilibriumError(ModelError):
     """The quasistatic equilibrium cannot be completed from the operating point."""
+
+
+def read_yaml(path: Path, what: str, error: type[ModelError]) -> object:
+    """The parsed YAML file ``path`` (a ``what`` file); ``error`` says why it cannot be read."""
+    try:
+        return yaml.safe_load(path.read_text(encoding="utf-8"))
+    except OSError as err:
+        raise error(f"{path}: cannot read {what} file: {err.strerror}") from err
+    except yaml.YAMLError as err:
+        raise error(f"{path}: not valid YAML: {err}") from err

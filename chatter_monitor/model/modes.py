@@ -1,19 +1,12 @@
-"""Modes of the linear model: eigenvalues, eigenvectors, labels and tracking.
+"""Modes of the linear model: eigenvalues, eigenvectors, labels and tracking (section 3.2).
 
-The 6x6 first-order system has three modes. They are labelled from their eigenvectors
-expressed in the paper's normalised coordinates, eq (15): (l_a alpha, R_R0 theta, l_f phi),
-so that the three components are comparable lengths. ``bounce`` is the roll-dominated
-pseudo-mode, ``rear_hop`` the swingarm-dominated one and ``driveline`` the wheel-spin one
-(paper section 3.2). Along a sequence of operating points the labels follow the modes by
-eigenvector likeness and eigenvalue proximity, so they do not swap where two frequencies
-come close.
-
-Reported per mode as ``control.damp`` does: damped frequency (Hz), damping ratio, real part.
+Labelled from the eigenvectors in eq (15)'s coordinates (l_a alpha, R_R0 theta, l_f phi):
+``bounce`` roll-dominated, ``rear_hop`` swingarm-dominated, ``driveline`` wheel-spin; along a
+sequence the labels follow the modes (docs/model.md). Reported as ``control.damp`` does.
 """
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -34,7 +27,6 @@ __all__ = [
     "Mode",
     "ModeSet",
     "Shape",
-    "driveline_real_parts_by_dominance",
     "eigen_decomposition",
     "eigenvector",
     "label_modes",
@@ -42,7 +34,6 @@ __all__ = [
     "modal_analysis",
     "mode_candidates",
     "mode_set",
-    "track_modes",
 ]
 
 MODE_NAMES = ("bounce", "rear_hop", "driveline")
@@ -108,32 +99,15 @@ class ModeSet:
 
 
 def modal_analysis(a: NDArray, scale: Sequence[float], previous: ModeSet | None = None) -> ModeSet:
-    """Eigen-analyse the state matrix and label its modes.
+    """Eigen-analyse the (6, 6) state matrix and label its modes.
 
-    Parameters
-    ----------
-    a
-        (6, 6) state matrix for x = (alpha, theta, phi, alpha', theta', phi').
-    scale
-        (l_a, R_R0, l_f): the lengths of eq (15) that make the coordinates comparable.
-    previous
-        The modes of a neighbouring operating point: labels then follow them (tracking)
-        instead of being read afresh from the dominant coordinate.
+    ``scale``: eq (15)'s (l_a, R_R0, l_f). ``previous``: a neighbour's modes, which the
+    labels then follow (tracking) instead of reading the dominant coordinate afresh.
     """
     wr, wi, vr = eigen_decomposition(np.array(a, dtype=float, order="F"))
     l_a, r_r, l_f = (float(x) for x in scale)
     labels = None if previous is None else labels_of(previous)
     return mode_set(wr, wi, label_modes(*mode_candidates(wr, wi, vr, (l_a, r_r, l_f)), labels))
-
-
-def track_modes(
-    matrices: Iterable[tuple[NDArray, Sequence[float]]],
-) -> list[ModeSet]:
-    """Label the modes along a sequence of operating points, following each mode."""
-    out: list[ModeSet] = []
-    for a, scale in matrices:
-        out.append(modal_analysis(a, scale, previous=out[-1] if out else None))
-    return out
 
 
 def mode_set(wr: NDArray, wi: NDArray, modes: LabelledModes) -> ModeSet:
@@ -149,21 +123,10 @@ def labels_of(modes: ModeSet) -> LabelledModes:
                   float(np.sum(np.abs(m.eigenvector) ** 2))) for m in modes)
 
 
-# ---------------------------------------------------------------------------------------------
 # One point on Python floats: the labels, without building Mode records
-# ---------------------------------------------------------------------------------------------
 
 
 _dgeev = lapack.dgeev
-# the labels on arrays (driveline_real_parts_by_dominance): every assignment of the three
-# modes to three of the six eigenvalues (bounce, rear hop, driveline), and how much better
-# than the next the best one's summed share must be for it to be the assignment solver's
-# optimum too
-_TRIPLES = np.array(list(itertools.permutations(range(6), 3)))
-# ... as indices into a row's (coordinate, candidate) shares
-_TRIPLE_INDEX = (np.array(DOMINANT_DOF)[:, None] * 6 + _TRIPLES.T)
-_ASSIGNMENT_GAP = 1e-12
-
 Shape = tuple[complex, complex, complex]
 LabelledModes = tuple[tuple[complex, Shape, float], ...]
 """Per mode in MODE_NAMES order: its eigenvalue, eq (15) shape (largest component 1) and
@@ -216,49 +179,6 @@ def mode_candidates(wr: NDArray, wi: NDArray, vr: NDArray, scale: tuple[float, f
         norms.append(n2)
         shares.append((m0 * inv, m1 * inv, m2 * inv))
     return values, shapes, norms, shares
-
-
-def driveline_real_parts_by_dominance(w: NDArray, v: NDArray, scale: tuple[float, float, float],
-                            ) -> tuple[NDArray, NDArray]:
-    """Driveline real parts of ``n`` eigen-analyses labelled afresh, and the rows left unsure.
-
-    ``w`` (n, 6) and ``v`` (n, 6, 6) are numpy.linalg.eig's: the same dgeev as
-    :func:`eigen_decomposition`, its complex vectors assembled from the real packing as
-    :func:`mode_candidates` does. The candidates (Im >= 0), their eq (15) shares and the
-    picks are :func:`mode_candidates` and :func:`label_modes` with no previous modes, the same
-    arithmetic on arrays: each mode takes the candidate in which its coordinate dominates
-    most (the first of equal shares). Where two modes pick the same candidate, the
-    assignment of largest summed share (scipy's optimum, when it is unique) is found by
-    trying every one. A row is left to the scalar path (``unsure``) when two assignments'
-    sums are within rounding of each other or a shape has no (alpha, theta, phi) part.
-    """
-    n = w.shape[0]
-    cand = w.imag >= 0.0  # (n, 6)
-    # eq (15) shapes (alpha l_a, theta R_R0, phi l_f), the largest magnitude 1, and each
-    # coordinate's share of the norm: (n, coordinate, candidate), _candidates' arithmetic
-    # (the sum of squares is added in coordinate order, as there)
-    a = np.abs(v[:, :3, :] * np.array(scale)[:, None])
-    big = a.max(axis=1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        m = a / big[:, None, :]
-        inv = 1.0 / np.sqrt((m * m).sum(axis=1))
-    shares = np.where(cand[:, None, :], m * inv[:, None, :], -math.inf)
-    picks = shares.argmax(axis=2)  # (n, coordinate)
-    p0, p1, p2 = picks[:, 0], picks[:, 1], picks[:, 2]
-    # a candidate with no (alpha, theta, phi) part: the scalar path divides by zero there
-    unsure = np.zeros(n, dtype=bool) if big.all() else ((big == 0.0) & cand).any(axis=1)
-    shared = ((p0 == p1) | (p1 == p2) | (p0 == p2)) & ~unsure
-    if shared.any():
-        rows = np.flatnonzero(shared)
-        r = np.arange(rows.size)
-        # summed shares of every assignment (bounce, rear hop, driveline: DOMINANT_DOF order)
-        total = shares[rows].reshape(rows.size, 18)[:, _TRIPLE_INDEX].sum(axis=1)
-        best = total.argmax(axis=1)  # the first of equal sums
-        top = total[r, best]
-        total[r, best] = -math.inf
-        unsure[rows] = ~(top - total.max(axis=1) > _ASSIGNMENT_GAP)
-        p1[rows] = _TRIPLES[best, 2]
-    return w.real[np.arange(n), p1], unsure
 
 
 def _assign(cost: list[list[float]]) -> list[int]:

@@ -1,12 +1,9 @@
 """The motorcycle parameter set: every quantity eqs (1)-(20) and the appendix use.
 
-Values are SI (m, kg, s, rad, N). A parameter file is YAML: a flat mapping of the names
-below plus a nested ``tyre:`` mapping of the Magic Formula coefficients. Any value may be
-given with an uncertainty as ``{value: 760e3, sd: 76e3}``; the standard deviations are kept
-in ``MotorcycleParameters.sd`` for the risk analysis and never change the nominal model.
-
-Validation is strict: a missing, unknown, non-numeric, non-finite or non-physical value is
-a ``ParameterError`` that names the file, the key and the value.
+SI values. A parameter file is YAML: the names below and a nested ``tyre:`` mapping; a
+value may carry an uncertainty, ``{value: 760e3, sd: 76e3}`` (kept in ``sd`` for the risk,
+never in the nominal model). A missing, unknown, non-numeric, non-finite or non-physical
+value is a ``ParameterError`` naming the file, the key and the value.
 """
 
 from __future__ import annotations
@@ -19,9 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from chatter_monitor.model.errors import ParameterError
+from chatter_monitor.model.errors import ParameterError, read_yaml
 from chatter_monitor.model.tyre import TyreParameters
 
 __all__ = [
@@ -107,6 +102,16 @@ class MotorcycleParameters:
         if tyre_changes:
             own["tyre"] = dataclasses.replace(self.tyre, **tyre_changes)
         return dataclasses.replace(self, **own)
+
+    @property
+    def m_a(self) -> float:
+        """m_wh + eta_sa m_sa, the mass the swingarm carries at its axle (kg)."""
+        return self.m_wh + self.eta_sa * self.m_sa
+
+    @property
+    def m_t(self) -> float:
+        """m_wh + m_sa + eta_fr m_fr, the mass of eq (3)'s gravity term (kg)."""
+        return self.m_wh + self.m_sa + self.eta_fr * self.m_fr
 
     def value(self, name: str) -> float:
         """The value of a scalar parameter by name (``tyre.kx0`` for the tyre's)."""
@@ -208,12 +213,7 @@ def _read_section(
 def parameters_from_mapping(data: object, where: str = "<mapping>") -> MotorcycleParameters:
     """Validate a parsed parameter mapping and build the parameter set.
 
-    Parameters
-    ----------
-    data
-        The parsed YAML document.
-    where
-        Where it came from, for error messages (usually the file path).
+    ``where``: where it came from, for the error messages (usually the file path).
     """
     if not isinstance(data, Mapping):
         raise ParameterError(
@@ -251,12 +251,5 @@ def _check_consistency(where: str, p: MotorcycleParameters) -> None:
 def load_parameters(path: str | Path) -> MotorcycleParameters:
     """Load and validate a motorcycle parameter file (YAML)."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as err:
-        raise ParameterError(f"{path}: cannot read parameter file: {err.strerror}") from err
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        raise ParameterError(f"{path}: not valid YAML: {err}") from err
+    data = read_yaml(path, "parameter", ParameterError)
     return parameters_from_mapping(data, where=str(path))

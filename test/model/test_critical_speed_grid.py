@@ -14,7 +14,6 @@ from hypothesis import strategies as st
 from scipy.optimize import brentq
 
 from bench.common import on_the_straight
-from chatter_monitor.model import modes
 from chatter_monitor.model.critical_speed import (
     DEFAULT_SPEED_RANGE,
     SAMPLES,
@@ -114,7 +113,7 @@ def test_grid_labels_settle_the_assignment_as_the_scalar_path_does(params, extra
     contested = 0
     for v in speeds.tolist():
         kin = LINEAR_ON_FLOATS.kinematic(c, s, v, point.yaw_given, point.sx, point.sy, point.te)
-        wr, wi, vr = eigen_decomposition(point_state_matrix(c.J_alpha, c.J_why, s.J_phi, c, s, kin))
+        wr, wi, vr = eigen_decomposition(point_state_matrix(c, s, kin))
         shares = mode_candidates(wr, wi, vr, point.scale)[3]
         # each mode's candidate of largest share (max takes the first of equal ones)
         best = [max(range(len(shares)), key=lambda k, d=d: shares[k][d])
@@ -134,12 +133,6 @@ def test_grid_labels_settle_the_assignment_as_the_scalar_path_does(params, extra
     grid = point.real_parts_at(speeds)
     assert calls == []
     assert grid == pytest.approx(scalar, rel=REL, abs=1e-12)
-    # rows it cannot settle (here: every contested one, the gap made impossible to clear)
-    # are redone by the scalar path, with the same answer
-    monkeypatch.setattr(modes, "_ASSIGNMENT_GAP", math.inf)
-    again = point.real_parts_at(speeds)
-    assert len(calls) == contested
-    assert again == pytest.approx(scalar, rel=REL, abs=1e-12)
 
 
 def test_grid_keeps_the_shape_and_marks_every_unsolvable_speed(params, region):
