@@ -1,16 +1,9 @@
 """MCAP storage read with the mcap library chunk by chunk, past the chunks that are damaged.
 
-rosbags stops at the first chunk it cannot read (a checksum mismatch) and cannot open a file
-without its footer (a recording cut short). Here each storage file's chunks are listed from
-its summary's chunk index when the summary survives, else from one pass over the file's
-records up to where it breaks off (the chunk records and the message indexes after each,
-as the mcap library's ``StreamReader`` reads them). Each chunk is then read on its own
-(``Chunk`` record, decompressed and CRC-checked by ``breakup_chunk``), so a damaged chunk
-is skipped and the chunks after it are still read. A lost chunk's time range and its
-messages per topic come from its chunk index and message indexes where they survive.
-
-Messages come out in log-time order: chunks in order of their first message, merged where
-they overlap. Every record is read by the mcap library; nothing here parses MCAP bytes.
+Each file's chunks are listed from its summary's chunk index, or without a summary from one
+pass over its records up to where it breaks off; each chunk is then read (and CRC-checked) on
+its own, so a damaged one is skipped and what it held is known from its indexes where they
+survive. Messages come out in log-time order. Every record is read by the mcap library.
 """
 
 from __future__ import annotations
@@ -28,7 +21,7 @@ from mcap.records import Channel, Chunk, Message, MessageIndex, Metadata, Schema
 from mcap.stream_reader import CRCValidationError, StreamReader, breakup_chunk
 
 if TYPE_CHECKING:
-    from collections.abc import Collection, Iterator
+    from collections.abc import Callable, Collection, Iterator
     from pathlib import Path
 
 __all__ = ["LostSpan", "McapFile", "McapStorage", "NotMcapError", "RawMessage", "TopicSpan"]
@@ -60,6 +53,11 @@ class TopicSpan(NamedTuple):
     count: int
     first_ns: int
     last_ns: int
+
+
+def _span(index: MessageIndex) -> TopicSpan:
+    times = [t for t, _ in index.records]
+    return TopicSpan(len(times), min(times), max(times))
 
 
 class LostSpan(NamedTuple):
@@ -186,9 +184,7 @@ class McapFile:
                     self.chunks.append(last)
                 elif isinstance(rec, MessageIndex):
                     if last is not None and last.spans is not None and rec.records:
-                        times = [t for t, _ in rec.records]
-                        last.spans[rec.channel_id] = TopicSpan(len(times), min(times),
-                                                               max(times))
+                        last.spans[rec.channel_id] = _span(rec)
                 elif isinstance(rec, Channel):
                     self.channels[rec.id] = rec
                 elif isinstance(rec, Schema):
@@ -270,8 +266,7 @@ class McapFile:
                 if not isinstance(rec, MessageIndex):
                     return None
                 if rec.records:
-                    times = [t for t, _ in rec.records]
-                    out[cid] = TopicSpan(len(times), min(times), max(times))
+                    out[cid] = _span(rec)
         except Exception:  # the message indexes are damaged too
             return None
         return out
@@ -281,54 +276,31 @@ class McapFile:
         schema = self.schemas.get(channel.schema_id)
         return schema.name if schema is not None else ""
 
-    def sequential(self, topics: Collection[str] | None, start_ns: int,
-                   lose: Any) -> Iterator[RawMessage]:
-        """Every message in file order (for unchunked files); chunks sorted inside."""
+    def sequential(self, read_chunk: Callable[[_Chunk], list[RawMessage]],
+                   topics: Collection[str] | None, start_ns: int) -> Iterator[RawMessage]:
+        """Every message in file order (an unchunked file); a chunk's through ``read_chunk``."""
         self._f.seek(0)
         pos = _MAGIC_SIZE
         try:
             for rec in StreamReader(self._f, emit_chunks=True,
                                     record_size_limit=_RECORD_LIMIT).records:
                 here = self._f.tell()
-                if isinstance(rec, Message):
-                    m = self._raw(rec, topics, start_ns)
-                    if m is not None:
-                        yield m
-                        self._f.seek(here)
-                elif isinstance(rec, Chunk):
-                    chunk = _Chunk(self, pos, rec.message_start_time, rec.message_end_time)
-                    try:
-                        records = breakup_chunk(rec, validate_crc=True)
-                    except Exception as err:  # a damaged chunk: skip it
-                        lose(chunk, err)
-                        records = []
-                    out = [m for r in records if (m := self._record(r, topics, start_ns))]
-                    out.sort(key=_TIME)
-                    yield from out
-                    self._f.seek(here)
-                elif isinstance(rec, (Channel, Schema)):
-                    self._record(rec, topics, start_ns)
+                if isinstance(rec, Chunk):
+                    yield from read_chunk(_Chunk(self, pos, rec.message_start_time,
+                                                 rec.message_end_time))
+                elif isinstance(rec, Message):
+                    ch = self.channels.get(rec.channel_id)
+                    if ch is not None and (topics is None or ch.topic in topics) and (
+                            rec.log_time >= start_ns):
+                        yield RawMessage(ch.topic, self.msgtype(ch), rec.log_time, rec.data)
+                elif isinstance(rec, Channel):
+                    self.channels.setdefault(rec.id, rec)
+                elif isinstance(rec, Schema):
+                    self.schemas.setdefault(rec.id, rec)
+                self._f.seek(here)
                 pos = here
         except Exception:  # the break was found (self.cut) when the file opened
             pass
-
-    def _raw(self, rec: Message, topics: Collection[str] | None,
-             start_ns: int) -> RawMessage | None:
-        ch = self.channels.get(rec.channel_id)
-        if ch is None or (topics is not None and ch.topic not in topics) or (
-                rec.log_time < start_ns):
-            return None
-        return RawMessage(ch.topic, self.msgtype(ch), rec.log_time, rec.data)
-
-    def _record(self, rec: Any, topics: Collection[str] | None,
-                start_ns: int) -> RawMessage | None:
-        if isinstance(rec, Message):
-            return self._raw(rec, topics, start_ns)
-        if isinstance(rec, Channel):
-            self.channels.setdefault(rec.id, rec)
-        elif isinstance(rec, Schema):
-            self.schemas.setdefault(rec.id, rec)
-        return None
 
 
 class McapStorage:
@@ -460,7 +432,8 @@ class McapStorage:
         start = -1 if start_ns is None else start_ns
         if any(f.loose_messages for f in self.files):
             for f in self.files:
-                yield from f.sequential(topics, start, self._lose)
+                yield from f.sequential(
+                    lambda c: self._chunk_messages(c, topics, start), topics, start)
             return
         wanted: set[tuple[int, int]] | None = None
         if topics is not None:

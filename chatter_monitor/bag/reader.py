@@ -1,28 +1,10 @@
 """Reading session bags: metadata, raw messages in log-time order, decoding, and damage.
 
-A bag is a rosbag2 folder (``metadata.yaml`` and its storage files, MCAP or sqlite3), a
-rosbag2 folder whose metadata.yaml is missing (a folder holding one ``.mcap`` file and no
-bag), or a bare ``.mcap`` file. Messages stream from the storage one at a time (nothing is
-loaded whole), in log-time order, as raw CDR; :meth:`BagReader.decode` deserialises one
-with the typestore built from the definitions the bag carries (ROS 2 Jazzy's for bags
-without).
-
-MCAP storage: its summary, chunk index and damage are read with the mcap library
-(:mod:`chatter_monitor.bag.mcap_storage`). An intact-looking file (summary there) is read
-with rosbags, the faster; if rosbags stops at a damaged chunk (a bad CRC, data that do not
-decompress), the mcap library takes over from the last message rosbags gave, chunk by
-chunk, skipping the damaged ones; a file cut short (no summary: rosbags cannot open it) is
-read with the mcap library up to where it breaks off. sqlite3 and file-compressed storage
-are read with rosbags, up to the first error. Nothing of this
-raises: what could not be read is in :attr:`BagReader.lost` (each damaged chunk with its
-time range and, from its message indexes, its messages per topic; where a file breaks
-off), and what was wrong with the bag as a whole in :attr:`BagReader.problems`.
-
-The index, the messages per topic the bag says it holds (``TopicInfo.listed``, and
-``BagInfo.index`` says where from): metadata.yaml's ``topics_with_message_count`` where
-metadata.yaml is there, else the MCAP summary's statistics (its channel message counts);
-``none`` when neither survives (a file cut short without its metadata.yaml), and then the
-counts are what could be read.
+A bag is a rosbag2 folder (MCAP or sqlite3 storage), such a folder without its metadata.yaml
+(one ``.mcap`` and no bag in it), or a bare ``.mcap`` file (docs/sessions.md). MCAP storage is
+read with the mcap library past damaged chunks (:mod:`chatter_monitor.bag.mcap_storage`);
+sqlite3 and file-compressed storage with rosbags, up to the first error. Nothing raises for a
+damaged bag: :attr:`BagReader.lost` and :attr:`BagReader.problems` say what was wrong.
 """
 
 from __future__ import annotations
@@ -288,9 +270,7 @@ class BagReader:
                                 "metadata.yaml, or a .mcap file)")
         self._mcap: McapStorage | None = None
         self._any: AnyReader | None = None
-        """rosbags: the reader of sqlite3 storage, and the fast path of intact MCAP"""
-        self._any_failed = False
-        """rosbags stopped at a damaged chunk: read with the mcap library from then on"""
+        """rosbags: the reader of sqlite3 and file-compressed storage"""
         self._typestore: Any = None
         self._rosbags_lost: list[LostSpan] = []
         self.problems: list[str] = []
@@ -323,24 +303,11 @@ class BagReader:
     def _open_mcap(self, layout: _Layout) -> None:
         try:
             storage = McapStorage(layout.files)
-        except NotMcapError as err:
-            raise BagInputError(f"{self.path}: cannot open the bag: {err}") from err
-        except OSError as err:
+        except (NotMcapError, OSError) as err:
             raise BagInputError(f"{self.path}: cannot open the bag: {err}") from err
         self._mcap = storage
-        if all(f.has_summary and f.cut is None for f in storage.files):
-            any_reader = AnyReader([self.path] if layout.state == "metadata.yaml"
-                                   else list(layout.files),
-                                   default_typestore=get_typestore(Stores.ROS2_JAZZY))
-            try:
-                any_reader.open()
-            except Exception:  # rosbags refuses it: the mcap library reads it
-                pass
-            else:
-                self._any = any_reader
-        if self._any is None:
-            self._typestore, notes = _typestore(storage)
-            self.problems += notes
+        self._typestore, notes = _typestore(storage)
+        self.problems += notes
         from_storage = storage.topics()
         meta = layout.meta
         custom = _custom(meta)
@@ -368,10 +335,7 @@ class BagReader:
             stype, scount = from_storage.get(name, ("", None))
             if mcount is not None and scount is not None and mcount != scount:
                 disagree.append(f"{name} {mcount} vs {scount}")
-            listed = mcount if index == INDEX_METADATA else (
-                scount if index == INDEX_MCAP else None)
-            if listed is None and index == INDEX_METADATA:
-                listed = scount
+            listed = None if index == INDEX_NONE else (mcount if mcount is not None else scount)
             count = listed if listed is not None else readable.get(name, 0)
             topics[name] = TopicInfo(name, mtype or stype, count, listed, mcount)
         if disagree:
@@ -451,7 +415,8 @@ class BagReader:
         (None for any other: read it with :meth:`messages`). A damaged chunk raises
         ChunkReadError; :meth:`messages` from there on reads past it and reports it.
         """
-        if self._any is None or self._any_failed:
+        if self._mcap is None or not all(f.has_summary and f.cut is None
+                                          for f in self._mcap.files):
             return None
         return chunks_of(self._mcap, topics)
 
@@ -462,10 +427,7 @@ class BagReader:
         Never raises for a damaged bag: what could not be read is added to :attr:`lost`.
         """
         if self._mcap is not None:
-            if self._any is not None and not self._any_failed:
-                yield from self._intact_first(self._any, self._mcap, topics, start_ns)
-            else:
-                yield from self._mcap.messages(topics, start_ns)
+            yield from self._mcap.messages(topics, start_ns)
             return
         reader = self._any
         if reader is None:
@@ -485,31 +447,6 @@ class BagReader:
             if span.reason not in {s.reason for s in self._rosbags_lost}:
                 self._rosbags_lost.append(span)
 
-    def _intact_first(self, reader: AnyReader, storage: McapStorage,
-                      topics: Collection[str] | None,
-                      start_ns: int | None) -> Iterator[BagMessage]:
-        """Read with rosbags while it can; from where it stops, past the damage with mcap."""
-        conns = [c for c in reader.connections if topics is None or c.topic in topics]
-        if topics is not None and not conns:
-            return
-        last: int | None = None
-        at_last: list[tuple[str, bytes]] = []  # given at the last log time, to not repeat
-        try:
-            for conn, log_ns, raw in reader.messages(connections=conns, start=start_ns):
-                m = BagMessage(conn.topic, conn.msgtype, int(log_ns), bytes(raw))
-                if m.log_time_ns != last:
-                    last, at_last = m.log_time_ns, []
-                at_last.append((m.topic, m.raw))
-                yield m
-            return
-        except Exception:  # a damaged chunk: any error of the rosbags reader
-            self._any_failed = True
-        for m in storage.messages(topics, start_ns if last is None else last):
-            if m.log_time_ns == last and (m.topic, m.raw) in at_last:
-                at_last.remove((m.topic, m.raw))
-                continue
-            yield m
-
     def decode(self, message: BagMessage) -> Any:
         """The message deserialised (rosbags dataclass; attribute access like rclpy's).
 
@@ -518,8 +455,6 @@ class BagReader:
         try:
             if self._any is not None:
                 return self._any.deserialize(message.raw, message.msgtype)
-            if self._typestore is None:
-                raise RuntimeError("BagReader is not open")
             return self._typestore.deserialize_cdr(message.raw, message.msgtype)
         except (AnyReaderError, SerdeError, struct.error, ValueError, IndexError, KeyError,
                 TypeError, AttributeError) as err:

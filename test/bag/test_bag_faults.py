@@ -20,10 +20,10 @@ import pytest
 from ament_index_python.packages import get_package_prefix
 from faults_support import FAULTS
 from mcap.reader import make_reader
+from rosbags.highlevel import AnyReader
 
 from bench.procs import proc_cpu_s
 from chatter_monitor.bag import BagInputError, BagReader, analyse_bag
-from chatter_monitor.bag.mcap_storage import McapStorage
 from chatter_monitor.bag.outputs import TEMP_PREFIX, ReportFiles, check_outputs
 
 SOURCE = Path(__file__).resolve().parents[2] / "bags" / "braking_turn_chatter"
@@ -418,18 +418,21 @@ def test_the_help_documents_the_exit_statuses():
 
 
 @pytest.mark.parametrize("bag", ["bad_crc", "unknown_topics", "bundled"])
-def test_rosbags_then_the_mcap_library_give_what_the_mcap_library_alone_does(faulty_bags,
-                                                                            bag):
+def test_the_reader_gives_what_rosbags_reads_and_reads_on_past_a_bad_chunk(faulty_bags, bag):
     path = SOURCE if bag == "bundled" else faulty_bags[bag]
+    by_rosbags = []
+    with AnyReader([path]) as rosbags_reader:
+        try:
+            for conn, log_ns, raw in rosbags_reader.messages():
+                by_rosbags.append((conn.topic, conn.msgtype, log_ns, bytes(raw)))
+        except Exception:  # rosbags stops at the damaged chunk
+            assert bag == "bad_crc"
     with BagReader(path) as reader:
-        assert reader._any is not None  # intact-looking: read with rosbags first
-        both = list(reader.messages())
+        got = [tuple(m) for m in reader.messages()]
         some = list(reader.messages({"/vehicle/speed", "/session/setup"}, start_ns=None))
-    storage = McapStorage(sorted(path.glob("*.mcap")))
-    try:
-        alone = list(storage.messages())
-        assert both == alone
-        assert some == [m for m in alone if m.topic in {"/vehicle/speed", "/session/setup"}]
-        assert len(storage.lost) == (bag == "bad_crc")
-    finally:
-        storage.close()
+        lost = reader.lost
+    assert got[:len(by_rosbags)] == by_rosbags
+    assert len(got) > len(by_rosbags) if bag == "bad_crc" else len(got) == len(by_rosbags)
+    assert [tuple(m) for m in some] == [m for m in got
+                                        if m[0] in {"/vehicle/speed", "/session/setup"}]
+    assert len(lost) == (bag == "bad_crc")
