@@ -1,10 +1,7 @@
 """The driveline status's name and key-values, and rate meters on a given clock (no ROS).
 
-What the node publishes on ``/diagnostics`` (:mod:`chatter_monitor.ros.diagnostics` wraps it
-in a diagnostic_msgs message) and the offline results bag writes alike: the status
-``chatter_monitor: driveline`` with key-values that carry the unit in each name
-(``driveline frequency (Hz)``). Figures are written with ``repr`` (full precision, ``nan``
-for a missing one) so a reader can parse them back exactly.
+What the node publishes on ``/diagnostics`` and the offline results bag writes alike (keys:
+docs/node.md). Figures are written with ``repr`` so that a reader parses them back exactly.
 """
 
 from __future__ import annotations

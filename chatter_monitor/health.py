@@ -1,17 +1,8 @@
 """Diagnostic levels from cycle results, with thresholds and hysteresis (no ROS).
 
-The ROS diagnostics convention (diagnostic_msgs/DiagnosticStatus): OK, WARN, ERROR, STALE.
-
-- STALE: a required input is older than its timeout (or was never received);
-- ERROR: the driveline is unstable (real part > 0): chatter can grow;
-- WARN: the speed margin, the driveline damping ratio or the chatter risk is past its
-  threshold, or the cycle could not be analysed (no contact, bad input, solver failure),
-  or the operating point varies too fast for the frozen-time verdict;
-- OK otherwise.
-
-Hysteresis: a condition that raised the level clears only once its figure is past the
-threshold by the hysteresis band, so a figure hovering on a threshold does not make the
-level flicker. The node and the offline analysis use this same class.
+OK, WARN, ERROR, STALE as diagnostic_msgs has them; when each is given: docs/node.md. A
+condition that raised the level clears only once its figure is past the threshold by the
+hysteresis band, so a figure hovering on a threshold does not make the level flicker.
 """
 
 from __future__ import annotations

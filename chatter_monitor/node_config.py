@@ -1,10 +1,8 @@
 """The node's parameters: one schema for the live node and the offline bag analysis.
 
-Every parameter of ``chatter_monitor_node`` is declared here once, with its default, range
-and description; the node declares its ROS parameters from this table, and the offline
-tools read the same ``config/chatter_monitor.yaml`` (ROS 2 parameter-file layout,
-``<node name or /**>: ros__parameters: ...``) through :func:`load_node_config`, so the two
-cannot drift apart. No ROS import here.
+Every parameter of ``chatter_monitor_node`` is declared here once; the node declares its ROS
+parameters from it and the offline tools read the same ROS 2 parameter file through
+:func:`load_node_config`, so the two cannot drift apart. No ROS import here.
 """
 
 from __future__ import annotations

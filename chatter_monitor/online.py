@@ -1,18 +1,11 @@
 """One analysis cycle, as the node and the offline tool both run it.
 
 estimate -> operating point -> equilibrium -> linear model -> modes -> critical speed -> risk,
-on one point's closed forms (:mod:`chatter_monitor.model.point_analysis`, the path of
-:func:`~chatter_monitor.model.analysis.analyse`, in tens of microseconds). The tyre inverse, the
-mode labels and the critical speed are warm-started from the previous cycle's (the critical
-speed from last cycle's root moved on by its last change, or, after a cycle stable throughout,
-by the clearly-stable shortcut); the risk's standard deviation (the slow part: ~16
-linearisations) is refreshed from every ``risk_every``-th cycle's point and the probability
-recomputed every cycle from the current real part. The refresh is the cycle's deferred work:
-:meth:`OnlineAnalyzer.finish` does it once the cycle's figures are out (the node calls it after
-publishing, so the slow cycles do not delay the figures), else the next cycle does it first;
-either way the refreshed value counts from the next cycle on, so the numbers do not depend on
-who calls ``finish``. Every failure becomes a status with a reason, never an exception and never
-an unexplained NaN.
+on one point's closed forms (:mod:`chatter_monitor.model.point_analysis`), warm-started from
+the previous cycle. The risk's standard deviation (the slow part) is refreshed from every
+``risk_every``-th cycle's point by :meth:`OnlineAnalyzer.finish`, once that cycle's figures are
+out (else by the next cycle, first), and counts from the next cycle on either way. Every
+failure becomes a status with a reason, never an exception and never an unexplained NaN.
 """
 
 from __future__ import annotations
@@ -99,11 +92,9 @@ class CycleResult:
 class WarmStart:
     """What the critical-speed search carries from one cycle to the next.
 
-    The critical speed moves smoothly from cycle to cycle (the estimator's operating point
-    is low-passed), so last cycle's root plus its change over the cycle before lands the
-    Newton step within rounding of this cycle's root: two evaluations of the real part
-    instead of three at 100 Hz, a few 1e-9 m/s from the exact root either way. A root
-    older than last cycle's is used as it is. Cycles are counted by the caller.
+    The critical speed moves smoothly (the operating point is low-passed), so last cycle's
+    root plus its last change starts the Newton step within rounding of this cycle's root.
+    A root older than last cycle's is used as it is. Cycles are counted by the caller.
     """
 
     critical: float | None = None
@@ -148,24 +139,20 @@ class OnlineAnalyzer:
         risk_every: int = 10,
         speed_range: tuple[float, float] = DEFAULT_SPEED_RANGE,
     ) -> None:
-        self.params = p
         self.risk_every = max(1, risk_every)
         self.speed_range = speed_range
-        self._model = PointModel(p)
-        self._point: AnalysedPoint | None = None
-        self._warm = WarmStart()
-        self._slope: float | None = None
-        self._risk_sd: float | None = None
-        self._refresh_from: AnalysedPoint | None = None  # the deferred refresh's point
         self._cycles = 0
+        self.set_parameters(p)
 
     def set_parameters(self, p: MotorcycleParameters) -> None:
         """Use a new parameter set from the next cycle on (warm starts are dropped)."""
         self.params = p
         self._model = PointModel(p)
-        self._point, self._slope, self._risk_sd = None, None, None
+        self._point: AnalysedPoint | None = None
+        self._slope: float | None = None
+        self._risk_sd: float | None = None
         self._warm = WarmStart()
-        self._refresh_from = None
+        self._refresh_from: AnalysedPoint | None = None  # the deferred refresh's point
 
     def finish(self) -> None:
         """Do the last cycle's deferred work now (the risk band's refresh), if it has any."""
@@ -218,7 +205,7 @@ class OnlineAnalyzer:
         try:
             # risk.chatter_risk(op, p, previous=modes).real_part_sd on the point's closed forms
             return real_part_sd(self._model, point)
-        except (ModelError, ArithmeticError, ValueError, np.linalg.LinAlgError):
+        except _EXPECTED_FAILURES:
             return 0.0  # the verdict stands without a band: the risk falls back to 0 or 1
 
     def _risk(self, point: AnalysedPoint, real_part: float) -> float:

@@ -1,15 +1,6 @@
-"""``chatter_analyze BAG [BAG ...]``: the bag half of the command.
+"""``chatter_analyze BAG [BAG ...]``: the bag half of the command (docs/offline_analysis.md).
 
 Argument parsing is :mod:`chatter_monitor.cli.analyze`'s.
-
-One bag goes into ``--out DIR`` itself (default ``out/<bag>``); several go into
-``DIR/<bag>`` each (default ``out/``), with the combined table in ``DIR/sessions.csv``.
-Prints each bag's headline and, for several, the combined table. A report folder that would
-overwrite an input bag (or write into one) is refused before anything is read. SIGINT or
-SIGTERM stops the run with partial reports (:mod:`chatter_monitor.bag.interrupt`).
-
-Exit status (:func:`exit_status`): 0 every bag complete; 2 bad usage or input; 3 a report
-is partial (``complete: false``); 130 (SIGINT) or 143 (SIGTERM) interrupted.
 """
 
 from __future__ import annotations
@@ -20,8 +11,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from chatter_monitor.bag import interrupt
-from chatter_monitor.bag.end_to_end import EXIT_BAD_INPUT, EXIT_INCOMPLETE, EXIT_OK
-from chatter_monitor.bag.errors import BagInputError
+from chatter_monitor.bag.errors import EXIT_BAD_INPUT, EXIT_INCOMPLETE, EXIT_OK, BagInputError
 from chatter_monitor.bag.outputs import check_outputs
 from chatter_monitor.bag.parallel import analyse_bags, combined_table, write_combined
 from chatter_monitor.bag.pipeline import AnalysisSettings

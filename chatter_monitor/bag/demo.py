@@ -2,12 +2,10 @@
 
     python -m chatter_monitor.bag.demo REPORT_DIR [--duration S] [--rate R]
 
-Reads the report ``chatter_analyze BAG --out REPORT_DIR`` wrote, prints where it is and its
-headline (predicted onset, observed onset, lead time), then replays the first ``--duration``
-seconds of the bag into a fresh ``chatter_monitor_node`` (use_sim_time, the motorcycle
-parameters the report used) and prints the level changes the node published, beside the
-offline analysis's. The node is ended when the replay is (SIGINT). The ROS environment
-(ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE) is the caller's: the Makefile exports it.
+Prints the headline of the report ``chatter_analyze BAG --out REPORT_DIR`` wrote, replays the
+bag's first ``--duration`` seconds into a fresh ``chatter_monitor_node`` on sim time (the
+report's motorcycle parameters) and prints the node's level changes beside the report's. The
+ROS environment (ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE) is the caller's.
 """
 
 from __future__ import annotations
@@ -16,30 +14,13 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import Any
 
+from chatter_monitor.bag.command import headline_text
+from chatter_monitor.bag.end_to_end import BagOutcome, headline
 from chatter_monitor.bag.live import LiveDiagnostic, run_live
 from chatter_monitor.health import Level
 
 __all__ = ["main"]
-
-
-def _s(x: float | None) -> str:
-    return "none" if x is None else f"{x:.2f} s"
-
-
-def _headline(summary: dict[str, Any], report: Path) -> str:
-    c = summary["comparison"]
-    lead = c["lead_time_s"]
-    return "\n".join([
-        f"session report: {report / 'summary.json'}",
-        f"  bag             {summary['bag']['path']} ({summary['bag']['duration_s']:.1f} s)",
-        f"  figures         {', '.join(str(report / f) for f in ('modes.png', 'critical_speed.png', 'observed_chatter.png'))}",  # noqa: E501
-        f"  results bag     {report / summary['outputs'].get('results', 'results')}",
-        f"  predicted onset {_s(c['predicted_onset_s'])} (the driveline turns unstable)",
-        f"  observed onset  {_s(c['observed_onset_s'])} (17-22 Hz band power)",
-        f"  lead time       {'n/a' if lead is None else f'{lead:+.2f} s'}   ({c['verdict']})",
-    ])
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -57,7 +38,8 @@ def main(argv: list[str] | None = None) -> int:
     except (OSError, ValueError) as err:
         print(f"demo: cannot read {args.report / 'summary.json'}: {err}", file=sys.stderr)
         return 2
-    print(_headline(summary, args.report))
+    bag = summary["bag"]["path"]
+    print(headline_text(BagOutcome(bag, str(args.report), 0, headline=headline(summary))))
     t0 = int(summary["bag"]["start_time_ns"])
     params = summary["outputs"].get("motorcycle_parameters")
     print(f"\nreplaying {args.duration:g} s of the bag at x{args.rate:g} into "
@@ -70,8 +52,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  node  {(d.t_ns - t0) * 1e-9:6.2f} s  {Level(d.level).name:<5} {d.message}",
                   flush=True)
 
-    run = run_live(summary["bag"]["path"],
-                   params_file=None if params is None else args.report / params,
+    run = run_live(bag, params_file=None if params is None else args.report / params,
                    rate=args.rate, duration_s=args.duration, on_diagnostic=show)
     print("offline analysis, same span:")
     for c in summary["level_changes"]:

@@ -1,12 +1,8 @@
 """One bag, end to end: run the pipeline, observe the chatter, write the report.
 
-:func:`analyse_bag` writes into ``out_dir``: ``summary.json``, ``timeline.csv``, the
-figures (:mod:`chatter_monitor.bag.figures`) and the results bag ``results/`` (MCAP:
-``results/results.mcap``), and returns a small picklable :class:`BagOutcome` (the
-headline) that :mod:`chatter_monitor.bag.parallel` collects. Every file is renamed into
-place when whole (:class:`chatter_monitor.bag.outputs.ReportFiles`).
-A run stopped by a signal writes ``summary.json`` and ``timeline.csv`` of what it analysed,
-marked ``interrupted`` (no figures, no results bag); an empty bag gets no figures.
+The report folder's files are listed in docs/offline_analysis.md; each is renamed into place
+when whole (:class:`chatter_monitor.bag.outputs.ReportFiles`). A run stopped by a signal writes
+``summary.json`` and ``timeline.csv`` only; an empty bag gets no figures.
 """
 
 from __future__ import annotations
@@ -21,7 +17,13 @@ import numpy as np
 import yaml
 
 from chatter_monitor.bag.chatter import observe_chatter
-from chatter_monitor.bag.errors import BagError, BagInputError
+from chatter_monitor.bag.errors import (
+    EXIT_BAD_INPUT,
+    EXIT_INCOMPLETE,
+    EXIT_OK,
+    BagError,
+    BagInputError,
+)
 from chatter_monitor.bag.heap import return_freed_memory
 from chatter_monitor.bag.interrupt import exit_status
 from chatter_monitor.bag.outputs import RESULTS_DIR, SUMMARY, ReportFiles
@@ -38,26 +40,7 @@ if TYPE_CHECKING:
     from chatter_monitor.bag.chatter import ObservedChatter
     from chatter_monitor.bag.pipeline import ParameterChoice, SessionRun
 
-__all__ = [
-    "EXIT_BAD_INPUT",
-    "EXIT_INCOMPLETE",
-    "EXIT_INTERRUPTED",
-    "EXIT_OK",
-    "BagOutcome",
-    "analyse_bag",
-    "observe_run",
-    "write_parameters",
-]
-
-EXIT_OK = 0
-"""every bag read completely and reported"""
-EXIT_BAD_INPUT = 2
-"""bad usage or input: not a bag, unreadable parameter file, topics missing"""
-EXIT_INCOMPLETE = 3
-"""the report is partial (``complete: false``): the bag is damaged, cut short, empty, has
-topics the analysis does not know or lacks some inputs; what could be read is reported"""
-EXIT_INTERRUPTED = 130
-"""stopped by SIGINT (128 + 2; SIGTERM gives 143): the report of what was analysed"""
+__all__ = ["BagOutcome", "analyse_bag", "headline", "observe_run", "write_parameters"]
 
 PARAMETERS_FILE = "motorcycle_parameters.yaml"
 
@@ -141,7 +124,8 @@ def write_parameters(path: Path, choice: ParameterChoice) -> bool:
     return same
 
 
-def _headline(summary: dict[str, Any]) -> dict[str, Any]:
+def headline(summary: dict[str, Any]) -> dict[str, Any]:
+    """The headline of a summary (summary.json): what a command prints for the bag."""
     pred = summary["prediction"]
     margin = pred["min_speed_margin"]
     return {
@@ -230,5 +214,5 @@ def analyse_bag(
     else:
         code = EXIT_OK if run.complete else EXIT_INCOMPLETE
     return BagOutcome(str(bag), str(out_dir), code,
-                      None if run.complete else "; ".join(run.problems), _headline(summary),
+                      None if run.complete else "; ".join(run.problems), headline(summary),
                       interrupted=bool(run.interrupted))

@@ -2,7 +2,17 @@
 
 from __future__ import annotations
 
-__all__ = ["BagError", "BagInputError", "IncompleteBagError"]
+__all__ = ["EXIT_BAD_INPUT", "EXIT_INCOMPLETE", "EXIT_INTERRUPTED", "EXIT_OK", "BagError",
+           "BagInputError", "IncompleteBagError"]
+
+EXIT_OK = 0
+"""every bag read completely and reported (a replay: played to the end)"""
+EXIT_BAD_INPUT = 2
+"""bad usage or input: not a bag, unreadable parameter file, topics missing"""
+EXIT_INCOMPLETE = 3
+"""the report is partial (``complete: false``), or a replay could not play the whole bag"""
+EXIT_INTERRUPTED = 130
+"""stopped by SIGINT (128 + 2; SIGTERM gives 143): the report of what was analysed"""
 
 
 class BagError(Exception):
@@ -10,16 +20,11 @@ class BagError(Exception):
 
 
 class BagInputError(BagError):
-    """Not a bag, unreadable metadata, or no topic the node's parameter file asks for.
-
-    Nothing is analysed; the command exits 2.
-    """
+    """Not a bag, unreadable metadata, or no topic the node's parameter file asks for (exit 2)."""
 
 
 class IncompleteBagError(BagError):
-    """A message cannot be decoded, or a storage rosbags reads cannot be opened (cut short).
+    """A message cannot be decoded, or a sqlite3 storage cannot be opened (exit 3).
 
-    The reader raises it for one message (the analysis counts it and goes on) or when a
-    sqlite3 bag cannot be opened at all; the command exits 3. Damaged MCAP storage does
-    not raise: :attr:`chatter_monitor.bag.reader.BagReader.lost` says what was lost.
+    Damaged MCAP storage does not raise: :attr:`chatter_monitor.bag.reader.BagReader.lost`.
     """

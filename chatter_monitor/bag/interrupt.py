@@ -1,12 +1,8 @@
 """Stopping an analysis on SIGINT or SIGTERM with a partial report instead of nothing.
 
-The first SIGINT (Ctrl-C) or SIGTERM only sets a flag: the pipeline polls it between
-messages (:func:`requested`), stops reading, and the report of what was analysed so far
-is written, marked ``interrupted``; the exit status is 128 + the signal's number (130 for
-SIGINT, 143 for SIGTERM). A second signal raises KeyboardInterrupt at once: the run is
-abandoned and only the temporary files (which never carry a final name) are left to
-remove. Worker processes of a parallel run set the flag silently; the parent tells them
-through an event as well, for a signal sent to the parent alone.
+The first signal only sets a flag, which the pipeline polls between messages
+(:func:`requested`); the run then writes the report of what it analysed and exits 128 + the
+signal's number. A second signal raises KeyboardInterrupt: the run is abandoned.
 """
 
 from __future__ import annotations

@@ -1,16 +1,9 @@
 """A bag replayed through the live node, and what the node published.
 
-Starts ``chatter_monitor_node`` with sim time, plays the bag into it with
-``chatter_replay``, and records the node's /diagnostics.
-
-Both are the installed executables, run as subprocesses the way ``ros2 run`` would find
-them (``<package prefix>/lib/chatter_monitor/``); this process listens with rclpy (the only
-module of :mod:`chatter_monitor.bag` that imports it, and only inside :func:`run_live`).
-The node runs with ``use_sim_time`` and reliable inputs deep enough that none is dropped, so
-what it computes can be compared with the offline analysis message for message. Every
-process started is ended (SIGINT, then SIGKILL after a grace period).
-
-Used by ``make demo`` (``python -m chatter_monitor.bag.demo``) and by the replay tests.
+Starts the installed ``chatter_monitor_node`` (sim time, reliable inputs deep enough that none
+is dropped) and plays the bag into it with ``chatter_replay``, both as subprocesses, recording
+the node's /diagnostics with rclpy (imported only inside :func:`run_live`). Every process
+started is ended. For ``make demo`` and the replay tests.
 """
 
 from __future__ import annotations

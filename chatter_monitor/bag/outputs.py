@@ -1,13 +1,8 @@
 """The report folder's files: written under temporary names, renamed into place when whole.
 
-:class:`ReportFiles` gives each output a path inside a hidden temporary folder of the
-report folder (``.chatter_analyze-partial-<pid>/``); :meth:`ReportFiles.commit` renames
-the finished ones into the report folder (``summary.json`` last, after the previous one
-was removed first, so a summary never sits beside files of another run) and removes the
-previous run's outputs that this run did not write. An interrupted or failed run leaves
-no file under a final name that is not whole: only the temporary folder, removed by
-:meth:`ReportFiles.abort` (or by the next run, if the process was killed).
-
+Each output is written in a hidden temporary folder of the report folder and renamed into
+place by :meth:`ReportFiles.commit` (``summary.json`` last, the previous one removed first), so
+an interrupted or failed run leaves no file under a final name that is not whole.
 :func:`check_outputs` refuses report folders that would overwrite an input bag.
 """
 

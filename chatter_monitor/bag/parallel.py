@@ -1,15 +1,8 @@
 """Several bags at once: one process per bag (concurrent.futures), one progress bar.
 
-:func:`analyse_bags` analyses each bag into its own folder, in parallel worker processes
-(``spawn``: nothing of the parent's state is inherited), while the parent draws one
-progress bar over the messages of all the bags (workers report through a queue), and
-returns the outcomes in the order given. :func:`combined_table` is the summary table
-printed and written as ``sessions.csv``.
-
-A stop request (:mod:`chatter_monitor.bag.interrupt`: SIGINT or SIGTERM) reaches every bag
-being analysed (in this process through the flag, in the workers also through an event the
-parent sets, for a signal sent to the parent alone): each writes its partial report; the
-bags not started yet are not analysed.
+A stop request (:mod:`chatter_monitor.bag.interrupt`) reaches every bag being analysed (in a
+worker also through an event the parent sets, for a signal sent to the parent alone): each
+writes its partial report; the bags not started yet are not analysed.
 """
 
 from __future__ import annotations
@@ -29,8 +22,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from chatter_monitor.bag import interrupt
-from chatter_monitor.bag.end_to_end import EXIT_BAD_INPUT, BagOutcome, analyse_bag
-from chatter_monitor.bag.errors import BagError, BagInputError
+from chatter_monitor.bag.end_to_end import BagOutcome, analyse_bag
+from chatter_monitor.bag.errors import EXIT_BAD_INPUT, BagError, BagInputError
 from chatter_monitor.bag.outputs import write_atomic
 from chatter_monitor.bag.reader import BagReader
 

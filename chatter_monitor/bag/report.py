@@ -1,10 +1,7 @@
 """The session report: ``summary.json`` and ``timeline.csv``, from a run and the observation.
 
-:func:`summarise` sets what the model predicted (the cycles at ERROR: the driveline
-unstable) against what the data show (:mod:`chatter_monitor.bag.chatter`), with the lead
-time of the prediction; the margins along the session; the critical speed against roll;
-and, when the bag has a ground truth, how far the estimated operating point is from it.
-Times are seconds since the bag's first message (``*_s``); absolute ones are ns (``*_ns``).
+Keys and columns: docs/offline_analysis.md. Times are seconds since the bag's first message
+(``*_s``); absolute ones are ns (``*_ns``).
 """
 
 from __future__ import annotations

@@ -3,15 +3,7 @@
     chatter_analyze --operating-point OP.yaml [--params P.yaml] [--json]
     chatter_analyze BAG [BAG ...] [--out DIR] [--params P.yaml] [--config C.yaml] [--jobs N]
 
-The first prints the model's report for one operating point. The second analyses bags
-(or folders of bags) offline as the node would have, live (:mod:`chatter_monitor.bag`),
-each into a report folder, several in parallel, and prints a summary table.
-
-Exit status: 0 report(s) written, complete; 2 bad input or usage (the message names the file
-and the key; an --out that would overwrite an input bag); 3 (bags) a report is partial
-(``complete: false``: a damaged, cut-short or empty bag, a missing metadata.yaml, unknown
-topics, missing inputs; what could be read is analysed and ``summary.json`` says what was
-skipped); 130 (SIGINT; 143 SIGTERM) interrupted: the partial report of what was analysed.
+Exit statuses: ``_EPILOG`` (``--help``); docs/operating_point.md, docs/offline_analysis.md.
 """
 
 from __future__ import annotations
@@ -22,6 +14,7 @@ import math
 import sys
 from typing import Any
 
+from chatter_monitor.bag.errors import EXIT_BAD_INPUT, EXIT_OK
 from chatter_monitor.config_paths import reference_parameters_path
 from chatter_monitor.model import MODE_NAMES, ModelError, load_operating_point, load_parameters
 from chatter_monitor.model.assessment import assess
@@ -29,12 +22,7 @@ from chatter_monitor.online import failure_status
 
 _SHOWN_SENSITIVITIES = 8
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_INCOMPLETE", "EXIT_INTERRUPTED", "EXIT_OK", "main"]
-
-EXIT_OK = 0
-EXIT_BAD_INPUT = 2
-EXIT_INCOMPLETE = 3
-EXIT_INTERRUPTED = 130
+__all__ = ["main"]
 
 _EPILOG = """\
 exit status:

@@ -1,31 +1,8 @@
 """``chatter_replay``: play a session bag into ROS 2 with its original timing, and /clock.
 
-    chatter_replay BAG [--rate R] [--loop] [--start S] [--duration D] [--topics T ...]
-                   [--remap OLD:=NEW ...] [--clock-hz HZ] [--delay S] [--qos POLICY]
-                   [--wait-for TOPIC ...] [--wait-timeout S] [--ros-args ...]
-
-Reads the bag with rosbags (:mod:`chatter_monitor.bag.reader`) and publishes each
-message's raw CDR as recorded (rclpy's ``Publisher.publish`` takes serialised bytes: no
-conversion), on its topic or its remapped name, at its log time scaled by ``--rate``;
-publishes rosgraph_msgs/Clock on /clock in bag time so that a node run with
-``use_sim_time:=true`` (``chatter_monitor_node``) lives in bag time. With ``--loop`` the
-bag starts over when it ends and the clock jumps back to its start (the node's estimator
-restarts on a jump back). A progress line is drawn when stdout is a terminal.
-
-``--wait-for`` holds the start until each named topic (as published, /clock included) has
-a matched subscriber, and then ``MATCH_SETTLE_S`` more, so that nothing is lost to
-discovery: DDS tells a publisher when it has matched a subscriber, not when the subscriber
-has matched it back, and until then a volatile subscriber drops what it is sent (Fast DDS:
-a first /clock tick lost on a loaded machine).
-
-A damaged bag (a chunk with a bad CRC, a storage file cut short, :mod:`chatter_monitor.
-bag.reader`) is played as far as it can be read: past a damaged chunk, up to where a file
-breaks off; what could not be played (time range, messages per topic) is printed on stderr
-at the end. An empty bag plays nothing.
-
-Exit status: 0 played to the end (or stopped by SIGINT/SIGTERM); 2 bad usage or input (not
-a bag, unknown topic, bad remapping, nobody subscribed within ``--wait-timeout``); 3 the bag
-is damaged or empty: what could be read was played, what could not is listed.
+Publishes each message's raw CDR as recorded at its log time scaled by ``--rate``, and
+rosgraph_msgs/Clock in bag time; a damaged bag is played as far as it can be read and what
+could not be is listed on stderr. Options, exit status and pacing: docs/sessions.md.
 """
 
 from __future__ import annotations
@@ -35,25 +12,25 @@ import signal
 import sys
 import threading
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
-from chatter_monitor.bag.errors import BagInputError, IncompleteBagError
-from chatter_monitor.bag.playback import (
-    CLOCK_TOPIC,
-    Pacer,
-    ReplayOptions,
-    parse_remap,
-    playback_events,
-    select_topics,
-    unplayed,
+from chatter_monitor.bag.errors import (
+    EXIT_BAD_INPUT,
+    EXIT_INCOMPLETE,
+    EXIT_OK,
+    BagInputError,
+    IncompleteBagError,
 )
 from chatter_monitor.bag.reader import BagReader
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_INCOMPLETE", "EXIT_OK", "MATCH_SETTLE_S", "main"]
+if TYPE_CHECKING:
+    from collections.abc import Iterator, Mapping, Sequence
 
-EXIT_OK = 0
-EXIT_BAD_INPUT = 2
-EXIT_INCOMPLETE = 3
+    from chatter_monitor.bag.reader import BagInfo, LostSpan
+
+__all__ = ["MATCH_SETTLE_S", "main"]
+
+CLOCK_TOPIC = "/clock"
 _ACK_TIMEOUT_S = 2.0  # how long the last reliable messages may take to be acknowledged
 MATCH_SETTLE_S = 0.5
 """wall seconds --wait-for waits once its publishers see their subscribers, for the
@@ -62,6 +39,117 @@ subscribers to see the publishers (the other half of discovery, which no API rep
 _PROG = "chatter_replay"
 _HEARTBEAT_S = 0.01  # wall seconds between /clock ticks while waiting for a late message
 _PROGRESS_S = 0.25  # wall seconds between progress-line updates
+
+
+class Event(NamedTuple):
+    """A /clock tick (``topic`` is CLOCK_TOPIC, ``raw`` empty) or a message to publish."""
+
+    bag_ns: int
+    topic: str
+    """the bag's topic (published under its remapped name)"""
+    raw: bytes
+
+
+def parse_remap(text: str) -> tuple[str, str]:
+    """``OLD:=NEW`` -> (OLD, NEW), both absolute names; ValueError if malformed.
+
+    >>> parse_remap("/vehicle/imu:=/imu/data")
+    ('/vehicle/imu', '/imu/data')
+    """
+    old, sep, new = text.partition(":=")
+    if not sep or not old.strip() or not new.strip():
+        raise ValueError(f"remapping '{text}' is not OLD:=NEW")
+    old, new = old.strip(), new.strip()
+    return ("/" + old.lstrip("/"), "/" + new.lstrip("/"))
+
+
+def select_topics(info: BagInfo, topics: Sequence[str],
+                  remaps: Mapping[str, str]) -> dict[str, tuple[str, str]]:
+    """Bag topic -> (published topic, message type) for the topics to play.
+
+    BagInputError naming the topic if ``topics`` or ``remaps`` names one the bag lacks.
+    """
+    unknown = [t for t in (*topics, *remaps) if t not in info.topics]
+    if unknown:
+        raise BagInputError(f"{info.path}: no topic {', '.join(sorted(set(unknown)))} in the "
+                            f"bag (it has: {', '.join(sorted(info.topics))})")
+    chosen = topics or tuple(info.topics)
+    out = {t: (remaps.get(t, t), info.topics[t].msgtype) for t in chosen}
+    if CLOCK_TOPIC in {dest for dest, _ in out.values()}:
+        raise BagInputError(f"{info.path}: the bag's own {CLOCK_TOPIC} would clash with the "
+                            "replay's; leave it out with --topics or remap it")
+    return out
+
+
+def playback_events(bag: BagReader, topics: Sequence[str], start_ns: int,
+                    stop_ns: int | None, clock_hz: float) -> Iterator[Event]:
+    """One pass over the bag from ``start_ns`` to ``stop_ns``: clock ticks and messages.
+
+    A tick before each message at least one clock period after the last tick, so the clock a
+    subscriber sees has reached each message's time when the message arrives.
+    """
+    period = 0 if clock_hz <= 0 else round(1e9 / clock_hz)
+    last_tick: int | None = None
+    if period:
+        yield Event(start_ns, CLOCK_TOPIC, b"")
+        last_tick = start_ns
+    for m in bag.messages(set(topics), start_ns=start_ns):
+        if stop_ns is not None and m.log_time_ns > stop_ns:
+            break
+        if period and (last_tick is None or m.log_time_ns - last_tick >= period):
+            yield Event(m.log_time_ns, CLOCK_TOPIC, b"")
+            last_tick = m.log_time_ns
+        yield Event(m.log_time_ns, m.topic, m.raw)
+
+
+class Pacer:
+    """Bag time <-> wall time at a rate, from an anchor (monotonic clock)."""
+
+    def __init__(self, bag_start_ns: int, rate: float) -> None:
+        """Bag time ``bag_start_ns`` is now; ``rate`` (> 0) bag seconds a wall second."""
+        self.bag_start_ns = bag_start_ns
+        self.rate = rate
+        self.wall_start = time.monotonic()
+
+    def wall_at(self, bag_ns: int) -> float:
+        """When (monotonic s) bag time ``bag_ns`` is due."""
+        return self.wall_start + (bag_ns - self.bag_start_ns) * 1e-9 / self.rate
+
+    def bag_at(self, wall: float) -> int:
+        """The bag time (ns) at monotonic time ``wall``."""
+        return self.bag_start_ns + round((wall - self.wall_start) * self.rate * 1e9)
+
+
+def _s(info: BagInfo, t_ns: int | None) -> str:
+    return "end" if t_ns is None else f"{(t_ns - info.start_ns) * 1e-9:.3f} s"
+
+
+def unplayed(info: BagInfo, lost: Sequence[LostSpan], played: Mapping[str, int],
+             whole: bool) -> list[str]:
+    """What the bag holds that could not be played, one line each.
+
+    ``lost``: what the reader could not read; ``played``: messages sent per topic;
+    ``whole``: the whole bag was played once (no --start, --duration or --topics), so
+    that what the index lists and was not played can be counted per topic.
+    """
+    lines = []
+    for span in lost:
+        when = f"logged {_s(info, span.start_ns)}-{_s(info, span.end_ns)}"
+        if span.per_topic is not None:
+            n = sum(t.count for t in span.per_topic.values())
+            per = ", ".join(f"{k} {v.count}" for k, v in span.per_topic.items())
+            lines.append(f"not played: {span.reason}; {when}: {n} messages ({per})")
+        else:
+            lines.append(f"not played: {span.reason}; {when}")
+    if whole and lost and not all(s.per_topic is not None for s in lost):
+        short = {t: ti.listed - played.get(t, 0) for t, ti in info.topics.items()
+                 if ti.listed is not None and played.get(t, 0) < ti.listed}
+        if short:
+            lines.append("not played, of what the index lists (" + info.index + "): "
+                         + ", ".join(f"{t} {n}" for t, n in short.items()))
+        elif info.index == "none":
+            lines.append("how many messages were lost is not known: no index survives")
+    return lines
 
 
 def _say(text: str) -> None:
@@ -110,7 +198,8 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _options(args: argparse.Namespace) -> ReplayOptions:
+def _check(args: argparse.Namespace) -> None:
+    """Refuse bad option values (ValueError); normalise the topic names and remappings."""
     if args.rate <= 0.0:
         raise ValueError(f"--rate must be > 0, got {args.rate}")
     if args.start < 0.0:
@@ -119,11 +208,8 @@ def _options(args: argparse.Namespace) -> ReplayOptions:
         raise ValueError(f"--duration must be > 0, got {args.duration}")
     if args.clock_hz < 0.0:
         raise ValueError(f"--clock-hz must be >= 0, got {args.clock_hz}")
-    remaps = dict(parse_remap(r) for r in args.remap)
-    topics = tuple("/" + t.lstrip("/") for t in args.topics)
-    return ReplayOptions(rate=args.rate, loop=args.loop, start_s=args.start,
-                         duration_s=args.duration, topics=topics, remaps=remaps,
-                         clock_hz=args.clock_hz)
+    args.remap = dict(parse_remap(r) for r in args.remap)
+    args.topics = tuple("/" + t.lstrip("/") for t in args.topics)
 
 
 class _ProgressLine:
@@ -151,7 +237,7 @@ class _ProgressLine:
 
 def _play(args: argparse.Namespace, ros_args: list[str]) -> int:
     try:
-        options = _options(args)
+        _check(args)
     except ValueError as err:
         _say(f"error: {err}")
         return EXIT_BAD_INPUT
@@ -170,13 +256,12 @@ def _play(args: argparse.Namespace, ros_args: list[str]) -> int:
         if bag.info.message_count == 0:
             _say(f"error: {bag.path}: the bag holds no messages: nothing to play")
             return EXIT_INCOMPLETE
-        return _publish(bag, options, args, ros_args)
+        return _publish(bag, args, ros_args)
     finally:
         bag.close()
 
 
-def _publish(bag: BagReader, options: ReplayOptions, args: argparse.Namespace,
-             ros_args: list[str]) -> int:
+def _publish(bag: BagReader, args: argparse.Namespace, ros_args: list[str]) -> int:
     import rclpy
     from rclpy.duration import Duration
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -188,7 +273,7 @@ def _publish(bag: BagReader, options: ReplayOptions, args: argparse.Namespace,
 
     info = bag.info
     try:
-        plan = select_topics(info, options.topics, options.remaps)
+        plan = select_topics(info, args.topics, args.remap)
     except BagInputError as err:
         _say(f"error: {err}")
         return EXIT_BAD_INPUT
@@ -220,7 +305,7 @@ def _publish(bag: BagReader, options: ReplayOptions, args: argparse.Namespace,
                                          else DurabilityPolicy.VOLATILE))
             pubs[topic] = node.create_publisher(cls, plan[topic][0], qos)
         clock_pub = (node.create_publisher(Clock, CLOCK_TOPIC, QoSProfile(depth=10))
-                     if options.clock_hz > 0 else None)
+                     if args.clock_hz > 0 else None)
         by_name = {plan[t][0]: pub for t, pub in pubs.items()}
         if clock_pub is not None:
             by_name[CLOCK_TOPIC] = clock_pub
@@ -233,7 +318,7 @@ def _publish(bag: BagReader, options: ReplayOptions, args: argparse.Namespace,
             time.sleep(MATCH_SETTLE_S)
         if args.delay > 0:
             time.sleep(args.delay)
-        code = _loop(bag, options, pubs, clock_pub, Clock, stop)
+        code = _loop(bag, args, pubs, clock_pub, Clock, stop)
         # reliable messages still in flight would die with the process: let them land
         for pub in by_name.values():
             pub.wait_for_all_acked(Duration(seconds=_ACK_TIMEOUT_S))
@@ -259,12 +344,12 @@ def _wait_for(publishers: dict[str, Any], topics: list[str], timeout_s: float,
     return []
 
 
-def _loop(bag: BagReader, options: ReplayOptions, pubs: dict[str, Any], clock_pub: Any,
+def _loop(bag: BagReader, args: argparse.Namespace, pubs: dict[str, Any], clock_pub: Any,
           clock_type: Any, stop: threading.Event) -> int:
     info = bag.info
-    start_ns = info.start_ns + round(options.start_s * 1e9)
-    end_ns = info.end_ns if options.duration_s is None else min(
-        info.end_ns, start_ns + round(options.duration_s * 1e9))
+    start_ns = info.start_ns + round(args.start * 1e9)
+    stop_ns = None if args.duration is None else start_ns + round(args.duration * 1e9)
+    end_ns = info.end_ns if stop_ns is None else min(info.end_ns, stop_ns)
     progress = _ProgressLine(max(0.0, (end_ns - start_ns) * 1e-9), sys.stdout.isatty())
     sent, loop = 0, 0
     played: dict[str, int] = {}
@@ -281,8 +366,8 @@ def _loop(bag: BagReader, options: ReplayOptions, pubs: dict[str, Any], clock_pu
     try:
         while not stop.is_set():
             loop += 1
-            pacer = Pacer(start_ns, options.rate)
-            for ev in playback_events(bag, options, tuple(pubs)):
+            pacer = Pacer(start_ns, args.rate)
+            for ev in playback_events(bag, tuple(pubs), start_ns, stop_ns, args.clock_hz):
                 due = pacer.wall_at(ev.bag_ns)
                 while not stop.is_set():
                     now = time.monotonic()
@@ -303,7 +388,7 @@ def _loop(bag: BagReader, options: ReplayOptions, pubs: dict[str, Any], clock_pu
                     if loop == 1:
                         played[ev.topic] = played.get(ev.topic, 0) + 1
                 progress.show((ev.bag_ns - start_ns) * 1e-9, loop, sent)
-            if not options.loop:
+            if not args.loop:
                 break
         progress.show((last_clock[0] - start_ns) * 1e-9, loop, sent, force=True)
     except IncompleteBagError as err:
@@ -311,7 +396,7 @@ def _loop(bag: BagReader, options: ReplayOptions, pubs: dict[str, Any], clock_pu
         _say(f"error: {err}")
         return EXIT_INCOMPLETE
     progress.end()
-    whole = (not stop.is_set() and options.start_s == 0.0 and options.duration_s is None
+    whole = (not stop.is_set() and args.start == 0.0 and args.duration is None
              and len(pubs) == len(info.topics))
     lines = unplayed(info, bag.lost, played, whole)
     if bag.unattributed:

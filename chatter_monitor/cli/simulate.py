@@ -1,11 +1,6 @@
 """``chatter_simulate``: simulate a manoeuvre and write it as a rosbag2 MCAP bag.
 
-    chatter_simulate MANOEUVRE.yaml --out BAG_DIR [--seed N] [--params P.yaml]
-                     [--change NAME=VALUE ...] [--force] [--quiet]
-
-Exit status: 0 bag written; 1 the simulation or the writing failed; 2 bad input (the
-manoeuvre file, the parameter file, a change, or an output folder in the way; the message
-names the file and the key).
+Options and exit status: docs/sessions.md.
 """
 
 from __future__ import annotations

@@ -1,13 +1,9 @@
 """Which executor spins the node, and the loop that spins it.
 
-rclpy's ``EventsExecutor`` keeps up with several 1 kHz inputs where the single-threaded
-executor drops messages (docs/performance.md), but this wheel's has a defect: ``spin()`` and
-``spin_until_future_complete(timeout_sec=None)`` never run callbacks (they busy-loop), while
-``spin_once(timeout_sec=...)`` in a loop works. So the node never calls ``spin()``:
-:func:`spin_until` calls ``spin_once`` with a finite timeout until asked to stop, and
-:func:`make_executor` first checks that the EventsExecutor really runs a callback that way,
-falling back to ``SingleThreadedExecutor`` when it is missing (an rclpy without
-``rclpy.experimental``), fails to build, or does not run the check's timer.
+This rclpy wheel's ``EventsExecutor`` never runs callbacks in ``spin()`` (it busy-loops), while
+``spin_once(timeout_sec=...)`` in a loop works: :func:`spin_until` does that, and
+:func:`make_executor` checks that it runs a callback, else falls back to the
+``SingleThreadedExecutor`` (docs/node.md, "Executor").
 """
 
 from __future__ import annotations

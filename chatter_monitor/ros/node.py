@@ -1,29 +1,11 @@
-"""``chatter_monitor_node``: live chatter risk from a motorcycle's ROS topics.
+"""``chatter_monitor_node``: live chatter risk from a motorcycle's ROS topics (docs/node.md).
 
-inputs (one subscription per role, :class:`chatter_monitor.inputs.InputDispatcher` turning
-each message into estimator samples) -> :class:`~chatter_monitor.estimator.OperatingPointEstimator`
--> :meth:`chatter_monitor.online.OnlineAnalyzer.cycle` at t_k = t0 + k / ``rate_hz`` ->
-std_msgs/Float64 figures every cycle and a diagnostic_msgs/DiagnosticArray on
-``/diagnostics`` every ``diagnostics_period`` and at once on a level change. All time is the
-node's clock, so with ``use_sim_time`` and a replay's ``/clock`` the ages, the timers and the
-rates follow bag time.
-
-On the wall clock (a bike) the cycle timer runs the cycle on everything received so far. On
-sim time (a replay) the node reproduces the recording, as the offline analysis does: the
-cycle at t_k (t0 the first /clock) runs on the inputs published before the /clock tick that
-reached t_k and none after. So the node takes every tick from a /clock subscription of its
-own, queued as deep as the inputs and taken in turn with them, and runs the cycles a tick
-passes (late if need be) and the periodic status from that tick's callback: a timer fires
-late, and once, on a loaded machine, and rclpy's clock keeps only the newest tick, ahead of
-inputs still queued. Cycles more than ``CATCH_UP_S`` overdue are dropped; the diagnostics
-count those and the ones run late.
-
-Exit status: 0 stopped by SIGINT or SIGTERM (or a ROS shutdown); 2 it could not start: a bad
-parameter, a message type with no adapter, a missing or invalid motorcycle parameter file
-(the message names the file and the key). Once running it keeps running whatever arrives: a
-bad message, time going back (the estimator restarts), a publisher of another type on an
-input topic (DDS never delivers its messages), a bad parameter change (refused) and an
-exception in a callback are counted, logged once and shown in the diagnostics.
+inputs -> :class:`chatter_monitor.inputs.InputDispatcher` -> estimator ->
+:meth:`chatter_monitor.online.OnlineAnalyzer.cycle` at t_k = t0 + k / ``rate_hz`` -> the
+figures every cycle and ``/diagnostics``. On sim time the cycles run from the node's own
+``/clock`` subscription, taken in turn with the inputs, so each cycle sees just the inputs
+published before the tick that reached t_k (docs/node.md, "Wall clock and sim time").
+Exit status 0 once stopped, 2 if it cannot start.
 """
 
 from __future__ import annotations
@@ -41,7 +23,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.executors import ExternalShutdownException
 from rclpy.logging import get_logger
@@ -56,13 +38,12 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 
 from chatter_monitor.config_paths import reference_parameters_path
-from chatter_monitor.driveline_status import RateMeter, driveline_key_values
+from chatter_monitor.driveline_status import STATUS_NAME, RateMeter, driveline_key_values
 from chatter_monitor.health import HealthMonitor, Level
 from chatter_monitor.inputs import InputDispatcher
 from chatter_monitor.model import ParameterError, load_parameters
 from chatter_monitor.node_config import PARAMETERS, NodeConfig, config_from_values
 from chatter_monitor.online import CycleResult, OnlineAnalyzer
-from chatter_monitor.ros.diagnostics import diagnostic_array
 from chatter_monitor.ros.errors import NodeConfigError
 from chatter_monitor.ros.executor import make_executor, spin_until
 from chatter_monitor.ros.parameters import PARAMETER_NAMES, declare_parameters
@@ -70,6 +51,7 @@ from msg_adapters import AdapterError, normalise_type_name
 from msg_adapters.cdr import clock_ns, float64_cdr
 
 if TYPE_CHECKING:
+    from builtin_interfaces.msg import Time as TimeMsg
     from rclpy.parameter import Parameter
     from rclpy.publisher import Publisher
     from rclpy.subscription import Subscription
@@ -77,7 +59,8 @@ if TYPE_CHECKING:
     from chatter_monitor.estimator import Estimate
     from chatter_monitor.model import MotorcycleParameters
 
-__all__ = ["FIGURE_TOPICS", "NODE_NAME", "ChatterMonitorNode", "main", "message_class"]
+__all__ = ["FIGURE_TOPICS", "NODE_NAME", "ChatterMonitorNode", "diagnostic_array", "main",
+           "message_class"]
 
 NODE_NAME = "chatter_monitor"
 
@@ -108,6 +91,18 @@ def message_class(type_name: str) -> type:
         return getattr(importlib.import_module(f"{parts[0]}.msg"), parts[2])
     except (ImportError, AttributeError) as err:
         raise NodeConfigError(f"message type '{type_name}' cannot be imported: {err}") from err
+
+
+def diagnostic_array(stamp: TimeMsg, level: Level, message: str, hardware_id: str,
+                     key_values: list[tuple[str, str]]) -> DiagnosticArray:
+    """The ``/diagnostics`` message: one status named STATUS_NAME, stamped ``stamp``."""
+    status = DiagnosticStatus(
+        level=bytes([int(level)]), name=STATUS_NAME, message=message,
+        hardware_id=hardware_id,
+        values=[KeyValue(key=k, value=v) for k, v in key_values])
+    array = DiagnosticArray(status=[status])
+    array.header.stamp = stamp
+    return array
 
 
 def input_qos(reliability: str, depth: int) -> QoSProfile:

@@ -13,7 +13,7 @@ from chatter_monitor.driveline_status import STATUS_NAME, RateMeter, driveline_k
 from chatter_monitor.estimator import OperatingPointEstimator
 from chatter_monitor.health import Level
 from chatter_monitor.online import OnlineAnalyzer
-from chatter_monitor.ros.diagnostics import diagnostic_array
+from chatter_monitor.ros.node import diagnostic_array
 
 UNIT = re.compile(r"\((Hz|-|1/s|m/s|probability|rad|rad/s|N|s)\)$")
 
