@@ -17,7 +17,7 @@ from pathlib import Path
 
 from chatter_monitor.bag.command import headline_text
 from chatter_monitor.bag.end_to_end import BagOutcome, headline
-from chatter_monitor.bag.live import LiveDiagnostic, run_live
+from chatter_monitor.bag.live import run_live
 from chatter_monitor.health import Level
 
 __all__ = ["main"]
@@ -44,16 +44,10 @@ def main(argv: list[str] | None = None) -> int:
     params = summary["outputs"].get("motorcycle_parameters")
     print(f"\nreplaying {args.duration:g} s of the bag at x{args.rate:g} into "
           "chatter_monitor_node (use_sim_time) ...", flush=True)
-    last: list[int] = []
-
-    def show(d: LiveDiagnostic) -> None:
-        if not last or d.level != last[-1]:
-            last.append(d.level)
-            print(f"  node  {(d.t_ns - t0) * 1e-9:6.2f} s  {Level(d.level).name:<5} {d.message}",
-                  flush=True)
-
     run = run_live(bag, params_file=None if params is None else args.report / params,
-                   rate=args.rate, duration_s=args.duration, on_diagnostic=show)
+                   rate=args.rate, duration_s=args.duration)
+    for d in run.level_changes():
+        print(f"  node  {(d.t_ns - t0) * 1e-9:6.2f} s  {Level(d.level).name:<5} {d.message}")
     print("offline analysis, same span:")
     for c in summary["level_changes"]:
         if c["time_s"] <= args.duration:

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 if TYPE_CHECKING:
-    from collections.abc import Callable, Sequence
+    from collections.abc import Sequence
 
 __all__ = ["LiveDiagnostic", "LiveRun", "executable", "run_live", "stop_process"]
 
@@ -104,14 +104,11 @@ def run_live(
     duration_s: float | None = None,
     replay_args: Sequence[str] = (),
     timeout_s: float = 180.0,
-    on_diagnostic: Callable[[LiveDiagnostic], None] | None = None,
 ) -> LiveRun:
     """Play ``bag`` into a fresh node and return what it published on /diagnostics.
 
-    The environment's ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE apply to all three
-    processes. ``params_file`` is the node's ``motorcycle_params``. ``rate`` < 1 leaves
-    the node time to keep up on a small machine (sim time makes its figures the same).
-    ``replay_args`` are more options of chatter_replay (``--loop``); a replay still running after
+    ``params_file`` is the node's ``motorcycle_params``; ``rate`` < 1 leaves the node time to
+    keep up. ``replay_args`` go to chatter_replay (``--loop``); a replay still running after
     ``timeout_s`` is stopped (SIGINT), which is how a looping one ends.
     """
     import rclpy
@@ -131,11 +128,9 @@ def run_live(
         def on_msg(msg: Any) -> None:
             st = msg.status[0]
             level = st.level[0] if isinstance(st.level, (bytes, bytearray)) else int(st.level)
-            d = LiveDiagnostic(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec,
-                               int(level), st.message, {kv.key: kv.value for kv in st.values})
-            run.diagnostics.append(d)
-            if on_diagnostic is not None:
-                on_diagnostic(d)
+            run.diagnostics.append(LiveDiagnostic(
+                msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec, int(level),
+                st.message, {kv.key: kv.value for kv in st.values}))
 
         listener.create_subscription(
             DiagnosticArray, "/diagnostics", on_msg,

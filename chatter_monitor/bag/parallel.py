@@ -7,7 +7,6 @@ writes its partial report; the bags not started yet are not analysed.
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import io
 import multiprocessing
@@ -21,6 +20,8 @@ from multiprocessing.managers import SyncManager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from tqdm import tqdm
+
 from chatter_monitor.bag import interrupt
 from chatter_monitor.bag.end_to_end import BagOutcome, analyse_bag
 from chatter_monitor.bag.errors import EXIT_BAD_INPUT, BagError, BagInputError
@@ -28,60 +29,16 @@ from chatter_monitor.bag.outputs import write_atomic
 from chatter_monitor.bag.reader import BagReader
 
 if TYPE_CHECKING:
-    from collections.abc import Callable, Iterator, Sequence
+    from collections.abc import Callable, Sequence
 
     from chatter_monitor.bag.pipeline import AnalysisSettings
 
-__all__ = ["COMBINED_COLUMNS", "Progress", "analyse_bags", "combined_table",
-           "write_combined"]
+__all__ = ["COMBINED_COLUMNS", "analyse_bags", "combined_table", "write_combined"]
 
 COMBINED_COLUMNS = ("bag", "exit", "duration_s", "cycles", "predicted_onset_s",
                     "observed_onset_s", "lead_time_s", "first_warn_s", "min_speed_margin",
                     "max_real_part", "verdict", "wall_time_s")
 """Columns of the combined table (sessions.csv)."""
-
-
-class Progress:
-    """A progress bar over messages read (tqdm on a terminal; silent otherwise)."""
-
-    def __init__(self, total: int, description: str, enabled: bool | None = None) -> None:
-        self._bar: Any = None
-        if enabled is None:
-            enabled = sys.stderr.isatty()
-        if enabled:
-            try:
-                from tqdm import tqdm
-            except ImportError:  # the bar is a convenience: without tqdm, go without
-                return
-            self._bar = tqdm(total=total, desc=description, unit="msg", unit_scale=True,
-                             dynamic_ncols=True, leave=False, file=sys.stderr)
-
-    def update_to(self, n: int) -> None:
-        """Messages read so far."""
-        if self._bar is not None:
-            self._bar.update(n - self._bar.n)
-
-    def add(self, n: int) -> None:
-        """Messages read since the last call."""
-        if self._bar is not None:
-            self._bar.update(n)
-
-    @contextlib.contextmanager
-    def cleared(self) -> Iterator[None]:
-        """Take the bar off the terminal while something else prints, then redraw it."""
-        if self._bar is None:
-            yield
-            return
-        from tqdm import tqdm
-
-        with tqdm.external_write_mode(file=sys.stdout):
-            yield
-
-    def close(self) -> None:
-        """Take the bar off the terminal."""
-        if self._bar is not None:
-            self._bar.close()
-            self._bar = None
 
 
 def _message_count(bag: Path) -> int:
@@ -151,14 +108,16 @@ def analyse_bags(
     bags being analysed with partial reports and leaves the others out.
     """
     counts = [_message_count(b) for b in bags]
-    bar = Progress(sum(counts), "chatter_analyze", show_progress)
+    bar = tqdm(total=sum(counts), desc="chatter_analyze", unit="msg", unit_scale=True,
+               dynamic_ncols=True, leave=False, file=sys.stderr,
+               disable=not (sys.stderr.isatty() if show_progress is None else show_progress))
     jobs = max(1, min(len(bags), jobs or os.cpu_count() or 1))
     outcomes: list[BagOutcome | None] = [None] * len(bags)
 
     def done(i: int, outcome: BagOutcome) -> None:
         outcomes[i] = outcome
         if on_done is not None:
-            with bar.cleared():
+            with tqdm.external_write_mode(file=sys.stdout):
                 on_done(outcome)
 
     try:
@@ -169,7 +128,7 @@ def analyse_bags(
                     continue
                 before = sum(counts[:i])
                 done(i, analyse_bag(bag, out, settings,
-                                    progress=lambda n, d=before: bar.update_to(d + n),
+                                    progress=lambda n, d=before: bar.update(d + n - bar.n),
                                     stop=interrupt.requested))
         else:
             ctx = multiprocessing.get_context("spawn")
@@ -187,7 +146,7 @@ def analyse_bags(
 
 
 def _run_pool(pool: ProcessPoolExecutor, manager: SyncManager, bags: Sequence[Path],
-              out_dirs: Sequence[Path], settings: AnalysisSettings, bar: Progress,
+              out_dirs: Sequence[Path], settings: AnalysisSettings, bar: tqdm,
               outcomes: list[BagOutcome | None], done: Callable[[int, BagOutcome], None]
               ) -> None:
     q = manager.Queue()
@@ -216,13 +175,13 @@ def _run_pool(pool: ProcessPoolExecutor, manager: SyncManager, bags: Sequence[Pa
     _drain(q, bar)
 
 
-def _drain(q: Any, bar: Progress) -> None:
+def _drain(q: Any, bar: tqdm) -> None:
     while True:
         try:
             _, n = q.get_nowait()
         except queue.Empty:
             return
-        bar.add(n)
+        bar.update(n)
 
 
 def _fmt(v: Any) -> str:

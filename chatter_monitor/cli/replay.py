@@ -14,6 +14,8 @@ import threading
 import time
 from typing import TYPE_CHECKING, Any, NamedTuple
 
+from tqdm import tqdm
+
 from chatter_monitor.bag.errors import (
     EXIT_BAD_INPUT,
     EXIT_INCOMPLETE,
@@ -212,29 +214,6 @@ def _check(args: argparse.Namespace) -> None:
     args.topics = tuple("/" + t.lstrip("/") for t in args.topics)
 
 
-class _ProgressLine:
-    def __init__(self, total_s: float, enabled: bool) -> None:
-        self.total_s = total_s
-        self.enabled = enabled
-        self.last = 0.0
-
-    def show(self, bag_s: float, loop: int, sent: int, force: bool = False) -> None:
-        now = time.monotonic()
-        if not self.enabled or (not force and now - self.last < _PROGRESS_S):
-            return
-        self.last = now
-        pct = 100.0 * bag_s / self.total_s if self.total_s > 0 else 100.0
-        text = (f"\r{_PROG}: {bag_s:8.2f} / {self.total_s:.2f} s ({pct:5.1f} %), "
-                f"{sent} messages" + (f", loop {loop}" if loop > 1 else ""))
-        sys.stdout.write(text)
-        sys.stdout.flush()
-
-    def end(self) -> None:
-        if self.enabled:
-            sys.stdout.write("\n")
-            sys.stdout.flush()
-
-
 def _play(args: argparse.Namespace, ros_args: list[str]) -> int:
     try:
         _check(args)
@@ -350,8 +329,16 @@ def _loop(bag: BagReader, args: argparse.Namespace, pubs: dict[str, Any], clock_
     start_ns = info.start_ns + round(args.start * 1e9)
     stop_ns = None if args.duration is None else start_ns + round(args.duration * 1e9)
     end_ns = info.end_ns if stop_ns is None else min(info.end_ns, stop_ns)
-    progress = _ProgressLine(max(0.0, (end_ns - start_ns) * 1e-9), sys.stdout.isatty())
     sent, loop = 0, 0
+    progress = tqdm(total=max(0.0, (end_ns - start_ns) * 1e-9), desc=_PROG, file=sys.stdout,
+                    mininterval=_PROGRESS_S, disable=not sys.stdout.isatty(),
+                    bar_format="{desc}: {n:.2f} / {total:.2f} s ({percentage:5.1f} %){postfix}")
+
+    def show(bag_ns: int) -> None:
+        progress.set_postfix_str(f"{sent} messages" + (f", loop {loop}" if loop > 1 else ""),
+                                 refresh=False)
+        progress.update((bag_ns - start_ns) * 1e-9 - progress.n)
+
     played: dict[str, int] = {}
     last_clock = [start_ns]
 
@@ -387,15 +374,15 @@ def _loop(bag: BagReader, args: argparse.Namespace, pubs: dict[str, Any], clock_
                     sent += 1
                     if loop == 1:
                         played[ev.topic] = played.get(ev.topic, 0) + 1
-                progress.show((ev.bag_ns - start_ns) * 1e-9, loop, sent)
+                show(ev.bag_ns)
             if not args.loop:
                 break
-        progress.show((last_clock[0] - start_ns) * 1e-9, loop, sent, force=True)
+        show(last_clock[0])
     except IncompleteBagError as err:
-        progress.end()
+        progress.close()
         _say(f"error: {err}")
         return EXIT_INCOMPLETE
-    progress.end()
+    progress.close()
     whole = (not stop.is_set() and args.start == 0.0 and args.duration is None
              and len(pubs) == len(info.topics))
     lines = unplayed(info, bag.lost, played, whole)
