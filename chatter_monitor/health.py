@@ -31,11 +31,7 @@ class Level(enum.IntEnum):
 
 @dataclass(frozen=True)
 class Thresholds:
-    """Where WARN and ERROR start, and the bands that clear them (in the figures' units).
-
-    Each field is the node parameter ``thresholds.<field>``, described in
-    :data:`chatter_monitor.node_config.PARAMETERS`.
-    """
+    """Where WARN and ERROR start, and the bands that clear them: ``thresholds.<field>``."""
 
     warn_speed_margin: float = 10.0
     warn_damping_ratio: float = 0.005

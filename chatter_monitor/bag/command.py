@@ -88,11 +88,7 @@ def headline_text(o: BagOutcome) -> str:
 
 
 def exit_status(outcomes: list[BagOutcome]) -> int:
-    """The command's exit status over the bags.
-
-    128 + the signal if interrupted, else 2 if any bag was bad input, else 3 if any report
-    is partial, else 0.
-    """
+    """The command's exit status over the bags (docs/offline_analysis.md, "Exit status")."""
     stopped = [o.exit_code for o in outcomes if o.interrupted]
     if stopped:
         return stopped[0]

@@ -304,12 +304,7 @@ class McapFile:
 
 
 class McapStorage:
-    """The MCAP storage files of one bag, read as one stream in log-time order.
-
-    ``lost`` collects what could not be read (each damaged chunk once, however often the
-    bag is read, and each file's cut); ``unattributed`` counts messages on channels no
-    surviving record defines.
-    """
+    """The MCAP storage files of one bag, read as one stream in log-time order."""
 
     def __init__(self, paths: list[Path]) -> None:
         self.files: list[McapFile] = []

@@ -90,11 +90,7 @@ class ReportFiles:
         return self.tmp / name
 
     def commit(self, names: Iterable[str]) -> None:
-        """Move the outputs written (``names``, which must hold SUMMARY) into place.
-
-        The previous summary goes first, the new one last; the previous run's other
-        outputs that this run did not write are removed.
-        """
+        """Move the outputs written (``names``) into place, removing the previous run's others."""
         names = list(names)
         _remove(self.out_dir / SUMMARY)
         for name in OUTPUT_NAMES:
@@ -127,11 +123,8 @@ def check_outputs(bags: Sequence[Path], out_dirs: Sequence[Path],
                   extra: Sequence[Path] = ()) -> None:
     """BagInputError if a report would be written into, or over, any input bag.
 
-    Refused: a report folder that is a bag or inside one (the bag's folder would get the
-    report's files), and any output (each report file and the results folder, the
-    temporary folder, ``extra`` such as sessions.csv) that is a bag or holds one. Paths
-    are compared resolved (symbolic links followed). Also refused: two bags reported into
-    the same folder.
+    Also refused: two bags reported into the same folder. ``extra``: more outputs
+    (sessions.csv). Paths are compared resolved (symbolic links followed).
     """
     bags_r = [Path(b).resolve() for b in bags]
     dirs_r = [Path(d).resolve() for d in out_dirs]

@@ -103,9 +103,7 @@ def analyse_bags(
 ) -> list[BagOutcome]:
     """Analyse each bag into its folder; several at once in worker processes.
 
-    One bag (or ``jobs == 1``) runs in this process. ``on_done`` is called as each
-    finishes. A stop request (:func:`chatter_monitor.bag.interrupt.requested`) ends the
-    bags being analysed with partial reports and leaves the others out.
+    One bag (or ``jobs == 1``) runs in this process. ``on_done`` is called as each finishes.
     """
     counts = [_message_count(b) for b in bags]
     bar = tqdm(total=sum(counts), desc="chatter_analyze", unit="msg", unit_scale=True,

@@ -286,11 +286,9 @@ class BagReader:
         self.close()
 
     def open(self) -> None:
-        """Open the storage and read the metadata.
+        """Open the storage and read the metadata; BagInputError if it cannot be read at all.
 
-        BagInputError if it is not a bag that can be read at all (not MCAP, no storage
-        file, unreadable metadata without a lone .mcap). A damaged bag opens: its
-        problems are in :attr:`problems` and :attr:`lost`.
+        A damaged bag opens: its problems are in :attr:`problems` and :attr:`lost`.
         """
         layout = _layout(self.path)
         self.problems = list(layout.problems)

@@ -8,6 +8,7 @@ could not be is listed on stderr. Options, exit status and pacing: docs/sessions
 from __future__ import annotations
 
 import argparse
+import shutil
 import signal
 import sys
 import threading
@@ -330,8 +331,10 @@ def _loop(bag: BagReader, args: argparse.Namespace, pubs: dict[str, Any], clock_
     stop_ns = None if args.duration is None else start_ns + round(args.duration * 1e9)
     end_ns = info.end_ns if stop_ns is None else min(info.end_ns, stop_ns)
     sent, loop = 0, 0
+    columns, rows = shutil.get_terminal_size()  # 80 x 24 where a terminal says 0 x 0
     progress = tqdm(total=max(0.0, (end_ns - start_ns) * 1e-9), desc=_PROG, file=sys.stdout,
-                    mininterval=_PROGRESS_S, disable=not sys.stdout.isatty(),
+                    ncols=columns, nrows=rows, mininterval=_PROGRESS_S,
+                    disable=not sys.stdout.isatty(),
                     bar_format="{desc}: {n:.2f} / {total:.2f} s ({percentage:5.1f} %){postfix}")
 
     def show(bag_ns: int) -> None:

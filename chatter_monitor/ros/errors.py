@@ -6,8 +6,4 @@ __all__ = ["NodeConfigError"]
 
 
 class NodeConfigError(Exception):
-    """The node cannot start with its parameters (exit status 2).
-
-    The message names what is wrong: the parameter and its value, or the motorcycle
-    parameter file and its key.
-    """
+    """The node cannot start with its parameters (exit status 2); the message names why."""

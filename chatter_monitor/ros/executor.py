@@ -79,9 +79,8 @@ def make_executor(
 ) -> ExecutorChoice:
     """The executor for ``node``, with ``node`` added to it.
 
-    ``choice``: ``events`` or ``auto`` try the EventsExecutor and keep it if
-    :func:`runs_callbacks`; otherwise (or with ``single_threaded``) a SingleThreadedExecutor.
-    ``events_factory`` is for tests.
+    ``events`` or ``auto`` keep the EventsExecutor if :func:`runs_callbacks`; otherwise, or
+    with ``single_threaded``, a SingleThreadedExecutor. ``events_factory`` is for tests.
     """
     if choice not in EXECUTOR_CHOICES:
         raise ValueError(f"executor must be one of {', '.join(EXECUTOR_CHOICES)}, "

@@ -1,9 +1,4 @@
-"""ROS parameter declarations, from the one schema in :mod:`chatter_monitor.node_config`.
-
-Each parameter gets a :class:`~rcl_interfaces.msg.ParameterDescriptor` (so ``ros2 param
-describe`` shows it and rclpy refuses values outside its range); values come from
-``--ros-args -p``/``--params-file`` overrides, else the defaults.
-"""
+"""The node's ROS parameter declarations, from :data:`chatter_monitor.node_config.PARAMETERS`."""
 
 from __future__ import annotations
 
@@ -25,11 +20,7 @@ PARAMETER_NAMES = frozenset(spec.name for spec in PARAMETERS)
 
 
 def is_read_only(name: str) -> bool:
-    """Whether parameter ``name`` is fixed once the node runs (set it at start instead).
-
-    Topics, types and QoS would need new subscriptions; a new filter setting would throw
-    the estimator's state away; the executor is chosen before spinning.
-    """
+    """Whether parameter ``name`` is fixed once the node runs (docs/node.md says why)."""
     if name == "executor" or name.startswith(("qos.", "estimator.")):
         return True
     return name.startswith("inputs.") and name.endswith((".topic", ".type"))
@@ -67,8 +58,7 @@ def _type_name(value: Any) -> str:
 def declare_parameters(node: Node) -> dict[str, Any]:
     """Declare every parameter on ``node``; return name -> value (overrides applied).
 
-    Raises NodeConfigError naming the parameter when an override has the wrong type or is
-    outside its range.
+    NodeConfigError naming the parameter if an override has the wrong type or range.
     """
     values: dict[str, Any] = {}
     for spec in PARAMETERS:
