@@ -43,9 +43,8 @@ _EXPECTED_FAILURES = (ModelError, ArithmeticError, ValueError, np.linalg.LinAlgE
 def failure_status(err: BaseException) -> tuple[str, str] | None:
     """The status and reason of an analysis that raised ``err``; None if it was not expected.
 
-    An operating point the model cannot describe (its message names the field) is
-    ``invalid_input``; any other error of the model or of its numerics (no tyre slip gives
-    the forces, a non-finite matrix, no equilibrium) is ``solver_failed``.
+    An operating point the model cannot describe is ``invalid_input``; any other error of the
+    model or of its numerics is ``solver_failed``.
 
     >>> failure_status(OperatingPointError("operating point: 'speed' must be positive"))
     ('invalid_input', "operating point: 'speed' must be positive")

@@ -60,11 +60,7 @@ class LiveRun:
 
 
 def executable(name: str) -> Path:
-    """An installed executable of the package, where ``ros2 run`` would look first.
-
-    The ament prefix's ``lib/chatter_monitor/`` (``AMENT_PREFIX_PATH``), else this Python's
-    prefix's (the venv), else the PATH.
-    """
+    """An installed executable: ``lib/chatter_monitor/`` of the ament prefix, the venv, PATH."""
     prefixes = []
     try:
         from ament_index_python.packages import PackageNotFoundError, get_package_prefix

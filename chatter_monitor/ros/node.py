@@ -115,10 +115,7 @@ def input_qos(reliability: str, depth: int) -> QoSProfile:
 
 
 def load_motorcycle(value: str) -> tuple[MotorcycleParameters, Path]:
-    """The motorcycle parameters of the ``motorcycle_params`` value ('' = the reference set).
-
-    Raises ParameterError naming the file and the key.
-    """
+    """The parameters of the ``motorcycle_params`` value ('': the reference set); ParameterError."""
     path = Path(value).expanduser() if value else reference_parameters_path()
     return load_parameters(path), path
 
@@ -126,9 +123,7 @@ def load_motorcycle(value: str) -> tuple[MotorcycleParameters, Path]:
 class ChatterMonitorNode(Node):
     """The node: subscriptions, estimator, analysis timer, figures and diagnostics.
 
-    ``config`` holds the parameter values in force, ``motorcycle_path`` the motorcycle
-    parameter file in use. Raises NodeConfigError (after destroying itself) when it cannot
-    start with its parameters.
+    NodeConfigError (after destroying itself) when it cannot start with its parameters.
     """
 
     def __init__(self, **node_kwargs: Any) -> None:
