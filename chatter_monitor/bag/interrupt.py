@@ -16,8 +16,8 @@ if TYPE_CHECKING:
     from collections.abc import Iterator
     from types import FrameType
 
-__all__ = ["SIGNALS", "clear", "exit_status", "handle_signals", "install_in_worker",
-           "request", "requested"]
+__all__ = ["SIGNALS", "exit_status", "handle_signals", "install_in_worker", "request",
+           "requested"]
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 _state = {"signum": 0}
@@ -32,11 +32,6 @@ def request(signum: int = signal.SIGINT) -> None:
     """Ask the analysis to stop (as the signal ``signum`` would)."""
     if not _state["signum"]:
         _state["signum"] = int(signum)
-
-
-def clear() -> None:
-    """Forget a stop request (tests; a new run)."""
-    _state["signum"] = 0
 
 
 def exit_status(signum: int) -> int:
@@ -59,7 +54,7 @@ def _handler(prog: str | None) -> signal.Handlers | object:
 @contextlib.contextmanager
 def handle_signals(prog: str | None = None) -> Iterator[None]:
     """Within the block, SIGINT and SIGTERM ask to stop (the second one aborts)."""
-    clear()
+    _state["signum"] = 0
     handler = _handler(prog)
     old = {s: signal.signal(s, handler) for s in SIGNALS}  # type: ignore[arg-type]
     try:
@@ -71,7 +66,7 @@ def handle_signals(prog: str | None = None) -> Iterator[None]:
 
 def install_in_worker() -> None:
     """A worker process's handlers: set the flag, say nothing (the parent does)."""
-    clear()
+    _state["signum"] = 0
     handler = _handler(None)
     for s in SIGNALS:
         signal.signal(s, handler)  # type: ignore[arg-type]

@@ -9,6 +9,7 @@ survive. Messages come out in log-time order. Every record is read by the mcap l
 from __future__ import annotations
 
 import bisect
+import contextlib
 from dataclasses import dataclass, field
 from operator import attrgetter
 from typing import TYPE_CHECKING, Any, NamedTuple
@@ -120,8 +121,6 @@ class McapFile:
         self.metadata: dict[str, dict[str, str]] = {}
         """Metadata records (name -> key-values): rosbag2 writes its own"""
         self.has_summary = False
-        self.summary_error: str | None = None
-        """why the summary could not be read (None: read, or the file has none)"""
         self.cut: LostSpan | None = None
         """where the file breaks off, if it does"""
         self.loose_messages = False
@@ -149,10 +148,8 @@ class McapFile:
         except (McapError, OSError, ValueError) as err:
             raise NotMcapError(f"{self.path}: not an MCAP file ({err})") from err
         summary = None
-        try:
+        with contextlib.suppress(Exception):  # a damaged or missing footer: read record by record
             summary = reader.get_summary()
-        except Exception as err:  # a damaged or missing footer: any error of the reader
-            self.summary_error = _why(err)
         if summary is not None and summary.chunk_indexes:
             self.has_summary = True
             self.channels.update(summary.channels)
