@@ -23,10 +23,15 @@ __all__ = [
     "PARAMETERS",
     "InputConfig",
     "NodeConfig",
+    "NodeConfigError",
     "ParameterSpec",
     "config_from_values",
     "load_node_config",
 ]
+
+
+class NodeConfigError(Exception):
+    """The node cannot start with its parameters (exit status 2); the message names why."""
 
 
 @dataclass(frozen=True)

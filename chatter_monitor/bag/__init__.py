@@ -24,30 +24,7 @@ _HOMES = {
 }
 _MODULE_OF = {name: module for module, names in _HOMES.items() for name in names}
 
-__all__ = [
-    "EXIT_BAD_INPUT",
-    "EXIT_INCOMPLETE",
-    "EXIT_INTERRUPTED",
-    "EXIT_OK",
-    "AnalysisSettings",
-    "BagError",
-    "BagInfo",
-    "BagInputError",
-    "BagMessage",
-    "BagOutcome",
-    "BagReader",
-    "DetectorSettings",
-    "IncompleteBagError",
-    "ObservedChatter",
-    "SessionRun",
-    "analyse_bag",
-    "analyse_bags",
-    "combined_table",
-    "find_bags",
-    "observe_chatter",
-    "observe_run",
-    "run_session",
-]
+__all__ = sorted(_MODULE_OF)
 
 
 def __getattr__(name: str) -> Any:

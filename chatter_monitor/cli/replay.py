@@ -105,24 +105,6 @@ def playback_events(bag: BagReader, topics: Sequence[str], start_ns: int,
         yield Event(m.log_time_ns, m.topic, m.raw)
 
 
-class Pacer:
-    """Bag time <-> wall time at a rate, from an anchor (monotonic clock)."""
-
-    def __init__(self, bag_start_ns: int, rate: float) -> None:
-        """Bag time ``bag_start_ns`` is now; ``rate`` (> 0) bag seconds a wall second."""
-        self.bag_start_ns = bag_start_ns
-        self.rate = rate
-        self.wall_start = time.monotonic()
-
-    def wall_at(self, bag_ns: int) -> float:
-        """When (monotonic s) bag time ``bag_ns`` is due."""
-        return self.wall_start + (bag_ns - self.bag_start_ns) * 1e-9 / self.rate
-
-    def bag_at(self, wall: float) -> int:
-        """The bag time (ns) at monotonic time ``wall``."""
-        return self.bag_start_ns + round((wall - self.wall_start) * self.rate * 1e9)
-
-
 def _s(info: BagInfo, t_ns: int | None) -> str:
     return "end" if t_ns is None else f"{(t_ns - info.start_ns) * 1e-9:.3f} s"
 
@@ -248,7 +230,7 @@ def _publish(bag: BagReader, args: argparse.Namespace, ros_args: list[str]) -> i
     from rclpy.signals import SignalHandlerOptions
     from rosgraph_msgs.msg import Clock
 
-    from chatter_monitor.ros.errors import NodeConfigError
+    from chatter_monitor.node_config import NodeConfigError
     from chatter_monitor.ros.node import message_class
 
     info = bag.info
@@ -356,16 +338,17 @@ def _loop(bag: BagReader, args: argparse.Namespace, pubs: dict[str, Any], clock_
     try:
         while not stop.is_set():
             loop += 1
-            pacer = Pacer(start_ns, args.rate)
+            wall_start = time.monotonic()  # when bag time start_ns is played
             for ev in playback_events(bag, tuple(pubs), start_ns, stop_ns, args.clock_hz):
-                due = pacer.wall_at(ev.bag_ns)
+                due = wall_start + (ev.bag_ns - start_ns) * 1e-9 / args.rate
                 while not stop.is_set():
                     now = time.monotonic()
                     if now >= due:
                         break
                     if clock_pub is not None and due - now > _HEARTBEAT_S:
                         time.sleep(_HEARTBEAT_S)
-                        tick(min(pacer.bag_at(time.monotonic()), ev.bag_ns))
+                        played_to = (time.monotonic() - wall_start) * args.rate
+                        tick(min(start_ns + round(played_to * 1e9), ev.bag_ns))
                     else:
                         time.sleep(due - now)
                 if stop.is_set():

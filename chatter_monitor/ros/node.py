@@ -42,9 +42,13 @@ from chatter_monitor.driveline_status import STATUS_NAME, RateMeter, driveline_k
 from chatter_monitor.health import HealthMonitor, Level
 from chatter_monitor.inputs import InputDispatcher
 from chatter_monitor.model import ParameterError, load_parameters
-from chatter_monitor.node_config import PARAMETERS, NodeConfig, config_from_values
+from chatter_monitor.node_config import (
+    PARAMETERS,
+    NodeConfig,
+    NodeConfigError,
+    config_from_values,
+)
 from chatter_monitor.online import CycleResult, OnlineAnalyzer
-from chatter_monitor.ros.errors import NodeConfigError
 from chatter_monitor.ros.executor import make_executor, spin_until
 from chatter_monitor.ros.parameters import PARAMETER_NAMES, declare_parameters
 from msg_adapters import AdapterError, normalise_type_name

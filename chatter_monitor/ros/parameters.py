@@ -7,8 +7,7 @@ from typing import TYPE_CHECKING, Any
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 
-from chatter_monitor.node_config import PARAMETERS, ParameterSpec
-from chatter_monitor.ros.errors import NodeConfigError
+from chatter_monitor.node_config import PARAMETERS, NodeConfigError, ParameterSpec
 
 if TYPE_CHECKING:
     from rclpy.node import Node

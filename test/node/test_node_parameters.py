@@ -15,8 +15,7 @@ from rclpy.context import Context
 from rclpy.parameter import Parameter
 
 from chatter_monitor.config_paths import config_file, reference_parameters_path
-from chatter_monitor.node_config import PARAMETERS, load_node_config
-from chatter_monitor.ros.errors import NodeConfigError
+from chatter_monitor.node_config import PARAMETERS, NodeConfigError, load_node_config
 from chatter_monitor.ros.node import ChatterMonitorNode, input_qos, message_class
 from chatter_monitor.ros.parameters import is_read_only
 
