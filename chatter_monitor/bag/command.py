@@ -108,11 +108,7 @@ def run_bags(args: argparse.Namespace) -> int:
     try:
         bags = find_bags(args.bags)
         settings = AnalysisSettings.load(args.config, args.params)
-    except BagInputError as err:
-        print(f"{_PROG}: error: {err}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    top, dirs = out_dirs(bags, args.out)
-    try:
+        top, dirs = out_dirs(bags, args.out)
         check_outputs(bags, dirs, [top / "sessions.csv"] if len(bags) > 1 else [])
     except BagInputError as err:
         print(f"{_PROG}: error: {err}", file=sys.stderr)

@@ -198,29 +198,13 @@ def _check(args: argparse.Namespace) -> None:
 
 
 def _play(args: argparse.Namespace, ros_args: list[str]) -> int:
-    try:
-        _check(args)
-    except ValueError as err:
-        _say(f"error: {err}")
-        return EXIT_BAD_INPUT
-    try:
-        bag = BagReader(args.bag)
-        bag.open()
-    except BagInputError as err:
-        _say(f"error: {err}")
-        return EXIT_BAD_INPUT
-    except IncompleteBagError as err:  # a storage rosbags cannot open (sqlite3 cut short)
-        _say(f"error: {err}")
-        return EXIT_INCOMPLETE
-    try:
+    with BagReader(args.bag) as bag:
         for problem in bag.problems:
             _say(f"warning: {problem}")
         if bag.info.message_count == 0:
             _say(f"error: {bag.path}: the bag holds no messages: nothing to play")
             return EXIT_INCOMPLETE
         return _publish(bag, args, ros_args)
-    finally:
-        bag.close()
 
 
 def _publish(bag: BagReader, args: argparse.Namespace, ros_args: list[str]) -> int:
@@ -234,11 +218,7 @@ def _publish(bag: BagReader, args: argparse.Namespace, ros_args: list[str]) -> i
     from chatter_monitor.ros.node import message_class
 
     info = bag.info
-    try:
-        plan = select_topics(info, args.topics, args.remap)
-    except BagInputError as err:
-        _say(f"error: {err}")
-        return EXIT_BAD_INPUT
+    plan = select_topics(info, args.topics, args.remap)
     classes: dict[str, Any] = {}
     for topic, (_, msgtype) in plan.items():
         try:
@@ -335,39 +315,34 @@ def _loop(bag: BagReader, args: argparse.Namespace, pubs: dict[str, Any], clock_
         clock_pub.publish(msg)
         last_clock[0] = bag_ns
 
-    try:
-        while not stop.is_set():
-            loop += 1
-            wall_start = time.monotonic()  # when bag time start_ns is played
-            for ev in playback_events(bag, tuple(pubs), start_ns, stop_ns, args.clock_hz):
-                due = wall_start + (ev.bag_ns - start_ns) * 1e-9 / args.rate
-                while not stop.is_set():
-                    now = time.monotonic()
-                    if now >= due:
-                        break
-                    if clock_pub is not None and due - now > _HEARTBEAT_S:
-                        time.sleep(_HEARTBEAT_S)
-                        played_to = (time.monotonic() - wall_start) * args.rate
-                        tick(min(start_ns + round(played_to * 1e9), ev.bag_ns))
-                    else:
-                        time.sleep(due - now)
-                if stop.is_set():
+    while not stop.is_set():
+        loop += 1
+        wall_start = time.monotonic()  # when bag time start_ns is played
+        for ev in playback_events(bag, tuple(pubs), start_ns, stop_ns, args.clock_hz):
+            due = wall_start + (ev.bag_ns - start_ns) * 1e-9 / args.rate
+            while not stop.is_set():
+                now = time.monotonic()
+                if now >= due:
                     break
-                if ev.topic == CLOCK_TOPIC:
-                    tick(ev.bag_ns)
+                if clock_pub is not None and due - now > _HEARTBEAT_S:
+                    time.sleep(_HEARTBEAT_S)
+                    played_to = (time.monotonic() - wall_start) * args.rate
+                    tick(min(start_ns + round(played_to * 1e9), ev.bag_ns))
                 else:
-                    pubs[ev.topic].publish(ev.raw)
-                    sent += 1
-                    if loop == 1:
-                        played[ev.topic] = played.get(ev.topic, 0) + 1
-                show(ev.bag_ns)
-            if not args.loop:
+                    time.sleep(due - now)
+            if stop.is_set():
                 break
-        show(last_clock[0])
-    except IncompleteBagError as err:
-        progress.close()
-        _say(f"error: {err}")
-        return EXIT_INCOMPLETE
+            if ev.topic == CLOCK_TOPIC:
+                tick(ev.bag_ns)
+            else:
+                pubs[ev.topic].publish(ev.raw)
+                sent += 1
+                if loop == 1:
+                    played[ev.topic] = played.get(ev.topic, 0) + 1
+            show(ev.bag_ns)
+        if not args.loop:
+            break
+    show(last_clock[0])
     progress.close()
     whole = (not stop.is_set() and args.start == 0.0 and args.duration is None
              and len(pubs) == len(info.topics))
@@ -391,7 +366,19 @@ def main(argv: list[str] | None = None) -> int:
         i = argv.index("--ros-args")
         argv, ros_args = argv[:i], argv[i + 1:]
     args = _parser().parse_args(argv)
-    return _play(args, ros_args)
+    try:
+        _check(args)
+    except ValueError as err:
+        _say(f"error: {err}")
+        return EXIT_BAD_INPUT
+    try:
+        return _play(args, ros_args)
+    except BagInputError as err:  # not a bag, an unknown topic
+        _say(f"error: {err}")
+        return EXIT_BAD_INPUT
+    except IncompleteBagError as err:  # a storage rosbags cannot open (sqlite3 cut short)
+        _say(f"error: {err}")
+        return EXIT_INCOMPLETE
 
 
 if __name__ == "__main__":
