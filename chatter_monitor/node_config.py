@@ -160,27 +160,24 @@ class NodeConfig:
             topic = self.values[f"inputs.{role}.topic"]
             if not topic:
                 continue
-            options = {k.rsplit(".", 1)[1]: v for k, v in self.values.items()
-                       if k.startswith(f"inputs.{role}.")
-                       and k.rsplit(".", 1)[1] in ("joint", "offset", "sign")}
+            options = {k: v for k, v in self._section(f"inputs.{role}.").items()
+                       if k in ("joint", "offset", "sign")}
             out.append(InputConfig(role, topic, self.values[f"inputs.{role}.type"],
                                    self.values[f"inputs.{role}.timeout"], options))
         return tuple(out)
 
+    def _section(self, prefix: str) -> dict[str, Any]:
+        return {k[len(prefix):]: v for k, v in self.values.items() if k.startswith(prefix)}
+
     @property
     def estimator(self) -> EstimatorSettings:
-        """The estimator's settings."""
-        v = self.values
-        return EstimatorSettings(
-            cutoff_hz=v["estimator.cutoff_hz"], order=int(v["estimator.order"]),
-            quasistatic_horizon=v["estimator.quasistatic_horizon"],
-            quasistatic_tolerance=v["estimator.quasistatic_tolerance"])
+        """The estimator's settings (``estimator.*``)."""
+        return EstimatorSettings(**self._section("estimator."))
 
     @property
     def thresholds(self) -> Thresholds:
-        """The health levels' thresholds and hysteresis."""
-        return Thresholds(**{k.split(".", 1)[1]: float(v) for k, v in self.values.items()
-                             if k.startswith("thresholds.")})
+        """The health levels' thresholds and hysteresis (``thresholds.*``)."""
+        return Thresholds(**self._section("thresholds."))
 
     @property
     def speed_range(self) -> tuple[float, float]:

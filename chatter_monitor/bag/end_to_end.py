@@ -183,13 +183,10 @@ def analyse_bag(
         run.signals = {}
         return_freed_memory()
         outputs = {"summary": SUMMARY, "timeline": "timeline.csv"}
-        written = [SUMMARY, "timeline.csv"]
         if not run.interrupted:
             outputs["results"] = f"{RESULTS_DIR}/{ResultsWriter.mcap_name(results)}"
-            written.append(RESULTS_DIR)
             if write_parameters(files.path(PARAMETERS_FILE), run.parameters):
                 outputs["motorcycle_parameters"] = PARAMETERS_FILE
-                written.append(PARAMETERS_FILE)
         write_timeline(files.path("timeline.csv"), run, observed)
         if figures and run.rows and not run.interrupted:
             # matplotlib is loaded here, not with the module: only a report that draws pays
@@ -197,11 +194,10 @@ def analyse_bag(
 
             for p in write_figures(run, observed, files.tmp):
                 outputs[p.stem] = p.name
-                written.append(p.name)
         summary = summarise(run, observed, outputs)
         summary["results_counts"] = run.sink_counts if not run.interrupted else {}
         write_summary(files.path(SUMMARY), summary)
-        files.commit(written)
+        files.commit(name.split("/")[0] for name in outputs.values())  # results/ as a whole
     except BaseException as err:  # also a second signal (KeyboardInterrupt): nothing half-named
         if files is not None:
             files.abort()
