@@ -158,11 +158,9 @@ class McapFile:
             for ci in summary.chunk_indexes:
                 self.chunks.append(_Chunk(self, ci.chunk_start_offset, ci.message_start_time,
                                           ci.message_end_time, dict(ci.message_index_offsets)))
-            try:
+            with contextlib.suppress(Exception):  # metadata records are optional extras
                 for m in reader.iter_metadata():
                     self.metadata[m.name] = dict(m.metadata)
-            except Exception:  # metadata records are optional extras
-                pass
         else:
             self._pass_over_records()
         self._learn_channels()
@@ -199,14 +197,13 @@ class McapFile:
     def _cut_at(self, pos: int, err: BaseException) -> LostSpan:
         """The file breaks off at ``pos``: the cut record's times if it is a chunk."""
         start = None
-        try:  # the record's own header, read by the library (the rest of it is missing)
+        # the record's own header, read by the library (the rest of it, or all, is missing)
+        with contextlib.suppress(Exception):
             self._f.seek(pos)
             stream = ReadDataStream(self._f)
             if stream.read1() == Opcode.CHUNK:
                 stream.read8()
                 start = Chunk.read(stream).message_start_time
-        except Exception:  # the header itself may be cut
-            pass
         record = "the chunk" if start is not None else "the record"
         if isinstance(err, EndOfFile) and pos >= self.size:
             what = (f"the file ends at byte {self.size} without its summary and footer (not "
@@ -278,7 +275,7 @@ class McapFile:
         """Every message in file order (an unchunked file); a chunk's through ``read_chunk``."""
         self._f.seek(0)
         pos = _MAGIC_SIZE
-        try:
+        with contextlib.suppress(Exception):  # the break was found (self.cut) when opened
             for rec in StreamReader(self._f, emit_chunks=True,
                                     record_size_limit=_RECORD_LIMIT).records:
                 here = self._f.tell()
@@ -296,8 +293,6 @@ class McapFile:
                     self.schemas.setdefault(rec.id, rec)
                 self._f.seek(here)
                 pos = here
-        except Exception:  # the break was found (self.cut) when the file opened
-            pass
 
 
 class McapStorage:
