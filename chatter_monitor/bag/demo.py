@@ -15,8 +15,7 @@ import json
 import sys
 from pathlib import Path
 
-from chatter_monitor.bag.command import headline_text
-from chatter_monitor.bag.end_to_end import BagOutcome, headline
+from chatter_monitor.bag.end_to_end import BagOutcome, headline, headline_text
 from chatter_monitor.bag.live import run_live
 from chatter_monitor.health import Level
 

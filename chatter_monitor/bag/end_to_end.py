@@ -40,7 +40,8 @@ if TYPE_CHECKING:
     from chatter_monitor.bag.chatter import ObservedChatter
     from chatter_monitor.bag.pipeline import ParameterChoice, SessionRun
 
-__all__ = ["BagOutcome", "analyse_bag", "headline", "observe_run", "write_parameters"]
+__all__ = ["BagOutcome", "analyse_bag", "headline", "headline_text", "observe_run",
+           "write_parameters"]
 
 PARAMETERS_FILE = "motorcycle_parameters.yaml"
 
@@ -151,6 +152,51 @@ def headline(summary: dict[str, Any]) -> dict[str, Any]:
         "observed_onset_after_gap_s": summary["comparison"]["observed_onset_after_gap_s"],
         "wall_time_s": summary["wall_time_s"],
     }
+
+
+def _s(x: float | None) -> str:
+    return "none" if x is None else f"{x:.2f} s"
+
+
+def headline_text(o: BagOutcome) -> str:
+    """The few lines printed for one bag."""
+    if not o.headline:
+        return f"chatter_analyze: {o.bag}: error: {o.error}"
+    h = o.headline
+    speed = (h["duration_s"] / h["wall_time_s"]) if h["wall_time_s"] else float("inf")
+    lead = h["lead_time_s"]
+    lead_text = "n/a" if lead is None else (f"{lead:+.2f} s ("
+                                            + ("ahead" if lead >= 0 else "late") + ")")
+    others = [n for n in h.get("outputs", []) if n != "summary.json"]
+    until = h.get("analysed_until_s")
+    read_to = "" if until is None or until >= h["duration_s"] - 0.1 else (
+        f" (analysed to {until:.2f} s)")
+    lines = [
+        f"chatter_analyze: {o.bag}",
+        f"  report          {o.out_dir}/summary.json"
+        + (f" ({', '.join(others)})" if others else ""),
+        f"  session         {h['duration_s']:.1f} s{read_to}, {h['cycles']} cycles, analysed "
+        f"in {h['wall_time_s']:.1f} s ({speed:.1f}x real time)",
+        f"  predicted onset {_s(h['predicted_onset_s'])}   observed onset "
+        f"{_s(h['observed_onset_s'])}   lead time {lead_text}",
+        f"  verdict         {h['verdict']}",
+    ]
+    gap = h.get("observed_onset_after_gap_s")
+    if gap:
+        lines.append(f"  note            the observed onset follows a gap in the data "
+                     f"({gap[0]:.2f}-{gap[1]:.2f} s): the chatter may have begun in it")
+    if h["min_speed_margin"] is not None:
+        lines.append(f"  min margin      {h['min_speed_margin']:+.2f} m/s at "
+                     f"{h['min_speed_margin_time_s']:.2f} s")
+    if o.interrupted:
+        lines.append(f"  INTERRUPTED     partial report up to {h.get('analysed_until_s')} s "
+                     "(complete: false, interrupted: true)")
+    elif o.exit_code == EXIT_INCOMPLETE:
+        n = h.get("problem_count", 0)
+        lines.append(f"  INCOMPLETE      complete: false ({n} problem{'s' * (n != 1)}, "
+                     f"{h.get('skipped_messages', 0)} messages lost or undecodable): see "
+                     "summary.json 'problems' and 'skipped'")
+    return "\n".join(lines)
 
 
 def analyse_bag(

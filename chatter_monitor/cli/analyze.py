@@ -12,17 +12,22 @@ import argparse
 import json
 import math
 import sys
-from typing import Any
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-from chatter_monitor.bag.errors import EXIT_BAD_INPUT, EXIT_OK
+from chatter_monitor.bag.errors import EXIT_BAD_INPUT, EXIT_INCOMPLETE, EXIT_OK, BagInputError
 from chatter_monitor.config_paths import reference_parameters_path
 from chatter_monitor.model import MODE_NAMES, ModelError, load_operating_point, load_parameters
 from chatter_monitor.model.assessment import assess
 from chatter_monitor.online import failure_status
 
-_SHOWN_SENSITIVITIES = 8
+if TYPE_CHECKING:
+    from chatter_monitor.bag.end_to_end import BagOutcome
 
-__all__ = ["main"]
+__all__ = ["exit_status", "main", "out_dirs", "run_bags"]
+
+_PROG = "chatter_analyze"
+_SHOWN_SENSITIVITIES = 8
 
 _EPILOG = """\
 exit status:
@@ -142,6 +147,82 @@ def _margins(report: dict[str, Any]) -> list[str]:
     return lines
 
 
+def out_dirs(bags: list[Path], out: str | None) -> tuple[Path, list[Path]]:
+    """The top folder and each bag's report folder."""
+    if len(bags) == 1:
+        top = Path(out) if out else Path("out") / bags[0].stem
+        return top, [top]
+    top = Path(out) if out else Path("out")
+    names = [b.stem for b in bags]
+    dirs = []
+    for b, name in zip(bags, names, strict=True):
+        # two bags of the same name (in different folders): prefix the parent's
+        unique = name if names.count(name) == 1 else f"{b.parent.name}_{name}"
+        dirs.append(top / unique)
+    return top, dirs
+
+
+def exit_status(outcomes: list[BagOutcome]) -> int:
+    """The command's exit status over the bags (docs/offline_analysis.md, "Exit status")."""
+    stopped = [o.exit_code for o in outcomes if o.interrupted]
+    if stopped:
+        return stopped[0]
+    codes = {o.exit_code for o in outcomes}
+    if EXIT_BAD_INPUT in codes:
+        return EXIT_BAD_INPUT
+    if EXIT_INCOMPLETE in codes:
+        return EXIT_INCOMPLETE
+    return EXIT_OK
+
+
+def run_bags(args: argparse.Namespace) -> int:
+    """Analyse the bags named in ``args``; returns the exit status."""
+    from chatter_monitor.bag import interrupt
+    from chatter_monitor.bag.end_to_end import headline_text
+    from chatter_monitor.bag.outputs import check_outputs
+    from chatter_monitor.bag.parallel import analyse_bags, combined_table, write_combined
+    from chatter_monitor.bag.pipeline import AnalysisSettings
+    from chatter_monitor.bag.reader import find_bags
+
+    if args.jobs is not None and args.jobs < 1:
+        print(f"{_PROG}: error: --jobs must be at least 1", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        bags = find_bags(args.bags)
+        settings = AnalysisSettings.load(args.config, args.params)
+        top, dirs = out_dirs(bags, args.out)
+        check_outputs(bags, dirs, [top / "sessions.csv"] if len(bags) > 1 else [])
+    except BagInputError as err:
+        print(f"{_PROG}: error: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+    def done(o: BagOutcome) -> None:
+        if o.headline and not args.json:
+            print(headline_text(o), flush=True)
+        if o.error:
+            print(f"{_PROG}: {o.bag}: {'error' if not o.headline else 'warning'}: {o.error}",
+                  file=sys.stderr, flush=True)
+
+    try:
+        with interrupt.handle_signals(_PROG):
+            outcomes = analyse_bags(bags, dirs, settings, jobs=args.jobs, on_done=done)
+    except KeyboardInterrupt:  # a second signal: abandoned, only temporary files were left
+        print(f"{_PROG}: abandoned: no report written for the bags being analysed",
+              file=sys.stderr)
+        return interrupt.exit_status(interrupt.requested() or 2)
+    if len(bags) > 1:
+        top.mkdir(parents=True, exist_ok=True)
+        write_combined(top / "sessions.csv", outcomes)
+        if not args.json:
+            print()
+            print(combined_table(outcomes))
+            print(f"\n{_PROG}: combined table written to {top / 'sessions.csv'}")
+    if args.json:
+        print(json.dumps([{"bag": o.bag, "out_dir": o.out_dir, "exit": o.exit_code,
+                           "error": o.error, **o.headline} for o in outcomes], indent=2))
+    return exit_status(outcomes)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command; returns the exit status."""
     parser = _parser()
@@ -151,8 +232,6 @@ def main(argv: list[str] | None = None) -> int:
     if args.operating_point is None:
         if not args.bags:
             parser.error("give --operating-point OP.yaml or one or more bags")
-        from chatter_monitor.bag.command import run_bags
-
         return run_bags(args)
     for name in ("out", "config", "jobs"):
         if getattr(args, name) is not None:
