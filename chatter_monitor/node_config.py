@@ -20,6 +20,7 @@ from chatter_monitor.health import Thresholds
 from msg_adapters import ROLES
 
 __all__ = [
+    "EXECUTOR_CHOICES",
     "PARAMETERS",
     "InputConfig",
     "NodeConfig",
@@ -28,6 +29,10 @@ __all__ = [
     "config_from_values",
     "load_node_config",
 ]
+
+
+EXECUTOR_CHOICES = ("auto", "events", "single_threaded")
+"""Values of the ``executor`` parameter."""
 
 
 class NodeConfigError(Exception):
@@ -100,7 +105,7 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("executor", "auto",
                   "auto (the EventsExecutor if it runs callbacks here, else single-threaded), "
                   "events or single_threaded",
-                  choices=("auto", "events", "single_threaded")),
+                  choices=EXECUTOR_CHOICES),
     *_inputs(),
     ParameterSpec("estimator.cutoff_hz", 2.0,
                   "corner of each low-pass section that keeps the slow part (Hz)", 0.05, 8.0),

@@ -9,6 +9,7 @@ started is ended. For ``make demo`` and the replay tests.
 from __future__ import annotations
 
 import contextlib
+import itertools
 import shutil
 import signal
 import subprocess
@@ -52,11 +53,8 @@ class LiveRun:
 
     def level_changes(self) -> list[LiveDiagnostic]:
         """The diagnostics whose level differs from the previous one's (the first too)."""
-        out: list[LiveDiagnostic] = []
-        for d in self.diagnostics:
-            if not out or d.level != out[-1].level:
-                out.append(d)
-        return out
+        return [next(same) for _, same in itertools.groupby(self.diagnostics,
+                                                          key=lambda d: d.level)]
 
 
 def executable(name: str) -> Path:

@@ -14,6 +14,8 @@ from typing import TYPE_CHECKING, NamedTuple
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import Executor, SingleThreadedExecutor
 
+from chatter_monitor.node_config import EXECUTOR_CHOICES
+
 if TYPE_CHECKING:
     import threading
     from collections.abc import Callable
@@ -21,16 +23,7 @@ if TYPE_CHECKING:
     from rclpy.context import Context
     from rclpy.node import Node
 
-__all__ = [
-    "EXECUTOR_CHOICES",
-    "ExecutorChoice",
-    "make_executor",
-    "runs_callbacks",
-    "spin_until",
-]
-
-EXECUTOR_CHOICES = ("auto", "events", "single_threaded")
-"""Values of the ``executor`` parameter."""
+__all__ = ["ExecutorChoice", "make_executor", "runs_callbacks", "spin_until"]
 
 SPIN_TIMEOUT_S = 0.1
 """Longest wait of one ``spin_once``: how soon a stop request is seen."""
