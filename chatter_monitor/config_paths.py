@@ -14,8 +14,7 @@ _SOURCE_CONFIG = Path(__file__).resolve().parent.parent / "config"
 def config_dir() -> Path:
     """The ``config/`` folder: the source tree's, else ``share/chatter_monitor/config``.
 
-    The source tree wins so that an editable install reads the files being edited; an
-    installed package (colcon or pip) finds its copy under the prefix's ``share``.
+    The source tree wins, so that an editable install reads the files being edited.
     """
     if _SOURCE_CONFIG.is_dir():
         return _SOURCE_CONFIG

@@ -45,10 +45,9 @@ def format_number(value: float | None) -> str:
 class RateMeter:
     """Events per second of the node's clock, over the window between two readings.
 
-    Fed a running count, so the same meter serves a callback counter or the estimator's
-    counters. With sim time the rate is per second of bag time. A reading less than
-    ``min_window_s`` after the window's start keeps the last rate and the window open, so a
-    late timer callback followed by a punctual one does not divide by a sliver of time.
+    Fed a running count. A reading less than ``min_window_s`` after the window's start keeps
+    the last rate and the window open, so that a late timer callback followed by a punctual
+    one does not divide by a sliver of time.
     """
 
     def __init__(self, min_window_s: float = 0.0) -> None:

@@ -69,8 +69,7 @@ class HealthMonitor:
     ) -> tuple[Level, str]:
         """The level and its message for this cycle; ``ages`` and ``timeouts`` in s.
 
-        ``notes``: what is known to be wrong with an input (role -> text), added to the
-        message when that input is stale.
+        ``notes``: role -> what is wrong with it, added to the message when it is stale.
         """
         self.level, self.message = self._judge(result, ages, timeouts, notes or {})
         return self.level, self.message

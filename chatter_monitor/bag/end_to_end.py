@@ -95,11 +95,10 @@ def observe_run(run: SessionRun) -> ObservedChatter:
 
 
 def write_parameters(path: Path, choice: ParameterChoice) -> bool:
-    """Write the parameter set a bag was analysed with as a parameter file.
+    """Write the parameter set a bag was analysed with as a parameter file (for the node).
 
-    The source file with the setup's changes applied (comments are not kept), so that the
-    node can be run with the same (``motorcycle_params``). Written only if it reads back
-    to exactly the same parameters; returns whether it was.
+    The source file with the setup's changes applied, written only if it reads back to
+    exactly the same parameters; returns whether it was.
     """
     try:
         data = yaml.safe_load(Path(choice.file).read_text(encoding="utf-8"))

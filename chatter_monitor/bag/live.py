@@ -101,8 +101,7 @@ def run_live(
 ) -> LiveRun:
     """Play ``bag`` into a fresh node and return what it published on /diagnostics.
 
-    ``params_file`` is the node's ``motorcycle_params``; ``rate`` < 1 leaves the node time to
-    keep up. ``replay_args`` go to chatter_replay (``--loop``); a replay still running after
+    ``replay_args`` go to chatter_replay (``--loop``); a replay still running after
     ``timeout_s`` is stopped (SIGINT), which is how a looping one ends.
     """
     import rclpy

@@ -125,10 +125,7 @@ def is_bag(path: Path) -> bool:
 
 
 def find_bags(paths: Iterable[str | Path]) -> list[Path]:
-    """Bags named on the command line; a folder that is not a bag gives the bags in it.
-
-    BagInputError if a path does not exist or a folder holds no bag.
-    """
+    """Bags named on the command line (a folder of bags gives its bags); else BagInputError."""
     out: list[Path] = []
     for raw in paths:
         path = Path(raw)
@@ -407,11 +404,9 @@ class BagReader:
         return self._mcap.unattributed if self._mcap is not None else 0
 
     def chunks(self, topics: Collection[str]) -> Iterator[ChunkMessages] | None:
-        """The bag a chunk at a time, ``topics``' messages cut out, the others counted.
+        """An intact-looking MCAP bag a chunk at a time (:func:`~.chunk_reader.chunks_of`).
 
-        :func:`chatter_monitor.bag.chunk_reader.chunks_of`, for an MCAP bag that looks intact
-        (None for any other: read it with :meth:`messages`). A damaged chunk raises
-        ChunkReadError; :meth:`messages` from there on reads past it and reports it.
+        None for any other bag. A damaged chunk raises ChunkReadError: read on with messages().
         """
         if self._mcap is None or not all(f.has_summary and f.cut is None
                                           for f in self._mcap.files):
@@ -422,7 +417,7 @@ class BagReader:
                  start_ns: int | None = None) -> Iterator[BagMessage]:
         """Raw messages in log-time order, of ``topics`` (None: all), from ``start_ns`` on.
 
-        Never raises for a damaged bag: what could not be read is added to :attr:`lost`.
+        What a damaged bag loses is added to :attr:`lost`.
         """
         if self._mcap is not None:
             yield from self._mcap.messages(topics, start_ns)
@@ -446,10 +441,7 @@ class BagReader:
                 self._rosbags_lost.append(span)
 
     def decode(self, message: BagMessage) -> Any:
-        """The message deserialised (rosbags dataclass; attribute access like rclpy's).
-
-        IncompleteBagError naming the topic if it cannot be.
-        """
+        """The message deserialised (a rosbags dataclass); IncompleteBagError if it cannot be."""
         try:
             if self._any is not None:
                 return self._any.deserialize(message.raw, message.msgtype)

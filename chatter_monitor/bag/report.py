@@ -109,9 +109,8 @@ def _critical_speed_vs_roll(run: SessionRun, bin_deg: float = 1.0) -> list[dict[
 def ground_truth_errors(run: SessionRun, delay_s: float = 0.0) -> dict[str, Any] | None:
     """Estimated minus true operating point over the session, per field.
 
-    Compared at the cycles whose estimate exists, from ``_SETTLE_S`` after the first one;
-    ``delay_s`` compares each estimate with the truth that long before (the estimator's
-    low-pass delay). None without a ground truth.
+    From ``_SETTLE_S`` after the first estimate; ``delay_s`` compares each estimate with the
+    truth that long before (the estimator's low-pass delay). None without a ground truth.
     """
     gt = run.ground_truth
     if gt is None or not run.rows:

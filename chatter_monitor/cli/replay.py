@@ -68,10 +68,7 @@ def parse_remap(text: str) -> tuple[str, str]:
 
 def select_topics(info: BagInfo, topics: Sequence[str],
                   remaps: Mapping[str, str]) -> dict[str, tuple[str, str]]:
-    """Bag topic -> (published topic, message type) for the topics to play.
-
-    BagInputError naming the topic if ``topics`` or ``remaps`` names one the bag lacks.
-    """
+    """Bag topic -> (published topic, message type); BagInputError for a topic not in it."""
     unknown = [t for t in (*topics, *remaps) if t not in info.topics]
     if unknown:
         raise BagInputError(f"{info.path}: no topic {', '.join(sorted(set(unknown)))} in the "
@@ -113,9 +110,8 @@ def unplayed(info: BagInfo, lost: Sequence[LostSpan], played: Mapping[str, int],
              whole: bool) -> list[str]:
     """What the bag holds that could not be played, one line each.
 
-    ``lost``: what the reader could not read; ``played``: messages sent per topic;
-    ``whole``: the whole bag was played once (no --start, --duration or --topics), so
-    that what the index lists and was not played can be counted per topic.
+    ``whole``: the whole bag was played once (no --start, --duration or --topics), so that
+    what the index lists and was not played can be counted per topic.
     """
     lines = []
     for span in lost:

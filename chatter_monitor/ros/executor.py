@@ -103,9 +103,8 @@ def spin_until(executor: Executor, stop: threading.Event,
                timeout_s: float = SPIN_TIMEOUT_S) -> None:
     """Spin with ``spin_once(timeout_sec=timeout_s)`` until ``stop`` is set (or shutdown).
 
-    The context is asked whether it is still up every ``timeout_s`` rather than after each
-    callback: the question takes a lock and a call, which thousands of callbacks a second
-    would pay each time.
+    The context is asked whether it is still up every ``timeout_s``, not after each of
+    thousands of callbacks a second (the question takes a lock).
     """
     context, clock = executor.context, time.monotonic
     check_at = 0.0
