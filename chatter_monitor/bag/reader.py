@@ -171,11 +171,11 @@ def _layout(path: Path) -> _Layout:
         if not isinstance(info, dict):
             raise TypeError("rosbag2_bagfile_information is not a mapping")
     except (OSError, UnicodeDecodeError, yaml.YAMLError, KeyError, TypeError) as err:
-        lone = _lone_mcap_anyway(path)
-        if lone is None:
+        lone = sorted(path.glob("*.mcap"))
+        if len(lone) != 1:
             raise BagInputError(f"{path}: cannot read metadata.yaml: {err}") from err
-        return _Layout(None, "unreadable", [lone], "mcap", [
-            f"metadata.yaml cannot be read ({err}): {lone.name} read alone"])
+        return _Layout(None, "unreadable", lone, "mcap", [
+            f"metadata.yaml cannot be read ({err}): {lone[0].name} read alone"])
     storage = str(info.get("storage_identifier", "") or "")
     names = [str(p) for p in (info.get("relative_file_paths") or [])]
     files = [path / n for n in names]
@@ -186,11 +186,6 @@ def _layout(path: Path) -> _Layout:
         raise BagInputError(f"{path}: no storage file of the bag is there ("
                             + (", ".join(names) or "metadata.yaml lists none") + ")")
     return _Layout(info, "metadata.yaml", files, storage, problems)
-
-
-def _lone_mcap_anyway(folder: Path) -> Path | None:
-    files = sorted(folder.glob("*.mcap"))
-    return files[0] if len(files) == 1 else None
 
 
 def _meta_topics(meta: dict[str, Any]) -> dict[str, tuple[str, int]]:
