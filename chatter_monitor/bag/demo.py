@@ -2,10 +2,7 @@
 
     python -m chatter_monitor.bag.demo REPORT_DIR [--duration S] [--rate R]
 
-Prints the headline of the report ``chatter_analyze BAG --out REPORT_DIR`` wrote, replays the
-bag's first ``--duration`` seconds into a fresh ``chatter_monitor_node`` on sim time (the
-report's motorcycle parameters) and prints the node's level changes beside the report's. The
-ROS environment (ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE) is the caller's.
+docs/sessions.md, "make demo". The ROS environment (ROS_DOMAIN_ID, ...) is the caller's.
 """
 
 from __future__ import annotations

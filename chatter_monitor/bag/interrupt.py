@@ -1,8 +1,7 @@
 """Stopping an analysis on SIGINT or SIGTERM with a partial report instead of nothing.
 
-The first signal only sets a flag, which the pipeline polls between messages
-(:func:`requested`); the run then writes the report of what it analysed and exits 128 + the
-signal's number. A second signal raises KeyboardInterrupt: the run is abandoned.
+The first signal sets a flag the pipeline polls (:func:`requested`); a second one raises
+KeyboardInterrupt (docs/offline_analysis.md, "Writing the report").
 """
 
 from __future__ import annotations

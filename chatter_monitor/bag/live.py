@@ -1,9 +1,7 @@
 """A bag replayed through the live node, and what the node published.
 
-Starts the installed ``chatter_monitor_node`` (sim time, reliable inputs deep enough that none
-is dropped) and plays the bag into it with ``chatter_replay``, both as subprocesses, recording
-the node's /diagnostics with rclpy (imported only inside :func:`run_live`). Every process
-started is ended. For ``make demo`` and the replay tests.
+The installed ``chatter_monitor_node`` (sim time, reliable inputs) and ``chatter_replay`` run
+as subprocesses; rclpy (imported only in :func:`run_live`) records the node's /diagnostics.
 """
 
 from __future__ import annotations

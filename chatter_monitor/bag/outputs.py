@@ -1,9 +1,7 @@
 """The report folder's files: written under temporary names, renamed into place when whole.
 
-Each output is written in a hidden temporary folder of the report folder and renamed into
-place by :meth:`ReportFiles.commit` (``summary.json`` last, the previous one removed first), so
-an interrupted or failed run leaves no file under a final name that is not whole.
-:func:`check_outputs` refuses report folders that would overwrite an input bag.
+:class:`ReportFiles` (docs/offline_analysis.md, "Writing the report"); :func:`check_outputs`
+refuses report folders that would overwrite an input bag.
 """
 
 from __future__ import annotations

@@ -1,9 +1,6 @@
-"""Which executor spins the node, and the loop that spins it.
+"""Which executor spins the node (and why: docs/node.md, "Executor"), and the loop that spins it.
 
-This rclpy wheel's ``EventsExecutor`` never runs callbacks in ``spin()`` (it busy-loops), while
-``spin_once(timeout_sec=...)`` in a loop works: :func:`spin_until` does that, and
-:func:`make_executor` checks that it runs a callback, else falls back to the
-``SingleThreadedExecutor`` (docs/node.md, "Executor").
+This rclpy wheel's ``EventsExecutor`` runs callbacks only with ``spin_once(timeout_sec=...)``.
 """
 
 from __future__ import annotations

@@ -1,11 +1,9 @@
 """``chatter_monitor_node``: live chatter risk from a motorcycle's ROS topics (docs/node.md).
 
 inputs -> :class:`chatter_monitor.inputs.InputDispatcher` -> estimator ->
-:meth:`chatter_monitor.online.OnlineAnalyzer.cycle` at t_k = t0 + k / ``rate_hz`` -> the
-figures every cycle and ``/diagnostics``. On sim time the cycles run from the node's own
-``/clock`` subscription, taken in turn with the inputs, so each cycle sees just the inputs
-published before the tick that reached t_k (docs/node.md, "Wall clock and sim time").
-Exit status 0 once stopped, 2 if it cannot start.
+:meth:`chatter_monitor.online.OnlineAnalyzer.cycle` at t_k = t0 + k / ``rate_hz`` -> figures
+and ``/diagnostics``. On sim time the cycles run from the node's own ``/clock`` subscription,
+taken in turn with the inputs (docs/node.md, "Wall clock and sim time").
 """
 
 from __future__ import annotations
