@@ -1,8 +1,7 @@
 """Diagnostic levels from cycle results, with thresholds and hysteresis (no ROS).
 
-OK, WARN, ERROR, STALE as diagnostic_msgs has them; when each is given: docs/node.md. A
-condition that raised the level clears only once its figure is past the threshold by the
-hysteresis band, so a figure hovering on a threshold does not make the level flicker.
+When each level is given: docs/node.md. A raised condition clears only once its figure is past
+the threshold by the hysteresis band, so a figure hovering on a threshold does not flicker.
 """
 
 from __future__ import annotations

@@ -1,11 +1,8 @@
 """Session bags: read them, analyse them offline as the node would, and report.
 
-Layers, bottom up: ``errors``; ``mcap_storage``, ``chunk_reader`` and ``reader``; ``pipeline``
-and its cycles (the node's dispatcher, estimator, cycle and health in bag time); ``chatter``
-(the observed chatter); ``report``, ``figures``, ``results`` and ``outputs`` (the report
-folder); ``end_to_end`` (one bag) and ``parallel`` (several). Only ``live`` imports
-rclpy, and only when called. Importing the package imports none of its modules: a public name
-is imported from its module on first use, so a command loads what it runs and no more.
+Only ``live`` imports rclpy, and only when called. Importing the package imports none of its
+modules: a public name is imported from its module on first use, so that a command loads what
+it runs and no more.
 """
 
 from __future__ import annotations

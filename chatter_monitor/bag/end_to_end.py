@@ -1,8 +1,7 @@
-"""One bag, end to end: run the pipeline, observe the chatter, write the report.
+"""One bag, end to end: run the pipeline, observe the chatter, write the report folder.
 
-The report folder's files are listed in docs/offline_analysis.md; each is renamed into place
-when whole (:class:`chatter_monitor.bag.outputs.ReportFiles`). A run stopped by a signal writes
-``summary.json`` and ``timeline.csv`` only; an empty bag gets no figures.
+Its files: docs/offline_analysis.md. A run stopped by a signal writes only ``summary.json``
+and ``timeline.csv``; an empty bag gets no figures.
 """
 
 from __future__ import annotations

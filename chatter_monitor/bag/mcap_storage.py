@@ -1,9 +1,7 @@
 """MCAP storage read with the mcap library chunk by chunk, past the chunks that are damaged.
 
-Each file's chunks are listed from its summary's chunk index, or without a summary from one
-pass over its records up to where it breaks off; each chunk is then read (and CRC-checked) on
-its own, so a damaged one is skipped and what it held is known from its indexes where they
-survive. Messages come out in log-time order. Every record is read by the mcap library.
+Chunks are listed from the summary's chunk index, else from one pass over the records up to
+where the file breaks off; each is read and CRC-checked on its own, so a damaged one is skipped.
 """
 
 from __future__ import annotations

@@ -113,10 +113,6 @@ class ReportFiles:
             _remove(self.tmp)
 
 
-def _within(path: Path, folder: Path) -> bool:
-    return path == folder or path.is_relative_to(folder)
-
-
 def check_outputs(bags: Sequence[Path], out_dirs: Sequence[Path],
                   extra: Sequence[Path] = ()) -> None:
     """BagInputError if a report would be written into, or over, any input bag.
@@ -137,7 +133,7 @@ def check_outputs(bags: Sequence[Path], out_dirs: Sequence[Path],
     for bag, bag_r in zip(bags, bags_r, strict=True):
         folder = bag_r if bag_r.is_dir() else None
         for d in dirs_r:
-            if folder is not None and _within(d, folder):
+            if folder is not None and d.is_relative_to(folder):
                 raise BagInputError(
                     f"--out {d} is {'the input bag' if d == folder else 'inside the input bag'}"
                     f" {bag}: its report would be written into the bag. Choose a folder "
@@ -147,7 +143,7 @@ def check_outputs(bags: Sequence[Path], out_dirs: Sequence[Path],
                                     "overwrite it. Choose another folder")
         for d, out in outputs:
             hit = (bag_r.parent == d and bag_r.name.startswith(TEMP_PREFIX)) if (
-                out.name.endswith("*")) else _within(bag_r, out)
+                out.name.endswith("*")) else bag_r.is_relative_to(out)
             if hit:
                 raise BagInputError(f"--out {d}: the report's {out.name} would overwrite the "
                                     f"input bag {bag}. Choose another folder")

@@ -1,8 +1,7 @@
 """Several bags at once: one process per bag (concurrent.futures), one progress bar.
 
-A stop request (:mod:`chatter_monitor.bag.interrupt`) reaches every bag being analysed (in a
-worker also through an event the parent sets, for a signal sent to the parent alone): each
-writes its partial report; the bags not started yet are not analysed.
+A stop request reaches the workers through their own signal flag and an event the parent sets
+(for a signal sent to the parent alone); the bags not started yet are not analysed.
 """
 
 from __future__ import annotations
@@ -70,12 +69,12 @@ class _WorkerStop:
         return interrupt.requested()
 
 
-def _worker(bag: str, out_dir: str, settings: AnalysisSettings, index: int,
-            progress_queue: Any, stop_event: Any) -> BagOutcome:
+def _worker(bag: str, out_dir: str, settings: AnalysisSettings, progress_queue: Any,
+            stop_event: Any) -> BagOutcome:
     last = [0]
 
     def report(n: int) -> None:
-        progress_queue.put((index, n - last[0]))
+        progress_queue.put(n - last[0])
         last[0] = n
 
     return analyse_bag(bag, out_dir, settings, progress=report, stop=_WorkerStop(stop_event))
@@ -150,7 +149,7 @@ def _run_pool(pool: ProcessPoolExecutor, manager: SyncManager, bags: Sequence[Pa
     q = manager.Queue()
     stop_event = manager.Event()
     futures: dict[Future[BagOutcome], int] = {
-        pool.submit(_worker, str(b), str(o), settings, i, q, stop_event): i
+        pool.submit(_worker, str(b), str(o), settings, q, stop_event): i
         for i, (b, o) in enumerate(zip(bags, out_dirs, strict=True))}
     pending = set(futures)
     while pending:
@@ -176,7 +175,7 @@ def _run_pool(pool: ProcessPoolExecutor, manager: SyncManager, bags: Sequence[Pa
 def _drain(q: Any, bar: tqdm) -> None:
     while True:
         try:
-            _, n = q.get_nowait()
+            n = q.get_nowait()
         except queue.Empty:
             return
         bar.update(n)

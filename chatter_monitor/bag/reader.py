@@ -403,9 +403,6 @@ class BagReader:
 
         None for any other bag. A damaged chunk raises ChunkReadError: read on with messages().
         """
-        if self._mcap is None or not all(f.has_summary and f.cut is None
-                                          for f in self._mcap.files):
-            return None
         return chunks_of(self._mcap, topics)
 
     def messages(self, topics: Collection[str] | None = None,

@@ -138,12 +138,6 @@ def ground_truth_errors(run: SessionRun, delay_s: float = 0.0) -> dict[str, Any]
             "fields": fields}
 
 
-def _estimator_delay_s(run: SessionRun) -> float:
-    """The estimator's low-frequency group delay: order sections of time constant tau."""
-    s = run.settings.config.estimator
-    return s.order / (2.0 * math.pi * s.cutoff_hz)
-
-
 def _observed(observed: ObservedChatter) -> dict[str, Any]:
     st = observed.settings
     signals = {}
@@ -263,7 +257,8 @@ def summarise(run: SessionRun, observed: ObservedChatter,
     onset_obs = observed.onset_s
     lead = None if onset_pred is None or onset_obs is None else onset_obs - onset_pred
     statuses = Counter(row.status for row in run.rows)
-    delay = _estimator_delay_s(run)
+    est = run.settings.config.estimator  # its low-frequency group delay: order sections of tau
+    delay = est.order / (2.0 * math.pi * est.cutoff_hz)
     return {
         "summary_version": SUMMARY_VERSION,
         "bag": {"path": str(info.path), "name": info.name, "storage": info.storage,

@@ -1,9 +1,6 @@
 """``chatter_analyze``: the chatter-risk report for one operating point, or for sessions.
 
-    chatter_analyze --operating-point OP.yaml [--params P.yaml] [--json]
-    chatter_analyze BAG [BAG ...] [--out DIR] [--params P.yaml] [--config C.yaml] [--jobs N]
-
-Exit statuses: ``_EPILOG`` (``--help``); docs/operating_point.md, docs/offline_analysis.md.
+Options and exit statuses: ``--help``, docs/operating_point.md, docs/offline_analysis.md.
 """
 
 from __future__ import annotations

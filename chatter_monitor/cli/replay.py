@@ -1,8 +1,6 @@
 """``chatter_replay``: play a session bag into ROS 2 with its original timing, and /clock.
 
-Publishes each message's raw CDR as recorded at its log time scaled by ``--rate``, and
-rosgraph_msgs/Clock in bag time; a damaged bag is played as far as it can be read and what
-could not be is listed on stderr. Options, exit status and pacing: docs/sessions.md.
+Options, exit status and pacing: docs/sessions.md.
 """
 
 from __future__ import annotations
