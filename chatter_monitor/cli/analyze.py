@@ -30,16 +30,12 @@ _EPILOG = """\
 exit status:
   0    report printed (bags: every report written and complete)
   2    bad input or usage: an unreadable file or value, not a bag, no configured input
-       in a bag, an --out that would overwrite (or write into) an input bag; nothing
-       written for that bag
-  3    bags: a report is partial, complete: false in its summary.json: the bag is
-       damaged (a chunk with a bad CRC, a storage file cut short), empty, without its
-       metadata.yaml, has topics the analysis does not know, or lacks some inputs.
-       What could be read is analysed; summary.json lists what was skipped (topic,
-       time range, count) and why ('problems', 'skipped', 'lost_storage')
-  130  interrupted by SIGINT (Ctrl-C; 143 for SIGTERM): summary.json (complete: false,
-       interrupted: true) and timeline.csv of what was analysed; a second Ctrl-C
-       abandons the run (no file under a final name is ever half written)
+       in a bag, an --out over (or into) an input bag; nothing written for that bag
+  3    bags: a report is partial, complete: false in its summary.json (a damaged, cut
+       short or empty bag, no metadata.yaml, unknown topics, missing inputs); what could
+       be read is analysed, and 'problems', 'skipped', 'lost_storage' say what was not
+  130  interrupted by SIGINT (143: SIGTERM): summary.json (complete: false, interrupted:
+       true) and timeline.csv of what was analysed; a second Ctrl-C abandons the run
   with several bags: 130 if interrupted, else 2 if any bag was bad input, else 3 if
   any report is partial"""
 
