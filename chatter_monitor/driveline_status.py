@@ -80,8 +80,7 @@ def driveline_key_values(
 ) -> list[tuple[str, str]]:
     """The status's key-values: figures, operating point, each input's age and rate.
 
-    ``result`` and ``estimate`` are the last cycle's (None before the first cycle);
-    ``ages`` and ``input_rates_hz`` are keyed by input role; ``extra`` is appended as is.
+    ``result`` and ``estimate``: the last cycle's (None before the first); ``extra`` is appended.
     """
     nan = math.nan
     r = result

@@ -100,10 +100,7 @@ def analyse_bags(
     show_progress: bool | None = None,
     on_done: Callable[[BagOutcome], None] | None = None,
 ) -> list[BagOutcome]:
-    """Analyse each bag into its folder; several at once in worker processes.
-
-    One bag (or ``jobs == 1``) runs in this process. ``on_done`` is called as each finishes.
-    """
+    """Analyse each bag into its folder, several at once in worker processes (one: here)."""
     counts = [_message_count(b) for b in bags]
     bar = tqdm(total=sum(counts), desc="chatter_analyze", unit="msg", unit_scale=True,
                dynamic_ncols=True, leave=False, file=sys.stderr,

@@ -278,10 +278,7 @@ class BagReader:
         self.close()
 
     def open(self) -> None:
-        """Open the storage and read the metadata; BagInputError if it cannot be read at all.
-
-        A damaged bag opens: its problems are in :attr:`problems` and :attr:`lost`.
-        """
+        """Open the storage and read the metadata; BagInputError if it cannot be read at all."""
         layout = _layout(self.path)
         self.problems = list(layout.problems)
         compressed = bool(layout.meta and layout.meta.get("compression_mode"))

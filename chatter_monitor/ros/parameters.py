@@ -55,10 +55,7 @@ def _type_name(value: Any) -> str:
 
 
 def declare_parameters(node: Node) -> dict[str, Any]:
-    """Declare every parameter on ``node``; return name -> value (overrides applied).
-
-    NodeConfigError naming the parameter if an override has the wrong type or range.
-    """
+    """Declare every parameter on ``node``: name -> value, or NodeConfigError naming a bad one."""
     values: dict[str, Any] = {}
     for spec in PARAMETERS:
         try:
