@@ -1,10 +1,7 @@
 """The driveline status's name and key-values, and rate meters on a given clock (no ROS).
 
-What the node publishes on ``/diagnostics`` (:mod:`chatter_monitor.ros.diagnostics` wraps it
-in a diagnostic_msgs message) and the offline results bag writes alike: the status
-``chatter_monitor: driveline`` with key-values that carry the unit in each name
-(``driveline frequency (Hz)``). Figures are written with ``repr`` (full precision, ``nan``
-for a missing one) so a reader can parse them back exactly.
+What the node publishes on ``/diagnostics`` and the offline results bag writes alike (keys:
+docs/node.md). Figures are written with ``repr`` so that a reader parses them back exactly.
 """
 
 from __future__ import annotations
@@ -48,10 +45,9 @@ def format_number(value: float | None) -> str:
 class RateMeter:
     """Events per second of the node's clock, over the window between two readings.
 
-    Fed a running count, so the same meter serves a callback counter or the estimator's
-    counters. With sim time the rate is per second of bag time. A reading less than
-    ``min_window_s`` after the window's start keeps the last rate and the window open, so a
-    late timer callback followed by a punctual one does not divide by a sliver of time.
+    Fed a running count. A reading less than ``min_window_s`` after the window's start keeps
+    the last rate and the window open, so that a late timer callback followed by a punctual
+    one does not divide by a sliver of time.
     """
 
     def __init__(self, min_window_s: float = 0.0) -> None:
@@ -84,8 +80,7 @@ def driveline_key_values(
 ) -> list[tuple[str, str]]:
     """The status's key-values: figures, operating point, each input's age and rate.
 
-    ``result`` and ``estimate`` are the last cycle's (None before the first cycle);
-    ``ages`` and ``input_rates_hz`` are keyed by input role; ``extra`` is appended as is.
+    ``result`` and ``estimate``: the last cycle's (None before the first); ``extra`` is appended.
     """
     nan = math.nan
     r = result

@@ -1,17 +1,7 @@
 """Diagnostic levels from cycle results, with thresholds and hysteresis (no ROS).
 
-The ROS diagnostics convention (diagnostic_msgs/DiagnosticStatus): OK, WARN, ERROR, STALE.
-
-- STALE: a required input is older than its timeout (or was never received);
-- ERROR: the driveline is unstable (real part > 0): chatter can grow;
-- WARN: the speed margin, the driveline damping ratio or the chatter risk is past its
-  threshold, or the cycle could not be analysed (no contact, bad input, solver failure),
-  or the operating point varies too fast for the frozen-time verdict;
-- OK otherwise.
-
-Hysteresis: a condition that raised the level clears only once its figure is past the
-threshold by the hysteresis band, so a figure hovering on a threshold does not make the
-level flicker. The node and the offline analysis use this same class.
+When each level is given: docs/node.md. A raised condition clears only once its figure is past
+the threshold by the hysteresis band, so a figure hovering on a threshold does not flicker.
 """
 
 from __future__ import annotations
@@ -40,11 +30,7 @@ class Level(enum.IntEnum):
 
 @dataclass(frozen=True)
 class Thresholds:
-    """Where WARN and ERROR start, and the bands that clear them (in the figures' units).
-
-    Each field is the node parameter ``thresholds.<field>``, described in
-    :data:`chatter_monitor.node_config.PARAMETERS`.
-    """
+    """Where WARN and ERROR start, and the bands that clear them: ``thresholds.<field>``."""
 
     warn_speed_margin: float = 10.0
     warn_damping_ratio: float = 0.005
@@ -82,8 +68,7 @@ class HealthMonitor:
     ) -> tuple[Level, str]:
         """The level and its message for this cycle; ``ages`` and ``timeouts`` in s.
 
-        ``notes``: what is known to be wrong with an input (role -> text), added to the
-        message when that input is stale.
+        ``notes``: role -> what is wrong with it, added to the message when it is stale.
         """
         self.level, self.message = self._judge(result, ages, timeouts, notes or {})
         return self.level, self.message

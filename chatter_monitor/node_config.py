@@ -1,10 +1,8 @@
 """The node's parameters: one schema for the live node and the offline bag analysis.
 
-Every parameter of ``chatter_monitor_node`` is declared here once, with its default, range
-and description; the node declares its ROS parameters from this table, and the offline
-tools read the same ``config/chatter_monitor.yaml`` (ROS 2 parameter-file layout,
-``<node name or /**>: ros__parameters: ...``) through :func:`load_node_config`, so the two
-cannot drift apart. No ROS import here.
+Every parameter of ``chatter_monitor_node`` is declared here once; the node declares its ROS
+parameters from it and the offline tools read the same ROS 2 parameter file through
+:func:`load_node_config`, so the two cannot drift apart. No ROS import here.
 """
 
 from __future__ import annotations
@@ -22,13 +20,23 @@ from chatter_monitor.health import Thresholds
 from msg_adapters import ROLES
 
 __all__ = [
+    "EXECUTOR_CHOICES",
     "PARAMETERS",
     "InputConfig",
     "NodeConfig",
+    "NodeConfigError",
     "ParameterSpec",
     "config_from_values",
     "load_node_config",
 ]
+
+
+EXECUTOR_CHOICES = ("auto", "events", "single_threaded")
+"""Values of the ``executor`` parameter."""
+
+
+class NodeConfigError(Exception):
+    """The node cannot start with its parameters (exit status 2); the message names why."""
 
 
 @dataclass(frozen=True)
@@ -97,7 +105,7 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("executor", "auto",
                   "auto (the EventsExecutor if it runs callbacks here, else single-threaded), "
                   "events or single_threaded",
-                  choices=("auto", "events", "single_threaded")),
+                  choices=EXECUTOR_CHOICES),
     *_inputs(),
     ParameterSpec("estimator.cutoff_hz", 2.0,
                   "corner of each low-pass section that keeps the slow part (Hz)", 0.05, 8.0),
@@ -157,27 +165,24 @@ class NodeConfig:
             topic = self.values[f"inputs.{role}.topic"]
             if not topic:
                 continue
-            options = {k.rsplit(".", 1)[1]: v for k, v in self.values.items()
-                       if k.startswith(f"inputs.{role}.")
-                       and k.rsplit(".", 1)[1] in ("joint", "offset", "sign")}
+            options = {k: v for k, v in self._section(f"inputs.{role}.").items()
+                       if k in ("joint", "offset", "sign")}
             out.append(InputConfig(role, topic, self.values[f"inputs.{role}.type"],
                                    self.values[f"inputs.{role}.timeout"], options))
         return tuple(out)
 
+    def _section(self, prefix: str) -> dict[str, Any]:
+        return {k[len(prefix):]: v for k, v in self.values.items() if k.startswith(prefix)}
+
     @property
     def estimator(self) -> EstimatorSettings:
-        """The estimator's settings."""
-        v = self.values
-        return EstimatorSettings(
-            cutoff_hz=v["estimator.cutoff_hz"], order=int(v["estimator.order"]),
-            quasistatic_horizon=v["estimator.quasistatic_horizon"],
-            quasistatic_tolerance=v["estimator.quasistatic_tolerance"])
+        """The estimator's settings (``estimator.*``)."""
+        return EstimatorSettings(**self._section("estimator."))
 
     @property
     def thresholds(self) -> Thresholds:
-        """The health levels' thresholds and hysteresis."""
-        return Thresholds(**{k.split(".", 1)[1]: float(v) for k, v in self.values.items()
-                             if k.startswith("thresholds.")})
+        """The health levels' thresholds and hysteresis (``thresholds.*``)."""
+        return Thresholds(**self._section("thresholds."))
 
     @property
     def speed_range(self) -> tuple[float, float]:

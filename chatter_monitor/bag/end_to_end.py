@@ -1,12 +1,7 @@
-"""One bag, end to end: run the pipeline, observe the chatter, write the report.
+"""One bag, end to end: run the pipeline, observe the chatter, write the report folder.
 
-:func:`analyse_bag` writes into ``out_dir``: ``summary.json``, ``timeline.csv``, the
-figures (:mod:`chatter_monitor.bag.figures`) and the results bag ``results/`` (MCAP:
-``results/results.mcap``), and returns a small picklable :class:`BagOutcome` (the
-headline) that :mod:`chatter_monitor.bag.parallel` collects. Every file is renamed into
-place when whole (:class:`chatter_monitor.bag.outputs.ReportFiles`).
-A run stopped by a signal writes ``summary.json`` and ``timeline.csv`` of what it analysed,
-marked ``interrupted`` (no figures, no results bag); an empty bag gets no figures.
+Its files: docs/offline_analysis.md. A run stopped by a signal writes only ``summary.json``
+and ``timeline.csv``; an empty bag gets no figures.
 """
 
 from __future__ import annotations
@@ -21,7 +16,13 @@ import numpy as np
 import yaml
 
 from chatter_monitor.bag.chatter import observe_chatter
-from chatter_monitor.bag.errors import BagError, BagInputError
+from chatter_monitor.bag.errors import (
+    EXIT_BAD_INPUT,
+    EXIT_INCOMPLETE,
+    EXIT_OK,
+    BagError,
+    BagInputError,
+)
 from chatter_monitor.bag.heap import return_freed_memory
 from chatter_monitor.bag.interrupt import exit_status
 from chatter_monitor.bag.outputs import RESULTS_DIR, SUMMARY, ReportFiles
@@ -38,26 +39,8 @@ if TYPE_CHECKING:
     from chatter_monitor.bag.chatter import ObservedChatter
     from chatter_monitor.bag.pipeline import ParameterChoice, SessionRun
 
-__all__ = [
-    "EXIT_BAD_INPUT",
-    "EXIT_INCOMPLETE",
-    "EXIT_INTERRUPTED",
-    "EXIT_OK",
-    "BagOutcome",
-    "analyse_bag",
-    "observe_run",
-    "write_parameters",
-]
-
-EXIT_OK = 0
-"""every bag read completely and reported"""
-EXIT_BAD_INPUT = 2
-"""bad usage or input: not a bag, unreadable parameter file, topics missing"""
-EXIT_INCOMPLETE = 3
-"""the report is partial (``complete: false``): the bag is damaged, cut short, empty, has
-topics the analysis does not know or lacks some inputs; what could be read is reported"""
-EXIT_INTERRUPTED = 130
-"""stopped by SIGINT (128 + 2; SIGTERM gives 143): the report of what was analysed"""
+__all__ = ["BagOutcome", "analyse_bag", "headline", "headline_text", "observe_run",
+           "write_parameters"]
 
 PARAMETERS_FILE = "motorcycle_parameters.yaml"
 
@@ -111,11 +94,10 @@ def observe_run(run: SessionRun) -> ObservedChatter:
 
 
 def write_parameters(path: Path, choice: ParameterChoice) -> bool:
-    """Write the parameter set a bag was analysed with as a parameter file.
+    """Write the parameter set a bag was analysed with as a parameter file (for the node).
 
-    The source file with the setup's changes applied (comments are not kept), so that the
-    node can be run with the same (``motorcycle_params``). Written only if it reads back
-    to exactly the same parameters; returns whether it was.
+    The source file with the setup's changes applied, written only if it reads back to
+    exactly the same parameters; returns whether it was.
     """
     try:
         data = yaml.safe_load(Path(choice.file).read_text(encoding="utf-8"))
@@ -141,7 +123,8 @@ def write_parameters(path: Path, choice: ParameterChoice) -> bool:
     return same
 
 
-def _headline(summary: dict[str, Any]) -> dict[str, Any]:
+def headline(summary: dict[str, Any]) -> dict[str, Any]:
+    """The headline of a summary (summary.json): what a command prints for the bag."""
     pred = summary["prediction"]
     margin = pred["min_speed_margin"]
     return {
@@ -167,6 +150,51 @@ def _headline(summary: dict[str, Any]) -> dict[str, Any]:
         "observed_onset_after_gap_s": summary["comparison"]["observed_onset_after_gap_s"],
         "wall_time_s": summary["wall_time_s"],
     }
+
+
+def _s(x: float | None) -> str:
+    return "none" if x is None else f"{x:.2f} s"
+
+
+def headline_text(o: BagOutcome) -> str:
+    """The few lines printed for one bag."""
+    if not o.headline:
+        return f"chatter_analyze: {o.bag}: error: {o.error}"
+    h = o.headline
+    speed = (h["duration_s"] / h["wall_time_s"]) if h["wall_time_s"] else float("inf")
+    lead = h["lead_time_s"]
+    lead_text = "n/a" if lead is None else (f"{lead:+.2f} s ("
+                                            + ("ahead" if lead >= 0 else "late") + ")")
+    others = [n for n in h.get("outputs", []) if n != "summary.json"]
+    until = h.get("analysed_until_s")
+    read_to = "" if until is None or until >= h["duration_s"] - 0.1 else (
+        f" (analysed to {until:.2f} s)")
+    lines = [
+        f"chatter_analyze: {o.bag}",
+        f"  report          {o.out_dir}/summary.json"
+        + (f" ({', '.join(others)})" if others else ""),
+        f"  session         {h['duration_s']:.1f} s{read_to}, {h['cycles']} cycles, analysed "
+        f"in {h['wall_time_s']:.1f} s ({speed:.1f}x real time)",
+        f"  predicted onset {_s(h['predicted_onset_s'])}   observed onset "
+        f"{_s(h['observed_onset_s'])}   lead time {lead_text}",
+        f"  verdict         {h['verdict']}",
+    ]
+    gap = h.get("observed_onset_after_gap_s")
+    if gap:
+        lines.append(f"  note            the observed onset follows a gap in the data "
+                     f"({gap[0]:.2f}-{gap[1]:.2f} s): the chatter may have begun in it")
+    if h["min_speed_margin"] is not None:
+        lines.append(f"  min margin      {h['min_speed_margin']:+.2f} m/s at "
+                     f"{h['min_speed_margin_time_s']:.2f} s")
+    if o.interrupted:
+        lines.append(f"  INTERRUPTED     partial report up to {h.get('analysed_until_s')} s "
+                     "(complete: false, interrupted: true)")
+    elif o.exit_code == EXIT_INCOMPLETE:
+        n = h.get("problem_count", 0)
+        lines.append(f"  INCOMPLETE      complete: false ({n} problem{'s' * (n != 1)}, "
+                     f"{h.get('skipped_messages', 0)} messages lost or undecodable): see "
+                     "summary.json 'problems' and 'skipped'")
+    return "\n".join(lines)
 
 
 def analyse_bag(
@@ -199,13 +227,10 @@ def analyse_bag(
         run.signals = {}
         return_freed_memory()
         outputs = {"summary": SUMMARY, "timeline": "timeline.csv"}
-        written = [SUMMARY, "timeline.csv"]
         if not run.interrupted:
             outputs["results"] = f"{RESULTS_DIR}/{ResultsWriter.mcap_name(results)}"
-            written.append(RESULTS_DIR)
             if write_parameters(files.path(PARAMETERS_FILE), run.parameters):
                 outputs["motorcycle_parameters"] = PARAMETERS_FILE
-                written.append(PARAMETERS_FILE)
         write_timeline(files.path("timeline.csv"), run, observed)
         if figures and run.rows and not run.interrupted:
             # matplotlib is loaded here, not with the module: only a report that draws pays
@@ -213,11 +238,10 @@ def analyse_bag(
 
             for p in write_figures(run, observed, files.tmp):
                 outputs[p.stem] = p.name
-                written.append(p.name)
         summary = summarise(run, observed, outputs)
         summary["results_counts"] = run.sink_counts if not run.interrupted else {}
         write_summary(files.path(SUMMARY), summary)
-        files.commit(written)
+        files.commit(name.split("/")[0] for name in outputs.values())  # results/ as a whole
     except BaseException as err:  # also a second signal (KeyboardInterrupt): nothing half-named
         if files is not None:
             files.abort()
@@ -230,5 +254,5 @@ def analyse_bag(
     else:
         code = EXIT_OK if run.complete else EXIT_INCOMPLETE
     return BagOutcome(str(bag), str(out_dir), code,
-                      None if run.complete else "; ".join(run.problems), _headline(summary),
+                      None if run.complete else "; ".join(run.problems), headline(summary),
                       interrupted=bool(run.interrupted))

@@ -1,12 +1,7 @@
 """Stopping an analysis on SIGINT or SIGTERM with a partial report instead of nothing.
 
-The first SIGINT (Ctrl-C) or SIGTERM only sets a flag: the pipeline polls it between
-messages (:func:`requested`), stops reading, and the report of what was analysed so far
-is written, marked ``interrupted``; the exit status is 128 + the signal's number (130 for
-SIGINT, 143 for SIGTERM). A second signal raises KeyboardInterrupt at once: the run is
-abandoned and only the temporary files (which never carry a final name) are left to
-remove. Worker processes of a parallel run set the flag silently; the parent tells them
-through an event as well, for a signal sent to the parent alone.
+The first signal sets a flag the pipeline polls (:func:`requested`); a second one raises
+KeyboardInterrupt (docs/offline_analysis.md, "Writing the report").
 """
 
 from __future__ import annotations
@@ -20,8 +15,8 @@ if TYPE_CHECKING:
     from collections.abc import Iterator
     from types import FrameType
 
-__all__ = ["SIGNALS", "clear", "exit_status", "handle_signals", "install_in_worker",
-           "request", "requested"]
+__all__ = ["SIGNALS", "exit_status", "handle_signals", "install_in_worker", "request",
+           "requested"]
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 _state = {"signum": 0}
@@ -36,11 +31,6 @@ def request(signum: int = signal.SIGINT) -> None:
     """Ask the analysis to stop (as the signal ``signum`` would)."""
     if not _state["signum"]:
         _state["signum"] = int(signum)
-
-
-def clear() -> None:
-    """Forget a stop request (tests; a new run)."""
-    _state["signum"] = 0
 
 
 def exit_status(signum: int) -> int:
@@ -63,7 +53,7 @@ def _handler(prog: str | None) -> signal.Handlers | object:
 @contextlib.contextmanager
 def handle_signals(prog: str | None = None) -> Iterator[None]:
     """Within the block, SIGINT and SIGTERM ask to stop (the second one aborts)."""
-    clear()
+    _state["signum"] = 0
     handler = _handler(prog)
     old = {s: signal.signal(s, handler) for s in SIGNALS}  # type: ignore[arg-type]
     try:
@@ -75,7 +65,7 @@ def handle_signals(prog: str | None = None) -> Iterator[None]:
 
 def install_in_worker() -> None:
     """A worker process's handlers: set the flag, say nothing (the parent does)."""
-    clear()
+    _state["signum"] = 0
     handler = _handler(None)
     for s in SIGNALS:
         signal.signal(s, handler)  # type: ignore[arg-type]

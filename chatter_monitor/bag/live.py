@@ -1,21 +1,13 @@
 """A bag replayed through the live node, and what the node published.
 
-Starts ``chatter_monitor_node`` with sim time, plays the bag into it with
-``chatter_replay``, and records the node's /diagnostics.
-
-Both are the installed executables, run as subprocesses the way ``ros2 run`` would find
-them (``<package prefix>/lib/chatter_monitor/``); this process listens with rclpy (the only
-module of :mod:`chatter_monitor.bag` that imports it, and only inside :func:`run_live`).
-The node runs with ``use_sim_time`` and reliable inputs deep enough that none is dropped, so
-what it computes can be compared with the offline analysis message for message. Every
-process started is ended (SIGINT, then SIGKILL after a grace period).
-
-Used by ``make demo`` (``python -m chatter_monitor.bag.demo``) and by the replay tests.
+The installed ``chatter_monitor_node`` (sim time, reliable inputs) and ``chatter_replay`` run
+as subprocesses; rclpy (imported only in :func:`run_live`) records the node's /diagnostics.
 """
 
 from __future__ import annotations
 
 import contextlib
+import itertools
 import shutil
 import signal
 import subprocess
@@ -27,7 +19,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 if TYPE_CHECKING:
-    from collections.abc import Callable, Sequence
+    from collections.abc import Sequence
 
 __all__ = ["LiveDiagnostic", "LiveRun", "executable", "run_live", "stop_process"]
 
@@ -59,19 +51,12 @@ class LiveRun:
 
     def level_changes(self) -> list[LiveDiagnostic]:
         """The diagnostics whose level differs from the previous one's (the first too)."""
-        out: list[LiveDiagnostic] = []
-        for d in self.diagnostics:
-            if not out or d.level != out[-1].level:
-                out.append(d)
-        return out
+        return [next(same) for _, same in itertools.groupby(self.diagnostics,
+                                                          key=lambda d: d.level)]
 
 
 def executable(name: str) -> Path:
-    """An installed executable of the package, where ``ros2 run`` would look first.
-
-    The ament prefix's ``lib/chatter_monitor/`` (``AMENT_PREFIX_PATH``), else this Python's
-    prefix's (the venv), else the PATH.
-    """
+    """An installed executable: ``lib/chatter_monitor/`` of the ament prefix, the venv, PATH."""
     prefixes = []
     try:
         from ament_index_python.packages import PackageNotFoundError, get_package_prefix
@@ -111,14 +96,10 @@ def run_live(
     duration_s: float | None = None,
     replay_args: Sequence[str] = (),
     timeout_s: float = 180.0,
-    on_diagnostic: Callable[[LiveDiagnostic], None] | None = None,
 ) -> LiveRun:
     """Play ``bag`` into a fresh node and return what it published on /diagnostics.
 
-    The environment's ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE apply to all three
-    processes. ``params_file`` is the node's ``motorcycle_params``. ``rate`` < 1 leaves
-    the node time to keep up on a small machine (sim time makes its figures the same).
-    ``replay_args`` are more options of chatter_replay (``--loop``); a replay still running after
+    ``replay_args`` go to chatter_replay (``--loop``); a replay still running after
     ``timeout_s`` is stopped (SIGINT), which is how a looping one ends.
     """
     import rclpy
@@ -138,11 +119,9 @@ def run_live(
         def on_msg(msg: Any) -> None:
             st = msg.status[0]
             level = st.level[0] if isinstance(st.level, (bytes, bytearray)) else int(st.level)
-            d = LiveDiagnostic(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec,
-                               int(level), st.message, {kv.key: kv.value for kv in st.values})
-            run.diagnostics.append(d)
-            if on_diagnostic is not None:
-                on_diagnostic(d)
+            run.diagnostics.append(LiveDiagnostic(
+                msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec, int(level),
+                st.message, {kv.key: kv.value for kv in st.values}))
 
         listener.create_subscription(
             DiagnosticArray, "/diagnostics", on_msg,

@@ -1,21 +1,13 @@
 """MCAP storage read with the mcap library chunk by chunk, past the chunks that are damaged.
 
-rosbags stops at the first chunk it cannot read (a checksum mismatch) and cannot open a file
-without its footer (a recording cut short). Here each storage file's chunks are listed from
-its summary's chunk index when the summary survives, else from one pass over the file's
-records up to where it breaks off (the chunk records and the message indexes after each,
-as the mcap library's ``StreamReader`` reads them). Each chunk is then read on its own
-(``Chunk`` record, decompressed and CRC-checked by ``breakup_chunk``), so a damaged chunk
-is skipped and the chunks after it are still read. A lost chunk's time range and its
-messages per topic come from its chunk index and message indexes where they survive.
-
-Messages come out in log-time order: chunks in order of their first message, merged where
-they overlap. Every record is read by the mcap library; nothing here parses MCAP bytes.
+Chunks are listed from the summary's chunk index, else from one pass over the records up to
+where the file breaks off; each is read and CRC-checked on its own, so a damaged one is skipped.
 """
 
 from __future__ import annotations
 
 import bisect
+import contextlib
 from dataclasses import dataclass, field
 from operator import attrgetter
 from typing import TYPE_CHECKING, Any, NamedTuple
@@ -28,7 +20,7 @@ from mcap.records import Channel, Chunk, Message, MessageIndex, Metadata, Schema
 from mcap.stream_reader import CRCValidationError, StreamReader, breakup_chunk
 
 if TYPE_CHECKING:
-    from collections.abc import Collection, Iterator
+    from collections.abc import Callable, Collection, Iterator
     from pathlib import Path
 
 __all__ = ["LostSpan", "McapFile", "McapStorage", "NotMcapError", "RawMessage", "TopicSpan"]
@@ -60,6 +52,11 @@ class TopicSpan(NamedTuple):
     count: int
     first_ns: int
     last_ns: int
+
+
+def _span(index: MessageIndex) -> TopicSpan:
+    times = [t for t, _ in index.records]
+    return TopicSpan(len(times), min(times), max(times))
 
 
 class LostSpan(NamedTuple):
@@ -122,8 +119,6 @@ class McapFile:
         self.metadata: dict[str, dict[str, str]] = {}
         """Metadata records (name -> key-values): rosbag2 writes its own"""
         self.has_summary = False
-        self.summary_error: str | None = None
-        """why the summary could not be read (None: read, or the file has none)"""
         self.cut: LostSpan | None = None
         """where the file breaks off, if it does"""
         self.loose_messages = False
@@ -151,10 +146,8 @@ class McapFile:
         except (McapError, OSError, ValueError) as err:
             raise NotMcapError(f"{self.path}: not an MCAP file ({err})") from err
         summary = None
-        try:
+        with contextlib.suppress(Exception):  # a damaged or missing footer: read record by record
             summary = reader.get_summary()
-        except Exception as err:  # a damaged or missing footer: any error of the reader
-            self.summary_error = _why(err)
         if summary is not None and summary.chunk_indexes:
             self.has_summary = True
             self.channels.update(summary.channels)
@@ -163,11 +156,9 @@ class McapFile:
             for ci in summary.chunk_indexes:
                 self.chunks.append(_Chunk(self, ci.chunk_start_offset, ci.message_start_time,
                                           ci.message_end_time, dict(ci.message_index_offsets)))
-            try:
+            with contextlib.suppress(Exception):  # metadata records are optional extras
                 for m in reader.iter_metadata():
                     self.metadata[m.name] = dict(m.metadata)
-            except Exception:  # metadata records are optional extras
-                pass
         else:
             self._pass_over_records()
         self._learn_channels()
@@ -186,9 +177,7 @@ class McapFile:
                     self.chunks.append(last)
                 elif isinstance(rec, MessageIndex):
                     if last is not None and last.spans is not None and rec.records:
-                        times = [t for t, _ in rec.records]
-                        last.spans[rec.channel_id] = TopicSpan(len(times), min(times),
-                                                               max(times))
+                        last.spans[rec.channel_id] = _span(rec)
                 elif isinstance(rec, Channel):
                     self.channels[rec.id] = rec
                 elif isinstance(rec, Schema):
@@ -206,14 +195,13 @@ class McapFile:
     def _cut_at(self, pos: int, err: BaseException) -> LostSpan:
         """The file breaks off at ``pos``: the cut record's times if it is a chunk."""
         start = None
-        try:  # the record's own header, read by the library (the rest of it is missing)
+        # the record's own header, read by the library (the rest of it, or all, is missing)
+        with contextlib.suppress(Exception):
             self._f.seek(pos)
             stream = ReadDataStream(self._f)
             if stream.read1() == Opcode.CHUNK:
                 stream.read8()
                 start = Chunk.read(stream).message_start_time
-        except Exception:  # the header itself may be cut
-            pass
         record = "the chunk" if start is not None else "the record"
         if isinstance(err, EndOfFile) and pos >= self.size:
             what = (f"the file ends at byte {self.size} without its summary and footer (not "
@@ -270,8 +258,7 @@ class McapFile:
                 if not isinstance(rec, MessageIndex):
                     return None
                 if rec.records:
-                    times = [t for t, _ in rec.records]
-                    out[cid] = TopicSpan(len(times), min(times), max(times))
+                    out[cid] = _span(rec)
         except Exception:  # the message indexes are damaged too
             return None
         return out
@@ -281,63 +268,33 @@ class McapFile:
         schema = self.schemas.get(channel.schema_id)
         return schema.name if schema is not None else ""
 
-    def sequential(self, topics: Collection[str] | None, start_ns: int,
-                   lose: Any) -> Iterator[RawMessage]:
-        """Every message in file order (for unchunked files); chunks sorted inside."""
+    def sequential(self, read_chunk: Callable[[_Chunk], list[RawMessage]],
+                   topics: Collection[str] | None, start_ns: int) -> Iterator[RawMessage]:
+        """Every message in file order (an unchunked file); a chunk's through ``read_chunk``."""
         self._f.seek(0)
         pos = _MAGIC_SIZE
-        try:
+        with contextlib.suppress(Exception):  # the break was found (self.cut) when opened
             for rec in StreamReader(self._f, emit_chunks=True,
                                     record_size_limit=_RECORD_LIMIT).records:
                 here = self._f.tell()
-                if isinstance(rec, Message):
-                    m = self._raw(rec, topics, start_ns)
-                    if m is not None:
-                        yield m
-                        self._f.seek(here)
-                elif isinstance(rec, Chunk):
-                    chunk = _Chunk(self, pos, rec.message_start_time, rec.message_end_time)
-                    try:
-                        records = breakup_chunk(rec, validate_crc=True)
-                    except Exception as err:  # a damaged chunk: skip it
-                        lose(chunk, err)
-                        records = []
-                    out = [m for r in records if (m := self._record(r, topics, start_ns))]
-                    out.sort(key=_TIME)
-                    yield from out
-                    self._f.seek(here)
-                elif isinstance(rec, (Channel, Schema)):
-                    self._record(rec, topics, start_ns)
+                if isinstance(rec, Chunk):
+                    yield from read_chunk(_Chunk(self, pos, rec.message_start_time,
+                                                 rec.message_end_time))
+                elif isinstance(rec, Message):
+                    ch = self.channels.get(rec.channel_id)
+                    if ch is not None and (topics is None or ch.topic in topics) and (
+                            rec.log_time >= start_ns):
+                        yield RawMessage(ch.topic, self.msgtype(ch), rec.log_time, rec.data)
+                elif isinstance(rec, Channel):
+                    self.channels.setdefault(rec.id, rec)
+                elif isinstance(rec, Schema):
+                    self.schemas.setdefault(rec.id, rec)
+                self._f.seek(here)
                 pos = here
-        except Exception:  # the break was found (self.cut) when the file opened
-            pass
-
-    def _raw(self, rec: Message, topics: Collection[str] | None,
-             start_ns: int) -> RawMessage | None:
-        ch = self.channels.get(rec.channel_id)
-        if ch is None or (topics is not None and ch.topic not in topics) or (
-                rec.log_time < start_ns):
-            return None
-        return RawMessage(ch.topic, self.msgtype(ch), rec.log_time, rec.data)
-
-    def _record(self, rec: Any, topics: Collection[str] | None,
-                start_ns: int) -> RawMessage | None:
-        if isinstance(rec, Message):
-            return self._raw(rec, topics, start_ns)
-        if isinstance(rec, Channel):
-            self.channels.setdefault(rec.id, rec)
-        elif isinstance(rec, Schema):
-            self.schemas.setdefault(rec.id, rec)
-        return None
 
 
 class McapStorage:
-    """The MCAP storage files of one bag, read as one stream in log-time order.
-
-    ``lost`` collects what could not be read (each damaged chunk once, however often the
-    bag is read, and each file's cut); ``unattributed`` counts messages on channels no
-    surviving record defines.
-    """
+    """The MCAP storage files of one bag, read as one stream in log-time order."""
 
     def __init__(self, paths: list[Path]) -> None:
         self.files: list[McapFile] = []
@@ -460,7 +417,8 @@ class McapStorage:
         start = -1 if start_ns is None else start_ns
         if any(f.loose_messages for f in self.files):
             for f in self.files:
-                yield from f.sequential(topics, start, self._lose)
+                yield from f.sequential(
+                    lambda c: self._chunk_messages(c, topics, start), topics, start)
             return
         wanted: set[tuple[int, int]] | None = None
         if topics is not None:

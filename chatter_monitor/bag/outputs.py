@@ -1,14 +1,7 @@
 """The report folder's files: written under temporary names, renamed into place when whole.
 
-:class:`ReportFiles` gives each output a path inside a hidden temporary folder of the
-report folder (``.chatter_analyze-partial-<pid>/``); :meth:`ReportFiles.commit` renames
-the finished ones into the report folder (``summary.json`` last, after the previous one
-was removed first, so a summary never sits beside files of another run) and removes the
-previous run's outputs that this run did not write. An interrupted or failed run leaves
-no file under a final name that is not whole: only the temporary folder, removed by
-:meth:`ReportFiles.abort` (or by the next run, if the process was killed).
-
-:func:`check_outputs` refuses report folders that would overwrite an input bag.
+:class:`ReportFiles` (docs/offline_analysis.md, "Writing the report"); :func:`check_outputs`
+refuses report folders that would overwrite an input bag.
 """
 
 from __future__ import annotations
@@ -95,11 +88,7 @@ class ReportFiles:
         return self.tmp / name
 
     def commit(self, names: Iterable[str]) -> None:
-        """Move the outputs written (``names``, which must hold SUMMARY) into place.
-
-        The previous summary goes first, the new one last; the previous run's other
-        outputs that this run did not write are removed.
-        """
+        """Move the outputs written (``names``) into place, removing the previous run's others."""
         names = list(names)
         _remove(self.out_dir / SUMMARY)
         for name in OUTPUT_NAMES:
@@ -124,19 +113,12 @@ class ReportFiles:
             _remove(self.tmp)
 
 
-def _within(path: Path, folder: Path) -> bool:
-    return path == folder or path.is_relative_to(folder)
-
-
 def check_outputs(bags: Sequence[Path], out_dirs: Sequence[Path],
                   extra: Sequence[Path] = ()) -> None:
     """BagInputError if a report would be written into, or over, any input bag.
 
-    Refused: a report folder that is a bag or inside one (the bag's folder would get the
-    report's files), and any output (each report file and the results folder, the
-    temporary folder, ``extra`` such as sessions.csv) that is a bag or holds one. Paths
-    are compared resolved (symbolic links followed). Also refused: two bags reported into
-    the same folder.
+    Also refused: two bags reported into the same folder. ``extra``: more outputs
+    (sessions.csv). Paths are compared resolved (symbolic links followed).
     """
     bags_r = [Path(b).resolve() for b in bags]
     dirs_r = [Path(d).resolve() for d in out_dirs]
@@ -151,7 +133,7 @@ def check_outputs(bags: Sequence[Path], out_dirs: Sequence[Path],
     for bag, bag_r in zip(bags, bags_r, strict=True):
         folder = bag_r if bag_r.is_dir() else None
         for d in dirs_r:
-            if folder is not None and _within(d, folder):
+            if folder is not None and d.is_relative_to(folder):
                 raise BagInputError(
                     f"--out {d} is {'the input bag' if d == folder else 'inside the input bag'}"
                     f" {bag}: its report would be written into the bag. Choose a folder "
@@ -161,7 +143,7 @@ def check_outputs(bags: Sequence[Path], out_dirs: Sequence[Path],
                                     "overwrite it. Choose another folder")
         for d, out in outputs:
             hit = (bag_r.parent == d and bag_r.name.startswith(TEMP_PREFIX)) if (
-                out.name.endswith("*")) else _within(bag_r, out)
+                out.name.endswith("*")) else bag_r.is_relative_to(out)
             if hit:
                 raise BagInputError(f"--out {d}: the report's {out.name} would overwrite the "
                                     f"input bag {bag}. Choose another folder")

@@ -1,20 +1,11 @@
 """Several bags at once: one process per bag (concurrent.futures), one progress bar.
 
-:func:`analyse_bags` analyses each bag into its own folder, in parallel worker processes
-(``spawn``: nothing of the parent's state is inherited), while the parent draws one
-progress bar over the messages of all the bags (workers report through a queue), and
-returns the outcomes in the order given. :func:`combined_table` is the summary table
-printed and written as ``sessions.csv``.
-
-A stop request (:mod:`chatter_monitor.bag.interrupt`: SIGINT or SIGTERM) reaches every bag
-being analysed (in this process through the flag, in the workers also through an event the
-parent sets, for a signal sent to the parent alone): each writes its partial report; the
-bags not started yet are not analysed.
+A stop request reaches the workers through their own signal flag and an event the parent sets
+(for a signal sent to the parent alone); the bags not started yet are not analysed.
 """
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import io
 import multiprocessing
@@ -28,67 +19,25 @@ from multiprocessing.managers import SyncManager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from tqdm import tqdm
+
 from chatter_monitor.bag import interrupt
-from chatter_monitor.bag.end_to_end import EXIT_BAD_INPUT, BagOutcome, analyse_bag
-from chatter_monitor.bag.errors import BagError, BagInputError
+from chatter_monitor.bag.end_to_end import BagOutcome, analyse_bag
+from chatter_monitor.bag.errors import EXIT_BAD_INPUT, BagError, BagInputError
 from chatter_monitor.bag.outputs import write_atomic
 from chatter_monitor.bag.reader import BagReader
 
 if TYPE_CHECKING:
-    from collections.abc import Callable, Iterator, Sequence
+    from collections.abc import Callable, Sequence
 
     from chatter_monitor.bag.pipeline import AnalysisSettings
 
-__all__ = ["COMBINED_COLUMNS", "Progress", "analyse_bags", "combined_table",
-           "write_combined"]
+__all__ = ["COMBINED_COLUMNS", "analyse_bags", "combined_table", "write_combined"]
 
 COMBINED_COLUMNS = ("bag", "exit", "duration_s", "cycles", "predicted_onset_s",
                     "observed_onset_s", "lead_time_s", "first_warn_s", "min_speed_margin",
                     "max_real_part", "verdict", "wall_time_s")
 """Columns of the combined table (sessions.csv)."""
-
-
-class Progress:
-    """A progress bar over messages read (tqdm on a terminal; silent otherwise)."""
-
-    def __init__(self, total: int, description: str, enabled: bool | None = None) -> None:
-        self._bar: Any = None
-        if enabled is None:
-            enabled = sys.stderr.isatty()
-        if enabled:
-            try:
-                from tqdm import tqdm
-            except ImportError:  # the bar is a convenience: without tqdm, go without
-                return
-            self._bar = tqdm(total=total, desc=description, unit="msg", unit_scale=True,
-                             dynamic_ncols=True, leave=False, file=sys.stderr)
-
-    def update_to(self, n: int) -> None:
-        """Messages read so far."""
-        if self._bar is not None:
-            self._bar.update(n - self._bar.n)
-
-    def add(self, n: int) -> None:
-        """Messages read since the last call."""
-        if self._bar is not None:
-            self._bar.update(n)
-
-    @contextlib.contextmanager
-    def cleared(self) -> Iterator[None]:
-        """Take the bar off the terminal while something else prints, then redraw it."""
-        if self._bar is None:
-            yield
-            return
-        from tqdm import tqdm
-
-        with tqdm.external_write_mode(file=sys.stdout):
-            yield
-
-    def close(self) -> None:
-        """Take the bar off the terminal."""
-        if self._bar is not None:
-            self._bar.close()
-            self._bar = None
 
 
 def _message_count(bag: Path) -> int:
@@ -120,12 +69,12 @@ class _WorkerStop:
         return interrupt.requested()
 
 
-def _worker(bag: str, out_dir: str, settings: AnalysisSettings, index: int,
-            progress_queue: Any, stop_event: Any) -> BagOutcome:
+def _worker(bag: str, out_dir: str, settings: AnalysisSettings, progress_queue: Any,
+            stop_event: Any) -> BagOutcome:
     last = [0]
 
     def report(n: int) -> None:
-        progress_queue.put((index, n - last[0]))
+        progress_queue.put(n - last[0])
         last[0] = n
 
     return analyse_bag(bag, out_dir, settings, progress=report, stop=_WorkerStop(stop_event))
@@ -151,21 +100,18 @@ def analyse_bags(
     show_progress: bool | None = None,
     on_done: Callable[[BagOutcome], None] | None = None,
 ) -> list[BagOutcome]:
-    """Analyse each bag into its folder; several at once in worker processes.
-
-    One bag (or ``jobs == 1``) runs in this process. ``on_done`` is called as each
-    finishes. A stop request (:func:`chatter_monitor.bag.interrupt.requested`) ends the
-    bags being analysed with partial reports and leaves the others out.
-    """
+    """Analyse each bag into its folder, several at once in worker processes (one: here)."""
     counts = [_message_count(b) for b in bags]
-    bar = Progress(sum(counts), "chatter_analyze", show_progress)
+    bar = tqdm(total=sum(counts), desc="chatter_analyze", unit="msg", unit_scale=True,
+               dynamic_ncols=True, leave=False, file=sys.stderr,
+               disable=not (sys.stderr.isatty() if show_progress is None else show_progress))
     jobs = max(1, min(len(bags), jobs or os.cpu_count() or 1))
     outcomes: list[BagOutcome | None] = [None] * len(bags)
 
     def done(i: int, outcome: BagOutcome) -> None:
         outcomes[i] = outcome
         if on_done is not None:
-            with bar.cleared():
+            with tqdm.external_write_mode(file=sys.stdout):
                 on_done(outcome)
 
     try:
@@ -176,7 +122,7 @@ def analyse_bags(
                     continue
                 before = sum(counts[:i])
                 done(i, analyse_bag(bag, out, settings,
-                                    progress=lambda n, d=before: bar.update_to(d + n),
+                                    progress=lambda n, d=before: bar.update(d + n - bar.n),
                                     stop=interrupt.requested))
         else:
             ctx = multiprocessing.get_context("spawn")
@@ -194,13 +140,13 @@ def analyse_bags(
 
 
 def _run_pool(pool: ProcessPoolExecutor, manager: SyncManager, bags: Sequence[Path],
-              out_dirs: Sequence[Path], settings: AnalysisSettings, bar: Progress,
+              out_dirs: Sequence[Path], settings: AnalysisSettings, bar: tqdm,
               outcomes: list[BagOutcome | None], done: Callable[[int, BagOutcome], None]
               ) -> None:
     q = manager.Queue()
     stop_event = manager.Event()
     futures: dict[Future[BagOutcome], int] = {
-        pool.submit(_worker, str(b), str(o), settings, i, q, stop_event): i
+        pool.submit(_worker, str(b), str(o), settings, q, stop_event): i
         for i, (b, o) in enumerate(zip(bags, out_dirs, strict=True))}
     pending = set(futures)
     while pending:
@@ -223,13 +169,13 @@ def _run_pool(pool: ProcessPoolExecutor, manager: SyncManager, bags: Sequence[Pa
     _drain(q, bar)
 
 
-def _drain(q: Any, bar: Progress) -> None:
+def _drain(q: Any, bar: tqdm) -> None:
     while True:
         try:
-            _, n = q.get_nowait()
+            n = q.get_nowait()
         except queue.Empty:
             return
-        bar.add(n)
+        bar.update(n)
 
 
 def _fmt(v: Any) -> str:

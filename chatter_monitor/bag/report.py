@@ -1,10 +1,7 @@
 """The session report: ``summary.json`` and ``timeline.csv``, from a run and the observation.
 
-:func:`summarise` sets what the model predicted (the cycles at ERROR: the driveline
-unstable) against what the data show (:mod:`chatter_monitor.bag.chatter`), with the lead
-time of the prediction; the margins along the session; the critical speed against roll;
-and, when the bag has a ground truth, how far the estimated operating point is from it.
-Times are seconds since the bag's first message (``*_s``); absolute ones are ns (``*_ns``).
+Keys and columns: docs/offline_analysis.md. Times are seconds since the bag's first message
+(``*_s``); absolute ones are ns (``*_ns``).
 """
 
 from __future__ import annotations
@@ -112,9 +109,8 @@ def _critical_speed_vs_roll(run: SessionRun, bin_deg: float = 1.0) -> list[dict[
 def ground_truth_errors(run: SessionRun, delay_s: float = 0.0) -> dict[str, Any] | None:
     """Estimated minus true operating point over the session, per field.
 
-    Compared at the cycles whose estimate exists, from ``_SETTLE_S`` after the first one;
-    ``delay_s`` compares each estimate with the truth that long before (the estimator's
-    low-pass delay). None without a ground truth.
+    From ``_SETTLE_S`` after the first estimate; ``delay_s`` compares each estimate with the
+    truth that long before (the estimator's low-pass delay). None without a ground truth.
     """
     gt = run.ground_truth
     if gt is None or not run.rows:
@@ -140,12 +136,6 @@ def ground_truth_errors(run: SessionRun, delay_s: float = 0.0) -> dict[str, Any]
                          "true_range": [float(np.min(truth)), float(np.max(truth))]}
     return {"cycles_compared": int(np.count_nonzero(use)), "delay_s": delay_s,
             "fields": fields}
-
-
-def _estimator_delay_s(run: SessionRun) -> float:
-    """The estimator's low-frequency group delay: order sections of time constant tau."""
-    s = run.settings.config.estimator
-    return s.order / (2.0 * math.pi * s.cutoff_hz)
 
 
 def _observed(observed: ObservedChatter) -> dict[str, Any]:
@@ -267,7 +257,8 @@ def summarise(run: SessionRun, observed: ObservedChatter,
     onset_obs = observed.onset_s
     lead = None if onset_pred is None or onset_obs is None else onset_obs - onset_pred
     statuses = Counter(row.status for row in run.rows)
-    delay = _estimator_delay_s(run)
+    est = run.settings.config.estimator  # its low-frequency group delay: order sections of tau
+    delay = est.order / (2.0 * math.pi * est.cutoff_hz)
     return {
         "summary_version": SUMMARY_VERSION,
         "bag": {"path": str(info.path), "name": info.name, "storage": info.storage,

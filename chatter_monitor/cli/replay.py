@@ -1,59 +1,37 @@
 """``chatter_replay``: play a session bag into ROS 2 with its original timing, and /clock.
 
-    chatter_replay BAG [--rate R] [--loop] [--start S] [--duration D] [--topics T ...]
-                   [--remap OLD:=NEW ...] [--clock-hz HZ] [--delay S] [--qos POLICY]
-                   [--wait-for TOPIC ...] [--wait-timeout S] [--ros-args ...]
-
-Reads the bag with rosbags (:mod:`chatter_monitor.bag.reader`) and publishes each
-message's raw CDR as recorded (rclpy's ``Publisher.publish`` takes serialised bytes: no
-conversion), on its topic or its remapped name, at its log time scaled by ``--rate``;
-publishes rosgraph_msgs/Clock on /clock in bag time so that a node run with
-``use_sim_time:=true`` (``chatter_monitor_node``) lives in bag time. With ``--loop`` the
-bag starts over when it ends and the clock jumps back to its start (the node's estimator
-restarts on a jump back). A progress line is drawn when stdout is a terminal.
-
-``--wait-for`` holds the start until each named topic (as published, /clock included) has
-a matched subscriber, and then ``MATCH_SETTLE_S`` more, so that nothing is lost to
-discovery: DDS tells a publisher when it has matched a subscriber, not when the subscriber
-has matched it back, and until then a volatile subscriber drops what it is sent (Fast DDS:
-a first /clock tick lost on a loaded machine).
-
-A damaged bag (a chunk with a bad CRC, a storage file cut short, :mod:`chatter_monitor.
-bag.reader`) is played as far as it can be read: past a damaged chunk, up to where a file
-breaks off; what could not be played (time range, messages per topic) is printed on stderr
-at the end. An empty bag plays nothing.
-
-Exit status: 0 played to the end (or stopped by SIGINT/SIGTERM); 2 bad usage or input (not
-a bag, unknown topic, bad remapping, nobody subscribed within ``--wait-timeout``); 3 the bag
-is damaged or empty: what could be read was played, what could not is listed.
+Options, exit status and pacing: docs/sessions.md.
 """
 
 from __future__ import annotations
 
 import argparse
+import shutil
 import signal
 import sys
 import threading
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
-from chatter_monitor.bag.errors import BagInputError, IncompleteBagError
-from chatter_monitor.bag.playback import (
-    CLOCK_TOPIC,
-    Pacer,
-    ReplayOptions,
-    parse_remap,
-    playback_events,
-    select_topics,
-    unplayed,
+from tqdm import tqdm
+
+from chatter_monitor.bag.errors import (
+    EXIT_BAD_INPUT,
+    EXIT_INCOMPLETE,
+    EXIT_OK,
+    BagInputError,
+    IncompleteBagError,
 )
 from chatter_monitor.bag.reader import BagReader
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_INCOMPLETE", "EXIT_OK", "MATCH_SETTLE_S", "main"]
+if TYPE_CHECKING:
+    from collections.abc import Iterator, Mapping, Sequence
 
-EXIT_OK = 0
-EXIT_BAD_INPUT = 2
-EXIT_INCOMPLETE = 3
+    from chatter_monitor.bag.reader import BagInfo, LostSpan
+
+__all__ = ["MATCH_SETTLE_S", "main"]
+
+CLOCK_TOPIC = "/clock"
 _ACK_TIMEOUT_S = 2.0  # how long the last reliable messages may take to be acknowledged
 MATCH_SETTLE_S = 0.5
 """wall seconds --wait-for waits once its publishers see their subscribers, for the
@@ -62,6 +40,95 @@ subscribers to see the publishers (the other half of discovery, which no API rep
 _PROG = "chatter_replay"
 _HEARTBEAT_S = 0.01  # wall seconds between /clock ticks while waiting for a late message
 _PROGRESS_S = 0.25  # wall seconds between progress-line updates
+
+
+class Event(NamedTuple):
+    """A /clock tick (``topic`` is CLOCK_TOPIC, ``raw`` empty) or a message to publish."""
+
+    bag_ns: int
+    topic: str
+    """the bag's topic (published under its remapped name)"""
+    raw: bytes
+
+
+def parse_remap(text: str) -> tuple[str, str]:
+    """``OLD:=NEW`` -> (OLD, NEW), both absolute names; ValueError if malformed.
+
+    >>> parse_remap("/vehicle/imu:=/imu/data")
+    ('/vehicle/imu', '/imu/data')
+    """
+    old, sep, new = text.partition(":=")
+    if not sep or not old.strip() or not new.strip():
+        raise ValueError(f"remapping '{text}' is not OLD:=NEW")
+    old, new = old.strip(), new.strip()
+    return ("/" + old.lstrip("/"), "/" + new.lstrip("/"))
+
+
+def select_topics(info: BagInfo, topics: Sequence[str],
+                  remaps: Mapping[str, str]) -> dict[str, tuple[str, str]]:
+    """Bag topic -> (published topic, message type); BagInputError for a topic not in it."""
+    unknown = [t for t in (*topics, *remaps) if t not in info.topics]
+    if unknown:
+        raise BagInputError(f"{info.path}: no topic {', '.join(sorted(set(unknown)))} in the "
+                            f"bag (it has: {', '.join(sorted(info.topics))})")
+    chosen = topics or tuple(info.topics)
+    out = {t: (remaps.get(t, t), info.topics[t].msgtype) for t in chosen}
+    if CLOCK_TOPIC in {dest for dest, _ in out.values()}:
+        raise BagInputError(f"{info.path}: the bag's own {CLOCK_TOPIC} would clash with the "
+                            "replay's; leave it out with --topics or remap it")
+    return out
+
+
+def playback_events(bag: BagReader, topics: Sequence[str], start_ns: int,
+                    stop_ns: int | None, clock_hz: float) -> Iterator[Event]:
+    """One pass over the bag from ``start_ns`` to ``stop_ns``: clock ticks and messages.
+
+    A tick before each message at least one clock period after the last tick, so the clock a
+    subscriber sees has reached each message's time when the message arrives.
+    """
+    period = 0 if clock_hz <= 0 else round(1e9 / clock_hz)
+    last_tick: int | None = None
+    if period:
+        yield Event(start_ns, CLOCK_TOPIC, b"")
+        last_tick = start_ns
+    for m in bag.messages(set(topics), start_ns=start_ns):
+        if stop_ns is not None and m.log_time_ns > stop_ns:
+            break
+        if period and (last_tick is None or m.log_time_ns - last_tick >= period):
+            yield Event(m.log_time_ns, CLOCK_TOPIC, b"")
+            last_tick = m.log_time_ns
+        yield Event(m.log_time_ns, m.topic, m.raw)
+
+
+def _s(info: BagInfo, t_ns: int | None) -> str:
+    return "end" if t_ns is None else f"{(t_ns - info.start_ns) * 1e-9:.3f} s"
+
+
+def unplayed(info: BagInfo, lost: Sequence[LostSpan], played: Mapping[str, int],
+             whole: bool) -> list[str]:
+    """What the bag holds that could not be played, one line each.
+
+    ``whole``: the whole bag was played once (no --start, --duration or --topics), so that
+    what the index lists and was not played can be counted per topic.
+    """
+    lines = []
+    for span in lost:
+        when = f"logged {_s(info, span.start_ns)}-{_s(info, span.end_ns)}"
+        if span.per_topic is not None:
+            n = sum(t.count for t in span.per_topic.values())
+            per = ", ".join(f"{k} {v.count}" for k, v in span.per_topic.items())
+            lines.append(f"not played: {span.reason}; {when}: {n} messages ({per})")
+        else:
+            lines.append(f"not played: {span.reason}; {when}")
+    if whole and lost and not all(s.per_topic is not None for s in lost):
+        short = {t: ti.listed - played.get(t, 0) for t, ti in info.topics.items()
+                 if ti.listed is not None and played.get(t, 0) < ti.listed}
+        if short:
+            lines.append("not played, of what the index lists (" + info.index + "): "
+                         + ", ".join(f"{t} {n}" for t, n in short.items()))
+        elif info.index == "none":
+            lines.append("how many messages were lost is not known: no index survives")
+    return lines
 
 
 def _say(text: str) -> None:
@@ -110,7 +177,8 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _options(args: argparse.Namespace) -> ReplayOptions:
+def _check(args: argparse.Namespace) -> None:
+    """Refuse bad option values (ValueError); normalise the topic names and remappings."""
     if args.rate <= 0.0:
         raise ValueError(f"--rate must be > 0, got {args.rate}")
     if args.start < 0.0:
@@ -119,79 +187,32 @@ def _options(args: argparse.Namespace) -> ReplayOptions:
         raise ValueError(f"--duration must be > 0, got {args.duration}")
     if args.clock_hz < 0.0:
         raise ValueError(f"--clock-hz must be >= 0, got {args.clock_hz}")
-    remaps = dict(parse_remap(r) for r in args.remap)
-    topics = tuple("/" + t.lstrip("/") for t in args.topics)
-    return ReplayOptions(rate=args.rate, loop=args.loop, start_s=args.start,
-                         duration_s=args.duration, topics=topics, remaps=remaps,
-                         clock_hz=args.clock_hz)
-
-
-class _ProgressLine:
-    def __init__(self, total_s: float, enabled: bool) -> None:
-        self.total_s = total_s
-        self.enabled = enabled
-        self.last = 0.0
-
-    def show(self, bag_s: float, loop: int, sent: int, force: bool = False) -> None:
-        now = time.monotonic()
-        if not self.enabled or (not force and now - self.last < _PROGRESS_S):
-            return
-        self.last = now
-        pct = 100.0 * bag_s / self.total_s if self.total_s > 0 else 100.0
-        text = (f"\r{_PROG}: {bag_s:8.2f} / {self.total_s:.2f} s ({pct:5.1f} %), "
-                f"{sent} messages" + (f", loop {loop}" if loop > 1 else ""))
-        sys.stdout.write(text)
-        sys.stdout.flush()
-
-    def end(self) -> None:
-        if self.enabled:
-            sys.stdout.write("\n")
-            sys.stdout.flush()
+    args.remap = dict(parse_remap(r) for r in args.remap)
+    args.topics = tuple("/" + t.lstrip("/") for t in args.topics)
 
 
 def _play(args: argparse.Namespace, ros_args: list[str]) -> int:
-    try:
-        options = _options(args)
-    except ValueError as err:
-        _say(f"error: {err}")
-        return EXIT_BAD_INPUT
-    try:
-        bag = BagReader(args.bag)
-        bag.open()
-    except BagInputError as err:
-        _say(f"error: {err}")
-        return EXIT_BAD_INPUT
-    except IncompleteBagError as err:  # a storage rosbags cannot open (sqlite3 cut short)
-        _say(f"error: {err}")
-        return EXIT_INCOMPLETE
-    try:
+    with BagReader(args.bag) as bag:
         for problem in bag.problems:
             _say(f"warning: {problem}")
         if bag.info.message_count == 0:
             _say(f"error: {bag.path}: the bag holds no messages: nothing to play")
             return EXIT_INCOMPLETE
-        return _publish(bag, options, args, ros_args)
-    finally:
-        bag.close()
+        return _publish(bag, args, ros_args)
 
 
-def _publish(bag: BagReader, options: ReplayOptions, args: argparse.Namespace,
-             ros_args: list[str]) -> int:
+def _publish(bag: BagReader, args: argparse.Namespace, ros_args: list[str]) -> int:
     import rclpy
     from rclpy.duration import Duration
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     from rclpy.signals import SignalHandlerOptions
     from rosgraph_msgs.msg import Clock
 
-    from chatter_monitor.ros.errors import NodeConfigError
+    from chatter_monitor.node_config import NodeConfigError
     from chatter_monitor.ros.node import message_class
 
     info = bag.info
-    try:
-        plan = select_topics(info, options.topics, options.remaps)
-    except BagInputError as err:
-        _say(f"error: {err}")
-        return EXIT_BAD_INPUT
+    plan = select_topics(info, args.topics, args.remap)
     classes: dict[str, Any] = {}
     for topic, (_, msgtype) in plan.items():
         try:
@@ -220,7 +241,7 @@ def _publish(bag: BagReader, options: ReplayOptions, args: argparse.Namespace,
                                          else DurabilityPolicy.VOLATILE))
             pubs[topic] = node.create_publisher(cls, plan[topic][0], qos)
         clock_pub = (node.create_publisher(Clock, CLOCK_TOPIC, QoSProfile(depth=10))
-                     if options.clock_hz > 0 else None)
+                     if args.clock_hz > 0 else None)
         by_name = {plan[t][0]: pub for t, pub in pubs.items()}
         if clock_pub is not None:
             by_name[CLOCK_TOPIC] = clock_pub
@@ -233,7 +254,7 @@ def _publish(bag: BagReader, options: ReplayOptions, args: argparse.Namespace,
             time.sleep(MATCH_SETTLE_S)
         if args.delay > 0:
             time.sleep(args.delay)
-        code = _loop(bag, options, pubs, clock_pub, Clock, stop)
+        code = _loop(bag, args, pubs, clock_pub, Clock, stop)
         # reliable messages still in flight would die with the process: let them land
         for pub in by_name.values():
             pub.wait_for_all_acked(Duration(seconds=_ACK_TIMEOUT_S))
@@ -259,14 +280,24 @@ def _wait_for(publishers: dict[str, Any], topics: list[str], timeout_s: float,
     return []
 
 
-def _loop(bag: BagReader, options: ReplayOptions, pubs: dict[str, Any], clock_pub: Any,
+def _loop(bag: BagReader, args: argparse.Namespace, pubs: dict[str, Any], clock_pub: Any,
           clock_type: Any, stop: threading.Event) -> int:
     info = bag.info
-    start_ns = info.start_ns + round(options.start_s * 1e9)
-    end_ns = info.end_ns if options.duration_s is None else min(
-        info.end_ns, start_ns + round(options.duration_s * 1e9))
-    progress = _ProgressLine(max(0.0, (end_ns - start_ns) * 1e-9), sys.stdout.isatty())
+    start_ns = info.start_ns + round(args.start * 1e9)
+    stop_ns = None if args.duration is None else start_ns + round(args.duration * 1e9)
+    end_ns = info.end_ns if stop_ns is None else min(info.end_ns, stop_ns)
     sent, loop = 0, 0
+    columns, rows = shutil.get_terminal_size()  # 80 x 24 where a terminal says 0 x 0
+    progress = tqdm(total=max(0.0, (end_ns - start_ns) * 1e-9), desc=_PROG, file=sys.stdout,
+                    ncols=columns, nrows=rows, mininterval=_PROGRESS_S,
+                    disable=not sys.stdout.isatty(),
+                    bar_format="{desc}: {n:.2f} / {total:.2f} s ({percentage:5.1f} %){postfix}")
+
+    def show(bag_ns: int) -> None:
+        progress.set_postfix_str(f"{sent} messages" + (f", loop {loop}" if loop > 1 else ""),
+                                 refresh=False)
+        progress.update((bag_ns - start_ns) * 1e-9 - progress.n)
+
     played: dict[str, int] = {}
     last_clock = [start_ns]
 
@@ -278,40 +309,36 @@ def _loop(bag: BagReader, options: ReplayOptions, pubs: dict[str, Any], clock_pu
         clock_pub.publish(msg)
         last_clock[0] = bag_ns
 
-    try:
-        while not stop.is_set():
-            loop += 1
-            pacer = Pacer(start_ns, options.rate)
-            for ev in playback_events(bag, options, tuple(pubs)):
-                due = pacer.wall_at(ev.bag_ns)
-                while not stop.is_set():
-                    now = time.monotonic()
-                    if now >= due:
-                        break
-                    if clock_pub is not None and due - now > _HEARTBEAT_S:
-                        time.sleep(_HEARTBEAT_S)
-                        tick(min(pacer.bag_at(time.monotonic()), ev.bag_ns))
-                    else:
-                        time.sleep(due - now)
-                if stop.is_set():
+    while not stop.is_set():
+        loop += 1
+        wall_start = time.monotonic()  # when bag time start_ns is played
+        for ev in playback_events(bag, tuple(pubs), start_ns, stop_ns, args.clock_hz):
+            due = wall_start + (ev.bag_ns - start_ns) * 1e-9 / args.rate
+            while not stop.is_set():
+                now = time.monotonic()
+                if now >= due:
                     break
-                if ev.topic == CLOCK_TOPIC:
-                    tick(ev.bag_ns)
+                if clock_pub is not None and due - now > _HEARTBEAT_S:
+                    time.sleep(_HEARTBEAT_S)
+                    played_to = (time.monotonic() - wall_start) * args.rate
+                    tick(min(start_ns + round(played_to * 1e9), ev.bag_ns))
                 else:
-                    pubs[ev.topic].publish(ev.raw)
-                    sent += 1
-                    if loop == 1:
-                        played[ev.topic] = played.get(ev.topic, 0) + 1
-                progress.show((ev.bag_ns - start_ns) * 1e-9, loop, sent)
-            if not options.loop:
+                    time.sleep(due - now)
+            if stop.is_set():
                 break
-        progress.show((last_clock[0] - start_ns) * 1e-9, loop, sent, force=True)
-    except IncompleteBagError as err:
-        progress.end()
-        _say(f"error: {err}")
-        return EXIT_INCOMPLETE
-    progress.end()
-    whole = (not stop.is_set() and options.start_s == 0.0 and options.duration_s is None
+            if ev.topic == CLOCK_TOPIC:
+                tick(ev.bag_ns)
+            else:
+                pubs[ev.topic].publish(ev.raw)
+                sent += 1
+                if loop == 1:
+                    played[ev.topic] = played.get(ev.topic, 0) + 1
+            show(ev.bag_ns)
+        if not args.loop:
+            break
+    show(last_clock[0])
+    progress.close()
+    whole = (not stop.is_set() and args.start == 0.0 and args.duration is None
              and len(pubs) == len(info.topics))
     lines = unplayed(info, bag.lost, played, whole)
     if bag.unattributed:
@@ -333,7 +360,19 @@ def main(argv: list[str] | None = None) -> int:
         i = argv.index("--ros-args")
         argv, ros_args = argv[:i], argv[i + 1:]
     args = _parser().parse_args(argv)
-    return _play(args, ros_args)
+    try:
+        _check(args)
+    except ValueError as err:
+        _say(f"error: {err}")
+        return EXIT_BAD_INPUT
+    try:
+        return _play(args, ros_args)
+    except BagInputError as err:  # not a bag, an unknown topic
+        _say(f"error: {err}")
+        return EXIT_BAD_INPUT
+    except IncompleteBagError as err:  # a storage rosbags cannot open (sqlite3 cut short)
+        _say(f"error: {err}")
+        return EXIT_INCOMPLETE
 
 
 if __name__ == "__main__":

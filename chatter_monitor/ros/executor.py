@@ -1,13 +1,6 @@
-"""Which executor spins the node, and the loop that spins it.
+"""Which executor spins the node (and why: docs/node.md, "Executor"), and the loop that spins it.
 
-rclpy's ``EventsExecutor`` keeps up with several 1 kHz inputs where the single-threaded
-executor drops messages (docs/performance.md), but this wheel's has a defect: ``spin()`` and
-``spin_until_future_complete(timeout_sec=None)`` never run callbacks (they busy-loop), while
-``spin_once(timeout_sec=...)`` in a loop works. So the node never calls ``spin()``:
-:func:`spin_until` calls ``spin_once`` with a finite timeout until asked to stop, and
-:func:`make_executor` first checks that the EventsExecutor really runs a callback that way,
-falling back to ``SingleThreadedExecutor`` when it is missing (an rclpy without
-``rclpy.experimental``), fails to build, or does not run the check's timer.
+This rclpy wheel's ``EventsExecutor`` runs callbacks only with ``spin_once(timeout_sec=...)``.
 """
 
 from __future__ import annotations
@@ -18,6 +11,8 @@ from typing import TYPE_CHECKING, NamedTuple
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import Executor, SingleThreadedExecutor
 
+from chatter_monitor.node_config import EXECUTOR_CHOICES
+
 if TYPE_CHECKING:
     import threading
     from collections.abc import Callable
@@ -25,16 +20,7 @@ if TYPE_CHECKING:
     from rclpy.context import Context
     from rclpy.node import Node
 
-__all__ = [
-    "EXECUTOR_CHOICES",
-    "ExecutorChoice",
-    "make_executor",
-    "runs_callbacks",
-    "spin_until",
-]
-
-EXECUTOR_CHOICES = ("auto", "events", "single_threaded")
-"""Values of the ``executor`` parameter."""
+__all__ = ["ExecutorChoice", "make_executor", "runs_callbacks", "spin_until"]
 
 SPIN_TIMEOUT_S = 0.1
 """Longest wait of one ``spin_once``: how soon a stop request is seen."""
@@ -83,9 +69,8 @@ def make_executor(
 ) -> ExecutorChoice:
     """The executor for ``node``, with ``node`` added to it.
 
-    ``choice``: ``events`` or ``auto`` try the EventsExecutor and keep it if
-    :func:`runs_callbacks`; otherwise (or with ``single_threaded``) a SingleThreadedExecutor.
-    ``events_factory`` is for tests.
+    ``events`` or ``auto`` keep the EventsExecutor if :func:`runs_callbacks`; otherwise, or
+    with ``single_threaded``, a SingleThreadedExecutor. ``events_factory`` is for tests.
     """
     if choice not in EXECUTOR_CHOICES:
         raise ValueError(f"executor must be one of {', '.join(EXECUTOR_CHOICES)}, "
@@ -115,9 +100,8 @@ def spin_until(executor: Executor, stop: threading.Event,
                timeout_s: float = SPIN_TIMEOUT_S) -> None:
     """Spin with ``spin_once(timeout_sec=timeout_s)`` until ``stop`` is set (or shutdown).
 
-    The context is asked whether it is still up every ``timeout_s`` rather than after each
-    callback: the question takes a lock and a call, which thousands of callbacks a second
-    would pay each time.
+    The context is asked whether it is still up every ``timeout_s``, not after each of
+    thousands of callbacks a second (the question takes a lock).
     """
     context, clock = executor.context, time.monotonic
     check_at = 0.0
