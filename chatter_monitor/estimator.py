@@ -23,14 +23,19 @@ flight) are dropped, not taken for a new timeline. No ROS here.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
 
 from chatter_monitor.model.operating_point import OperatingPoint
 
 if TYPE_CHECKING:
-    from collections.abc import Sequence
+    from collections.abc import Mapping, Sequence
+
+    from numpy.typing import NDArray
 
 __all__ = [
     "CHANNELS",
@@ -45,6 +50,13 @@ CHANNELS = ("speed", "roll", "yaw_rate", "swingarm_angle", "fx", "fy", "fz", "wh
 """Quantities the estimator tracks (SAE, SI)."""
 REQUIRED_CHANNELS = ("speed", "roll", "swingarm_angle", "fx", "fy", "fz")
 """Those without which there is no operating point."""
+
+_VECTOR_RUN = 16  # samples at one step from which a stretch goes through lfilter
+
+
+def _as_list(xs: Any) -> list[Any]:
+    return xs.tolist() if isinstance(xs, np.ndarray) else list(xs)
+
 
 # scales below which a channel's rate is judged against the floor, not its value
 _SCALE_FLOOR = {"speed": 10.0, "roll": 0.1, "yaw_rate": 0.1, "swingarm_angle": 0.05,
@@ -68,7 +80,15 @@ class EstimatorSettings:
 
 
 class LowPass:
-    """A cascade of first-order low-pass sections on time-stamped samples, and its rate."""
+    """A cascade of first-order low-pass sections on time-stamped samples, and its rate.
+
+    Each section is y = a x + (1 - a) y_prev with the gain a = 1 - exp(-dt / tau) of the
+    step dt from the previous sample; the rate, d(output)/dt, is one more such section on
+    the output's slope. A stretch of many samples at one step is filtered by scipy's
+    ``lfilter``, whose arithmetic is the sample loop's bit for bit (the same products and
+    sums in the same order): feeding samples one by one, as runs or as a whole chunk gives
+    the same values.
+    """
 
     def __init__(self, cutoff_hz: float, order: int) -> None:
         self._tau = 1.0 / (2.0 * math.pi * cutoff_hz)
@@ -77,7 +97,6 @@ class LowPass:
         self.last_ns: int | None = None
         self.rate = 0.0
         """d(output)/dt (unit/s), itself low-passed by one section"""
-        self._dt, self._a = math.nan, 0.0  # the last step and its gain
 
     @property
     def value(self) -> float | None:
@@ -92,33 +111,75 @@ class LowPass:
         """Feed one sample; a sample not newer than the last one is the caller's to handle."""
         self.update_run((stamp_ns,), (x,))
 
-    def update_run(self, stamps_ns: Sequence[int], xs: Sequence[float]) -> None:
-        """Feed samples in order, as :meth:`update` one by one (the same arithmetic)."""
+    def update_run(self, stamps_ns: Sequence[int] | NDArray, xs: Sequence[float] | NDArray
+                   ) -> tuple[NDArray, NDArray]:
+        """Feed samples in order, stamps rising from the last; the value and rate after each."""
+        n = len(stamps_ns)
+        values, rates = np.empty(n), np.empty(n)
         start = 0
         if self._stages is None or self.last_ns is None:
-            self._stages = [xs[0]] * self._order  # start settled on the first sample
-            self.last_ns = stamps_ns[0]
+            self._stages = [float(xs[0])] * self._order  # start settled on the first sample
+            self.last_ns = int(stamps_ns[0])
+            values[0], rates[0] = self._stages[-1], self.rate
             start = 1
-        stages, order, tau = self._stages, self._order, self._tau
-        last, rate, last_dt, last_a = self.last_ns, self.rate, self._dt, self._a
-        for k in range(start, len(stamps_ns)):
-            stamp_ns = stamps_ns[k]
+        if n - start < _VECTOR_RUN:
+            self._loop(_as_list(stamps_ns[start:]), _as_list(xs[start:]), values[start:],
+                       rates[start:])
+            return values, rates
+        t = np.asarray(stamps_ns, dtype=np.int64)
+        x = np.asarray(xs, dtype=float)
+        steps = np.diff(t, prepend=self.last_ns)
+        # the stretches of one step: [edges[i], edges[i + 1])
+        edges = [start, *(np.flatnonzero(np.diff(steps[start:])) + start + 1).tolist(), n]
+        for a, b in itertools.pairwise(edges):
+            if b - a < _VECTOR_RUN:
+                self._loop(t[a:b].tolist(), x[a:b].tolist(), values[a:b], rates[a:b])
+            else:
+                self._stretch(int(steps[a]) * 1e-9, x[a:b], values[a:b], rates[a:b])
+                self.last_ns = int(t[b - 1])
+        return values, rates
+
+    def _gain(self, dt: float) -> tuple[float, float]:
+        a = 1.0 - math.exp(-dt / self._tau)
+        return a, 1.0 - a
+
+    def _loop(self, stamps_ns: list[int], xs: list[float], values: NDArray,
+              rates: NDArray) -> None:
+        """Samples one by one."""
+        stages, order = self._stages, self._order
+        assert stages is not None
+        assert self.last_ns is not None
+        last, rate, last_dt, a, c = self.last_ns, self.rate, math.nan, 0.0, 1.0
+        for k, stamp_ns in enumerate(stamps_ns):
             dt = (stamp_ns - last) * 1e-9
             last = stamp_ns
-            if dt == last_dt:  # sensors sample at fixed rates: the same dt, the same gain
-                a = last_a
-            else:
-                a = 1.0 - math.exp(-dt / tau)
-                last_dt, last_a = dt, a
+            if dt != last_dt:  # sensors sample at fixed rates: the same dt, the same gain
+                (a, c), last_dt = self._gain(dt), dt
             previous = stages[-1]
             value = xs[k]
             for i in range(order):
-                s = stages[i]
-                s += a * (value - s)
-                stages[i] = value = s
-            if dt > 0.0:
-                rate += a * ((value - previous) / dt - rate)
-        self.last_ns, self.rate, self._dt, self._a = last, rate, last_dt, last_a
+                stages[i] = value = a * value + c * stages[i]
+            rate = a * ((value - previous) / dt) + c * rate
+            values[k], rates[k] = value, rate
+        self.last_ns, self.rate = last, rate
+
+    def _stretch(self, dt: float, xs: NDArray, values: NDArray, rates: NDArray) -> None:
+        """Samples at one step ``dt`` (s), each section through ``lfilter``."""
+        from scipy.signal import lfilter
+
+        stages = self._stages
+        assert stages is not None
+        a, c = self._gain(dt)
+        previous = stages[-1]
+        y = xs
+        for i in range(self._order):
+            y = lfilter([a], [1.0, -c], y, zi=[c * stages[i]])[0]
+            stages[i] = float(y[-1])
+        slope = np.diff(y, prepend=previous) / dt
+        r = lfilter([a], [1.0, -c], slope, zi=[c * self.rate])[0]
+        self.rate = float(r[-1])
+        values[:] = y
+        rates[:] = r
 
 
 @dataclass(frozen=True)
@@ -234,44 +295,53 @@ class OperatingPointEstimator:
             self._head_ns = stamp_ns
         return True
 
-    def takes_run(self, channel: str, stamps_ns: Sequence[int],
-                  values: Sequence[float]) -> bool:
+    def takes_run(self, channel: str, stamps_ns: NDArray, values: NDArray) -> bool:
         """Whether :meth:`update` would take every sample of this run of one channel.
 
-        And change nothing but the channel's filter and the newest stamp: the channel has a
-        sample already, the stamps rise from its last one, the values are finite.
+        And change nothing but the channel's filter and the newest stamp: the stamps rise
+        from the channel's last one (or it has none and the estimator never restarted), the
+        values are finite.
         """
         last = self._filters[channel].last_ns
-        if last is None or not stamps_ns or stamps_ns[0] <= last:
+        if not stamps_ns.size or (last is None and self._old_head_ns is not None):
             return False
-        for k in range(1, len(stamps_ns)):
-            if stamps_ns[k] <= stamps_ns[k - 1]:
-                return False
-        return all(map(math.isfinite, values))
+        return bool((last is None or stamps_ns[0] > last) and (np.diff(stamps_ns) > 0).all()
+                    and np.isfinite(values).all())
 
-    def update_run(self, channel: str, stamps_ns: Sequence[int],
-                   values: Sequence[float]) -> None:
-        """Feed a run :meth:`takes_run` says is taken whole: :meth:`update` for each sample."""
-        self._filters[channel].update_run(stamps_ns, values)
+    def update_run(self, channel: str, stamps_ns: NDArray,
+                   values: NDArray) -> tuple[NDArray, NDArray]:
+        """Feed a run :meth:`takes_run` says is taken whole: :meth:`update` for each sample.
+
+        Returns the channel's value and rate after each sample.
+        """
+        trace = self._filters[channel].update_run(stamps_ns, values)
         if self._head_ns is None or stamps_ns[-1] > self._head_ns:
-            self._head_ns = stamps_ns[-1]
+            self._head_ns = int(stamps_ns[-1])
+        return trace
 
-    def estimate(self, now_ns: int) -> Estimate:
-        """The operating point as of ``now_ns``."""
-        ages = {c: (None if f.last_ns is None else (now_ns - f.last_ns) * 1e-9)
-                for c, f in self._filters.items()}
-        missing = tuple(c for c in REQUIRED_CHANNELS if self._filters[c].value is None)
+    def held(self) -> dict[str, tuple[float | None, float, int | None]]:
+        """Each channel's filtered value, rate and last stamp (:meth:`estimate`'s inputs)."""
+        return {c: (f.value, f.rate, f.last_ns) for c, f in self._filters.items()}
+
+    def estimate(self, now_ns: int,
+                 held: Mapping[str, tuple[float | None, float, int | None]] | None = None
+                 ) -> Estimate:
+        """The operating point as of ``now_ns``, from the filters or the ``held`` state."""
+        state = self.held() if held is None else held
+        ages = {c: (None if last is None else (now_ns - last) * 1e-9)
+                for c, (_, _, last) in state.items()}
+        missing = tuple(c for c in REQUIRED_CHANNELS if state[c][0] is None)
         fastest, worst = None, 0.0
-        for c, f in self._filters.items():
-            if f.value is None:
+        for c, (value, rate, _) in state.items():
+            if value is None:
                 continue
-            scale = max(abs(f.value), _SCALE_FLOOR[c])
-            change = abs(f.rate) * self.settings.quasistatic_horizon / scale
+            scale = max(abs(value), _SCALE_FLOOR[c])
+            change = abs(rate) * self.settings.quasistatic_horizon / scale
             if change > worst:
                 fastest, worst = c, change
         op = None
         if not missing:
-            v = {c: self._filters[c].value for c in CHANNELS}
+            v = {c: state[c][0] for c in CHANNELS}
             op = OperatingPoint(
                 speed=v["speed"], roll=v["roll"], swingarm_angle=v["swingarm_angle"],
                 fx=v["fx"], fy=v["fy"], fz=v["fz"], yaw_rate=v["yaw_rate"],

@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from operator import itemgetter
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 from chatter_monitor.estimator import OperatingPointEstimator
@@ -38,11 +37,14 @@ from msg_adapters import AdapterError, adapter_for, channel_samples
 from msg_adapters.cdr import bulk_adapter
 
 if TYPE_CHECKING:
-    from collections.abc import Callable, Mapping, Sequence
+    from collections.abc import Callable, Mapping
+
+    from numpy.typing import NDArray
 
     from chatter_monitor.estimator import Estimate
     from chatter_monitor.node_config import InputConfig, NodeConfig
     from msg_adapters import Adapter
+    from msg_adapters.cdr import BulkSamples
 
 __all__ = [
     "AGE_CHANNEL",
@@ -60,7 +62,6 @@ AGE_CHANNEL: dict[str, str] = {
 
 FUTURE_STAMP_TOLERANCE_S = 0.5
 """A header stamp this far ahead of the receive time is a clock problem (counted, said once)."""
-_CHANNEL, _VALUE = itemgetter(0), itemgetter(1)
 
 
 @dataclass(frozen=True)
@@ -137,7 +138,8 @@ class InputDispatcher:
         self.future_stamped = dict(zero)
         self.refused_run = dict(zero)
         self.last_problem = dict.fromkeys(zero, "")
-        self._received_ns: dict[str, int] = {}  # receive time of the last message taken
+        self.received_ns: dict[str, int] = {}
+        """role -> the receive time of its last message taken"""
         self._lag_s: dict[str, float] = {}  # receive time minus stamp of the last one taken
         self._decoders = {i.role: bulk_adapter(i.role, i.type_name, i.options)
                           for i in self.inputs}
@@ -236,7 +238,7 @@ class InputDispatcher:
                 accepted = False
         if accepted:
             self.refused_run[role] = 0
-            self._received_ns[role] = receive_ns
+            self.received_ns[role] = receive_ns
             self._lag_s[role] = (receive_ns - stamp) * 1e-9
         else:
             self.rejected[role] += 1
@@ -244,48 +246,38 @@ class InputDispatcher:
         return FeedResult(role, stamp, samples, accepted, note=note,
                           reset=self.estimator.resets != resets)
 
-    def run_of(self, inp: Input, stamps: Sequence[int | None],
-               samples: Sequence[tuple[tuple[str, float], ...]],
-               receive_ns: Sequence[int]) -> list[tuple[str, list[float]]] | None:
-        """The run of messages of ``inp`` as (channel, values) pairs, if each is taken whole.
+    def takes_columns(self, inp: Input, bulk: BulkSamples, receive_ns: NDArray) -> bool:
+        """Whether :meth:`feed_samples` would take each message of this batch of ``inp``.
 
-        Where :meth:`feed_samples` would provably take each message of the run: stamped,
-        none ahead of its receive time, the same channels in each, every channel's run
-        taken by the estimator (``takes_run``). Then :meth:`feed_run` feeds them at once with
-        the same outcome; None otherwise (the caller feeds them one by one).
+        Each stamped, none ahead of its receive time, every channel's run taken by the
+        estimator (``takes_run``): then :meth:`feed_columns` feeds them at once with the same
+        outcome (else the caller feeds them one by one).
         """
-        if not stamps or None in stamps or len(set(map(len, samples))) != 1:
-            return None
-        for stamp, got in zip(stamps, receive_ns, strict=True):
-            if got > 0 and (stamp - got) * 1e-9 > FUTURE_STAMP_TOLERANCE_S:  # type: ignore[operator]
-                return None
-        runs = []
-        for column in zip(*samples, strict=True):
-            names = set(map(_CHANNEL, column))
-            if len(names) != 1:
-                return None
-            channel = names.pop()
-            values = list(map(_VALUE, column))
-            if not self.estimator.takes_run(channel, stamps, values):  # type: ignore[arg-type]
-                return None
-            runs.append((channel, values))
-        return runs
+        stamps = bulk.stamps
+        ahead = (stamps - receive_ns) * 1e-9 > FUTURE_STAMP_TOLERANCE_S
+        return bool((stamps > 0).all() and not (ahead & (receive_ns > 0)).any()
+                    and all(self.estimator.takes_run(c, stamps, v)
+                            for c, v in bulk.columns.items()))
 
-    def feed_run(self, inp: Input, stamps: Sequence[int],
-                 runs: list[tuple[str, list[float]]], receive_ns: Sequence[int]) -> None:
-        """:meth:`feed_samples` for each message of a run, as :meth:`run_of` gives it."""
-        for channel, values in runs:
-            self.estimator.update_run(channel, stamps, values)
+    def feed_columns(self, inp: Input, bulk: BulkSamples, receive_ns: NDArray
+                     ) -> dict[str, tuple[NDArray, NDArray]]:
+        """:meth:`feed_samples` for each message of a batch :meth:`takes_columns` takes.
+
+        Returns per channel its value and rate after each message.
+        """
+        traces = {c: self.estimator.update_run(c, bulk.stamps, v)
+                  for c, v in bulk.columns.items()}
         role = inp.role
-        self.received[role] += len(stamps)
+        self.received[role] += bulk.stamps.size
         self.refused_run[role] = 0
-        self._received_ns[role] = receive_ns[-1]
-        self._lag_s[role] = (receive_ns[-1] - stamps[-1]) * 1e-9
+        self.received_ns[role] = int(receive_ns[-1])
+        self._lag_s[role] = (int(receive_ns[-1]) - int(bulk.stamps[-1])) * 1e-9
+        return traces
 
     def keep_state_of(self, other: InputDispatcher) -> None:
         """Carry ``other``'s counters and per-input state over (the same inputs, re-set)."""
         for name in ("received", "unreadable", "rejected", "receive_time_stamped",
-                     "future_stamped", "refused_run", "last_problem", "_received_ns",
+                     "future_stamped", "refused_run", "last_problem", "received_ns",
                      "_lag_s"):
             setattr(self, name, dict(getattr(other, name)))
 
@@ -313,18 +305,21 @@ class InputDispatcher:
         """Role -> timeout (s), for every configured input."""
         return {i.role: i.timeout for i in self.inputs}
 
-    def ages(self, estimate: Estimate) -> dict[str, float | None]:
+    def ages(self, estimate: Estimate, received_ns: Mapping[str, int] | None = None
+             ) -> dict[str, float | None]:
         """Role -> seconds since its last sample (None: never), from an estimate's ages.
 
         The age by the last sample's stamp, but at least the time since that message
-        arrived (when the estimate says its clock reading): a stamp ahead of the clock does
-        not make an input young.
+        arrived (when the estimate says its clock reading; ``received_ns``: role -> that
+        time, default the last message taken's): a stamp ahead of the clock does not make
+        an input young.
         """
         now = estimate.now_ns
+        arrived = self.received_ns if received_ns is None else received_ns
         out: dict[str, float | None] = {}
         for i in self.inputs:
             age = estimate.ages.get(AGE_CHANNEL[i.role])
-            got = self._received_ns.get(i.role)
+            got = arrived.get(i.role)
             if age is not None and now is not None and got is not None:
                 age = max(age, (now - got) * 1e-9)
             out[i.role] = age

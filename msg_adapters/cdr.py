@@ -47,12 +47,18 @@ _BE = b"\x00\x00"  # CDR_BE encapsulation identifier
 
 
 class BulkSamples(NamedTuple):
-    """One batch decoded: per message, its header stamp and its samples."""
+    """One batch decoded: per message, its header stamp and its samples, by column."""
 
-    stamps: list[int | None]
-    """header.stamp in ns; None without a header or with a zero stamp"""
-    samples: list[Samples]
-    """(channel, value) pairs, as channel_samples gives them"""
+    stamps: np.ndarray
+    """int64 header.stamp in ns; 0 or less without a header or with a zero stamp"""
+    columns: dict[str, np.ndarray]
+    """channel -> its value in each message, the channels in channel_samples' order"""
+
+    def sample(self, k: int) -> tuple[int | None, Samples]:
+        """Message ``k``'s stamp (None: none) and (channel, value) pairs, as one by one."""
+        stamp = int(self.stamps[k])
+        return (stamp if stamp > 0 else None,
+                tuple((c, float(v[k])) for c, v in self.columns.items()))
 
 
 class _Layout(NamedTuple):
@@ -69,7 +75,7 @@ class _Layout(NamedTuple):
 
 
 _LayoutParser = Callable[[bytes, Mapping[str, Any]], _Layout | None]
-_BatchValues = Callable[[dict[str, np.ndarray], Mapping[str, Any]], list[Samples]]
+_BatchValues = Callable[[dict[str, np.ndarray], Mapping[str, Any]], dict[str, np.ndarray]]
 _OneValue = Callable[[dict[str, float], Mapping[str, Any]], Samples]
 
 
@@ -209,7 +215,7 @@ class BulkAdapter:
     def decode(self, raws: Sequence[bytes]) -> BulkSamples | None:
         """Stamps and samples of every message, or None: decode these one by one."""
         if not raws:
-            return BulkSamples([], [])
+            return None
         lay = self._layout_of(raws[0])
         if lay is None:
             return None
@@ -222,14 +228,11 @@ class BulkAdapter:
                 return None
         fields = {name: rows[:, off:off + 8].copy().view("<f8").ravel()
                   for name, off in lay.doubles.items()}
-        stamps: list[int | None]
+        stamps = np.zeros(len(raws), dtype=np.int64)
         if lay.has_header:
             sec = rows[:, 4:8].copy().view("<i4").ravel().astype(np.int64)
             nsec = rows[:, 8:12].copy().view("<u4").ravel().astype(np.int64)
-            ns = (sec * 1_000_000_000 + nsec).tolist()
-            stamps = [s if s > 0 else None for s in ns]
-        else:
-            stamps = [None] * len(raws)
+            stamps = sec * 1_000_000_000 + nsec
         return BulkSamples(stamps, self._values(fields, self._options))
 
     def decode_one(self, raw: bytes) -> tuple[int | None, Samples] | None:
@@ -253,8 +256,8 @@ class BulkAdapter:
 def _channel(channel: str, key: str) -> tuple[_BatchValues, _OneValue]:
     """One channel, the field ``key`` as it is."""
 
-    def values(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samples]:
-        return [((channel, v),) for v in f[key].tolist()]
+    def values(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> dict[str, np.ndarray]:
+        return {channel: f[key]}
 
     def value(f: dict[str, float], options: Mapping[str, Any]) -> Samples:
         return ((channel, f[key]),)
@@ -265,8 +268,8 @@ def _channel(channel: str, key: str) -> tuple[_BatchValues, _OneValue]:
 def _swingarm(key: str) -> tuple[_BatchValues, _OneValue]:
     """The swingarm angle from the field ``key`` (adapters.swingarm_angle)."""
 
-    def values(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samples]:
-        return [(("swingarm_angle", swingarm_angle(v, options)),) for v in f[key].tolist()]
+    def values(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> dict[str, np.ndarray]:
+        return {"swingarm_angle": swingarm_angle(f[key], options)}  # type: ignore[arg-type]
 
     def value(f: dict[str, float], options: Mapping[str, Any]) -> Samples:
         return (("swingarm_angle", swingarm_angle(f[key], options)),)
@@ -274,15 +277,14 @@ def _swingarm(key: str) -> tuple[_BatchValues, _OneValue]:
     return values, value
 
 
-def _roll_imu(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samples]:
+def _roll_imu(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> dict[str, np.ndarray]:
     # frames.quaternion_roll and rep103_to_sae_yaw_rate, element by element in the same
     # float operations (math.atan2, not numpy's: the values are bit-identical)
     x, y, z, w = f["qx"], f["qy"], f["qz"], f["qw"]
     num = (2.0 * (w * x + y * z)).tolist()
     den = (1.0 - 2.0 * (x * x + y * y)).tolist()
-    atan2 = math.atan2
-    return [(("roll", atan2(a, b)), ("yaw_rate", -wz))
-            for a, b, wz in zip(num, den, f["wz"].tolist(), strict=True)]
+    roll = np.array(list(map(math.atan2, num, den)))
+    return {"roll": roll, "yaw_rate": -f["wz"]}
 
 
 def _roll_imu_one(f: dict[str, float], options: Mapping[str, Any]) -> Samples:
@@ -290,10 +292,9 @@ def _roll_imu_one(f: dict[str, float], options: Mapping[str, Any]) -> Samples:
             ("yaw_rate", rep103_to_sae_yaw_rate(f["wz"])))
 
 
-def _wrench(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samples]:
+def _wrench(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> dict[str, np.ndarray]:
     # frames.rep103_to_sae_vector: (x, -y, -z)
-    return [(("fx", x), ("fy", -y), ("fz", -z)) for x, y, z in
-            zip(f["fx"].tolist(), f["fy"].tolist(), f["fz"].tolist(), strict=True)]
+    return {"fx": f["fx"], "fy": -f["fy"], "fz": -f["fz"]}
 
 
 def _wrench_one(f: dict[str, float], options: Mapping[str, Any]) -> Samples:

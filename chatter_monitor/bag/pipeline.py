@@ -34,7 +34,6 @@ in words everything that keeps the run from being ``complete``.
 
 from __future__ import annotations
 
-import bisect
 import contextlib
 import time
 from array import array
@@ -63,7 +62,7 @@ from chatter_monitor.inputs import InputDispatcher
 from chatter_monitor.model import ModelError, load_parameters
 from chatter_monitor.node_config import load_node_config
 from msg_adapters import AdapterError, adapter_for, normalise_type_name
-from msg_adapters.cdr import BulkAdapter, bulk_adapter, float64_multiarray_rows
+from msg_adapters.cdr import BulkAdapter, BulkSamples, bulk_adapter, float64_multiarray_rows
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Iterator
@@ -110,8 +109,6 @@ _KNOWN_PREFIXES = ("/chatter_monitor/",)
 _TYPES = {SETUP_TOPIC: "std_msgs/msg/String",
           GROUND_TRUTH_TOPIC: "std_msgs/msg/Float64MultiArray"}
 
-_PROGRESS_EVERY = 2000  # messages between progress calls
-_STOP_EVERY = 256  # messages between polls of the stop request
 
 
 class Signal(NamedTuple):
@@ -401,9 +398,9 @@ class _SignalTap:
         self.t[name].append(t_ns)
         self.x[name].append(value)
 
-    def extend(self, name: str, t_ns: list[int], values: list[float]) -> None:
-        self.t[name].extend(t_ns)
-        self.x[name].extend(values)
+    def extend(self, name: str, t_ns: NDArray, values: NDArray) -> None:
+        self.t[name].frombytes(t_ns.astype(np.int64).tobytes())
+        self.x[name].frombytes(values.astype(float).tobytes())
 
     def suspension_message(self, msg: Any, log_ns: int) -> None:
         if self.wheel_from_suspension is None:
@@ -414,10 +411,6 @@ class _SignalTap:
             self.wheel_misses += 1
             return
         self.add("wheel_speed", log_ns if stamp is None else stamp, float(w))
-
-    def wheel_sample(self, stamp: int | None, samples: Any, log_ns: int) -> None:
-        """The wheel speed of a suspension message decoded in bulk (suspension_message)."""
-        self.add("wheel_speed", log_ns if stamp is None else stamp, samples[0][1])
 
     def signals(self) -> dict[str, Signal]:
         # views of the typed arrays, not copies: a 30-minute session's are 43 MB, and
@@ -618,15 +611,13 @@ _BLOCK = 4096  # messages read ahead and decoded in bulk per topic
 
 
 class _Batches:
-    """The input messages of a block of the bag, decoded in bulk (msg_adapters.cdr).
+    """The messages of a block of the bag: their log times, the inputs' decoded in bulk.
 
     For each input topic, every message of the block is decoded at once per input it feeds
-    (and, on the suspension topic, for the wheel speed the observed-chatter detector reads;
-    the ground truth too, :meth:`next_ground_truth`):
-    :meth:`columns` gives, per input in the order of ``feeds[topic]`` (the wheel's last),
-    the block's stamps and samples, and :meth:`next` the next message's index in them, or
-    None where the batch was not decodable in bulk (the message is decoded on its own, as
-    the node would, and says what is wrong with it).
+    (and, on the suspension topic, for the wheel speed the observed-chatter detector reads,
+    last; the ground truth too, :meth:`next_ground_truth`): :attr:`bulk` gives them
+    (msg_adapters.cdr), or None where the batch was not decodable in bulk (each message is
+    then decoded on its own, as the node would, and says what is wrong with it).
     """
 
     def __init__(self, feeds: dict[str, tuple[Input, ...]], tap: _SignalTap,
@@ -641,52 +632,41 @@ class _Batches:
             if topic == susp_topic and tap.wheel_from_suspension is not None:
                 self._adapters[topic].append(bulk_adapter(
                     "wheel_speed", inputs[0].type_name, tap.wheel_options))
-        self._columns: dict[str, list[tuple[list[int | None], list[Any]]] | None] = {}
+        self.times: dict[str, NDArray] = {}
+        """topic -> the log times of its messages in the block"""
+        self.bulk: dict[str, list[BulkSamples] | None] = {}
+        """input topic -> per adapter, its messages decoded; None: decode them one by one"""
         self._cursor: dict[str, int] = {}
 
     def decode(self, block: list[Any]) -> None:
         """Decode the input messages of ``block`` (in log-time order) in bulk."""
-        raws: dict[str, list[bytes]] = {t: [] for t in self._adapters}
-        if self._gt_topic is not None:
-            raws[self._gt_topic] = []
+        raws: dict[str, list[bytes]] = {}
+        times: dict[str, list[int]] = {}
         for m in block:
             if m.topic in raws:
                 raws[m.topic].append(m.raw)
-        if self._gt_topic is not None:
-            gt = float64_multiarray_rows(raws.pop(self._gt_topic))
+                times[m.topic].append(m.log_time_ns)
+            else:
+                raws[m.topic], times[m.topic] = [m.raw], [m.log_time_ns]
+        self.times = {t: np.array(ts, dtype=np.int64) for t, ts in times.items()}
+        if self._gt_topic in raws:
+            gt = float64_multiarray_rows(raws[self._gt_topic])
             self._gt = None if gt is None else (_labels(gt.label), gt.data.tolist())
             self._gt_cursor = 0
+        self.bulk = {}
         for topic, adapters in self._adapters.items():
             self._cursor[topic] = 0
-            got = [None if a is None else a.decode(raws[topic]) for a in adapters]
-            if not raws[topic] or any(g is None for g in got):
-                self._columns[topic] = None
-                continue
-            self._columns[topic] = [(g.stamps, g.samples) for g in got if g is not None]
+            if topic in raws:
+                got = [None if a is None else a.decode(raws[topic]) for a in adapters]
+                self.bulk[topic] = None if None in got else got  # type: ignore[assignment]
 
     def next(self, topic: str) -> int | None:
-        """The next message of ``topic``: its index in :meth:`columns`; None: on its own."""
-        if self._columns.get(topic) is None:
+        """The next message of ``topic``: its index in :attr:`bulk`; None: on its own."""
+        if self.bulk.get(topic) is None:
             return None
         k = self._cursor[topic]
         self._cursor[topic] = k + 1
         return k
-
-    def peek(self, topic: str) -> int | None:
-        """The index :meth:`next` would give, without taking it; None: on its own."""
-        if self._columns.get(topic) is None:
-            return None
-        return self._cursor[topic]
-
-    def skip(self, topic: str, n: int) -> int:
-        """Take the next ``n`` messages of ``topic`` (decoded in bulk); the first's index."""
-        k = self._cursor[topic]
-        self._cursor[topic] = k + n
-        return k
-
-    def columns(self, topic: str) -> list[tuple[list[int | None], list[Any]]]:
-        """Per input of ``topic``: the block's header stamps and samples (:meth:`next`)."""
-        return self._columns[topic] or []
 
     def next_ground_truth(self) -> tuple[tuple[str, ...], list[float]] | None:
         """The next ground-truth message's labels and data; None: decode it on its own."""
@@ -802,6 +782,7 @@ def run_session(
         batches = _Batches(feeds, tap, susp_topic,
                            GROUND_TRUTH_TOPIC if uses.get(GROUND_TRUTH_TOPIC) == "ground truth"
                            else None)
+
         def one(m: BagMessage) -> None:
             """Read one message as the node takes it (the message-by-message path)."""
             nonlocal gt_labels
@@ -826,13 +807,12 @@ def run_session(
             msg = None
             if at is None and (msg := decoded_alone(m)) is None:  # not decoded in bulk
                 return
-            columns = batches.columns(topic) if at is not None else []
+            decoded = batches.bulk[topic] if at is not None else None
             for k, inp in enumerate(feeds.get(topic, ())):
-                if at is None:
+                if decoded is None:
                     fed = dispatcher.feed(inp.role, msg, t_ns)
                 else:
-                    stamps, samples = columns[k]
-                    fed = dispatcher.feed_samples(inp, stamps[at], samples[at], t_ns)
+                    fed = dispatcher.feed_samples(inp, *decoded[k].sample(at), t_ns)
                 if fed.note:
                     run.notes.append(fed.note)
                 if fed.error and dispatcher.unreadable[inp.role] == 1:
@@ -842,113 +822,91 @@ def run_session(
                         if channel in tap.units:
                             tap.add(channel, fed.stamp_ns, value)
             if topic == susp_topic:
-                if at is None:
+                if decoded is None:
                     tap.suspension_message(msg, t_ns)
                 elif tap.wheel_from_suspension is not None:
-                    stamps, samples = columns[-1]
-                    tap.wheel_sample(stamps[at], samples[at], t_ns)
+                    stamp, samples = decoded[-1].sample(at)
+                    tap.add("wheel_speed", t_ns if stamp is None else stamp, samples[0][1])
 
-        def in_bulk(by_topic: dict[str, list[BagMessage]]) -> bool:
-            """Feed a stretch between two cycles at once where each message is taken whole.
+        def in_bulk(block: list[BagMessage]) -> bool:
+            """Feed the block's inputs at once and run its cycles from the filters' traces.
 
-            The inputs' messages of the stretch, a run per input (:meth:`InputDispatcher.
-            feed_run`: what feeding them one by one does, when each is provably taken); any
-            other message of it on its own. False, having read nothing, where a message
-            is not provably taken (the stretch is then read message by message).
+            Each input's messages as one batch (:meth:`InputDispatcher.feed_columns`: what
+            feeding them one by one does, when each is provably taken); the cycles up to the
+            block's last message from the state the messages before each left (the estimate
+            of the filters' value and rate after the last message logged before it); the
+            other messages (setup, ground truth) on their own. False, having read nothing,
+            where a message is not provably taken (the block is read message by message).
             """
-            runs = []
-            for topic, ms in by_topic.items():
-                if topic not in feeds:
+            nonlocal next_cycle
+            batch = []
+            for topic, inputs in feeds.items():
+                receive = batches.times.get(topic)
+                if receive is None:
                     continue
-                at = batches.peek(topic)
-                if at is None:
+                decoded = batches.bulk[topic]
+                if decoded is None or not all(dispatcher.takes_columns(inp, d, receive)
+                                              for inp, d in zip(inputs, decoded, strict=False)):
                     return False
-                receive = [m.log_time_ns for m in ms]
-                columns = batches.columns(topic)
-                for k, inp in enumerate(feeds[topic]):
-                    stamps, samples = columns[k]
-                    stamps, samples = stamps[at:at + len(ms)], samples[at:at + len(ms)]
-                    taken = dispatcher.run_of(inp, stamps, samples, receive)
-                    if taken is None:
-                        return False
-                    runs.append((inp, stamps, taken, receive))
-            for inp, stamps, taken, receive in runs:
-                dispatcher.feed_run(inp, stamps, taken, receive)
-                for channel, values in taken:
+                batch += [(inp, d, receive) for inp, d in zip(inputs, decoded, strict=False)]
+            held, arrived = estimator.held(), dict(dispatcher.received_ns)
+            received = dict(dispatcher.received)
+            last_ns = block[-1].log_time_ns
+            instants = np.arange(next_cycle, last_ns + 1, period_ns, dtype=np.int64)
+            next_cycle += instants.size * period_ns
+            changes = []  # per input: its messages before each instant, and their states
+            for inp, d, receive in batch:
+                traces = dispatcher.feed_columns(inp, d, receive)
+                for channel, values in d.columns.items():
                     if channel in tap.units:
-                        tap.extend(channel, stamps, values)
-            for topic, ms in by_topic.items():
-                if topic not in feeds:
-                    for m in ms:
-                        one(m)
-                    continue
-                at = batches.skip(topic, len(ms))
-                if topic == susp_topic and tap.wheel_from_suspension is not None:
-                    stamps, samples = batches.columns(topic)[-1]
-                    for k, m in enumerate(ms, start=at):
-                        tap.wheel_sample(stamps[k], samples[k], m.log_time_ns)
+                        tap.extend(channel, d.stamps, values)
+                changes.append((inp.role, np.searchsorted(receive, instants).tolist(),
+                                receive.tolist(), d.stamps.tolist(),
+                                [(c, v.tolist(), r.tolist()) for c, (v, r) in traces.items()]))
+            if susp_topic in batches.times and tap.wheel_from_suspension is not None:
+                wheel = batches.bulk[susp_topic][-1]  # type: ignore[index]
+                receive = batches.times[susp_topic]
+                tap.extend("wheel_speed", np.where(wheel.stamps > 0, wheel.stamps, receive),
+                           wheel.columns["wheel_speed"])
+            unreadable, rejected = dict(dispatcher.unreadable), dict(dispatcher.rejected)
+            for k, t_ns in enumerate(instants.tolist()):
+                state, got, counts = dict(held), dict(arrived), dict(received)
+                for role, before, receive, stamps, channels in changes:
+                    n = before[k]
+                    counts[role] += n
+                    if n:
+                        got[role] = receive[n - 1]
+                        for channel, values, rates in channels:
+                            state[channel] = (values[n - 1], rates[n - 1], stamps[n - 1])
+                estimate = estimator.estimate(t_ns, state)
+                cycles.cycle(CycleInput(t_ns, estimate, dispatcher.ages(estimate, got),
+                                        InputCounts(counts, unreadable, rejected,
+                                                    estimator.resets,
+                                                    estimator.rejected_out_of_order)))
+            for m in block:
+                if m.topic not in feeds:
+                    one(m)
             return True
 
-        stopped = False
-        polls, next_poll = 0, 0
         for block, others in _blocks(bag, decode):
+            if stop is not None and (signum := stop()):
+                run.interrupted, run.stopped_at_ns = signum, last_log
+                break
             batches.decode(block)
-            times = [m.log_time_ns for m in block]
-            stop_ns = None  # log time of the first message not read, when stopped
-            i, n = 0, len(block)
-            while i < n:
-                if stop is not None and polls >= next_poll:
-                    next_poll = polls + _STOP_EVERY
-                    if signum := stop():
-                        run.interrupted, stop_ns = signum, times[i]
-                        stopped = True
-                        break
-                while next_cycle <= times[i]:
-                    do_cycle(next_cycle)
-                    next_cycle += period_ns
-                # the stretch up to the next cycle (and the next poll of the stop request)
-                j = bisect.bisect_left(times, next_cycle, i)
-                if stop is not None:
-                    j = min(j, i + max(1, next_poll - polls))
-                by_topic: dict[str, list[BagMessage]] = {}
-                for m in block[i:j]:
-                    if m.topic in by_topic:
-                        by_topic[m.topic].append(m)
-                    else:
-                        by_topic[m.topic] = [m]
-                for topic, ms in by_topic.items():
-                    if topic in counts:
-                        counts[topic] += len(ms)
-                    else:
-                        counts[topic] = len(ms)
-                        first[topic] = ms[0].log_time_ns
-                    lasts[topic] = ms[-1].log_time_ns
-                if j - i < 2 or not in_bulk(by_topic):
-                    for m in block[i:j]:
-                        one(m)
-                before = n_read
-                n_read += j - i
-                polls += j - i
-                last_log = times[j - 1]
-                if progress is not None and n_read // _PROGRESS_EVERY > before // _PROGRESS_EVERY:
-                    progress(n_read)
-                i = j
-            for topic, times in others.items():  # the topics counted, not parsed
-                if stop_ns is not None:
-                    times = times[:int(np.searchsorted(times, stop_ns))]
-                if not times.size:
-                    continue
+            if block and not in_bulk(block):
+                for m in block:
+                    while next_cycle <= m.log_time_ns:
+                        do_cycle(next_cycle)
+                        next_cycle += period_ns
+                    one(m)
+            for topic, times in [*batches.times.items(), *others.items()]:
                 n_read += times.size
                 last_log = max(last_log, int(times[-1]))
-                if topic in counts:
-                    counts[topic] += times.size
-                else:
-                    counts[topic] = times.size
-                    first[topic] = int(times[0])
+                counts[topic] = counts.get(topic, 0) + times.size
+                first.setdefault(topic, int(times[0]))
                 lasts[topic] = int(times[-1])
-            if stopped:
-                run.stopped_at_ns = last_log
-                break
+            if progress is not None:
+                progress(n_read)
         while next_cycle <= last_log:  # up to the last message read
             do_cycle(next_cycle)
             next_cycle += period_ns

@@ -57,14 +57,14 @@ def test_chunk_by_chunk_is_the_message_by_message_run(faulty_bags, settings,
     _same_run(run_session(path, settings), message_by_message(path, settings))
 
 
-def test_the_long_bag_and_a_stop_mid_chunk_give_the_same_run(long_bag, settings,
+def test_the_long_bag_and_a_stop_mid_run_give_the_same_run(long_bag, settings,
                                                              message_by_message):
     _same_run(run_session(long_bag, settings), message_by_message(long_bag, settings))
     polls = []
 
     def stop():
         polls.append(1)
-        return 2 if len(polls) > 40 else 0
+        return 2 if len(polls) > 4 else 0  # polled once a block
 
     run = run_session(long_bag, settings, stop=stop)
     assert run.interrupted == 2

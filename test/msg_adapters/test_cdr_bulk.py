@@ -106,10 +106,9 @@ def test_bulk_decoding_equals_the_adapter_on_each_message(role, type_name, data)
     got = bulk_adapter(role, type_name, options).decode(raws)
     assert got is not None
     expected = per_message(role, type_name, raws, options)
-    assert len(got.stamps) == len(got.samples) == len(raws)
-    for (stamp, samples), want in zip(zip(got.stamps, got.samples, strict=True), expected,
-                                      strict=True):
-        assert same_bits((stamp, samples), want)
+    assert len(got.stamps) == len(raws)
+    for k, want in enumerate(expected):
+        assert same_bits(got.sample(k), want)
 
 
 @pytest.mark.parametrize(("role", "type_name"), sorted(BULK_TYPES))
@@ -132,8 +131,8 @@ def test_a_zero_stamp_is_none_as_the_adapter_says():
     raws = [bytes(serialize_message(twist((0, 0), 50.0))),
             bytes(serialize_message(twist((1, 0), 51.0)))]
     got = bulk_adapter("speed", "geometry_msgs/msg/TwistStamped").decode(raws)
-    assert got.stamps == [None, 1_000_000_000]
-    assert got.samples == [(("speed", 50.0),), (("speed", 51.0),)]
+    assert got.sample(0) == (None, (("speed", 50.0),))
+    assert got.sample(1) == (1_000_000_000, (("speed", 51.0),))
 
 
 @pytest.mark.parametrize(("role", "type_name", "raws"), [
@@ -231,18 +230,18 @@ def test_a_joint_state_without_effort_decodes_as_rclpy_reads_it():
                        OPTIONS["suspension"]).decode(raws)
     adapter = adapter_for("suspension", "sensor_msgs/msg/JointState")
     assert got is not None
-    for m, stamp, samples in zip(msgs, got.stamps, got.samples, strict=True):
+    for k, m in enumerate(msgs):
         want_stamp, value = adapter(m, OPTIONS["suspension"])
-        assert (stamp, samples) == (want_stamp, channel_samples("suspension", value))
+        assert got.sample(k) == (want_stamp, channel_samples("suspension", value))
 
 
 def test_the_layout_is_learnt_again_when_the_topic_changes_it():
     adapter = bulk_adapter("speed", "geometry_msgs/msg/TwistStamped")
     first = [bytes(serialize_message(twist((1, 0), 1.0)))]
     later = [bytes(serialize_message(twist((2, 0), 2.0, "odom_frame_with_a_long_name")))]
-    assert adapter.decode(first).samples == [(("speed", 1.0),)]
-    assert adapter.decode(later).samples == [(("speed", 2.0),)]
-    assert adapter.decode([]).samples == []
+    assert adapter.decode(first).sample(0) == (1_000_000_000, (("speed", 1.0),))
+    assert adapter.decode(later).sample(0) == (2_000_000_000, (("speed", 2.0),))
+    assert adapter.decode([]) is None  # nothing to decode in bulk
 
 
 def test_types_without_a_bulk_decoder_say_so():
