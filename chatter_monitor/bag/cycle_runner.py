@@ -5,8 +5,8 @@ to date; at each cycle instant it hands the estimate, the inputs' ages and their
 counts (:class:`CycleInput`) to :class:`BlockCycles`, which does the rest of the node's
 cycle for a block of them at once:
 
-1. the model, on arrays (:class:`chatter_monitor.bag.cycles.BlockModel`): every analysable
-   cycle's operating point at once (equilibrium, modes, labels); the critical speed of a
+1. the model, on arrays (:func:`~chatter_monitor.model.analysis.analyse_points`): every
+   analysable cycle's operating point at once (equilibrium, modes, labels); the critical speed of a
    sample of them by the full search, and of the cycles between two samples that found a
    crossing by a secant on the array path from the speed interpolated between theirs; every
    crossing found refined to rounding;
@@ -34,11 +34,18 @@ from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
 import numpy as np
 
-from chatter_monitor.bag.cycles import OP_FIELDS, BlockModel, CycleRow, CycleTable
+from chatter_monitor.bag.cycles import OP_FIELDS, CycleRow, CycleTable
 from chatter_monitor.health import HealthMonitor, Level
 from chatter_monitor.model import MODE_NAMES
-from chatter_monitor.model.critical_speed import Crossing
-from chatter_monitor.model.risk import probability_unstable
+from chatter_monitor.model.analysis import analyse_points, driveline_real_parts
+from chatter_monitor.model.critical_speed import (
+    Crossing,
+    equilibria_critical_speeds,
+    warm_critical_speed,
+)
+from chatter_monitor.model.operating_point import OperatingPoints
+from chatter_monitor.model.point_analysis import PointModel
+from chatter_monitor.model.risk import probability_unstable, real_part_sd, real_part_sds
 from chatter_monitor.online import CycleResult, WarmStart, failure_status
 
 if TYPE_CHECKING:
@@ -49,6 +56,7 @@ if TYPE_CHECKING:
 
     from chatter_monitor.estimator import Estimate
     from chatter_monitor.model import MotorcycleParameters, OperatingPoint
+    from chatter_monitor.model.equilibrium import Equilibria
     from chatter_monitor.model.point_analysis import AnalysedPoint
     from chatter_monitor.node_config import NodeConfig
 
@@ -178,18 +186,27 @@ class _NodeState:
 class _Evaluator:
     """The model side of a block of cycles (step 1 and 2 of the module docstring)."""
 
-    def __init__(self, model: BlockModel, risk_every: int) -> None:
-        self.model = model
+    def __init__(self, params: MotorcycleParameters, speed_range: tuple[float, float],
+                 risk_every: int) -> None:
+        self.params = params
+        self.speed_range = speed_range
+        self._point_model = PointModel(params)
+        self._c = self._point_model.c
         self.risk_every = max(1, risk_every)
         self.state = _NodeState()
         self._known_sd: dict[int, float] = {}  # id(op) -> the risk's sd there, from arrays
 
     # -- the arrays ------------------------------------------------------------------------
 
-    def _real_parts(self, points: Any, speed: NDArray) -> NDArray:
+    def _real_parts(self, points: Equilibria, speed: NDArray) -> NDArray:
         """Driveline real parts of ``points`` at ``speed``; NaN where not solved there."""
         with np.errstate(all="ignore"):
-            return self.model.real_parts(points, speed)
+            return driveline_real_parts(self._c, points, np.asarray(speed, dtype=float))
+
+    def _critical_speeds(self, states: Equilibria) -> tuple[list[Crossing], NDArray]:
+        """The node's full search of every state: crossings, speeds (m/s, to 1e-6; NaN)."""
+        found = equilibria_critical_speeds(states, self.params, self.speed_range)
+        return found.crossing, found.speed
 
     def _refine(self, points: Any, x0: NDArray,
                 step: float = _SECANT_STEP) -> tuple[NDArray, NDArray, NDArray]:
@@ -222,20 +239,19 @@ class _Evaluator:
             if not keep.any():
                 break
             rows, xa, fa, xb = rows[keep], xb[keep], fb[keep], xn[keep]
-            fb = self._real_parts(self.model.take(points, rows), xb)
+            fb = self._real_parts(points.take(rows), xb)
         return roots, done, rising
 
     def crossings(self, points: Any) -> _Crossings:
         """The critical speed of every point of the block, as far as the arrays tell."""
         m = len(points.rows)
-        take = self.model.take
         kind: list[Crossing | None] = [None] * m
         speed = np.full(m, _NAN)
         full = np.zeros(m, dtype=bool)
         if not m:
             return _Crossings(kind, speed, full)
         anchors = np.unique(np.r_[np.arange(0, m, _SAMPLE), m - 1])
-        crossing, found = self.model.critical_speeds(take(points, anchors))
+        crossing, found = self._critical_speeds(points.take(anchors))
         for k, a in enumerate(anchors.tolist()):
             kind[a], speed[a], full[a] = crossing[k], found[k], True
         # next to a sample that found a crossing: a secant from the speed interpolated
@@ -256,7 +272,7 @@ class _Evaluator:
         if between:
             idx = np.array(between)
             g = np.array(guess)
-            roots, ok, rising = self._refine(take(points, idx), g)
+            roots, ok, rising = self._refine(points.take(idx), g)
             found = ok & rising & (np.abs(roots - g) < _WARM_BRACKET)
             for i, r, good in zip(idx.tolist(), roots.tolist(), found.tolist(), strict=True):
                 if good:
@@ -264,13 +280,13 @@ class _Evaluator:
                     rest.discard(i)
         if rest:
             idx = np.array(sorted(rest))
-            crossing, found = self.model.critical_speeds(take(points, idx))
+            crossing, found = self._critical_speeds(points.take(idx))
             for k, i in enumerate(idx.tolist()):
                 kind[i], speed[i], full[i] = crossing[k], found[k], True
         # the full search's roots (refined to 1e-6 m/s) to rounding
         coarse = np.flatnonzero(full & ~np.isnan(speed))
         if coarse.size:
-            roots, ok, _ = self._refine(take(points, coarse), speed[coarse], 1e-6)
+            roots, ok, _ = self._refine(points.take(coarse), speed[coarse], 1e-6)
             ok &= np.abs(roots - speed[coarse]) < 1e-5
             speed[coarse[ok]] = roots[ok]
         return _Crossings(kind, speed, full)
@@ -283,7 +299,7 @@ class _Evaluator:
         if known is not None:
             return known
         try:
-            return self.model.real_part_sd(self.model.point(op))
+            return real_part_sd(self._point_model, self._point_model.analyse(op))
         except _EXPECTED:
             return 0.0
         except Exception as err:  # the model's own errors: the verdict stands without a band
@@ -311,9 +327,11 @@ class _Evaluator:
         """The node's result of each cycle of a block, in order."""
         rows = [i for i, e in enumerate(estimates) if e.op is not None
                 and not (math.isfinite(e.op.fz) and e.op.fz >= 0.0)]
-        points = self.model.points([estimates[i].op for i in rows]) if rows else None
-        ok, eigenvalues, states = (self.model.modes(points) if points is not None
-                                   else (np.zeros(0, bool), None, None))
+        ok, eigenvalues, states = np.zeros(0, bool), None, None
+        if rows:  # every analysable point at its own speed
+            batch = analyse_points(OperatingPoints.from_points([estimates[i].op for i in rows]),
+                                   self.params)
+            ok, eigenvalues, states = batch.ok, batch.mode_eigenvalues, batch.equilibria
         solved = np.flatnonzero(ok)
         crossings = self.crossings(states) if solved.size else None
         at = {r: k for k, r in enumerate(rows)}
@@ -349,7 +367,7 @@ class _Evaluator:
         if cycles:
             js = np.array([solved_at[at[i]] for i in cycles])
             ks = np.array([at[i] for i in cycles])
-            sds = self.model.real_part_sds(self.model.take(states, js), eigenvalues[ks, 2])
+            sds = real_part_sds(self._point_model, states.take(js), eigenvalues[ks, 2])
             for i, sd in zip(cycles, sds.tolist(), strict=True):
                 if not math.isnan(sd):
                     kept[id(estimates[i].op)] = sd
@@ -384,7 +402,7 @@ class _Evaluator:
         """
         assert e.op is not None
         try:
-            point = self.model.point(e.op)
+            point = self._point_model.analyse(e.op)
         except Exception as err:  # OnlineAnalyzer.cycle's handling of the model's errors
             got = failure_status(err)
             if got is None:
@@ -392,8 +410,9 @@ class _Evaluator:
             return BlockResult(*got)
         s = self.state
         try:
-            crit = self.model.warm_critical_speed(point, s.warm.guess(s.cycles),
-                                                   s.warm.stable_before)
+            crit = warm_critical_speed(self._point_model, point, self.speed_range,
+                                       guess=s.warm.guess(s.cycles),
+                                       stable_before=s.warm.stable_before)[0]
         except Exception as err:
             if failure_status(err) is None:
                 raise
@@ -406,7 +425,7 @@ class _Evaluator:
         """The cycle from the block's arrays (its modes, its crossing), if the node's."""
         assert crossings is not None
         s = self.state
-        lo, hi = self.model.speed_range
+        lo, hi = self.speed_range
         guess = s.warm.guess(s.cycles)
         kind, speed = crossings.kind[j], float(crossings.speed[j])
         if guess is not None and lo < guess < hi:
@@ -446,7 +465,7 @@ class BlockCycles:
                  timeouts: dict[str, float],
                  sink: Callable[[], AbstractContextManager[CycleSink]] | None = None) -> None:
         self._stack = contextlib.ExitStack()
-        self._evaluator = _Evaluator(BlockModel(params, config.speed_range),
+        self._evaluator = _Evaluator(params, config.speed_range,
                                      int(config["analysis.risk_every"]))
         self._health = HealthMonitor(config.thresholds)
         self._timeouts = timeouts

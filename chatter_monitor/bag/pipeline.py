@@ -12,15 +12,14 @@ from the node's parameter file. Everything after the estimate (analysis, health,
 results bag) is :mod:`chatter_monitor.bag.cycle_runner`'s, a block of cycles at a time.
 
 Along the way it keeps what the report needs: one row per cycle, the level changes, the
-raw (high-rate) suspension, wheel-speed and Fz signals for the observed-chatter detector,
-the ground-truth operating point if the bag has one, and the session's setup. It streams:
-a chunk of the bag (:meth:`BagReader.chunks`: the analysed topics' messages cut out, the
-others only counted) or a few thousand messages at a time, never the whole bag. Each
-block's input messages are decoded in bulk from their CDR bytes (:mod:`msg_adapters.cdr`,
-the adapters' values bit for bit; a batch whose layout is not provably fixed is decoded
-message by message). Between two cycle instants each input's messages are fed as one run
-(:meth:`InputDispatcher.feed_run`) where each is provably taken whole, which is what
-feeding them one by one does; otherwise, and for the ground truth and the setup, one by
+raw suspension, wheel-speed and Fz signals for the observed-chatter detector, the
+ground-truth operating point if the bag has one, and the session's setup. It streams a
+block at a time (a chunk of the bag, :meth:`BagReader.chunks`: the analysed topics'
+messages cut out, the others only counted; else a few thousand messages). A block's input
+messages are decoded in bulk (:mod:`msg_adapters.cdr`, the adapters' values bit for bit)
+and, where each is provably taken whole, fed as one batch per input
+(:meth:`InputDispatcher.feed_columns`), the block's cycles reading the filters' state after
+the last message before each; otherwise, and for the ground truth and the setup, one by
 one in log-time order, as the node takes them.
 
 A damaged or partial bag is analysed as far as it can be read, and accounted for: per topic
