@@ -212,17 +212,19 @@ class BulkAdapter:
         self._cache = None if lay is None else (lay, tuple(first[a:b] for a, b in lay.fixed))
         return lay
 
-    def decode(self, raws: Sequence[bytes]) -> BulkSamples | None:
-        """Stamps and samples of every message, or None: decode these one by one."""
-        if not raws:
+    def decode(self, raws: Sequence[bytes] | np.ndarray) -> BulkSamples | None:
+        """Stamps and samples of every message, or None: decode these one by one.
+
+        ``raws``: the messages' bytes, or the rows of one (n, length) uint8 array.
+        """
+        if not len(raws):
             return None
-        lay = self._layout_of(raws[0])
+        lay = self._layout_of(bytes(raws[0]))
         if lay is None:
             return None
-        size = lay.size
-        if any(len(r) != size for r in raws):
+        rows = _rows(raws, lay.size)
+        if rows is None:
             return None
-        rows = np.frombuffer(b"".join(raws), dtype=np.uint8).reshape(len(raws), size)
         for a, b in lay.fixed:
             if not (rows[:, a:b] == rows[0, a:b]).all():
                 return None
@@ -383,7 +385,16 @@ def _multiarray_data_start(raw: bytes) -> tuple[str, int, int]:
     return label, start, count
 
 
-def float64_multiarray_rows(raws: Sequence[bytes]) -> MultiArrayRows | None:
+def _rows(raws: Sequence[bytes] | np.ndarray, size: int) -> np.ndarray | None:
+    """The messages as rows of a uint8 array; None if not every one is ``size`` long."""
+    if isinstance(raws, np.ndarray):
+        return raws if raws.shape[1] == size else None
+    if set(map(len, raws)) != {size}:
+        return None
+    return np.frombuffer(b"".join(raws), dtype=np.uint8).reshape(len(raws), size)
+
+
+def float64_multiarray_rows(raws: Sequence[bytes] | np.ndarray) -> MultiArrayRows | None:
     """A batch of std_msgs/Float64MultiArray whose layout is the first one's, in bulk.
 
     chatter_simulate's ground truth (one 50 Hz topic, the same labels every message): the
@@ -391,17 +402,16 @@ def float64_multiarray_rows(raws: Sequence[bytes]) -> MultiArrayRows | None:
     values sit at the same offsets. None (decode these one by one) for anything else: no
     messages, big-endian CDR, another length, another layout, a malformed first message.
     """
-    if not raws or raws[0][:2] != _LE:
+    first = bytes(raws[0]) if len(raws) else b""
+    if first[:2] != _LE:
         return None
-    first = raws[0]
     try:
         label, start, count = _multiarray_data_start(first)
     except (struct.error, ValueError, IndexError):  # UnicodeDecodeError is one
         return None
-    size = len(first)
-    if any(len(r) != size for r in raws):
+    rows = _rows(raws, len(first))
+    if rows is None:
         return None
-    rows = np.frombuffer(b"".join(raws), dtype=np.uint8).reshape(len(raws), size)
     if not (rows[:, :start] == rows[0, :start]).all():
         return None
     return MultiArrayRows(label, rows[:, start:].copy().view("<f8").reshape(len(raws), count))

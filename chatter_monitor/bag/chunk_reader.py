@@ -17,6 +17,7 @@ with the reader, which reports the damage.
 
 from __future__ import annotations
 
+import functools
 import io
 import itertools
 import struct
@@ -37,7 +38,7 @@ if TYPE_CHECKING:
 
     from chatter_monitor.bag.mcap_storage import McapFile, McapStorage
 
-__all__ = ["ChunkMessages", "ChunkReadError", "chunks_of"]
+__all__ = ["ChunkMessages", "ChunkReadError", "Messages", "chunks_of"]
 
 _INDEX_HEADER = struct.Struct("<BQHI")  # opcode, record length, channel id, entries' length
 _MESSAGE_HEADER = 1 + 8 + 2 + 4 + 8 + 8  # opcode, length, channel, sequence, log, publish
@@ -47,10 +48,82 @@ class ChunkReadError(Exception):
     """A chunk cannot be read here (damaged): the caller reads on with the bag reader."""
 
 
+class Messages:
+    """Messages of a few topics in log-time order, as one buffer and their offsets in it."""
+
+    def __init__(self, data: bytes, times: NDArray, channels: NDArray, starts: NDArray,
+                 stops: NDArray, names: dict[int, tuple[str, str]]) -> None:
+        self.data = data
+        self.times = times
+        """int64 log times, in order (file order among equal times)"""
+        self._channels, self._starts, self._stops, self._names = channels, starts, stops, names
+
+    @classmethod
+    def of(cls, messages: list[RawMessage]) -> Messages:
+        """``messages`` (in log-time order) held as one buffer."""
+        names = {k: (topic, msgtype) for k, (topic, msgtype) in
+                 enumerate(dict.fromkeys((m.topic, m.msgtype) for m in messages))}
+        code = {name: k for k, name in names.items()}
+        stops = np.cumsum([len(m.raw) for m in messages], dtype=np.int64)
+        return cls(b"".join(m.raw for m in messages),
+                   np.array([m.log_time_ns for m in messages], dtype=np.int64),
+                   np.array([code[m.topic, m.msgtype] for m in messages], dtype=np.int64),
+                   stops - [len(m.raw) for m in messages], stops, names)
+
+    def __len__(self) -> int:
+        return self.times.size
+
+    @functools.cached_property
+    def in_order(self) -> list[RawMessage]:
+        """Every message, in order."""
+        return self._messages(np.arange(self.times.size))
+
+    def __iter__(self) -> Iterator[RawMessage]:
+        return iter(self.in_order)
+
+    def _messages(self, rows: NDArray) -> list[RawMessage]:
+        new, data, names = tuple.__new__, self.data, self._names
+        return [new(RawMessage, (*names[k], t, data[a:b])) for k, t, a, b in zip(
+            self._channels[rows].tolist(), self.times[rows].tolist(),
+            self._starts[rows].tolist(), self._stops[rows].tolist(), strict=True)]
+
+    @functools.cached_property
+    def _rows(self) -> dict[str, NDArray]:
+        """Topic -> the indices of its messages."""
+        out: dict[str, list[NDArray]] = {}
+        for k, (topic, _) in self._names.items():
+            out.setdefault(topic, []).append(np.flatnonzero(self._channels == k))
+        return {t: np.sort(np.concatenate(r)) if len(r) > 1 else r[0] for t, r in out.items()}
+
+    @property
+    def topics(self) -> list[str]:
+        """The topics with messages here."""
+        return [t for t, rows in self._rows.items() if rows.size]
+
+    def topic_times(self, topic: str) -> NDArray:
+        """The log times of ``topic``'s messages."""
+        return self.times[self._rows[topic]]
+
+    def topic_raws(self, topic: str) -> list[bytes] | NDArray:
+        """``topic``'s CDR bytes: rows of one (n, length) uint8 array when of one length."""
+        rows = self._rows[topic]
+        starts, stops = self._starts[rows], self._stops[rows]
+        length = stops - starts
+        if rows.size and (length == length[0]).all():
+            buf = np.frombuffer(self.data, dtype=np.uint8)
+            return buf[starts[:, None] + np.arange(int(length[0]))]
+        data = self.data
+        return [data[a:b] for a, b in zip(starts.tolist(), stops.tolist(), strict=True)]
+
+    def topic_messages(self, topic: str) -> list[RawMessage]:
+        """``topic``'s messages, in order."""
+        return self._messages(self._rows[topic])
+
+
 class ChunkMessages(NamedTuple):
     """One chunk: the wanted topics' messages and the other topics' log times."""
 
-    messages: list[RawMessage]
+    messages: Messages
     """the wanted topics' messages, in log-time order (file order among equal times)"""
     others: dict[str, NDArray]
     """topic -> the sorted log times of its messages in the chunk (topics not wanted)"""
@@ -152,7 +225,8 @@ def _read(f: McapFile, offset: int, index_offsets: dict[int, int],
         if n := int(np.count_nonzero(t == end)):
             topic = f.channels[cid].topic
             at_end[topic] = at_end.get(topic, 0) + n
-    messages: list[RawMessage] = []
+    messages = Messages(b"", np.zeros(0, np.int64), np.zeros(0, np.int64),
+                        np.zeros(0, np.int64), np.zeros(0, np.int64), {})
     if times:
         t, o, c = np.concatenate(times), np.concatenate(offsets), np.concatenate(topics)
         order = np.lexsort((o, t))
@@ -166,12 +240,8 @@ def _read(f: McapFile, offset: int, index_offsets: dict[int, int],
                 or (log != t).any() or (o + 9 + length > size).any() or (length < 22).any()):
             raise ChunkReadError(f"a message of the chunk at byte {offset} is not where its "
                                  "index says")
-        start = o + _MESSAGE_HEADER
-        stop = o + 9 + length
-        new = tuple.__new__
-        info = {cid: wanted[cid] for cid in np.unique(c).tolist()}
-        messages = [new(RawMessage, (*info[k], ti, data[a:b])) for k, ti, a, b in zip(
-            c.tolist(), t.tolist(), start.tolist(), stop.tolist(), strict=True)]
+        names = {cid: wanted[cid] for cid in np.unique(c).tolist()}
+        messages = Messages(data, t, c, o + _MESSAGE_HEADER, o + 9 + length, names)
     return ChunkMessages(messages, {k: np.sort(np.concatenate(v)) for k, v in others.items()},
                          end, at_end)
 

@@ -44,7 +44,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 import yaml
 
-from chatter_monitor.bag.chunk_reader import ChunkReadError
+from chatter_monitor.bag.chunk_reader import ChunkReadError, Messages
 from chatter_monitor.bag.cycle_runner import (
     BlockCycles,
     CycleInput,
@@ -637,26 +637,19 @@ class _Batches:
         """input topic -> per adapter, its messages decoded; None: decode them one by one"""
         self._cursor: dict[str, int] = {}
 
-    def decode(self, block: list[Any]) -> None:
-        """Decode the input messages of ``block`` (in log-time order) in bulk."""
-        raws: dict[str, list[bytes]] = {}
-        times: dict[str, list[int]] = {}
-        for m in block:
-            if m.topic in raws:
-                raws[m.topic].append(m.raw)
-                times[m.topic].append(m.log_time_ns)
-            else:
-                raws[m.topic], times[m.topic] = [m.raw], [m.log_time_ns]
-        self.times = {t: np.array(ts, dtype=np.int64) for t, ts in times.items()}
-        if self._gt_topic in raws:
-            gt = float64_multiarray_rows(raws[self._gt_topic])
+    def decode(self, block: Messages) -> None:
+        """Decode the input messages of ``block`` in bulk."""
+        self.times = {t: block.topic_times(t) for t in block.topics}
+        if self._gt_topic in self.times:
+            gt = float64_multiarray_rows(block.topic_raws(self._gt_topic))
             self._gt = None if gt is None else (_labels(gt.label), gt.data.tolist())
             self._gt_cursor = 0
         self.bulk = {}
         for topic, adapters in self._adapters.items():
             self._cursor[topic] = 0
-            if topic in raws:
-                got = [None if a is None else a.decode(raws[topic]) for a in adapters]
+            if topic in self.times:
+                raws = block.topic_raws(topic)
+                got = [None if a is None else a.decode(raws) for a in adapters]
                 self.bulk[topic] = None if None in got else got  # type: ignore[assignment]
 
     def next(self, topic: str) -> int | None:
@@ -677,7 +670,7 @@ class _Batches:
 
 
 def _blocks(bag: BagReader, topics: set[str]
-            ) -> Iterator[tuple[list[BagMessage], dict[str, NDArray]]]:
+            ) -> Iterator[tuple[Messages, dict[str, NDArray]]]:
     """The bag in blocks, in log-time order: (messages, other topics' log times).
 
     An intact MCAP bag a chunk at a time (:meth:`BagReader.chunks`): the messages of
@@ -700,7 +693,7 @@ def _blocks(bag: BagReader, topics: set[str]
     if given:  # skip what the last chunk read gave at its last log time
         messages = _after(messages, start_ns, given)
     while block := list(islice(messages, _BLOCK)):
-        yield block, {}
+        yield Messages.of(block), {}
 
 
 def _after(messages: Iterator[BagMessage], t_ns: int | None,
@@ -827,7 +820,7 @@ def run_session(
                     stamp, samples = decoded[-1].sample(at)
                     tap.add("wheel_speed", t_ns if stamp is None else stamp, samples[0][1])
 
-        def in_bulk(block: list[BagMessage]) -> bool:
+        def in_bulk(block: Messages) -> bool:
             """Feed the block's inputs at once and run its cycles from the filters' traces.
 
             Each input's messages as one batch (:meth:`InputDispatcher.feed_columns`: what
@@ -850,7 +843,7 @@ def run_session(
                 batch += [(inp, d, receive) for inp, d in zip(inputs, decoded, strict=False)]
             held, arrived = estimator.held(), dict(dispatcher.received_ns)
             received = dict(dispatcher.received)
-            last_ns = block[-1].log_time_ns
+            last_ns = int(block.times[-1])
             instants = np.arange(next_cycle, last_ns + 1, period_ns, dtype=np.int64)
             next_cycle += instants.size * period_ns
             changes = []  # per input: its messages before each instant, and their states
@@ -882,9 +875,10 @@ def run_session(
                                         InputCounts(counts, unreadable, rejected,
                                                     estimator.resets,
                                                     estimator.rejected_out_of_order)))
-            for m in block:
-                if m.topic not in feeds:
-                    one(m)
+            for topic in batches.times:
+                if topic not in feeds:
+                    for m in block.topic_messages(topic):
+                        one(m)
             return True
 
         for block, others in _blocks(bag, decode):
@@ -892,7 +886,7 @@ def run_session(
                 run.interrupted, run.stopped_at_ns = signum, last_log
                 break
             batches.decode(block)
-            if block and not in_bulk(block):
+            if len(block) and not in_bulk(block):
                 for m in block:
                     while next_cycle <= m.log_time_ns:
                         do_cycle(next_cycle)
