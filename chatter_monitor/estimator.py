@@ -107,10 +107,6 @@ class LowPass:
         """Forget everything."""
         self._stages, self.last_ns, self.rate = None, None, 0.0
 
-    def update(self, stamp_ns: int, x: float) -> None:
-        """Feed one sample; a sample not newer than the last one is the caller's to handle."""
-        self.update_run((stamp_ns,), (x,))
-
     def update_run(self, stamps_ns: Sequence[int] | NDArray, xs: Sequence[float] | NDArray
                    ) -> tuple[NDArray, NDArray]:
         """Feed samples in order, stamps rising from the last; the value and rate after each."""
@@ -290,7 +286,7 @@ class OperatingPointEstimator:
                     f"{channel} stamped {1e3 * back_s:.1f} ms before its last sample "
                     "(out of order)")
                 return False
-        f.update(stamp_ns, value)
+        f.update_run((stamp_ns,), (value,))
         if self._head_ns is None or stamp_ns > self._head_ns:
             self._head_ns = stamp_ns
         return True

@@ -151,15 +151,6 @@ class InputDispatcher:
         except KeyError:
             raise KeyError(f"no input configured for '{key}'") from None
 
-    def inputs_on(self, topic: str) -> tuple[Input, ...]:
-        """Every input read from ``topic`` (one topic may feed several roles)."""
-        return tuple(i for i in self.inputs if i.topic == topic)
-
-    @property
-    def topics(self) -> tuple[str, ...]:
-        """The subscribed topics, in role order, each once."""
-        return tuple(dict.fromkeys(i.topic for i in self.inputs))
-
     def feed(self, key: str, msg: Any, receive_ns: int) -> FeedResult:
         """Read one message of the input ``key`` (role, or topic) and feed the estimator.
 

@@ -90,7 +90,7 @@ def test_ages_and_timeouts_are_keyed_by_role():
 def test_one_topic_may_feed_two_roles():
     config = config_from_values({"inputs.wheel_speed.topic": "/rear_suspension/joint_states"})
     d = InputDispatcher(config)
-    assert {i.role for i in d.inputs_on("/rear_suspension/joint_states")} == {
+    assert {i.role for i in d.inputs if i.topic == "/rear_suspension/joint_states"} == {
         "suspension", "wheel_speed"}
     msg = T["sensor_msgs/msg/JointState"](header=header(10**9), name=["swingarm", "rear_wheel"],
                                            position=[0.2, 0.0], velocity=[0.0, 230.0], effort=[])
