@@ -1,24 +1,19 @@
 """The operating-point estimator: each input's slow part, its age, and quasistatic checks.
 
-It says whether the inputs vary slowly enough for the frozen-time verdict to hold. It sits
-between the message adapters and the model. Each channel is low-passed by a cascade of
+Between the message adapters and the model. Each channel is low-passed by a cascade of
 first-order sections on the samples' own time stamps (irregular rates are fine): four
-sections at 2 Hz attenuate the 17-22 Hz chatter band by more than 70 dB, so chatter in the
-signals does not leak into the operating point (paper section 2.4: frozen-time
-eigenvalues take the slow part alone). The price is a group delay of about 0.3 s, small
-next to the seconds a braking region lasts.
+sections at 2 Hz attenuate the 17-22 Hz chatter band by more than 70 dB, so chatter does
+not leak into the operating point (paper section 2.4: frozen-time eigenvalues take the slow
+part alone), for a group delay of about 0.3 s. Frozen-time eigenvalues hold where the
+operating point varies slowly against the mode (Rosenbrock, paper section 2.4): each
+channel's filtered rate of change over ``quasistatic_horizon`` must stay below
+``quasistatic_tolerance`` of its scale.
 
-The quasistatic check: frozen-time eigenvalues hold where the operating point varies slowly
-compared with the mode (Rosenbrock, paper section 2.4). Each channel's filtered rate of
-change, over a horizon of ``quasistatic_horizon`` seconds (about ten driveline periods),
-must stay below ``quasistatic_tolerance`` of the channel's scale.
-
-Time is whatever the caller's clock says (ns): bag time offline, the node's clock (sim time
-with a replay) online. Time going back (a bag looping, a replay restarted) restarts the
-estimator once per jump: on a sample stamped well before its channel's last one, or, via
-:meth:`OperatingPointEstimator.follow_clock`, on the caller's clock going back past the
-samples held. Samples left over from before the jump (other topics' messages still in
-flight) are dropped, not taken for a new timeline. No ROS here.
+Time is the caller's clock (ns): bag time offline, the node's clock online. Time going back
+(a bag looping, a replay restarted) restarts the estimator once per jump, on a sample
+stamped well before its channel's last one or (:meth:`OperatingPointEstimator.follow_clock`)
+on the clock going back past the samples held; samples left over from before the jump are
+dropped (docs/failures.md). No ROS here.
 """
 
 from __future__ import annotations

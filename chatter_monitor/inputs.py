@@ -1,24 +1,19 @@
 """Per-message input dispatch, shared by the live node and the offline bag analysis.
 
 One place turns an input message into estimator samples: the node's parameter file names
-each input's topic, message type and adapter options (:mod:`chatter_monitor.node_config`);
-:class:`InputDispatcher` picks the adapter (:func:`msg_adapters.adapter_for`), calls it,
-splits its value into the estimator's channels and feeds them, stamped with the header
-stamp or, when the message has none, with the receive time the caller gives (the node: its
-clock; a bag: the log time). The node's subscription callbacks and the bag pipeline both
-call :meth:`InputDispatcher.feed`, so live and offline cannot treat a message differently;
-the node takes its messages serialised (:meth:`InputDispatcher.feed_raw`) and the bag
-pipeline decodes blocks of them, both with :mod:`msg_adapters.cdr`, whose values are the
-adapters' bit for bit, and both through :meth:`InputDispatcher.feed_samples`.
+each input's topic, message type and adapter options; :class:`InputDispatcher` calls the
+adapter (:func:`msg_adapters.adapter_for`, or :mod:`msg_adapters.cdr` on the serialised
+bytes, bit for bit the same values), splits its value into the estimator's channels and
+feeds them, stamped with the header stamp or, without one, the receive time (the node: its
+clock; a bag: the log time). The node's callbacks and the bag pipeline call the same
+methods, so live and offline cannot treat a message differently.
 
-It also says how old each input is (:meth:`InputDispatcher.ages`, keyed by role, the keys
-of :meth:`InputDispatcher.timeouts`) for :class:`chatter_monitor.health.HealthMonitor`: its
-last sample's age by its stamp, but never younger than the time since it arrived, so an
-input stamped ahead of the clock (a publisher's clock running fast) still goes stale. And
-it keeps what went wrong per input (:meth:`InputDispatcher.problem`). A message is taken
-or refused as a whole: one non-finite value refuses all of its values, so a broken sensor
-makes its input stale rather than leaving one channel frozen at its last good value.
-No ROS here: messages are read by attribute access only.
+It says how old each input is (:meth:`InputDispatcher.ages`, by role) for
+:class:`chatter_monitor.health.HealthMonitor`: its last sample's age by stamp, never younger
+than the time since it arrived (a clock running fast still goes stale), and what went wrong
+per input (:meth:`InputDispatcher.problem`). A message is taken or refused whole: one
+non-finite value refuses all of its values, so a broken sensor makes its input stale
+rather than leaving one channel frozen. No ROS here.
 
 >>> from chatter_monitor.node_config import load_node_config
 >>> dispatcher = InputDispatcher(load_node_config())

@@ -1,31 +1,14 @@
 """Observed chatter: the 17-22 Hz band power of the raw signals, and an onset detector.
 
-What the data show, to set against what the model predicted. Each signal (swingarm angle,
-wheel spin speed, rear normal force Fz, as sampled) is resampled on an even grid at its
-own median rate, band-passed to the chatter band (Butterworth, forward and backward:
-zero phase, so the envelope is not delayed) and its RMS taken over a sliding window; the
-amplitude envelope is sqrt(2) times that RMS (the amplitude of a sinusoid of that RMS).
-Where the signal has a gap (no sample for longer than ``gap_s``: a chunk of the bag lost,
-a sensor that stopped), the envelope is NaN over the gap and ``window_s`` either side of
-it: no chatter is seen, and no quiet level taken, where there are no data.
-
-Onset detector: the quiet level is the envelope's median over the session's quietest
-stretch (the lowest median over sliding ``quiet_window_s`` windows: the noise floor,
-without chatter); a signal chatters where its envelope stays above ``threshold_ratio``
-times the quiet level (and above the signal's absolute floor) for at least
-``min_duration_s`` without dying out: at the end of that time the envelope must still be
-at least ``sustain_ratio`` of the largest it reached since the crossing. An excursion that
-decays (a lightly damped mode ringing after a kick of the inputs, decaying faster than
-about 0.3 1/s) is reported as a transient, not chatter. Intervals closer than
-``merge_gap_s`` are merged. The session chatters where at least ``min_signals`` of the
-signals do (all of them when fewer are there), and the observed onset is the start of the
-first such interval.
-
-Where chatter is observed, the growth of the first interval is fitted
-(:func:`chatter_monitor.model.simulate.fit_oscillation` on the band-passed signal, from
-where the envelope last was twice the quiet level to where it first reaches 30 % of its
-peak, before the limit cycle slows it): the observed frequency and growth rate, to set
-against the driveline mode's frequency and real part. No ROS here.
+What the data show, to set against what the model predicted (the method:
+docs/offline_analysis.md, "Observed chatter"). Each signal is resampled evenly at its own
+median rate, band-passed (Butterworth, forward and backward: zero phase) and its RMS
+taken over a sliding window (the envelope: sqrt(2) times that RMS, NaN over gaps). A
+signal chatters where the envelope stays above ``threshold_ratio`` times its quiet level
+for ``min_duration_s`` without dying out (else: a transient); the session, where
+``min_signals`` do. The growth of the first interval is fitted
+(:func:`chatter_monitor.model.simulate.fit_oscillation`): the observed frequency and
+growth rate, against the driveline mode's. No ROS here.
 
 The envelope is computed a block of the grid at a time (:class:`_Envelope`) and only its
 decimation to ``envelope_rate_hz`` is kept, so memory does not grow with the session.

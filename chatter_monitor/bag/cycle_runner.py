@@ -1,24 +1,15 @@
 """The analysis cycles of a bag, a block at a time: the model on arrays, the node's state after.
 
-The pipeline (:mod:`chatter_monitor.bag.pipeline`) reads the bag and keeps the estimator up
-to date; at each cycle instant it hands the estimate, the inputs' ages and their message
-counts (:class:`CycleInput`) to :class:`BlockCycles`, which does the rest of the node's
-cycle for a block of them at once:
-
-1. the model, on arrays (:func:`~chatter_monitor.model.analysis.analyse_points`): every
-   analysable cycle's operating point at once (equilibrium, modes, labels); the critical speed of a
-   sample of them by the full search, and of the cycles between two samples that found a
-   crossing by a secant on the array path from the speed interpolated between theirs; every
-   crossing found refined to rounding;
-2. a pass in cycle order over the block for what :class:`chatter_monitor.online.
-   OnlineAnalyzer` carries from one cycle to the next: whether the node's search starts
-   from last cycle's root (then the crossing is the one within its warm bracket, else the
-   node's own search is run for that cycle) or searches in full (the full search's answer
-   for that cycle), the risk's standard deviation (refreshed from every ``risk_every``-th
-   cycle's point on the node's path, counting from the next cycle), the statuses and their
-   reasons (a point the array path cannot solve is run on the node's path, which says why);
-3. :class:`chatter_monitor.health.HealthMonitor` over the results, the rows, the level
-   changes and the results bag (a :class:`CycleSink`), cycle by cycle.
+The pipeline (:mod:`chatter_monitor.bag.pipeline`) hands each cycle's estimate, the inputs'
+ages and their message counts (:class:`CycleInput`) to :class:`BlockCycles`, which does the
+rest of the node's cycle for a block of them at once (docs/offline_analysis.md): the model
+on arrays (every analysable point's modes; the critical speed by the full search on a
+sample of them, by a secant from interpolated guesses between; every root refined to
+rounding); a pass in cycle order for what :class:`chatter_monitor.online.OnlineAnalyzer`
+carries from one cycle to the next (its warm start, the risk's band, a cycle the arrays
+cannot answer as the node would run on the node's path); then
+:class:`chatter_monitor.health.HealthMonitor`, the rows, the level changes and the
+results bag (a :class:`CycleSink`).
 
 The figures are the node's to rounding, but for the critical speed: the node stops its
 search within a few 1e-9 m/s of the root (1e-6 m/s for a root its full search refines),

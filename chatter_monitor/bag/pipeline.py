@@ -1,26 +1,17 @@
 """The offline analysis: the node's inputs, estimator, cycle and health, run on a bag.
 
-Exactly what ``chatter_monitor_node`` runs, in bag time: messages are fed in log-time
-order through :class:`chatter_monitor.inputs.InputDispatcher` (header stamp, else the log
-time as the receive time), and at each cycle instant t_k = t0 + k / rate_hz (t0 the bag's
-first log time, k = 1, 2, ...) the estimator's estimate, the
-:class:`chatter_monitor.online.OnlineAnalyzer` cycle and the
-:class:`chatter_monitor.health.HealthMonitor` level are computed, as the node's timer does.
-A cycle at t_k runs before the messages logged at t_k or later (a replay publishes /clock
-before each message). The topics, types, rate, estimator settings and thresholds all come
-from the node's parameter file. Everything after the estimate (analysis, health, rows, the
-results bag) is :mod:`chatter_monitor.bag.cycle_runner`'s, a block of cycles at a time.
-
-Along the way it keeps what the report needs: one row per cycle, the level changes, the
-raw suspension, wheel-speed and Fz signals for the observed-chatter detector, the
-ground-truth operating point if the bag has one, and the session's setup. It streams a
-block at a time (a chunk of the bag, :meth:`BagReader.chunks`: the analysed topics'
-messages cut out, the others only counted; else a few thousand messages). A block's input
+What ``chatter_monitor_node`` runs, in bag time (docs/offline_analysis.md): messages in
+log-time order through :class:`chatter_monitor.inputs.InputDispatcher` (header stamp, else
+the log time as the receive time); at each cycle instant t_k = t0 + k / rate_hz (t0 the
+bag's first log time), before the messages logged at t_k or later, the estimate, then the
+rest of the cycle in :mod:`chatter_monitor.bag.cycle_runner`. Settings come from the node's
+parameter file. It keeps what the report needs (rows, level changes, the raw suspension,
+wheel-speed and Fz signals, the ground truth, the setup) and streams a block at a time (a
+chunk of the bag, :meth:`BagReader.chunks`, else a few thousand messages). A block's input
 messages are decoded in bulk (:mod:`msg_adapters.cdr`, the adapters' values bit for bit)
 and, where each is provably taken whole, fed as one batch per input
 (:meth:`InputDispatcher.feed_columns`), the block's cycles reading the filters' state after
-the last message before each; otherwise, and for the ground truth and the setup, one by
-one in log-time order, as the node takes them.
+the last message before each; otherwise one by one, as the node takes them.
 
 A damaged or partial bag is analysed as far as it can be read, and accounted for: per topic
 (:class:`TopicAccount`) the messages its index lists, read, analysed, and skipped by why
