@@ -708,12 +708,11 @@ def run_session(
     """Analyse one bag as the node would have, live.
 
     ``sink`` makes the :class:`CycleSink` told about every cycle (the results bag).
-    ``progress(n)`` is called with the number of
-    messages read so far, every few thousand; ``stop()`` is polled every few hundred and,
-    when it returns a signal number, the run stops there (``interrupted``). BagInputError
-    if the bag cannot be used (nothing analysed); a damaged bag is analysed as far as it
-    can be read, an input missing from it is reported (the cycles run without it), and the
-    run's ``problems``, ``skipped`` and ``accounts`` say what was not analysed.
+    ``progress(n)`` is called with the number of messages read so far and ``stop()`` polled
+    once a block; when it returns a signal number the run stops there (``interrupted``).
+    BagInputError if the bag cannot be used (nothing analysed); a damaged bag is analysed as
+    far as it can be read, an input missing from it is reported (the cycles run without
+    it), and the run's ``problems``, ``skipped`` and ``accounts`` say what was not analysed.
     """
     wall0 = time.perf_counter()
     config = settings.config
@@ -754,13 +753,19 @@ def run_session(
                 tally.bad(m.topic, m.log_time_ns, str(err))
                 return None
 
-        def do_cycle(t_ns: int) -> None:
-            # the reading side of the node's cycle; the rest runs in ``cycles``
-            estimate = estimator.estimate(t_ns)
-            cycles.cycle(CycleInput(t_ns, estimate, dispatcher.ages(estimate), InputCounts(
-                dict(dispatcher.received), dict(dispatcher.unreadable),
-                dict(dispatcher.rejected), estimator.resets,
-                estimator.rejected_out_of_order)))
+        def do_cycle(t_ns: int, held: Any = None, arrived: dict[str, int] | None = None,
+                     received: dict[str, int] | None = None) -> None:
+            """The reading side of the node's cycle (the rest runs in ``cycles``).
+
+            From the estimator and the dispatcher as they are, or from the filters'
+            ``held`` state, the inputs' ``arrived`` times and ``received`` counts then.
+            """
+            estimate = estimator.estimate(t_ns, held)
+            cycles.cycle(CycleInput(t_ns, estimate, dispatcher.ages(estimate, arrived),
+                                    InputCounts(received or dict(dispatcher.received),
+                                                dict(dispatcher.unreadable),
+                                                dict(dispatcher.rejected), estimator.resets,
+                                                estimator.rejected_out_of_order)))
 
         batches = _Batches(feeds, tap, susp_topic,
                            GROUND_TRUTH_TOPIC if uses.get(GROUND_TRUTH_TOPIC) == "ground truth"
@@ -837,35 +842,31 @@ def run_session(
             last_ns = int(block.times[-1])
             instants = np.arange(next_cycle, last_ns + 1, period_ns, dtype=np.int64)
             next_cycle += instants.size * period_ns
-            changes = []  # per input: its messages before each instant, and their states
+            changes = []  # per input: its messages before each instant, the last one's state
             for inp, d, receive in batch:
                 traces = dispatcher.feed_columns(inp, d, receive)
                 for channel, values in d.columns.items():
                     if channel in tap.units:
                         tap.extend(channel, d.stamps, values)
-                changes.append((inp.role, np.searchsorted(receive, instants).tolist(),
-                                receive.tolist(), d.stamps.tolist(),
-                                [(c, v.tolist(), r.tolist()) for c, (v, r) in traces.items()]))
+                before = np.searchsorted(receive, instants)
+                last = np.maximum(before - 1, 0)
+                changes.append((inp.role, before.tolist(), receive[last].tolist(),
+                                d.stamps[last].tolist(), [(c, v[last].tolist(), r[last].tolist())
+                                                          for c, (v, r) in traces.items()]))
             if susp_topic in batches.times and tap.wheel_from_suspension is not None:
                 wheel = batches.bulk[susp_topic][-1]  # type: ignore[index]
                 receive = batches.times[susp_topic]
                 tap.extend("wheel_speed", np.where(wheel.stamps > 0, wheel.stamps, receive),
                            wheel.columns["wheel_speed"])
-            unreadable, rejected = dict(dispatcher.unreadable), dict(dispatcher.rejected)
             for k, t_ns in enumerate(instants.tolist()):
                 state, got, counts = dict(held), dict(arrived), dict(received)
                 for role, before, receive, stamps, channels in changes:
-                    n = before[k]
-                    counts[role] += n
-                    if n:
-                        got[role] = receive[n - 1]
+                    counts[role] += before[k]
+                    if before[k]:
+                        got[role] = receive[k]
                         for channel, values, rates in channels:
-                            state[channel] = (values[n - 1], rates[n - 1], stamps[n - 1])
-                estimate = estimator.estimate(t_ns, state)
-                cycles.cycle(CycleInput(t_ns, estimate, dispatcher.ages(estimate, got),
-                                        InputCounts(counts, unreadable, rejected,
-                                                    estimator.resets,
-                                                    estimator.rejected_out_of_order)))
+                            state[channel] = (values[k], rates[k], stamps[k])
+                do_cycle(t_ns, state, got, counts)
             for topic in batches.times:
                 if topic not in feeds:
                     for m in block.topic_messages(topic):
