@@ -10,7 +10,6 @@ glibc) this does nothing.
 from __future__ import annotations
 
 import ctypes
-import ctypes.util
 import functools
 from typing import Any
 
@@ -19,9 +18,9 @@ __all__ = ["return_freed_memory"]
 
 @functools.cache
 def _malloc_trim() -> Any:
-    name = ctypes.util.find_library("c")
+    # the process's own symbols (libc's among them): find_library would fork ldconfig
     try:
-        return ctypes.CDLL(name).malloc_trim if name else None
+        return ctypes.CDLL(None).malloc_trim
     except (OSError, AttributeError):
         return None
 
