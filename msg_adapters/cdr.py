@@ -4,10 +4,10 @@ Every message of an input topic has the same frame_id length (and, for a JointSt
 same joint names), so each value sits at the same byte offset in every message.
 :func:`bulk_adapter` gives, for a (role, message type) of :mod:`msg_adapters.adapters`, a
 :class:`BulkAdapter` whose :meth:`~BulkAdapter.decode` takes a batch of raw CDR messages of
-one topic and :meth:`~BulkAdapter.decode_one` one message (the node's raw subscriptions).
-Both return what the per-message adapter and :func:`msg_adapters.adapters.channel_samples`
-return, the header stamp (None without one or with a zero stamp) and the (channel, value)
-samples, computed with the same float operations, so that the values are bit-identical.
+one topic (the stamps and each channel's values, by column) and
+:meth:`~BulkAdapter.decode_one` one message (the node's raw subscriptions). Both give what
+the per-message adapter and :func:`msg_adapters.adapters.channel_samples` give, computed
+with the same float operations, so that the values are bit-identical.
 
 A batch is decoded in bulk only when its layout is provably fixed: little-endian CDR, every
 message of the same length, and every length and count field (and every joint name) equal

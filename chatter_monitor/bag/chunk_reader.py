@@ -1,18 +1,12 @@
 """An intact MCAP bag read a chunk at a time: the wanted topics' messages, the others counted.
 
-The analysis decodes a few topics (its inputs, the ground truth, the setup) and only counts
-the rest. Here each chunk is decompressed once and its message indexes (one per channel,
-after the chunk: the log time and offset of each of its messages) say where every message
-lies: the wanted ones are cut out of the chunk by offset, in log-time order, and the others
-are counted from their index entries alone, never parsed (a third of a simulated session's
-messages are the ground truth's joint states).
-
-This is the reading of a bag that looks intact (every file has its summary, its chunk index
-lists every chunk with its message indexes, chunks do not overlap in time); anything else
-is :class:`chatter_monitor.bag.reader.BagReader`'s. A chunk that proves damaged here (its
-CRC, its decompression, its message indexes, a record not where the index says) raises
-:class:`ChunkReadError` before anything of it is given, and the caller reads on from there
-with the reader, which reports the damage.
+Each chunk is decompressed once and its message indexes (per channel: each message's log
+time and offset) say where every message lies: the wanted ones are cut out by offset, in
+log-time order, the others counted from their index entries, never parsed. Only for a bag
+that looks intact (every file with its summary, every chunk indexed, no two overlapping in
+time); a chunk that proves damaged (CRC, decompression, indexes, a record not where the
+index says) raises :class:`ChunkReadError` before anything of it is given, and the caller
+reads on with :class:`chatter_monitor.bag.reader.BagReader`, which reports the damage.
 """
 
 from __future__ import annotations
