@@ -4,10 +4,10 @@ Every message of an input topic has the same frame_id length (and, for a JointSt
 same joint names), so each value sits at the same byte offset in every message.
 :func:`bulk_adapter` gives, for a (role, message type) of :mod:`msg_adapters.adapters`, a
 :class:`BulkAdapter` whose :meth:`~BulkAdapter.decode` takes a batch of raw CDR messages of
-one topic and :meth:`~BulkAdapter.decode_one` one message (the node's raw subscriptions).
-Both return what the per-message adapter and :func:`msg_adapters.adapters.channel_samples`
-return, the header stamp (None without one or with a zero stamp) and the (channel, value)
-samples, computed with the same float operations, so that the values are bit-identical.
+one topic (the stamps and each channel's values, by column) and
+:meth:`~BulkAdapter.decode_one` one message (the node's raw subscriptions). Both give what
+the per-message adapter and :func:`msg_adapters.adapters.channel_samples` give, computed
+with the same float operations, so that the values are bit-identical.
 
 A batch is decoded in bulk only when its layout is provably fixed: little-endian CDR, every
 message of the same length, and every length and count field (and every joint name) equal
@@ -47,12 +47,18 @@ _BE = b"\x00\x00"  # CDR_BE encapsulation identifier
 
 
 class BulkSamples(NamedTuple):
-    """One batch decoded: per message, its header stamp and its samples."""
+    """One batch decoded: per message, its header stamp and its samples, by column."""
 
-    stamps: list[int | None]
-    """header.stamp in ns; None without a header or with a zero stamp"""
-    samples: list[Samples]
-    """(channel, value) pairs, as channel_samples gives them"""
+    stamps: np.ndarray
+    """int64 header.stamp in ns; 0 or less without a header or with a zero stamp"""
+    columns: dict[str, np.ndarray]
+    """channel -> its value in each message, the channels in channel_samples' order"""
+
+    def sample(self, k: int) -> tuple[int | None, Samples]:
+        """Message ``k``'s stamp (None: none) and (channel, value) pairs, as one by one."""
+        stamp = int(self.stamps[k])
+        return (stamp if stamp > 0 else None,
+                tuple((c, float(v[k])) for c, v in self.columns.items()))
 
 
 class _Layout(NamedTuple):
@@ -69,7 +75,7 @@ class _Layout(NamedTuple):
 
 
 _LayoutParser = Callable[[bytes, Mapping[str, Any]], _Layout | None]
-_BatchValues = Callable[[dict[str, np.ndarray], Mapping[str, Any]], list[Samples]]
+_BatchValues = Callable[[dict[str, np.ndarray], Mapping[str, Any]], dict[str, np.ndarray]]
 _OneValue = Callable[[dict[str, float], Mapping[str, Any]], Samples]
 
 
@@ -206,30 +212,29 @@ class BulkAdapter:
         self._cache = None if lay is None else (lay, tuple(first[a:b] for a, b in lay.fixed))
         return lay
 
-    def decode(self, raws: Sequence[bytes]) -> BulkSamples | None:
-        """Stamps and samples of every message, or None: decode these one by one."""
-        if not raws:
-            return BulkSamples([], [])
-        lay = self._layout_of(raws[0])
+    def decode(self, raws: Sequence[bytes] | np.ndarray) -> BulkSamples | None:
+        """Stamps and samples of every message, or None: decode these one by one.
+
+        ``raws``: the messages' bytes, or the rows of one (n, length) uint8 array.
+        """
+        if not len(raws):
+            return None
+        lay = self._layout_of(bytes(raws[0]))
         if lay is None:
             return None
-        size = lay.size
-        if any(len(r) != size for r in raws):
+        rows = _rows(raws, lay.size)
+        if rows is None:
             return None
-        rows = np.frombuffer(b"".join(raws), dtype=np.uint8).reshape(len(raws), size)
         for a, b in lay.fixed:
             if not (rows[:, a:b] == rows[0, a:b]).all():
                 return None
         fields = {name: rows[:, off:off + 8].copy().view("<f8").ravel()
                   for name, off in lay.doubles.items()}
-        stamps: list[int | None]
+        stamps = np.zeros(len(raws), dtype=np.int64)
         if lay.has_header:
             sec = rows[:, 4:8].copy().view("<i4").ravel().astype(np.int64)
             nsec = rows[:, 8:12].copy().view("<u4").ravel().astype(np.int64)
-            ns = (sec * 1_000_000_000 + nsec).tolist()
-            stamps = [s if s > 0 else None for s in ns]
-        else:
-            stamps = [None] * len(raws)
+            stamps = sec * 1_000_000_000 + nsec
         return BulkSamples(stamps, self._values(fields, self._options))
 
     def decode_one(self, raw: bytes) -> tuple[int | None, Samples] | None:
@@ -253,8 +258,8 @@ class BulkAdapter:
 def _channel(channel: str, key: str) -> tuple[_BatchValues, _OneValue]:
     """One channel, the field ``key`` as it is."""
 
-    def values(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samples]:
-        return [((channel, v),) for v in f[key].tolist()]
+    def values(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> dict[str, np.ndarray]:
+        return {channel: f[key]}
 
     def value(f: dict[str, float], options: Mapping[str, Any]) -> Samples:
         return ((channel, f[key]),)
@@ -265,8 +270,8 @@ def _channel(channel: str, key: str) -> tuple[_BatchValues, _OneValue]:
 def _swingarm(key: str) -> tuple[_BatchValues, _OneValue]:
     """The swingarm angle from the field ``key`` (adapters.swingarm_angle)."""
 
-    def values(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samples]:
-        return [(("swingarm_angle", swingarm_angle(v, options)),) for v in f[key].tolist()]
+    def values(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> dict[str, np.ndarray]:
+        return {"swingarm_angle": swingarm_angle(f[key], options)}  # type: ignore[arg-type]
 
     def value(f: dict[str, float], options: Mapping[str, Any]) -> Samples:
         return (("swingarm_angle", swingarm_angle(f[key], options)),)
@@ -274,15 +279,14 @@ def _swingarm(key: str) -> tuple[_BatchValues, _OneValue]:
     return values, value
 
 
-def _roll_imu(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samples]:
+def _roll_imu(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> dict[str, np.ndarray]:
     # frames.quaternion_roll and rep103_to_sae_yaw_rate, element by element in the same
     # float operations (math.atan2, not numpy's: the values are bit-identical)
     x, y, z, w = f["qx"], f["qy"], f["qz"], f["qw"]
     num = (2.0 * (w * x + y * z)).tolist()
     den = (1.0 - 2.0 * (x * x + y * y)).tolist()
-    atan2 = math.atan2
-    return [(("roll", atan2(a, b)), ("yaw_rate", -wz))
-            for a, b, wz in zip(num, den, f["wz"].tolist(), strict=True)]
+    roll = np.array(list(map(math.atan2, num, den)))
+    return {"roll": roll, "yaw_rate": -f["wz"]}
 
 
 def _roll_imu_one(f: dict[str, float], options: Mapping[str, Any]) -> Samples:
@@ -290,10 +294,9 @@ def _roll_imu_one(f: dict[str, float], options: Mapping[str, Any]) -> Samples:
             ("yaw_rate", rep103_to_sae_yaw_rate(f["wz"])))
 
 
-def _wrench(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> list[Samples]:
+def _wrench(f: dict[str, np.ndarray], options: Mapping[str, Any]) -> dict[str, np.ndarray]:
     # frames.rep103_to_sae_vector: (x, -y, -z)
-    return [(("fx", x), ("fy", -y), ("fz", -z)) for x, y, z in
-            zip(f["fx"].tolist(), f["fy"].tolist(), f["fz"].tolist(), strict=True)]
+    return {"fx": f["fx"], "fy": -f["fy"], "fz": -f["fz"]}
 
 
 def _wrench_one(f: dict[str, float], options: Mapping[str, Any]) -> Samples:
@@ -382,7 +385,16 @@ def _multiarray_data_start(raw: bytes) -> tuple[str, int, int]:
     return label, start, count
 
 
-def float64_multiarray_rows(raws: Sequence[bytes]) -> MultiArrayRows | None:
+def _rows(raws: Sequence[bytes] | np.ndarray, size: int) -> np.ndarray | None:
+    """The messages as rows of a uint8 array; None if not every one is ``size`` long."""
+    if isinstance(raws, np.ndarray):
+        return raws if raws.shape[1] == size else None
+    if set(map(len, raws)) != {size}:
+        return None
+    return np.frombuffer(b"".join(raws), dtype=np.uint8).reshape(len(raws), size)
+
+
+def float64_multiarray_rows(raws: Sequence[bytes] | np.ndarray) -> MultiArrayRows | None:
     """A batch of std_msgs/Float64MultiArray whose layout is the first one's, in bulk.
 
     chatter_simulate's ground truth (one 50 Hz topic, the same labels every message): the
@@ -390,17 +402,16 @@ def float64_multiarray_rows(raws: Sequence[bytes]) -> MultiArrayRows | None:
     values sit at the same offsets. None (decode these one by one) for anything else: no
     messages, big-endian CDR, another length, another layout, a malformed first message.
     """
-    if not raws or raws[0][:2] != _LE:
+    first = bytes(raws[0]) if len(raws) else b""
+    if first[:2] != _LE:
         return None
-    first = raws[0]
     try:
         label, start, count = _multiarray_data_start(first)
     except (struct.error, ValueError, IndexError):  # UnicodeDecodeError is one
         return None
-    size = len(first)
-    if any(len(r) != size for r in raws):
+    rows = _rows(raws, len(first))
+    if rows is None:
         return None
-    rows = np.frombuffer(b"".join(raws), dtype=np.uint8).reshape(len(raws), size)
     if not (rows[:, :start] == rows[0, :start]).all():
         return None
     return MultiArrayRows(label, rows[:, start:].copy().view("<f8").reshape(len(raws), count))

@@ -1,27 +1,17 @@
 """The offline analysis: the node's inputs, estimator, cycle and health, run on a bag.
 
-Exactly what ``chatter_monitor_node`` runs, in bag time: messages are fed in log-time
-order through :class:`chatter_monitor.inputs.InputDispatcher` (header stamp, else the log
-time as the receive time), and at each cycle instant t_k = t0 + k / rate_hz (t0 the bag's
-first log time, k = 1, 2, ...) the estimator's estimate, the
-:class:`chatter_monitor.online.OnlineAnalyzer` cycle and the
-:class:`chatter_monitor.health.HealthMonitor` level are computed, as the node's timer does.
-A cycle at t_k runs before the messages logged at t_k or later (a replay publishes /clock
-before each message). The topics, types, rate, estimator settings and thresholds all come
-from the node's parameter file. Everything after the estimate (analysis, health, rows, the
-results bag) is :mod:`chatter_monitor.bag.cycle_runner`'s, a block of cycles at a time.
-
-Along the way it keeps what the report needs: one row per cycle, the level changes, the
-raw (high-rate) suspension, wheel-speed and Fz signals for the observed-chatter detector,
-the ground-truth operating point if the bag has one, and the session's setup. It streams:
-a chunk of the bag (:meth:`BagReader.chunks`: the analysed topics' messages cut out, the
-others only counted) or a few thousand messages at a time, never the whole bag. Each
-block's input messages are decoded in bulk from their CDR bytes (:mod:`msg_adapters.cdr`,
-the adapters' values bit for bit; a batch whose layout is not provably fixed is decoded
-message by message). Between two cycle instants each input's messages are fed as one run
-(:meth:`InputDispatcher.feed_run`) where each is provably taken whole, which is what
-feeding them one by one does; otherwise, and for the ground truth and the setup, one by
-one in log-time order, as the node takes them.
+What ``chatter_monitor_node`` runs, in bag time (docs/offline_analysis.md): messages in
+log-time order through :class:`chatter_monitor.inputs.InputDispatcher` (header stamp, else
+the log time as the receive time); at each cycle instant t_k = t0 + k / rate_hz (t0 the
+bag's first log time), before the messages logged at t_k or later, the estimate, then the
+rest of the cycle in :mod:`chatter_monitor.bag.cycle_runner`. Settings come from the node's
+parameter file. It keeps what the report needs (rows, level changes, the raw suspension,
+wheel-speed and Fz signals, the ground truth, the setup) and streams a block at a time (a
+chunk of the bag, :meth:`BagReader.chunks`, else a few thousand messages). A block's input
+messages are decoded in bulk (:mod:`msg_adapters.cdr`, the adapters' values bit for bit)
+and, where each is provably taken whole, fed as one batch per input
+(:meth:`InputDispatcher.feed_columns`), the block's cycles reading the filters' state after
+the last message before each; otherwise one by one, as the node takes them.
 
 A damaged or partial bag is analysed as far as it can be read, and accounted for: per topic
 (:class:`TopicAccount`) the messages its index lists, read, analysed, and skipped by why
@@ -34,7 +24,6 @@ in words everything that keeps the run from being ``complete``.
 
 from __future__ import annotations
 
-import bisect
 import contextlib
 import time
 from array import array
@@ -46,7 +35,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 import yaml
 
-from chatter_monitor.bag.chunk_reader import ChunkReadError
+from chatter_monitor.bag.chunk_reader import ChunkReadError, Messages
 from chatter_monitor.bag.cycle_runner import (
     BlockCycles,
     CycleInput,
@@ -63,7 +52,7 @@ from chatter_monitor.inputs import InputDispatcher
 from chatter_monitor.model import ModelError, load_parameters
 from chatter_monitor.node_config import load_node_config
 from msg_adapters import AdapterError, adapter_for, normalise_type_name
-from msg_adapters.cdr import BulkAdapter, bulk_adapter, float64_multiarray_rows
+from msg_adapters.cdr import BulkAdapter, BulkSamples, bulk_adapter, float64_multiarray_rows
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Iterator
@@ -110,8 +99,6 @@ _KNOWN_PREFIXES = ("/chatter_monitor/",)
 _TYPES = {SETUP_TOPIC: "std_msgs/msg/String",
           GROUND_TRUTH_TOPIC: "std_msgs/msg/Float64MultiArray"}
 
-_PROGRESS_EVERY = 2000  # messages between progress calls
-_STOP_EVERY = 256  # messages between polls of the stop request
 
 
 class Signal(NamedTuple):
@@ -401,9 +388,9 @@ class _SignalTap:
         self.t[name].append(t_ns)
         self.x[name].append(value)
 
-    def extend(self, name: str, t_ns: list[int], values: list[float]) -> None:
-        self.t[name].extend(t_ns)
-        self.x[name].extend(values)
+    def extend(self, name: str, t_ns: NDArray, values: NDArray) -> None:
+        self.t[name].frombytes(t_ns.astype(np.int64).tobytes())
+        self.x[name].frombytes(values.astype(float).tobytes())
 
     def suspension_message(self, msg: Any, log_ns: int) -> None:
         if self.wheel_from_suspension is None:
@@ -414,10 +401,6 @@ class _SignalTap:
             self.wheel_misses += 1
             return
         self.add("wheel_speed", log_ns if stamp is None else stamp, float(w))
-
-    def wheel_sample(self, stamp: int | None, samples: Any, log_ns: int) -> None:
-        """The wheel speed of a suspension message decoded in bulk (suspension_message)."""
-        self.add("wheel_speed", log_ns if stamp is None else stamp, samples[0][1])
 
     def signals(self) -> dict[str, Signal]:
         # views of the typed arrays, not copies: a 30-minute session's are 43 MB, and
@@ -618,15 +601,13 @@ _BLOCK = 4096  # messages read ahead and decoded in bulk per topic
 
 
 class _Batches:
-    """The input messages of a block of the bag, decoded in bulk (msg_adapters.cdr).
+    """The messages of a block of the bag: their log times, the inputs' decoded in bulk.
 
     For each input topic, every message of the block is decoded at once per input it feeds
-    (and, on the suspension topic, for the wheel speed the observed-chatter detector reads;
-    the ground truth too, :meth:`next_ground_truth`):
-    :meth:`columns` gives, per input in the order of ``feeds[topic]`` (the wheel's last),
-    the block's stamps and samples, and :meth:`next` the next message's index in them, or
-    None where the batch was not decodable in bulk (the message is decoded on its own, as
-    the node would, and says what is wrong with it).
+    (and, on the suspension topic, for the wheel speed the observed-chatter detector reads,
+    last; the ground truth too, :meth:`next_ground_truth`): :attr:`bulk` gives them
+    (msg_adapters.cdr), or None where the batch was not decodable in bulk (each message is
+    then decoded on its own, as the node would, and says what is wrong with it).
     """
 
     def __init__(self, feeds: dict[str, tuple[Input, ...]], tap: _SignalTap,
@@ -641,52 +622,34 @@ class _Batches:
             if topic == susp_topic and tap.wheel_from_suspension is not None:
                 self._adapters[topic].append(bulk_adapter(
                     "wheel_speed", inputs[0].type_name, tap.wheel_options))
-        self._columns: dict[str, list[tuple[list[int | None], list[Any]]] | None] = {}
+        self.times: dict[str, NDArray] = {}
+        """topic -> the log times of its messages in the block"""
+        self.bulk: dict[str, list[BulkSamples] | None] = {}
+        """input topic -> per adapter, its messages decoded; None: decode them one by one"""
         self._cursor: dict[str, int] = {}
 
-    def decode(self, block: list[Any]) -> None:
-        """Decode the input messages of ``block`` (in log-time order) in bulk."""
-        raws: dict[str, list[bytes]] = {t: [] for t in self._adapters}
-        if self._gt_topic is not None:
-            raws[self._gt_topic] = []
-        for m in block:
-            if m.topic in raws:
-                raws[m.topic].append(m.raw)
-        if self._gt_topic is not None:
-            gt = float64_multiarray_rows(raws.pop(self._gt_topic))
+    def decode(self, block: Messages) -> None:
+        """Decode the input messages of ``block`` in bulk."""
+        self.times = {t: block.topic_times(t) for t in block.topics}
+        if self._gt_topic in self.times:
+            gt = float64_multiarray_rows(block.topic_raws(self._gt_topic))
             self._gt = None if gt is None else (_labels(gt.label), gt.data.tolist())
             self._gt_cursor = 0
+        self.bulk = {}
         for topic, adapters in self._adapters.items():
             self._cursor[topic] = 0
-            got = [None if a is None else a.decode(raws[topic]) for a in adapters]
-            if not raws[topic] or any(g is None for g in got):
-                self._columns[topic] = None
-                continue
-            self._columns[topic] = [(g.stamps, g.samples) for g in got if g is not None]
+            if topic in self.times:
+                raws = block.topic_raws(topic)
+                got = [None if a is None else a.decode(raws) for a in adapters]
+                self.bulk[topic] = None if None in got else got  # type: ignore[assignment]
 
     def next(self, topic: str) -> int | None:
-        """The next message of ``topic``: its index in :meth:`columns`; None: on its own."""
-        if self._columns.get(topic) is None:
+        """The next message of ``topic``: its index in :attr:`bulk`; None: on its own."""
+        if self.bulk.get(topic) is None:
             return None
         k = self._cursor[topic]
         self._cursor[topic] = k + 1
         return k
-
-    def peek(self, topic: str) -> int | None:
-        """The index :meth:`next` would give, without taking it; None: on its own."""
-        if self._columns.get(topic) is None:
-            return None
-        return self._cursor[topic]
-
-    def skip(self, topic: str, n: int) -> int:
-        """Take the next ``n`` messages of ``topic`` (decoded in bulk); the first's index."""
-        k = self._cursor[topic]
-        self._cursor[topic] = k + n
-        return k
-
-    def columns(self, topic: str) -> list[tuple[list[int | None], list[Any]]]:
-        """Per input of ``topic``: the block's header stamps and samples (:meth:`next`)."""
-        return self._columns[topic] or []
 
     def next_ground_truth(self) -> tuple[tuple[str, ...], list[float]] | None:
         """The next ground-truth message's labels and data; None: decode it on its own."""
@@ -698,7 +661,7 @@ class _Batches:
 
 
 def _blocks(bag: BagReader, topics: set[str]
-            ) -> Iterator[tuple[list[BagMessage], dict[str, NDArray]]]:
+            ) -> Iterator[tuple[Messages, dict[str, NDArray]]]:
     """The bag in blocks, in log-time order: (messages, other topics' log times).
 
     An intact MCAP bag a chunk at a time (:meth:`BagReader.chunks`): the messages of
@@ -721,7 +684,7 @@ def _blocks(bag: BagReader, topics: set[str]
     if given:  # skip what the last chunk read gave at its last log time
         messages = _after(messages, start_ns, given)
     while block := list(islice(messages, _BLOCK)):
-        yield block, {}
+        yield Messages.of(block), {}
 
 
 def _after(messages: Iterator[BagMessage], t_ns: int | None,
@@ -745,12 +708,11 @@ def run_session(
     """Analyse one bag as the node would have, live.
 
     ``sink`` makes the :class:`CycleSink` told about every cycle (the results bag).
-    ``progress(n)`` is called with the number of
-    messages read so far, every few thousand; ``stop()`` is polled every few hundred and,
-    when it returns a signal number, the run stops there (``interrupted``). BagInputError
-    if the bag cannot be used (nothing analysed); a damaged bag is analysed as far as it
-    can be read, an input missing from it is reported (the cycles run without it), and the
-    run's ``problems``, ``skipped`` and ``accounts`` say what was not analysed.
+    ``progress(n)`` is called with the number of messages read so far and ``stop()`` polled
+    once a block; when it returns a signal number the run stops there (``interrupted``).
+    BagInputError if the bag cannot be used (nothing analysed); a damaged bag is analysed as
+    far as it can be read, an input missing from it is reported (the cycles run without
+    it), and the run's ``problems``, ``skipped`` and ``accounts`` say what was not analysed.
     """
     wall0 = time.perf_counter()
     config = settings.config
@@ -791,17 +753,24 @@ def run_session(
                 tally.bad(m.topic, m.log_time_ns, str(err))
                 return None
 
-        def do_cycle(t_ns: int) -> None:
-            # the reading side of the node's cycle; the rest runs in ``cycles``
-            estimate = estimator.estimate(t_ns)
-            cycles.cycle(CycleInput(t_ns, estimate, dispatcher.ages(estimate), InputCounts(
-                dict(dispatcher.received), dict(dispatcher.unreadable),
-                dict(dispatcher.rejected), estimator.resets,
-                estimator.rejected_out_of_order)))
+        def do_cycle(t_ns: int, held: Any = None, arrived: dict[str, int] | None = None,
+                     received: dict[str, int] | None = None) -> None:
+            """The reading side of the node's cycle (the rest runs in ``cycles``).
+
+            From the estimator and the dispatcher as they are, or from the filters'
+            ``held`` state, the inputs' ``arrived`` times and ``received`` counts then.
+            """
+            estimate = estimator.estimate(t_ns, held)
+            cycles.cycle(CycleInput(t_ns, estimate, dispatcher.ages(estimate, arrived),
+                                    InputCounts(received or dict(dispatcher.received),
+                                                dict(dispatcher.unreadable),
+                                                dict(dispatcher.rejected), estimator.resets,
+                                                estimator.rejected_out_of_order)))
 
         batches = _Batches(feeds, tap, susp_topic,
                            GROUND_TRUTH_TOPIC if uses.get(GROUND_TRUTH_TOPIC) == "ground truth"
                            else None)
+
         def one(m: BagMessage) -> None:
             """Read one message as the node takes it (the message-by-message path)."""
             nonlocal gt_labels
@@ -826,13 +795,12 @@ def run_session(
             msg = None
             if at is None and (msg := decoded_alone(m)) is None:  # not decoded in bulk
                 return
-            columns = batches.columns(topic) if at is not None else []
+            decoded = batches.bulk[topic] if at is not None else None
             for k, inp in enumerate(feeds.get(topic, ())):
-                if at is None:
+                if decoded is None:
                     fed = dispatcher.feed(inp.role, msg, t_ns)
                 else:
-                    stamps, samples = columns[k]
-                    fed = dispatcher.feed_samples(inp, stamps[at], samples[at], t_ns)
+                    fed = dispatcher.feed_samples(inp, *decoded[k].sample(at), t_ns)
                 if fed.note:
                     run.notes.append(fed.note)
                 if fed.error and dispatcher.unreadable[inp.role] == 1:
@@ -842,113 +810,88 @@ def run_session(
                         if channel in tap.units:
                             tap.add(channel, fed.stamp_ns, value)
             if topic == susp_topic:
-                if at is None:
+                if decoded is None:
                     tap.suspension_message(msg, t_ns)
                 elif tap.wheel_from_suspension is not None:
-                    stamps, samples = columns[-1]
-                    tap.wheel_sample(stamps[at], samples[at], t_ns)
+                    stamp, samples = decoded[-1].sample(at)
+                    tap.add("wheel_speed", t_ns if stamp is None else stamp, samples[0][1])
 
-        def in_bulk(by_topic: dict[str, list[BagMessage]]) -> bool:
-            """Feed a stretch between two cycles at once where each message is taken whole.
+        def in_bulk(block: Messages) -> bool:
+            """Feed the block's inputs at once and run its cycles from the filters' traces.
 
-            The inputs' messages of the stretch, a run per input (:meth:`InputDispatcher.
-            feed_run`: what feeding them one by one does, when each is provably taken); any
-            other message of it on its own. False, having read nothing, where a message
-            is not provably taken (the stretch is then read message by message).
+            Each input's messages as one batch (:meth:`InputDispatcher.feed_columns`: what
+            feeding them one by one does, when each is provably taken); the cycles up to the
+            block's last message from the state the messages before each left (the estimate
+            of the filters' value and rate after the last message logged before it); the
+            other messages (setup, ground truth) on their own. False, having read nothing,
+            where a message is not provably taken (the block is read message by message).
             """
-            runs = []
-            for topic, ms in by_topic.items():
-                if topic not in feeds:
+            nonlocal next_cycle
+            batch = []
+            for topic, inputs in feeds.items():
+                receive = batches.times.get(topic)
+                if receive is None:
                     continue
-                at = batches.peek(topic)
-                if at is None:
+                decoded = batches.bulk[topic]
+                if decoded is None or not all(dispatcher.takes_columns(inp, d, receive)
+                                              for inp, d in zip(inputs, decoded, strict=False)):
                     return False
-                receive = [m.log_time_ns for m in ms]
-                columns = batches.columns(topic)
-                for k, inp in enumerate(feeds[topic]):
-                    stamps, samples = columns[k]
-                    stamps, samples = stamps[at:at + len(ms)], samples[at:at + len(ms)]
-                    taken = dispatcher.run_of(inp, stamps, samples, receive)
-                    if taken is None:
-                        return False
-                    runs.append((inp, stamps, taken, receive))
-            for inp, stamps, taken, receive in runs:
-                dispatcher.feed_run(inp, stamps, taken, receive)
-                for channel, values in taken:
+                batch += [(inp, d, receive) for inp, d in zip(inputs, decoded, strict=False)]
+            held, arrived = estimator.held(), dict(dispatcher.received_ns)
+            received = dict(dispatcher.received)
+            last_ns = int(block.times[-1])
+            instants = np.arange(next_cycle, last_ns + 1, period_ns, dtype=np.int64)
+            next_cycle += instants.size * period_ns
+            changes = []  # per input: its messages before each instant, the last one's state
+            for inp, d, receive in batch:
+                traces = dispatcher.feed_columns(inp, d, receive)
+                for channel, values in d.columns.items():
                     if channel in tap.units:
-                        tap.extend(channel, stamps, values)
-            for topic, ms in by_topic.items():
+                        tap.extend(channel, d.stamps, values)
+                before = np.searchsorted(receive, instants)
+                last = np.maximum(before - 1, 0)
+                changes.append((inp.role, before.tolist(), receive[last].tolist(),
+                                d.stamps[last].tolist(), [(c, v[last].tolist(), r[last].tolist())
+                                                          for c, (v, r) in traces.items()]))
+            if susp_topic in batches.times and tap.wheel_from_suspension is not None:
+                wheel = batches.bulk[susp_topic][-1]  # type: ignore[index]
+                receive = batches.times[susp_topic]
+                tap.extend("wheel_speed", np.where(wheel.stamps > 0, wheel.stamps, receive),
+                           wheel.columns["wheel_speed"])
+            for k, t_ns in enumerate(instants.tolist()):
+                state, got, counts = dict(held), dict(arrived), dict(received)
+                for role, before, receive, stamps, channels in changes:
+                    counts[role] += before[k]
+                    if before[k]:
+                        got[role] = receive[k]
+                        for channel, values, rates in channels:
+                            state[channel] = (values[k], rates[k], stamps[k])
+                do_cycle(t_ns, state, got, counts)
+            for topic in batches.times:
                 if topic not in feeds:
-                    for m in ms:
+                    for m in block.topic_messages(topic):
                         one(m)
-                    continue
-                at = batches.skip(topic, len(ms))
-                if topic == susp_topic and tap.wheel_from_suspension is not None:
-                    stamps, samples = batches.columns(topic)[-1]
-                    for k, m in enumerate(ms, start=at):
-                        tap.wheel_sample(stamps[k], samples[k], m.log_time_ns)
             return True
 
-        stopped = False
-        polls, next_poll = 0, 0
         for block, others in _blocks(bag, decode):
+            if stop is not None and (signum := stop()):
+                run.interrupted, run.stopped_at_ns = signum, last_log
+                break
             batches.decode(block)
-            times = [m.log_time_ns for m in block]
-            stop_ns = None  # log time of the first message not read, when stopped
-            i, n = 0, len(block)
-            while i < n:
-                if stop is not None and polls >= next_poll:
-                    next_poll = polls + _STOP_EVERY
-                    if signum := stop():
-                        run.interrupted, stop_ns = signum, times[i]
-                        stopped = True
-                        break
-                while next_cycle <= times[i]:
-                    do_cycle(next_cycle)
-                    next_cycle += period_ns
-                # the stretch up to the next cycle (and the next poll of the stop request)
-                j = bisect.bisect_left(times, next_cycle, i)
-                if stop is not None:
-                    j = min(j, i + max(1, next_poll - polls))
-                by_topic: dict[str, list[BagMessage]] = {}
-                for m in block[i:j]:
-                    if m.topic in by_topic:
-                        by_topic[m.topic].append(m)
-                    else:
-                        by_topic[m.topic] = [m]
-                for topic, ms in by_topic.items():
-                    if topic in counts:
-                        counts[topic] += len(ms)
-                    else:
-                        counts[topic] = len(ms)
-                        first[topic] = ms[0].log_time_ns
-                    lasts[topic] = ms[-1].log_time_ns
-                if j - i < 2 or not in_bulk(by_topic):
-                    for m in block[i:j]:
-                        one(m)
-                before = n_read
-                n_read += j - i
-                polls += j - i
-                last_log = times[j - 1]
-                if progress is not None and n_read // _PROGRESS_EVERY > before // _PROGRESS_EVERY:
-                    progress(n_read)
-                i = j
-            for topic, times in others.items():  # the topics counted, not parsed
-                if stop_ns is not None:
-                    times = times[:int(np.searchsorted(times, stop_ns))]
-                if not times.size:
-                    continue
+            if len(block) and not in_bulk(block):
+                for m in block:
+                    while next_cycle <= m.log_time_ns:
+                        do_cycle(next_cycle)
+                        next_cycle += period_ns
+                    one(m)
+            for topic, times in [*batches.times.items(), *others.items()]:
                 n_read += times.size
                 last_log = max(last_log, int(times[-1]))
-                if topic in counts:
-                    counts[topic] += times.size
-                else:
-                    counts[topic] = times.size
-                    first[topic] = int(times[0])
+                counts[topic] = counts.get(topic, 0) + times.size
+                first.setdefault(topic, int(times[0]))
                 lasts[topic] = int(times[-1])
-            if stopped:
-                run.stopped_at_ns = last_log
-                break
+            if progress is not None:
+                progress(n_read)
         while next_cycle <= last_log:  # up to the last message read
             do_cycle(next_cycle)
             next_cycle += period_ns
