@@ -1,26 +1,13 @@
 """The bag analysis: ``chatter_analyze BAG`` against reading the bag with rosbags alone.
 
-The sessions: 30 minutes and 1 minute, tiled from the bundled ``braking_turn_chatter``
-(11.5 s, the bundled sensor rates: speed 100 Hz, IMU 200 Hz, suspension and tyre force
-500 Hz, ground truth 500 and 50 Hz) with shifted stamps, zstd MCAP like the bundled bags
-(:mod:`bench.longbag`; made once, cached under ``out/bench/bags/``):
-simulating 30 minutes of the nonlinear model would take hours.
-
-Each command runs in a fresh process, one after the other in the same run:
-
-- the floor: :mod:`bench.bagread`, reading and deserialising every message
-  with rosbags, keeping nothing;
-- ``chatter_analyze BAG --out DIR`` (``python -m chatter_monitor.cli.analyze``): the whole
-  command, report, figures and results bag included.
-
-``bag_ratio_to_rosbags_read`` is the analysis's wall time over the bare read's (both whole
-processes, start-up included), on the 30-minute session; ``bag_realtime_factor`` the session's
-duration over the analysis's wall time; ``bag_memory_ratio_30_to_1`` the analysis's peak
-resident set on the 30-minute session over the 1-minute one's, and
-``bag_memory_ratio_to_rosbags_read`` over the bare read's: the VmHWM of the command's
-processes as polled from /proc while they run, summed (``Measured.tree_peak_kb``; the
-analysis runs in one).
-``--quick`` uses 24 s and 12 s sessions.
+The sessions: 30 minutes and 1 minute tiled from the bundled ``braking_turn_chatter``
+(:mod:`bench.longbag`; cached under ``out/bench/bags/``). Each command runs in a fresh
+process, one after the other in the same run: the floor, :mod:`bench.bagread` (reading and
+deserialising every message with rosbags, keeping nothing), and the whole
+``chatter_analyze BAG --out DIR``, report, figures and results bag included. Wall times are
+whole processes, start-up included; peak memory is the VmHWM of the command's processes as
+polled from /proc while they run, summed (``Measured.tree_peak_kb``). ``--quick`` uses 24 s
+and 12 s sessions.
 """
 
 from __future__ import annotations

@@ -1,19 +1,13 @@
 """Long sessions for the bag benchmark: a simulated bag tiled end to end, stamps shifted.
 
-Simulating the nonlinear model for 30 minutes would take hours (~10 s per simulated
-second), so a long session is made from a bundled one (``bags/braking_turn_chatter``,
-11.5 s): its messages are repeated, copy after copy, each copy's log times and header
-stamps shifted by the tile period (the source's span rounded up to a multiple of 20 ms,
-the common period of every sensor, plus 20 ms), until the wanted duration. The rates,
-types, sizes and content of the messages are the bundled bag's; at each seam the
-signals jump back to the start of the manoeuvre (the estimator sees a step, as it would
-after a gap). ``/session/setup`` (one message) is kept once, at the start.
-
-Stamps are patched in the raw CDR (the header stamp is the first field of every stamped
-message: bytes 4-12, after the encapsulation header), nothing is re-serialised; the bag
-is written with rosbags, zstd-compressed MCAP chunks as the bundled bags, streamed (the
-source is held in memory, the output is not). The result is cached under
-``out/bench/bags/`` (gitignored) with a stamp naming its source, so later runs reuse it.
+Simulating the nonlinear model for 30 minutes would take hours, so a long session repeats a
+bundled one's messages (``bags/braking_turn_chatter``), each copy's log times and header
+stamps shifted by the tile period (the source's span rounded up to a multiple of 20 ms, the
+common period of every sensor, plus 20 ms); at each seam the signals jump back to the start
+of the manoeuvre. ``/session/setup`` is kept once, at the start. Stamps are patched in the
+raw CDR (bytes 4-12: the header stamp, after the encapsulation header), nothing is
+re-serialised; the bag is written with rosbags as zstd MCAP, streamed, and cached under
+``out/bench/bags/`` with a stamp naming its source.
 """
 
 from __future__ import annotations

@@ -1,19 +1,13 @@
 """The operating-point estimator: each input's slow part, its age, and quasistatic checks.
 
-Between the message adapters and the model. Each channel is low-passed by a cascade of
-first-order sections on the samples' own time stamps (irregular rates are fine): four
-sections at 2 Hz attenuate the 17-22 Hz chatter band by more than 70 dB, so chatter does
-not leak into the operating point (paper section 2.4: frozen-time eigenvalues take the slow
-part alone), for a group delay of about 0.3 s. Frozen-time eigenvalues hold where the
-operating point varies slowly against the mode (Rosenbrock, paper section 2.4): each
-channel's filtered rate of change over ``quasistatic_horizon`` must stay below
-``quasistatic_tolerance`` of its scale.
-
-Time is the caller's clock (ns): bag time offline, the node's clock online. Time going back
-(a bag looping, a replay restarted) restarts the estimator once per jump, on a sample
-stamped well before its channel's last one or (:meth:`OperatingPointEstimator.follow_clock`)
-on the clock going back past the samples held; samples left over from before the jump are
-dropped (docs/failures.md). No ROS here.
+Each channel is low-passed by a cascade of first-order sections on the samples' own time
+stamps (irregular rates are fine), so that chatter does not leak into the operating point
+(paper section 2.4: frozen-time eigenvalues take the slow part alone; the defaults'
+attenuation and delay: docs/node.md). The operating point is quasistatic (Rosenbrock, paper
+section 2.4) while each channel's filtered rate of change over ``quasistatic_horizon`` stays
+below ``quasistatic_tolerance`` of its scale. Time is the caller's clock (ns); time going
+back restarts the estimator once per jump (docs/failures.md;
+:meth:`OperatingPointEstimator.follow_clock`). No ROS here.
 """
 
 from __future__ import annotations

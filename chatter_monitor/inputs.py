@@ -1,19 +1,15 @@
 """Per-message input dispatch, shared by the live node and the offline bag analysis.
 
-One place turns an input message into estimator samples: the node's parameter file names
-each input's topic, message type and adapter options; :class:`InputDispatcher` calls the
-adapter (:func:`msg_adapters.adapter_for`, or :mod:`msg_adapters.cdr` on the serialised
-bytes, bit for bit the same values), splits its value into the estimator's channels and
-feeds them, stamped with the header stamp or, without one, the receive time (the node: its
-clock; a bag: the log time). The node's callbacks and the bag pipeline call the same
-methods, so live and offline cannot treat a message differently.
-
-It says how old each input is (:meth:`InputDispatcher.ages`, by role) for
-:class:`chatter_monitor.health.HealthMonitor`: its last sample's age by stamp, never younger
-than the time since it arrived (a clock running fast still goes stale), and what went wrong
-per input (:meth:`InputDispatcher.problem`). A message is taken or refused whole: one
-non-finite value refuses all of its values, so a broken sensor makes its input stale
-rather than leaving one channel frozen. No ROS here.
+:class:`InputDispatcher` turns an input message into estimator samples: the adapter the
+node's parameter file names (:func:`msg_adapters.adapter_for`, or :mod:`msg_adapters.cdr` on
+the serialised bytes, bit for bit the same values), its value split into the estimator's
+channels, stamped with the header stamp or, without one, the receive time. The node's
+callbacks and the bag pipeline call the same methods, so live and offline cannot treat a
+message differently. For the health monitor it says each input's age by role
+(:meth:`InputDispatcher.ages`: never younger than the time since it arrived, so a clock
+running fast still goes stale) and what went wrong (:meth:`InputDispatcher.problem`). A
+message is taken or refused whole, so a broken sensor makes its input stale rather than
+leaving one channel frozen. No ROS here.
 
 >>> from chatter_monitor.node_config import load_node_config
 >>> dispatcher = InputDispatcher(load_node_config())

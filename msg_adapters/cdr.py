@@ -1,19 +1,16 @@
 """The input adapters in bulk, straight from CDR bytes: numpy over fixed-layout messages.
 
-Every message of an input topic has the same frame_id length (and, for a JointState, the
-same joint names), so each value sits at the same byte offset in every message.
 :func:`bulk_adapter` gives, for a (role, message type) of :mod:`msg_adapters.adapters`, a
-:class:`BulkAdapter` whose :meth:`~BulkAdapter.decode` takes a batch of raw CDR messages of
-one topic (the stamps and each channel's values, by column) and
-:meth:`~BulkAdapter.decode_one` one message (the node's raw subscriptions). Both give what
-the per-message adapter and :func:`msg_adapters.adapters.channel_samples` give, computed
-with the same float operations, so that the values are bit-identical.
+:class:`BulkAdapter`: :meth:`~BulkAdapter.decode` takes a batch of raw CDR messages of one
+topic (the stamps and each channel's values, by column), :meth:`~BulkAdapter.decode_one` one
+message (the node's raw subscriptions). Both give the per-message adapters' values bit for
+bit (the same float operations).
 
 A batch is decoded in bulk only when its layout is provably fixed: little-endian CDR, every
 message of the same length, and every length and count field (and every joint name) equal
-to the first message's, whose layout is parsed field by field. Anything else (a different
-frame_id length, a truncated message, another joint list, a missing joint) returns None and
-the caller decodes message by message, where the per-message path says what is wrong.
+to the first message's, whose layout is parsed field by field; each value then sits at the
+same byte offset in every message. Anything else returns None and the caller decodes
+message by message, where the per-message path says what is wrong.
 
 CDR (OMG XCDR1, as rmw serialises ROS 2 messages): a 4-byte encapsulation header (0x00 0x01
 for little-endian), then the fields in order, each aligned to its size relative to the end

@@ -1,17 +1,11 @@
 """Observed chatter: the 17-22 Hz band power of the raw signals, and an onset detector.
 
 What the data show, to set against what the model predicted (the method:
-docs/offline_analysis.md, "Observed chatter"). Each signal is resampled evenly at its own
-median rate, band-passed (Butterworth, forward and backward: zero phase) and its RMS
-taken over a sliding window (the envelope: sqrt(2) times that RMS, NaN over gaps). A
-signal chatters where the envelope stays above ``threshold_ratio`` times its quiet level
-for ``min_duration_s`` without dying out (else: a transient); the session, where
-``min_signals`` do. The growth of the first interval is fitted
-(:func:`chatter_monitor.model.simulate.fit_oscillation`): the observed frequency and
-growth rate, against the driveline mode's. No ROS here.
-
-The envelope is computed a block of the grid at a time (:class:`_Envelope`) and only its
-decimation to ``envelope_rate_hz`` is kept, so memory does not grow with the session.
+docs/offline_analysis.md, "Observed chatter"); the growth of the first interval is fitted
+(:func:`chatter_monitor.model.simulate.fit_oscillation`) against the driveline mode's. The
+envelope is computed a block of the grid at a time (:class:`_Envelope`) and only its
+decimation to ``envelope_rate_hz`` is kept, so memory does not grow with the session. No ROS
+here.
 """
 
 from __future__ import annotations

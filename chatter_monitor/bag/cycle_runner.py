@@ -1,15 +1,12 @@
 """The analysis cycles of a bag, a block at a time: the model on arrays, the node's state after.
 
-The pipeline (:mod:`chatter_monitor.bag.pipeline`) hands each cycle's estimate, the inputs'
-ages and their message counts (:class:`CycleInput`) to :class:`BlockCycles`, which does the
-rest of the node's cycle for a block of them at once (docs/offline_analysis.md): the model
-on arrays (every analysable point's modes; the critical speed by the full search on a
-sample of them, by a secant from interpolated guesses between; every root refined to
-rounding); a pass in cycle order for what :class:`chatter_monitor.online.OnlineAnalyzer`
-carries from one cycle to the next (its warm start, the risk's band, a cycle the arrays
-cannot answer as the node would run on the node's path); then
-:class:`chatter_monitor.health.HealthMonitor`, the rows, the level changes and the
-results bag (a :class:`CycleSink`).
+:class:`BlockCycles` takes each cycle's :class:`CycleInput` from the pipeline and does the
+rest of the node's cycle for a block of them (docs/offline_analysis.md): every analysable
+point's modes on arrays, the critical speed by the full search on a sample of them and by a
+secant from interpolated guesses between; a pass in cycle order for what
+:class:`chatter_monitor.online.OnlineAnalyzer` carries from one cycle to the next (a cycle
+the arrays cannot answer as the node would runs on the node's path); then the health
+monitor, the rows, the level changes and the results bag (a :class:`CycleSink`).
 
 The figures are the node's to rounding, but for the critical speed: the node stops its
 search within a few 1e-9 m/s of the root (1e-6 m/s for a root its full search refines),

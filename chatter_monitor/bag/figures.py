@@ -1,17 +1,10 @@
 """The report's figures, PNG, drawn with matplotlib's ``Figure`` (no pyplot, no display).
 
-- ``modes.png``: the driveline and rear hop modes along the session (cf. the paper's Fig 5):
-  frequencies, real parts and damping ratios, over the operating point, with the level
-  shaded behind;
-- ``critical_speed.png``: the critical speed against roll (cf. Fig 11), with the speed the
-  bike rode at;
-- ``observed_chatter.png``: the observed 17-22 Hz band power of each signal (dB re its quiet
-  level) with the predicted unstable intervals shaded and the observed ones marked.
-
-A long session has more points than the figures have pixels: a line against time is
-drawn from each pixel column's first, lowest, highest and last point (:func:`_line`), a
-scatter from the points that show (:func:`_scatter`), so that what a figure holds while
-it is drawn does not grow with the session, and it looks the same (no peak lost).
+``modes.png``, ``critical_speed.png`` and ``observed_chatter.png``, as docs/offline_analysis.md
+lists them. A long session has more points than the figures have pixels: a line against time
+is drawn from each pixel column's first, lowest, highest and last point (:func:`_line`), a
+scatter from the points that show (:func:`_scatter`), so that what a figure holds while it is
+drawn does not grow with the session, and it looks the same (no peak lost).
 """
 
 from __future__ import annotations

@@ -1,25 +1,16 @@
 """The offline analysis: the node's inputs, estimator, cycle and health, run on a bag.
 
-What ``chatter_monitor_node`` runs, in bag time (docs/offline_analysis.md): messages in
-log-time order through :class:`chatter_monitor.inputs.InputDispatcher` (header stamp, else
-the log time as the receive time); at each cycle instant t_k = t0 + k / rate_hz (t0 the
-bag's first log time), before the messages logged at t_k or later, the estimate, then the
-rest of the cycle in :mod:`chatter_monitor.bag.cycle_runner`. Settings come from the node's
-parameter file. It keeps what the report needs (rows, level changes, the raw suspension,
-wheel-speed and Fz signals, the ground truth, the setup) and streams a block at a time (a
-chunk of the bag, :meth:`BagReader.chunks`, else a few thousand messages). A block's input
-messages are decoded in bulk (:mod:`msg_adapters.cdr`, the adapters' values bit for bit)
-and, where each is provably taken whole, fed as one batch per input
-(:meth:`InputDispatcher.feed_columns`), the block's cycles reading the filters' state after
-the last message before each; otherwise one by one, as the node takes them.
+What ``chatter_monitor_node`` runs, in bag time, as docs/offline_analysis.md says: messages in
+log-time order through :class:`chatter_monitor.inputs.InputDispatcher`, the estimate at each
+cycle instant before the messages logged at it or later, the rest of the cycle in
+:mod:`chatter_monitor.bag.cycle_runner`. A block of the bag (a chunk,
+:meth:`BagReader.chunks`, else a few thousand messages) is decoded in bulk
+(:mod:`msg_adapters.cdr`) and, where each message is provably taken whole, fed as one batch
+per input (:meth:`InputDispatcher.feed_columns`); otherwise one by one, as the node takes them.
 
-A damaged or partial bag is analysed as far as it can be read, and accounted for: per topic
-(:class:`TopicAccount`) the messages its index lists, read, analysed, and skipped by why
-(lost in damaged or cut-off storage, undecodable, of a topic the analysis does not use, not
-read because the run was stopped), so that analysed plus skipped is what the index lists;
-each skipped stretch with its time range (:class:`Skipped`); an input whose topic is
-missing (or of another type) runs as the node would without it (STALE). ``problems`` says
-in words everything that keeps the run from being ``complete``.
+A damaged or partial bag is analysed as far as it can be read, and accounted for per topic
+(:class:`TopicAccount`: analysed plus skipped is what the index lists) and per skipped
+stretch (:class:`Skipped`); ``problems`` says in words what keeps the run from ``complete``.
 """
 
 from __future__ import annotations
