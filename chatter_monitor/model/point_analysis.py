@@ -66,7 +66,7 @@ __all__ = [
 ]
 
 CLEARLY_STABLE = 1e-6
-"""The full search's shortcut (AnalysedPoint.clearly_stable_at): how far left of the
+"""The full search's shortcut (AnalysedPoint.real_parts_unless_stable): how far left of the
 imaginary axis, relative to the largest eigenvalue, every eigenvalue must lie."""
 
 
@@ -225,23 +225,17 @@ class AnalysedPoint:
         return out.reshape(np.shape(speeds))
 
     def real_parts_unless_stable(self, speeds: NDArray) -> NDArray | None:
-        """:meth:`real_parts_at`, or None where :meth:`clearly_stable_at` (eigenvalues once)."""
+        """:meth:`real_parts_at`, or None where every mode is clearly stable (the shortcut).
+
+        Judged at every solvable speed on the eigenvalues alone (``CLEARLY_STABLE``, far above
+        rounding: the labelled search would say ``stable_throughout``); never if none solves
+        or a matrix is not finite.
+        """
         v, rows, kin, matrices = self._grid_matrices(speeds)
         w = _eigenvalues(matrices)
         if w is not None and clearly_stable(w).all():
             return None
         return self._real_parts(speeds, v, rows, kin, matrices, w)
-
-    def clearly_stable_at(self, speeds: NDArray) -> bool:
-        """Every mode clearly stable at every solvable speed of ``speeds`` (the shortcut).
-
-        Judged on the stacked eigenvalues alone (no labels): every one left of the axis by
-        ``CLEARLY_STABLE`` of its matrix's largest, orders of magnitude above rounding, so
-        the labelled search would say ``stable_throughout``. False when no speed can be
-        solved or a matrix is not finite.
-        """
-        w = _eigenvalues(self._grid_matrices(speeds)[3])
-        return w is not None and bool(clearly_stable(w).all())
 
     def _grid_matrices(self, speeds: NDArray,
                        ) -> tuple[NDArray, NDArray | None, Kinematic, NDArray | None]:

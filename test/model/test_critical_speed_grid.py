@@ -227,10 +227,11 @@ def test_the_clearly_stable_shortcut_gives_the_labelled_search_s_answer(
         model = PointModel(p)
         point = model.analyse(op)
         theirs = _scalar_full_search(point.real_part_at, speed_range, op.speed)
+        clearly_stable = point.real_parts_unless_stable(speeds) is None
         labelled.clear()
         mine, _ = warm_critical_speed(model, point, speed_range, stable_before=True)
         _assert_same(mine, theirs)
-        if point.clearly_stable_at(speeds):
+        if clearly_stable:
             shortcuts += 1
             assert labelled == []  # the 30 labelled eigen-analyses were not done
             real = point.real_parts_at(speeds)
@@ -250,7 +251,7 @@ def test_the_shortcut_keeps_a_margin_off_the_axis(params, region):
     assert crit.crossing is Crossing.FOUND
     speed_range = (5.0, crit.speed - 1e-6)
     assert -1e-4 < point.real_part_at(speed_range[1]) < 0.0
-    assert not point.clearly_stable_at(np.linspace(*speed_range, SAMPLES))
+    assert point.real_parts_unless_stable(np.linspace(*speed_range, SAMPLES)) is not None
     mine, _ = warm_critical_speed(model, point, speed_range, stable_before=True)
     _assert_same(mine, _scalar_full_search(point.real_part_at, speed_range, point.op.speed))
     assert mine.crossing is Crossing.STABLE_THROUGHOUT
