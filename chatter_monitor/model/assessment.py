@@ -44,7 +44,6 @@ class Assessment:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form: the point report's keys plus the analyses' (SI units)."""
         out = self.report.to_dict()
-        scaled = self.sensitivity.scaled()
         out.update({
             "routh_hurwitz_stable": self.routh_hurwitz_stable,
             "critical_speed": self.critical.speed,
@@ -53,7 +52,7 @@ class Assessment:
                 "speed_range": list(self.critical.speed_range),
             },
             "speed_margin": self.critical.speed_margin,
-            "sensitivities": dict(sorted(scaled.items(), key=lambda kv: -abs(kv[1]))),
+            "sensitivities": {s.name: s.scaled for s in self.sensitivity.largest()},
             "energy": {
                 "phase_x_deg": self.energy.phase_x_deg,
                 "phase_y_deg": self.energy.phase_y_deg,

@@ -85,15 +85,6 @@ class ParameterSensitivity:
         """|tau| Im(d lambda / d tau) / 2 pi: frequency change per fractional change (Hz)."""
         return abs(self.value) * float(self.derivative.imag) / (2.0 * math.pi)
 
-    @property
-    def stabilising_direction(self) -> int:
-        """-1: decrease the parameter to stabilise; +1: increase it; 0: no first-order effect.
-
-        From the derivative's sign, so defined also where the value is zero.
-        """
-        d = self.real_derivative
-        return 0 if d == 0.0 else (-1 if d > 0.0 else 1)
-
 
 @dataclass(frozen=True)
 class DrivelineSensitivity:
@@ -117,15 +108,6 @@ class DrivelineSensitivity:
         """The ``n`` (default all) largest scaled sensitivities by magnitude, largest first."""
         ranked = sorted(self.parameters.values(), key=lambda s: abs(s.scaled), reverse=True)
         return ranked if n is None else ranked[:n]
-
-    def stabilising(self, n: int | None = None) -> list[tuple[str, int, float]]:
-        """The ``n`` most effective stabilising changes, largest first: (name, direction, gain).
-
-        ``gain`` = |scaled|, the decrease of Re(lambda) (1/s) per unit fractional change in
-        ``direction``; parameters without a first-order effect are left out.
-        """
-        return [(s.name, s.stabilising_direction, abs(s.scaled))
-                for s in self.largest(n) if s.stabilising_direction != 0 and s.scaled != 0.0]
 
 
 def state_matrix(op: OperatingPoint, p: MotorcycleParameters) -> NDArray:

@@ -165,14 +165,10 @@ def test_parameters_that_do_not_reach_a_measured_state():
 
 def test_sorted_helpers(critical):
     _, sens = critical
-    scaled = sens.scaled()
     ranked = sens.largest()
     magnitudes = [abs(s.scaled) for s in ranked]
     assert magnitudes == sorted(magnitudes, reverse=True)
     assert [s.name for s in sens.largest(5)] == [s.name for s in ranked[:5]]
-    for name, direction, gain in sens.stabilising():
-        assert direction == sens.parameters[name].stabilising_direction == -np.sign(scaled[name])
-        assert gain == abs(scaled[name])
 
 
 # --- the paper's findings (section 3.4, Fig 7) at the region's crossing ----------------------
@@ -198,8 +194,6 @@ def test_paper_signs_at_the_crossing(critical):
     assert s["m_wh"] < 0.0
     # suspension damping stabilises
     assert s["c_s"] < 0.0
-    directions = [sens.parameters[n].stabilising_direction for n in ("k_c", "r_c", "J_why", "c_s")]
-    assert directions == [1, 1, -1, 1]
 
 
 def test_frequency_parameters_dominate(critical):
