@@ -176,7 +176,6 @@ class OnlineAnalyzer:
             return CycleResult(status, reason)
         self._point = point
         report = point.report  # built on first use
-        drive = point  # the driveline figures, as report.modes.driveline gives them
         try:
             crit, self._slope = warm_critical_speed(
                 self._model, point, self.speed_range, guess=self._warm.guess(self._cycles),
@@ -186,15 +185,15 @@ class OnlineAnalyzer:
             self._slope = None
             return CycleResult("solver_failed", f"critical speed search: {err}")
         self._warm.remember(self._cycles, crit.crossing, crit.speed)
-        risk = self._risk(point, drive.real_part)
+        risk = self._risk(point, point.real_part)
         status, reason = "ok", ""
         if not estimate.quasistatic:
             status = "not_quasistatic"
             reason = (f"{estimate.fastest} changes by {100 * estimate.relative_change:.0f} % "
                       "over the quasistatic horizon: the frozen-time verdict may not hold")
         return CycleResult(
-            status=status, reason=reason, frequency_hz=drive.frequency_hz,
-            damping_ratio=drive.damping_ratio, real_part=drive.real_part,
+            status=status, reason=reason, frequency_hz=point.frequency_hz,
+            damping_ratio=point.damping_ratio, real_part=point.real_part,
             critical_speed=_NAN if crit.speed is None else crit.speed,
             speed_margin=_NAN if crit.speed_margin is None else crit.speed_margin,
             chatter_risk=risk, crossing=crit.crossing.value, report=report,

@@ -24,9 +24,10 @@ import numpy as np
 
 from chatter_monitor.bag.cycles import OP_FIELDS, CycleRow, CycleTable
 from chatter_monitor.health import HealthMonitor, Level
-from chatter_monitor.model import MODE_NAMES
 from chatter_monitor.model.analysis import analyse_points, driveline_real_parts
 from chatter_monitor.model.critical_speed import (
+    SECANT_STEP,
+    WARM_BRACKET,
     Crossing,
     equilibria_critical_speeds,
     warm_critical_speed,
@@ -60,11 +61,8 @@ __all__ = [
 
 _BLOCK = 1024  # cycles evaluated together: ~20 s of bag time at 50 Hz
 _SAMPLE = 32  # every so many analysable cycles of a block get the full search
-_WARM_BRACKET = 2.0  # m/s: how far from last cycle's root the node's warm search looks
-_SECANT_STEP = 0.05  # m/s: the secant's second point (the node's warm search's)
 _SECANT_ITERATIONS = 12
 _ROOT_TOL = 1e-5  # m/s: the secant's last step
-_EXPECTED = (ArithmeticError, ValueError, np.linalg.LinAlgError)
 _NAN = math.nan
 _MODE_NAN = (_NAN,) * 9
 
@@ -156,19 +154,9 @@ def _mode_figures(eigenvalues: NDArray) -> tuple[float, ...]:
 
 
 def _point_figures(point: AnalysedPoint) -> tuple[float, ...]:
-    """:func:`_mode_figures` of a point on the node's path (its report's modes)."""
-    modes = point.report.modes
-    return _mode_figures(np.array([modes.by_name(name).eigenvalue for name in MODE_NAMES]))
-
-
-class _NodeState:
-    """What :class:`~chatter_monitor.online.OnlineAnalyzer` carries from cycle to cycle."""
-
-    def __init__(self) -> None:
-        self.cycles = 0
-        self.warm = WarmStart()
-        self.risk_sd: float | None = None
-        self.refresh_from: OperatingPoint | None = None
+    """:func:`_mode_figures` of a point on the node's path: its report's modes' own."""
+    return tuple(figure for mode in point.report.modes
+                 for figure in (mode.frequency_hz, mode.damping_ratio, mode.real_part))
 
 
 class _Evaluator:
@@ -181,7 +169,11 @@ class _Evaluator:
         self._point_model = PointModel(params)
         self._c = self._point_model.c
         self.risk_every = max(1, risk_every)
-        self.state = _NodeState()
+        # what OnlineAnalyzer carries from cycle to cycle
+        self.cycles = 0
+        self.warm = WarmStart()
+        self.risk_sd: float | None = None
+        self.refresh_from: OperatingPoint | None = None
         self._known_sd: dict[int, float] = {}  # id(op) -> the risk's sd there, from arrays
 
     # -- the arrays ------------------------------------------------------------------------
@@ -191,13 +183,8 @@ class _Evaluator:
         with np.errstate(all="ignore"):
             return driveline_real_parts(self._c, points, np.asarray(speed, dtype=float))
 
-    def _critical_speeds(self, states: Equilibria) -> tuple[list[Crossing], NDArray]:
-        """The node's full search of every state: crossings, speeds (m/s, to 1e-6; NaN)."""
-        found = equilibria_critical_speeds(states, self.params, self.speed_range)
-        return found.crossing, found.speed
-
     def _refine(self, points: Any, x0: NDArray,
-                step: float = _SECANT_STEP) -> tuple[NDArray, NDArray, NDArray]:
+                step: float = SECANT_STEP) -> tuple[NDArray, NDArray, NDArray]:
         """Roots of the driveline real part near ``x0`` by the secant.
 
         Returns (roots, converged, rising): the secant's next point once its step is below
@@ -239,9 +226,10 @@ class _Evaluator:
         if not m:
             return _Crossings(kind, speed, full)
         anchors = np.unique(np.r_[np.arange(0, m, _SAMPLE), m - 1])
-        crossing, found = self._critical_speeds(points.take(anchors))
+        # the node's full search (speeds to 1e-6 m/s, NaN without a root)
+        searched = equilibria_critical_speeds(points.take(anchors), self.params, self.speed_range)
         for k, a in enumerate(anchors.tolist()):
-            kind[a], speed[a], full[a] = crossing[k], found[k], True
+            kind[a], speed[a], full[a] = searched.crossing[k], searched.speed[k], True
         # next to a sample that found a crossing: a secant from the speed interpolated
         # between the two samples' roots (from the one root beside a sample without one)
         between = []
@@ -261,16 +249,16 @@ class _Evaluator:
             idx = np.array(between)
             g = np.array(guess)
             roots, ok, rising = self._refine(points.take(idx), g)
-            found = ok & rising & (np.abs(roots - g) < _WARM_BRACKET)
+            found = ok & rising & (np.abs(roots - g) < WARM_BRACKET)
             for i, r, good in zip(idx.tolist(), roots.tolist(), found.tolist(), strict=True):
                 if good:
                     kind[i], speed[i] = Crossing.FOUND, r
                     rest.discard(i)
         if rest:
             idx = np.array(sorted(rest))
-            crossing, found = self._critical_speeds(points.take(idx))
+            searched = equilibria_critical_speeds(points.take(idx), self.params, self.speed_range)
             for k, i in enumerate(idx.tolist()):
-                kind[i], speed[i], full[i] = crossing[k], found[k], True
+                kind[i], speed[i], full[i] = searched.crossing[k], searched.speed[k], True
         # the full search's roots (refined to 1e-6 m/s) to rounding
         coarse = np.flatnonzero(full & ~np.isnan(speed))
         if coarse.size:
@@ -288,8 +276,6 @@ class _Evaluator:
             return known
         try:
             return real_part_sd(self._point_model, self._point_model.analyse(op))
-        except _EXPECTED:
-            return 0.0
         except Exception as err:  # the model's own errors: the verdict stands without a band
             if failure_status(err) is None:
                 raise
@@ -297,19 +283,17 @@ class _Evaluator:
 
     def _risk(self, op: OperatingPoint, real_part: float) -> float:
         """OnlineAnalyzer._risk."""
-        s = self.state
-        if s.risk_sd is None:
-            s.risk_sd = self._sd(op)
-        elif s.cycles % self.risk_every == 0:
-            s.refresh_from = op
-        return probability_unstable(real_part, s.risk_sd)
+        if self.risk_sd is None:
+            self.risk_sd = self._sd(op)
+        elif self.cycles % self.risk_every == 0:
+            self.refresh_from = op
+        return probability_unstable(real_part, self.risk_sd)
 
     def _finish(self) -> None:
         """OnlineAnalyzer.finish: the deferred refresh of the risk's band."""
-        s = self.state
-        op, s.refresh_from = s.refresh_from, None
+        op, self.refresh_from = self.refresh_from, None
         if op is not None:
-            s.risk_sd = self._sd(op)
+            self.risk_sd = self._sd(op)
 
     def block(self, estimates: list[Estimate]) -> list[BlockResult]:
         """The node's result of each cycle of a block, in order."""
@@ -328,7 +312,7 @@ class _Evaluator:
         out = []
         for i, e in enumerate(estimates):
             self._finish()
-            self.state.cycles += 1
+            self.cycles += 1
             k = at.get(i)
             if e.op is None:
                 out.append(BlockResult("invalid_input",
@@ -346,12 +330,11 @@ class _Evaluator:
     def _refresh_sds(self, estimates: list[Estimate], at: dict[int, int],
                      solved_at: dict[int, int], states: Any, eigenvalues: Any) -> None:
         """The risk's sd at the block's refresh points (:meth:`_risk`), on arrays."""
-        s = self.state
-        pending = s.refresh_from
+        pending = self.refresh_from
         kept = {} if pending is None or id(pending) not in self._known_sd else {
             id(pending): self._known_sd[id(pending)]}
         cycles = [i for i in range(len(estimates))
-                  if (s.cycles + i + 1) % self.risk_every == 0 and at.get(i) in solved_at]
+                  if (self.cycles + i + 1) % self.risk_every == 0 and at.get(i) in solved_at]
         if cycles:
             js = np.array([solved_at[at[i]] for i in cycles])
             ks = np.array([at[i] for i in cycles])
@@ -372,7 +355,7 @@ class _Evaluator:
                 speed: float | None) -> BlockResult:
         """The node's result of an analysed cycle, its crossing known."""
         assert e.op is not None
-        self.state.warm.remember(self.state.cycles, crossing, speed)
+        self.warm.remember(self.cycles, crossing, speed)
         real = modes[8]
         risk = self._risk(e.op, real)
         status, reason = self._status(e)
@@ -396,15 +379,14 @@ class _Evaluator:
             if got is None:
                 raise
             return BlockResult(*got)
-        s = self.state
         try:
             crit = warm_critical_speed(self._point_model, point, self.speed_range,
-                                       guess=s.warm.guess(s.cycles),
-                                       stable_before=s.warm.stable_before)[0]
+                                       guess=self.warm.guess(self.cycles),
+                                       stable_before=self.warm.stable_before)[0]
         except Exception as err:
             if failure_status(err) is None:
                 raise
-            s.warm.forget()
+            self.warm.forget()
             return BlockResult("solver_failed", f"critical speed search: {err}")
         return self._result(e, _point_figures(point), crit.crossing, crit.speed)
 
@@ -412,14 +394,13 @@ class _Evaluator:
                      j: int) -> BlockResult:
         """The cycle from the block's arrays (its modes, its crossing), if the node's."""
         assert crossings is not None
-        s = self.state
         lo, hi = self.speed_range
-        guess = s.warm.guess(s.cycles)
+        guess = self.warm.guess(self.cycles)
         kind, speed = crossings.kind[j], float(crossings.speed[j])
         if guess is not None and lo < guess < hi:
             # the node's search starts from last cycle's root: the crossing within its
             # bracket, found from anywhere, is the one it finds; else the node's search
-            if not (kind is Crossing.FOUND and abs(speed - guess) < _WARM_BRACKET):
+            if not (kind is Crossing.FOUND and abs(speed - guess) < WARM_BRACKET):
                 return self._on_node_path(e)
         elif kind is not Crossing.STABLE_THROUGHOUT or not crossings.full[j]:
             # the node searches in full: where that finds a root, its refinement stops

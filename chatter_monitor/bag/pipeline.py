@@ -373,7 +373,6 @@ class _SignalTap:
                 self.wheel_options = {"joint": config["inputs.wheel_speed.joint"]}
             except AdapterError:
                 self.wheel_from_suspension = None
-        self.wheel_misses = 0
 
     def add(self, name: str, t_ns: int, value: float) -> None:
         self.t[name].append(t_ns)
@@ -389,7 +388,6 @@ class _SignalTap:
         try:
             stamp, w = self.wheel_from_suspension(msg, self.wheel_options)
         except (AdapterError, IndexError, TypeError, ValueError):
-            self.wheel_misses += 1
             return
         self.add("wheel_speed", log_ns if stamp is None else stamp, float(w))
 

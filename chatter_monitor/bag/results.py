@@ -1,13 +1,9 @@
 """The results bag: what the node would have published, stamped in bag time.
 
-A rosbag2 folder with MCAP storage (``results/metadata.yaml`` and ``results/results.mcap``,
-which Foxglove and PlotJuggler open): every cycle, std_msgs/Float64 on the node's output
-topics (``/chatter_monitor/driveline/frequency_hz`` ...), and diagnostic_msgs/DiagnosticArray
-on ``/diagnostics`` every ``diagnostics_period`` and at once on a level change, as the node
-publishes them, with the node's own key-values
-(:func:`chatter_monitor.driveline_status.driveline_key_values`; only the node's run-time
-facts, executor and cycle timing, are left out). Log times and header stamps are the cycle
-instants (bag time).
+``results/`` of the report (docs/offline_analysis.md): the node's Float64 figures every cycle
+and its ``/diagnostics`` every ``diagnostics_period`` and on a level change, with the node's
+own key-values (:func:`chatter_monitor.driveline_status.driveline_key_values`, less its
+run-time ones); log times and header stamps are the cycle instants.
 """
 
 from __future__ import annotations

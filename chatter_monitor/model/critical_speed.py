@@ -59,8 +59,8 @@ SAMPLES = 30
 """Speeds sampled over the range by the full search."""
 XTOL = 1e-6
 """m/s: the refinement's tolerance on the root."""
-_WARM_BRACKET = 2.0  # m/s
-_SECANT_STEP = 0.05  # m/s: the second point of the warm secant
+WARM_BRACKET = 2.0  # m/s: how far from last cycle's root the warm search looks
+SECANT_STEP = 0.05  # m/s: the second point of the warm secant
 _SECANT_TOL = 1e-4  # m/s: the last step; the root is far closer (superlinear)
 ILLINOIS_ITERATIONS = 40
 """The array search's refinement: Illinois steps on every bracket together, at most."""
@@ -170,14 +170,14 @@ def _warm_crossing(f: Callable[[float], float], guess: float, lo: float, hi: flo
     A secant from last cycle's root (first step a Newton step on ``slope``) that must stay
     inside guess +- 2 m/s with a rising real part; failing that, Brent on that bracket.
     """
-    a, b = max(lo, guess - _WARM_BRACKET), min(hi, guess + _WARM_BRACKET)
+    a, b = max(lo, guess - WARM_BRACKET), min(hi, guess + WARM_BRACKET)
     try:
         x0, f0 = guess, f(guess)
         if f0 == 0.0:
             return guess, slope
         step = -f0 / slope if slope is not None and slope > 0.0 else math.nan
-        if not 1e-9 < abs(step) < _WARM_BRACKET:
-            step = _SECANT_STEP if f0 < 0.0 else -_SECANT_STEP
+        if not 1e-9 < abs(step) < WARM_BRACKET:
+            step = SECANT_STEP if f0 < 0.0 else -SECANT_STEP
         x1 = guess + step
         f1 = f(x1)
         for _ in range(8):
