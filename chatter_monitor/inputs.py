@@ -7,9 +7,11 @@ channels, stamped with the header stamp or, without one, the receive time. The n
 callbacks and the bag pipeline call the same methods, so live and offline cannot treat a
 message differently. For the health monitor it says each input's age by role
 (:meth:`InputDispatcher.ages`: never younger than the time since it arrived, so a clock
-running fast still goes stale) and what went wrong (:meth:`InputDispatcher.problem`). A
-message is taken or refused whole, so a broken sensor makes its input stale rather than
-leaving one channel frozen. No ROS here.
+running fast still goes stale) and what went wrong (:meth:`InputDispatcher.problem`,
+:meth:`InputDispatcher.faulty`). Every sample passes the plausibility limits and the robust
+gate (:mod:`chatter_monitor.input_gate`) before the estimator sees it. A message is taken or
+refused whole, so a broken sensor makes its input stale rather than leaving one channel
+frozen. No ROS here.
 
 >>> from chatter_monitor.node_config import load_node_config
 >>> dispatcher = InputDispatcher(load_node_config())
@@ -24,7 +26,8 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 from chatter_monitor.estimator import OperatingPointEstimator
-from msg_adapters import AdapterError, adapter_for, channel_samples
+from chatter_monitor.input_gate import GateSettings, InputGate
+from msg_adapters import ROLE_CHANNELS, AdapterError, adapter_for, channel_samples
 from msg_adapters.cdr import bulk_adapter
 
 if TYPE_CHECKING:
@@ -40,6 +43,7 @@ if TYPE_CHECKING:
 __all__ = [
     "AGE_CHANNEL",
     "FUTURE_STAMP_TOLERANCE_S",
+    "REJECTION_KINDS",
     "FeedResult",
     "Input",
     "InputDispatcher",
@@ -53,6 +57,10 @@ AGE_CHANNEL: dict[str, str] = {
 
 FUTURE_STAMP_TOLERANCE_S = 0.5
 """A header stamp this far ahead of the receive time is a clock problem (counted, said once)."""
+
+REJECTION_KINDS = ("non_finite", "limits", "rate", "order")
+"""Why a message is rejected: a non-finite value, a value outside its limits, a change faster
+than its limit, a stamp the estimator refused (out of order, duplicated)."""
 
 
 @dataclass(frozen=True)
@@ -82,7 +90,7 @@ class FeedResult(NamedTuple):
     stamp_ns: int | None
     """the time its samples were stamped with; None when it could not be read"""
     samples: tuple[tuple[str, float], ...]
-    """(channel, value) pairs the message gave"""
+    """(channel, value) pairs the message gave; none when the limits rejected it"""
     accepted: bool
     """every sample was taken by the estimator (False: unreadable, non-finite, out of order)"""
     error: str | None = None
@@ -104,12 +112,15 @@ class InputDispatcher:
         the estimator to feed; default: a new one with ``config.estimator`` settings.
 
     Counters per role: ``received`` (messages fed), ``unreadable`` (adapter errors),
-    ``rejected`` (messages refused: a non-finite value, or a stamp the estimator refused as
-    out of order or duplicated), ``receive_time_stamped`` (messages without a header stamp,
+    ``rejected`` (messages refused: a non-finite value, a value outside its limits or changed
+    faster than them, or a stamp the estimator refused as out of order or duplicated; by kind
+    in ``rejected_by``: :data:`REJECTION_KINDS`), ``outliers`` (samples the robust gate
+    replaced by its window's median), ``receive_time_stamped`` (messages without a header stamp,
     stamped with the receive time) and ``future_stamped`` (stamped more than
     :data:`FUTURE_STAMP_TOLERANCE_S` ahead of the receive time; still taken). ``last_problem``
-    says what was last wrong with each input ('' nothing yet) and ``refused_run`` how many
-    messages in a row have been refused since its last good one.
+    says what was last wrong with each input ('' nothing yet), ``refused_run`` how many
+    messages in a row have been refused since its last good one and ``implausible_run`` how
+    many of them the limits rejected (``limits.faulty_after`` of them: :meth:`faulty`).
     """
 
     def __init__(self, config: NodeConfig,
@@ -128,12 +139,22 @@ class InputDispatcher:
         self.receive_time_stamped = dict(zero)
         self.future_stamped = dict(zero)
         self.refused_run = dict(zero)
+        self.implausible_run = dict(zero)
+        self.outliers = dict(zero)
+        self.rejected_by = {role: dict.fromkeys(REJECTION_KINDS, 0) for role in zero}
         self.last_problem = dict.fromkeys(zero, "")
+        self.last_implausible = dict.fromkeys(zero, "")
+        """why the input's last message refused for its values was refused ('' none yet)"""
         self.received_ns: dict[str, int] = {}
         """role -> the receive time of its last message taken"""
         self._lag_s: dict[str, float] = {}  # receive time minus stamp of the last one taken
         self._decoders = {i.role: bulk_adapter(i.role, i.type_name, i.options)
                           for i in self.inputs}
+        gate = config.gate  # a channel's past is forgotten across a gap making it stale
+        self.gate = InputGate(GateSettings(gate.limits, gate.window, gate.threshold, {
+            channel: i.timeout for i in self.inputs for channel in ROLE_CHANNELS[i.role]}))
+        self.faulty_after = int(config["limits.faulty_after"])
+        self._gate_resets = self.estimator.resets  # the estimator's restarts the gate followed
 
     def input(self, key: str) -> Input:
         """The input of a role or topic name; KeyError if none is configured."""
@@ -210,35 +231,61 @@ class InputDispatcher:
                 note = f"{inp.topic} ({role}) is {self.last_problem[role]}"
         for channel, x in samples:
             if not math.isfinite(x):
-                self.rejected[role] += 1
-                self._refused(role, f"{channel} = {x!r} is not a finite number")
+                self._reject(role, "non_finite", f"{channel} = {x!r} is not a finite number")
                 return FeedResult(role, stamp, samples, False, note=note)
+        self._follow_restarts()
+        verdict = self.gate.judge(stamp, samples)
+        if verdict.kind is not None:
+            self._reject(role, verdict.kind, str(verdict.reason))
+            self.implausible_run[role] += 1
+            return FeedResult(role, stamp, (), False, note=note)
         resets = self.estimator.resets
         accepted = True
-        for channel, x in samples:
+        for channel, x in verdict.samples:
             if not self.estimator.update(channel, stamp, x):
                 accepted = False
         if accepted:
-            self.refused_run[role] = 0
+            self.refused_run[role] = self.implausible_run[role] = 0
             self.received_ns[role] = receive_ns
             self._lag_s[role] = (receive_ns - stamp) * 1e-9
+            self._follow_restarts()
+            self.gate.take(stamp, samples)
+            if verdict.outliers:
+                self.outliers[role] += len(verdict.outliers)
+                self.last_problem[role] = (f"{', '.join(verdict.outliers)} far from the "
+                                           "recent samples: replaced by their median")
         else:
-            self.rejected[role] += 1
-            self._refused(role, self.estimator.last_rejection)
+            self._reject(role, "order", self.estimator.last_rejection)
         return FeedResult(role, stamp, samples, accepted, note=note,
                           reset=self.estimator.resets != resets)
+
+    def _reject(self, role: str, kind: str, why: str) -> None:
+        self.rejected[role] += 1
+        self.rejected_by[role][kind] += 1
+        if kind != "order":
+            self.last_implausible[role] = why
+        self._refused(role, why)
+
+    def _follow_restarts(self) -> None:
+        """The estimator restarted (time went back): the gate forgets the past too."""
+        if self.estimator.resets != self._gate_resets:
+            self._gate_resets = self.estimator.resets
+            self.gate.reset()
 
     def takes_columns(self, inp: Input, bulk: BulkSamples, receive_ns: NDArray) -> bool:
         """Whether :meth:`feed_samples` would take each message of this batch of ``inp``.
 
-        Each stamped, none ahead of its receive time, every channel's run taken by the
-        estimator (``takes_run``): then :meth:`feed_columns` feeds them at once with the same
-        outcome (else the caller feeds them one by one).
+        Each stamped, none ahead of its receive time, every channel's run passed unchanged by
+        the gate (``passes_run``) and taken by the estimator (``takes_run``): then
+        :meth:`feed_columns` feeds them at once with the same outcome (else the caller feeds
+        them one by one).
         """
+        self._follow_restarts()
         stamps = bulk.stamps
         ahead = (stamps - receive_ns) * 1e-9 > FUTURE_STAMP_TOLERANCE_S
         return bool((stamps > 0).all() and not (ahead & (receive_ns > 0)).any()
                     and all(self.estimator.takes_run(c, stamps, v)
+                            and self.gate.passes_run(c, stamps, v)
                             for c, v in bulk.columns.items()))
 
     def feed_columns(self, inp: Input, bulk: BulkSamples, receive_ns: NDArray
@@ -249,9 +296,11 @@ class InputDispatcher:
         """
         traces = {c: self.estimator.update_run(c, bulk.stamps, v)
                   for c, v in bulk.columns.items()}
+        for c, v in bulk.columns.items():
+            self.gate.take_run(c, bulk.stamps, v)
         role = inp.role
         self.received[role] += bulk.stamps.size
-        self.refused_run[role] = 0
+        self.refused_run[role] = self.implausible_run[role] = 0
         self.received_ns[role] = int(receive_ns[-1])
         self._lag_s[role] = (int(receive_ns[-1]) - int(bulk.stamps[-1])) * 1e-9
         return traces
@@ -259,9 +308,12 @@ class InputDispatcher:
     def keep_state_of(self, other: InputDispatcher) -> None:
         """Carry ``other``'s counters and per-input state over (the same inputs, re-set)."""
         for name in ("received", "unreadable", "rejected", "receive_time_stamped",
-                     "future_stamped", "refused_run", "last_problem", "received_ns",
-                     "_lag_s"):
+                     "future_stamped", "refused_run", "implausible_run", "outliers",
+                     "last_problem", "last_implausible", "received_ns", "_lag_s"):
             setattr(self, name, dict(getattr(other, name)))
+        self.rejected_by = {role: dict(kinds) for role, kinds in other.rejected_by.items()}
+        self.gate.keep_state_of(other.gate)
+        self._gate_resets = other._gate_resets
 
     def _refused(self, role: str, why: str) -> None:
         self.refused_run[role] += 1
@@ -282,6 +334,17 @@ class InputDispatcher:
         if timeout is not None and lag is not None and lag > timeout:
             return f"its messages arrive stamped {lag:.3f} s old (a clock problem?)"
         return ""
+
+    def faulty(self, role: str) -> str:
+        """Why the input of ``role`` is faulty ('' it is not): a run of implausible values.
+
+        ``limits.faulty_after`` messages in a row rejected by the plausibility limits: the
+        sensor is there but what it says cannot be true.
+        """
+        run = self.implausible_run[role]
+        if run < self.faulty_after:
+            return ""
+        return f"its last {run} messages implausible: {self.last_implausible[role]}"
 
     def timeouts(self) -> dict[str, float]:
         """Role -> timeout (s), for every configured input."""

@@ -17,6 +17,7 @@ import yaml
 
 from chatter_monitor.estimator import EstimatorSettings
 from chatter_monitor.health import Thresholds
+from chatter_monitor.input_gate import DEFAULT_LIMITS, GateSettings, Limits
 from msg_adapters import ROLES
 
 __all__ = [
@@ -83,6 +84,41 @@ def _inputs() -> list[ParameterSpec]:
     return out
 
 
+_LIMIT_UNITS = {"speed": "m/s", "roll": "rad", "yaw_rate": "rad/s", "swingarm_angle": "rad",
+                "fx": "N", "fy": "N", "fz": "N", "wheel_speed": "rad/s"}
+_LIMIT_RANGE = 1.0e7  # any bound a parameter file sets lies within this, of any unit
+
+
+def _limits() -> list[ParameterSpec]:
+    out = [
+        ParameterSpec("limits.hampel_window", GateSettings.window,
+                      "samples of the robust gate's trailing window, the one judged included "
+                      "(a burst of fewer than half of it is replaced by its median)", 3, 101),
+        ParameterSpec("limits.hampel_threshold", GateSettings.threshold,
+                      "robust standard deviations (1.4826 MAD, at least the quantity's "
+                      "spread_floor) from the window's median beyond which a sample is wild",
+                      2.0, 1000.0),
+        ParameterSpec("limits.faulty_after", 20,
+                      "messages in a row rejected by the limits after which the input is "
+                      "reported faulty (ERROR)", 1, 100000),
+    ]
+    for q, lim in DEFAULT_LIMITS.items():
+        unit = _LIMIT_UNITS[q]
+        out += [
+            ParameterSpec(f"limits.{q}.min", lim.lo, f"lowest plausible {q} ({unit}, SAE)",
+                          -_LIMIT_RANGE, _LIMIT_RANGE),
+            ParameterSpec(f"limits.{q}.max", lim.hi, f"highest plausible {q} ({unit}, SAE)",
+                          -_LIMIT_RANGE, _LIMIT_RANGE),
+            ParameterSpec(f"limits.{q}.max_rate", lim.max_rate,
+                          f"largest credible change of {q} between samples ({unit}/s; "
+                          "spread_floor more is allowed for noise)", 1e-6, 1e12),
+            ParameterSpec(f"limits.{q}.spread_floor", lim.spread_floor,
+                          f"smallest spread of {q} the robust gate assumes ({unit}): above "
+                          "its noise and quantisation step", 1e-9, _LIMIT_RANGE),
+        ]
+    return out
+
+
 def _threshold(name: str, description: str, lo: float, hi: float) -> ParameterSpec:
     """``thresholds.<name>``, its default the :class:`~chatter_monitor.health.Thresholds` one."""
     return ParameterSpec(f"thresholds.{name}", getattr(Thresholds, name), description, lo, hi)
@@ -121,6 +157,7 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   0.5, 100.0),
     ParameterSpec("analysis.speed_max", 150.0,
                   "highest speed of the critical-speed search (m/s)", 1.0, 200.0),
+    *_limits(),
     _threshold("warn_speed_margin", "WARN below this speed margin (m/s)", -100.0, 100.0),
     _threshold("warn_damping_ratio", "WARN below this driveline damping ratio", -1.0, 1.0),
     _threshold("warn_chatter_risk", "WARN above this chatter risk (probability)", 0.0, 1.0),
@@ -180,6 +217,16 @@ class NodeConfig:
         return EstimatorSettings(**self._section("estimator."))
 
     @property
+    def gate(self) -> GateSettings:
+        """The input gate's limits and Hampel window (``limits.*``)."""
+        v = self.values
+        limits = {q: Limits(v[f"limits.{q}.min"], v[f"limits.{q}.max"],
+                            v[f"limits.{q}.max_rate"], v[f"limits.{q}.spread_floor"])
+                  for q in DEFAULT_LIMITS}
+        return GateSettings(limits, int(v["limits.hampel_window"]),
+                            float(v["limits.hampel_threshold"]))
+
+    @property
     def thresholds(self) -> Thresholds:
         """The health levels' thresholds and hysteresis (``thresholds.*``)."""
         return Thresholds(**self._section("thresholds."))
@@ -223,6 +270,9 @@ def config_from_values(values: Mapping[str, Any], where: str = "parameters") -> 
         merged[name] = float(value) if isinstance(merged[name], float) else value
     if merged["analysis.speed_min"] >= merged["analysis.speed_max"]:
         raise ValueError(f"{where}: 'analysis.speed_min' must be below 'analysis.speed_max'")
+    for q in DEFAULT_LIMITS:
+        if merged[f"limits.{q}.min"] >= merged[f"limits.{q}.max"]:
+            raise ValueError(f"{where}: 'limits.{q}.min' must be below 'limits.{q}.max'")
     return NodeConfig(merged)
 
 

@@ -45,6 +45,50 @@
       risk_every: 10  # cycles between refreshes of the risk's standard deviation
       speed_min: 5.0  # lowest speed of the critical-speed search (m/s)
       speed_max: 150.0  # highest speed of the critical-speed search (m/s)
+    limits:
+      hampel_window: 9  # samples of the robust gate's trailing window, the one judged included (a burst of fewer than half of it is replaced by its median)
+      hampel_threshold: 6.0  # robust standard deviations (1.4826 MAD, at least the quantity's spread_floor) from the window's median beyond which a sample is wild
+      faulty_after: 20  # messages in a row rejected by the limits after which the input is reported faulty (ERROR)
+      speed:
+        min: -5.0  # lowest plausible speed (m/s, SAE)
+        max: 120.0  # highest plausible speed (m/s, SAE)
+        max_rate: 300.0  # largest credible change of speed between samples (m/s/s; spread_floor more is allowed for noise)
+        spread_floor: 0.3  # smallest spread of speed the robust gate assumes (m/s): above its noise and quantisation step
+      roll:
+        min: -1.3  # lowest plausible roll (rad, SAE)
+        max: 1.3  # highest plausible roll (rad, SAE)
+        max_rate: 30.0  # largest credible change of roll between samples (rad/s; spread_floor more is allowed for noise)
+        spread_floor: 0.02  # smallest spread of roll the robust gate assumes (rad): above its noise and quantisation step
+      yaw_rate:
+        min: -10.0  # lowest plausible yaw_rate (rad/s, SAE)
+        max: 10.0  # highest plausible yaw_rate (rad/s, SAE)
+        max_rate: 100.0  # largest credible change of yaw_rate between samples (rad/s/s; spread_floor more is allowed for noise)
+        spread_floor: 0.05  # smallest spread of yaw_rate the robust gate assumes (rad/s): above its noise and quantisation step
+      swingarm_angle:
+        min: -0.8  # lowest plausible swingarm_angle (rad, SAE)
+        max: 0.8  # highest plausible swingarm_angle (rad, SAE)
+        max_rate: 20.0  # largest credible change of swingarm_angle between samples (rad/s; spread_floor more is allowed for noise)
+        spread_floor: 0.01  # smallest spread of swingarm_angle the robust gate assumes (rad): above its noise and quantisation step
+      fx:
+        min: -20000.0  # lowest plausible fx (N, SAE)
+        max: 20000.0  # highest plausible fx (N, SAE)
+        max_rate: 2000000.0  # largest credible change of fx between samples (N/s; spread_floor more is allowed for noise)
+        spread_floor: 100.0  # smallest spread of fx the robust gate assumes (N): above its noise and quantisation step
+      fy:
+        min: -20000.0  # lowest plausible fy (N, SAE)
+        max: 20000.0  # highest plausible fy (N, SAE)
+        max_rate: 2000000.0  # largest credible change of fy between samples (N/s; spread_floor more is allowed for noise)
+        spread_floor: 100.0  # smallest spread of fy the robust gate assumes (N): above its noise and quantisation step
+      fz:
+        min: -20000.0  # lowest plausible fz (N, SAE)
+        max: 1000.0  # highest plausible fz (N, SAE)
+        max_rate: 2000000.0  # largest credible change of fz between samples (N/s; spread_floor more is allowed for noise)
+        spread_floor: 100.0  # smallest spread of fz the robust gate assumes (N): above its noise and quantisation step
+      wheel_speed:
+        min: -50.0  # lowest plausible wheel_speed (rad/s, SAE)
+        max: 500.0  # highest plausible wheel_speed (rad/s, SAE)
+        max_rate: 5000.0  # largest credible change of wheel_speed between samples (rad/s/s; spread_floor more is allowed for noise)
+        spread_floor: 2.0  # smallest spread of wheel_speed the robust gate assumes (rad/s): above its noise and quantisation step
     thresholds:
       warn_speed_margin: 10.0  # WARN below this speed margin (m/s)
       warn_damping_ratio: 0.005  # WARN below this driveline damping ratio

@@ -266,7 +266,8 @@ class SessionRun:
     setup_source: str | None = None
     """'/session/setup' or 'metadata custom_data'"""
     input_stats: dict[str, dict[str, int]] = field(default_factory=dict)
-    """per role: received, unreadable, rejected, receive_time_stamped"""
+    """per role: received, unreadable, rejected (and rejected_<kind>: InputDispatcher's
+    REJECTION_KINDS), outliers (samples the robust gate replaced), receive_time_stamped"""
     estimator_resets: int = 0
     out_of_order: int = 0
     notes: list[str] = field(default_factory=list)
@@ -311,6 +312,10 @@ class SessionRun:
 
 def _same_type(a: str, b: str) -> bool:
     return normalise_type_name(a) == normalise_type_name(b)
+
+
+_REJECTED = {"non_finite": "not a finite number", "limits": "outside the plausibility limits",
+             "rate": "changed faster than their limit"}
 
 
 def _plan_topics(info: BagInfo, dispatcher: InputDispatcher
@@ -903,8 +908,18 @@ def run_session(
     run.input_stats = {role: {"received": dispatcher.received[role],
                               "unreadable": dispatcher.unreadable[role],
                               "rejected": dispatcher.rejected[role],
+                              **{f"rejected_{kind}": n
+                                 for kind, n in dispatcher.rejected_by[role].items()},
+                              "outliers": dispatcher.outliers[role],
                               "receive_time_stamped": dispatcher.receive_time_stamped[role]}
                        for role in dispatcher.received}
+    for inp in dispatcher.inputs:  # samples the limits refused were not analysed
+        kinds = dispatcher.rejected_by[inp.role]
+        if bad := {k: n for k, n in kinds.items() if n and k != "order"}:
+            run.problems.append(
+                f"{inp.topic} ({inp.role}): {sum(bad.values())} messages rejected ("
+                + ", ".join(f"{n} {_REJECTED[k]}" for k, n in bad.items())
+                + f"); the last: {dispatcher.last_implausible[inp.role]}")
     run.estimator_resets = dispatcher.estimator.resets
     run.out_of_order = dispatcher.estimator.rejected_out_of_order
     # the reading's buffers are freed: what the report's stages allocate next reuses them
