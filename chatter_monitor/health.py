@@ -65,16 +65,23 @@ class HealthMonitor:
         ages: Mapping[str, float | None],
         timeouts: Mapping[str, float],
         notes: Mapping[str, str] | None = None,
+        faulty: Mapping[str, str] | None = None,
     ) -> tuple[Level, str]:
         """The level and its message for this cycle; ``ages`` and ``timeouts`` in s.
 
         ``notes``: role -> what is wrong with it, added to the message when it is stale.
+        ``faulty``: role -> why it is faulty (its values implausible, '' not): ERROR, before
+        anything else.
         """
-        self.level, self.message = self._judge(result, ages, timeouts, notes or {})
+        self.level, self.message = self._judge(result, ages, timeouts, notes or {},
+                                               faulty or {})
         return self.level, self.message
 
     def _judge(self, result: CycleResult, ages: Mapping[str, float | None],
-               timeouts: Mapping[str, float], notes: Mapping[str, str]) -> tuple[Level, str]:
+               timeouts: Mapping[str, float], notes: Mapping[str, str],
+               faulty: Mapping[str, str]) -> tuple[Level, str]:
+        if broken := [f"{role} ({why})" for role, why in faulty.items() if why]:
+            return Level.ERROR, "input faulty: " + ", ".join(broken)
         stale = [name for name, timeout in timeouts.items()
                  if ages.get(name) is None or ages[name] > timeout]  # type: ignore[operator]
         if stale:

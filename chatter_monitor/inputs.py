@@ -44,6 +44,7 @@ __all__ = [
     "AGE_CHANNEL",
     "FUTURE_STAMP_TOLERANCE_S",
     "REJECTION_KINDS",
+    "REJECTION_LABELS",
     "FeedResult",
     "Input",
     "InputDispatcher",
@@ -58,9 +59,11 @@ AGE_CHANNEL: dict[str, str] = {
 FUTURE_STAMP_TOLERANCE_S = 0.5
 """A header stamp this far ahead of the receive time is a clock problem (counted, said once)."""
 
-REJECTION_KINDS = ("non_finite", "limits", "rate", "order")
-"""Why a message is rejected: a non-finite value, a value outside its limits, a change faster
-than its limit, a stamp the estimator refused (out of order, duplicated)."""
+REJECTION_LABELS = {"non_finite": "not finite", "limits": "outside the limits",
+                    "rate": "changed too fast", "order": "out of order"}
+"""Why a message is rejected, by kind: a non-finite value, a value outside its limits, a
+change faster than its limit, a stamp the estimator refused (out of order, duplicated)."""
+REJECTION_KINDS = tuple(REJECTION_LABELS)
 
 
 @dataclass(frozen=True)
@@ -281,6 +284,8 @@ class InputDispatcher:
         them one by one).
         """
         self._follow_restarts()
+        if self.implausible_run[inp.role]:
+            return False  # a cycle in the batch, before its first message, may see it faulty
         stamps = bulk.stamps
         ahead = (stamps - receive_ns) * 1e-9 > FUTURE_STAMP_TOLERANCE_S
         return bool((stamps > 0).all() and not (ahead & (receive_ns > 0)).any()
@@ -345,6 +350,11 @@ class InputDispatcher:
         if run < self.faulty_after:
             return ""
         return f"its last {run} messages implausible: {self.last_implausible[role]}"
+
+    def faults(self) -> dict[str, str] | None:
+        """Role -> :meth:`faulty` of each faulty input; None when none is."""
+        out = {i.role: why for i in self.inputs if (why := self.faulty(i.role))}
+        return out or None
 
     def timeouts(self) -> dict[str, float]:
         """Role -> timeout (s), for every configured input."""

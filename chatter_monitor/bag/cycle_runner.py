@@ -95,6 +95,8 @@ class CycleInput(NamedTuple):
     ages: dict[str, float | None]
     """role -> s since its last sample (InputDispatcher.ages)"""
     counts: InputCounts
+    faulty: dict[str, str] | None = None
+    """role -> why it is faulty (InputDispatcher.faulty); None: none is"""
 
 
 class CycleSink(Protocol):
@@ -464,7 +466,7 @@ class BlockCycles:
         results = self._evaluator.block([inp.estimate for inp in block])
         health, timeouts, sink = self._health, self._timeouts, self._sink
         for inp, result in zip(block, results, strict=True):
-            level, message = health.update(result, inp.ages, timeouts)
+            level, message = health.update(result, inp.ages, timeouts, faulty=inp.faulty)
             changed = level != self._previous
             if changed:
                 self.level_changes.append(LevelChange(inp.t_ns, self._previous, level,

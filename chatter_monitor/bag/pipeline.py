@@ -759,7 +759,8 @@ def run_session(
                                     InputCounts(received or dict(dispatcher.received),
                                                 dict(dispatcher.unreadable),
                                                 dict(dispatcher.rejected), estimator.resets,
-                                                estimator.rejected_out_of_order)))
+                                                estimator.rejected_out_of_order),
+                                    dispatcher.faults()))
 
         batches = _Batches(feeds, tap, susp_topic,
                            GROUND_TRUTH_TOPIC if uses.get(GROUND_TRUTH_TOPIC) == "ground truth"

@@ -100,7 +100,7 @@ class ResultsWriter:
     def cycle(self, inp: CycleInput, result: CycleResult, level: Level, message: str,
               changed: bool) -> None:
         """Write one cycle's outputs."""
-        t_ns, estimate, ages, counts = inp
+        t_ns, estimate, ages, counts = inp.t_ns, inp.estimate, inp.ages, inp.counts
         self._cycles += 1
         for topic, attr in FIGURE_TOPICS.items():
             self._write(topic, t_ns, float64_cdr(float(getattr(result, attr))))

@@ -38,7 +38,7 @@ from std_msgs.msg import Float64
 from chatter_monitor.config_paths import reference_parameters_path
 from chatter_monitor.driveline_status import STATUS_NAME, RateMeter, driveline_key_values
 from chatter_monitor.health import HealthMonitor, Level
-from chatter_monitor.inputs import InputDispatcher
+from chatter_monitor.inputs import REJECTION_LABELS, InputDispatcher
 from chatter_monitor.model import ParameterError, load_parameters
 from chatter_monitor.node_config import (
     PARAMETERS,
@@ -393,8 +393,9 @@ class ChatterMonitorNode(Node):
             self._internal_error("analysis", err)
             result = CycleResult("solver_failed", f"internal error: {type(err).__name__}: {err}")
         ages = self._dispatcher.ages(estimate)
-        level, message = self._health.update(result, ages, self._dispatcher.timeouts(),
-                                             self._input_notes())
+        d = self._dispatcher
+        level, message = self._health.update(result, ages, d.timeouts(), self._input_notes(),
+                                             {role: d.faulty(role) for role in ages})
         for field, publisher in self._figure_publishers:
             publisher.publish(float64_cdr(float(getattr(result, field))))  # no msg object
         self._estimate, self._result, self._ages = estimate, result, ages
@@ -457,6 +458,10 @@ class ChatterMonitorNode(Node):
             extra[f"{role} input messages"] = str(d.received.get(role, 0))
             extra[f"{role} input unreadable messages"] = str(d.unreadable.get(role, 0))
             extra[f"{role} input rejected messages"] = str(d.rejected.get(role, 0))
+            for kind, n in d.rejected_by[role].items():
+                extra[f"{role} input rejected messages ({REJECTION_LABELS[kind]})"] = str(n)
+            extra[f"{role} input outliers replaced"] = str(d.outliers[role])
+            extra[f"{role} input faulty"] = d.faulty(role) or "no"
             extra[f"{role} input future-stamped messages"] = str(d.future_stamped.get(role, 0))
             extra[f"{role} input last problem"] = d.last_problem.get(role) or "none"
             count = self._publisher_counts.get(role)
@@ -502,7 +507,8 @@ class ChatterMonitorNode(Node):
         self._analyzer.risk_every = max(1, int(config["analysis.risk_every"]))
         self._analyzer.speed_range = config.speed_range
         self._health.thresholds = config.thresholds
-        if config.inputs != old.inputs:  # timeouts or adapter options
+        if config.inputs != old.inputs or config.gate != old.gate \
+                or config["limits.faulty_after"] != old["limits.faulty_after"]:
             kept = self._dispatcher
             self._dispatcher = InputDispatcher(config, estimator=kept.estimator)
             self._dispatcher.keep_state_of(kept)
