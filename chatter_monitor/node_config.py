@@ -87,6 +87,7 @@ def _inputs() -> list[ParameterSpec]:
 _LIMIT_UNITS = {"speed": "m/s", "roll": "rad", "yaw_rate": "rad/s", "swingarm_angle": "rad",
                 "fx": "N", "fy": "N", "fz": "N", "wheel_speed": "rad/s"}
 _LIMIT_RANGE = 1.0e7  # any bound a parameter file sets lies within this, of any unit
+_SWINGARM_BOUND = 1.57  # rad: below pi/2, where the operating point refuses the angle
 
 
 def _limits() -> list[ParameterSpec]:
@@ -104,11 +105,13 @@ def _limits() -> list[ParameterSpec]:
     ]
     for q, lim in DEFAULT_LIMITS.items():
         unit = _LIMIT_UNITS[q]
+        # the swingarm's limits lie within the model's: it points neither straight up nor down
+        bound = _SWINGARM_BOUND if q == "swingarm_angle" else _LIMIT_RANGE
         out += [
             ParameterSpec(f"limits.{q}.min", lim.lo, f"lowest plausible {q} ({unit}, SAE)",
-                          -_LIMIT_RANGE, _LIMIT_RANGE),
+                          -bound, bound),
             ParameterSpec(f"limits.{q}.max", lim.hi, f"highest plausible {q} ({unit}, SAE)",
-                          -_LIMIT_RANGE, _LIMIT_RANGE),
+                          -bound, bound),
             ParameterSpec(f"limits.{q}.max_rate", lim.max_rate,
                           f"largest credible change of {q} between samples ({unit}/s; "
                           "spread_floor more is allowed for noise)", 1e-6, 1e12),
