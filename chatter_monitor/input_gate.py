@@ -18,6 +18,7 @@ as the sample path, so both give the same values bit for bit. No ROS here.
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, NamedTuple
 
@@ -95,14 +96,10 @@ class _Channel:
 
     __slots__ = ("last_ns", "last_value", "window")
 
-    def __init__(self) -> None:
-        self.window: list[float] = []
+    def __init__(self, keep: int) -> None:
+        self.window: deque[float] = deque(maxlen=keep)
         self.last_ns: int | None = None
         self.last_value = 0.0
-
-
-def _spread_limit(threshold: float, mad: float, floor: float) -> float:
-    return threshold * max(MAD_TO_SD * mad, floor)
 
 
 class InputGate:
@@ -118,38 +115,40 @@ class InputGate:
 
     def keep_state_of(self, other: InputGate) -> None:
         """Carry ``other``'s past over (the same inputs, other settings)."""
-        self._channels = other._channels
+        keep = self.settings.window - 1
+        for channel, old in other._channels.items():
+            state = self._channels[channel] = _Channel(keep)
+            state.window.extend(old.window)
+            state.last_ns, state.last_value = old.last_ns, old.last_value
 
-    def _state(self, channel: str) -> _Channel:
+    def _past(self, channel: str, stamp_ns: int) -> _Channel | None:
+        """The channel's state if it has a past to judge ``stamp_ns`` against, else None.
+
+        None before its first sample, for a stamp not after its last (the estimator judges
+        the order) and after a gap longer than ``max_gap``.
+        """
         state = self._channels.get(channel)
-        if state is None:
-            state = self._channels[channel] = _Channel()
-        return state
-
-    def _fresh(self, channel: str, state: _Channel, stamp_ns: int) -> bool:
-        """The channel has a past to judge against at ``stamp_ns`` (later, not after a gap)."""
-        last = state.last_ns
-        if last is None or stamp_ns <= last:
-            return False  # nothing yet, or out of order: the estimator judges the order
+        if state is None or state.last_ns is None or stamp_ns <= state.last_ns:
+            return None
         gap = self.settings.max_gap.get(channel)
-        return gap is None or (stamp_ns - last) * 1e-9 <= gap
+        if gap is not None and (stamp_ns - state.last_ns) * 1e-9 > gap:
+            return None
+        return state
 
     def judge(self, stamp_ns: int, samples: tuple[tuple[str, float], ...]) -> Verdict:
         """What to do with one message's (finite) samples; changes nothing."""
         s = self.settings
-        out: list[tuple[str, float]] = []
+        replaced: list[tuple[str, float]] | None = None
         outliers: list[str] = []
-        for channel, x in samples:
+        for k, (channel, x) in enumerate(samples):
             lim = s.limits.get(channel)
             if lim is None:
-                out.append((channel, x))
                 continue
             if not lim.lo <= x <= lim.hi:
                 return Verdict(f"{channel} = {x!r} outside its limits [{lim.lo:g}, {lim.hi:g}]",
                                "limits", samples)
-            state = self._channels.get(channel)
-            if state is None or not self._fresh(channel, state, stamp_ns):
-                out.append((channel, x))
+            state = self._past(channel, stamp_ns)
+            if state is None:
                 continue
             assert state.last_ns is not None
             dt = (stamp_ns - state.last_ns) * 1e-9
@@ -157,27 +156,35 @@ class InputGate:
                 return Verdict(f"{channel} changed by {x - state.last_value:+.6g} in "
                                f"{1e3 * dt:.1f} ms, faster than its limit {lim.max_rate:g}/s",
                                "rate", samples)
-            if len(state.window) + 1 >= s.window:
-                window = sorted([*state.window[1 - s.window:], x])
-                median = window[len(window) // 2]
-                mad = sorted(abs(v - median) for v in window)[len(window) // 2]
-                if abs(x - median) > _spread_limit(s.threshold, mad, lim.spread_floor):
-                    outliers.append(channel)
-                    x = median
-            out.append((channel, x))
-        return Verdict(None, None, tuple(out), tuple(outliers))
+            if len(state.window) + 1 < s.window:
+                continue
+            ordered = sorted([*state.window, x])
+            half = len(ordered) // 2
+            median = ordered[half]
+            deviation = abs(x - median)
+            # the spread is at least the floor: within threshold floors, never wild
+            if deviation <= s.threshold * lim.spread_floor:
+                continue
+            mad = sorted([abs(v - median) for v in ordered])[half]
+            if deviation > s.threshold * max(MAD_TO_SD * mad, lim.spread_floor):
+                if replaced is None:
+                    replaced = list(samples)
+                replaced[k] = (channel, median)
+                outliers.append(channel)
+        return Verdict(None, None, samples if replaced is None else tuple(replaced),
+                       tuple(outliers))
 
     def take(self, stamp_ns: int, samples: tuple[tuple[str, float], ...]) -> None:
         """Remember one message's raw samples, the estimator having taken them."""
-        keep = self.settings.window - 1
         for channel, x in samples:
             if channel not in self.settings.limits:
                 continue
-            state = self._state(channel)
-            if state.last_ns is not None and not self._fresh(channel, state, stamp_ns):
-                state.window.clear()
+            state = self._channels.get(channel)
+            if state is None:
+                state = self._channels[channel] = _Channel(self.settings.window - 1)
+            elif state.last_ns is not None and self._past(channel, stamp_ns) is None:
+                state.window.clear()  # time went back, or after a gap: afresh
             state.window.append(x)
-            del state.window[:-keep or len(state.window)]
             state.last_ns, state.last_value = stamp_ns, x
 
     def passes_run(self, channel: str, stamps_ns: NDArray, values: NDArray) -> bool:
@@ -193,7 +200,7 @@ class InputGate:
         if not ((values >= lim.lo) & (values <= lim.hi)).all():
             return False
         state = self._channels.get(channel)
-        past = [] if state is None else state.window
+        past = [] if state is None else list(state.window)
         t = stamps_ns
         x = values
         if state is not None and state.last_ns is not None:
@@ -221,7 +228,9 @@ class InputGate:
         """:meth:`take` for each sample of a run :meth:`passes_run` passed."""
         if channel not in self.settings.limits:
             return
-        state = self._state(channel)
         keep = self.settings.window - 1
-        state.window = [*state.window, *values[-keep:].tolist()][-keep:] if keep else []
+        state = self._channels.get(channel)
+        if state is None:
+            state = self._channels[channel] = _Channel(keep)
+        state.window.extend(values[-keep:].tolist())
         state.last_ns, state.last_value = int(stamps_ns[-1]), float(values[-1])
