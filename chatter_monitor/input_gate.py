@@ -48,8 +48,9 @@ class Limits:
 
 
 DEFAULT_LIMITS: dict[str, Limits] = {
-    # a racing motorcycle: up to 430 km/h, braking and accelerating at under 2 g
-    "speed": Limits(-5.0, 120.0, 300.0, 0.3),
+    # a racing motorcycle: up to 430 km/h; the rate is a fused speed's, which steps when the
+    # GPS fix returns, far above the 2 g a motorcycle brakes or accelerates at
+    "speed": Limits(-5.0, 120.0, 1000.0, 0.3),
     # lean up to 75 deg (racing: about 65), roll rates under 3 rad/s
     "roll": Limits(-1.3, 1.3, 30.0, 0.02),
     "yaw_rate": Limits(-10.0, 10.0, 100.0, 0.05),

@@ -52,7 +52,7 @@
       speed:
         min: -5.0  # lowest plausible speed (m/s, SAE)
         max: 120.0  # highest plausible speed (m/s, SAE)
-        max_rate: 300.0  # largest credible change of speed between samples (m/s/s; spread_floor more is allowed for noise)
+        max_rate: 1000.0  # largest credible change of speed between samples (m/s/s; spread_floor more is allowed for noise)
         spread_floor: 0.3  # smallest spread of speed the robust gate assumes (m/s): above its noise and quantisation step
       roll:
         min: -1.3  # lowest plausible roll (rad, SAE)

@@ -914,13 +914,16 @@ def run_session(
                               "outliers": dispatcher.outliers[role],
                               "receive_time_stamped": dispatcher.receive_time_stamped[role]}
                        for role in dispatcher.received}
-    for inp in dispatcher.inputs:  # samples the limits refused were not analysed
+    rejected = []  # samples the limits refused were not analysed
+    for inp in dispatcher.inputs:
         kinds = dispatcher.rejected_by[inp.role]
         if bad := {k: n for k, n in kinds.items() if n and k != "order"}:
-            run.problems.append(
-                f"{inp.topic} ({inp.role}): {sum(bad.values())} messages rejected ("
-                + ", ".join(f"{n} {_REJECTED[k]}" for k, n in bad.items())
-                + f"); the last: {dispatcher.last_implausible[inp.role]}")
+            rejected.append(f"{inp.topic} ({inp.role}): {sum(bad.values())} messages rejected ("
+                            + ", ".join(f"{n} {_REJECTED[k]}" for k, n in bad.items())
+                            + f"); the last: {dispatcher.last_implausible[inp.role]}")
+    at = next((k for k, p in enumerate(run.problems) if p.startswith("interrupted (")),
+              len(run.problems))  # the interruption stays the last word
+    run.problems[at:at] = rejected
     run.estimator_resets = dispatcher.estimator.resets
     run.out_of_order = dispatcher.estimator.rejected_out_of_order
     # the reading's buffers are freed: what the report's stages allocate next reuses them

@@ -69,11 +69,11 @@ def test_a_run_of_implausible_values_makes_the_input_faulty_an_error_naming_it()
 def test_a_change_faster_than_credible_is_rejected_until_time_makes_it_credible():
     d = InputDispatcher(load_node_config())
     t = run(d, T0, 1.0)
-    jump = OP["speed"] + 20.0  # 20 m/s in 10 ms: 2000 m/s^2
+    jump = OP["speed"] + 50.0  # 50 m/s in 10 ms: 5000 m/s^2
     assert not d.feed("speed", messages(t, speed=jump)["speed"], t).accepted
     assert d.rejected_by["speed"]["rate"] == 1
-    assert "faster than its limit 300/s" in d.last_problem["speed"]
-    # 0.1 s later 20 m/s is within 300 m/s^2 * 0.1 s: taken
+    assert "faster than its limit 1000/s" in d.last_problem["speed"]
+    # 0.1 s later 50 m/s is within 1000 m/s^2 * 0.1 s: taken
     t += 10 * STEP
     assert d.feed("speed", messages(t, speed=jump)["speed"], t).accepted
 
