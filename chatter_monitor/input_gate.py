@@ -93,81 +93,87 @@ class Verdict(NamedTuple):
 
 
 class _Channel:
-    """One channel's state: its trailing window of raw in-range samples and its last one."""
+    """One channel's limits, its trailing window of raw in-range samples and its last one."""
 
-    __slots__ = ("last_ns", "last_value", "window")
+    __slots__ = ("floor", "gap", "hi", "keep", "last_ns", "last_value", "lo", "max_rate",
+                 "quiet", "window")
 
-    def __init__(self, keep: int) -> None:
-        self.window: deque[float] = deque(maxlen=keep)
+    def __init__(self, lim: Limits, gap: float | None, window: int, threshold: float) -> None:
+        self.lo, self.hi, self.max_rate, self.floor = lim.lo, lim.hi, lim.max_rate, \
+            lim.spread_floor
+        self.gap = gap
+        self.quiet = threshold * lim.spread_floor
+        """within this of the median a sample is never wild: its spread is at least the floor"""
+        self.keep = window - 1
+        self.window: deque[float] = deque(maxlen=self.keep)
         self.last_ns: int | None = None
         self.last_value = 0.0
+
+    def fresh(self, stamp_ns: int) -> bool:
+        """There is a past to judge ``stamp_ns`` against: later than the last, no gap.
+
+        Not before the first sample, nor for a stamp not after the last (the estimator judges
+        the order), nor after a gap longer than ``max_gap``.
+        """
+        last = self.last_ns
+        if last is None or stamp_ns <= last:
+            return False
+        return self.gap is None or (stamp_ns - last) * 1e-9 <= self.gap
 
 
 class InputGate:
     """Judges samples against their limits and their recent past; see the module docstring."""
 
     def __init__(self, settings: GateSettings | None = None) -> None:
-        self.settings = settings or GateSettings()
-        self._channels: dict[str, _Channel] = {}
+        self.settings = s = settings or GateSettings()
+        self._channels = {q: _Channel(lim, s.max_gap.get(q), s.window, s.threshold)
+                          for q, lim in s.limits.items()}
 
     def reset(self) -> None:
         """Forget every channel's past (the estimator restarted)."""
-        self._channels.clear()
+        for c in self._channels.values():
+            c.window.clear()
+            c.last_ns = None
 
     def keep_state_of(self, other: InputGate) -> None:
         """Carry ``other``'s past over (the same inputs, other settings)."""
-        keep = self.settings.window - 1
-        for channel, old in other._channels.items():
-            state = self._channels[channel] = _Channel(keep)
-            state.window.extend(old.window)
-            state.last_ns, state.last_value = old.last_ns, old.last_value
-
-    def _past(self, channel: str, stamp_ns: int) -> _Channel | None:
-        """The channel's state if it has a past to judge ``stamp_ns`` against, else None.
-
-        None before its first sample, for a stamp not after its last (the estimator judges
-        the order) and after a gap longer than ``max_gap``.
-        """
-        state = self._channels.get(channel)
-        if state is None or state.last_ns is None or stamp_ns <= state.last_ns:
-            return None
-        gap = self.settings.max_gap.get(channel)
-        if gap is not None and (stamp_ns - state.last_ns) * 1e-9 > gap:
-            return None
-        return state
+        for q, c in self._channels.items():
+            old = other._channels.get(q)
+            if old is not None:
+                c.window.extend(old.window)
+                c.last_ns, c.last_value = old.last_ns, old.last_value
 
     def judge(self, stamp_ns: int, samples: tuple[tuple[str, float], ...]) -> Verdict:
         """What to do with one message's (finite) samples; changes nothing."""
-        s = self.settings
         replaced: list[tuple[str, float]] | None = None
         outliers: list[str] = []
         for k, (channel, x) in enumerate(samples):
-            lim = s.limits.get(channel)
-            if lim is None:
+            c = self._channels.get(channel)
+            if c is None:
                 continue
-            if not lim.lo <= x <= lim.hi:
-                return Verdict(f"{channel} = {x!r} outside its limits [{lim.lo:g}, {lim.hi:g}]",
+            if not c.lo <= x <= c.hi:
+                return Verdict(f"{channel} = {x!r} outside its limits [{c.lo:g}, {c.hi:g}]",
                                "limits", samples)
-            state = self._past(channel, stamp_ns)
-            if state is None:
+            last = c.last_ns  # c.fresh(stamp_ns), inline: this runs for every sample
+            if last is None or stamp_ns <= last:
                 continue
-            assert state.last_ns is not None
-            dt = (stamp_ns - state.last_ns) * 1e-9
-            if abs(x - state.last_value) > lim.max_rate * dt + lim.spread_floor:
-                return Verdict(f"{channel} changed by {x - state.last_value:+.6g} in "
-                               f"{1e3 * dt:.1f} ms, faster than its limit {lim.max_rate:g}/s",
+            dt = (stamp_ns - last) * 1e-9
+            if c.gap is not None and dt > c.gap:
+                continue
+            if abs(x - c.last_value) > c.max_rate * dt + c.floor:
+                return Verdict(f"{channel} changed by {x - c.last_value:+.6g} in "
+                               f"{1e3 * dt:.1f} ms, faster than its limit {c.max_rate:g}/s",
                                "rate", samples)
-            if len(state.window) + 1 < s.window:
+            if len(c.window) < c.keep:
                 continue
-            ordered = sorted([*state.window, x])
-            half = len(ordered) // 2
+            ordered = sorted([*c.window, x])
+            half = (c.keep + 1) // 2
             median = ordered[half]
             deviation = abs(x - median)
-            # the spread is at least the floor: within threshold floors, never wild
-            if deviation <= s.threshold * lim.spread_floor:
+            if deviation <= c.quiet:
                 continue
             mad = sorted([abs(v - median) for v in ordered])[half]
-            if deviation > s.threshold * max(MAD_TO_SD * mad, lim.spread_floor):
+            if deviation > self.settings.threshold * max(MAD_TO_SD * mad, c.floor):
                 if replaced is None:
                     replaced = list(samples)
                 replaced[k] = (channel, median)
@@ -178,15 +184,13 @@ class InputGate:
     def take(self, stamp_ns: int, samples: tuple[tuple[str, float], ...]) -> None:
         """Remember one message's raw samples, the estimator having taken them."""
         for channel, x in samples:
-            if channel not in self.settings.limits:
+            c = self._channels.get(channel)
+            if c is None:
                 continue
-            state = self._channels.get(channel)
-            if state is None:
-                state = self._channels[channel] = _Channel(self.settings.window - 1)
-            elif state.last_ns is not None and self._past(channel, stamp_ns) is None:
-                state.window.clear()  # time went back, or after a gap: afresh
-            state.window.append(x)
-            state.last_ns, state.last_value = stamp_ns, x
+            if c.last_ns is not None and not c.fresh(stamp_ns):
+                c.window.clear()  # time went back, or after a gap: afresh
+            c.window.append(x)
+            c.last_ns, c.last_value = stamp_ns, x
 
     def passes_run(self, channel: str, stamps_ns: NDArray, values: NDArray) -> bool:
         """Whether :meth:`judge` would pass every sample of this run unchanged, in order.
@@ -194,44 +198,35 @@ class InputGate:
         The stamps rising, no gap past ``max_gap``; the same comparisons as :meth:`judge`,
         element by element.
         """
-        s = self.settings
-        lim = s.limits.get(channel)
-        if lim is None:
+        c = self._channels.get(channel)
+        if c is None:
             return True
-        if not ((values >= lim.lo) & (values <= lim.hi)).all():
+        if not ((values >= c.lo) & (values <= c.hi)).all():
             return False
-        state = self._channels.get(channel)
-        past = [] if state is None else list(state.window)
-        t = stamps_ns
-        x = values
-        if state is not None and state.last_ns is not None:
-            if stamps_ns[0] <= state.last_ns:
+        t, x = stamps_ns, values
+        if c.last_ns is not None:
+            if stamps_ns[0] <= c.last_ns:
                 return False
-            t = np.concatenate(([state.last_ns], stamps_ns))
-            x = np.concatenate(([state.last_value], values))
+            t = np.concatenate(([c.last_ns], stamps_ns))
+            x = np.concatenate(([c.last_value], values))
         steps = np.diff(t) * 1e-9
-        gap = s.max_gap.get(channel)
-        if (steps <= 0).any() or (gap is not None and (steps > gap).any()):
+        if (steps <= 0).any() or (c.gap is not None and (steps > c.gap).any()):
             return False
-        if (np.abs(np.diff(x)) > lim.max_rate * steps + lim.spread_floor).any():
+        if (np.abs(np.diff(x)) > c.max_rate * steps + c.floor).any():
             return False
-        w = s.window
-        series = np.concatenate((np.asarray(past, dtype=float), values))
+        w = c.keep + 1
+        series = np.concatenate((np.asarray(c.window, dtype=float), values))
         if series.size < w:
             return True
         windows = np.sort(np.lib.stride_tricks.sliding_window_view(series, w), axis=1)
         median = windows[:, w // 2]
         mad = np.sort(np.abs(windows - median[:, None]), axis=1)[:, w // 2]
-        spread = s.threshold * np.maximum(MAD_TO_SD * mad, lim.spread_floor)
+        spread = self.settings.threshold * np.maximum(MAD_TO_SD * mad, c.floor)
         return not (np.abs(series[w - 1:] - median) > spread).any()
 
     def take_run(self, channel: str, stamps_ns: NDArray, values: NDArray) -> None:
         """:meth:`take` for each sample of a run :meth:`passes_run` passed."""
-        if channel not in self.settings.limits:
-            return
-        keep = self.settings.window - 1
-        state = self._channels.get(channel)
-        if state is None:
-            state = self._channels[channel] = _Channel(keep)
-        state.window.extend(values[-keep:].tolist())
-        state.last_ns, state.last_value = int(stamps_ns[-1]), float(values[-1])
+        c = self._channels.get(channel)
+        if c is not None:
+            c.window.extend(values[-c.keep:].tolist())
+            c.last_ns, c.last_value = int(stamps_ns[-1]), float(values[-1])
