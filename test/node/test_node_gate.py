@@ -156,3 +156,27 @@ def test_absurd_values_in_any_field_never_reach_the_operating_point(
     ok = ros.wait_for_level(OK, since=since)  # good data again: fine once more
     _assert_op_plausible(ok)
     assert "Traceback" not in node.log, node.log
+
+
+def test_limits_changed_at_run_time_apply_at_once_and_a_bad_pair_is_refused(
+        ros, start_node, region, params):
+    op = with_yaw_rate(region.points[0], params)
+    node = start_node(PARAMS)
+    Feeder(ros, op)
+    WheelFeeder(ros)
+    ros.wait_for_level(OK, timeout=DISCOVERY_TIMEOUT_S)
+    # a ceiling below the load the tyre carries: every wrench implausible, the input faulty
+    since = mark(ros)
+    [result] = ros.set_parameters(limits__fz__max=op.fz - 100.0)
+    assert result.successful, result.reason
+    error = ros.wait_for_level(ERROR, since=since)
+    assert error.message.startswith("input faulty: tyre_force"), error.message
+    [bad] = ros.set_parameters(limits__fz__min=0.0)  # above the max: refused, nothing changes
+    assert not bad.successful
+    assert "'limits.fz.min' must be below 'limits.fz.max'" in bad.reason
+    since = mark(ros)
+    [result] = ros.set_parameters(limits__fz__max=DEFAULT_LIMITS["fz"].hi)
+    assert result.successful, result.reason
+    ok = ros.wait_for_level(OK, since=since)
+    _assert_op_plausible(ok)
+    assert_clean_exit(node)
