@@ -95,7 +95,8 @@ class FeedResult(NamedTuple):
     samples: tuple[tuple[str, float], ...]
     """(channel, value) pairs the message gave; none when the limits rejected it"""
     accepted: bool
-    """every sample was taken by the estimator (False: unreadable, non-finite, out of order)"""
+    """every sample was taken by the estimator (False: unreadable, non-finite, implausible,
+    out of order)"""
     error: str | None = None
     """why the message could not be read (adapter error), None if it could"""
     note: str | None = None

@@ -395,7 +395,7 @@ class ChatterMonitorNode(Node):
         ages = self._dispatcher.ages(estimate)
         d = self._dispatcher
         level, message = self._health.update(result, ages, d.timeouts(), self._input_notes(),
-                                             {role: d.faulty(role) for role in ages})
+                                             d.faults())
         for field, publisher in self._figure_publishers:
             publisher.publish(float64_cdr(float(getattr(result, field))))  # no msg object
         self._estimate, self._result, self._ages = estimate, result, ages
