@@ -189,3 +189,20 @@ def test_any_absurd_value_in_any_field_is_harmless_and_the_same_in_bulk(
     with monkeypatch.context() as m:
         _one_by_one(m)
         assert_same_run(bulk, run_session(bag, wheel_settings))
+
+
+def test_a_run_of_absurd_wrenches_is_a_faulty_input_in_the_bag_analysis_too(
+        quiet_source, tmp_path, monkeypatch):
+    bag = spoil(quiet_source, tmp_path / "bag", WRENCH,
+                dict.fromkeys(range(600, 700), ("wrench.force.z", 4.9e305)))
+    settings_ = AnalysisSettings.load()
+    bulk = run_session(bag, settings_)
+    errors = [c for c in bulk.level_changes if c.message.startswith("input faulty: tyre_force")]
+    assert errors, bulk.level_changes
+    assert "fz = -4.9e+305 outside its limits" in errors[0].message
+    after = [c for c in bulk.level_changes if c.t_ns > errors[-1].t_ns]
+    assert after, "never left the faulty ERROR"  # good wrenches again: the verdicts return
+    assert not any(c.message.startswith("input faulty") for c in after)
+    assert bulk.input_stats["tyre_force"]["rejected_limits"] == 100
+    _one_by_one(monkeypatch)
+    assert_same_run(bulk, run_session(bag, settings_))
