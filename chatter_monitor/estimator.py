@@ -7,7 +7,10 @@ attenuation and delay: docs/node.md). The operating point is quasistatic (Rosenb
 section 2.4) while each channel's filtered rate of change over ``quasistatic_horizon`` stays
 below ``quasistatic_tolerance`` of its scale. Time is the caller's clock (ns); time going
 back restarts the estimator once per jump (docs/failures.md;
-:meth:`OperatingPointEstimator.follow_clock`). No ROS here.
+:meth:`OperatingPointEstimator.follow_clock`), and a gap in a channel longer than the time the
+filters need to settle (:attr:`EstimatorSettings.settle_s`) restarts that channel; until a
+(re)started channel has had that long, the estimate is ``settling`` (docs/operating_point.md).
+No ROS here.
 """
 
 from __future__ import annotations
@@ -41,6 +44,7 @@ REQUIRED_CHANNELS = ("speed", "roll", "swingarm_angle", "fx", "fy", "fz")
 """Those without which there is no operating point."""
 
 _VECTOR_RUN = 16  # samples at one step from which a stretch goes through lfilter
+_SETTLED = 0.01  # the part of a step still to come when a filter counts as settled
 
 
 def _as_list(xs: Any) -> list[Any]:
@@ -66,6 +70,24 @@ class EstimatorSettings:
     """largest relative change over the horizon that still counts as quasistatic"""
     reset_after_jump_back: float = 1.0
     """a stamp this much older than the channel's last one restarts the estimator (s)"""
+    settle_time: float = 0.0
+    """time a (re)started channel needs to settle (s); 0: the filters' own (:attr:`settle_s`)"""
+
+    @property
+    def settle_s(self) -> float:
+        """The time a channel's filters need after a (re)start (s).
+
+        ``settle_time`` if set; else the time the value's ``order`` sections and the rate's one
+        more take to follow a step to within 1 %: the regularised incomplete gamma function
+        Q(order + 1, t / tau) = 0.01 solved for t (the step response of n equal first-order
+        sections is 1 - Q(n, t / tau)).
+        """
+        if self.settle_time > 0.0:
+            return self.settle_time
+        from scipy.special import gammainccinv
+
+        tau = 1.0 / (2.0 * math.pi * self.cutoff_hz)
+        return float(gammainccinv(self.order + 1, _SETTLED)) * tau
 
 
 class LowPass:
@@ -185,6 +207,9 @@ class Estimate:
     """required channels never seen"""
     now_ns: int | None = None
     """the clock reading the ages are taken at"""
+    settling: str = ""
+    """why the estimate has not settled yet ('' settled): a channel (re)started less than
+    the settling time ago"""
 
 
 class OperatingPointEstimator:
@@ -198,19 +223,27 @@ class OperatingPointEstimator:
         """samples dropped because they were older than their channel's last one"""
         self.resets = 0
         """times the estimator restarted because time jumped back (a looping bag)"""
+        self.gap_restarts = 0
+        """times a channel restarted after a gap in it longer than the settling time"""
         self.last_reset = ""
-        """why it last restarted ('' never)"""
+        """why it (or a channel) last restarted ('' never)"""
         self.last_rejection = ""
         """why the last rejected sample was rejected ('' none yet)"""
         self._head_ns: int | None = None  # newest stamp taken since the last restart
         self._old_head_ns: int | None = None  # the newest before it
         self._clock_ns: int | None = None  # the caller's clock at the last follow_clock
+        self._settle_ns = round(self.settings.settle_s * 1e9)
+        self._since_ns: dict[str, int] = {}  # channel -> its first stamp since its (re)start
+        self._why: dict[str, str] = {}  # channel -> what (re)started it
+        self._start_why = "started"  # what the next first sample of a channel follows
 
     def reset(self) -> None:
         """Forget every channel."""
         for f in self._filters.values():
             f.reset()
         self._head_ns = self._old_head_ns = None
+        self._since_ns.clear()
+        self._why.clear()
 
     def _restart(self, to_ns: int, why: str) -> None:
         """Time went back to ``to_ns``: forget everything, count it, remember why."""
@@ -219,6 +252,7 @@ class OperatingPointEstimator:
         self._old_head_ns, self._head_ns = old, to_ns
         self.resets += 1
         self.last_reset = why
+        self._start_why = "restarted: time went back"
 
     def follow_clock(self, now_ns: int) -> bool:
         """Tell the estimator the caller's clock; True if it restarted on this reading.
@@ -246,7 +280,9 @@ class OperatingPointEstimator:
         (time went back: a bag looping, a replay restarted); a slightly older or equal one
         is dropped as out of order, and so is, after a restart, a sample on a channel not yet
         restarted that lies that much ahead of the new time but not past the old time by as
-        much: one left over from before the jump. ``last_rejection`` says why.
+        much: one left over from before the jump. ``last_rejection`` says why. A stamp more
+        than the settling time after the channel's last (a silent sensor, lost storage, time
+        jumping forward) restarts that channel: its filters start afresh on this sample.
         """
         f = self._filters[channel]
         if not math.isfinite(value):
@@ -275,22 +311,42 @@ class OperatingPointEstimator:
                     f"{channel} stamped {1e3 * back_s:.1f} ms before its last sample "
                     "(out of order)")
                 return False
+        elif stamp_ns - last > self._settle_ns:
+            self._restart_channel(channel, stamp_ns - last)
+        self._note_start(channel, stamp_ns)
         f.update_run((stamp_ns,), (value,))
         if self._head_ns is None or stamp_ns > self._head_ns:
             self._head_ns = stamp_ns
         return True
 
+    def _restart_channel(self, channel: str, gap_ns: int) -> None:
+        """A gap of ``gap_ns`` in ``channel``: its filters forget the time before it."""
+        gap_s, settle_s = gap_ns * 1e-9, self._settle_ns * 1e-9
+        self._filters[channel].reset()
+        self.gap_restarts += 1
+        self._why[channel] = f"restarted after a {gap_s:.3f} s gap"
+        self.last_reset = (f"{channel}: no sample for {gap_s:.3f} s, longer than the "
+                           f"{settle_s:.2f} s its filters need to settle: restarted")
+
+    def _note_start(self, channel: str, stamp_ns: int) -> None:
+        """Remember when ``channel``'s filters (re)start, if they do on this sample."""
+        if self._filters[channel].last_ns is None:
+            self._since_ns[channel] = stamp_ns
+            self._why.setdefault(channel, self._start_why)
+
     def takes_run(self, channel: str, stamps_ns: NDArray, values: NDArray) -> bool:
         """Whether :meth:`update` would take every sample of this run of one channel.
 
         And change nothing but the channel's filter and the newest stamp: the stamps rise
-        from the channel's last one (or it has none and the estimator never restarted), the
-        values are finite.
+        from the channel's last one (or it has none and the estimator never restarted), by
+        no more than the settling time (no gap restarts it), the values are finite.
         """
         last = self._filters[channel].last_ns
         if not stamps_ns.size or (last is None and self._old_head_ns is not None):
             return False
-        return bool((last is None or stamps_ns[0] > last) and (np.diff(stamps_ns) > 0).all()
+        steps = np.diff(stamps_ns)
+        return bool((last is None or 0 < stamps_ns[0] - last <= self._settle_ns)
+                    and (steps > 0).all() and (steps <= self._settle_ns).all()
                     and np.isfinite(values).all())
 
     def update_run(self, channel: str, stamps_ns: NDArray,
@@ -299,6 +355,7 @@ class OperatingPointEstimator:
 
         Returns the channel's value and rate after each sample.
         """
+        self._note_start(channel, int(stamps_ns[0]))
         trace = self._filters[channel].update_run(stamps_ns, values)
         if self._head_ns is None or stamps_ns[-1] > self._head_ns:
             self._head_ns = int(stamps_ns[-1])
@@ -334,4 +391,18 @@ class OperatingPointEstimator:
             )  # type: ignore[arg-type]
         quasistatic = worst <= self.settings.quasistatic_tolerance
         return Estimate(op=op, ages=ages, quasistatic=quasistatic, fastest=fastest,
-                        relative_change=worst, missing=missing, now_ns=now_ns)
+                        relative_change=worst, missing=missing, now_ns=now_ns,
+                        settling=self._settling(now_ns, state))
+
+    def _settling(self, now_ns: int,
+                  state: Mapping[str, tuple[float | None, float, int | None]]) -> str:
+        """Why the estimate is not settled at ``now_ns`` ('' it is).
+
+        The channel with data that (re)started last, if less than the settling time ago.
+        """
+        latest = max(((since, c) for c, since in self._since_ns.items()
+                      if state[c][0] is not None), default=None)
+        if latest is None or now_ns - latest[0] >= self._settle_ns:
+            return ""
+        return (f"{latest[1]} {self._why[latest[1]]}: its filters need "
+                f"{self._settle_ns * 1e-9:.2f} s of data to settle")

@@ -115,6 +115,9 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   0.05, 10.0),
     ParameterSpec("estimator.quasistatic_tolerance", 0.2,
                   "largest relative change over the horizon still quasistatic", 0.001, 10.0),
+    ParameterSpec("estimator.settle_time", 0.0,
+                  "a gap longer than this in an input restarts its filters, and the cycles "
+                  "are settling for as long after (s); 0: from cutoff and order", 0.0, 60.0),
     ParameterSpec("analysis.risk_every", 10,
                   "cycles between refreshes of the risk's standard deviation", 1, 10000),
     ParameterSpec("analysis.speed_min", 5.0, "lowest speed of the critical-speed search (m/s)",

@@ -31,8 +31,11 @@ if TYPE_CHECKING:
 
 __all__ = ["STATUSES", "CycleResult", "OnlineAnalyzer", "WarmStart", "failure_status"]
 
-STATUSES = ("ok", "no_contact", "invalid_input", "not_quasistatic", "solver_failed")
-"""What a cycle's ``status`` may be; every status other than ok has a ``reason``."""
+STATUSES = ("ok", "no_contact", "invalid_input", "not_quasistatic", "solver_failed",
+            "settling")
+"""What a cycle's ``status`` may be; every status other than ok has a ``reason``. A
+``settling`` cycle is not analysed: the estimator (re)started too recently for its operating
+point to be the slow part (:attr:`chatter_monitor.estimator.Estimate.settling`)."""
 
 _NAN = math.nan
 
@@ -166,6 +169,8 @@ class OnlineAnalyzer:
         op = estimate.op
         if op is None:
             return CycleResult("invalid_input", "no data yet on " + ", ".join(estimate.missing))
+        if estimate.settling:
+            return CycleResult("settling", estimate.settling)
         if math.isfinite(op.fz) and op.fz >= 0.0:
             return CycleResult("no_contact", f"rear wheel unloaded (Fz = {op.fz:+.1f} N): no "
                                              "contact, no driveline mode to judge")

@@ -41,6 +41,7 @@
       order: 4  # number of low-pass sections
       quasistatic_horizon: 0.5  # time over which the operating point must stay nearly constant (s)
       quasistatic_tolerance: 0.2  # largest relative change over the horizon still quasistatic
+      settle_time: 0.0  # a gap longer than this in an input restarts its filters, and the cycles are settling for as long after (s); 0: from cutoff and order
     analysis:
       risk_every: 10  # cycles between refreshes of the risk's standard deviation
       speed_min: 5.0  # lowest speed of the critical-speed search (m/s)

@@ -297,7 +297,7 @@ class _Evaluator:
 
     def block(self, estimates: list[Estimate]) -> list[BlockResult]:
         """The node's result of each cycle of a block, in order."""
-        rows = [i for i, e in enumerate(estimates) if e.op is not None
+        rows = [i for i, e in enumerate(estimates) if e.op is not None and not e.settling
                 and not (math.isfinite(e.op.fz) and e.op.fz >= 0.0)]
         ok, eigenvalues, states = np.zeros(0, bool), None, None
         if rows:  # every analysable point at its own speed
@@ -317,6 +317,8 @@ class _Evaluator:
             if e.op is None:
                 out.append(BlockResult("invalid_input",
                                        "no data yet on " + ", ".join(e.missing)))
+            elif e.settling:
+                out.append(BlockResult("settling", e.settling))
             elif k is None:
                 out.append(BlockResult(
                     "no_contact", f"rear wheel unloaded (Fz = {e.op.fz:+.1f} N): no "

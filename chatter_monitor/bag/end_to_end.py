@@ -148,6 +148,8 @@ def headline(summary: dict[str, Any]) -> dict[str, Any]:
             "value"],
         "verdict": summary["comparison"]["verdict"],
         "observed_onset_after_gap_s": summary["comparison"]["observed_onset_after_gap_s"],
+        "estimator_gap_restarts": summary["cycles"]["estimator_gap_restarts"],
+        "settling_cycles": summary["cycles"]["statuses"].get("settling", 0),
         "wall_time_s": summary["wall_time_s"],
     }
 
@@ -183,6 +185,10 @@ def headline_text(o: BagOutcome) -> str:
     if gap:
         lines.append(f"  note            the observed onset follows a gap in the data "
                      f"({gap[0]:.2f}-{gap[1]:.2f} s): the chatter may have begun in it")
+    if h.get("estimator_gap_restarts"):
+        lines.append(f"  gaps            {h['estimator_gap_restarts']} channel restarts after gaps "
+                     f"in the data; {h['settling_cycles']} settling cycles left out of the "
+                     "figures")
     if h["min_speed_margin"] is not None:
         lines.append(f"  min margin      {h['min_speed_margin']:+.2f} m/s at "
                      f"{h['min_speed_margin_time_s']:.2f} s")

@@ -268,6 +268,7 @@ class SessionRun:
     input_stats: dict[str, dict[str, int]] = field(default_factory=dict)
     """per role: received, unreadable, rejected, receive_time_stamped"""
     estimator_resets: int = 0
+    estimator_gap_restarts: int = 0
     out_of_order: int = 0
     notes: list[str] = field(default_factory=list)
     """things said once (inputs without header stamps, first adapter errors)"""
@@ -906,6 +907,7 @@ def run_session(
                               "receive_time_stamped": dispatcher.receive_time_stamped[role]}
                        for role in dispatcher.received}
     run.estimator_resets = dispatcher.estimator.resets
+    run.estimator_gap_restarts = dispatcher.estimator.gap_restarts
     run.out_of_order = dispatcher.estimator.rejected_out_of_order
     # the reading's buffers are freed: what the report's stages allocate next reuses them
     return_freed_memory()

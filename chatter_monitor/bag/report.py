@@ -34,6 +34,7 @@ __all__ = [
     "TIMELINE_COLUMNS",
     "ground_truth_errors",
     "predicted_intervals",
+    "settling_intervals",
     "summarise",
     "write_summary",
     "write_timeline",
@@ -73,6 +74,17 @@ def predicted_intervals(run: SessionRun) -> tuple[tuple[float, float], ...]:
         return ()
     t = run.times_s()
     return intervals_above(t, run.column("level") == int(Level.ERROR), 0.0,
+                           1.5 / run.rate_hz)
+
+
+def settling_intervals(run: SessionRun) -> tuple[tuple[float, float], ...]:
+    """Cycles the estimator had not settled for (``settling``), as intervals (s).
+
+    They are not analysed, so no figure, onset or level of the prediction comes from them.
+    """
+    if not run.rows:
+        return ()
+    return intervals_above(run.times_s(), run.column("status") == "settling", 0.0,
                            1.5 / run.rate_hz)
 
 
@@ -252,7 +264,9 @@ def summarise(run: SessionRun, observed: ObservedChatter,
     levels = run.column("level") if run.rows else np.zeros(0)
     unstable = predicted_intervals(run)
     onset_pred = unstable[0][0] if unstable else None
-    warn = np.flatnonzero(levels == int(Level.WARN))
+    # a settling cycle is WARN for want of a verdict, not for one
+    judged = run.column("status") != "settling" if run.rows else np.zeros(0, bool)
+    warn = np.flatnonzero((levels == int(Level.WARN)) & judged)
     first_warn = float(t[warn[0]]) if warn.size else None
     onset_obs = observed.onset_s
     lead = None if onset_pred is None or onset_obs is None else onset_obs - onset_pred
@@ -288,6 +302,8 @@ def summarise(run: SessionRun, observed: ObservedChatter,
         "cycles": {"count": len(run.rows), "statuses": dict(statuses),
                    "levels": {lv.name: int(np.count_nonzero(levels == int(lv))) for lv in Level},
                    "estimator_resets": run.estimator_resets,
+                   "estimator_gap_restarts": run.estimator_gap_restarts,
+                   "settling_s": _spans(settling_intervals(run)),
                    "out_of_order_samples": run.out_of_order},
         "prediction": {
             "onset_s": _t(onset_pred),

@@ -447,6 +447,7 @@ class ChatterMonitorNode(Node):
             "motorcycle parameters": str(self.motorcycle_path),
             "executor": self.executor_name,
             "estimator resets": str(d.estimator.resets),
+            "estimator gap restarts": str(d.estimator.gap_restarts),
             "estimator out-of-order samples": str(d.estimator.rejected_out_of_order),
             "estimator last reset": d.estimator.last_reset or "none",
             "last rejected parameter change": self._last_rejected_change or "none",
