@@ -22,7 +22,7 @@ def settled_estimate(op, stamp_ns=10**9):
     est = OperatingPointEstimator()
     for channel in ("speed", "roll", "yaw_rate", "swingarm_angle", "fx", "fy", "fz"):
         est.update(channel, stamp_ns, getattr(op, channel))
-    return est.estimate(stamp_ns + 20_000_000)
+    return est.estimate(stamp_ns + round(est.settings.settle_s * 1e9))  # past settling
 
 
 def test_every_figure_and_the_operating_point_carry_their_unit(params, region):

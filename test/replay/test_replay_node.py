@@ -21,6 +21,10 @@ CYCLE_NS = 20_000_000  # 50 Hz
 FIGURES = {"driveline frequency (Hz)": "driveline_frequency_hz",
            "driveline damping ratio (-)": "driveline_damping_ratio",
            "driveline real part (1/s)": "driveline_real_part"}
+OPERATING_POINT = {"operating point speed (m/s)": "speed", "operating point roll (rad)": "roll",
+                   "operating point swingarm angle (rad)": "swingarm_angle",
+                   "operating point fx (N)": "fx", "operating point fy (N)": "fy",
+                   "operating point fz (N)": "fz"}
 
 
 @pytest.fixture(scope="module")
@@ -124,9 +128,16 @@ def test_a_replay_faster_than_the_node_gives_the_offline_cycles(bag, offline):
     expected = [c for c in run.level_changes if c.t_ns < end_ns]
     got = [d for d in live.level_changes() if run.rows[0].t_ns <= d.t_ns < end_ns]
     assert [(d.t_ns, d.level) for d in got] == [(c.t_ns, int(c.after)) for c in expected]
-    assert len(got) >= 2  # OK at the first cycle with data, WARN as the rear unloads
+    assert got  # WARN at the first cycle with data: the estimator settling
     rows = {r.t_ns: r for r in run.rows}
     for d in got:
+        # the operating point the cycle saw: what was published before its tick, exactly
+        for key, col in OPERATING_POINT.items():
+            assert float(d.values[key]) == pytest.approx(getattr(rows[d.t_ns], col),
+                                                         rel=1e-12, abs=1e-12), (key, d.t_ns)
+        if rows[d.t_ns].status == "settling":  # no figures yet, live or offline
+            assert all(math.isnan(float(d.values[key])) for key in FIGURES)
+            continue
         for key, col in FIGURES.items():
             # the offline cycles evaluate the model on arrays: the node's figures to rounding
             assert float(d.values[key]) == pytest.approx(getattr(rows[d.t_ns], col),
