@@ -121,8 +121,9 @@ def _critical_speed_vs_roll(run: SessionRun, bin_deg: float = 1.0) -> list[dict[
 def ground_truth_errors(run: SessionRun, delay_s: float = 0.0) -> dict[str, Any] | None:
     """Estimated minus true operating point over the session, per field.
 
-    From ``_SETTLE_S`` after the first estimate; ``delay_s`` compares each estimate with the
-    truth that long before (the estimator's low-pass delay). None without a ground truth.
+    From ``_SETTLE_S`` after the first estimate, settling cycles left out; ``delay_s``
+    compares each estimate with the truth that long before (the estimator's low-pass delay).
+    None without a ground truth.
     """
     gt = run.ground_truth
     if gt is None or not run.rows:
@@ -133,7 +134,7 @@ def ground_truth_errors(run: SessionRun, delay_s: float = 0.0) -> dict[str, Any]
         return None
     first = t_ns[np.flatnonzero(have)[0]]
     use = have & (t_ns >= first + _SETTLE_S * 1e9) & (t_ns - delay_s * 1e9 >= gt.t_ns[0]) & (
-        t_ns <= gt.t_ns[-1])
+        t_ns <= gt.t_ns[-1]) & (run.column("status") != "settling")
     fields: dict[str, Any] = {}
     for j, label in enumerate(gt.labels):
         if label not in GROUND_TRUTH_FIELDS or not np.any(use):
