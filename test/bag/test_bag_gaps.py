@@ -156,7 +156,7 @@ def _timeline(path: Path) -> dict[str, np.ndarray]:
         rows = list(csv.DictReader(f))
     return {k: np.array([float(r[k]) if r[k] not in ("",) else np.nan for r in rows])
             for k in ("time_s", "speed_margin")} | {
-        "status": np.array([r["status"] for r in rows])}
+        k: np.array([r[k] for r in rows]) for k in ("status", "level")}
 
 
 def test_a_lost_chunk_restarts_the_estimator_and_the_min_margin_is_not_its_artefact(
@@ -185,4 +185,9 @@ def test_a_lost_chunk_restarts_the_estimator_and_the_min_margin_is_not_its_artef
     assert margin["value"] == pytest.approx(theirs["speed_margin"][k], abs=0.5)
     settling = ours["status"] == "settling"
     assert np.isnan(ours["speed_margin"][settling]).all()
+    # the first WARN is a verdict's, not the settling cycles' (WARN for want of one)
+    warn = ours["level"] == "WARN"
+    assert (warn & settling)[0]
+    first_warn = ours["time_s"][np.flatnonzero(warn & ~settling)[0]]
+    assert s["prediction"]["first_warn_s"] == pytest.approx(first_warn, abs=1e-4)
     assert "settling cycles left out of the figures" in headline_text(outcome)
