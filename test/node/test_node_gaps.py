@@ -1,7 +1,8 @@
 """A silent input on the installed chatter_monitor_node over real DDS: it goes stale, and when
 it comes back after longer than the estimator's settling time its channels restart and the
 cycles are ``settling`` (no figures) before the verdict returns; the session start settles
-the same way.
+the same way. A bag with a lost span, replayed into the node, settles where the offline
+analysis does.
 
 No timing is asserted: every wait is a bounded poll with a generous timeout.
 """
@@ -9,9 +10,17 @@ No timing is asserted: every wait is a bounded poll with a generous timeout.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import pytest
 from node_harness import DISCOVERY_TIMEOUT_S, Feeder, with_yaw_rate
+from rosbags.highlevel import AnyReader
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
+
+from chatter_monitor.bag import AnalysisSettings, run_session
+from chatter_monitor.bag.end_to_end import write_parameters
+from chatter_monitor.bag.live import executable, run_live
 
 OK, WARN, ERROR, STALE = 0, 1, 2, 3
 WAIT_S = 30.0
@@ -62,3 +71,48 @@ def test_an_input_silent_for_longer_than_the_settling_time_restarts_and_settles(
     assert math.isfinite(ok.number("speed margin (m/s)"))
     assert node.stop() == 0, node.log
     assert "WARN: settling: fz restarted after a" in node.log, node.log
+
+
+def _without_span(source: Path, target: Path, start_s: float, end_s: float) -> Path:
+    """``source`` rewritten by rosbags without the messages logged ``start_s``-``end_s``."""
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with AnyReader([source], default_typestore=store) as reader:
+        conns = [(c.id, c.topic, c.msgtype) for c in reader.connections]
+        messages = [(c.id, int(t), bytes(raw)) for c, t, raw in reader.messages()]
+    t0 = messages[0][1]
+    with Writer(target, version=8, storage_plugin=StoragePlugin.MCAP) as writer:
+        out = {cid: writer.add_connection(topic, msgtype, typestore=store)
+               for cid, topic, msgtype in conns}
+        for cid, t, raw in messages:
+            if not start_s <= (t - t0) * 1e-9 < end_s:
+                writer.write(out[cid], t, raw)
+    return target
+
+
+def test_a_bag_with_a_lost_span_replayed_settles_where_the_offline_analysis_does(tmp_path):
+    """The bundled chatter session without 7.30-8.76 s (all topics), replayed into the
+    installed node at half speed and analysed offline: the same level changes at the same
+    cycles, the settling after the gap among them, and the same restarts counted."""
+    source = Path(__file__).resolve().parents[2] / "bags" / "braking_turn_chatter"
+    if not (source / "metadata.yaml").is_file():
+        pytest.skip("bundled bag missing (make bags)")
+    try:
+        executable("chatter_monitor_node")
+    except FileNotFoundError:
+        pytest.skip("chatter_monitor_node is not installed")
+    bag = _without_span(source, tmp_path / "lost_span", 7.30, 8.76)
+    run = run_session(bag, AnalysisSettings.load())
+    params = tmp_path / "motorcycle_parameters.yaml"
+    assert write_parameters(params, run.parameters)
+    live = run_live(bag, params_file=params, rate=0.5, timeout_s=120.0)
+    assert live.replay_exit == 0, live.replay_output
+    assert live.node_exit == 0, live.node_log[-3000:]
+    expected = [(c.t_ns, int(c.after), c.message) for c in run.level_changes]
+    got = [(d.t_ns, d.level, d.message) for d in live.level_changes()
+           if d.t_ns >= run.rows[0].t_ns]
+    assert [g[:2] for g in got] == [e[:2] for e in expected], (got, expected)
+    after_gap = [m for _, level, m in got if "restarted after a" in m]
+    assert len(after_gap) == 1, got
+    assert after_gap[0].startswith("settling: ")
+    assert int(live.diagnostics[-1].values["estimator gap restarts"]) == \
+        run.estimator_gap_restarts == 7
