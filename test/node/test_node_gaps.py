@@ -89,7 +89,8 @@ def _without_span(source: Path, target: Path, start_s: float, end_s: float) -> P
     return target
 
 
-def test_a_bag_with_a_lost_span_replayed_settles_where_the_offline_analysis_does(tmp_path):
+def test_a_bag_with_a_lost_span_replayed_settles_where_the_offline_analysis_does(
+        tmp_path, domain_id, monkeypatch):
     """The bundled chatter session without 7.30-8.76 s (all topics), replayed into the
     installed node at half speed and analysed offline: the same level changes at the same
     cycles, the settling after the gap among them, and the same restarts counted."""
@@ -100,6 +101,8 @@ def test_a_bag_with_a_lost_span_replayed_settles_where_the_offline_analysis_does
         executable("chatter_monitor_node")
     except FileNotFoundError:
         pytest.skip("chatter_monitor_node is not installed")
+    monkeypatch.setenv("ROS_DOMAIN_ID", str(domain_id))  # the replay and node: leased too
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     bag = _without_span(source, tmp_path / "lost_span", 7.30, 8.76)
     run = run_session(bag, AnalysisSettings.load())
     params = tmp_path / "motorcycle_parameters.yaml"
