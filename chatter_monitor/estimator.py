@@ -236,6 +236,7 @@ class OperatingPointEstimator:
         self._since_ns: dict[str, int] = {}  # channel -> its first stamp since its (re)start
         self._why: dict[str, str] = {}  # channel -> what (re)started it
         self._start_why = "started"  # what the next first sample of a channel follows
+        self._newest_start_ns: int | None = None  # the latest of _since_ns's values
 
     def reset(self) -> None:
         """Forget every channel."""
@@ -244,6 +245,7 @@ class OperatingPointEstimator:
         self._head_ns = self._old_head_ns = None
         self._since_ns.clear()
         self._why.clear()
+        self._newest_start_ns = None
 
     def _restart(self, to_ns: int, why: str) -> None:
         """Time went back to ``to_ns``: forget everything, count it, remember why."""
@@ -333,6 +335,8 @@ class OperatingPointEstimator:
         if self._filters[channel].last_ns is None:
             self._since_ns[channel] = stamp_ns
             self._why.setdefault(channel, self._start_why)
+            if self._newest_start_ns is None or stamp_ns > self._newest_start_ns:
+                self._newest_start_ns = stamp_ns
 
     def takes_run(self, channel: str, stamps_ns: NDArray, values: NDArray) -> bool:
         """Whether :meth:`update` would take every sample of this run of one channel.
@@ -400,6 +404,9 @@ class OperatingPointEstimator:
 
         The channel with data that (re)started last, if less than the settling time ago.
         """
+        newest = self._newest_start_ns
+        if newest is None or now_ns - newest >= self._settle_ns:
+            return ""  # what nearly every cycle finds
         latest = max(((since, c) for c, since in self._since_ns.items()
                       if state[c][0] is not None), default=None)
         if latest is None or now_ns - latest[0] >= self._settle_ns:
