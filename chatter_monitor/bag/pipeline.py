@@ -269,6 +269,7 @@ class SessionRun:
     """per role: received, unreadable, rejected (and rejected_<kind>: InputDispatcher's
     REJECTION_KINDS), outliers (samples the robust gate replaced), receive_time_stamped"""
     estimator_resets: int = 0
+    estimator_gap_restarts: int = 0
     out_of_order: int = 0
     notes: list[str] = field(default_factory=list)
     """things said once (inputs without header stamps, first adapter errors)"""
@@ -925,6 +926,7 @@ def run_session(
               len(run.problems))  # the interruption stays the last word
     run.problems[at:at] = rejected
     run.estimator_resets = dispatcher.estimator.resets
+    run.estimator_gap_restarts = dispatcher.estimator.gap_restarts
     run.out_of_order = dispatcher.estimator.rejected_out_of_order
     # the reading's buffers are freed: what the report's stages allocate next reuses them
     return_freed_memory()

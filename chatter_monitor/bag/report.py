@@ -34,6 +34,7 @@ __all__ = [
     "TIMELINE_COLUMNS",
     "ground_truth_errors",
     "predicted_intervals",
+    "settling_intervals",
     "summarise",
     "write_summary",
     "write_timeline",
@@ -76,6 +77,17 @@ def predicted_intervals(run: SessionRun) -> tuple[tuple[float, float], ...]:
                            1.5 / run.rate_hz)
 
 
+def settling_intervals(run: SessionRun) -> tuple[tuple[float, float], ...]:
+    """Cycles the estimator had not settled for (``settling``), as intervals (s).
+
+    They are not analysed, so no figure, onset or level of the prediction comes from them.
+    """
+    if not run.rows:
+        return ()
+    return intervals_above(run.times_s(), run.column("status") == "settling", 0.0,
+                           1.5 / run.rate_hz)
+
+
 def _extreme(run: SessionRun, t: NDArray, name: str, largest: bool) -> dict[str, Any] | None:
     x = run.column(name)
     ok = np.isfinite(x)
@@ -109,8 +121,9 @@ def _critical_speed_vs_roll(run: SessionRun, bin_deg: float = 1.0) -> list[dict[
 def ground_truth_errors(run: SessionRun, delay_s: float = 0.0) -> dict[str, Any] | None:
     """Estimated minus true operating point over the session, per field.
 
-    From ``_SETTLE_S`` after the first estimate; ``delay_s`` compares each estimate with the
-    truth that long before (the estimator's low-pass delay). None without a ground truth.
+    From ``_SETTLE_S`` after the first estimate, settling cycles left out; ``delay_s``
+    compares each estimate with the truth that long before (the estimator's low-pass delay).
+    None without a ground truth.
     """
     gt = run.ground_truth
     if gt is None or not run.rows:
@@ -121,7 +134,7 @@ def ground_truth_errors(run: SessionRun, delay_s: float = 0.0) -> dict[str, Any]
         return None
     first = t_ns[np.flatnonzero(have)[0]]
     use = have & (t_ns >= first + _SETTLE_S * 1e9) & (t_ns - delay_s * 1e9 >= gt.t_ns[0]) & (
-        t_ns <= gt.t_ns[-1])
+        t_ns <= gt.t_ns[-1]) & (run.column("status") != "settling")
     fields: dict[str, Any] = {}
     for j, label in enumerate(gt.labels):
         if label not in GROUND_TRUTH_FIELDS or not np.any(use):
@@ -252,7 +265,9 @@ def summarise(run: SessionRun, observed: ObservedChatter,
     levels = run.column("level") if run.rows else np.zeros(0)
     unstable = predicted_intervals(run)
     onset_pred = unstable[0][0] if unstable else None
-    warn = np.flatnonzero(levels == int(Level.WARN))
+    # a settling cycle is WARN for want of a verdict, not for one
+    judged = run.column("status") != "settling" if run.rows else np.zeros(0, bool)
+    warn = np.flatnonzero((levels == int(Level.WARN)) & judged)
     first_warn = float(t[warn[0]]) if warn.size else None
     onset_obs = observed.onset_s
     lead = None if onset_pred is None or onset_obs is None else onset_obs - onset_pred
@@ -288,6 +303,8 @@ def summarise(run: SessionRun, observed: ObservedChatter,
         "cycles": {"count": len(run.rows), "statuses": dict(statuses),
                    "levels": {lv.name: int(np.count_nonzero(levels == int(lv))) for lv in Level},
                    "estimator_resets": run.estimator_resets,
+                   "estimator_gap_restarts": run.estimator_gap_restarts,
+                   "settling_s": _spans(settling_intervals(run)),
                    "out_of_order_samples": run.out_of_order},
         "prediction": {
             "onset_s": _t(onset_pred),
