@@ -88,9 +88,36 @@ class _SignalsInSeconds(Mapping[str, tuple["NDArray", "NDArray", str]]):
         return len(self._signals)
 
 
+_SIGNAL_SOURCES = {"swingarm_angle": "suspension", "fz": "tyre_force"}
+"""the input each raw signal is tapped from (the wheel speed: its own input, if configured,
+else the suspension's JointState)"""
+
+
+def _missing_signals(run: SessionRun) -> dict[str, str]:
+    """The detector's signals the run has no sample of, and why (an input missing, named)."""
+    roles = {*run.input_stats, *run.inputs_missing}
+    sources = {**_SIGNAL_SOURCES, "wheel_speed": "wheel_speed" if "wheel_speed" in roles
+               else "suspension"}
+    out = {}
+    for name, role in sources.items():
+        if name in run.signals:
+            continue
+        if role in run.inputs_missing:
+            out[name] = f"input {role} missing ({run.inputs_missing[role]})"
+        elif role in roles:
+            out[name] = f"no sample of it in input {role}'s messages"
+        else:
+            out[name] = f"no input {role} configured"
+    return out
+
+
 def observe_run(run: SessionRun) -> ObservedChatter:
-    """The observed-chatter detector on a run's raw signals (times in s since the start)."""
-    return observe_chatter(_SignalsInSeconds(run))
+    """The observed-chatter detector on a run's raw signals (times in s since the start).
+
+    A signal with no sample (its input missing) is named in ``skipped`` with why.
+    """
+    observed = observe_chatter(_SignalsInSeconds(run))
+    return observed._replace(skipped={**_missing_signals(run), **observed.skipped})
 
 
 def write_parameters(path: Path, choice: ParameterChoice) -> bool:
@@ -240,11 +267,13 @@ def analyse_bag(
                 outputs[p.stem] = p.name
         summary = summarise(run, observed, outputs)
         summary["results_counts"] = run.sink_counts if not run.interrupted else {}
+        # which of the changes are --change's (the rest are the bag setup's)
+        summary["config"]["motorcycle_parameters"]["command_line_changes"] = settings.changes
         write_summary(files.path(SUMMARY), summary)
         files.commit(name.split("/")[0] for name in outputs.values())  # results/ as a whole
     except BaseException as err:  # also a second signal (KeyboardInterrupt): nothing half-named
         if files is not None:
-            files.abort()
+            files.discard()
         if not isinstance(err, BagError):
             raise
         code = EXIT_BAD_INPUT if isinstance(err, BagInputError) else EXIT_INCOMPLETE

@@ -62,6 +62,8 @@ class ReportFiles:
 
     def __init__(self, out_dir: Path) -> None:
         self.out_dir = out_dir
+        # the folders this run creates, deepest first: removed again if it writes no report
+        self._created = [p for p in (out_dir, *out_dir.parents) if not p.exists()]
         try:
             out_dir.mkdir(parents=True, exist_ok=True)
         except OSError as err:
@@ -111,6 +113,15 @@ class ReportFiles:
         if not self._done:
             self._done = True
             _remove(self.tmp)
+
+    def discard(self) -> None:
+        """No report: :meth:`abort`, and remove the folders this run created (left empty)."""
+        self.abort()
+        for folder in self._created:
+            try:
+                folder.rmdir()
+            except OSError:  # not empty (another run writes there), or gone
+                return
 
 
 def check_outputs(bags: Sequence[Path], out_dirs: Sequence[Path],

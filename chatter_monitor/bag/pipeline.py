@@ -185,21 +185,26 @@ class AnalysisSettings:
     The motorcycle parameters, first found: ``params_path`` (``--params``); the bag's
     setup (``parameters: {file, changes}`` in its /session/setup or metadata, as
     chatter_simulate records it) unless ``use_setup`` is off; the node parameter file's
-    ``motorcycle_params``; the bundled reference set.
+    ``motorcycle_params``; the bundled reference set. ``changes`` (``--change``) are applied
+    on top of the set chosen, after the setup's own.
     """
 
     config: NodeConfig
     config_path: str
     params_path: str | None = None
     use_setup: bool = True
+    changes: dict[str, float] = field(default_factory=dict)
 
     @classmethod
     def load(cls, config_path: str | Path | None = None,
              params_path: str | Path | None = None, *,
-             use_setup: bool = True) -> AnalysisSettings:
+             use_setup: bool = True,
+             changes: dict[str, float] | None = None) -> AnalysisSettings:
         """Read the node's parameter file and check the motorcycle file if one is given.
 
-        BagInputError naming the file if either cannot be used.
+        BagInputError naming the file if either cannot be used, or naming the change that
+        makes the motorcycle file (``--params``, else the node's or the reference set)
+        invalid.
         """
         try:
             config = load_node_config(config_path)
@@ -212,11 +217,33 @@ class AnalysisSettings:
             _load_params(params_path, str(params_path))
         if config["motorcycle_params"]:
             _load_params(config["motorcycle_params"], f"{cfg_name}: motorcycle_params")
-        return cls(config, cfg_name, None if params_path is None else str(params_path),
-                   use_setup)
+        settings = cls(config, cfg_name, None if params_path is None else str(params_path),
+                       use_setup, dict(changes or {}))
+        if settings.changes:  # checked once before any bag (each bag's set: parameters_for)
+            settings._changed(params_path or config["motorcycle_params"]
+                              or reference_parameters_path(), {})
+        return settings
+
+    def _changed(self, path: str | Path, own: dict[str, float]) -> MotorcycleParameters:
+        """The file's parameters with its ``own`` changes, then ``changes``, applied."""
+        from chatter_monitor.sessions.errors import ManoeuvreError
+        from chatter_monitor.sessions.manoeuvre import Setup, load_setup_parameters
+
+        try:
+            return load_setup_parameters(Setup(str(path), Path(path),
+                                               {**own, **self.changes}), "--change")
+        except (ModelError, ManoeuvreError, OSError) as err:
+            raise BagInputError(f"{path} with --change: {err}") from err
 
     def parameters_for(self, setup: Any, bag_dir: Path) -> ParameterChoice:
         """The motorcycle parameters for a bag with this setup (see the class)."""
+        choice = self._parameters_for(setup, bag_dir)
+        if not self.changes:
+            return choice
+        return choice._replace(params=self._changed(choice.file, choice.changes),
+                               changes={**choice.changes, **self.changes})
+
+    def _parameters_for(self, setup: Any, bag_dir: Path) -> ParameterChoice:
         if self.params_path is not None:
             return ParameterChoice(_load_params(self.params_path, self.params_path),
                                    "--params", self.params_path, {})
@@ -292,7 +319,11 @@ class SessionRun:
 
     @property
     def complete(self) -> bool:
-        """Read whole and analysed: nothing lost, undecodable, unknown or missing."""
+        """Everything the configuration asks for analysed (see :attr:`problems`).
+
+        Nothing lost, undecodable, rejected or missing; a topic it does not use is listed,
+        not a problem.
+        """
         return not self.problems and not self.interrupted
 
     @property
@@ -565,11 +596,11 @@ def _problems(run: SessionRun, tally: _Tally, bag: BagReader) -> None:
     for topic, n in tally.undecodable.items():
         out.append(f"undecodable: {n} messages on {topic} (first: "
                    f"{tally.first_error[topic]})")
-    for topic in run.unknown_topics:
+    for topic in run.unknown_topics:  # listed, not a problem: the configuration never asked
         ti = info.topics.get(topic)
-        out.append(f"not analysed: {topic} ({ti.msgtype if ti else '?'}, "
-                   f"{tally.read.get(topic, 0)} messages read): a topic the analysis does "
-                   "not know (not an input of the node's parameter file)")
+        run.notes.append(f"not analysed: {topic} ({ti.msgtype if ti else '?'}, "
+                         f"{tally.read.get(topic, 0)} messages read): a topic the analysis "
+                         "does not use (not an input of the node's parameter file)")
     if run.interrupted:
         out.append(f"interrupted ({_signal_name(run.interrupted)}) after "
                    f"{sum(tally.read.values())} messages, at {_s(run, run.stopped_at_ns)}: "

@@ -13,8 +13,16 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from chatter_monitor.bag.errors import EXIT_BAD_INPUT, EXIT_INCOMPLETE, EXIT_OK, BagInputError
+from chatter_monitor.cli.changes import add_change_option, parse_changes
 from chatter_monitor.config_paths import reference_parameters_path
-from chatter_monitor.model import MODE_NAMES, ModelError, load_operating_point, load_parameters
+from chatter_monitor.model import (
+    MODE_NAMES,
+    ModelError,
+    MotorcycleParameters,
+    ParameterError,
+    load_operating_point,
+    load_parameters,
+)
 from chatter_monitor.model.assessment import assess
 from chatter_monitor.online import failure_status
 
@@ -46,9 +54,10 @@ def _parser() -> argparse.ArgumentParser:
         description="Chatter risk of a racing motorcycle's rear driveline at one operating\n"
                     "point (the paper's 3-DOF model, linearised), or along recorded sessions\n"
                     "(bags), analysed offline exactly as chatter_monitor_node would live.",
-        usage="%(prog)s --operating-point OP.yaml [--params P.yaml] [--json]\n"
+        usage="%(prog)s --operating-point OP.yaml [--params P.yaml] [--change NAME=VALUE ...] "
+              "[--json]\n"
               "       %(prog)s BAG [BAG ...] [--out DIR] [--params P.yaml] [--config C.yaml] "
-              "[--jobs N] [--json]",
+              "[--change NAME=VALUE ...] [--jobs N] [--json]",
         epilog=_EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -68,6 +77,8 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--config", metavar="C.yaml", default=None,
                         help="bags: the node's parameter file (default: the bundled "
                              "config/chatter_monitor.yaml): topics, types, rate, thresholds")
+    add_change_option(parser, "the motorcycle parameters chosen (for a bag: after its "
+                              "setup's changes)")
     parser.add_argument("--jobs", type=int, default=None, metavar="N",
                         help="bags: analyse N at once in parallel processes (default: one per "
                              "core)")
@@ -75,11 +86,16 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _human(report: dict[str, Any], op_path: str, params_path: str) -> str:
+    changed = ""
+    if report["changes"]:
+        from chatter_monitor.sessions.manoeuvre import describe_changes
+
+        changed = f" with {describe_changes(report['changes'])}"
     op, eq = report["operating_point"], report["equilibrium"]
     verdict = "STABLE" if report["stable"] else "UNSTABLE: the driveline can chatter"
     lines = [
         f"chatter_analyze: {op_path}",
-        f"  parameters      {params_path}",
+        f"  parameters      {params_path}{changed}",
         f"  operating point {op['speed'] * 3.6:.1f} km/h,"
         f" roll {math.degrees(op['roll']):.1f} deg,"
         f" swingarm {math.degrees(eq['swingarm_angle']):.2f} deg,"
@@ -181,13 +197,19 @@ def run_bags(args: argparse.Namespace) -> int:
         print(f"{_PROG}: error: --jobs must be at least 1", file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
+        changes = parse_changes(args.change)
         bags = find_bags(args.bags)
-        settings = AnalysisSettings.load(args.config, args.params)
+        settings = AnalysisSettings.load(args.config, args.params, changes=changes)
         top, dirs = out_dirs(bags, args.out)
         check_outputs(bags, dirs, [top / "sessions.csv"] if len(bags) > 1 else [])
-    except BagInputError as err:
+    except (BagInputError, ModelError) as err:
         print(f"{_PROG}: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    if changes and not args.json:
+        from chatter_monitor.sessions.manoeuvre import describe_changes
+
+        print(f"{_PROG}: --change {describe_changes(changes)}, on top of each bag's "
+              "motorcycle parameters (summary.json: config.motorcycle_parameters)", flush=True)
 
     def done(o: BagOutcome) -> None:
         if o.headline and not args.json:
@@ -216,6 +238,19 @@ def run_bags(args: argparse.Namespace) -> int:
     return exit_status(outcomes)
 
 
+def _changed(params_path: str, changes: dict[str, float]) -> MotorcycleParameters:
+    """The parameter file with ``changes`` applied as chatter_simulate applies them."""
+    # the sessions package (its simulator) is loaded only for a --change
+    from chatter_monitor.sessions.errors import ManoeuvreError
+    from chatter_monitor.sessions.manoeuvre import Setup, load_setup_parameters
+
+    try:
+        return load_setup_parameters(Setup(params_path, Path(params_path), changes),
+                                     "--change")
+    except ManoeuvreError as err:
+        raise ParameterError(str(err)) from err
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command; returns the exit status."""
     parser = _parser()
@@ -231,7 +266,9 @@ def main(argv: list[str] | None = None) -> int:
             parser.error(f"--{name} applies to bags, not to --operating-point")
     params_path = args.params or str(reference_parameters_path())
     try:
-        params = load_parameters(params_path)
+        changes = parse_changes(args.change)
+        params = load_parameters(params_path) if not changes else _changed(params_path,
+                                                                           changes)
         op = load_operating_point(args.operating_point)
         report = assess(op, params).to_dict()
     except ModelError as err:
@@ -245,6 +282,7 @@ def main(argv: list[str] | None = None) -> int:
               f"({failure[0]}): {failure[1]}", file=sys.stderr)
         return EXIT_BAD_INPUT
     report["parameters"] = params_path
+    report["changes"] = changes
     if args.json:
         print(json.dumps(report, indent=2))
     else:

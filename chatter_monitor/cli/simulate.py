@@ -12,7 +12,8 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
-from chatter_monitor.model import ModelError, MotorcycleParameters
+from chatter_monitor.cli.changes import add_change_option, parse_changes
+from chatter_monitor.model import ModelError
 from chatter_monitor.sessions.errors import (
     ManoeuvreError,
     OutputExistsError,
@@ -51,33 +52,11 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--params", metavar="P.yaml", default=None,
                         help="motorcycle parameter file replacing the setup's (the setup's "
                              "changes still apply)")
-    parser.add_argument("--change", action="append", default=[], metavar="NAME=VALUE",
-                        help="a parameter change on top of the setup's, e.g. c_s=1000 "
-                             "(repeatable; tyre.kx0=18 for the tyre's)")
+    add_change_option(parser, "the setup's")
     parser.add_argument("--force", action="store_true",
                         help="replace an existing bag folder at BAG_DIR")
     parser.add_argument("--quiet", action="store_true", help="no progress indication")
     return parser
-
-
-def _changes(items: list[str]) -> dict[str, float]:
-    """Parse ``NAME=VALUE`` items; raise ManoeuvreError naming the bad one."""
-    known = MotorcycleParameters.scalar_names()
-    out: dict[str, float] = {}
-    for item in items:
-        name, sep, raw = item.partition("=")
-        name = name.strip()
-        if not sep or name not in known:
-            raise ManoeuvreError(f"--change {item!r}: expected NAME=VALUE with NAME a "
-                                 f"motorcycle parameter (e.g. c_s=1000, tyre.kx0=18)")
-        try:
-            value = float(raw)
-        except ValueError:
-            raise ManoeuvreError(f"--change {item!r}: {raw!r} is not a number") from None
-        if not math.isfinite(value):
-            raise ManoeuvreError(f"--change {item!r}: the value must be finite")
-        out[name] = value
-    return out
 
 
 class _Progress:
@@ -132,7 +111,7 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     out = Path(args.out)
     try:
-        changes = _changes(args.change)
+        changes = parse_changes(args.change)
         if args.seed is not None and args.seed < 0:
             raise ManoeuvreError(f"--seed {args.seed}: must be a non-negative integer")
         manoeuvre = load_manoeuvre(args.manoeuvre)
