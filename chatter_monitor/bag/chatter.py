@@ -65,7 +65,8 @@ class DetectorSettings:
     min_duration_s: float = 1.0
     """shortest sustained excess that counts as chatter (s)"""
     sustain_ratio: float = 0.8
-    """after ``min_duration_s`` the envelope must be at least this part of its peak so far"""
+    """chatter: somewhere in the excess, ``min_duration_s`` on, the envelope is at least this
+    part of its largest since (a steady decay that fast, about 0.22 1/s, is a ringing)"""
     merge_gap_s: float = 0.2
     """intervals closer than this merge (s)"""
     min_signals: int = 2
@@ -445,20 +446,41 @@ class _QuietLevel:
         self.start = k
 
 
+def _held(amplitude: NDArray, width: int, sustain_ratio: float) -> bool:
+    """Whether the envelope held its level instead of dying out.
+
+    True if at the end of some ``width + 1`` consecutive samples (all of them, if fewer) it
+    is ``sustain_ratio`` of the largest among them.
+    """
+    a = np.nan_to_num(amplitude)
+    if a.size <= width:
+        return bool(a[-1] >= sustain_ratio * np.max(a))
+    from scipy.ndimage import maximum_filter1d
+
+    size = width + 1
+    centred = maximum_filter1d(a, size=size, mode="nearest")
+    # the largest of the ``size`` samples up to each one (from the first whole stretch on)
+    trailing = centred[size // 2:a.size - size + 1 + size // 2]
+    return bool(np.any(a[width:] >= sustain_ratio * trailing))
+
+
 def _split_env(env: _Envelope, intervals: tuple[Interval, ...], min_duration: float,
                sustain_ratio: float) -> tuple[tuple[Interval, ...], tuple[Interval, ...]]:
     """Split intervals into (chatter, transients).
 
-    An interval is chatter if ``min_duration`` after it starts the envelope is still
-    ``sustain_ratio`` of the largest it reached since; else it died out: a transient.
+    An interval is chatter if somewhere in it the envelope, ``min_duration`` after some
+    instant, is still ``sustain_ratio`` of the largest it reached since (a growth, or a
+    limit cycle holding its level, after an overshoot too); else it decayed all along,
+    as a stable mode rings down after a kick: a transient, died out.
     """
     chatter, transients = [], []
+    width = max(1, round(min_duration * env.fs))
     for a, b in intervals:
         k0 = env.search(a)
-        k1 = min(max(env.search(a + min_duration), k0 + 1), env.n - 1)
-        since = env.amplitude(k0, k1 + 1)
-        sustained = since[-1] >= sustain_ratio * float(np.nanmax(since))
-        (chatter if sustained else transients).append((a, b))
+        k1 = min(max(env.search(b, side="right") - 1, env.search(a + min_duration), k0 + 1),
+                 env.n - 1)
+        held = _held(env.amplitude(k0, k1 + 1), width, sustain_ratio)
+        (chatter if held else transients).append((a, b))
     return tuple(chatter), tuple(transients)
 
 

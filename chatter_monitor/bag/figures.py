@@ -276,7 +276,7 @@ def draw_observed(run: SessionRun, observed: ObservedChatter, path: Path) -> Non
         thr = 20.0 * math.log10(max(sc.threshold, 1e-300) / max(sc.quiet_level, 1e-300))
         ax.axhline(thr, color="tab:orange", ls="--", lw=1, label="onset threshold")
         _spans(ax, sc.intervals, "tab:blue", edge=True, ymax=0.06, label="observed chatter")
-        _spans(ax, sc.transients, "0.6", edge=True, ymax=0.06, label="transient (died out)")
+        _spans(ax, sc.transients, "0.6", edge=True, ymax=0.06, label="transient (rang down)")
         ax.set_ylabel(f"{name}\ndB re quiet\n({sc.quiet_level:.3g} {sc.unit})")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="upper left")
