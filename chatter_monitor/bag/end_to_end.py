@@ -1,12 +1,14 @@
 """One bag, end to end: run the pipeline, observe the chatter, write the report folder.
 
-Its files: docs/offline_analysis.md. A run stopped by a signal writes only ``summary.json``
-and ``timeline.csv``; an empty bag gets no figures.
+Its files: docs/offline_analysis.md. A run stopped by a signal, in whichever stage, writes
+only ``summary.json`` and ``timeline.csv``; an empty bag gets no figures.
 """
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import signal
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -15,7 +17,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import yaml
 
-from chatter_monitor.bag.chatter import observe_chatter
+from chatter_monitor.bag import interrupt
+from chatter_monitor.bag.chatter import DetectorSettings, ObservedChatter, observe_chatter
 from chatter_monitor.bag.errors import (
     EXIT_BAD_INPUT,
     EXIT_INCOMPLETE,
@@ -36,7 +39,6 @@ if TYPE_CHECKING:
 
     from numpy.typing import NDArray
 
-    from chatter_monitor.bag.chatter import ObservedChatter
     from chatter_monitor.bag.pipeline import ParameterChoice, SessionRun
 
 __all__ = ["BagOutcome", "analyse_bag", "headline", "headline_text", "observe_run",
@@ -224,6 +226,14 @@ def headline_text(o: BagOutcome) -> str:
     return "\n".join(lines)
 
 
+def _stopped(run: SessionRun, signum: int, stage: str) -> None:
+    """Mark ``run`` interrupted by ``signum`` in ``stage`` (if the reading was not)."""
+    if not run.interrupted:
+        run.interrupted = signum or signal.SIGINT
+        run.problems.append(f"interrupted ({signal.Signals(run.interrupted).name}) while "
+                            f"{stage}: no figures, no results bag")
+
+
 def analyse_bag(
     bag: str | Path,
     out_dir: str | Path,
@@ -232,39 +242,61 @@ def analyse_bag(
     progress: Callable[[int], None] | None = None,
     figures: bool = True,
     stop: Callable[[], int] | None = None,
+    stage: Callable[[str], None] | None = None,
 ) -> BagOutcome:
     """Analyse ``bag`` into ``out_dir``; never raises for a bad bag (the outcome says).
 
-    ``stop`` (polled while reading; a signal number to stop) makes a partial report.
+    ``stop`` (polled while reading; a signal number to stop) makes a partial report, as
+    does a signal during the detector or the figures (:func:`interrupt.abortable`) or
+    before the report is committed. ``stage(name)`` is told each stage as it begins.
     """
     bag, out_dir = Path(bag), Path(out_dir)
     files: ReportFiles | None = None
+    tell = stage or (lambda _name: None)
+    poll = stop or (lambda: 0)
     try:
         files = ReportFiles(out_dir)
         results = files.path(RESULTS_DIR)
+        tell("reading")
         run = run_session(bag, settings, sink=functools.partial(ResultsWriter, results,
                                                                 settings.config),
                           progress=progress, stop=stop)
-        if not run.interrupted and stop is not None and (signum := stop()):
-            run.interrupted = signum  # before the figures: what is done is reported
-            run.problems.append("interrupted before the figures were drawn")
-        observed = observe_run(run)
+        observed = None
+        drawn: list[Path] = []
+        where = "observing the chatter"
+        try:
+            with contextlib.ExitStack() as abortable:
+                if stop is not None:  # a signal raises Interrupted here, whatever is running
+                    abortable.enter_context(interrupt.abortable())
+                if not run.interrupted:
+                    tell(where)
+                    observed = observe_run(run)
+                if figures and run.rows and not run.interrupted:
+                    where = "drawing the figures"
+                    tell(where)
+                    # matplotlib is loaded here, not with the module: only a report that draws
+                    from chatter_monitor.bag.figures import write_figures
+
+                    drawn = write_figures(run, observed, files.tmp)
+        except interrupt.Interrupted:
+            _stopped(run, interrupt.requested(), where)
+        if observed is None:  # stopped before the detector ran, or in it
+            observed = ObservedChatter({}, (), DetectorSettings(), dict.fromkeys(
+                run.signals, "not observed: the run was interrupted"))
         # the raw signals are the largest thing the run holds, and nothing after the
         # detector reads them: let them go before the report is written
         run.signals = {}
         return_freed_memory()
+        tell("writing the report")
+        write_timeline(files.path("timeline.csv"), run, observed)
+        if (signum := poll()):  # come while the report was written: it is the partial one
+            _stopped(run, signum, "writing the report")
         outputs = {"summary": SUMMARY, "timeline": "timeline.csv"}
         if not run.interrupted:
             outputs["results"] = f"{RESULTS_DIR}/{ResultsWriter.mcap_name(results)}"
             if write_parameters(files.path(PARAMETERS_FILE), run.parameters):
                 outputs["motorcycle_parameters"] = PARAMETERS_FILE
-        write_timeline(files.path("timeline.csv"), run, observed)
-        if figures and run.rows and not run.interrupted:
-            # matplotlib is loaded here, not with the module: only a report that draws pays
-            from chatter_monitor.bag.figures import write_figures
-
-            for p in write_figures(run, observed, files.tmp):
-                outputs[p.stem] = p.name
+            outputs.update((p.stem, p.name) for p in drawn)
         summary = summarise(run, observed, outputs)
         summary["results_counts"] = run.sink_counts if not run.interrupted else {}
         # which of the changes are --change's (the rest are the bag setup's)

@@ -1,25 +1,50 @@
 """Stopping an analysis on SIGINT or SIGTERM with a partial report instead of nothing.
 
-The first signal sets a flag the pipeline polls (:func:`requested`); a second one raises
-KeyboardInterrupt (docs/offline_analysis.md, "Writing the report").
+The first signal sets a flag the pipeline polls (:func:`requested`) while it reads, and
+raises :class:`Interrupted` inside :func:`abortable` stages (the detector, the figures: no
+loop of ours to poll); a second one raises KeyboardInterrupt (docs/offline_analysis.md,
+"Writing the report"). A worker process is told by a signal of its own
+(:func:`install_in_worker`).
 """
 
 from __future__ import annotations
 
 import contextlib
+import os
 import signal
 import sys
+import threading
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from collections.abc import Iterator
     from types import FrameType
+    from typing import Any
 
-__all__ = ["SIGNALS", "exit_status", "handle_signals", "install_in_worker", "request",
-           "requested"]
+__all__ = ["SIGNALS", "Interrupted", "abortable", "exit_status", "handle_signals",
+           "install_in_worker", "request", "requested"]
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
-_state = {"signum": 0}
+_state = {"signum": 0, "abortable": 0}
+
+
+class Interrupted(BaseException):
+    """The first signal, raised inside an :func:`abortable` stage.
+
+    A BaseException, as KeyboardInterrupt: no library's ``except Exception`` swallows it.
+    """
+
+
+@contextlib.contextmanager
+def abortable() -> Iterator[None]:
+    """Within the block the first signal raises :class:`Interrupted` (also one come before)."""
+    if _state["signum"]:
+        raise Interrupted
+    _state["abortable"] += 1
+    try:
+        yield
+    finally:
+        _state["abortable"] -= 1
 
 
 def requested() -> int:
@@ -47,6 +72,8 @@ def _handler(prog: str | None) -> signal.Handlers | object:
             print(f"\n{prog}: {signal.Signals(signum).name}: stopping; writing the partial "
                   "report of what was analysed (again to abandon it)", file=sys.stderr,
                   flush=True)
+        if _state["abortable"]:
+            raise Interrupted
     return handle
 
 
@@ -63,9 +90,26 @@ def handle_signals(prog: str | None = None) -> Iterator[None]:
             signal.signal(s, h)
 
 
-def install_in_worker() -> None:
-    """A worker process's handlers: set the flag, say nothing (the parent does)."""
+def install_in_worker(stop_event: Any, stop_signum: Any) -> None:
+    """A worker process's handlers: set the flag, say nothing (the parent does).
+
+    A signal sent to the parent alone reaches the worker as the parent's ``stop_event``
+    (its number in ``stop_signum.value``): a thread waits for it and sends this process
+    the same signal (SIGTERM if the parent is gone).
+    """
     _state["signum"] = 0
     handler = _handler(None)
     for s in SIGNALS:
         signal.signal(s, handler)  # type: ignore[arg-type]
+
+    def watch() -> None:
+        try:
+            while not stop_event.wait(1.0):
+                pass
+            signum = int(stop_signum.value) or signal.SIGINT
+        except (OSError, EOFError):  # the parent (its manager) is gone: stop too
+            signum = signal.SIGTERM
+        if not _state["signum"]:  # not told already (a Ctrl-C reaches the whole group)
+            os.kill(os.getpid(), signum)
+
+    threading.Thread(target=watch, name="stop-watch", daemon=True).start()

@@ -1,7 +1,9 @@
 """Several bags at once: one process per bag (concurrent.futures), one progress bar.
 
-A stop request reaches the workers through their own signal flag and an event the parent sets
-(for a signal sent to the parent alone); the bags not started yet are not analysed.
+A stop request reaches the workers as a signal: their own (a Ctrl-C reaches the whole process
+group), or the one each sends itself when the parent sets its event (a signal sent to the
+parent alone, :func:`interrupt.install_in_worker`); the bags not started yet are not
+analysed. Each bag's stages are shown (a line each on a log, the bar's postfix on a terminal).
 """
 
 from __future__ import annotations
@@ -13,7 +15,6 @@ import os
 import queue
 import signal
 import sys
-import time
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from multiprocessing.managers import SyncManager
 from pathlib import Path
@@ -48,36 +49,19 @@ def _message_count(bag: Path) -> int:
         return 0
 
 
-class _WorkerStop:
-    """A worker's stop check: its own signal flag, and the parent's event (at most 4/s)."""
-
-    def __init__(self, event: Any) -> None:
-        self.event = event
-        self.next_poll = 0.0
-
-    def __call__(self) -> int:
-        if (signum := interrupt.requested()):
-            return signum
-        now = time.monotonic()
-        if now >= self.next_poll:
-            self.next_poll = now + 0.25
-            try:
-                if self.event.is_set():
-                    interrupt.request(signal.SIGINT)
-            except (OSError, EOFError):  # the parent is gone: stop too
-                interrupt.request(signal.SIGTERM)
-        return interrupt.requested()
-
-
-def _worker(bag: str, out_dir: str, settings: AnalysisSettings, progress_queue: Any,
-            stop_event: Any) -> BagOutcome:
+def _worker(bag: str, out_dir: str, settings: AnalysisSettings, progress_queue: Any
+            ) -> BagOutcome:
     last = [0]
 
     def report(n: int) -> None:
         progress_queue.put(n - last[0])
         last[0] = n
 
-    return analyse_bag(bag, out_dir, settings, progress=report, stop=_WorkerStop(stop_event))
+    def stage(name: str) -> None:
+        progress_queue.put((Path(bag).name, name))
+
+    return analyse_bag(bag, out_dir, settings, progress=report, stop=interrupt.requested,
+                       stage=stage)
 
 
 def _ignore_signals() -> None:
@@ -108,6 +92,12 @@ def analyse_bags(
     jobs = max(1, min(len(bags), jobs or os.cpu_count() or 1))
     outcomes: list[BagOutcome | None] = [None] * len(bags)
 
+    def stage(bag: str, name: str) -> None:
+        if bar.disable:  # a line a stage on a log; on a terminal, the bar says it
+            print(f"chatter_analyze: {bag}: {name}", file=sys.stderr, flush=True)
+        else:
+            bar.set_postfix_str(f"{bag}: {name}")
+
     def done(i: int, outcome: BagOutcome) -> None:
         outcomes[i] = outcome
         if on_done is not None:
@@ -123,15 +113,19 @@ def analyse_bags(
                 before = sum(counts[:i])
                 done(i, analyse_bag(bag, out, settings,
                                     progress=lambda n, d=before: bar.update(d + n - bar.n),
-                                    stop=interrupt.requested))
+                                    stop=interrupt.requested,
+                                    stage=lambda name, b=bag.name: stage(b, name)))
         else:
             ctx = multiprocessing.get_context("spawn")
             manager = SyncManager(ctx=ctx)
             manager.start(_ignore_signals)  # its queue must outlive a Ctrl-C
             try:
+                stop = (manager.Event(), manager.Value("i", 0))
                 with ProcessPoolExecutor(jobs, mp_context=ctx,
-                                         initializer=interrupt.install_in_worker) as pool:
-                    _run_pool(pool, manager, bags, out_dirs, settings, bar, outcomes, done)
+                                         initializer=interrupt.install_in_worker,
+                                         initargs=stop) as pool:
+                    _run_pool(pool, manager.Queue(), stop, bags, out_dirs, settings,
+                              outcomes, done, lambda got: _drain(got, bar, stage))
             finally:
                 manager.shutdown()
     finally:
@@ -139,21 +133,20 @@ def analyse_bags(
     return [o for o in outcomes if o is not None]
 
 
-def _run_pool(pool: ProcessPoolExecutor, manager: SyncManager, bags: Sequence[Path],
-              out_dirs: Sequence[Path], settings: AnalysisSettings, bar: tqdm,
-              outcomes: list[BagOutcome | None], done: Callable[[int, BagOutcome], None]
-              ) -> None:
-    q = manager.Queue()
-    stop_event = manager.Event()
+def _run_pool(pool: ProcessPoolExecutor, q: Any, stop: tuple[Any, Any], bags: Sequence[Path],
+              out_dirs: Sequence[Path], settings: AnalysisSettings,
+              outcomes: list[BagOutcome | None], done: Callable[[int, BagOutcome], None],
+              drain: Callable[[Any], None]) -> None:
     futures: dict[Future[BagOutcome], int] = {
-        pool.submit(_worker, str(b), str(o), settings, q, stop_event): i
+        pool.submit(_worker, str(b), str(o), settings, q): i
         for i, (b, o) in enumerate(zip(bags, out_dirs, strict=True))}
     pending = set(futures)
     while pending:
-        finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
-        _drain(q, bar)
-        if interrupt.requested() and not stop_event.is_set():
-            stop_event.set()
+        finished, pending = wait(pending, timeout=0.1, return_when=FIRST_COMPLETED)
+        drain(q)
+        if interrupt.requested() and not stop[0].is_set():
+            stop[1].value = interrupt.requested()
+            stop[0].set()  # each worker's watcher sends its process the signal
             for fut in pending:
                 fut.cancel()
         for fut in finished:
@@ -166,16 +159,19 @@ def _run_pool(pool: ProcessPoolExecutor, manager: SyncManager, bags: Sequence[Pa
             except BagInputError as err:  # raised before the bag was opened
                 outcome = BagOutcome(str(bags[i]), str(out_dirs[i]), EXIT_BAD_INPUT, str(err))
             done(i, outcome)
-    _drain(q, bar)
+    drain(q)
 
 
-def _drain(q: Any, bar: tqdm) -> None:
+def _drain(q: Any, bar: tqdm, stage: Callable[[str, str], None]) -> None:
     while True:
         try:
-            n = q.get_nowait()
+            item = q.get_nowait()
         except queue.Empty:
             return
-        bar.update(n)
+        if isinstance(item, tuple):  # (bag, stage)
+            stage(*item)
+        else:
+            bar.update(item)
 
 
 def _fmt(v: Any) -> str:

@@ -913,6 +913,9 @@ def run_session(
             if progress is not None:
                 progress(n_read)
         while next_cycle <= last_log:  # up to the last message read
+            if stop is not None and not run.interrupted and (signum := stop()):
+                run.interrupted, run.stopped_at_ns = signum, next_cycle
+                break
             do_cycle(next_cycle)
             next_cycle += period_ns
         if progress is not None:
