@@ -104,3 +104,77 @@ def test_the_one_point_command_is_unchanged(tmp_path):
                  "--json")
     assert result.returncode == 0, result.stderr
     assert json.loads(result.stdout)["stable"] is False
+
+
+def test_no_usable_input_exits_2_and_leaves_no_folder_behind(tmp_path, quiet_bag):
+    cfg = tmp_path / "node.yaml"
+    cfg.write_text("/**:\n  ros__parameters:\n    inputs:\n" + "".join(
+        f'      {role}:\n        topic: "/other/{role}"\n'
+        for role in ("speed", "roll", "suspension", "tyre_force")))
+    out = tmp_path / "new" / "deeper"
+    result = run(quiet_bag, "--config", cfg, "--out", out)
+    assert result.returncode == 2
+    assert not (tmp_path / "new").exists()  # nor the parent it created
+    kept = tmp_path / "kept"
+    kept.mkdir()
+    (kept / "notes.txt").write_text("not the analysis's")
+    result = run(quiet_bag, "--config", cfg, "--out", kept)
+    assert result.returncode == 2
+    assert [p.name for p in kept.iterdir()] == ["notes.txt"]  # a folder it did not create
+
+
+def test_a_topic_the_configuration_does_not_use_is_listed_and_exits_0(tmp_path):
+    bag = write_session(tmp_path / "extra", duration=1.5, ride=1.0,
+                        extra_topics=(("/pit/notes", "std_msgs/msg/String"),))
+    result = run(bag, "--out", tmp_path / "o")
+    assert result.returncode == 0, result.stderr
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert summary["complete"] is True
+    assert summary["problems"] == []
+    assert [t["topic"] for t in summary["unknown_topics"]] == ["/pit/notes"]
+    assert any("/pit/notes" in n for n in summary["notes"])
+
+
+def test_an_expected_input_the_bag_lacks_is_named_in_problems_and_skipped_signals(tmp_path,
+                                                                                 quiet_bag):
+    cfg = tmp_path / "node.yaml"
+    cfg.write_text('/**:\n  ros__parameters:\n    inputs:\n      wheel_speed:\n'
+                   '        topic: "/rear_wheel/speed"\n')
+    result = run(quiet_bag, "--config", cfg, "--out", tmp_path / "o")
+    assert result.returncode == 3
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    why = "no topic /rear_wheel/speed in the bag"
+    assert summary["inputs_missing"] == {"wheel_speed": why}
+    assert any(f"input wheel_speed missing ({why})" in p for p in summary["problems"])
+    assert summary["observed"]["skipped_signals"]["wheel_speed"] == (
+        f"input wheel_speed missing ({why})")
+    assert "wheel_speed" not in summary["observed"]["signals"]
+
+
+def test_change_applies_on_top_of_the_bag_setup_and_is_recorded(tmp_path, chatter_bag):
+    plain = run(chatter_bag, "--out", tmp_path / "plain", "--json")
+    changed = run(chatter_bag, "--out", tmp_path / "changed", "--change", "c_s=1500",
+                  "--change", "tyre.kx0=16", "--json")
+    assert plain.returncode == 0, plain.stderr
+    assert changed.returncode == 0, changed.stderr
+    s = json.loads((tmp_path / "changed" / "summary.json").read_text())
+    params = s["config"]["motorcycle_parameters"]
+    assert params["command_line_changes"] == {"c_s": 1500.0, "tyre.kx0": 16.0}
+    assert params["changes"]["c_s"] == 1500.0
+    written = (tmp_path / "changed" / "motorcycle_parameters.yaml").read_text()
+    assert "1500" in written
+    [a], [b] = json.loads(plain.stdout), json.loads(changed.stdout)
+    assert a["max_real_part"] != b["max_real_part"]  # the model saw another motorcycle
+    text = run(chatter_bag, "--out", tmp_path / "text", "--change", "c_s=1500")
+    assert "--change c_s = 1500" in text.stdout
+
+
+@pytest.mark.parametrize(("change", "said"), [
+    ("c_s", "expected NAME=VALUE"), ("no_such=1", "expected NAME=VALUE"),
+    ("c_s=soft", "is not a number"), ("c_s=nan", "finite"), ("c_s=-5", "c_s")])
+def test_a_bad_change_exits_2_naming_it_before_anything_is_written(tmp_path, quiet_bag,
+                                                                   change, said):
+    result = run(quiet_bag, "--out", tmp_path / "o", "--change", change)
+    assert result.returncode == 2
+    assert said in result.stderr
+    assert not (tmp_path / "o").exists()

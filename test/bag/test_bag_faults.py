@@ -82,7 +82,11 @@ def reports(faulty_bags, tmp_path_factory):
                    out / name) for name in FAULTS}
 
 
-@pytest.mark.parametrize("fault", FAULTS)
+DAMAGED = tuple(f for f in FAULTS if f != "unknown_topics")
+"""the faults that keep something the configuration asks for from being analysed"""
+
+
+@pytest.mark.parametrize("fault", DAMAGED)
 def test_every_damaged_bag_is_reported_partial_with_exit_3(reports, fault):
     code, s, _ = reports[fault]
     assert code == 3
@@ -192,7 +196,10 @@ def test_an_empty_bag_gives_a_report_without_cycles(reports):
 
 
 def test_an_unknown_topic_is_reported_not_an_error(reports):
-    _, s, _ = reports["unknown_topics"]
+    code, s, _ = reports["unknown_topics"]
+    assert code == 0
+    assert s["complete"] is True
+    assert s["problems"] == []
     assert s["unknown_topics"] == [{"topic": "/pit/notes", "type": "std_msgs/msg/String",
                                     "messages": 5}]
     [k] = [k for k in s["skipped"] if k["topic"] == "/pit/notes"]

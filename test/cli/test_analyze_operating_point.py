@@ -1,5 +1,7 @@
 """chatter_analyze --operating-point, run as the installed executable `ros2 run` resolves."""
 
+import contextlib
+import io
 import json
 import subprocess
 from pathlib import Path
@@ -8,6 +10,7 @@ import pytest
 import yaml
 from ament_index_python.packages import get_package_prefix
 
+from chatter_monitor.cli.analyze import main
 from chatter_monitor.config_paths import reference_parameters_path
 from chatter_monitor.model import (
     analyse,
@@ -134,3 +137,15 @@ def test_upright_without_side_force_has_no_lateral_phase(tmp_path):
     result = _run("--operating-point", str(op), "--json")
     assert result.returncode == 0, result.stderr
     assert json.loads(result.stdout)["energy"]["phase_y_deg"] is None
+
+
+def test_change_applies_to_the_one_point_report_too():
+    op = str(Path(__file__).resolve().parents[2] / "examples/operating_points/region_end.yaml")
+    plain, changed = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(plain):
+        assert main(["--operating-point", op, "--json"]) == 0
+    with contextlib.redirect_stdout(changed):
+        assert main(["--operating-point", op, "--json", "--change", "c_s=1500"]) == 0
+    a, b = json.loads(plain.getvalue()), json.loads(changed.getvalue())
+    assert b["changes"] == {"c_s": 1500.0}
+    assert a["modes"]["driveline"]["real_part"] != b["modes"]["driveline"]["real_part"]
