@@ -35,15 +35,19 @@ _PROG = "chatter_analyze"
 _SHOWN_SENSITIVITIES = 8
 
 _EPILOG = """\
-exit status:
-  0    report printed (bags: every report written and complete)
-  2    bad input or usage: an unreadable file or value, not a bag, no configured input
-       in a bag, an --out over (or into) an input bag; nothing written for that bag
-  3    bags: a report is partial, complete: false in its summary.json (a damaged, cut
-       short or empty bag, no metadata.yaml, unknown topics, missing inputs); what could
-       be read is analysed, and 'problems', 'skipped', 'lost_storage' say what was not
-  130  interrupted by SIGINT (143: SIGTERM): summary.json (complete: false, interrupted:
-       true) and timeline.csv of what was analysed; a second Ctrl-C abandons the run
+exit status (each means one thing):
+  0    everything the configuration asks for was analysed and reported (bags: every
+       report complete); topics it does not use are listed, not an error
+  2    the input cannot be analysed at all: bad usage, an unreadable file, value or
+       --change, not a bag, no configured input in a bag, an --out over (or into) an
+       input bag; nothing is left in --out for that bag
+  3    bags: something that should have been analysed was not (complete: false in
+       summary.json: damaged, cut short, empty, lost, undecodable, rejected samples,
+       a configured input missing); what could be read is analysed, and 'problems',
+       'skipped', 'lost_storage' name what was not
+  130  interrupted by SIGINT (143: SIGTERM), in whichever stage: summary.json
+       (complete: false, interrupted: true) and timeline.csv of what was analysed;
+       a second Ctrl-C abandons the run
   with several bags: 130 if interrupted, else 2 if any bag was bad input, else 3 if
   any report is partial"""
 
