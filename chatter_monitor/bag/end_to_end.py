@@ -24,7 +24,6 @@ from chatter_monitor.bag.errors import (
     EXIT_INCOMPLETE,
     EXIT_OK,
     BagError,
-    BagInputError,
 )
 from chatter_monitor.bag.heap import return_freed_memory
 from chatter_monitor.bag.interrupt import exit_status
@@ -308,8 +307,8 @@ def analyse_bag(
             files.discard()
         if not isinstance(err, BagError):
             raise
-        code = EXIT_BAD_INPUT if isinstance(err, BagInputError) else EXIT_INCOMPLETE
-        return BagOutcome(str(bag), str(out_dir), code, str(err))
+        # no report: nothing of the bag could be analysed (a storage that cannot be opened)
+        return BagOutcome(str(bag), str(out_dir), EXIT_BAD_INPUT, str(err))
     if run.interrupted:
         code = exit_status(run.interrupted)
     else:

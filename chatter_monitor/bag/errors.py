@@ -8,9 +8,10 @@ __all__ = ["EXIT_BAD_INPUT", "EXIT_INCOMPLETE", "EXIT_INTERRUPTED", "EXIT_OK", "
 EXIT_OK = 0
 """every bag read completely and reported (a replay: played to the end)"""
 EXIT_BAD_INPUT = 2
-"""bad usage or input: not a bag, unreadable parameter file, topics missing"""
+"""the input cannot be analysed at all (bad usage, not a bag, no configured input): no report"""
 EXIT_INCOMPLETE = 3
-"""the report is partial (``complete: false``), or a replay could not play the whole bag"""
+"""something that should have been analysed was not: the report is partial (``complete:
+false``, the problems name it), or a replay could not play the whole bag"""
 EXIT_INTERRUPTED = 130
 """stopped by SIGINT (128 + 2; SIGTERM gives 143): the report of what was analysed"""
 
@@ -24,7 +25,7 @@ class BagInputError(BagError):
 
 
 class IncompleteBagError(BagError):
-    """A message cannot be decoded, or a sqlite3 storage cannot be opened (exit 3).
+    """A message cannot be decoded (counted: exit 3), or a storage cannot be opened (exit 2).
 
     Damaged MCAP storage does not raise: :attr:`chatter_monitor.bag.reader.BagReader.lost`.
     """

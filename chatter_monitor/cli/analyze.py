@@ -230,12 +230,15 @@ def run_bags(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return interrupt.exit_status(interrupt.requested() or 2)
     if len(bags) > 1:
-        top.mkdir(parents=True, exist_ok=True)
-        write_combined(top / "sessions.csv", outcomes)
+        reported = any(o.headline for o in outcomes)  # else --out is left as it was
+        if reported:
+            top.mkdir(parents=True, exist_ok=True)
+            write_combined(top / "sessions.csv", outcomes)
         if not args.json:
             print()
             print(combined_table(outcomes))
-            print(f"\n{_PROG}: combined table written to {top / 'sessions.csv'}")
+            if reported:
+                print(f"\n{_PROG}: combined table written to {top / 'sessions.csv'}")
     if args.json:
         print(json.dumps([{"bag": o.bag, "out_dir": o.out_dir, "exit": o.exit_code,
                            "error": o.error, **o.headline} for o in outcomes], indent=2))

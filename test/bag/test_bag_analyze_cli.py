@@ -178,3 +178,16 @@ def test_a_bad_change_exits_2_naming_it_before_anything_is_written(tmp_path, qui
     assert result.returncode == 2
     assert said in result.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_several_bags_none_analysable_exit_2_and_write_nothing(tmp_path, quiet_bag):
+    cfg = tmp_path / "node.yaml"
+    cfg.write_text("/**:\n  ros__parameters:\n    inputs:\n" + "".join(
+        f'      {role}:\n        topic: "/other/{role}"\n'
+        for role in ("speed", "roll", "suspension", "tyre_force")))
+    other = tmp_path / "again"
+    shutil.copytree(quiet_bag, other)
+    result = run(quiet_bag, other, "--config", cfg, "--out", tmp_path / "all", "--jobs", "2")
+    assert result.returncode == 2
+    assert result.stderr.count("none of the node's inputs is in the bag") == 2
+    assert not (tmp_path / "all").exists()
