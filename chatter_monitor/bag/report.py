@@ -217,9 +217,17 @@ def _messages(run: SessionRun) -> dict[str, Any]:
 
 
 def _skipped(run: SessionRun) -> list[dict[str, Any]]:
-    return [{"topic": k.topic, "type": k.msgtype, "reason": k.reason, "count": k.count,
-             "time_range_s": [_rel_s(run, k.start_ns), _rel_s(run, k.end_ns)],
-             "time_range_ns": [k.start_ns, k.end_ns]} for k in run.skipped]
+    out = [{"topic": k.topic, "type": k.msgtype, "reason": k.reason, "count": k.count,
+            "time_range_s": [_rel_s(run, k.start_ns), _rel_s(run, k.end_ns)],
+            "time_range_ns": [k.start_ns, k.end_ns]} for k in run.skipped]
+    config = run.settings.config
+    for role, why in run.inputs_missing.items():  # an input the configuration expects
+        topic = config[f"inputs.{role}.topic"]
+        if topic not in run.accounts:  # in the bag: its messages are accounted for above
+            out.append({"topic": topic, "type": config[f"inputs.{role}.type"],
+                        "reason": f"missing: input {role} ({why})", "count": 0,
+                        "time_range_s": [None, None], "time_range_ns": [None, None]})
+    return out
 
 
 def _lost_storage(run: SessionRun) -> list[dict[str, Any]]:

@@ -149,6 +149,9 @@ def test_an_expected_input_the_bag_lacks_is_named_in_problems_and_skipped_signal
     assert summary["observed"]["skipped_signals"]["wheel_speed"] == (
         f"input wheel_speed missing ({why})")
     assert "wheel_speed" not in summary["observed"]["signals"]
+    [k] = [k for k in summary["skipped"] if k["topic"] == "/rear_wheel/speed"]
+    assert k["reason"] == f"missing: input wheel_speed ({why})"
+    assert k["type"] == "sensor_msgs/msg/JointState"
 
 
 def test_change_applies_on_top_of_the_bag_setup_and_is_recorded(tmp_path, chatter_bag):
