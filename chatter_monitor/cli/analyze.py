@@ -222,6 +222,10 @@ def run_bags(args: argparse.Namespace) -> int:
             print(f"{_PROG}: {o.bag}: {'error' if not o.headline else 'warning'}: {o.error}",
                   file=sys.stderr, flush=True)
 
+    # the folders above the reports that this run creates: removed again if none is written
+    # (each bag's run removes only its own, and two runs racing over a shared parent both
+    # leave it)
+    created = [p for p in (top, *top.parents) if not p.exists()]
     try:
         with interrupt.handle_signals(_PROG):
             outcomes = analyse_bags(bags, dirs, settings, jobs=args.jobs, on_done=done)
@@ -234,6 +238,12 @@ def run_bags(args: argparse.Namespace) -> int:
         if reported:
             top.mkdir(parents=True, exist_ok=True)
             write_combined(top / "sessions.csv", outcomes)
+        else:
+            for folder in created:
+                try:
+                    folder.rmdir()
+                except OSError:  # not empty (something else writes there), or gone
+                    break
         if not args.json:
             print()
             print(combined_table(outcomes))
