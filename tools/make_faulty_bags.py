@@ -23,8 +23,13 @@ from __future__ import annotations
 import shutil
 import sys
 from pathlib import Path
+from typing import Any
+
+import yaml
 
 from mcap.reader import make_reader
+from mcap.writer import CompressionType, IndexType
+from mcap.writer import Writer as McapWriter
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
@@ -112,6 +117,74 @@ def _rewrite(source: Path, target: Path, keep: set[str] | None, extra: bool,
         for conn, stamp, raw in reader.messages():
             if conn.id in out:
                 writer.write(out[conn.id], stamp, raw)
+
+
+def rewrite_mcap(source: Path, target: Path, *, metadata: bool = True,
+                 start_s: float | None = None, duration_s: float | None = None,
+                 **options: Any) -> Path:
+    """Copy a bag's MCAP file through the mcap library's own writer, with its ``options``.
+
+    ``options`` are the writer's (``use_chunking``, ``compression``, ``chunk_size``,
+    ``index_types``, ``use_statistics``, ``use_summary_offsets``, ``repeat_channels``,
+    ``repeat_schemas``, ``enable_crcs``); ``start_s`` and ``duration_s`` keep only that
+    slice of the session (seconds from its first message). The target folder gets
+    metadata.yaml (its counts and times those of the copy) only with ``metadata``.
+    """
+    if target.exists():
+        shutil.rmtree(target)
+    target.mkdir(parents=True)
+    mcap_path = target / f"{target.name}.mcap"
+    counts: dict[str, int] = {}
+    times: list[int] = []
+    with _mcap_file(source).open("rb") as f, mcap_path.open("wb") as out:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        first = summary.statistics.message_start_time if summary and summary.statistics else 0
+        lo = None if start_s is None else first + round(start_s * 1e9)
+        hi = None if duration_s is None else (lo or first) + round(duration_s * 1e9)
+        writer = McapWriter(out, **options)
+        writer.start(profile=reader.get_header().profile, library="make_faulty_bags")
+        schemas: dict[int, int] = {}
+        channels: dict[int, int] = {}
+        for schema, channel, message in reader.iter_messages(start_time=lo, end_time=hi):
+            if schema is not None and schema.id not in schemas:
+                schemas[schema.id] = writer.register_schema(schema.name, schema.encoding,
+                                                            schema.data)
+            if channel.id not in channels:
+                channels[channel.id] = writer.register_channel(
+                    channel.topic, channel.message_encoding,
+                    schemas.get(channel.schema_id, 0), dict(channel.metadata))
+            writer.add_message(channels[channel.id], message.log_time, message.data,
+                               message.publish_time, message.sequence)
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            times.append(message.log_time)
+        for record in reader.iter_metadata():
+            writer.add_metadata(record.name, dict(record.metadata))
+        writer.finish()
+    if metadata:
+        _metadata_for(source, target, mcap_path, counts, min(times), max(times))
+    return target
+
+
+def _metadata_for(source: Path, target: Path, mcap_path: Path, counts: dict[str, int],
+                  start_ns: int, end_ns: int) -> None:
+    """The source's metadata.yaml with the copy's file, counts and times."""
+    meta = yaml.safe_load((source / "metadata.yaml").read_text(encoding="utf-8"))
+    info = meta["rosbag2_bagfile_information"]
+    info["relative_file_paths"] = [mcap_path.name]
+    info["starting_time"] = {"nanoseconds_since_epoch": start_ns}
+    info["duration"] = {"nanoseconds": end_ns - start_ns}
+    info["message_count"] = sum(counts.values())
+    info["files"] = [{"path": mcap_path.name, "starting_time": info["starting_time"],
+                      "duration": info["duration"], "message_count": info["message_count"]}]
+    kept = []
+    for entry in info.get("topics_with_message_count") or []:
+        name = entry["topic_metadata"]["name"]
+        if name in counts:
+            kept.append({**entry, "message_count": counts[name]})
+    info["topics_with_message_count"] = kept
+    (target / "metadata.yaml").write_text(yaml.safe_dump(meta, sort_keys=False),
+                                          encoding="utf-8")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
-from mcap.records import Chunk
+from mcap.records import Channel, Chunk, Message, Schema
 
 from chatter_monitor.bag.mcap_storage import RawMessage
 
@@ -32,7 +32,8 @@ if TYPE_CHECKING:
 
     from chatter_monitor.bag.mcap_storage import McapFile, McapStorage
 
-__all__ = ["ChunkMessages", "ChunkReadError", "Messages", "chunks_of"]
+__all__ = ["ChunkMessages", "ChunkReadError", "Messages", "chunks_of", "index_counts",
+           "leading_records", "salvage"]
 
 _INDEX_HEADER = struct.Struct("<BQHI")  # opcode, record length, channel id, entries' length
 _MESSAGE_HEADER = 1 + 8 + 2 + 4 + 8 + 8  # opcode, length, channel, sequence, log, publish
@@ -188,6 +189,84 @@ def _index(f: McapFile, channel_id: int, offset: int) -> NDArray:
     return np.frombuffer(body, dtype="<u8").reshape(-1, 2)
 
 
+def index_counts(f: McapFile, index_offsets: dict[int, int]) -> dict[int, int] | None:
+    """Per channel, the messages a chunk's message indexes list (from their headers alone).
+
+    None where an index record is not there or not one.
+    """
+    out = {}
+    for cid, at in index_offsets.items():
+        head = f.read_bytes(at, _INDEX_HEADER.size)
+        if len(head) != _INDEX_HEADER.size:
+            return None
+        opcode, _, channel, size = _INDEX_HEADER.unpack(head)
+        if opcode != Opcode.MESSAGE_INDEX or channel != cid or size % 16:
+            return None
+        if size:
+            out[cid] = size // 16
+    return out
+
+
+def salvage(f: McapFile, offset: int,
+            index_offsets: dict[int, int]) -> tuple[list[Message], dict[int, list[int]]]:
+    """A damaged chunk's messages where its message indexes say, each record checked.
+
+    A record is intact where the index says a message of its channel and log time starts and
+    it ends before the next indexed message starts (a damaged length field overlaps it).
+    Returns the intact messages and, per channel, the log times of the damaged ones; raises
+    ChunkReadError where the chunk's data itself is lost (cut short, no decompression, CRC).
+    """
+    data = _decompressed(f, offset)
+    size = len(data)
+    entries = []
+    for cid, at in index_offsets.items():
+        entries += [(o, t, cid) for t, o in _index(f, cid, at).tolist()]
+    entries.sort()
+    good: list[Message] = []
+    bad: dict[int, list[int]] = {}
+    for k, (o, t, cid) in enumerate(entries):
+        stop = entries[k + 1][0] if k + 1 < len(entries) else size
+        if o + _MESSAGE_HEADER <= size and data[o] == Opcode.MESSAGE:
+            length, channel, sequence, log, publish = struct.unpack_from("<QHIQQ", data, o + 1)
+            end = o + 9 + length
+            if channel == cid and log == t and length >= _MESSAGE_HEADER - 9 and end <= stop:
+                good.append(Message(channel_id=cid, sequence=sequence, log_time=log,
+                                    publish_time=publish,
+                                    data=data[o + _MESSAGE_HEADER:end]))
+                continue
+        bad.setdefault(cid, []).append(t)
+    return good, bad
+
+
+def leading_records(f: McapFile, offset: int) -> tuple[list[Message | Channel | Schema],
+                                                        str]:
+    """A damaged chunk without message indexes: its records up to the first damaged one.
+
+    Returns them and what is wrong where reading stopped; raises ChunkReadError where the
+    chunk's data itself is lost.
+    """
+    data = _decompressed(f, offset)
+    stream = ReadDataStream(io.BytesIO(data))
+    out: list[Message | Channel | Schema] = []
+    kinds = {Opcode.MESSAGE: Message, Opcode.CHANNEL: Channel, Opcode.SCHEMA: Schema}
+    try:
+        while stream.count < len(data):
+            at = stream.count
+            opcode, length = stream.read1(), stream.read8()
+            if at + 9 + length > len(data):
+                return out, f"the record at byte {at} of the chunk runs past its end"
+            kind = kinds.get(opcode)
+            if kind is Message:
+                out.append(Message.read(stream, length))
+            elif kind is not None:
+                out.append(kind.read(stream))
+            else:
+                stream.read(length)
+    except Exception as err:  # whatever the record parsers raise on damaged bytes
+        return out, f"a record of the chunk cannot be read ({type(err).__name__}: {err})"
+    return out, ""
+
+
 def _read(f: McapFile, offset: int, index_offsets: dict[int, int],
           wanted: dict[int, tuple[str, str]]) -> ChunkMessages:
     data = _decompressed(f, offset)
@@ -195,6 +274,7 @@ def _read(f: McapFile, offset: int, index_offsets: dict[int, int],
     buf = np.frombuffer(data, dtype=np.uint8)
     times, offsets, topics = [], [], []
     by_channel = []
+    every = []  # every channel's message offsets
     others: dict[str, list[NDArray]] = {}
     end = 0
     for cid, at in index_offsets.items():
@@ -204,6 +284,7 @@ def _read(f: McapFile, offset: int, index_offsets: dict[int, int],
         t = entries[:, 0].astype(np.int64)
         end = max(end, int(t.max()))
         by_channel.append((cid, t))
+        every.append(entries[:, 1].astype(np.int64))
         if cid not in wanted:
             others.setdefault(f.channels[cid].topic, []).append(t)
             continue
@@ -230,8 +311,10 @@ def _read(f: McapFile, offset: int, index_offsets: dict[int, int],
         length = heads[:, 1:9].copy().view("<u8")[:, 0].astype(np.int64)
         channel = heads[:, 9:11].copy().view("<u2")[:, 0]
         log = heads[:, 15:23].copy().view("<u8")[:, 0].astype(np.int64)
+        by_offset = np.sort(np.concatenate(every))  # a record ends where the next starts
+        stop = np.append(by_offset[1:], size)[np.searchsorted(by_offset, o)]
         if ((heads[:, 0] != Opcode.MESSAGE).any() or (channel != c).any()
-                or (log != t).any() or (o + 9 + length > size).any() or (length < 22).any()):
+                or (log != t).any() or (o + 9 + length > stop).any() or (length < 22).any()):
             raise ChunkReadError(f"a message of the chunk at byte {offset} is not where its "
                                  "index says")
         names = {cid: wanted[cid] for cid in np.unique(c).tolist()}

@@ -59,6 +59,15 @@ def _span(index: MessageIndex) -> TopicSpan:
     return TopicSpan(len(times), min(times), max(times))
 
 
+def _spans_of(records: list[Any]) -> dict[int, TopicSpan]:
+    """Per channel, the messages among a chunk's records (a chunk without message indexes)."""
+    times: dict[int, list[int]] = {}
+    for r in records:
+        if isinstance(r, Message):
+            times.setdefault(r.channel_id, []).append(r.log_time)
+    return {cid: TopicSpan(len(t), min(t), max(t)) for cid, t in times.items()}
+
+
 class LostSpan(NamedTuple):
     """Messages that could not be read: one damaged chunk, or all after the file breaks off."""
 
@@ -66,12 +75,15 @@ class LostSpan(NamedTuple):
     offset: int
     """byte offset of the damaged chunk, or where the file breaks off"""
     kind: str
-    """``chunk`` (one chunk lost, the rest read) or ``cut`` (nothing after it readable)"""
+    """``chunk`` (one chunk lost, the rest read), ``records`` (some records of a chunk lost,
+    its other messages read) or ``cut`` (nothing after it readable)"""
     reason: str
     start_ns: int | None
-    """log time of the first lost message (the chunk's start), None if not known"""
+    """the lost messages were logged from here: the first lost one's log time (a chunk's
+    start) or, where that is gone, the last readable message's before them"""
     end_ns: int | None
-    """log time of the last lost message; None where not known (after a cut)"""
+    """to here: the last lost one's log time (a chunk's end); after a cut the end the bag's
+    index gives (:attr:`chatter_monitor.bag.reader.BagReader.lost`), None without one"""
     per_topic: dict[str, TopicSpan] | None
     """lost messages per topic from the chunk's message indexes; None where they are lost"""
 
@@ -123,6 +135,8 @@ class McapFile:
         """where the file breaks off, if it does"""
         self.loose_messages = False
         """Message records outside chunks (an unchunked file)"""
+        self.loose: dict[int, TopicSpan] = {}
+        """channel id -> its messages outside chunks (found by the pass over the records)"""
         try:
             self._scan()
         except BaseException:
@@ -178,12 +192,17 @@ class McapFile:
                 elif isinstance(rec, MessageIndex):
                     if last is not None and last.spans is not None and rec.records:
                         last.spans[rec.channel_id] = _span(rec)
+                        last.index_offsets[rec.channel_id] = pos
                 elif isinstance(rec, Channel):
                     self.channels[rec.id] = rec
                 elif isinstance(rec, Schema):
                     self.schemas[rec.id] = rec
                 elif isinstance(rec, Message):
                     self.loose_messages = True
+                    have = self.loose.get(rec.channel_id)
+                    t = rec.log_time
+                    self.loose[rec.channel_id] = TopicSpan(1, t, t) if have is None else (
+                        TopicSpan(have.count + 1, min(have.first_ns, t), max(have.last_ns, t)))
                 elif isinstance(rec, Metadata):
                     self.metadata[rec.name] = dict(rec.metadata)
                 elif isinstance(rec, Statistics):
@@ -203,6 +222,9 @@ class McapFile:
                 stream.read8()
                 start = Chunk.read(stream).message_start_time
         record = "the chunk" if start is not None else "the record"
+        if start is None:  # from the last message before the break
+            times = [c.end_ns for c in self.chunks] + [s.last_ns for s in self.loose.values()]
+            start = max(times) if times else None
         if isinstance(err, EndOfFile) and pos >= self.size:
             what = (f"the file ends at byte {self.size} without its summary and footer (not "
                     "closed when recorded?)")
@@ -215,22 +237,41 @@ class McapFile:
         return LostSpan(str(self.path), pos, "cut", what, start, None, None)
 
     def _learn_channels(self) -> None:
-        """Read chunks until every channel with messages is known (rosbag2 puts them inside)."""
+        """Read chunks until every channel with messages is known (rosbag2 puts them inside).
+
+        A chunk without message indexes is read whatever: only its records say which
+        channels it holds (and how many messages: its spans from then on).
+        """
         needed: set[int] = set()
         for c in self.chunks:
             needed |= c.channel_ids() or set()
         for c in sorted(self.chunks, key=attrgetter("offset")):
-            if needed <= self.channels.keys():
-                return
+            blind = c.channel_ids() is None
+            if not blind and needed <= self.channels.keys():
+                continue
             try:
                 records = self.read_chunk(c)
             except Exception:  # a damaged chunk is reported when read
                 continue
+            if blind:
+                c.spans = _spans_of(records)
             for r in records:
                 if isinstance(r, Channel):
                     self.channels.setdefault(r.id, r)
                 elif isinstance(r, Schema):
                     self.schemas.setdefault(r.id, r)
+
+    def readable_counts(self) -> dict[int, int]:
+        """Per channel, the messages the readable storage holds (its indexes, else its records).
+
+        From each chunk's message indexes, or, without them, the chunk's own records (read
+        when the file was opened); the messages outside chunks. A damaged chunk counts none.
+        """
+        out = {cid: s.count for cid, s in self.loose.items()}
+        for c in self.chunks:
+            for cid, span in (self.chunk_spans(c) or {}).items():
+                out[cid] = out.get(cid, 0) + span.count
+        return out
 
     # -- reading ----------------------------------------------------------------------
 
@@ -342,9 +383,11 @@ class McapStorage:
             if f.statistics is not None and f.statistics.message_count:
                 starts.append(f.statistics.message_start_time)
                 ends.append(f.statistics.message_end_time)
-            elif f.chunks:
-                starts.append(min(c.start_ns for c in f.chunks))
-                ends.append(max(c.end_ns for c in f.chunks))
+            elif f.chunks or f.loose:
+                starts.append(min([c.start_ns for c in f.chunks]
+                                  + [s.first_ns for s in f.loose.values()]))
+                ends.append(max([c.end_ns for c in f.chunks]
+                                + [s.last_ns for s in f.loose.values()]))
         return (min(starts), max(ends)) if starts else None
 
     def _lose(self, chunk: _Chunk, err: BaseException) -> None:
@@ -366,14 +409,74 @@ class McapStorage:
                                    f"chunk at byte {chunk.offset}: {_why(err)}",
                                    chunk.start_ns, chunk.end_ns, per_topic)
 
+    def _salvaged(self, chunk: _Chunk, err: BaseException) -> list[Any]:
+        """What can be read of a chunk the library cannot read whole; the rest is lost.
+
+        With its message indexes, every message whose record is intact
+        (:func:`~.chunk_reader.salvage`); without, the records before the first damaged one.
+        Where its data is lost (CRC, decompression, cut short) the whole chunk is.
+        """
+        from chatter_monitor.bag.chunk_reader import leading_records, salvage
+
+        f = chunk.file
+        try:
+            if chunk.index_offsets:
+                records, bad = salvage(f, chunk.offset, dict(chunk.index_offsets))
+            else:
+                records, why = leading_records(f, chunk.offset)
+        except Exception:  # its data is lost: said with the library's reason
+            self._lose(chunk, err)
+            return []
+        key = (str(f.path), chunk.offset)
+        if chunk.index_offsets:
+            if bad:
+                per_topic = {}
+                for cid, times in bad.items():
+                    ch = f.channels.get(cid)
+                    topic = ch.topic if ch is not None else f"<channel {cid}>"
+                    per_topic[topic] = TopicSpan(len(times), min(times), max(times))
+                n = sum(len(t) for t in bad.values())
+                self._lost.setdefault(key, LostSpan(
+                    str(f.path), chunk.offset, "records",
+                    f"chunk at byte {chunk.offset}: {n} message records damaged ({_why(err)}); "
+                    "its other messages read where its message indexes say",
+                    min(s.first_ns for s in per_topic.values()),
+                    max(s.last_ns for s in per_topic.values()), per_topic))
+            return records
+        times = [r.log_time for r in records if isinstance(r, Message)]
+        self._lost.setdefault(key, LostSpan(
+            str(f.path), chunk.offset, "records",
+            f"chunk at byte {chunk.offset}: {why or _why(err)}; the records after it are lost "
+            "(no message index says where they are)",
+            max(times) if times else chunk.start_ns, chunk.end_ns, None))
+        return records
+
+    def _listed(self, chunk: _Chunk) -> dict[int, int] | None:
+        """Per channel, the messages the chunk's message indexes list; None without them."""
+        from chatter_monitor.bag.chunk_reader import index_counts
+
+        if chunk.index_offsets:
+            return index_counts(chunk.file, chunk.index_offsets)
+        return None
+
     def _chunk_messages(self, chunk: _Chunk, topics: Collection[str] | None,
                         start_ns: int) -> list[RawMessage]:
         f = chunk.file
         try:
             records = f.read_chunk(chunk)
         except Exception as err:  # a damaged chunk: any error of the reader or decompressor
-            self._lose(chunk, err)
-            return []
+            records = self._salvaged(chunk, err)
+        else:
+            listed = self._listed(chunk)
+            if listed is not None:
+                read: dict[int, int] = {}
+                for r in records:
+                    if r.__class__ is Message:
+                        read[r.channel_id] = read.get(r.channel_id, 0) + 1
+                if read != listed:  # a damaged length field: records read past or skipped
+                    records = self._salvaged(chunk, McapError(
+                        f"{sum(read.values())} message records read, its message indexes "
+                        f"list {sum(listed.values())}"))
         out: list[RawMessage] = []
         append, new = out.append, tuple.__new__  # the hot loop: every message of the bag
         channels = f.channels

@@ -18,7 +18,7 @@ from __future__ import annotations
 import contextlib
 import time
 from array import array
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from itertools import islice
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
@@ -440,6 +440,16 @@ def read_setup(bag: BagReader) -> tuple[Any, str | None]:
     return None, None
 
 
+def _read_span(info: BagInfo, first_ns: int, last_ns: int, short: bool) -> BagInfo:
+    """The bag from its first to its last message read; to its index's end if ``short``.
+
+    ``short``: not all of it was read (storage lost, the run interrupted), so the messages
+    the index lists may run on past the last one read.
+    """
+    end = max(last_ns, info.end_ns) if short and info.index != "none" else last_ns
+    return replace(info, start_ns=first_ns, end_ns=end)
+
+
 def _s(run: SessionRun, t_ns: int | None) -> str:
     return "?" if t_ns is None else f"{(t_ns - run.info.start_ns) * 1e-9:.3f} s"
 
@@ -540,6 +550,10 @@ def _problems(run: SessionRun, tally: _Tally, bag: BagReader) -> None:
     """What kept the run from being complete, said once each (before the accounting's)."""
     info = run.info
     out = list(bag.problems)
+    run.notes[:0] = bag.notes
+    if info.index == "none" and run.lost:
+        out.append("no index survives (no metadata.yaml, no MCAP statistics): how many "
+                   "messages were lost is not known")
     empty = info.message_count == 0 and not tally.read
     if empty:
         out.append("the bag holds no messages: nothing to analyse (every input missing)")
@@ -730,7 +744,8 @@ def run_session(
                            if any(i.role == "suspension" for i in inputs)), None)
         tally = _Tally()
         counts, first, lasts = tally.read, tally.first, tally.last
-        next_cycle = info.start_ns + period_ns
+        # the cycles span the messages read, first to last, whatever an index says
+        next_cycle, first_log = info.start_ns + period_ns, None
         n_read, last_log = 0, info.start_ns
         estimator = dispatcher.estimator
 
@@ -866,6 +881,11 @@ def run_session(
             if stop is not None and (signum := stop()):
                 run.interrupted, run.stopped_at_ns = signum, last_log
                 break
+            if first_log is None:
+                starts = [int(t[0]) for t in others.values() if t.size]
+                if len(block) or starts:
+                    first_log = min([*starts, *block.times[:1].tolist()])
+                    next_cycle, last_log = first_log + period_ns, first_log
             batches.decode(block)
             if len(block) and not in_bulk(block):
                 for m in block:
@@ -888,6 +908,9 @@ def run_session(
             progress(n_read)
         run.rows, run.level_changes, run.sink_counts = cycles.finish()
         run.lost = bag.lost
+        if first_log is not None:
+            run.info = info = _read_span(info, first_log, last_log,
+                                         bool(run.lost or run.interrupted))
         for inp in dispatcher.inputs:
             if inp.role not in run.inputs_missing and not counts.get(inp.topic):
                 run.inputs_missing[inp.role] = f"no message on {inp.topic} could be read"

@@ -267,6 +267,8 @@ class BagReader:
         self._rosbags_lost: list[LostSpan] = []
         self.problems: list[str] = []
         """what is wrong with the bag as a whole (found when it is opened)"""
+        self.notes: list[str] = []
+        """what is worth saying about the bag and loses nothing (no metadata.yaml, no index)"""
         self.info: BagInfo
 
     def __enter__(self) -> BagReader:
@@ -281,6 +283,9 @@ class BagReader:
         """Open the storage and read the metadata; BagInputError if it cannot be read at all."""
         layout = _layout(self.path)
         self.problems = list(layout.problems)
+        self.notes = []
+        if layout.state == "missing":  # the MCAP file says what metadata.yaml would
+            self.notes, self.problems = self.problems[:1], self.problems[1:]
         compressed = bool(layout.meta and layout.meta.get("compression_mode"))
         if layout.storage == "mcap" and not compressed:
             self._open_mcap(layout)
@@ -307,8 +312,8 @@ class BagReader:
                     except yaml.YAMLError:
                         continue
                     if custom:
-                        self.problems[0] += (" and its custom_data from the rosbag2 metadata "
-                                             "embedded in it")
+                        self.notes[0] += (" and its custom_data from the rosbag2 metadata "
+                                          "embedded in it")
                     break
         have_stats = all(f.statistics is not None for f in storage.files)
         meta_topics = _meta_topics(meta) if meta is not None else {}
@@ -316,7 +321,7 @@ class BagReader:
                                                          else INDEX_NONE)
         topics: dict[str, TopicInfo] = {}
         disagree = []
-        readable = self._readable_counts(storage)
+        readable = self._readable_counts(storage) if index == INDEX_NONE else {}
         for name in dict.fromkeys([*meta_topics, *from_storage]):
             mtype, mcount = meta_topics.get(name, ("", None))
             stype, scount = from_storage.get(name, ("", None))
@@ -328,9 +333,9 @@ class BagReader:
         if disagree:
             self.problems.append("metadata.yaml and the MCAP summary disagree on the message "
                                  "counts (metadata.yaml's are used): " + ", ".join(disagree))
-        if index == INDEX_NONE:
-            self.problems.append("no index survives (no metadata.yaml, no MCAP summary): the "
-                                 "message counts are those that could be read")
+        if index == INDEX_NONE:  # a problem only where storage is lost (the run's problems)
+            self.notes.append("no index survives (no metadata.yaml, no MCAP statistics): the "
+                              "message counts are those that could be read")
         times = _meta_times(meta) if meta is not None else None
         times = times or storage.time_range() or (0, 0)
         count = sum(t.count for t in topics.values())
@@ -341,14 +346,13 @@ class BagReader:
 
     @staticmethod
     def _readable_counts(storage: McapStorage) -> dict[str, int]:
-        """Per topic, the messages of the chunks whose message indexes were read."""
+        """Per topic, the messages the readable storage holds (``McapFile.readable_counts``)."""
         out: dict[str, int] = {}
         for f in storage.files:
-            for c in f.chunks:
-                for cid, span in (c.spans or {}).items():
-                    ch = f.channels.get(cid)
-                    if ch is not None:
-                        out[ch.topic] = out.get(ch.topic, 0) + span.count
+            for cid, n in f.readable_counts().items():
+                ch = f.channels.get(cid)
+                if ch is not None:
+                    out[ch.topic] = out.get(ch.topic, 0) + n
         return out
 
     def _open_rosbags(self, layout: _Layout) -> None:
@@ -385,10 +389,14 @@ class BagReader:
 
     @property
     def lost(self) -> list[LostSpan]:
-        """What could not be read so far: damaged chunks, where a file breaks off."""
-        if self._mcap is not None:
-            return self._mcap.lost
-        return list(self._rosbags_lost)
+        """What could not be read so far: damaged chunks, where a file breaks off.
+
+        A cut's lost messages run to the end the bag's index gives (none without one).
+        """
+        lost = self._mcap.lost if self._mcap is not None else list(self._rosbags_lost)
+        end = self.info.end_ns if self.info.index != INDEX_NONE else None
+        return [s._replace(end_ns=end) if s.kind == "cut" and s.end_ns is None else s
+                for s in lost]
 
     @property
     def unattributed(self) -> int:

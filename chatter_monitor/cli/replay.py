@@ -193,6 +193,8 @@ def _check(args: argparse.Namespace) -> None:
 
 def _play(args: argparse.Namespace, ros_args: list[str]) -> int:
     with BagReader(args.bag) as bag:
+        for note in bag.notes:
+            _say(f"note: {note}")
         for problem in bag.problems:
             _say(f"warning: {problem}")
         if bag.info.message_count == 0:
