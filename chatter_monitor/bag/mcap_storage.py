@@ -438,8 +438,9 @@ class McapStorage:
                 n = sum(len(t) for t in bad.values())
                 self._lost.setdefault(key, LostSpan(
                     str(f.path), chunk.offset, "records",
-                    f"chunk at byte {chunk.offset}: {n} message records damaged ({_why(err)}); "
-                    "its other messages read where its message indexes say",
+                    f"chunk at byte {chunk.offset}: {n} message records damaged (not what "
+                    "its message indexes say is there, or running over the next); its other "
+                    "messages read where its message indexes say",
                     min(s.first_ns for s in per_topic.values()),
                     max(s.last_ns for s in per_topic.values()), per_topic))
             return records
