@@ -258,7 +258,7 @@ def rewrite_mcap(source: Path, target: Path, *, metadata: bool = True,
         writer.start(profile=reader.get_header().profile, library="make_faulty_bags")
         schemas: dict[int, int] = {}
         channels: dict[int, int] = {}
-        for schema, channel, message in reader.iter_messages(start_time=lo, end_time=hi):
+        for schema, channel, message in reader.iter_messages(starting_at=lo, ending_before=hi):
             if schema is not None and schema.id not in schemas:
                 schemas[schema.id] = writer.register_schema(schema.name, schema.encoding,
                                                             schema.data)

@@ -273,6 +273,17 @@ class McapFile:
                 out[cid] = out.get(cid, 0) + span.count
         return out
 
+    def metadata_records(self) -> dict[str, dict[str, str]]:
+        """The Metadata records, looked for in the whole file where no index lists them."""
+        if not self.metadata and self.has_summary:  # a summary without a metadata index
+            self._f.seek(0)
+            with contextlib.suppress(Exception):  # up to where the file breaks off
+                for rec in StreamReader(self._f, emit_chunks=True,
+                                        record_size_limit=_RECORD_LIMIT).records:
+                    if isinstance(rec, Metadata):
+                        self.metadata[rec.name] = dict(rec.metadata)
+        return self.metadata
+
     # -- reading ----------------------------------------------------------------------
 
     def read_chunk(self, chunk: _Chunk) -> list[Any]:

@@ -305,7 +305,7 @@ class BagReader:
         custom = _custom(meta)
         if meta is None and layout.state != "none":  # rosbag2's copy inside the MCAP
             for f in storage.files:
-                embedded = f.metadata.get("rosbag2", {}).get("serialized_metadata")
+                embedded = f.metadata_records().get("rosbag2", {}).get("serialized_metadata")
                 if embedded:
                     try:
                         custom = _custom(yaml.safe_load(embedded))
