@@ -420,12 +420,14 @@ class McapStorage:
                                    f"chunk at byte {chunk.offset}: {_why(err)}",
                                    chunk.start_ns, chunk.end_ns, per_topic)
 
-    def _salvaged(self, chunk: _Chunk, err: BaseException) -> list[Any]:
+    def _salvaged(self, chunk: _Chunk, err: BaseException,
+                  unindexed: list[Any] | None = None) -> list[Any]:
         """What can be read of a chunk the library cannot read whole; the rest is lost.
 
         With its message indexes, every message whose record is intact
         (:func:`~.chunk_reader.salvage`); without, the records before the first damaged one.
         Where its data is lost (CRC, decompression, cut short) the whole chunk is.
+        ``unindexed``: the records read of channels no surviving message index lists.
         """
         from chatter_monitor.bag.chunk_reader import leading_records, salvage
 
@@ -433,6 +435,7 @@ class McapStorage:
         try:
             if chunk.index_offsets:
                 records, bad = salvage(f, chunk.offset, dict(chunk.index_offsets))
+                records += unindexed or []
             else:
                 records, why = leading_records(f, chunk.offset)
         except Exception:  # its data is lost: said with the library's reason
@@ -480,15 +483,25 @@ class McapStorage:
             records = self._salvaged(chunk, err)
         else:
             listed = self._listed(chunk)
-            if listed is not None:
+            if listed is None:  # nothing to check against: every record's length checked
+                from chatter_monitor.bag.chunk_reader import leading_records
+
+                with contextlib.suppress(Exception):  # what breakup_chunk read stands
+                    why = leading_records(f, chunk.offset)[1]
+                    if why:
+                        records = self._salvaged(chunk, McapError(why))
+            else:
                 read: dict[int, int] = {}
                 for r in records:
                     if r.__class__ is Message:
                         read[r.channel_id] = read.get(r.channel_id, 0) + 1
-                if read != listed:  # a damaged length field: records read past or skipped
+                if any(read.get(cid, 0) != n for cid, n in listed.items()):
+                    # a damaged length field: records read past, or skipped
                     records = self._salvaged(chunk, McapError(
                         f"{sum(read.values())} message records read, its message indexes "
-                        f"list {sum(listed.values())}"))
+                        f"list {sum(listed.values())}"), [
+                            r for r in records if not isinstance(r, Message)
+                            or r.channel_id not in listed])
         out: list[RawMessage] = []
         append, new = out.append, tuple.__new__  # the hot loop: every message of the bag
         channels = f.channels
