@@ -73,8 +73,8 @@ def source_chunks():
 def reports(faulty_bags, tmp_path_factory):
     """Every damaged bag through one chatter_analyze run: fault -> (exit, summary)."""
     out = tmp_path_factory.mktemp("fault_reports")
-    folder = next(iter(faulty_bags.values())).parent
-    result = run("chatter_analyze", folder, "--out", out, "--jobs", "2", "--json")
+    result = run("chatter_analyze", *faulty_bags.values(), "--out", out, "--jobs", "2",
+                 "--json")
     assert result.returncode == 3, result.stderr
     headlines = {h["bag"]: h for h in json.loads(result.stdout)}
     assert set(headlines) == set(FAULTS)
@@ -82,7 +82,7 @@ def reports(faulty_bags, tmp_path_factory):
                    out / name) for name in FAULTS}
 
 
-@pytest.mark.parametrize("fault", FAULTS)
+@pytest.mark.parametrize("fault", [f for f in FAULTS if f != "no_metadata"])
 def test_every_damaged_bag_is_reported_partial_with_exit_3(reports, fault):
     code, s, _ = reports[fault]
     assert code == 3
@@ -172,10 +172,12 @@ def test_without_an_index_the_report_says_so_and_counts_what_it_read(reports):
 
 
 def test_a_bag_without_metadata_yaml_counts_from_the_mcap_summary(reports):
-    _, s, _ = reports["no_metadata"]
+    code, s, _ = reports["no_metadata"]
     assert s["index"] == {"source": "mcap summary", "metadata": "missing",
                           "note": s["index"]["note"]}
-    assert any("no metadata.yaml" in p for p in s["problems"])
+    # its MCAP summary accounts for every message: complete, the missing file a note
+    assert (code, s["complete"], s["problems"]) == (0, True, [])
+    assert any("no metadata.yaml" in n for n in s["notes"])
     assert all(m["skipped"]["lost"] == 0 for m in s["messages"].values())
     assert s["setup_source"] == "metadata custom_data"  # rosbag2's copy inside the MCAP
     assert s["config"]["motorcycle_parameters"]["changes"] == {"c_s": 350.0}
@@ -238,7 +240,7 @@ def test_the_reader_goes_past_a_bad_chunk_in_log_time_order(faulty_bags):
     ("bad_crc", 3, "not played: chunk at byte"),
     ("truncated", 3, "not played, of what the index lists (metadata.yaml): /vehicle/speed 792"),
     ("empty", 3, "holds no messages: nothing to play"),
-    ("no_metadata", 0, "warning: no metadata.yaml"),
+    ("no_metadata", 0, "note: no metadata.yaml"),
 ])
 def test_replay_plays_what_it_can_read_and_lists_what_it_could_not(faulty_bags, fault, code,
                                                                    said):
