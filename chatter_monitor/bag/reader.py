@@ -335,7 +335,8 @@ class BagReader:
                                  "counts (metadata.yaml's are used): " + ", ".join(disagree))
         if index == INDEX_NONE:  # a problem only where storage is lost (the run's problems)
             self.notes.append("no index survives (no metadata.yaml, no MCAP statistics): the "
-                              "message counts are those that could be read")
+                              "message counts are those the storage holds (its message "
+                              "indexes, else its records)")
         times = _meta_times(meta) if meta is not None else None
         times = times or storage.time_range() or (0, 0)
         count = sum(t.count for t in topics.values())
