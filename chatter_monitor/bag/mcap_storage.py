@@ -2,6 +2,9 @@
 
 Chunks are listed from the summary's chunk index, else from one pass over the records up to
 where the file breaks off; each is read and CRC-checked on its own, so a damaged one is skipped.
+A chunk whose records disagree with its message indexes (a damaged length field, which no CRC
+catches where the writer left it 0) is read where those indexes say, record by record, so
+only the damaged records are lost (docs/failures.md#bag-tools).
 """
 
 from __future__ import annotations
