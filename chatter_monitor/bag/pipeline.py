@@ -520,10 +520,15 @@ def _account(run: SessionRun, tally: _Tally, analysed_topics: set[str]) -> None:
             lost = None if rest is None else known_lost + rest
             starts = [s.start_ns for s in open_spans if s.start_ns is not None]
             begin = min(starts) if starts else None
-            if last is not None and (begin is None or last > begin):
-                begin = last  # after the last message of it that was read
+            ends = [s.end_ns for s in open_spans if s.kind != "cut"]
+            if len(ends) < len(open_spans) or None in ends:  # up to a cut: to the end
+                if last is not None and (begin is None or last > begin):
+                    begin = last  # after the last message of it that was read
+                stop = end
+            else:  # damaged chunks in the middle, read on past them
+                stop = max(ends)
             run.skipped.append(Skipped(topic, msgtype, "lost: " + "; ".join(
-                s.reason for s in open_spans), rest, begin, end))
+                s.reason for s in open_spans), rest, begin, stop))
         elif rest:
             lost = known_lost + rest
             run.skipped.append(Skipped(topic, msgtype, "lost: the index lists more messages "

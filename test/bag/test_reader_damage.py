@@ -110,6 +110,11 @@ def test_without_message_indexes_the_records_before_the_damage_are_read(tmp_path
     assert span.end_ns == chunk.message_end_time
     assert 0 < len([t for t in in_chunk if t > chunk.message_start_time]) <= 100
     assert max(got) == source_messages()[-1][1]  # read on past the chunk
+    run = run_session(path, AnalysisSettings.load())  # metadata.yaml's counts: how many
+    lost = [k for k in run.skipped if k.reason.startswith("lost")]
+    assert sum(k.count for k in lost) == len(source_messages()) - len(got)
+    for k in lost:  # in the damaged chunk, not from each topic's last message on
+        assert span.start_ns <= k.start_ns <= k.end_ns == span.end_ns
 
 
 def test_a_cut_at_47_percent_gives_the_lost_time_range(tmp_path):
