@@ -12,6 +12,8 @@ import struct
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, IndexType
 
@@ -167,3 +169,51 @@ def test_a_bag_without_statistics_counts_its_messages_from_its_message_indexes(t
     assert {t: i.count for t, i in info.topics.items()} == want
     assert info.message_count == sum(want.values())
     assert (info.start_ns, info.end_ns) == (source_messages()[0][1], source_messages()[-1][1])
+
+
+@pytest.fixture(scope="module")
+def uncompressed(tmp_path_factory):
+    """The bag with uncompressed chunks without CRCs; its records' offsets in the file."""
+    path = tmp_path_factory.mktemp("plain") / "plain"
+    make_faulty_bags.rewrite_mcap(SOURCE, path, compression=CompressionType.NONE,
+                                  enable_crcs=False, chunk_size=64 * 1024)
+    mcap = path / f"{path.name}.mcap"
+    data = mcap.read_bytes()
+    with mcap.open("rb") as f:
+        summary = make_reader(f).get_summary()
+    records = []  # (file offset of the length field, topic, log time)
+    for c in summary.chunk_indexes:
+        (n,) = struct.unpack_from("<I", data, c.chunk_start_offset + 37)
+        pos = c.chunk_start_offset + 37 + 4 + n + 8
+        while pos < c.chunk_start_offset + c.chunk_length:
+            (length,) = struct.unpack_from("<Q", data, pos + 1)
+            if data[pos] == 0x05:
+                channel, _, log = struct.unpack_from("<HIQ", data, pos + 9)
+                records.append((pos + 1, summary.channels[channel].topic, log))
+            pos += 9 + length
+    return mcap, data, records
+
+
+@settings(max_examples=12, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(which=st.integers(0, 10**9), bit=st.integers(0, 63))
+def test_any_flipped_length_bit_loses_at_most_that_message(uncompressed, tmp_path, which, bit):
+    mcap, data, records = uncompressed
+    at, topic, t_ns = records[which % len(records)]
+    damaged = bytearray(data)
+    (length,) = struct.unpack_from("<Q", data, at)
+    struct.pack_into("<Q", damaged, at, length ^ (1 << bit))
+    folder = tmp_path / f"flip_{which}_{bit}"
+    folder.mkdir()
+    (folder / "flip.mcap").write_bytes(bytes(damaged))
+    with BagReader(folder / "flip.mcap") as bag, BagReader(mcap) as intact:
+        got = {(m.topic, m.log_time_ns, m.raw) for m in bag.messages()}
+        want = {(m.topic, m.log_time_ns, m.raw) for m in intact.messages()}
+        lost = bag.lost
+    # every other message read as recorded; the damaged one read (its length may still
+    # fit: no CRC tells) or reported lost with its log time
+    assert {k for k in want if k[:2] != (topic, t_ns)} <= got
+    assert len(got - want) <= 1
+    if not any(k[:2] == (topic, t_ns) for k in got):
+        [span] = lost
+        assert span.per_topic == {topic: (1, t_ns, t_ns)}
