@@ -141,3 +141,22 @@ def test_the_whole_bag_without_statistics_or_summary_offsets_is_the_bundled_anal
     assert mine["bag"]["duration_s"] == bundled["bag"]["duration_s"]
     assert ((tmp_path / "out" / "timeline.csv").read_text()
             == (bundled_reports["braking_turn_chatter"] / "timeline.csv").read_text())
+
+
+@pytest.mark.parametrize(("start_ns", "duration_ns"), [(0, 10**18), (None, 10**6)])
+def test_the_cycles_span_the_messages_read_whatever_metadata_yaml_says(
+        reference, tmp_path, start_ns, duration_ns):
+    import yaml
+
+    path = make_faulty_bags.rewrite_mcap(SOURCE, tmp_path / "lying", **SLICE)
+    meta = yaml.safe_load((path / "metadata.yaml").read_text())
+    info = meta["rosbag2_bagfile_information"]
+    first = info["starting_time"]["nanoseconds_since_epoch"]
+    info["starting_time"]["nanoseconds_since_epoch"] = first if start_ns is None else start_ns
+    info["duration"]["nanoseconds"] = duration_ns
+    (path / "metadata.yaml").write_text(yaml.safe_dump(meta))
+    ref_run, ref_columns = reference
+    run, columns = analysed(path)
+    same_columns(columns, ref_columns)
+    assert (run.info.start_ns, run.info.end_ns) == (ref_run.info.start_ns, ref_run.info.end_ns)
+    assert run.complete
