@@ -22,6 +22,8 @@ from mcap.reader import SeekingReader
 from mcap.records import Channel, Chunk, Message, MessageIndex, Metadata, Schema, Statistics
 from mcap.stream_reader import CRCValidationError, StreamReader, breakup_chunk
 
+from chatter_monitor.bag.chunk_records import index_counts, leading_records, salvage
+
 if TYPE_CHECKING:
     from collections.abc import Callable, Collection, Iterator
     from pathlib import Path
@@ -428,12 +430,10 @@ class McapStorage:
         """What can be read of a chunk the library cannot read whole; the rest is lost.
 
         With its message indexes, every message whose record is intact
-        (:func:`~.chunk_reader.salvage`); without, the records before the first damaged one.
+        (:func:`~.chunk_records.salvage`); without, the records before the first damaged one.
         Where its data is lost (CRC, decompression, cut short) the whole chunk is.
         ``unindexed``: the records read of channels no surviving message index lists.
         """
-        from chatter_monitor.bag.chunk_reader import leading_records, salvage
-
         f = chunk.file
         try:
             if chunk.index_offsets:
@@ -471,8 +471,6 @@ class McapStorage:
 
     def _listed(self, chunk: _Chunk) -> dict[int, int] | None:
         """Per channel, the messages the chunk's message indexes list; None without them."""
-        from chatter_monitor.bag.chunk_reader import index_counts
-
         if chunk.index_offsets:
             return index_counts(chunk.file, chunk.index_offsets)
         return None
@@ -487,8 +485,6 @@ class McapStorage:
         else:
             listed = self._listed(chunk)
             if listed is None:  # nothing to check against: every record's length checked
-                from chatter_monitor.bag.chunk_reader import leading_records
-
                 with contextlib.suppress(Exception):  # what breakup_chunk read stands
                     why = leading_records(f, chunk.offset)[1]
                     if why:
