@@ -12,17 +12,18 @@ reads on with :class:`chatter_monitor.bag.reader.BagReader`, which reports the d
 from __future__ import annotations
 
 import functools
-import io
 import itertools
-import struct
-import zlib
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
-from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
-from mcap.records import Chunk
 
+from chatter_monitor.bag.chunk_records import (
+    MESSAGE_HEADER,
+    ChunkReadError,
+    decompressed,
+    message_index,
+)
 from chatter_monitor.bag.mcap_storage import RawMessage
 
 if TYPE_CHECKING:
@@ -33,14 +34,6 @@ if TYPE_CHECKING:
     from chatter_monitor.bag.mcap_storage import McapFile, McapStorage
 
 __all__ = ["ChunkMessages", "ChunkReadError", "Messages", "chunks_of"]
-
-_INDEX_HEADER = struct.Struct("<BQHI")  # opcode, record length, channel id, entries' length
-_MESSAGE_HEADER = 1 + 8 + 2 + 4 + 8 + 8  # opcode, length, channel, sequence, log, publish
-
-
-class ChunkReadError(Exception):
-    """A chunk cannot be read here (damaged): the caller reads on with the bag reader."""
-
 
 class Messages:
     """Messages of a few topics in log-time order, as one buffer and their offsets in it."""
@@ -141,74 +134,29 @@ def _readable(storage: McapStorage) -> bool:
     return all(a.end_ns <= b.start_ns for a, b in itertools.pairwise(chunks))
 
 
-def _decompressed(f: McapFile, offset: int) -> bytes:
-    head = f.read_bytes(offset, 9)
-    if len(head) != 9 or head[0] != Opcode.CHUNK:
-        raise ChunkReadError(f"no chunk record at byte {offset}")
-    (length,) = struct.unpack_from("<Q", head, 1)
-    body = f.read_bytes(offset + 9, length)
-    if len(body) != length:
-        raise ChunkReadError(f"the chunk at byte {offset} is cut short")
-    chunk = Chunk.read(ReadDataStream(io.BytesIO(body)))
-    try:
-        if chunk.compression == "zstd":
-            import zstandard
-
-            data = zstandard.decompress(chunk.data, chunk.uncompressed_size)
-        elif chunk.compression == "lz4":
-            import lz4.frame
-
-            data = lz4.frame.decompress(chunk.data)
-        elif chunk.compression == "":
-            data = bytes(chunk.data)
-        else:
-            raise ChunkReadError(f"compression {chunk.compression!r}")
-    except ChunkReadError:
-        raise
-    except Exception as err:  # whatever the decompressor raises on damaged data
-        raise ChunkReadError(f"the chunk at byte {offset} does not decompress: {err}") from err
-    if chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
-        raise ChunkReadError(f"the chunk at byte {offset} fails its CRC")
-    if len(data) != chunk.uncompressed_size:
-        raise ChunkReadError(f"the chunk at byte {offset} has the wrong size")
-    return data
-
-
-def _index(f: McapFile, channel_id: int, offset: int) -> NDArray:
-    """A message index record: (n, 2) uint64 of log time and offset into the chunk."""
-    head = f.read_bytes(offset, _INDEX_HEADER.size)
-    if len(head) != _INDEX_HEADER.size:
-        raise ChunkReadError(f"message index at byte {offset} is cut short")
-    opcode, _, cid, size = _INDEX_HEADER.unpack(head)
-    if opcode != Opcode.MESSAGE_INDEX or cid != channel_id or size % 16:
-        raise ChunkReadError(f"no message index of channel {channel_id} at byte {offset}")
-    body = f.read_bytes(offset + _INDEX_HEADER.size, size)
-    if len(body) != size:
-        raise ChunkReadError(f"message index at byte {offset} is cut short")
-    return np.frombuffer(body, dtype="<u8").reshape(-1, 2)
-
-
 def _read(f: McapFile, offset: int, index_offsets: dict[int, int],
           wanted: dict[int, tuple[str, str]]) -> ChunkMessages:
-    data = _decompressed(f, offset)
+    data = decompressed(f, offset)
     size = len(data)
     buf = np.frombuffer(data, dtype=np.uint8)
     times, offsets, topics = [], [], []
     by_channel = []
+    every = []  # every channel's message offsets
     others: dict[str, list[NDArray]] = {}
     end = 0
     for cid, at in index_offsets.items():
-        entries = _index(f, cid, at)
+        entries = message_index(f, cid, at)
         if not entries.size:
             continue
         t = entries[:, 0].astype(np.int64)
         end = max(end, int(t.max()))
         by_channel.append((cid, t))
+        every.append(entries[:, 1].astype(np.int64))
         if cid not in wanted:
             others.setdefault(f.channels[cid].topic, []).append(t)
             continue
         o = entries[:, 1].astype(np.int64)
-        if o.min() < 0 or o.max() + _MESSAGE_HEADER > size:
+        if o.min() < 0 or o.max() + MESSAGE_HEADER > size:
             raise ChunkReadError(f"the message index of channel {cid} points outside the "
                                  f"chunk at byte {offset}")
         times.append(t)
@@ -226,16 +174,18 @@ def _read(f: McapFile, offset: int, index_offsets: dict[int, int],
         order = np.lexsort((o, t))
         t, o, c = t[order], o[order], c[order]
         # each record's opcode, length, channel id and log time, checked against the index
-        heads = buf[o[:, None] + np.arange(_MESSAGE_HEADER)]
+        heads = buf[o[:, None] + np.arange(MESSAGE_HEADER)]
         length = heads[:, 1:9].copy().view("<u8")[:, 0].astype(np.int64)
         channel = heads[:, 9:11].copy().view("<u2")[:, 0]
         log = heads[:, 15:23].copy().view("<u8")[:, 0].astype(np.int64)
+        by_offset = np.sort(np.concatenate(every))  # a record ends where the next starts
+        stop = np.append(by_offset[1:], size)[np.searchsorted(by_offset, o)]
         if ((heads[:, 0] != Opcode.MESSAGE).any() or (channel != c).any()
-                or (log != t).any() or (o + 9 + length > size).any() or (length < 22).any()):
+                or (log != t).any() or (o + 9 + length > stop).any() or (length < 22).any()):
             raise ChunkReadError(f"a message of the chunk at byte {offset} is not where its "
                                  "index says")
         names = {cid: wanted[cid] for cid in np.unique(c).tolist()}
-        messages = Messages(data, t, c, o + _MESSAGE_HEADER, o + 9 + length, names)
+        messages = Messages(data, t, c, o + MESSAGE_HEADER, o + 9 + length, names)
     return ChunkMessages(messages, {k: np.sort(np.concatenate(v)) for k, v in others.items()},
                          end, at_end)
 
