@@ -62,9 +62,11 @@ def run(settings: Settings | None = None) -> dict[str, Any]:
     """Measure the online figures (see the module docstring)."""
     from chatter_monitor.estimator import Estimate
     from chatter_monitor.model.point_analysis import PointModel
+    from chatter_monitor.node_config import config_from_values
     from chatter_monitor.online import OnlineAnalyzer
 
     settings = settings or Settings()
+    input_sd = config_from_values({}).input_sd  # the node's defaults
     p, region = reference_inputs()
     traj = trajectory(region, settings.rate_hz)
     estimates = [Estimate(op=op, ages={}, quasistatic=True, fastest="roll",
@@ -107,7 +109,7 @@ def run(settings: Settings | None = None) -> dict[str, Any]:
     out["online_ratio"] = max(out["online_ratio_steady"], out["online_ratio_interleaved"])
 
     # the node's cycle, interleaved with the floor, in blocks of risk_every cycles
-    analyzer = OnlineAnalyzer(p)
+    analyzer = OnlineAnalyzer(p, input_sd=input_sd)
     cycles, blocks, floors = _time_cycles(analyzer.cycle, estimates, analyzer.risk_every,
                                           settings.scale(8, 1), a)
     amortised = median(blocks)
@@ -115,7 +117,7 @@ def run(settings: Settings | None = None) -> dict[str, Any]:
     # sessions' first 2 s): stable at every speed, no root to warm-start from, so every
     # cycle searches the whole speed range
     straight = [dataclasses.replace(e, op=on_the_straight(e.op)) for e in estimates]
-    analyzer = OnlineAnalyzer(p)
+    analyzer = OnlineAnalyzer(p, input_sd=input_sd)
     _, blocks_s, floors_s = _time_cycles(analyzer.cycle, straight, analyzer.risk_every,
                                          settings.scale(8, 1), a)
     amortised_s = median(blocks_s)

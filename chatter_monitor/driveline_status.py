@@ -93,6 +93,7 @@ def driveline_key_values(
         ("critical speed (m/s)", format_number(r.critical_speed if r else nan)),
         ("speed margin (m/s)", format_number(r.speed_margin if r else nan)),
         ("chatter risk (probability)", format_number(r.chatter_risk if r else nan)),
+        ("chatter risk basis", r.risk_basis if r else ""),
         ("critical speed search", r.crossing if r else ""),
     ]
     op = estimate.op if estimate else None

@@ -83,6 +83,27 @@ def _inputs() -> list[ParameterSpec]:
     return out
 
 
+def _input_sds() -> list[ParameterSpec]:
+    """``risk.input_sd.<quantity>``: each measured quantity's standard uncertainty.
+
+    The error of the low-passed value the operating point takes (calibration, the estimator's
+    bias), not the sample noise, which the low-pass removes; 0 leaves the quantity out.
+    """
+    defaults = {  # quantity: (sd, unit, what sets it, largest accepted)
+        "speed": (0.1, "m/s", "GPS and wheel-speed fusion", 10.0),
+        "roll": (0.01, "rad", "the IMU's attitude filter in a lean", 0.5),
+        "swingarm_angle": (0.0035, "rad", "the shock potentiometer's calibration through "
+                                          "the linkage", 0.2),
+        "fx": (2.0, "N", "the strain-gauged axle's zero drift", 1000.0),
+        "fy": (2.0, "N", "the strain-gauged axle's zero drift", 1000.0),
+        "fz": (2.0, "N", "the strain-gauged axle's zero drift", 1000.0),
+    }
+    return [ParameterSpec(f"risk.input_sd.{name}", sd,
+                          f"standard uncertainty of the {name} the operating point takes "
+                          f"({unit}; {why}); 0: left out of the risk", 0.0, hi)
+            for name, (sd, unit, why, hi) in defaults.items()]
+
+
 def _threshold(name: str, description: str, lo: float, hi: float) -> ParameterSpec:
     """``thresholds.<name>``, its default the :class:`~chatter_monitor.health.Thresholds` one."""
     return ParameterSpec(f"thresholds.{name}", getattr(Thresholds, name), description, lo, hi)
@@ -121,6 +142,7 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   0.5, 100.0),
     ParameterSpec("analysis.speed_max", 150.0,
                   "highest speed of the critical-speed search (m/s)", 1.0, 200.0),
+    *_input_sds(),
     _threshold("warn_speed_margin", "WARN below this speed margin (m/s)", -100.0, 100.0),
     _threshold("warn_damping_ratio", "WARN below this driveline damping ratio", -1.0, 1.0),
     _threshold("warn_chatter_risk", "WARN above this chatter risk (probability)", 0.0, 1.0),
@@ -178,6 +200,11 @@ class NodeConfig:
     def estimator(self) -> EstimatorSettings:
         """The estimator's settings (``estimator.*``)."""
         return EstimatorSettings(**self._section("estimator."))
+
+    @property
+    def input_sd(self) -> dict[str, float]:
+        """The inputs' standard uncertainties for the risk, by quantity (``risk.input_sd.*``)."""
+        return self._section("risk.input_sd.")
 
     @property
     def thresholds(self) -> Thresholds:

@@ -23,9 +23,11 @@ from chatter_monitor.model.critical_speed import (
 )
 from chatter_monitor.model.errors import ModelError, OperatingPointError
 from chatter_monitor.model.point_analysis import AnalysedPoint, PointModel, PointReport
-from chatter_monitor.model.risk import probability_unstable, real_part_sd
+from chatter_monitor.model.risk import probability_unstable, real_part_sd, risk_basis
 
 if TYPE_CHECKING:
+    from collections.abc import Mapping
+
     from chatter_monitor.estimator import Estimate
     from chatter_monitor.model.parameters import MotorcycleParameters
 
@@ -76,6 +78,8 @@ class CycleResult:
     """critical minus current speed (m/s)"""
     chatter_risk: float = _NAN
     """probability that the driveline is unstable"""
+    risk_basis: str = ""
+    """which standard deviations ``chatter_risk`` rests on (model.risk.risk_basis)"""
     crossing: str = ""
     """the critical-speed search's result (critical_speed.Crossing value)"""
     report: PointReport | None = field(default=None, repr=False)
@@ -137,11 +141,24 @@ class OnlineAnalyzer:
         *,
         risk_every: int = 10,
         speed_range: tuple[float, float] = DEFAULT_SPEED_RANGE,
+        input_sd: Mapping[str, float] | None = None,
     ) -> None:
         self.risk_every = max(1, risk_every)
         self.speed_range = speed_range
         self._cycles = 0
+        self._input_sd = dict(input_sd or {})
         self.set_parameters(p)
+
+    @property
+    def input_sd(self) -> dict[str, float]:
+        """The inputs' standard uncertainties the risk takes (node ``risk.input_sd.*``)."""
+        return self._input_sd
+
+    @input_sd.setter
+    def input_sd(self, sd: Mapping[str, float]) -> None:
+        self._input_sd = dict(sd)
+        self.risk_basis = risk_basis(self.params, self._input_sd)
+        self._risk_sd = None  # the next analysed cycle's band takes them
 
     def set_parameters(self, p: MotorcycleParameters) -> None:
         """Use a new parameter set from the next cycle on (warm starts are dropped)."""
@@ -150,6 +167,7 @@ class OnlineAnalyzer:
         self._point: AnalysedPoint | None = None
         self._slope: float | None = None
         self._risk_sd: float | None = None
+        self.risk_basis = risk_basis(p, self._input_sd)
         self._warm = WarmStart()
         self._refresh_from: AnalysedPoint | None = None  # the deferred refresh's point
 
@@ -196,13 +214,14 @@ class OnlineAnalyzer:
             damping_ratio=point.damping_ratio, real_part=point.real_part,
             critical_speed=_NAN if crit.speed is None else crit.speed,
             speed_margin=_NAN if crit.speed_margin is None else crit.speed_margin,
-            chatter_risk=risk, crossing=crit.crossing.value, report=report,
+            chatter_risk=risk, risk_basis=self.risk_basis, crossing=crit.crossing.value,
+            report=report,
         )
 
     def _real_part_sd(self, point: AnalysedPoint) -> float:
         try:
             # risk.chatter_risk(op, p, previous=modes).real_part_sd on the point's closed forms
-            return real_part_sd(self._model, point)
+            return real_part_sd(self._model, point, input_sd=self._input_sd)
         except _EXPECTED_FAILURES:
             return 0.0  # the verdict stands without a band: the risk falls back to 0 or 1
 

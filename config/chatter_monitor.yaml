@@ -45,6 +45,14 @@
       risk_every: 10  # cycles between refreshes of the risk's standard deviation
       speed_min: 5.0  # lowest speed of the critical-speed search (m/s)
       speed_max: 150.0  # highest speed of the critical-speed search (m/s)
+    risk:
+      input_sd:
+        speed: 0.1  # standard uncertainty of the speed the operating point takes (m/s; GPS and wheel-speed fusion); 0: left out of the risk
+        roll: 0.01  # standard uncertainty of the roll the operating point takes (rad; the IMU's attitude filter in a lean); 0: left out of the risk
+        swingarm_angle: 0.0035  # standard uncertainty of the swingarm_angle the operating point takes (rad; the shock potentiometer's calibration through the linkage); 0: left out of the risk
+        fx: 2.0  # standard uncertainty of the fx the operating point takes (N; the strain-gauged axle's zero drift); 0: left out of the risk
+        fy: 2.0  # standard uncertainty of the fy the operating point takes (N; the strain-gauged axle's zero drift); 0: left out of the risk
+        fz: 2.0  # standard uncertainty of the fz the operating point takes (N; the strain-gauged axle's zero drift); 0: left out of the risk
     thresholds:
       warn_speed_margin: 10.0  # WARN below this speed margin (m/s)
       warn_damping_ratio: 0.005  # WARN below this driveline damping ratio

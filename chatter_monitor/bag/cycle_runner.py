@@ -34,11 +34,16 @@ from chatter_monitor.model.critical_speed import (
 )
 from chatter_monitor.model.operating_point import OperatingPoints
 from chatter_monitor.model.point_analysis import PointModel
-from chatter_monitor.model.risk import probability_unstable, real_part_sd, real_part_sds
+from chatter_monitor.model.risk import (
+    probability_unstable,
+    real_part_sd,
+    real_part_sds,
+    risk_basis,
+)
 from chatter_monitor.online import CycleResult, WarmStart, failure_status
 
 if TYPE_CHECKING:
-    from collections.abc import Callable
+    from collections.abc import Callable, Mapping
     from contextlib import AbstractContextManager
 
     from numpy.typing import NDArray
@@ -163,8 +168,10 @@ class _Evaluator:
     """The model side of a block of cycles (step 1 and 2 of the module docstring)."""
 
     def __init__(self, params: MotorcycleParameters, speed_range: tuple[float, float],
-                 risk_every: int) -> None:
+                 risk_every: int, input_sd: Mapping[str, float]) -> None:
         self.params = params
+        self.input_sd = dict(input_sd)
+        self.risk_basis = risk_basis(params, self.input_sd)
         self.speed_range = speed_range
         self._point_model = PointModel(params)
         self._c = self._point_model.c
@@ -275,7 +282,8 @@ class _Evaluator:
         if known is not None:
             return known
         try:
-            return real_part_sd(self._point_model, self._point_model.analyse(op))
+            return real_part_sd(self._point_model, self._point_model.analyse(op),
+                                input_sd=self.input_sd)
         except Exception as err:  # the model's own errors: the verdict stands without a band
             if failure_status(err) is None:
                 raise
@@ -338,7 +346,8 @@ class _Evaluator:
         if cycles:
             js = np.array([solved_at[at[i]] for i in cycles])
             ks = np.array([at[i] for i in cycles])
-            sds = real_part_sds(self._point_model, states.take(js), eigenvalues[ks, 2])
+            sds = real_part_sds(self._point_model, states.take(js), eigenvalues[ks, 2],
+                                input_sd=self.input_sd)
             for i, sd in zip(cycles, sds.tolist(), strict=True):
                 if not math.isnan(sd):
                     kept[id(estimates[i].op)] = sd
@@ -363,7 +372,7 @@ class _Evaluator:
             status=status, reason=reason, frequency_hz=modes[6], damping_ratio=modes[7],
             real_part=real, critical_speed=_NAN if speed is None else speed,
             speed_margin=_NAN if speed is None else speed - e.op.speed, chatter_risk=risk,
-            crossing=crossing.value, solved=True, modes=modes)
+            risk_basis=self.risk_basis, crossing=crossing.value, solved=True, modes=modes)
 
     def _on_node_path(self, e: Estimate) -> BlockResult:
         """The cycle as the node runs it.
@@ -435,7 +444,7 @@ class BlockCycles:
                  sink: Callable[[], AbstractContextManager[CycleSink]] | None = None) -> None:
         self._stack = contextlib.ExitStack()
         self._evaluator = _Evaluator(params, config.speed_range,
-                                     int(config["analysis.risk_every"]))
+                                     int(config["analysis.risk_every"]), config.input_sd)
         self._health = HealthMonitor(config.thresholds)
         self._timeouts = timeouts
         self._sink_factory = sink

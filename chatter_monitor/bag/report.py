@@ -18,6 +18,7 @@ from chatter_monitor.bag.chatter import intervals_above
 from chatter_monitor.bag.pipeline import CYCLE_FIELDS, OP_FIELDS
 from chatter_monitor.health import Level
 from chatter_monitor.model import MODE_NAMES
+from chatter_monitor.model.risk import risk_basis, uncertain_inputs, uncertain_parameters
 
 if TYPE_CHECKING:
     from collections.abc import Iterable, Iterator
@@ -299,6 +300,10 @@ def summarise(run: SessionRun, observed: ObservedChatter,
             "min_damping_ratio": _extreme(run, t, "driveline_damping_ratio", largest=False),
             "max_real_part": _extreme(run, t, "driveline_real_part", largest=True),
             "max_chatter_risk": _extreme(run, t, "chatter_risk", largest=True),
+            "chatter_risk_basis": {
+                "basis": risk_basis(run.parameters.params, run.settings.config.input_sd),
+                "parameters": uncertain_parameters(run.parameters.params),
+                "inputs": uncertain_inputs(run.settings.config.input_sd)},
         },
         "critical_speed_vs_roll": _critical_speed_vs_roll(run),
         "observed": _observed(observed),

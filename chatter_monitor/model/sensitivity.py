@@ -19,9 +19,14 @@ import numpy as np
 from scipy.linalg import lapack
 
 from chatter_monitor.model.analysis import kinematic_at
-from chatter_monitor.model.equilibrium import solve_equilibria, solve_point
+from chatter_monitor.model.equilibrium import check_rolling, solve_equilibria, solve_point
 from chatter_monitor.model.errors import EquilibriumError, ModelError, ParameterError
-from chatter_monitor.model.linearisation import constants, point_state_matrix, state_matrices
+from chatter_monitor.model.linearisation import (
+    LINEAR_ON_FLOATS,
+    constants,
+    point_state_matrix,
+    state_matrices,
+)
 from chatter_monitor.model.modes import eigenvector
 from chatter_monitor.model.point_analysis import PointModel
 from chatter_monitor.model.tyre_inverse import Warm, warm_inverse_slips
@@ -34,16 +39,21 @@ if TYPE_CHECKING:
     from chatter_monitor.model.equilibrium import Equilibria
     from chatter_monitor.model.linearisation import Constants
     from chatter_monitor.model.modes import ModeSet
-    from chatter_monitor.model.operating_point import OperatingPoint
+    from chatter_monitor.model.operating_point import OperatingPoint, OperatingPoints
     from chatter_monitor.model.parameters import MotorcycleParameters
     from chatter_monitor.model.point_analysis import AnalysedPoint
 
 __all__ = [
     "DEFAULT_RELATIVE_STEP",
+    "INPUT_NAMES",
+    "TYRE_INPUTS",
     "DrivelineSensitivity",
     "ParameterSensitivity",
     "driveline_sensitivity",
     "eigenvalue_derivatives",
+    "input_state_matrix",
+    "input_state_matrix_derivative",
+    "input_state_matrix_derivatives",
     "perturbed_state_matrices",
     "perturbed_state_matrix",
     "point_sensitivities",
@@ -51,6 +61,11 @@ __all__ = [
     "state_matrix_derivative",
     "state_matrix_derivatives",
 ]
+
+INPUT_NAMES = ("speed", "roll", "swingarm_angle", "fx", "fy", "fz")
+"""The measured operating-point quantities whose uncertainty the risk can take."""
+TYRE_INPUTS = frozenset({"roll", "fx", "fy", "fz"})
+"""Those the tyre inverse takes: a change re-solves the slips."""
 
 DEFAULT_RELATIVE_STEP = 1e-5
 """Central-difference step of dA/dtau, relative to |tau| (or to ``step_scales``)."""
@@ -159,14 +174,24 @@ def perturbed_state_matrices(model: PointModel, eqs: Equilibria, name: str, valu
     The measured state held, the slips re-solved for a tyre parameter (warm from each
     row's); NaN matrices for the rows whose equilibrium then fails.
     """
-    c = _perturbed_constants(model, name, value)
+    return _state_matrices_at(model, _perturbed_constants(model, name, value), eqs, eqs.ops,
+                              name.startswith("tyre."))
+
+
+def _state_matrices_at(model: PointModel, c: Constants, eqs: Equilibria, ops: OperatingPoints,
+                       new_slips: bool) -> NDArray:
+    """The state matrices (m, 6, 6) of ``ops`` (``eqs``'s changed) with the constants ``c``.
+
+    ``new_slips``: the tyre inverse is re-solved, warm from each row of ``eqs`` (else its
+    slips are kept); NaN matrices for the rows whose equilibrium then fails.
+    """
     m = len(eqs.rows)
     out = np.full((m, 6, 6), math.nan)
     if c.k_f == 0.0:  # solve_point's roll-moment check: left to the one-point path
         return out
     sx, sy = eqs.sx, eqs.sy
     failed: list[int] = []
-    if name.startswith("tyre."):
+    if new_slips:
         sx, sy = sx.copy(), sy.copy()
         o = eqs.ops
         for k in range(m):
@@ -174,17 +199,91 @@ def perturbed_state_matrices(model: PointModel, eqs: Equilibria, name: str, valu
             warm = Warm(float(o.fz[k]), float(o.roll[k]), float(eqs.sx[k]), float(eqs.sy[k]),
                         te)
             try:
-                sx[k], sy[k], _, _ = warm_inverse_slips(c.tyre, float(o.fx[k]), float(o.fy[k]),
-                                                        float(o.fz[k]), float(o.roll[k]), warm)
+                sx[k], sy[k], _, _ = warm_inverse_slips(
+                    c.tyre, float(ops.fx[k]), float(ops.fy[k]), float(ops.fz[k]),
+                    float(ops.roll[k]), warm)
             except ModelError:
                 failed.append(k)
-    solved, _, _ = solve_equilibria(eqs.ops, model.params, c, (sx, sy))
+    solved, _, _ = solve_equilibria(ops, model.params, c, (sx, sy))
     kin = kinematic_at(c, solved, solved.ops.speed)
     a, _, _, _ = state_matrices(c, solved.s, kin, (len(solved.rows),))
     with np.errstate(invalid="ignore"):
         rolling = kin.v_r > 0.0  # solve_point's check_rolling
     out[solved.rows[rolling]] = a[rolling]
     out[failed] = math.nan
+    return out
+
+
+def input_state_matrix(model: PointModel, point: AnalysedPoint, name: str, value: float,
+                       ) -> NDArray:
+    """The state matrix with the input quantity ``name`` of ``point.op`` set to ``value``.
+
+    The equilibrium is re-solved there: the slips too (warm from the point's) for a quantity
+    the tyre inverse takes (``TYRE_INPUTS``); the swingarm angle leaves them, and the speed
+    only the kinematic part (as :meth:`~.point_analysis.AnalysedPoint.real_part_at`).
+
+    Raises
+    ------
+    OperatingPointError, EquilibriumError
+        The changed operating point is invalid or has no equilibrium.
+    """
+    c = model.c
+    if name == "speed":
+        s = point.s
+        yaw = point.yaw_given if point.yaw_given is not None else (
+            c.g * math.tan(point.op.roll) / value)
+        kin = LINEAR_ON_FLOATS.kinematic(c, s, value, yaw, point.sx, point.sy, point.te)
+        check_rolling(kin, value, yaw, s, point.sx)
+        return point_state_matrix(c, s, kin)
+    op = point.op.replace(**{name: value})
+    if name in TYRE_INPUTS:
+        try:
+            slips = warm_inverse_slips(c.tyre, op.fx, op.fy, op.fz, op.roll,
+                                       Warm(point.op.fz, point.op.roll, point.sx, point.sy,
+                                            point.te))
+        except ModelError as err:
+            raise EquilibriumError(f"equilibrium: {err}") from err
+    else:
+        slips = (point.sx, point.sy, point.te, (0.0, 0.0))
+    parts = solve_point(op, c, None, slips)
+    return point_state_matrix(c, parts.s, parts.kin)
+
+
+def input_state_matrix_derivative(model: PointModel, point: AnalysedPoint, name: str,
+                                  step: float) -> NDArray:
+    """dA/dq (6, 6) of the input quantity ``name`` at ``point``: a forward difference.
+
+    One-sided, as the point's own matrix is at hand: with a step far below the scale on
+    which A bends (the risk's: a fraction of the quantity's sd) its O(step) error is
+    negligible, and it costs half the central difference's solves.
+    """
+    value = getattr(point.op, name)
+    return (input_state_matrix(model, point, name, value + step)
+            - point.state_matrix()) / step
+
+
+def input_state_matrix_derivatives(model: PointModel, eqs: Equilibria, a: NDArray,
+                                   steps: Mapping[str, float]) -> NDArray:
+    """:func:`input_state_matrix_derivative` of every row of ``eqs`` (state matrices ``a``).
+
+    ``steps``: input quantity -> its step. Returns (m, k, 6, 6): zeros for a row without the
+    quantity (no measured swingarm angle: NaN), NaN where the changed equilibrium fails.
+    """
+    c = model.c
+    out = np.empty((len(eqs.rows), len(steps), 6, 6))
+    for i, (name, h) in enumerate(steps.items()):
+        value = getattr(eqs.ops, name) + h
+        if name == "speed":
+            kin = kinematic_at(c, eqs, value)
+            changed, _, _, _ = state_matrices(c, eqs.s, kin, (len(eqs.rows),))
+            with np.errstate(invalid="ignore"):
+                changed[~(kin.v_r > 0.0)] = math.nan  # solve_point's check_rolling
+        else:
+            # (not _replace: OperatingPoints' len() is its rows)
+            ops = type(eqs.ops)(**{**eqs.ops._asdict(), name: value})
+            changed = _state_matrices_at(model, c, eqs, ops, name in TYRE_INPUTS)
+        out[:, i] = (changed - a) / h
+        out[np.isnan(value), i] = 0.0
     return out
 
 

@@ -155,7 +155,8 @@ class ChatterMonitorNode(Node):
         classes = {i.role: message_class(i.type_name) for i in self.config.inputs}
 
         self._analyzer = OnlineAnalyzer(params, risk_every=int(self.config["analysis.risk_every"]),
-                                        speed_range=self.config.speed_range)
+                                        speed_range=self.config.speed_range,
+                                        input_sd=self.config.input_sd)
         self._health = HealthMonitor(self.config.thresholds)
         self._level: Level | None = None
         self._estimate: Estimate | None = None
@@ -501,6 +502,8 @@ class ChatterMonitorNode(Node):
             self.get_logger().info(f"motorcycle parameters loaded from {loaded[1]}")
         self._analyzer.risk_every = max(1, int(config["analysis.risk_every"]))
         self._analyzer.speed_range = config.speed_range
+        if config.input_sd != old.input_sd:
+            self._analyzer.input_sd = config.input_sd
         self._health.thresholds = config.thresholds
         if config.inputs != old.inputs:  # timeouts or adapter options
             kept = self._dispatcher

@@ -49,7 +49,7 @@ def _node_rows(run, inputs, settings):
     config = settings.config
     analyzer = OnlineAnalyzer(run.parameters.params,
                               risk_every=int(config["analysis.risk_every"]),
-                              speed_range=config.speed_range)
+                              speed_range=config.speed_range, input_sd=config.input_sd)
     health = HealthMonitor(config.thresholds)
     timeouts = InputDispatcher(config).timeouts()
     rows = []

@@ -36,7 +36,7 @@ def reference_rows(bag_dir):
     est = OperatingPointEstimator(config.estimator)
     analyzer = OnlineAnalyzer(load_parameters(reference_parameters_path()),
                               risk_every=int(config["analysis.risk_every"]),
-                              speed_range=config.speed_range)
+                              speed_range=config.speed_range, input_sd=config.input_sd)
     health = HealthMonitor(config.thresholds)
     timeouts = {i.role: i.timeout for i in config.inputs}
     age_of = {"speed": "speed", "roll": "roll", "suspension": "swingarm_angle",
