@@ -20,7 +20,8 @@ from rosgraph_msgs.msg import Clock
 from chatter_monitor.config_paths import reference_parameters_path
 from chatter_monitor.model import analyse, load_parameters
 from chatter_monitor.model.critical_speed import critical_speed
-from chatter_monitor.model.risk import chatter_risk
+from chatter_monitor.model.risk import chatter_risk, risk_basis
+from chatter_monitor.node_config import load_node_config
 
 OK, WARN, ERROR, STALE = 0, 1, 2, 3
 FIGURE_KEYS = {
@@ -33,7 +34,11 @@ FIGURE_KEYS = {
 }
 
 
-def core_figures(op, p):
+#: the node's default input sds (the bundled parameter file's)
+INPUT_SD = load_node_config().input_sd
+
+
+def core_figures(op, p, input_sd=INPUT_SD):
     """What the core says about ``op``, straight from the model (no node, no estimator)."""
     drive = analyse(op, p).modes.driveline
     crit = critical_speed(op, p)
@@ -43,7 +48,7 @@ def core_figures(op, p):
         "real_part": drive.real_part,
         "critical_speed": math.nan if crit.speed is None else crit.speed,
         "speed_margin": math.nan if crit.speed_margin is None else crit.speed_margin,
-        "chatter_risk": chatter_risk(op, p).chatter_risk,
+        "chatter_risk": chatter_risk(op, p, input_sd=input_sd).chatter_risk,
     }
 
 
@@ -106,6 +111,7 @@ def test_stable_point_gives_ok_with_the_numbers_the_core_computes(
     assert_figures_match({n: d.number(k) for n, k in FIGURE_KEYS.items()}, expected)
     assert d.values["cycle status"] == "ok"
     assert d.values["critical speed search"] == "found"
+    assert d.values["chatter risk basis"] == risk_basis(params, INPUT_SD)
     for field, key in (("speed", "operating point speed (m/s)"),
                        ("roll", "operating point roll (rad)"),
                        ("yaw_rate", "operating point yaw rate (rad/s)"),
