@@ -19,11 +19,13 @@ from chatter_monitor.model.critical_speed import (
 )
 from chatter_monitor.model.energy import EnergyFlow, driveline_energy_flow
 from chatter_monitor.model.point_analysis import PointReport
-from chatter_monitor.model.risk import RiskReport, chatter_risk
+from chatter_monitor.model.risk import RiskReport, chatter_risk, risk_basis
 from chatter_monitor.model.routh_hurwitz import characteristic_polynomial, routh_hurwitz_stable
 from chatter_monitor.model.sensitivity import DrivelineSensitivity, driveline_sensitivity
 
 if TYPE_CHECKING:
+    from collections.abc import Mapping
+
     from chatter_monitor.model.operating_point import OperatingPoint
     from chatter_monitor.model.parameters import MotorcycleParameters
 
@@ -40,6 +42,8 @@ class Assessment:
     sensitivity: DrivelineSensitivity
     energy: EnergyFlow
     risk: RiskReport
+    risk_basis: str
+    """which sds the risk rests on (risk.risk_basis)"""
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form: the point report's keys plus the analyses' (SI units)."""
@@ -66,6 +70,7 @@ class Assessment:
                 "real_part_band": list(self.risk.band),
                 "coverage": self.risk.coverage,
                 "contributions": self.risk.contributions,
+                "basis": self.risk_basis,
             },
         })
         return out
@@ -75,8 +80,9 @@ def assess(
     op: OperatingPoint,
     p: MotorcycleParameters,
     speed_range: tuple[float, float] = DEFAULT_SPEED_RANGE,
+    input_sd: Mapping[str, float] | None = None,
 ) -> Assessment:
-    """Run every analysis on one operating point."""
+    """Run every analysis on one operating point (``input_sd``: the inputs' sds, for the risk)."""
     report = analyse(op, p)
     lm = report.linear
     sensitivity = driveline_sensitivity(op, p)
@@ -87,5 +93,6 @@ def assess(
         critical=critical_speed(op, p, speed_range),
         sensitivity=sensitivity,
         energy=driveline_energy_flow(report, p),
-        risk=chatter_risk(op, p, sensitivities=sensitivity),
+        risk=chatter_risk(op, p, sensitivities=sensitivity, input_sd=input_sd),
+        risk_basis=risk_basis(p, input_sd),
     )

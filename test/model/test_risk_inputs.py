@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 from chatter_monitor.config_paths import reference_parameters_path, reference_region_path
 from chatter_monitor.model import analyse, load_parameters, load_region
 from chatter_monitor.model.analysis import analyse_points
+from chatter_monitor.model.assessment import assess
 from chatter_monitor.model.errors import ParameterError
 from chatter_monitor.model.operating_point import OperatingPoints
 from chatter_monitor.model.point_analysis import PointModel
@@ -183,3 +184,15 @@ def test_bad_input_standard_deviations(sd, match):
         real_part_sd(model, model.analyse(REGION.points[0]), input_sd=sd)
     with pytest.raises(ParameterError, match=match):
         risk_basis(P, sd)
+
+
+def test_the_one_point_assessment_says_what_its_risk_rests_on():
+    op = REGION.points[NEAR]
+    plain = assess(op, P_NO_SD).to_dict()
+    assert plain["chatter_risk"] in (0.0, 1.0)
+    assert plain["risk"]["basis"].startswith("none")
+    spread = assess(op, P_NO_SD, input_sd=INPUT_SD).to_dict()
+    assert spread["risk"]["basis"].startswith("input sd only")
+    assert spread["chatter_risk"] == pytest.approx(
+        chatter_risk(op, P_NO_SD, input_sd=INPUT_SD).chatter_risk, rel=1e-9)
+    assert set(spread["risk"]["contributions"]) == {f"input.{q}" for q in INPUT_SD}
