@@ -23,7 +23,12 @@ from chatter_monitor.model.critical_speed import (
 )
 from chatter_monitor.model.errors import ModelError, OperatingPointError
 from chatter_monitor.model.point_analysis import AnalysedPoint, PointModel, PointReport
-from chatter_monitor.model.risk import probability_unstable, real_part_sd, risk_basis
+from chatter_monitor.model.risk import (
+    probability_unstable,
+    real_part_sd,
+    risk_basis,
+    unavailable_basis,
+)
 
 if TYPE_CHECKING:
     from collections.abc import Mapping
@@ -157,7 +162,7 @@ class OnlineAnalyzer:
     @input_sd.setter
     def input_sd(self, sd: Mapping[str, float]) -> None:
         self._input_sd = dict(sd)
-        self.risk_basis = risk_basis(self.params, self._input_sd)
+        self.risk_basis = self._sd_basis = risk_basis(self.params, self._input_sd)
         self._risk_sd = None  # the next analysed cycle's band takes them
 
     def set_parameters(self, p: MotorcycleParameters) -> None:
@@ -168,6 +173,7 @@ class OnlineAnalyzer:
         self._slope: float | None = None
         self._risk_sd: float | None = None
         self.risk_basis = risk_basis(p, self._input_sd)
+        self._sd_basis = self.risk_basis  # the current band's: risk_basis, or why it has none
         self._warm = WarmStart()
         self._refresh_from: AnalysedPoint | None = None  # the deferred refresh's point
 
@@ -214,16 +220,19 @@ class OnlineAnalyzer:
             damping_ratio=point.damping_ratio, real_part=point.real_part,
             critical_speed=_NAN if crit.speed is None else crit.speed,
             speed_margin=_NAN if crit.speed_margin is None else crit.speed_margin,
-            chatter_risk=risk, risk_basis=self.risk_basis, crossing=crit.crossing.value,
+            chatter_risk=risk, risk_basis=self._sd_basis, crossing=crit.crossing.value,
             report=report,
         )
 
     def _real_part_sd(self, point: AnalysedPoint) -> float:
         try:
             # risk.chatter_risk(op, p, previous=modes).real_part_sd on the point's closed forms
-            return real_part_sd(self._model, point, input_sd=self._input_sd)
-        except _EXPECTED_FAILURES:
+            sd = real_part_sd(self._model, point, input_sd=self._input_sd)
+        except _EXPECTED_FAILURES as err:
+            self._sd_basis = unavailable_basis(err)
             return 0.0  # the verdict stands without a band: the risk falls back to 0 or 1
+        self._sd_basis = self.risk_basis
+        return sd
 
     def _risk(self, point: AnalysedPoint, real_part: float) -> float:
         """P(Re > 0) with the current real part and the last refreshed standard deviation."""

@@ -39,6 +39,7 @@ from chatter_monitor.model.risk import (
     real_part_sd,
     real_part_sds,
     risk_basis,
+    unavailable_basis,
 )
 from chatter_monitor.online import CycleResult, WarmStart, failure_status
 
@@ -171,7 +172,7 @@ class _Evaluator:
                  risk_every: int, input_sd: Mapping[str, float]) -> None:
         self.params = params
         self.input_sd = dict(input_sd)
-        self.risk_basis = risk_basis(params, self.input_sd)
+        self.risk_basis = self.sd_basis = risk_basis(params, self.input_sd)
         self.speed_range = speed_range
         self._point_model = PointModel(params)
         self._c = self._point_model.c
@@ -278,6 +279,7 @@ class _Evaluator:
 
     def _sd(self, op: OperatingPoint) -> float:
         """OnlineAnalyzer._real_part_sd at ``op``'s point on the node's path."""
+        self.sd_basis = self.risk_basis
         known = self._known_sd.get(id(op))
         if known is not None:
             return known
@@ -287,6 +289,7 @@ class _Evaluator:
         except Exception as err:  # the model's own errors: the verdict stands without a band
             if failure_status(err) is None:
                 raise
+            self.sd_basis = unavailable_basis(err)
             return 0.0
 
     def _risk(self, op: OperatingPoint, real_part: float) -> float:
@@ -372,7 +375,7 @@ class _Evaluator:
             status=status, reason=reason, frequency_hz=modes[6], damping_ratio=modes[7],
             real_part=real, critical_speed=_NAN if speed is None else speed,
             speed_margin=_NAN if speed is None else speed - e.op.speed, chatter_risk=risk,
-            risk_basis=self.risk_basis, crossing=crossing.value, solved=True, modes=modes)
+            risk_basis=self.sd_basis, crossing=crossing.value, solved=True, modes=modes)
 
     def _on_node_path(self, e: Estimate) -> BlockResult:
         """The cycle as the node runs it.

@@ -59,6 +59,7 @@ __all__ = [
     "real_part_sd",
     "real_part_sds",
     "risk_basis",
+    "unavailable_basis",
     "uncertain_inputs",
     "uncertain_parameters",
 ]
@@ -142,6 +143,12 @@ def risk_basis(p: MotorcycleParameters, input_sd: Mapping[str, float] | None) ->
         return f"parameter file sd only ({n_p} parameters): every input sd is 0"
     return ("none: neither the parameter file nor the inputs give an sd, so the risk is the "
             "plain verdict, 0 or 1")
+
+
+def unavailable_basis(err: BaseException) -> str:
+    """The basis of a risk whose sd could not be computed at its refresh point (``err``)."""
+    return (f"none: the sd could not be computed at the last refresh ({err}), so the risk is "
+            "the plain verdict, 0 or 1")
 
 
 def probability_unstable(real_part: float, real_part_sd: float) -> float:
