@@ -11,9 +11,13 @@ import contextlib
 import dataclasses
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from test_properties import check_cycle, operating_points
 
 from chatter_monitor.bag.cycle_runner import BlockCycles, CycleInput, InputCounts
 from chatter_monitor.estimator import Estimate
+from chatter_monitor.model import OperatingPoint
 from chatter_monitor.model.risk import risk_basis
 from chatter_monitor.node_config import config_from_values
 from chatter_monitor.online import OnlineAnalyzer
@@ -74,3 +78,14 @@ def test_a_change_of_the_input_sds_changes_the_basis_from_the_next_cycle(params,
     verdict = no_sd.cycle(_estimate(region.points[5]))
     assert verdict.risk_basis.startswith("none")
     assert verdict.chatter_risk in (0.0, 1.0)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(values=operating_points(), scale=st.sampled_from([0.0, 1.0, 30.0, 1e3]))
+def test_with_input_sds_the_cycle_still_never_raises_and_says_why(params, values, scale):
+    sd = {q: scale * v for q, v in config_from_values({}).input_sd.items()}
+    analyzer = OnlineAnalyzer(params, risk_every=1, input_sd=sd)
+    for _ in range(2):  # the first cycle's band, then a refreshed one
+        result = analyzer.cycle(_estimate(OperatingPoint(**values)))
+        check_cycle(result)
+        assert bool(result.risk_basis) == result.analysed
