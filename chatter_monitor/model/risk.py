@@ -51,7 +51,6 @@ if TYPE_CHECKING:
     from chatter_monitor.model.point_analysis import AnalysedPoint
 
 __all__ = [
-    "INPUT_STEP",
     "RiskReport",
     "chatter_risk",
     "normal_quantile",
@@ -65,10 +64,6 @@ __all__ = [
 ]
 
 _SQRT2 = math.sqrt(2.0)
-
-INPUT_STEP = 1e-3
-"""An input's finite-difference step, as a fraction of its sd: small against the scale on
-which the real part bends, large against the rounding of the state matrix."""
 _INPUT_PREFIX = "input."
 
 
@@ -245,7 +240,7 @@ def chatter_risk(
 def _input_derivatives(model: PointModel, point: AnalysedPoint,
                        inputs: dict[str, float]) -> NDArray:
     """Eq (25) for the input quantities: d lambda / dq_j at the point (k,)."""
-    d_a = np.stack([input_state_matrix_derivative(model, point, n, INPUT_STEP * sd)
+    d_a = np.stack([input_state_matrix_derivative(model, point, n, sd)
                     for n, sd in inputs.items()])
     return eigenvalue_derivatives(point.state_matrix(), d_a, point.driveline)[1]
 
@@ -271,8 +266,7 @@ def real_part_sd(
     if not uncertain and not inputs:
         return 0.0
     d_a = [state_matrix_derivative(model, point, n, rel_step, sd) for n, sd in uncertain.items()]
-    d_a += [input_state_matrix_derivative(model, point, n, INPUT_STEP * sd)
-            for n, sd in inputs.items()]
+    d_a += [input_state_matrix_derivative(model, point, n, sd) for n, sd in inputs.items()]
     _, d_lambda = eigenvalue_derivatives(point.state_matrix(), np.stack(d_a), point.driveline)
     return _propagated_sd(d_lambda, [*uncertain.values(), *inputs.values()])
 
@@ -308,8 +302,7 @@ def real_part_sds(
     a, _, _, _ = state_matrices(c, eqs.s, kinematic_at(c, eqs, eqs.ops.speed), (m,))
     d_a = np.concatenate([
         state_matrix_derivatives(model, eqs, list(uncertain), rel_step, uncertain),
-        input_state_matrix_derivatives(model, eqs, a, {n: INPUT_STEP * sd
-                                                       for n, sd in inputs.items()})], axis=1)
+        input_state_matrix_derivatives(model, eqs, a, inputs)], axis=1)
     sds = [*uncertain.values(), *inputs.values()]
     finite = np.isfinite(d_a).all(axis=(1, 2, 3)) & np.isfinite(a).all(axis=(1, 2))
     for j in np.flatnonzero(finite).tolist():

@@ -13,7 +13,7 @@ import dataclasses
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.linalg import lapack
@@ -46,6 +46,7 @@ if TYPE_CHECKING:
 __all__ = [
     "DEFAULT_RELATIVE_STEP",
     "INPUT_NAMES",
+    "INPUT_STEP",
     "TYRE_INPUTS",
     "DrivelineSensitivity",
     "ParameterSensitivity",
@@ -54,6 +55,7 @@ __all__ = [
     "input_state_matrix",
     "input_state_matrix_derivative",
     "input_state_matrix_derivatives",
+    "input_step",
     "perturbed_state_matrices",
     "perturbed_state_matrix",
     "point_sensitivities",
@@ -66,6 +68,10 @@ INPUT_NAMES = ("speed", "roll", "swingarm_angle", "fx", "fy", "fz")
 """The measured operating-point quantities whose uncertainty the risk can take."""
 TYRE_INPUTS = frozenset({"roll", "fx", "fy", "fz"})
 """Those the tyre inverse takes: a change re-solves the slips."""
+INPUT_STEP = 1e-3
+"""An input's finite-difference step, as a fraction of its sd: small against the scale on
+which the real part bends, large against the rounding of the state matrix."""
+_MIN_INPUT_STEP = 1e-7  # of max(|q|, 1): below it rounding swamps the difference
 
 DEFAULT_RELATIVE_STEP = 1e-5
 """Central-difference step of dA/dtau, relative to |tau| (or to ``step_scales``)."""
@@ -249,30 +255,41 @@ def input_state_matrix(model: PointModel, point: AnalysedPoint, name: str, value
     return point_state_matrix(c, parts.s, parts.kin)
 
 
+def input_step(sd: Any, value: Any) -> Any:
+    """The step of an input with standard deviation ``sd`` at ``value`` (floats or arrays).
+
+    ``INPUT_STEP`` times the sd, never below ``1e-7 max(|value|, 1)`` (a vanishing sd).
+    """
+    return np.maximum(INPUT_STEP * sd, _MIN_INPUT_STEP * np.maximum(np.abs(value), 1.0))
+
+
 def input_state_matrix_derivative(model: PointModel, point: AnalysedPoint, name: str,
-                                  step: float) -> NDArray:
+                                  sd: float) -> NDArray:
     """dA/dq (6, 6) of the input quantity ``name`` at ``point``: a forward difference.
 
-    One-sided, as the point's own matrix is at hand: with a step far below the scale on
-    which A bends (the risk's: a fraction of the quantity's sd) its O(step) error is
-    negligible, and it costs half the central difference's solves.
+    Its step is :func:`input_step` of the quantity's sd. One-sided, as the point's own
+    matrix is at hand: with a step far below the scale on which A bends its O(step) error
+    is negligible, and it costs half the central difference's solves.
     """
     value = getattr(point.op, name)
+    step = float(input_step(sd, value))
     return (input_state_matrix(model, point, name, value + step)
             - point.state_matrix()) / step
 
 
 def input_state_matrix_derivatives(model: PointModel, eqs: Equilibria, a: NDArray,
-                                   steps: Mapping[str, float]) -> NDArray:
+                                   sds: Mapping[str, float]) -> NDArray:
     """:func:`input_state_matrix_derivative` of every row of ``eqs`` (state matrices ``a``).
 
-    ``steps``: input quantity -> its step. Returns (m, k, 6, 6): zeros for a row without the
+    ``sds``: input quantity -> its sd. Returns (m, k, 6, 6): zeros for a row without the
     quantity (no measured swingarm angle: NaN), NaN where the changed equilibrium fails.
     """
     c = model.c
-    out = np.empty((len(eqs.rows), len(steps), 6, 6))
-    for i, (name, h) in enumerate(steps.items()):
-        value = getattr(eqs.ops, name) + h
+    out = np.empty((len(eqs.rows), len(sds), 6, 6))
+    for i, (name, sd) in enumerate(sds.items()):
+        base = getattr(eqs.ops, name)
+        h = input_step(sd, base)
+        value = base + h
         if name == "speed":
             kin = kinematic_at(c, eqs, value)
             changed, _, _, _ = state_matrices(c, eqs.s, kin, (len(eqs.rows),))
@@ -282,7 +299,8 @@ def input_state_matrix_derivatives(model: PointModel, eqs: Equilibria, a: NDArra
             # (not _replace: OperatingPoints' len() is its rows)
             ops = type(eqs.ops)(**{**eqs.ops._asdict(), name: value})
             changed = _state_matrices_at(model, c, eqs, ops, name in TYRE_INPUTS)
-        out[:, i] = (changed - a) / h
+        with np.errstate(invalid="ignore"):  # NaN rows: no such quantity, zeroed next
+            out[:, i] = (changed - a) / h[:, None, None]
         out[np.isnan(value), i] = 0.0
     return out
 

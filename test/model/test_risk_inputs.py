@@ -143,7 +143,7 @@ def test_point_and_array_paths_give_the_reference_sd(p):
         assert arrays[k] == pytest.approx(point, rel=1e-9)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=60, deadline=None)
 @given(st.dictionaries(st.sampled_from(INPUT_NAMES),
                        st.floats(0.0, 1.0, allow_nan=False), min_size=1))
 def test_more_input_uncertainty_never_narrows_the_band(fractions):
@@ -155,10 +155,11 @@ def test_more_input_uncertainty_never_narrows_the_band(fractions):
     with_inputs = real_part_sd(model, point, input_sd=sd)
     assert with_inputs >= base * (1.0 - 1e-12)
     doubled = real_part_sd(model, point, input_sd={q: 2.0 * v for q, v in sd.items()})
-    # the inputs' part of the variance scales with the square of their sds (to the
-    # one-sided difference's O(step) error: the step is a fraction of the sd)
+    # the inputs' part of the variance scales with the square of their sds, to the
+    # one-sided difference's O(step) error (the step is a fraction of the sd, so it doubles
+    # too): below 1e-3 of the slope, far below what first order itself neglects
     assert doubled ** 2 - base ** 2 == pytest.approx(4.0 * (with_inputs ** 2 - base ** 2),
-                                                     rel=1e-4, abs=1e-15)
+                                                     rel=1e-3, abs=1e-15)
 
 
 def test_the_basis_names_what_the_risk_rests_on():
