@@ -240,9 +240,10 @@ def chatter_risk(
 def _input_derivatives(model: PointModel, point: AnalysedPoint,
                        inputs: dict[str, float]) -> NDArray:
     """Eq (25) for the input quantities: d lambda / dq_j at the point (k,)."""
-    d_a = np.stack([input_state_matrix_derivative(model, point, n, sd)
+    a = point.state_matrix()
+    d_a = np.stack([input_state_matrix_derivative(model, point, n, sd, a)
                     for n, sd in inputs.items()])
-    return eigenvalue_derivatives(point.state_matrix(), d_a, point.driveline)[1]
+    return eigenvalue_derivatives(a, d_a, point.driveline)[1]
 
 
 def real_part_sd(
@@ -265,9 +266,10 @@ def real_part_sd(
     inputs = uncertain_inputs(input_sd, point.op)
     if not uncertain and not inputs:
         return 0.0
+    a = point.state_matrix()
     d_a = [state_matrix_derivative(model, point, n, rel_step, sd) for n, sd in uncertain.items()]
-    d_a += [input_state_matrix_derivative(model, point, n, sd) for n, sd in inputs.items()]
-    _, d_lambda = eigenvalue_derivatives(point.state_matrix(), np.stack(d_a), point.driveline)
+    d_a += [input_state_matrix_derivative(model, point, n, sd, a) for n, sd in inputs.items()]
+    _, d_lambda = eigenvalue_derivatives(a, np.stack(d_a), point.driveline)
     return _propagated_sd(d_lambda, [*uncertain.values(), *inputs.values()])
 
 

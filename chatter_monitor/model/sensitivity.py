@@ -260,21 +260,24 @@ def input_step(sd: Any, value: Any) -> Any:
 
     ``INPUT_STEP`` times the sd, never below ``1e-7 max(|value|, 1)`` (a vanishing sd).
     """
+    if isinstance(value, float):  # the node's path: Python floats, the same numbers
+        return max(INPUT_STEP * sd, _MIN_INPUT_STEP * max(abs(value), 1.0))
     return np.maximum(INPUT_STEP * sd, _MIN_INPUT_STEP * np.maximum(np.abs(value), 1.0))
 
 
 def input_state_matrix_derivative(model: PointModel, point: AnalysedPoint, name: str,
-                                  sd: float) -> NDArray:
+                                  sd: float, a: NDArray | None = None) -> NDArray:
     """dA/dq (6, 6) of the input quantity ``name`` at ``point``: a forward difference.
 
-    Its step is :func:`input_step` of the quantity's sd. One-sided, as the point's own
-    matrix is at hand: with a step far below the scale on which A bends its O(step) error
-    is negligible, and it costs half the central difference's solves.
+    Its step is :func:`input_step` of the quantity's sd; ``a``: the point's state matrix,
+    if at hand. One-sided, as that matrix is: with a step far below the scale on which A
+    bends its O(step) error is negligible, and it costs half the central difference's
+    solves.
     """
     value = getattr(point.op, name)
-    step = float(input_step(sd, value))
+    step = input_step(sd, value)
     return (input_state_matrix(model, point, name, value + step)
-            - point.state_matrix()) / step
+            - (point.state_matrix() if a is None else a)) / step
 
 
 def input_state_matrix_derivatives(model: PointModel, eqs: Equilibria, a: NDArray,
