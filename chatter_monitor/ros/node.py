@@ -218,7 +218,8 @@ class ChatterMonitorNode(Node):
         self.get_logger().info(
             f"inputs: {inputs}; {self.config['qos.reliability']} QoS, depth "
             f"{self.config['qos.depth']}; {self.config['rate_hz']:g} cycles/s; motorcycle "
-            f"parameters {self.motorcycle_path}")
+            f"parameters {self.motorcycle_path}; chatter risk basis: "
+            f"{self._analyzer.risk_basis}")
 
     # -- callbacks ------------------------------------------------------------------------
 

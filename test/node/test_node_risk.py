@@ -48,7 +48,7 @@ def test_without_parameter_sds_the_inputs_make_the_risk_a_probability(
     expected = chatter_risk(op, p, input_sd=INPUT_SD)
     assert 0.05 < expected.chatter_risk < 0.95
 
-    start_node({"rate_hz": 20.0, "motorcycle_params": str(path)})
+    node = start_node({"rate_hz": 20.0, "motorcycle_params": str(path)})
     Feeder(ros, op)
     ros.wait_for(lambda: ros.figure_count("chatter_risk") > 0, DISCOVERY_TIMEOUT_S,
                  "a first risk")
@@ -70,6 +70,9 @@ def test_without_parameter_sds_the_inputs_make_the_risk_a_probability(
     d = _next_diagnostic(ros, len(ros.diagnostics_since(0)))
     assert d.values["chatter risk basis"].startswith("none")
     assert d.number("chatter risk (probability)") == verdict
+
+    # the start-up log says it too, once
+    assert node.log.count(f"chatter risk basis: {risk_basis(p, INPUT_SD)}") == 1, node.log
 
     # and a bad one is refused, naming it
     [bad] = ros.set_parameters(risk__input_sd__fz=-1.0)
