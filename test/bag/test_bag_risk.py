@@ -15,14 +15,15 @@ import numpy as np
 import pytest
 import yaml
 from rosbags.highlevel import AnyReader
-from test_bag_block_cycles import _node_rows, _run_capturing
 
+import chatter_monitor.bag.cycle_runner as cycle_runner
 from chatter_monitor.bag import analyse_bag
-from chatter_monitor.bag.pipeline import AnalysisSettings
+from chatter_monitor.bag.pipeline import AnalysisSettings, run_session
 from chatter_monitor.bag.results import DIAGNOSTICS_TOPIC
 from chatter_monitor.config_paths import config_file, reference_parameters_path
 from chatter_monitor.model import load_parameters
 from chatter_monitor.model.risk import risk_basis
+from chatter_monitor.online import OnlineAnalyzer
 
 
 def _without_sd(path):
@@ -58,11 +59,18 @@ def no_sd(tmp_path_factory):
 def test_without_parameter_sds_the_block_cycles_give_the_node_s_risk(
         chatter_bag, no_sd, monkeypatch):
     settings = AnalysisSettings.load(params_path=no_sd)
-    run, inputs = _run_capturing(chatter_bag, settings, monkeypatch)
-    node = _node_rows(run, inputs, settings)
+    seen = []  # every cycle's input, as the block cycles were given it
+    queue = cycle_runner.BlockCycles.cycle
+    monkeypatch.setattr(cycle_runner.BlockCycles, "cycle",
+                        lambda self, inp: (seen.append(inp), queue(self, inp)))
+    run = run_session(chatter_bag, settings)
+    config = settings.config
+    node = OnlineAnalyzer(run.parameters.params, risk_every=int(config["analysis.risk_every"]),
+                          speed_range=config.speed_range, input_sd=config.input_sd)
     risks = run.column("chatter_risk")
-    for got, row in zip(risks.tolist(), node, strict=True):
-        want = row[-1]
+    assert len(seen) == len(risks) > 100
+    for got, inp in zip(risks.tolist(), seen, strict=True):
+        want = node.cycle(inp.estimate).chatter_risk
         assert (math.isnan(got) and math.isnan(want)) or abs(got - want) <= 1e-9, (got, want)
     analysed = risks[~np.isnan(risks)]
     # a probability, not a step: the painted session crosses the boundary
