@@ -253,6 +253,8 @@ class NodeConfig:
                   for q in DEFAULT_LIMITS}
         return GateSettings(limits, int(v["limits.hampel_window"]),
                             float(v["limits.hampel_threshold"]))
+
+    @property
     def input_sd(self) -> dict[str, float]:
         """The inputs' standard uncertainties for the risk, by quantity (``risk.input_sd.*``)."""
         return self._section("risk.input_sd.")
