@@ -39,7 +39,8 @@ from chatter_monitor.bag.errors import BagInputError, IncompleteBagError
 from chatter_monitor.bag.heap import return_freed_memory
 from chatter_monitor.bag.reader import BagReader
 from chatter_monitor.config_paths import reference_parameters_path
-from chatter_monitor.inputs import InputDispatcher
+from chatter_monitor.estimator import REQUIRED_CHANNELS
+from chatter_monitor.inputs import AGE_CHANNEL, InputDispatcher
 from chatter_monitor.model import ModelError, load_parameters
 from chatter_monitor.node_config import load_node_config
 from msg_adapters import AdapterError, adapter_for, normalise_type_name
@@ -601,8 +602,10 @@ def _problems(run: SessionRun, tally: _Tally, bag: BagReader) -> None:
         out.append("the bag holds no messages: nothing to analyse (every input missing)")
     for role, why in run.inputs_missing.items():
         if not empty:
-            out.append(f"input {role} missing ({why}): the cycles say invalid_input and the "
-                       "level is STALE")
+            needed = AGE_CHANNEL[role] in REQUIRED_CHANNELS
+            out.append(f"input {role} missing ({why}): " + (
+                "the cycles say invalid_input and the level is STALE" if needed else
+                "the level is STALE (the model does not need it: the cycles' figures stand)"))
     for span in run.lost:
         if span.per_topic is not None:
             n = sum(t.count for t in span.per_topic.values())

@@ -24,6 +24,7 @@ from chatter_monitor.model import (
     load_parameters,
 )
 from chatter_monitor.model.assessment import assess
+from chatter_monitor.node_config import load_node_config
 from chatter_monitor.online import failure_status
 
 if TYPE_CHECKING:
@@ -287,7 +288,8 @@ def main(argv: list[str] | None = None) -> int:
         params = load_parameters(params_path) if not changes else _changed(params_path,
                                                                            changes)
         op = load_operating_point(args.operating_point)
-        report = assess(op, params).to_dict()
+        # the risk with the node's default input sds, as the node would give it here
+        report = assess(op, params, input_sd=load_node_config().input_sd).to_dict()
     except ModelError as err:
         print(f"chatter_analyze: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
