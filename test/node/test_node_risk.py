@@ -7,6 +7,8 @@ with every input sd set to 0 at run time the risk is the plain verdict and the b
 
 from __future__ import annotations
 
+import math
+
 import pytest
 import yaml
 from node_harness import DISCOVERY_TIMEOUT_S, Feeder, with_yaw_rate
@@ -50,8 +52,10 @@ def test_without_parameter_sds_the_inputs_make_the_risk_a_probability(
 
     node = start_node({"rate_hz": 20.0, "motorcycle_params": str(path)})
     Feeder(ros, op)
-    ros.wait_for(lambda: ros.figure_count("chatter_risk") > 0, DISCOVERY_TIMEOUT_S,
-                 "a first risk")
+    # past the estimator's settling (its cycles publish NaN figures): a first risk
+    ros.wait_for(lambda: ros.figure_count("chatter_risk") > 0
+                 and math.isfinite(latest_figures(ros)["chatter_risk"]),
+                 DISCOVERY_TIMEOUT_S, "a first risk")
     wait_for_more_figures(ros, 3)
     assert latest_figures(ros)["chatter_risk"] == pytest.approx(expected.chatter_risk,
                                                                 rel=1e-6)
