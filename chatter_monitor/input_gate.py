@@ -12,7 +12,7 @@ InputDispatcher`):
   operating point, while a real step passes once it fills half the window.
 
 Why a Hampel identifier and the floor on its spread: docs/node.md. The bulk path
-(:meth:`InputGate.passes_run`, :meth:`InputGate.take_run`) decides with the same arithmetic
+(:meth:`InputGate.judge_run`, :meth:`InputGate.take_run`) decides with the same arithmetic
 as the sample path, so both give the same values bit for bit. No ROS here.
 """
 
@@ -193,39 +193,56 @@ class InputGate:
             c.last_ns, c.last_value = stamp_ns, x
 
     def passes_run(self, channel: str, stamps_ns: NDArray, values: NDArray) -> bool:
-        """Whether :meth:`judge` would pass every sample of this run unchanged, in order.
+        """Whether :meth:`judge` would pass every sample of this run unchanged, in order."""
+        judged = self.judge_run(channel, stamps_ns, values)
+        return judged is not None and not judged[1].any()
 
-        The stamps rising, no gap past ``max_gap``; the same comparisons as :meth:`judge`,
-        element by element.
+    def judge_run(self, channel: str, stamps_ns: NDArray, values: NDArray
+                  ) -> tuple[NDArray, NDArray] | None:
+        """:meth:`judge` for each sample of a run of one channel, in order, if none is rejected.
+
+        The samples to feed (wild ones replaced by their window's median) and which were
+        replaced; None where a sample would be rejected or a gap past ``max_gap`` starts the
+        window afresh (the caller then judges them one by one). The same comparisons as
+        :meth:`judge`, element by element: the window holds raw samples and every sample of
+        such a run is taken, so each decision depends on the raw run alone.
         """
         c = self._channels.get(channel)
+        unchanged = np.zeros(values.shape, dtype=bool)
         if c is None:
-            return True
+            return values, unchanged
         if not ((values >= c.lo) & (values <= c.hi)).all():
-            return False
+            return None
         t, x = stamps_ns, values
         if c.last_ns is not None:
             if stamps_ns[0] <= c.last_ns:
-                return False
+                return None
             t = np.concatenate(([c.last_ns], stamps_ns))
             x = np.concatenate(([c.last_value], values))
         steps = np.diff(t) * 1e-9
         if (steps <= 0).any() or (c.gap is not None and (steps > c.gap).any()):
-            return False
+            return None
         if (np.abs(np.diff(x)) > c.max_rate * steps + c.floor).any():
-            return False
+            return None
         w = c.keep + 1
         series = np.concatenate((np.asarray(c.window, dtype=float), values))
         if series.size < w:
-            return True
+            return values, unchanged
         windows = np.sort(np.lib.stride_tricks.sliding_window_view(series, w), axis=1)
         median = windows[:, w // 2]
         mad = np.sort(np.abs(windows - median[:, None]), axis=1)[:, w // 2]
         spread = self.settings.threshold * np.maximum(MAD_TO_SD * mad, c.floor)
-        return not (np.abs(series[w - 1:] - median) > spread).any()
+        wild = np.abs(series[w - 1:] - median) > spread
+        if not wild.any():
+            return values, unchanged
+        judged = values.copy()
+        replaced = unchanged.copy()
+        replaced[values.size - wild.size:] = wild  # the first samples fill the window
+        judged[replaced] = median[wild]
+        return judged, replaced
 
     def take_run(self, channel: str, stamps_ns: NDArray, values: NDArray) -> None:
-        """:meth:`take` for each sample of a run :meth:`passes_run` passed."""
+        """:meth:`take` for each (raw) sample of a run :meth:`judge_run` judged."""
         c = self._channels.get(channel)
         if c is not None:
             c.window.extend(values[-c.keep:].tolist())

@@ -25,6 +25,8 @@ import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, NamedTuple
 
+import numpy as np
+
 from chatter_monitor.estimator import OperatingPointEstimator
 from chatter_monitor.input_gate import GateSettings, InputGate
 from msg_adapters import ROLE_CHANNELS, AdapterError, adapter_for, channel_samples
@@ -145,6 +147,9 @@ class InputDispatcher:
         self.refused_run = dict(zero)
         self.implausible_run = dict(zero)
         self.outliers = dict(zero)
+        # role -> the batch takes_columns judged, and per channel what to feed and which
+        # samples the gate replaced
+        self._judged: dict[str, tuple[BulkSamples, dict[str, tuple[NDArray, NDArray]]]] = {}
         self.rejected_by = {role: dict.fromkeys(REJECTION_KINDS, 0) for role in zero}
         self.last_problem = dict.fromkeys(zero, "")
         self.last_implausible = dict.fromkeys(zero, "")
@@ -279,20 +284,27 @@ class InputDispatcher:
     def takes_columns(self, inp: Input, bulk: BulkSamples, receive_ns: NDArray) -> bool:
         """Whether :meth:`feed_samples` would take each message of this batch of ``inp``.
 
-        Each stamped, none ahead of its receive time, every channel's run passed unchanged by
-        the gate (``passes_run``) and taken by the estimator (``takes_run``): then
-        :meth:`feed_columns` feeds them at once with the same outcome (else the caller feeds
-        them one by one).
+        Each stamped, none ahead of its receive time, no channel's sample rejected by the gate
+        (``judge_run``: wild ones replaced, as one by one) and every channel's run taken by
+        the estimator (``takes_run``): then :meth:`feed_columns` feeds them at once with the
+        same outcome (else the caller feeds them one by one).
         """
         self._follow_restarts()
+        self._judged.pop(inp.role, None)
         if self.implausible_run[inp.role]:
             return False  # a cycle in the batch, before its first message, may see it faulty
         stamps = bulk.stamps
         ahead = (stamps - receive_ns) * 1e-9 > FUTURE_STAMP_TOLERANCE_S
-        return bool((stamps > 0).all() and not (ahead & (receive_ns > 0)).any()
-                    and all(self.estimator.takes_run(c, stamps, v)
-                            and self.gate.passes_run(c, stamps, v)
-                            for c, v in bulk.columns.items()))
+        if not (stamps > 0).all() or (ahead & (receive_ns > 0)).any():
+            return False
+        judged = {}
+        for c, v in bulk.columns.items():
+            verdict = self.gate.judge_run(c, stamps, v)
+            if verdict is None or not self.estimator.takes_run(c, stamps, verdict[0]):
+                return False
+            judged[c] = verdict
+        self._judged[inp.role] = (bulk, judged)  # for feed_columns
+        return True
 
     def feed_columns(self, inp: Input, bulk: BulkSamples, receive_ns: NDArray
                      ) -> dict[str, tuple[NDArray, NDArray]]:
@@ -300,11 +312,19 @@ class InputDispatcher:
 
         Returns per channel its value and rate after each message.
         """
-        traces = {c: self.estimator.update_run(c, bulk.stamps, v)
-                  for c, v in bulk.columns.items()}
+        role = inp.role
+        judged_for, judged = self._judged.pop(role)
+        assert judged_for is bulk, "feed_columns without takes_columns on the same batch"
+        traces = {c: self.estimator.update_run(c, bulk.stamps, judged[c][0])
+                  for c in bulk.columns}
         for c, v in bulk.columns.items():
             self.gate.take_run(c, bulk.stamps, v)
-        role = inp.role
+        replaced = [(c, r) for c, (_, r) in judged.items() if r.any()]
+        if replaced:  # as feed_samples counts them; the last such message's channels said
+            self.outliers[role] += sum(int(r.sum()) for _, r in replaced)
+            last = max(int(np.flatnonzero(r)[-1]) for _, r in replaced)
+            self.last_problem[role] = (f"{', '.join(c for c, r in replaced if r[last])} far "
+                                       "from the recent samples: replaced by their median")
         self.received[role] += bulk.stamps.size
         self.refused_run[role] = self.implausible_run[role] = 0
         self.received_ns[role] = int(receive_ns[-1])

@@ -10,7 +10,7 @@ import math
 from types import SimpleNamespace
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from test_input_faults import OP, T0, S, feed_all, messages, run
 
@@ -162,6 +162,39 @@ def test_passes_run_and_take_run_are_judge_and_take_sample_by_sample(before, run
         assert bulk._channels["fz"].window == one._channels["fz"].window
         assert bulk._channels["fz"].last_ns == one._channels["fz"].last_ns
         assert bulk._channels["fz"].last_value == one._channels["fz"].last_value
+
+
+@settings(max_examples=300, deadline=None)
+@given(before=series, run_=series, steps=gaps)
+@example(before=[-1200.0, -1200.1, -1199.9],  # the window not yet full when the run starts
+         run_=[-1200.0, -1200.1, -1199.9, -1200.0, -1200.1, -1199.9, -1200.0, -5000.0, -1200.0],
+         steps=[50_000_000] * 40)
+def test_judge_run_replaces_the_samples_judge_replaces_one_by_one(before, run_, steps):
+    settings_ = GateSettings(max_gap={"fz": 0.5})
+    one, bulk = InputGate(settings_), InputGate(settings_)
+    t = T0
+    for x, step in zip(before, steps, strict=False):
+        t += step
+        for gate in (one, bulk):
+            if gate.judge(t, (("fz", x),)).kind is None:
+                gate.take(t, (("fz", x),))
+    stamps = t + np.cumsum(steps[:len(run_)], dtype=np.int64)
+    fed, replaced = [], []
+    for s, x in zip(stamps.tolist(), run_, strict=True):
+        verdict = one.judge(s, (("fz", x),))
+        channel = one._channels["fz"]
+        if verdict.kind is not None or (channel.last_ns is not None and not channel.fresh(s)):
+            fed = None  # rejected, or a gap: the run goes one by one
+            break
+        fed.append(verdict.samples[0][1])
+        replaced.append(verdict.outliers == ("fz",))
+        one.take(s, (("fz", x),))
+    judged = bulk.judge_run("fz", stamps, np.array(run_))
+    if fed is None:
+        return
+    assert judged is not None
+    assert judged[0].tolist() == fed  # bit for bit: the same medians
+    assert judged[1].tolist() == replaced
 
 
 # -- absurd values in every field of every input type -----------------------------------------
