@@ -340,8 +340,12 @@ def test_a_publisher_that_dies_and_comes_back(ros, start_node, start_feeder):
     since = mark(ros)
     first.send_signal(signal.SIGKILL)  # no goodbye to DDS
     first.wait(timeout=EXIT_TIMEOUT_S)
-    stale = ros.wait_for_level(STALE, since=since)
-    assert all(role in stale.message for role in ROLES), stale.message
+    ros.wait_for_level(STALE, since=since)
+    # every input stops at once, each goes stale by its own last sample's age: the first
+    # STALE status may name some of them, a later one names all
+    ros.wait_for(lambda: next((d for d in ros.diagnostics_since(since) if d.level == STALE
+                               and all(role in d.message for role in ROLES)), None),
+                 10.0, "a STALE status naming every input")
     assert_alive(node)
 
     since = mark(ros)
