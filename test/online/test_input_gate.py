@@ -132,9 +132,8 @@ gaps = st.lists(st.sampled_from([1_000_000, 2_000_000, 2_000_000, 50_000_000, 90
                 min_size=40, max_size=40)
 
 
-@settings(max_examples=300, deadline=None)
-@given(before=series, run_=series, steps=gaps)
-def test_passes_run_and_take_run_are_judge_and_take_sample_by_sample(before, run_, steps):
+def _two_gates_after(before, steps, n):
+    """Two gates fed the same ``before`` samples one by one, and the stamps of ``n`` more."""
     settings_ = GateSettings(max_gap={"fz": 0.5})
     one, bulk = InputGate(settings_), InputGate(settings_)
     t = T0
@@ -143,7 +142,13 @@ def test_passes_run_and_take_run_are_judge_and_take_sample_by_sample(before, run
         for gate in (one, bulk):
             if gate.judge(t, (("fz", x),)).kind is None:
                 gate.take(t, (("fz", x),))
-    stamps = t + np.cumsum(steps[:len(run_)], dtype=np.int64)
+    return one, bulk, t, t + np.cumsum(steps[:n], dtype=np.int64)
+
+
+@settings(max_examples=300, deadline=None)
+@given(before=series, run_=series, steps=gaps)
+def test_passes_run_and_take_run_are_judge_and_take_sample_by_sample(before, run_, steps):
+    one, bulk, t, stamps = _two_gates_after(before, steps, len(run_))
     values = np.array(run_)
     unchanged = True
     for s, x in zip(stamps.tolist(), run_, strict=True):
@@ -170,15 +175,7 @@ def test_passes_run_and_take_run_are_judge_and_take_sample_by_sample(before, run
          run_=[-1200.0, -1200.1, -1199.9, -1200.0, -1200.1, -1199.9, -1200.0, -5000.0, -1200.0],
          steps=[50_000_000] * 40)
 def test_judge_run_replaces_the_samples_judge_replaces_one_by_one(before, run_, steps):
-    settings_ = GateSettings(max_gap={"fz": 0.5})
-    one, bulk = InputGate(settings_), InputGate(settings_)
-    t = T0
-    for x, step in zip(before, steps, strict=False):
-        t += step
-        for gate in (one, bulk):
-            if gate.judge(t, (("fz", x),)).kind is None:
-                gate.take(t, (("fz", x),))
-    stamps = t + np.cumsum(steps[:len(run_)], dtype=np.int64)
+    one, bulk, _, stamps = _two_gates_after(before, steps, len(run_))
     fed, replaced = [], []
     for s, x in zip(stamps.tolist(), run_, strict=True):
         verdict = one.judge(s, (("fz", x),))
