@@ -11,6 +11,7 @@ header); the single /session/setup message is kept once. Written with rosbags' W
 
 from __future__ import annotations
 
+import shutil
 import struct
 from pathlib import Path
 
@@ -56,3 +57,14 @@ def tile(source: Path, target: Path, copies: int) -> Path:
                 data = _shift(raw, shift) if shift and types[cid] in _STAMPED else raw
                 writer.write(out[cid], t + shift, data)
     return target
+
+
+def two_copies(bag: Path, folder: Path) -> Path:
+    """``folder`` holding two copies of ``bag`` (a tiled session), ``a`` and ``b``."""
+    folder.mkdir()
+    for name in ("a", "b"):
+        shutil.copytree(bag, folder / name)
+        (folder / name / f"{bag.name}.mcap").rename(folder / name / f"{name}.mcap")
+        meta = folder / name / "metadata.yaml"
+        meta.write_text(meta.read_text().replace(f"{bag.name}.mcap", f"{name}.mcap"))
+    return folder

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 from ament_index_python.packages import get_package_prefix
-from faults_support import FAULTS
+from faults_support import FAULTS, two_copies
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
@@ -324,13 +324,7 @@ def test_sigint_leaves_a_partial_report_marked_partial(long_bag, tmp_path):
 
 
 def test_sigint_to_a_parallel_run_stops_every_bag_with_a_partial_report(long_bag, tmp_path):
-    bags = tmp_path / "bags"
-    bags.mkdir()
-    for name in ("a", "b"):
-        shutil.copytree(long_bag, bags / name)
-        (bags / name / "long_session.mcap").rename(bags / name / f"{name}.mcap")
-        meta = bags / name / "metadata.yaml"
-        meta.write_text(meta.read_text().replace("long_session.mcap", f"{name}.mcap"))
+    bags = two_copies(long_bag, tmp_path / "bags")
     out = tmp_path / "reports"
     proc = subprocess.Popen([str(exe("chatter_analyze")), str(bags), "--out", str(out),
                              "--jobs", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,

@@ -7,13 +7,13 @@ shared; a hang fails on the timeout.
 """
 
 import json
-import shutil
 import signal
 import subprocess
 import time
 
 import pytest
 from ament_index_python.packages import get_package_prefix
+from faults_support import two_copies
 
 from bench.procs import proc_cpu_s
 
@@ -99,13 +99,7 @@ def test_a_signal_in_each_stage_stops_it_with_the_partial_report(long_bag, tmp_p
 
 
 def test_a_signal_to_a_parallel_run_while_a_worker_draws_stops_every_bag(long_bag, tmp_path):
-    bags = tmp_path / "bags"
-    bags.mkdir()
-    for name in ("a", "b"):
-        shutil.copytree(long_bag, bags / name)
-        (bags / name / "long_session.mcap").rename(bags / name / f"{name}.mcap")
-        meta = bags / name / "metadata.yaml"
-        meta.write_text(meta.read_text().replace("long_session.mcap", f"{name}.mcap"))
+    bags = two_copies(long_bag, tmp_path / "bags")
     out = tmp_path / "reports"
     # to the parent alone: it tells the workers, whatever stage each is in
     code, stderr, _ = signal_at([bags, "--out", out, "--jobs", "2"], ": drawing the figures",
