@@ -93,6 +93,14 @@ def _summary(res: SessionResult) -> str:
         f"  setup      {res.setup.params}, changes: {describe_changes(res.setup.changes)}; "
         f"seed {res.seed}",
     ]
+    road = res.road
+    if road is not None:
+        named = f"ISO 8608 class {road.road_class}, " if road.road_class else ""
+        ripple = road.torque_ripple
+        lines.append(
+            f"  road       {named}Gd(n0) {road.gd_n0:.3g} m^3, {road.n_min:g}-{road.n_max:g} "
+            f"cycles/m, {road.profile().rms * 1e3:.3g} mm RMS; seed {road.seed}"
+            + ("" if ripple is None else f"; torque ripple {ripple.amplitude:g} N m"))
     if pred.onset is None:
         lines.append(f"  predicted  driveline stable throughout (largest real part "
                      f"{pred.max_real_part:+.2f} 1/s at {pred.time_of_max:.2f} s)")

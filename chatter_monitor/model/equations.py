@@ -63,6 +63,9 @@ class SteadyInputs:
     """roll spring preload angle (rad)"""
     M_brake: float = 0.0
     """rear brake moment (N m)"""
+    M_drive: float = 0.0
+    """drive-torque ripple on the rear wheel about its axle (N m), eq (2)'s theta row alone;
+    zero in the linear model (the sessions' road section can add one)"""
 
 
 class ForceSources(NamedTuple):
@@ -78,6 +81,7 @@ class ForceSources(NamedTuple):
     """the tyre's F_x and F_y"""
     gyro: NDArray
     brake: NDArray
+    """the brake moment (eqs (1), (2)) and the drive-torque ripple (eq (2))"""
     inertial: NDArray
     """the velocity terms of Lagrange's equations for J_phi(alpha): (J_phi' phi'^2 / 2, 0,
     -J_phi' alpha' phi'), zero at rest (docs/model.md)"""
@@ -253,8 +257,8 @@ def generalised_forces(
     # eq (2)'s gyroscopic term, with the sign the SAE axes give (docs/model.md): the wheel's
     # spin about its axle is omega_s + theta' - Omega_fz sin(phi)
     gyro = np.array([zero, p.J_why * np.cos(phi) * u.Omega_fz * phi_d, zero])
-    # eq (1) and (2), brake moment
-    brake = np.array([zero - u.M_brake, zero - u.M_brake, zero])
+    # eq (1) and (2), brake moment; a drive-torque ripple turns the wheel alone
+    brake = np.array([zero - u.M_brake, zero - u.M_brake + u.M_drive, zero])
     # Lagrange's equations of 1/2 J_phi(alpha) phi'^2: d/dt(J_phi phi') - dT/dalpha
     slope = roll_inertia_slope(alpha, p)
     inertial = np.array([0.5 * slope * phi_d**2 + zero, zero, -slope * alpha_d * phi_d + zero])

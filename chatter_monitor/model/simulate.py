@@ -154,6 +154,11 @@ class SimulationInputs:
     """roll spring preload angle (rad)"""
     M_brake: Signal = field(default=Constant(0.0))
     """rear brake moment (N m)"""
+    M_drive: Signal = field(default=Constant(0.0))
+    """drive-torque ripple on the rear wheel (N m)"""
+    road: Signal = field(default=Constant(0.0))
+    """the road's elevation under the contact point (m, up): the ground eq (6) measures the
+    tyre's deflection from, so the roll joint's height above it is z_f - road"""
     tyre_tangential: bool = True
     """False: the tyre gives its normal force alone, F_x = F_y = 0 (with the dampers at zero
     the motion conserves its energy, docs/model.md)"""
@@ -164,9 +169,11 @@ class SimulationInputs:
         return cls(**{f.name: Constant(float(getattr(u, f.name))) for f in fields(u)})
 
     def at(self, t: float) -> SteadyInputs:
-        """The steady inputs eqs (1)-(3) see at time t (s)."""
-        return SteadyInputs(**{f.name: float(getattr(self, f.name)(t))
-                               for f in fields(SteadyInputs)})
+        """The steady inputs eqs (1)-(3) see at time t (s); z_f from the road's surface."""
+        values = {f.name: float(getattr(self, f.name)(t)) for f in fields(SteadyInputs)}
+        # the road raises the ground under the tyre: eq (6)'s z_f is F's height above it
+        values["z_f"] -= float(self.road(t))
+        return SteadyInputs(**values)
 
     def spin_rate_term(self, t: float, phi: float) -> float:
         """The rate d omega_s/dt - sin(phi) d Omega_fz/dt (1/s^2): eq (2) gains -J_why times it."""
@@ -177,6 +184,7 @@ class SimulationInputs:
         times = np.atleast_1d(np.asarray(t, dtype=float))
         arrays = {f.name: np.array([float(getattr(self, f.name)(ti)) for ti in times])
                   for f in fields(SteadyInputs)}
+        arrays["z_f"] -= np.array([float(self.road(ti)) for ti in times])
         return SteadyInputs(**arrays)  # type: ignore[arg-type]
 
 

@@ -17,6 +17,7 @@ from chatter_monitor.model.simulate import (
     simulate,
 )
 from chatter_monitor.sessions.errors import ManoeuvreError, SimulationError
+from chatter_monitor.sessions.road import road_inputs
 from chatter_monitor.sessions.tracking import path_state, tracking_inputs
 
 if TYPE_CHECKING:
@@ -58,11 +59,19 @@ def waypoint_equilibria(manoeuvre: Manoeuvre, p: MotorcycleParameters) -> tuple[
 def manoeuvre_inputs(
     manoeuvre: Manoeuvre, path: ManoeuvrePath, p: MotorcycleParameters
 ) -> SimulationInputs:
-    """The tracking inputs over the session (ManoeuvreError names the file)."""
+    """The tracking inputs over the session, with its road (ManoeuvreError names the file).
+
+    The road is a function of the distance the frame's speed covers from t = 0; the tracking
+    inputs do not see it (they hold the smooth path's equilibrium, the road disturbs it).
+    """
     try:
-        return tracking_inputs(path, p, manoeuvre.duration)
+        inputs = tracking_inputs(path, p, manoeuvre.duration)
     except ManoeuvreError as err:
         raise ManoeuvreError(f"{manoeuvre.source}: {err}") from err
+    if manoeuvre.road is None:
+        return inputs
+    assert isinstance(inputs.V_fx, PiecewiseLinear)
+    return dataclasses.replace(inputs, **road_inputs(manoeuvre.road, inputs.V_fx))
 
 
 def wheel_angle(inputs: SimulationInputs, result: SimulationResult) -> NDArray:

@@ -26,6 +26,7 @@ from chatter_monitor.model import (
 from chatter_monitor.model.parameters import parameters_from_mapping
 from chatter_monitor.sessions import yaml_fields
 from chatter_monitor.sessions.errors import ManoeuvreError
+from chatter_monitor.sessions.road import RoadSpec, road_spec_from_mapping
 from chatter_monitor.sessions.sensors import DEFAULT_SENSORS, SensorSuite, sensor_suite_from_mapping
 
 __all__ = ["Manoeuvre", "Setup", "describe_changes", "load_manoeuvre", "load_setup_parameters"]
@@ -37,7 +38,7 @@ REFERENCE = "reference"
 DEFAULT_START_TIME_S = 1_700_000_000
 
 _TOP_KEYS = ("name", "description", "seed", "start_time_s", "duration", "setup", "waypoints",
-             "sensors")
+             "sensors", "road")
 _WAYPOINT_KEYS = ("time", "speed", "roll", "swingarm_angle", "fx", "fy", "fz", "yaw_rate",
                   "brake_moment")
 _MAX_DURATION_S = 600.0
@@ -91,6 +92,8 @@ class Manoeuvre:
     waypoints: tuple[Waypoint, ...]
     """at least two; the first at time 0, times increasing"""
     sensors: SensorSuite = DEFAULT_SENSORS
+    road: RoadSpec | None = None
+    """the road's roughness (and a drive-torque ripple); None: a smooth circuit"""
 
     @property
     def times(self) -> tuple[float, ...]:
@@ -178,6 +181,7 @@ def manoeuvre_from_mapping(
         setup=_setup(where, doc["setup"], base_dir or Path()),
         waypoints=waypoints,
         sensors=sensor_suite_from_mapping(doc.get("sensors"), where),
+        road=road_spec_from_mapping(doc.get("road"), where),
     )
 
 

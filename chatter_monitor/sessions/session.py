@@ -39,6 +39,7 @@ if TYPE_CHECKING:
 
     from chatter_monitor.sessions.manoeuvre import Manoeuvre
     from chatter_monitor.sessions.messages import Topic
+    from chatter_monitor.sessions.road import RoadSpec
     from chatter_monitor.sessions.sensors import SensorSuite
 
 __all__ = ["SETUP_CUSTOM_DATA_KEY", "SessionResult", "make_session"]
@@ -57,6 +58,8 @@ class SessionResult:
     prediction: Prediction
     simulation_wall_s: float
     """seconds the integration took"""
+    road: RoadSpec | None = None
+    """the road the session was ridden on (None: smooth)"""
 
 
 def _package_version(name: str) -> str:
@@ -106,11 +109,15 @@ def _session_setup(
         "start_time_ns": manoeuvre.start_time_ns,
         "duration_s": manoeuvre.duration,
         "waypoint_times_s": list(manoeuvre.times),
+        **({} if manoeuvre.road is None else {"road": manoeuvre.road.to_dict()}),
         "prediction": prediction.to_dict(),
         "simulation": {
             "model": "nonlinear eqs (1)-(3), unilateral tyre contact; inputs: the moving "
                      "equilibrium of the path (waypoints linear in time, corners rounded over "
-                     "0.2 s) on a 10 ms grid",
+                     "0.2 s) on a 10 ms grid"
+                     + ("" if manoeuvre.road is None else
+                        "; the road's elevation under the contact point in eq (6), a function "
+                        "of the distance the frame's speed covers"),
             "integrator": "scipy solve_ivp RK45, rtol 1e-8, atol 1e-10, max_step 1 ms, "
                           "0.5 s segments",
         },
@@ -167,4 +174,4 @@ def make_session(
                     custom_data={SETUP_CUSTOM_DATA_KEY: setup_text}, force=force)
     report("write", 1.0, 1.0)
     return SessionResult(bag=bag, setup=setup, seed=seed, prediction=prediction,
-                         simulation_wall_s=result.wall_time)
+                         simulation_wall_s=result.wall_time, road=manoeuvre.road)

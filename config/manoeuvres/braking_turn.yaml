@@ -29,6 +29,17 @@ duration: 11.5
 setup:
   params: reference
   changes: {c_s: 250.0}
+# The road: a smooth race circuit's roughness, an ISO 8608 displacement PSD
+# Gd(n) = gd_n0 (n / 0.1)^-2 at 1/400 of class A's Gd(n0) (16e-6 m^3), over wavelengths
+# 1-6.7 m (at 220-268 km/h, 9-74 Hz of excitation: the driveline's 17-22 Hz inside, the slow
+# manoeuvre below), harmonic superposition with its own seed: the driveline rings above
+# the sensors' noise all the time (bags/README.md has the levels). Without a road section the
+# track is smooth. A drive-torque ripple may be added (docs/sessions.md).
+road:
+  gd_n0: 4.0e-8     # m^3
+  n_min: 0.15       # cycles/m
+  n_max: 1.0        # cycles/m
+  seed: 11
 waypoints:
   # straight: the throttle closed, hard braking starts, 268 km/h, swingarm 13.0 deg, Fz -600 N
   - {time: 0.0, speed: 74.4444, roll: 0.0, swingarm_angle: 0.226893, fx: -36.0, fy: 0.0, fz: -600.0}

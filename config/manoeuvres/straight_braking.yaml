@@ -19,6 +19,17 @@ start_time_s: 1700000000
 duration: 7.0
 setup:
   params: reference
+# The road: a smooth race circuit's roughness, an ISO 8608 displacement PSD
+# Gd(n) = gd_n0 (n / 0.1)^-2 at 1/400 of class A's Gd(n0) (16e-6 m^3), over wavelengths
+# 1-6.7 m (at 125-290 km/h, 5-81 Hz of excitation: the driveline's 17-22 Hz inside, the slow
+# manoeuvre below), harmonic superposition with its own seed: the driveline rings above
+# the sensors' noise all the time (bags/README.md has the levels). Without a road section the
+# track is smooth. A drive-torque ripple may be added (docs/sessions.md).
+road:
+  gd_n0: 4.0e-8     # m^3
+  n_min: 0.15       # cycles/m
+  n_max: 1.0        # cycles/m
+  seed: 13
 waypoints:
   # 290 km/h, the throttle just closed, Fz -650 N
   - {time: 0.0, speed: 80.5556, roll: 0.0, fx: -30.0, fy: 0.0, fz: -650.0}
