@@ -3,7 +3,7 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data:
     chatter_monitor.setup: "session: braking_turn_chatter\nmanoeuvre: {name: braking_turn,
-      file: config/manoeuvres/braking_turn.yaml, sha256: 02af089e6890b22fa2081c3cf891f6ea4484275aa91a37f60de8bca37cca9f9d,\n\
+      file: config/manoeuvres/braking_turn.yaml, sha256: ab5380a3a1e41ecdf4de8b4aa5118af6667b9743acc54336efb65fcfad4f300c,\n\
       \  description: 'Straight under engine braking (268 -> 264 km/h, rear unloading
       from 600 N), turn-in (roll\n    0 -> 8 deg), the reference braking region (260
       -> 220 km/h, roll 8 -> 26 deg, Fz -136 -> -132 N, Fx\n    -36 N) over 5.5 s,
@@ -11,22 +11,26 @@ rosbag2_bagfile_information:
       \  sha256: bdd9dd03acab3f224dd02745296a044d7a0ada2868e86b39ceeedf90c5335b5a\n\
       \  changes: {c_s: 250.0}\nseed: 1\nstart_time_ns: 1700000000000000000\nduration_s:
       11.5\nwaypoint_times_s: [0.0, 1.2, 2.0, 2.55, 3.1, 3.65, 4.2, 4.75, 5.3, 5.85,
-      6.4, 6.95, 7.5, 11.5]\nprediction:\n  unstable: true\n  onset: {time_s: 1.8782,
-      speed_mps: 72.3914, speed_kmh: 260.61, roll_rad: 0.11836, roll_deg: 6.782}\n\
-      \  unstable_intervals_s:\n  - [1.8782, 11.5]\n  max_real_part_per_s: 1.887\n\
-      \  time_of_max_s: 7.6\n  frequency_range_hz: [18.704, 18.826]\n  waypoint_real_part_per_s:
+      6.4, 6.95, 7.5, 11.5]\nroad: {gd_n0: 4.0e-08, n0: 0.1, waviness: 2.0, n_min:
+      0.15, n_max: 1.0, seed: 11, harmonics: 1000, method: 'harmonic\n    superposition,
+      log-spaced bands, ISO 8608:2016'}\nprediction:\n  unstable: true\n  onset: {time_s:
+      1.8782, speed_mps: 72.3914, speed_kmh: 260.61, roll_rad: 0.11836, roll_deg:
+      6.782}\n  unstable_intervals_s:\n  - [1.8782, 11.5]\n  max_real_part_per_s:
+      1.887\n  time_of_max_s: 7.6\n  frequency_range_hz: [18.704, 18.826]\n  waypoint_real_part_per_s:
       [-11.382, -5.677, 1.2139, 1.5989, 1.6394, 1.681, 1.7225, 1.7625, 1.7994, 1.8319,\n\
       \    1.8583, 1.8772, 1.8868, 1.887]\nsimulation: {model: 'nonlinear eqs (1)-(3),
       unilateral tyre contact; inputs: the moving equilibrium of\n    the path (waypoints
-      linear in time, corners rounded over 0.2 s) on a 10 ms grid', integrator: 'scipy\n\
-      \    solve_ivp RK45, rtol 1e-8, atol 1e-10, max_step 1 ms, 0.5 s segments'}\n\
-      topics:\n  speed:\n    topic: /vehicle/speed\n    type: geometry_msgs/msg/TwistStamped\n\
-      \    rate_hz: 100.0\n    latency_s: 0.005\n    noise:\n      speed: {noise_sd:
-      0.05, resolution: 0.01}\n  imu:\n    topic: /vehicle/imu\n    type: sensor_msgs/msg/Imu\n\
-      \    rate_hz: 200.0\n    latency_s: 0.002\n    noise:\n      roll: {noise_sd:
-      0.005, resolution: 0.0001}\n      roll_rate: {noise_sd: 0.002, resolution: 0.0001}\n\
-      \      yaw_rate: {noise_sd: 0.002, resolution: 0.0001}\n      acceleration:
-      {noise_sd: 0.05, resolution: 0.005}\n  suspension:\n    topic: /rear_suspension/joint_states\n\
+      linear in time, corners rounded over 0.2 s) on a 10 ms grid; the road''s elevation\n\
+      \    under the contact point in eq (6), a function of the distance the frame''s
+      speed covers', integrator: 'scipy\n    solve_ivp RK45, rtol 1e-8, atol 1e-10,
+      max_step 1 ms, 0.5 s segments'}\ntopics:\n  speed:\n    topic: /vehicle/speed\n\
+      \    type: geometry_msgs/msg/TwistStamped\n    rate_hz: 100.0\n    latency_s:
+      0.005\n    noise:\n      speed: {noise_sd: 0.05, resolution: 0.01}\n  imu:\n\
+      \    topic: /vehicle/imu\n    type: sensor_msgs/msg/Imu\n    rate_hz: 200.0\n\
+      \    latency_s: 0.002\n    noise:\n      roll: {noise_sd: 0.005, resolution:
+      0.0001}\n      roll_rate: {noise_sd: 0.002, resolution: 0.0001}\n      yaw_rate:
+      {noise_sd: 0.002, resolution: 0.0001}\n      acceleration: {noise_sd: 0.05,
+      resolution: 0.005}\n  suspension:\n    topic: /rear_suspension/joint_states\n\
       \    type: sensor_msgs/msg/JointState\n    rate_hz: 500.0\n    latency_s: 0.001\n\
       \    noise:\n      swingarm_angle: {noise_sd: 2.0e-05, resolution: 2.0e-05}\n\
       \      swingarm_rate: {noise_sd: 0.005, resolution: 0.0001}\n      wheel_angle:

@@ -3,7 +3,7 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data:
     chatter_monitor.setup: "session: braking_turn_stable\nmanoeuvre: {name: braking_turn,
-      file: config/manoeuvres/braking_turn.yaml, sha256: 02af089e6890b22fa2081c3cf891f6ea4484275aa91a37f60de8bca37cca9f9d,\n\
+      file: config/manoeuvres/braking_turn.yaml, sha256: ab5380a3a1e41ecdf4de8b4aa5118af6667b9743acc54336efb65fcfad4f300c,\n\
       \  description: 'Straight under engine braking (268 -> 264 km/h, rear unloading
       from 600 N), turn-in (roll\n    0 -> 8 deg), the reference braking region (260
       -> 220 km/h, roll 8 -> 26 deg, Fz -136 -> -132 N, Fx\n    -36 N) over 5.5 s,
@@ -11,21 +11,25 @@ rosbag2_bagfile_information:
       \  sha256: bdd9dd03acab3f224dd02745296a044d7a0ada2868e86b39ceeedf90c5335b5a\n\
       \  changes: {c_s: 1000.0}\nseed: 1\nstart_time_ns: 1700000000000000000\nduration_s:
       11.5\nwaypoint_times_s: [0.0, 1.2, 2.0, 2.55, 3.1, 3.65, 4.2, 4.75, 5.3, 5.85,
-      6.4, 6.95, 7.5, 11.5]\nprediction:\n  unstable: false\n  onset: null\n  unstable_intervals_s:
-      []\n  max_real_part_per_s: -0.549\n  time_of_max_s: 7.6\n  frequency_range_hz:
-      [18.736, 18.799]\n  waypoint_real_part_per_s: [-12.0869, -6.4923, -1.5992, -1.3489,
-      -1.2851, -1.2109, -1.1279, -1.038, -0.9429,\n    -0.8445, -0.7449, -0.6458,
-      -0.5533, -0.549]\nsimulation: {model: 'nonlinear eqs (1)-(3), unilateral tyre
-      contact; inputs: the moving equilibrium of\n    the path (waypoints linear in
-      time, corners rounded over 0.2 s) on a 10 ms grid', integrator: 'scipy\n   \
-      \ solve_ivp RK45, rtol 1e-8, atol 1e-10, max_step 1 ms, 0.5 s segments'}\ntopics:\n\
-      \  speed:\n    topic: /vehicle/speed\n    type: geometry_msgs/msg/TwistStamped\n\
-      \    rate_hz: 100.0\n    latency_s: 0.005\n    noise:\n      speed: {noise_sd:
-      0.05, resolution: 0.01}\n  imu:\n    topic: /vehicle/imu\n    type: sensor_msgs/msg/Imu\n\
-      \    rate_hz: 200.0\n    latency_s: 0.002\n    noise:\n      roll: {noise_sd:
-      0.005, resolution: 0.0001}\n      roll_rate: {noise_sd: 0.002, resolution: 0.0001}\n\
-      \      yaw_rate: {noise_sd: 0.002, resolution: 0.0001}\n      acceleration:
-      {noise_sd: 0.05, resolution: 0.005}\n  suspension:\n    topic: /rear_suspension/joint_states\n\
+      6.4, 6.95, 7.5, 11.5]\nroad: {gd_n0: 4.0e-08, n0: 0.1, waviness: 2.0, n_min:
+      0.15, n_max: 1.0, seed: 11, harmonics: 1000, method: 'harmonic\n    superposition,
+      log-spaced bands, ISO 8608:2016'}\nprediction:\n  unstable: false\n  onset:
+      null\n  unstable_intervals_s: []\n  max_real_part_per_s: -0.549\n  time_of_max_s:
+      7.6\n  frequency_range_hz: [18.736, 18.799]\n  waypoint_real_part_per_s: [-12.0869,
+      -6.4923, -1.5992, -1.3489, -1.2851, -1.2109, -1.1279, -1.038, -0.9429,\n   \
+      \ -0.8445, -0.7449, -0.6458, -0.5533, -0.549]\nsimulation: {model: 'nonlinear
+      eqs (1)-(3), unilateral tyre contact; inputs: the moving equilibrium of\n  \
+      \  the path (waypoints linear in time, corners rounded over 0.2 s) on a 10 ms
+      grid; the road''s elevation\n    under the contact point in eq (6), a function
+      of the distance the frame''s speed covers', integrator: 'scipy\n    solve_ivp
+      RK45, rtol 1e-8, atol 1e-10, max_step 1 ms, 0.5 s segments'}\ntopics:\n  speed:\n\
+      \    topic: /vehicle/speed\n    type: geometry_msgs/msg/TwistStamped\n    rate_hz:
+      100.0\n    latency_s: 0.005\n    noise:\n      speed: {noise_sd: 0.05, resolution:
+      0.01}\n  imu:\n    topic: /vehicle/imu\n    type: sensor_msgs/msg/Imu\n    rate_hz:
+      200.0\n    latency_s: 0.002\n    noise:\n      roll: {noise_sd: 0.005, resolution:
+      0.0001}\n      roll_rate: {noise_sd: 0.002, resolution: 0.0001}\n      yaw_rate:
+      {noise_sd: 0.002, resolution: 0.0001}\n      acceleration: {noise_sd: 0.05,
+      resolution: 0.005}\n  suspension:\n    topic: /rear_suspension/joint_states\n\
       \    type: sensor_msgs/msg/JointState\n    rate_hz: 500.0\n    latency_s: 0.001\n\
       \    noise:\n      swingarm_angle: {noise_sd: 2.0e-05, resolution: 2.0e-05}\n\
       \      swingarm_rate: {noise_sd: 0.005, resolution: 0.0001}\n      wheel_angle:

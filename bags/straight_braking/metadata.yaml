@@ -3,27 +3,30 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data:
     chatter_monitor.setup: "session: straight_braking\nmanoeuvre: {name: straight_braking,
-      file: config/manoeuvres/straight_braking.yaml, sha256: 02dd34a921da381b980fc074b6f789a0ff8c5799335acf271ea95dfb4bfa9e6f,\n\
+      file: config/manoeuvres/straight_braking.yaml, sha256: ec5f6f1bc0cdc7c6885b5929db0ac97f0cde42b3b9d278b089899dad851cadec,\n\
       \  description: 'Straight-line braking at zero roll: 290 -> 125 km/h in 7 s,
       the rear unloading from 650\n    N to 160 N under engine braking (Fx -30 ->
       -42 N), then loading again as the brake is eased.'}\nparameters:\n  file: reference\n\
       \  sha256: bdd9dd03acab3f224dd02745296a044d7a0ada2868e86b39ceeedf90c5335b5a\n\
       \  changes: {}\nseed: 3\nstart_time_ns: 1700000000000000000\nduration_s: 7.0\n\
-      waypoint_times_s: [0.0, 0.8, 2.0, 5.0, 6.0, 7.0]\nprediction:\n  unstable: false\n\
-      \  onset: null\n  unstable_intervals_s: []\n  max_real_part_per_s: -2.0269\n\
-      \  time_of_max_s: 2.1\n  frequency_range_hz: [18.689, 18.785]\n  waypoint_real_part_per_s:
+      waypoint_times_s: [0.0, 0.8, 2.0, 5.0, 6.0, 7.0]\nroad: {gd_n0: 4.0e-08, n0:
+      0.1, waviness: 2.0, n_min: 0.15, n_max: 1.0, seed: 13, harmonics: 1000, method:
+      'harmonic\n    superposition, log-spaced bands, ISO 8608:2016'}\nprediction:\n\
+      \  unstable: false\n  onset: null\n  unstable_intervals_s: []\n  max_real_part_per_s:
+      -2.0269\n  time_of_max_s: 2.1\n  frequency_range_hz: [18.689, 18.785]\n  waypoint_real_part_per_s:
       [-12.2199, -7.7108, -2.1847, -2.796, -7.1406, -16.6582]\nsimulation: {model:
       'nonlinear eqs (1)-(3), unilateral tyre contact; inputs: the moving equilibrium
       of\n    the path (waypoints linear in time, corners rounded over 0.2 s) on a
-      10 ms grid', integrator: 'scipy\n    solve_ivp RK45, rtol 1e-8, atol 1e-10,
-      max_step 1 ms, 0.5 s segments'}\ntopics:\n  speed:\n    topic: /vehicle/speed\n\
-      \    type: geometry_msgs/msg/TwistStamped\n    rate_hz: 100.0\n    latency_s:
-      0.005\n    noise:\n      speed: {noise_sd: 0.05, resolution: 0.01}\n  imu:\n\
-      \    topic: /vehicle/imu\n    type: sensor_msgs/msg/Imu\n    rate_hz: 200.0\n\
-      \    latency_s: 0.002\n    noise:\n      roll: {noise_sd: 0.005, resolution:
-      0.0001}\n      roll_rate: {noise_sd: 0.002, resolution: 0.0001}\n      yaw_rate:
-      {noise_sd: 0.002, resolution: 0.0001}\n      acceleration: {noise_sd: 0.05,
-      resolution: 0.005}\n  suspension:\n    topic: /rear_suspension/joint_states\n\
+      10 ms grid; the road''s elevation\n    under the contact point in eq (6), a
+      function of the distance the frame''s speed covers', integrator: 'scipy\n  \
+      \  solve_ivp RK45, rtol 1e-8, atol 1e-10, max_step 1 ms, 0.5 s segments'}\n\
+      topics:\n  speed:\n    topic: /vehicle/speed\n    type: geometry_msgs/msg/TwistStamped\n\
+      \    rate_hz: 100.0\n    latency_s: 0.005\n    noise:\n      speed: {noise_sd:
+      0.05, resolution: 0.01}\n  imu:\n    topic: /vehicle/imu\n    type: sensor_msgs/msg/Imu\n\
+      \    rate_hz: 200.0\n    latency_s: 0.002\n    noise:\n      roll: {noise_sd:
+      0.005, resolution: 0.0001}\n      roll_rate: {noise_sd: 0.002, resolution: 0.0001}\n\
+      \      yaw_rate: {noise_sd: 0.002, resolution: 0.0001}\n      acceleration:
+      {noise_sd: 0.05, resolution: 0.005}\n  suspension:\n    topic: /rear_suspension/joint_states\n\
       \    type: sensor_msgs/msg/JointState\n    rate_hz: 500.0\n    latency_s: 0.001\n\
       \    noise:\n      swingarm_angle: {noise_sd: 2.0e-05, resolution: 2.0e-05}\n\
       \      swingarm_rate: {noise_sd: 0.005, resolution: 0.0001}\n      wheel_angle:

@@ -1,12 +1,12 @@
-"""The bundled sessions in bags/: made from the current manoeuvre files, under 10 MB, and the
-chatter in braking_turn_chatter is the model's own (it grows where the linear model says the
-driveline is unstable and settles into a bounded limit cycle), while braking_turn_stable,
-the same manoeuvre with the stabilising change, shows none."""
+"""The bundled sessions in bags/: made from the current manoeuvre files, under 10 MB, the
+road keeps the driveline ringing above the sensor noise in each, and the chatter in
+braking_turn_chatter is the model's own (it grows where the linear model says the driveline
+is unstable, at its rate, and settles into a bounded limit cycle), while braking_turn_stable,
+the same manoeuvre with the stabilising change, only rings."""
 
 from __future__ import annotations
 
 import hashlib
-import itertools
 
 import numpy as np
 import pytest
@@ -100,18 +100,18 @@ def test_chatter_grows_inside_the_predicted_unstable_interval_at_the_predicted_r
     assert prediction["max_real_part_per_s"] > 1.5  # a few 1/s: chatter builds in seconds
     starts, rms = _band_rms(t, theta_dot, 500.0)
     by_start = dict(zip(np.round(starts, 3), rms, strict=True))
-    # before the onset the band holds only the small transients of the manoeuvre
-    assert max(by_start[a] for a in (0.5, 1.0, 1.5)) < 1e-3  # rad/s
-    # inside the unstable interval it grows window after window, by two orders
-    growing = [by_start[a] for a in (3.0, 4.0, 5.0, 6.0, 7.0, 8.0)]
-    assert all(b > a for a, b in itertools.pairwise(growing))
-    assert growing[-2] > 50.0 * growing[0]
-    # at the rate the linear model predicts: the log of the amplitude ratio over 4-6 s is the
-    # mean real part there (the waypoints inside the span: 4.2, 4.75, 5.3, 5.85 s)
-    observed = np.log(by_start[6.0] / by_start[4.0]) / 2.0
+    # before the onset the band holds the road's ringing, a few hundredths of a rad/s
+    assert max(by_start[a] for a in (0.5, 1.0, 1.5)) < 0.05  # rad/s
+    # inside the unstable interval it grows out of it, by more than an order in 2 s
+    assert by_start[4.5] > 15.0 * max(by_start[2.5], by_start[3.0])
+    # at the rate the linear model predicts: the slope of the log amplitude over 2.5-4 s
+    # (before it nears the limit cycle) is the mean real part there (the waypoints 2.55,
+    # 3.1 and 3.65 s); the road's forcing keeps single windows off the exponential
+    span = [2.5, 3.0, 3.5, 4.0]
+    observed = np.polyfit(span, np.log([by_start[a] for a in span]), 1)[0]
     times, real = setup["waypoint_times_s"], prediction["waypoint_real_part_per_s"]
-    predicted = np.mean([r for w, r in zip(times, real, strict=True) if 4.0 <= w <= 6.0])
-    assert observed == pytest.approx(predicted, abs=0.25)
+    predicted = np.mean([r for w, r in zip(times, real, strict=True) if 2.5 <= w <= 4.0])
+    assert observed == pytest.approx(predicted, abs=0.3)
 
 
 def test_chatter_settles_into_a_bounded_limit_cycle_with_the_tyre_leaving_the_ground(chatter):
@@ -132,7 +132,7 @@ def test_chatter_settles_into_a_bounded_limit_cycle_with_the_tyre_leaving_the_gr
     assert 0.1 < airborne < 0.6
 
 
-def test_stable_setup_shows_no_growth_and_decays_at_the_predicted_rate(stable, chatter):
+def test_stable_setup_rings_under_the_road_and_shows_no_growth(stable, chatter):
     t, theta_dot, (_, load), setup = stable
     assert setup["parameters"]["changes"] == {"c_s": 1000.0}
     prediction = setup["prediction"]
@@ -141,11 +141,25 @@ def test_stable_setup_shows_no_growth_and_decays_at_the_predicted_rate(stable, c
     assert prediction["max_real_part_per_s"] < 0.0
     starts, rms = _band_rms(t, theta_dot, 500.0)
     _, chatter_rms = _band_rms(*chatter[:2], 500.0)
-    assert np.max(rms) < 1e-3 < 1e-3 * np.max(chatter_rms)
-    # the corner at 7.5 s (the deceleration stops) kicks the driveline; the kick decays at
-    # the real part of the corner, -0.42 1/s
-    after = rms[(starts >= 8.0) & (starts <= 10.5)]
-    assert all(b < a for a, b in itertools.pairwise(after))
-    decay = np.log(after[-1] / after[0]) / (10.5 - 8.0)
-    assert decay == pytest.approx(prediction["max_real_part_per_s"], abs=0.1)
+    # the road's ringing: up to about 0.2 rad/s, a tenth of the chatter's limit cycle, and
+    # never growing into it (the last seconds no stronger than the corner's first)
+    assert np.max(rms) < 0.3 < 0.2 * np.max(chatter_rms)
+    corner = rms[starts >= 7.5]
+    assert np.max(corner[-4:]) < 2.0 * np.max(corner[:4])
     assert np.all(load > 60.0)  # the tyre never leaves the ground
+
+
+@pytest.mark.parametrize("name", SESSIONS)
+def test_the_road_keeps_the_driveline_ringing_above_the_sensor_noise(name):
+    """What bags/README.md's table gives: validation.bag_ringing's figures, per bag."""
+    from validation.bag_ringing import ringing
+
+    rows = {r["signal"]: r for r in ringing(BAGS / name)}
+    for signal, least_ratio in (("wheel speed", 2.0), ("swingarm angle", 3.0), ("Fz", 5.0)):
+        r = rows[signal]
+        assert r["least"] > least_ratio * r["noise"], (signal, r["least"], r["noise"])
+        assert r["median"] > 8.0 * r["noise"], (signal, r["median"], r["noise"])
+    setup = yaml.safe_load(yaml.safe_load((BAGS / name / "metadata.yaml").read_text())
+                           ["rosbag2_bagfile_information"]["custom_data"]
+                           ["chatter_monitor.setup"])
+    assert setup["road"]["gd_n0"] == pytest.approx(4e-8)
