@@ -23,9 +23,11 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CHANNELS",
+    "FILTERS",
     "REQUIRED_CHANNELS",
     "Estimate",
     "EstimatorSettings",
+    "FilterDesign",
     "LowPass",
     "OperatingPointEstimator",
 ]
@@ -36,6 +38,7 @@ REQUIRED_CHANNELS = ("speed", "roll", "swingarm_angle", "fx", "fy", "fz")
 """Those without which there is no operating point."""
 
 _VECTOR_RUN = 16  # samples at one step from which a stretch goes through lfilter
+_LONGEST = 150.0  # time constants beyond which a step is as long (e^-150: no memory left)
 _SETTLED = 0.01  # the part of a step still to come when a filter counts as settled
 
 
@@ -48,58 +51,266 @@ _SCALE_FLOOR = {"speed": 10.0, "roll": 0.1, "yaw_rate": 0.1, "swingarm_angle": 0
                 "fx": 100.0, "fy": 100.0, "fz": 100.0, "wheel_speed": 30.0}
 
 
+FILTERS = ("chebyshev2", "butterworth")
+"""The low-pass designs :class:`LowPass` runs (``estimator.filter``)."""
+
+
 @dataclass(frozen=True)
 class EstimatorSettings:
     """Filter and quasistatic-check settings."""
 
-    cutoff_hz: float = 2.0
-    order: int = 4
+    cutoff_hz: float = 17.0
+    """chebyshev2: the stopband's lower edge, from which the rejection is at least
+    ``stopband_db``; butterworth: the -3 dB corner (Hz)"""
+    order: int = 5
+    """the low-pass's order: order // 2 second-order sections, and a first-order one if odd"""
     quasistatic_horizon: float = 0.5
     quasistatic_tolerance: float = 0.2
-    """the ``estimator.*`` parameters above (docs/node.md); s, Hz"""
+    """the ``estimator.*`` parameters above (docs/node.md); s"""
     reset_after_jump_back: float = 1.0
     """a stamp this much older than the channel's last one restarts the estimator (s)"""
     settle_time: float = 0.0
     """time a (re)started channel needs to settle (s); 0: the filters' own (:attr:`settle_s`)"""
+    filter: str = "chebyshev2"
+    """the design, one of FILTERS (docs/operating_point.md)"""
+    stopband_db: float = 62.0
+    """chebyshev2: the rejection from ``cutoff_hz`` on (dB)"""
+
+    def __post_init__(self) -> None:
+        if self.filter not in FILTERS:
+            raise ValueError(f"estimator filter {self.filter!r}: expected one of "
+                             f"{', '.join(FILTERS)}")
+        if self.order < 1 or self.cutoff_hz <= 0.0 or self.stopband_db <= 0.0:
+            raise ValueError(f"estimator filter: order {self.order}, cutoff "
+                             f"{self.cutoff_hz} Hz, stopband {self.stopband_db} dB; need "
+                             f"order >= 1 and a positive cutoff and stopband")
+
+    @property
+    def design(self) -> FilterDesign:
+        """The continuous-time low-pass these settings name (cached per settings)."""
+        return filter_design(self.filter, self.order, self.cutoff_hz, self.stopband_db)
+
+    @property
+    def delay_s(self) -> float:
+        """The filter's group delay at low frequency (s): how far the estimate lags a ramp."""
+        return self.design.delay_s
 
     @property
     def settle_s(self) -> float:
         """The time a channel's filters need after a (re)start (s).
 
-        Else the time ``order + 1`` equal sections take to follow a step to within 1 %:
-        Q(order + 1, t / tau) = 0.01 (their step response is 1 - Q(n, t / tau)).
+        Else the time the filter's step response takes to stay within 1 % of the step
+        (:attr:`FilterDesign.settle_s`) plus the rate section's, the slope's own time
+        constant (the delay) times ln 100.
         """
         if self.settle_time > 0.0:
             return self.settle_time
-        from scipy.special import gammainccinv
+        return self.design.settle_s + self.delay_s * math.log(1.0 / _SETTLED)
 
-        tau = 1.0 / (2.0 * math.pi * self.cutoff_hz)
-        return float(gammainccinv(self.order + 1, _SETTLED)) * tau
+
+@dataclass(frozen=True)
+class Section:
+    """One section of the continuous low-pass, unit gain at DC, and its exact discretisation.
+
+    H(s) = D + (c1 s + c0) / (s^2 + a1 s + a0) (second order) or 1 / (tau s + 1) (first).
+    """
+
+    a1: float
+    a0: float
+    c1: float
+    c0: float
+    d: float
+    tau: float = 0.0
+    """first order: the time constant (s); 0 for a second-order section"""
+
+    @property
+    def first_order(self) -> bool:
+        """Whether this is the odd order's real-pole section."""
+        return self.tau > 0.0
+
+    def discrete(self, dt: float) -> tuple[float, ...]:
+        """(b0, b1, b2, a1, a2, m00, m01, m10, m11, i00, i01, i10, i11) for a step of dt (s).
+
+        The section's state x'= A x + B u with the input held at the new sample over the
+        step, x_k = Phi x_{k-1} + Gamma u_k, exactly (Phi = e^{A dt} in closed form); its
+        transfer function b / a for ``lfilter``'s direct form II transposed, whose state z
+        is M x (M rows C Phi and -a2 C) and x = M^-1 z, so that a state carries across a
+        change of step. A step of more than ``_LONGEST`` time constants is taken as that
+        many (what the state remembers of the time before is then e^-150 of it).
+        """
+        if self.first_order:
+            dt = min(dt, _LONGEST * self.tau)
+            c = math.exp(-dt / self.tau)
+            return (1.0 - c, 0.0, 0.0, -c, 0.0, c, 0.0, 0.0, 0.0, 1.0 / c, 0.0, 0.0, 0.0)
+        a1, a0 = self.a1, self.a0
+        sigma = -0.5 * a1  # the poles sigma +- i nu (a complex pair: a1^2 < 4 a0)
+        nu = math.sqrt(a0 - sigma * sigma)
+        dt = min(dt, -_LONGEST / sigma)
+        e = math.exp(sigma * dt)
+        cos, sin = e * math.cos(nu * dt), e * math.sin(nu * dt) / nu
+        # Phi = e^{sigma dt} (cos(nu dt) I + sin(nu dt) / nu (A - sigma I)), A = [[0, 1],
+        # [-a0, -a1]] (controllable canonical form, B = (0, 1), C = (c0, c1))
+        p00, p01 = cos - sigma * sin, sin
+        p10, p11 = -a0 * sin, cos + (-a1 - sigma) * sin
+        # Gamma = A^-1 (Phi - I) B, A^-1 = [[-a1 / a0, -1 / a0], [1, 0]]
+        g0 = (-a1 * p01 - (p11 - 1.0)) / a0
+        g1 = p01
+        c0, c1, d = self.c0, self.c1, self.d
+        cp0, cp1 = c0 * p00 + c1 * p10, c0 * p01 + c1 * p11  # C Phi
+        cg, cpg = c0 * g0 + c1 * g1, cp0 * g0 + cp1 * g1  # C Gamma, C Phi Gamma
+        da1, da2 = -(p00 + p11), p00 * p11 - p01 * p10
+        b0 = d + cg
+        b1 = da1 * b0 + cpg
+        b2 = d * da2
+        m00, m01, m10, m11 = cp0, cp1, -da2 * c0, -da2 * c1
+        det = m00 * m11 - m01 * m10
+        return (b0, b1, b2, da1, da2, m00, m01, m10, m11,
+                m11 / det, -m01 / det, -m10 / det, m00 / det)
+
+
+@dataclass(frozen=True, eq=False)
+class FilterDesign:
+    """A continuous-time low-pass as sections, with its delay and settling time."""
+
+    sections: tuple[Section, ...]
+    delay_s: float
+    """group delay at zero frequency (s)"""
+    settle_s: float
+    """time the step response needs to stay within 1 % of the step (s)"""
+
+
+_DESIGNS: dict[tuple[str, int, float, float], FilterDesign] = {}
+
+
+def filter_design(kind: str, order: int, cutoff_hz: float, stopband_db: float
+                  ) -> FilterDesign:
+    """The analog low-pass (scipy.signal's design), as sections of unit DC gain; cached."""
+    key = (kind, order, cutoff_hz, stopband_db)
+    if key in _DESIGNS:
+        return _DESIGNS[key]
+    from scipy import signal
+
+    w = 2.0 * math.pi * cutoff_hz
+    if kind == "butterworth":
+        zeros, poles, _ = signal.butter(order, w, analog=True, output="zpk")
+    else:
+        zeros, poles, _ = signal.cheby2(order, stopband_db, w, analog=True, output="zpk")
+    upper = sorted((p for p in poles if p.imag > 0.0), key=lambda p: abs(p))
+    zero_pairs = sorted((z for z in zeros if z.imag > 0.0), key=lambda z: abs(z))
+    sections = []
+    for i, p in enumerate(upper):
+        a1, a0 = -2.0 * p.real, abs(p) ** 2
+        if i < len(zero_pairs):  # K (s^2 + mu^2) / (s^2 + a1 s + a0), K mu^2 = a0
+            mu2 = abs(zero_pairs[i]) ** 2
+            k = a0 / mu2
+            sections.append(Section(a1, a0, -k * a1, k * (mu2 - a0), k))
+        else:
+            sections.append(Section(a1, a0, 0.0, a0, 0.0))
+    real = [p for p in poles if p.imag == 0.0]
+    sections += [Section(0.0, 0.0, 0.0, 0.0, 0.0, tau=-1.0 / p.real) for p in real]
+    # the group delay at 0: sum over poles of Re(-1/p), less the zeros' (on the axis: none)
+    delay = float(sum((-1.0 / p).real for p in poles) - sum((-1.0 / z).real for z in zeros))
+    t = np.linspace(0.0, 40.0 * max(delay, 1.0 / w), 40001)
+    _, step = signal.step(signal.ZerosPolesGain(zeros, poles, _unit_gain(zeros, poles)), T=t)
+    outside = np.flatnonzero(np.abs(step - 1.0) > _SETTLED)
+    settle = float(t[outside[-1] + 1]) if outside.size else 0.0
+    _DESIGNS[key] = FilterDesign(tuple(sections), delay, settle)
+    return _DESIGNS[key]
+
+
+def _unit_gain(zeros: NDArray, poles: NDArray) -> float:
+    """The gain that makes a zero-pole design's DC gain 1."""
+    return float(np.real(np.prod(-poles) / np.prod(-zeros))) if len(zeros) else float(
+        np.real(np.prod(-poles)))
+
+
+_Step = tuple[list[tuple[float, float, float, float, float]],
+              list[tuple[float, float, float, float]], list[tuple[float, float, float, float]],
+              float, float]
+"""Per section (b0, b1, b2, a1, a2), M and M^-1 (row by row), and the rate section's gains."""
+_STEPS: dict[tuple[FilterDesign, int], _Step] = {}
+_MAX_STEPS = 512  # steps remembered (the channels of one message share theirs)
+_STEP_GRID_NS = 1000
+"""The sections are discretised for the step to the microsecond: stamps that jitter by a few
+microseconds (a sender's clock) reuse a few coefficient sets instead of a new one a sample"""
+
+
+def _step(design: FilterDesign, dt_ns: int) -> _Step:
+    """The coefficients of every section of ``design`` for a step of dt_ns, cached."""
+    key = (design, dt_ns)
+    found = _STEPS.get(key)
+    if found is not None:
+        return found
+    dt = dt_ns * 1e-9
+    sections = [sec.discrete(dt) for sec in design.sections]
+    rc = math.exp(-dt / design.delay_s)
+    if len(_STEPS) >= _MAX_STEPS:
+        _STEPS.clear()
+    out: _Step = ([c[:5] for c in sections], [c[5:9] for c in sections],  # type: ignore[misc]
+                  [c[9:] for c in sections], 1.0 - rc, rc)
+    _STEPS[key] = out
+    return out
 
 
 class LowPass:
-    """A cascade of first-order low-pass sections on time-stamped samples, and its rate.
+    """A low-pass of second-order (and one first-order) sections on time-stamped samples.
 
-    Each section is y = a x + (1 - a) y_prev, a = 1 - exp(-dt / tau); the rate is one more
-    section on the output's slope. Stretches at one step go through ``lfilter``, whose
-    arithmetic is the sample loop's bit for bit.
+    Each section is discretised exactly for the sample's own step (the input held at the new
+    sample, :meth:`Section.discrete`) and runs in direct form II transposed: y = z0 + b0 x,
+    z0 = z1 + x b1 - y a1, z1 = x b2 - y a2, ``lfilter``'s arithmetic, so that stretches at one
+    step go through ``lfilter`` bit for bit. When the step changes, each state is carried
+    over as the section's continuous state (x = M^-1 z, then z = M' x). The rate is one
+    first-order section more, of the filter's delay, on the output's slope.
     """
 
-    def __init__(self, cutoff_hz: float, order: int) -> None:
-        self._tau = 1.0 / (2.0 * math.pi * cutoff_hz)
-        self._order = order
-        self._stages: list[float] | None = None
+    def __init__(self, settings: EstimatorSettings) -> None:
+        self._design = settings.design
+        self._states: list[list[float]] | None = None  # per section (z0, z1)
+        self._step: _Step | None = None  # what the states are for (None: continuous)
+        self._step_ns = -1  # its step, on the microsecond grid
+        self._raw_step_ns = -1  # the last sample's own step
+        self._value = 0.0
         self.last_ns: int | None = None
         self.rate = 0.0  # d(output)/dt (unit/s)
 
     @property
     def value(self) -> float | None:
         """The filtered value, None before the first sample."""
-        return None if self._stages is None else self._stages[-1]
+        return None if self._states is None else self._value
 
     def reset(self) -> None:
         """Forget everything."""
-        self._stages, self.last_ns, self.rate = None, None, 0.0
+        self._states, self.last_ns, self.rate = None, None, 0.0
+        self._step, self._step_ns, self._raw_step_ns = None, -1, -1
+
+    def _start(self, x0: float) -> None:
+        """Start settled on ``x0``: each section's continuous state at rest under it."""
+        # x = -A^-1 B x0: (x0 / a0, 0), or x0 for the first-order section
+        self._states = [[x0, 0.0] if sec.first_order else [x0 / sec.a0, 0.0]
+                        for sec in self._design.sections]
+        self._value, self._step, self._step_ns, self._raw_step_ns = x0, None, -1, -1
+
+    def _use_step(self, raw_ns: int) -> _Step:
+        """The coefficients for a step of raw_ns, the states carried over to them."""
+        self._raw_step_ns = raw_ns
+        # on the microsecond grid, and at least one step of it (M is singular at 0)
+        dt_ns = max((raw_ns + _STEP_GRID_NS // 2) // _STEP_GRID_NS, 1) * _STEP_GRID_NS
+        if dt_ns == self._step_ns:
+            assert self._step is not None
+            return self._step
+        states = self._states
+        assert states is not None
+        old, new = self._step, _step(self._design, dt_ns)
+        to_x = None if old is None else old[2]
+        for k, state in enumerate(states):
+            z0, z1 = state
+            if to_x is not None:  # z -> the continuous state x
+                i00, i01, i10, i11 = to_x[k]
+                z0, z1 = i00 * z0 + i01 * z1, i10 * z0 + i11 * z1
+            m00, m01, m10, m11 = new[1][k]  # x -> z for the new step
+            state[0], state[1] = m00 * z0 + m01 * z1, m10 * z0 + m11 * z1
+        self._step, self._step_ns = new, dt_ns
+        return new
 
     def update_run(self, stamps_ns: Sequence[int] | NDArray, xs: Sequence[float] | NDArray
                    ) -> tuple[NDArray, NDArray]:
@@ -107,10 +318,10 @@ class LowPass:
         n = len(stamps_ns)
         values, rates = np.empty(n), np.empty(n)
         start = 0
-        if self._stages is None or self.last_ns is None:
-            self._stages = [float(xs[0])] * self._order  # start settled on the first sample
+        if self._states is None or self.last_ns is None:
+            self._start(float(xs[0]))  # start settled on the first sample
             self.last_ns = int(stamps_ns[0])
-            values[0], rates[0] = self._stages[-1], self.rate
+            values[0], rates[0] = self._value, self.rate
             start = 1
         if n - start < _VECTOR_RUN:
             self._loop(_as_list(stamps_ns[start:]), _as_list(xs[start:]), values[start:],
@@ -125,48 +336,53 @@ class LowPass:
             if b - a < _VECTOR_RUN:
                 self._loop(t[a:b].tolist(), x[a:b].tolist(), values[a:b], rates[a:b])
             else:
-                self._stretch(int(steps[a]) * 1e-9, x[a:b], values[a:b], rates[a:b])
+                self._stretch(int(steps[a]), x[a:b], values[a:b], rates[a:b])
                 self.last_ns = int(t[b - 1])
         return values, rates
 
-    def _gain(self, dt: float) -> tuple[float, float]:
-        a = 1.0 - math.exp(-dt / self._tau)
-        return a, 1.0 - a
-
     def _loop(self, stamps_ns: list[int], xs: list[float], values: NDArray,
               rates: NDArray) -> None:
-        stages, order = self._stages, self._order
-        assert stages is not None
+        states = self._states
+        assert states is not None
         assert self.last_ns is not None
-        last, rate, last_dt, a, c = self.last_ns, self.rate, math.nan, 0.0, 1.0
+        last, rate, previous = self.last_ns, self.rate, self._value
+        step_ns, coefficients, ra, rc = -1, [], 0.0, 1.0
+        if self._step is not None:
+            step_ns = self._raw_step_ns
+            coefficients, _, _, ra, rc = self._step
         for k, stamp_ns in enumerate(stamps_ns):
-            dt = (stamp_ns - last) * 1e-9
+            dt_ns = stamp_ns - last
             last = stamp_ns
-            if dt != last_dt:  # sensors sample at fixed rates: the same dt, the same gain
-                (a, c), last_dt = self._gain(dt), dt
-            previous = stages[-1]
-            value = xs[k]
-            for i in range(order):
-                stages[i] = value = a * value + c * stages[i]
-            rate = a * ((value - previous) / dt) + c * rate
-            values[k], rates[k] = value, rate
-        self.last_ns, self.rate = last, rate
+            if dt_ns != step_ns:  # sensors sample at fixed rates: the same dt, the same gains
+                coefficients, _, _, ra, rc = self._use_step(dt_ns)
+                step_ns = dt_ns
+            y = xs[k]
+            for state, (b0, b1, b2, a1, a2) in zip(states, coefficients, strict=True):
+                u = y
+                y = state[0] + b0 * u
+                state[0] = state[1] + u * b1 - y * a1
+                state[1] = u * b2 - y * a2
+            rate = ra * ((y - previous) / (dt_ns * 1e-9)) + rc * rate
+            values[k], rates[k] = y, rate
+            previous = y
+        self.last_ns, self.rate, self._value = last, rate, previous
 
-    def _stretch(self, dt: float, xs: NDArray, values: NDArray, rates: NDArray) -> None:
-        """Samples at one step ``dt`` (s), each section through ``lfilter``."""
+    def _stretch(self, dt_ns: int, xs: NDArray, values: NDArray, rates: NDArray) -> None:
+        """Samples at one step ``dt_ns``, each section through ``lfilter``."""
         from scipy.signal import lfilter
 
-        stages = self._stages
-        assert stages is not None
-        a, c = self._gain(dt)
-        previous = stages[-1]
+        states = self._states
+        assert states is not None
+        coefficients, _, _, ra, rc = self._use_step(dt_ns)
+        previous = self._value
         y = xs
-        for i in range(self._order):
-            y = lfilter([a], [1.0, -c], y, zi=[c * stages[i]])[0]
-            stages[i] = float(y[-1])
-        slope = np.diff(y, prepend=previous) / dt
-        r = lfilter([a], [1.0, -c], slope, zi=[c * self.rate])[0]
+        for state, (b0, b1, b2, a1, a2) in zip(states, coefficients, strict=True):
+            y, zf = lfilter([b0, b1, b2], [1.0, a1, a2], y, zi=state)
+            state[0], state[1] = float(zf[0]), float(zf[1])
+        slope = np.diff(y, prepend=previous) / (dt_ns * 1e-9)
+        r = lfilter([ra], [1.0, -rc], slope, zi=[rc * self.rate])[0]
         self.rate = float(r[-1])
+        self._value = float(y[-1])
         values[:] = y
         rates[:] = r
 
@@ -197,8 +413,7 @@ class OperatingPointEstimator:
 
     def __init__(self, settings: EstimatorSettings | None = None) -> None:
         self.settings = settings or EstimatorSettings()
-        self._filters = {c: LowPass(self.settings.cutoff_hz, self.settings.order)
-                         for c in CHANNELS}
+        self._filters = {c: LowPass(self.settings) for c in CHANNELS}
         self.rejected_out_of_order = 0
         self.resets = 0  # time went back
         self.gap_restarts = 0  # a channel restarted after a gap

@@ -14,7 +14,7 @@ from typing import Any
 
 import yaml
 
-from chatter_monitor.estimator import EstimatorSettings
+from chatter_monitor.estimator import FILTERS, EstimatorSettings
 from chatter_monitor.health import Thresholds
 from chatter_monitor.input_gate import DEFAULT_LIMITS, GateSettings, Limits
 from msg_adapters import ROLES
@@ -162,9 +162,18 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   "events or single_threaded",
                   choices=EXECUTOR_CHOICES),
     *_inputs(),
-    ParameterSpec("estimator.cutoff_hz", 2.0,
-                  "corner of each low-pass section that keeps the slow part (Hz)", 0.05, 8.0),
-    ParameterSpec("estimator.order", 4, "number of low-pass sections", 1, 8),
+    ParameterSpec("estimator.filter", "chebyshev2",
+                  "the low-pass that keeps the slow part: chebyshev2 (inverse Chebyshev: flat "
+                  "passband, at least stopband_db from cutoff_hz on) or butterworth",
+                  choices=FILTERS),
+    ParameterSpec("estimator.cutoff_hz", 17.0,
+                  "chebyshev2: the stopband's lower edge; butterworth: the -3 dB corner (Hz)",
+                  0.05, 100.0),
+    ParameterSpec("estimator.order", 5,
+                  "the low-pass's order (order // 2 second-order sections, one first-order "
+                  "section more if odd)", 1, 12),
+    ParameterSpec("estimator.stopband_db", 62.0,
+                  "chebyshev2: the rejection from cutoff_hz on (dB)", 10.0, 120.0),
     ParameterSpec("estimator.quasistatic_horizon", 0.5,
                   "time over which the operating point must stay nearly constant (s)",
                   0.05, 10.0),

@@ -37,8 +37,10 @@
         timeout: 0.5  # the wheel_speed input is STALE when older than this (s)
         joint: "rear_wheel"  # JointState joint whose velocity is the rear wheel's spin (rad/s)
     estimator:
-      cutoff_hz: 2.0  # corner of each low-pass section that keeps the slow part (Hz)
-      order: 4  # number of low-pass sections
+      filter: chebyshev2  # the low-pass that keeps the slow part: chebyshev2 (inverse Chebyshev: flat passband, at least stopband_db from cutoff_hz on) or butterworth
+      cutoff_hz: 17.0  # chebyshev2: the stopband's lower edge; butterworth: the -3 dB corner (Hz)
+      order: 5  # the low-pass's order (order // 2 second-order sections, one first-order section more if odd)
+      stopband_db: 62.0  # chebyshev2: the rejection from cutoff_hz on (dB)
       quasistatic_horizon: 0.5  # time over which the operating point must stay nearly constant (s)
       quasistatic_tolerance: 0.2  # largest relative change over the horizon still quasistatic
       settle_time: 0.0  # a gap longer than this in an input restarts its filters, and the cycles are settling for as long after (s); 0: from cutoff and order

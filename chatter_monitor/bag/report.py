@@ -281,8 +281,7 @@ def summarise(run: SessionRun, observed: ObservedChatter,
     onset_obs = observed.onset_s
     lead = None if onset_pred is None or onset_obs is None else onset_obs - onset_pred
     statuses = Counter(run.column("status").tolist()) if run.rows else Counter()
-    est = run.settings.config.estimator  # its low-frequency group delay: order sections of tau
-    delay = est.order / (2.0 * math.pi * est.cutoff_hz)
+    delay = run.settings.config.estimator.delay_s  # the low-pass's low-frequency group delay
     return {
         "summary_version": SUMMARY_VERSION,
         "bag": {"path": str(info.path), "name": info.name, "storage": info.storage,

@@ -1,7 +1,7 @@
 """The bundled sessions analysed offline: what the model predicts against what the data show.
 
 Tolerances of the estimated operating point against the ground truth, compared with the
-truth the estimator's low-pass delay earlier (4 sections of 2 Hz: 0.32 s), RMS over each
+truth the estimator's low-pass delay earlier (its low-frequency group delay, 0.069 s), RMS over each
 session from 1 s after the first estimate (docs/offline_analysis.md):
 """
 
@@ -9,6 +9,8 @@ import json
 
 import pytest
 from rosbags.highlevel import AnyReader
+
+from chatter_monitor.estimator import EstimatorSettings
 
 TOLERANCE_RMS = {"speed": 0.25, "roll": 0.01, "swingarm_angle": 0.002, "yaw_rate": 0.005,
                  "fx": 10.0, "fy": 10.0, "fz": 10.0}
@@ -51,7 +53,7 @@ def test_on_the_stable_sessions_nothing_is_predicted_and_nothing_observed(bundle
 def test_the_estimated_operating_point_follows_the_ground_truth(bundled_reports, name):
     s = summary(bundled_reports, name)
     errors = s["ground_truth"]["errors_delay_compensated"]
-    assert errors["delay_s"] == pytest.approx(0.318, abs=0.001)
+    assert errors["delay_s"] == pytest.approx(EstimatorSettings().delay_s, abs=1e-6)
     assert errors["cycles_compared"] > 200
     for field, tol in TOLERANCE_RMS.items():
         assert errors["fields"][field]["rms"] < tol, (field, errors["fields"][field])

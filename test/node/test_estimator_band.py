@@ -60,11 +60,14 @@ def test_the_chatter_band_does_not_leak_into_the_operating_point(op, params, rat
     estimates = run(OperatingPointEstimator(), t, samples)
     for c in CHANNELS:
         worst = max(abs(getattr(e.op, c) - getattr(op, c)) for e in estimates)
-        assert worst < 1e-3 * AMPLITUDE[c], c  # > 60 dB down (4 sections at 2 Hz: ~78 dB)
+        # > 40 dB down (the defaults: >= 47 dB at 100 Hz, >= 58 dB at 500 Hz and above, for a
+        # peak of up to twice the amplitude: the five tones in phase)
+        assert worst < 1e-2 * AMPLITUDE[c], c
     assert all(e.quasistatic for e in estimates)
     exact, got = analyse(op, params).modes.driveline, analyse(estimates[-1].op, params)
     assert got.modes.driveline.frequency_hz == pytest.approx(exact.frequency_hz, abs=1e-4)
-    assert got.modes.driveline.real_part == pytest.approx(exact.real_part, abs=2e-3)
+    # what leaks of the 20 N fx swing (a 1 N swing moves it by about 0.05 1/s): <= 0.01 1/s
+    assert got.modes.driveline.real_part == pytest.approx(exact.real_part, abs=1e-2)
 
 
 def test_broadband_noise_is_cut_to_a_small_fraction(op):
@@ -73,7 +76,9 @@ def test_broadband_noise_is_cut_to_a_small_fraction(op):
     estimates = run(OperatingPointEstimator(), t, samples)
     for c in CHANNELS:
         worst = max(abs(getattr(e.op, c) - getattr(op, c)) for e in estimates)
-        assert worst < 0.25 * noise * AMPLITUDE[c], c  # what is left is the noise below 2 Hz
+        # what is left is the noise below the passband's edge (~10 Hz of the 500 Hz Nyquist
+        # band: a seventh of its sd), at its peak over 2.5 s
+        assert worst < 0.5 * noise * AMPLITUDE[c], c
 
 
 def test_without_filtering_the_same_oscillation_would_flip_the_verdict(op, params):

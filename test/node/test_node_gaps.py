@@ -44,7 +44,7 @@ def test_an_input_silent_for_longer_than_the_settling_time_restarts_and_settles(
     first = _first(ros, lambda d: d.values.get("cycle status") == "settling", 0,
                    "the session start settling", timeout=DISCOVERY_TIMEOUT_S)
     assert first.level == WARN
-    assert "started: its filters need 0.92 s of data to settle" in first.values["cycle reason"]
+    assert "started: its filters need 0.64 s of data to settle" in first.values["cycle reason"]
     assert math.isnan(first.number("speed margin (m/s)"))
     ros.wait_for_level(OK, timeout=DISCOVERY_TIMEOUT_S)
 

@@ -1,10 +1,10 @@
 """Gaps in the estimator's inputs: a gap longer than the settling time restarts the channel,
 and the estimate is ``settling`` until the (re)started channels have had that long.
 
-The settling time is re-derived here from the step response of a cascade of first-order
-sections (the Erlang distribution's CDF, summed term by term), and checked on the estimator's
-own filter; the gaps are of random length at random places (hypothesis), on the sample path
-and on the run path the bag analysis feeds in bulk.
+The settling time is re-derived here from scipy's step response of the analog design and the
+rate section's exponential, and checked on the estimator's own filter; the gaps are of random
+length at random places (hypothesis), on the sample path and on the run path the bag analysis
+feeds in bulk.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from scipy import signal
 
 from chatter_monitor.estimator import (
     CHANNELS,
@@ -33,29 +34,53 @@ OP = {"speed": 40.0, "roll": 0.3, "yaw_rate": 0.07, "swingarm_angle": 0.2,
       "fx": -300.0, "fy": 400.0, "fz": -1200.0}
 
 
-def _erlang_cdf(n: int, x: float) -> float:
-    """P(n sections' step response has arrived) at x = t / tau: 1 - e^-x sum_k<n x^k / k!."""
-    return 1.0 - math.exp(-x) * sum(x ** k / math.factorial(k) for k in range(n))
+def _step_settling(kind: str, order: int, cutoff_hz: float, stopband_db: float) -> float:
+    """When the analog design's step response stays within 1 %, by scipy's own step."""
+    w = 2 * math.pi * cutoff_hz
+    if kind == "butterworth":
+        b, a = signal.butter(order, w, analog=True)
+    else:
+        b, a = signal.cheby2(order, stopband_db, w, analog=True)
+    t = np.linspace(0.0, 3.0, 300_001)
+    _, y = signal.step((b / np.polyval(b, 0.0) * np.polyval(a, 0.0), a), T=t)
+    return float(t[np.flatnonzero(np.abs(y - 1.0) > 0.01)[-1] + 1])
 
 
-@pytest.mark.parametrize(("cutoff_hz", "order"), [(2.0, 4), (0.5, 1), (5.0, 8), (1.3, 3)])
-def test_the_settling_time_is_where_one_more_section_than_the_order_is_within_1_percent(
-        cutoff_hz, order):
-    settle = EstimatorSettings(cutoff_hz=cutoff_hz, order=order).settle_s
-    tau = 1.0 / (2.0 * math.pi * cutoff_hz)
-    assert _erlang_cdf(order + 1, settle / tau) == pytest.approx(0.99, abs=1e-9)
-    # the estimator's own cascade, from a restart on 0 and then a unit step at 1 kHz: within
-    # 1 % by then (its order sections are faster than order + 1), not at half the time
-    lp = LowPass(cutoff_hz, order)
-    t = np.arange(0, round(settle * 1e3) + 1) * 1_000_000
+def _delay(settings: EstimatorSettings) -> float:
+    """The low-pass's group delay near 0 Hz, from the analog design's phase."""
+    w = 2 * math.pi * settings.cutoff_hz
+    if settings.filter == "butterworth":
+        b, a = signal.butter(settings.order, w, analog=True)
+    else:
+        b, a = signal.cheby2(settings.order, settings.stopband_db, w, analog=True)
+    _, h = signal.freqs(b, a, worN=[0.01, 0.02])
+    return float(-(np.angle(h[1]) - np.angle(h[0])) / 0.01)
+
+
+@pytest.mark.parametrize(("kind", "cutoff_hz", "order", "stopband_db"), [
+    ("chebyshev2", 17.0, 5, 62.0), ("chebyshev2", 15.0, 4, 50.0), ("butterworth", 5.0, 4, 0.0),
+    ("butterworth", 6.0, 5, 0.0), ("butterworth", 2.0, 1, 0.0)])
+def test_the_settling_time_is_the_filters_step_response_and_the_rates_section(
+        kind, cutoff_hz, order, stopband_db):
+    kwargs = {"stopband_db": stopband_db} if stopband_db else {}
+    settings = EstimatorSettings(filter=kind, cutoff_hz=cutoff_hz, order=order, **kwargs)
+    delay = _delay(settings)
+    assert settings.delay_s == pytest.approx(delay, rel=1e-4)
+    value_s = _step_settling(kind, order, cutoff_hz, stopband_db)
+    # the rate's first-order section of the delay's time constant: e^(-t / delay) = 0.01
+    assert settings.settle_s == pytest.approx(value_s + delay * math.log(100.0), abs=2e-4)
+    # the estimator's own filter, from a restart on 0 and then a unit step at 1 kHz: within
+    # 1 % by the step response's settling time, and not within it at half of it
+    lp = LowPass(settings)
+    t = np.arange(0, round(value_s * 1e3) + 30) * 1_000_000
     values, _ = lp.update_run(t, np.r_[0.0, np.ones(t.size - 1)])
-    assert 1.0 - values[-1] < 0.01
-    assert 1.0 - values[t.size // 2] > 0.01
+    assert np.all(np.abs(1.0 - values[round(value_s * 1e3) + 2:]) < 0.01)
+    assert np.any(np.abs(1.0 - values[round(value_s * 500):round(value_s * 1e3) - 2]) > 0.01)
 
 
 def test_an_explicit_settle_time_overrides_the_derived_one():
     assert EstimatorSettings(settle_time=2.5).settle_s == 2.5
-    assert EstimatorSettings().settle_s == pytest.approx(0.923, abs=1e-3)
+    assert EstimatorSettings().settle_s == pytest.approx(0.642, abs=1e-3)
 
 
 def _feed(est: OperatingPointEstimator, stamps: range | list[int], channels=CHANNELS[:7],
@@ -72,7 +97,7 @@ def test_the_session_start_is_settling_until_the_settling_time_has_passed():
     _feed(est, range(T0, T0 + 2 * S, STEP_NS))
     early = est.estimate(T0 + settle_ns - STEP_NS, None)
     assert early.op is not None
-    assert early.settling.endswith("started: its filters need 0.92 s of data to settle")
+    assert early.settling.endswith("started: its filters need 0.64 s of data to settle")
     assert est.estimate(T0 + settle_ns).settling == ""
     assert est.gap_restarts == 0
 
@@ -178,7 +203,7 @@ def test_time_going_back_says_so_while_settling():
 def test_a_settling_estimate_is_a_settling_cycle_with_no_figures(params, region):
     op = region.points[-1]
     analyzer = OnlineAnalyzer(params)
-    why = "fz restarted after a 1.460 s gap: its filters need 0.92 s of data to settle"
+    why = "fz restarted after a 1.460 s gap: its filters need 0.64 s of data to settle"
     base = {"op": op, "ages": dict.fromkeys(REQUIRED_CHANNELS, 0.0), "quasistatic": True,
             "fastest": None, "relative_change": 0.0}
     result = analyzer.cycle(Estimate(**base, settling=why))
