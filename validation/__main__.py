@@ -16,6 +16,8 @@ import validation as package
 DEFAULT_OUT = Path(__file__).resolve().parents[1] / "docs" / "figures"
 #: The modules whose ``main`` prints a table of docs/validation.md, in its order.
 TABLES = ("numbers", "attribution", "crossing_robustness", "swingarm_sign")
+#: Figure modules beyond the ``fig*`` ones.
+FIGURES = ("estimator_response",)  # docs/operating_point.md
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -27,6 +29,9 @@ def main(argv: list[str] | None = None) -> int:
         if info.name.startswith("fig"):
             module = importlib.import_module(f"{package.__name__}.{info.name}")
             print(f"{info.name}: {module.make(out_dir)}")
+    for name in FIGURES:
+        module = importlib.import_module(f"{package.__name__}.{name}")
+        print(f"{name}: {module.make(out_dir)}")
     for name in TABLES:
         if importlib.util.find_spec(f"{package.__name__}.{name}") is not None:
             print()

@@ -134,3 +134,14 @@ def test_a_step_of_a_nanosecond_or_of_many_seconds_keeps_the_filter_finite():
     assert np.all(np.isfinite(values))
     assert np.all(np.isfinite(rates))
     assert np.max(np.abs(values + 132.0)) < 1e-9
+
+
+def test_the_response_figure_is_drawn_from_the_running_filters_coefficients(tmp_path):
+    from validation import __main__ as figures
+    from validation import estimator_response
+
+    assert "estimator_response" in figures.FIGURES
+    assert estimator_response.make(tmp_path).stat().st_size > 10_000
+    # its curve at 100 Hz samples is what the filter does to a sine there
+    h = estimator_response.discrete_response(DEFAULT, 100.0, np.array([19.0]))
+    assert abs(h[0]) == pytest.approx(_gain(DEFAULT, 100.0, 19.0), rel=0.02)
