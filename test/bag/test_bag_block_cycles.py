@@ -4,8 +4,8 @@ Each bag's cycles are run by chatter_monitor.bag.cycle_runner.BlockCycles (the m
 arrays, then the node's state cycle by cycle) and, on the very same estimates, ages and
 counts, by the node's own OnlineAnalyzer and HealthMonitor one cycle at a time: the levels,
 statuses and crossings must be the same at every cycle, the figures the same within 1e-9
-(the critical speed and the margin relative to the critical speed: the node's search stops
-a few 1e-9 m/s from the root).
+(the critical speed and the margin within the searches' tolerance on the root, XTOL: each
+stops within it, on brackets of its own).
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ from chatter_monitor.bag.results import ResultsWriter
 from chatter_monitor.health import HealthMonitor
 from chatter_monitor.inputs import InputDispatcher
 from chatter_monitor.model import MODE_NAMES
+from chatter_monitor.model.critical_speed import XTOL
 from chatter_monitor.online import OnlineAnalyzer
 
 FIGURES = [f"{m}_{q}" for m in MODE_NAMES for q in ("frequency_hz", "damping_ratio",
@@ -87,8 +88,9 @@ def test_the_block_cycles_are_the_node_s_cycles(name, settings, monkeypatch):
         crossings.add(crossing)
         for field, want in zip(FIGURES, modes, strict=True):
             _assert_close(getattr(row, field), want, abs(want), field)
-        _assert_close(row.critical_speed, crit, abs(crit), "critical_speed")
-        _assert_close(row.speed_margin, margin, abs(crit), "speed_margin")
+        # both searches stop within the refinement's tolerance of the root, XTOL m/s
+        _assert_close(row.critical_speed, crit, XTOL / 1e-9, "critical_speed")
+        _assert_close(row.speed_margin, margin, XTOL / 1e-9, "speed_margin")
         _assert_close(row.chatter_risk, risk, 1.0, "chatter_risk")
     assert "found" in crossings  # the sessions exercise the warm and the full search
     changes = [(c.t_ns, int(c.after)) for c in run.level_changes]

@@ -150,6 +150,31 @@ def test_replace_changes_only_the_named_inputs(params, region):
         dataclasses.replace(inputs, speed=Constant(1.0))
 
 
+def test_a_road_under_the_tyre_deflects_it_by_its_height_and_a_drive_moment_spins_it(
+        params, region):
+    """eq (6) from the road's surface: the road's height h adds h to the tyre's deflection
+    (and -k_z h to F_z); a drive moment on the wheel alone speeds its spin at M / J_why."""
+    eq = analyse(region.points[0], params).equilibrium
+    x0 = equilibrium_state(eq)
+    smooth = SimulationInputs.constant(eq.inputs)
+    h = 1.0e-4
+    road = dataclasses.replace(smooth, road=Constant(h))
+    t = np.arange(0.0, 0.002, DT)
+    a = simulate(x0, (0.0, 0.002), smooth, params, t_eval=t, unilateral=False)
+    b = simulate(x0, (0.0, 0.002), road, params, t_eval=t, unilateral=False)
+    assert b.z[0] == pytest.approx(a.z[0] + h, abs=1e-15)
+    assert b.fz[0] - a.fz[0] == pytest.approx(-params.k_z * h, rel=1e-9)
+    u_smooth, u_road = smooth.at(0.3), road.at(0.3)
+    assert u_road.z_f == pytest.approx(u_smooth.z_f - h, abs=1e-15)
+    assert dataclasses.replace(u_road, z_f=u_smooth.z_f) == u_smooth
+    moment = 2.0
+    driven = dataclasses.replace(smooth, M_drive=Constant(moment))
+    rhs_a = simulate(x0, (0.0, 1e-6), smooth, params, unilateral=False)
+    rhs_b = simulate(x0, (0.0, 1e-6), driven, params, unilateral=False)
+    dv = (rhs_b.x[4, -1] - rhs_a.x[4, -1]) / (rhs_b.t[-1] - rhs_b.t[0])
+    assert dv == pytest.approx(moment / params.J_why, rel=1e-3)
+
+
 def test_piecewise_linear_interpolates_holds_and_knows_its_rate():
     ramp = PiecewiseLinear((1.0, 3.0), (10.0, 14.0))
     assert_allclose([ramp(0.0), ramp(1.0), ramp(2.0), ramp(3.0), ramp(9.0)],
