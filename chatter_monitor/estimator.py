@@ -182,21 +182,37 @@ class FilterDesign:
 _DESIGNS: dict[tuple[str, int, float, float], FilterDesign] = {}
 
 
+def _zeros_poles(kind: str, order: int, w: float, stopband_db: float
+                 ) -> tuple[NDArray, NDArray]:
+    """The analog design's zeros and poles (rad/s), as scipy.signal's butter and cheby2 give.
+
+    Butterworth: the poles on the circle of radius w. Inverse Chebyshev (cheb2ap): the
+    Chebyshev poles of ripple parameter 1 / sqrt(10^(stopband_db / 10) - 1) inverted, and
+    zeros on the imaginary axis, so that the rejection is stopband_db from w on.
+    """
+    m = np.arange(-order + 1, order, 2)
+    if kind == "butterworth":
+        return np.zeros(0, complex), -w * np.exp(1j * np.pi * m / (2 * order))
+    mu = math.asinh(math.sqrt(10.0 ** (0.1 * stopband_db) - 1.0)) / order
+    odd = m[m != 0]  # the middle term of an odd order has no zero
+    zeros = w * np.conj(-1j / np.sin(odd * np.pi / (2.0 * order)))
+    cheb = -np.exp(1j * np.pi * m / (2.0 * order))
+    poles = w / (math.sinh(mu) * cheb.real + 1j * math.cosh(mu) * cheb.imag)
+    return zeros, poles
+
+
 def filter_design(kind: str, order: int, cutoff_hz: float, stopband_db: float
                   ) -> FilterDesign:
-    """The analog low-pass (scipy.signal's design), as sections of unit DC gain; cached."""
+    """The analog low-pass as sections of unit DC gain, its delay and settling; cached.
+
+    No scipy.signal here: the node imports it only where a stretch goes through lfilter.
+    """
     key = (kind, order, cutoff_hz, stopband_db)
     if key in _DESIGNS:
         return _DESIGNS[key]
-    from scipy import signal
-
-    w = 2.0 * math.pi * cutoff_hz
-    if kind == "butterworth":
-        zeros, poles, _ = signal.butter(order, w, analog=True, output="zpk")
-    else:
-        zeros, poles, _ = signal.cheby2(order, stopband_db, w, analog=True, output="zpk")
-    upper = sorted((p for p in poles if p.imag > 0.0), key=lambda p: abs(p))
-    zero_pairs = sorted((z for z in zeros if z.imag > 0.0), key=lambda z: abs(z))
+    zeros, poles = _zeros_poles(kind, order, 2.0 * math.pi * cutoff_hz, stopband_db)
+    upper = sorted((p for p in poles if p.imag > 1e-9 * abs(p)), key=abs)
+    zero_pairs = sorted((z for z in zeros if z.imag > 0.0), key=abs)
     sections = []
     for i, p in enumerate(upper):
         a1, a0 = -2.0 * p.real, abs(p) ** 2
@@ -206,22 +222,21 @@ def filter_design(kind: str, order: int, cutoff_hz: float, stopband_db: float
             sections.append(Section(a1, a0, -k * a1, k * (mu2 - a0), k))
         else:
             sections.append(Section(a1, a0, 0.0, a0, 0.0))
-    real = [p for p in poles if p.imag == 0.0]
+    real = [p for p in poles if abs(p.imag) <= 1e-9 * abs(p)]
     sections += [Section(0.0, 0.0, 0.0, 0.0, 0.0, tau=-1.0 / p.real) for p in real]
     # the group delay at 0: sum over poles of Re(-1/p), less the zeros' (on the axis: none)
     delay = float(sum((-1.0 / p).real for p in poles) - sum((-1.0 / z).real for z in zeros))
-    t = np.linspace(0.0, 40.0 * max(delay, 1.0 / w), 40001)
-    _, step = signal.step(signal.ZerosPolesGain(zeros, poles, _unit_gain(zeros, poles)), T=t)
+    # the step response in modal form: y(t) = H(0) + sum_i (r_i / p_i) e^(p_i t), r_i the
+    # residues of H(s) = K prod(s - z) / prod(s - p) at its (distinct) poles, H(0) = 1
+    gain = np.prod(-poles) / np.prod(-zeros) if zeros.size else np.prod(-poles)
+    residues = np.array([gain * np.prod(p - zeros) / np.prod(p - np.delete(poles, i))
+                         for i, p in enumerate(poles)])
+    t = np.linspace(0.0, 40.0 * max(delay, 1.0 / abs(poles).min()), 40001)
+    step = 1.0 + np.real(np.exp(np.outer(t, poles)) @ (residues / poles))
     outside = np.flatnonzero(np.abs(step - 1.0) > _SETTLED)
     settle = float(t[outside[-1] + 1]) if outside.size else 0.0
     _DESIGNS[key] = FilterDesign(tuple(sections), delay, settle)
     return _DESIGNS[key]
-
-
-def _unit_gain(zeros: NDArray, poles: NDArray) -> float:
-    """The gain that makes a zero-pole design's DC gain 1."""
-    return float(np.real(np.prod(-poles) / np.prod(-zeros))) if len(zeros) else float(
-        np.real(np.prod(-poles)))
 
 
 _Step = tuple[list[tuple[float, float, float, float, float]],

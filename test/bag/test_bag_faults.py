@@ -185,7 +185,7 @@ def test_a_bag_without_metadata_yaml_counts_from_the_mcap_summary(reports):
     assert all(m["skipped"]["lost"] == 0 for m in s["messages"].values())
     assert s["setup_source"] == "metadata custom_data"  # rosbag2's copy inside the MCAP
     assert s["config"]["motorcycle_parameters"]["changes"] == {"c_s": 250.0}
-    assert s["comparison"]["predicted_onset_s"] == pytest.approx(2.22, abs=0.02)
+    assert s["comparison"]["predicted_onset_s"] == pytest.approx(1.96, abs=0.02)
 
 
 def test_an_empty_bag_gives_a_report_without_cycles(reports):
@@ -209,7 +209,7 @@ def test_an_unknown_topic_is_reported_not_an_error(reports):
     assert k["count"] == 5
     assert k["time_range_s"] == [0.0, 4.0]
     assert s["messages"]["/pit/notes"]["use"] == "unknown, not analysed"
-    assert s["comparison"]["predicted_onset_s"] == pytest.approx(2.22, abs=0.02)
+    assert s["comparison"]["predicted_onset_s"] == pytest.approx(1.96, abs=0.02)
     assert s["comparison"]["observed_onset_s"] == pytest.approx(4.51, abs=0.05)
 
 

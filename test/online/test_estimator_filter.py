@@ -145,3 +145,18 @@ def test_the_response_figure_is_drawn_from_the_running_filters_coefficients(tmp_
     # its curve at 100 Hz samples is what the filter does to a sine there
     h = estimator_response.discrete_response(DEFAULT, 100.0, np.array([19.0]))
     assert abs(h[0]) == pytest.approx(_gain(DEFAULT, 100.0, 19.0), rel=0.02)
+
+
+@pytest.mark.parametrize(("kind", "order", "stopband_db"), [
+    ("chebyshev2", 5, 62.0), ("chebyshev2", 4, 50.0), ("butterworth", 4, 0.0),
+    ("butterworth", 3, 0.0)])
+def test_the_design_is_scipys_analog_butter_and_cheby2(kind, order, stopband_db):
+    """The estimator's own zeros and poles (it does not import scipy.signal) are scipy's."""
+    from chatter_monitor.estimator import _zeros_poles
+
+    w = 2 * math.pi * 17.0
+    zeros, poles = _zeros_poles(kind, order, w, stopband_db)
+    ref = (signal.cheby2(order, stopband_db, w, analog=True, output="zpk")
+           if kind == "chebyshev2" else signal.butter(order, w, analog=True, output="zpk"))
+    np.testing.assert_allclose(np.sort_complex(zeros), np.sort_complex(ref[0]), rtol=1e-12)
+    np.testing.assert_allclose(np.sort_complex(poles), np.sort_complex(ref[1]), rtol=1e-12)
