@@ -35,3 +35,23 @@ def test_another_seed_changes_the_sensor_noise_but_not_the_ground_truth(tmp_path
         _topic_payloads(short_bag, "/rear_tyre/wrench")
     assert _topic_payloads(other, "/ground_truth/joint_states") == \
         _topic_payloads(short_bag, "/ground_truth/joint_states")
+
+
+def test_a_road_is_reproduced_byte_for_byte_and_its_seed_changes_the_motion(tmp_path):
+    """The road section's seed sets the profile: the same seed the same bytes, another seed
+    another motion (the ground truth differs), the sensor noise's seed untouched."""
+    import copy
+
+    from sessions_support import SHORT, write_manoeuvre
+
+    bags = {}
+    for label, seed in (("a", 5), ("b", 5), ("c", 6)):
+        data = copy.deepcopy(SHORT)
+        data.update(duration=0.4, road={"gd_n0": 4.0e-8, "n_min": 0.15, "n_max": 1.0,
+                                        "seed": seed})
+        out = tmp_path / label / "road"  # the same manoeuvre path and bag name for each
+        simulate_to(write_manoeuvre(tmp_path / "manoeuvre", data), out)
+        bags[label] = out
+    assert _files(bags["a"]) == _files(bags["b"])
+    assert _topic_payloads(bags["a"], "/ground_truth/joint_states") != \
+        _topic_payloads(bags["c"], "/ground_truth/joint_states")
