@@ -361,23 +361,25 @@ class LowPass:
         assert states is not None
         assert self.last_ns is not None
         last, rate, previous = self.last_ns, self.rate, self._value
-        step_ns, coefficients, ra, rc = -1, [], 0.0, 1.0
+        step_ns, sections, ra, rc, dt = -1, [], 0.0, 1.0, 1.0
         if self._step is not None:
-            step_ns = self._raw_step_ns
+            step_ns, dt = self._raw_step_ns, self._raw_step_ns * 1e-9
             coefficients, _, _, ra, rc = self._step
+            sections = list(zip(states, coefficients, strict=True))
         for k, stamp_ns in enumerate(stamps_ns):
             dt_ns = stamp_ns - last
             last = stamp_ns
             if dt_ns != step_ns:  # sensors sample at fixed rates: the same dt, the same gains
                 coefficients, _, _, ra, rc = self._use_step(dt_ns)
-                step_ns = dt_ns
+                sections = list(zip(states, coefficients, strict=True))
+                step_ns, dt = dt_ns, dt_ns * 1e-9
             y = xs[k]
-            for state, (b0, b1, b2, a1, a2) in zip(states, coefficients, strict=True):
+            for state, (b0, b1, b2, a1, a2) in sections:
                 u = y
                 y = state[0] + b0 * u
                 state[0] = state[1] + u * b1 - y * a1
                 state[1] = u * b2 - y * a2
-            rate = ra * ((y - previous) / (dt_ns * 1e-9)) + rc * rate
+            rate = ra * ((y - previous) / dt) + rc * rate
             values[k], rates[k] = y, rate
             previous = y
         self.last_ns, self.rate, self._value = last, rate, previous
