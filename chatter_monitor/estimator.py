@@ -75,6 +75,10 @@ class EstimatorSettings:
     """the design, one of FILTERS (docs/operating_point.md)"""
     stopband_db: float = 62.0
     """chebyshev2: the rejection from ``cutoff_hz`` on (dB)"""
+    bounds: tuple[tuple[str, float, float], ...] = ()
+    """(channel, lo, hi): the range each estimate is held within, the input gate's limits
+    (a sharp low-pass overshoots a step, this one by up to 12 %: an input stepping to its
+    limit must not take the operating point past it)"""
 
     def __post_init__(self) -> None:
         if self.filter not in FILTERS:
@@ -579,7 +583,12 @@ class OperatingPointEstimator:
                 fastest, worst = c, change
         op = None
         if not missing:
-            op = OperatingPoint(**{c: state[c][0] for c in CHANNELS})  # type: ignore[arg-type]
+            values = {c: state[c][0] for c in CHANNELS}
+            for c, lo, hi in self.settings.bounds:
+                value = values.get(c)
+                if value is not None:
+                    values[c] = min(max(value, lo), hi)
+            op = OperatingPoint(**values)  # type: ignore[arg-type]
         quasistatic = worst <= self.settings.quasistatic_tolerance
         return Estimate(op=op, ages=ages, quasistatic=quasistatic, fastest=fastest,
                         relative_change=worst, missing=missing, now_ns=now_ns,

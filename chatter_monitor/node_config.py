@@ -245,8 +245,9 @@ class NodeConfig:
 
     @property
     def estimator(self) -> EstimatorSettings:
-        """The estimator's settings (``estimator.*``)."""
-        return EstimatorSettings(**self._section("estimator."))
+        """The estimator's settings (``estimator.*``), its estimates held within ``limits.*``."""
+        bounds = tuple((q, lim.lo, lim.hi) for q, lim in self.gate.limits.items())
+        return EstimatorSettings(**self._section("estimator."), bounds=bounds)
 
     @property
     def gate(self) -> GateSettings:

@@ -160,3 +160,25 @@ def test_the_design_is_scipys_analog_butter_and_cheby2(kind, order, stopband_db)
            if kind == "chebyshev2" else signal.butter(order, w, analog=True, output="zpk"))
     np.testing.assert_allclose(np.sort_complex(zeros), np.sort_complex(ref[0]), rtol=1e-12)
     np.testing.assert_allclose(np.sort_complex(poles), np.sort_complex(ref[1]), rtol=1e-12)
+
+
+def test_the_overshoot_of_a_step_is_held_within_the_bounds():
+    """A speed stepping from 60 m/s to 0 overshoots below 0 in the filter; the estimate
+    stays at the bound (the gate's limits, from the node parameters)."""
+    from chatter_monitor.estimator import CHANNELS, OperatingPointEstimator
+    from chatter_monitor.node_config import config_from_values
+
+    bounds = {c: (lo, hi) for c, lo, hi in config_from_values({}).estimator.bounds}
+    assert set(CHANNELS) - {"wheel_speed"} <= set(bounds)
+    est = OperatingPointEstimator(EstimatorSettings(bounds=(("speed", 0.0, 120.0),)))
+    point = {"speed": 60.0, "roll": 0.3, "yaw_rate": 0.07, "swingarm_angle": 0.2,
+             "fx": -300.0, "fy": 400.0, "fz": -1200.0}
+    lowest, raw = math.inf, math.inf
+    for k in range(400):
+        t = 10**12 + k * 10_000_000
+        for c, v in point.items():
+            est.update(c, t, 0.0 if (c == "speed" and k >= 200) else v)
+        lowest = min(lowest, est.estimate(t).op.speed)
+        raw = min(raw, est.held()["speed"][0])
+    assert raw < -1.0  # the filter itself overshoots the step (about 12 % of it)
+    assert lowest == 0.0
