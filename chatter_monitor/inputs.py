@@ -15,6 +15,7 @@ import numpy as np
 from chatter_monitor.estimator import OperatingPointEstimator
 from chatter_monitor.input_gate import GateSettings, InputGate
 from chatter_monitor.node_config import InputConfig
+from chatter_monitor.observed_mode import DrivelineModeEstimator
 from msg_adapters import ROLE_CHANNELS, AdapterError, adapter_for, channel_samples
 from msg_adapters.cdr import bulk_adapter
 
@@ -124,6 +125,24 @@ class InputDispatcher:
             channel: i.timeout for i in self.inputs for channel in ROLE_CHANNELS[i.role]}))
         self.faulty_after = int(config["limits.faulty_after"])
         self._gate_resets = self.estimator.resets  # the estimator's restarts the gate followed
+        # the observed driveline mode, fed the samples the estimator takes, restarted with it
+        self.mode_estimator = DrivelineModeEstimator(getattr(config, "observed_mode", None))
+        self._mode_channels = frozenset(self.mode_estimator.settings.channels)
+        self._mode_resets = self.estimator.resets
+        # with no wheel_speed input, the wheel spin the suspension's JointState carries feeds
+        # the mode estimator alone (the operating point's inputs stay as configured)
+        self.carried_wheel: tuple[Adapter, dict[str, Any]] | None = None
+        self._carried_decoder = None
+        susp = self._by_key.get("suspension")
+        if "wheel_speed" not in self._by_key and susp is not None \
+                and "wheel_speed" in self._mode_channels:
+            options = {"joint": config["inputs.wheel_speed.joint"]}
+            try:
+                self.carried_wheel = (adapter_for("wheel_speed", susp.type_name), options)
+            except AdapterError:
+                self.carried_wheel = None
+            else:
+                self._carried_decoder = bulk_adapter("wheel_speed", susp.type_name, options)
 
     def input(self, key: str) -> Input:
         """The input of a role or topic name; KeyError if none is configured."""
@@ -141,7 +160,15 @@ class InputDispatcher:
         except (AdapterError, ArithmeticError, AttributeError, TypeError, ValueError,
                 IndexError) as err:
             return self._unreadable(inp, err)
-        return self.feed_samples(inp, stamp, samples, receive_ns)
+        carried: tuple[tuple[str, float], ...] = ()
+        if inp.role == "suspension" and self.carried_wheel is not None:
+            adapter, options = self.carried_wheel
+            try:
+                carried = (("wheel_speed", float(adapter(msg, options)[1])),)
+            except (AdapterError, ArithmeticError, AttributeError, TypeError, ValueError,
+                    IndexError):
+                carried = ()  # a JointState without the wheel: the swingarm still counts
+        return self.feed_samples(inp, stamp, samples, receive_ns, carried)
 
     def feed_raw(self, key: str, raw: bytes, receive_ns: int,
                  deserialise: Callable[[bytes], Any]) -> FeedResult:
@@ -151,13 +178,21 @@ class InputDispatcher:
         decoded = None
         if decoder is not None and isinstance(raw, bytes):
             decoded = decoder.decode_one(raw)
+        carried: tuple[tuple[str, float], ...] = ()
+        if decoded is not None and inp.role == "suspension" \
+                and self._carried_decoder is not None:
+            wheel = self._carried_decoder.decode_one(raw)
+            if wheel is None:
+                decoded = None  # the wheel not where the fixed layout has it: read it whole
+            else:
+                carried = wheel[1]
         if decoded is None:
             try:
                 msg = deserialise(raw)
             except Exception as err:  # whatever the deserialiser raises on bad bytes
                 return self._unreadable(inp, err)
             return self.feed(key, msg, receive_ns)
-        return self.feed_samples(inp, decoded[0], decoded[1], receive_ns)
+        return self.feed_samples(inp, decoded[0], decoded[1], receive_ns, carried)
 
     def _unreadable(self, inp: Input, err: Exception) -> FeedResult:
         self.received[inp.role] += 1
@@ -167,8 +202,13 @@ class InputDispatcher:
         return FeedResult(inp.role, None, (), False, error=error)
 
     def feed_samples(self, inp: Input, stamp: int | None,
-                     samples: tuple[tuple[str, float], ...], receive_ns: int) -> FeedResult:
-        """What :meth:`feed` does after the adapter: one message's header stamp and samples."""
+                     samples: tuple[tuple[str, float], ...], receive_ns: int,
+                     carried: tuple[tuple[str, float], ...] = ()) -> FeedResult:
+        """What :meth:`feed` does after the adapter: one message's header stamp and samples.
+
+        ``carried``: samples for the mode estimator alone, taken with the message (the wheel
+        speed in the suspension's message, :attr:`carried_wheel`).
+        """
         role = inp.role
         self.received[role] += 1
         note = None
@@ -200,8 +240,17 @@ class InputDispatcher:
         for channel, x in verdict.samples:
             if not self.estimator.update(channel, stamp, x):
                 accepted = False
+                continue
+            self._follow_mode_restarts()
+            if channel in self._mode_channels:
+                self.mode_estimator.add_run(channel, np.array((stamp,), dtype=np.int64),
+                                            np.array((x,)))
         if accepted:
             self._follow_restarts()
+            for channel, x in carried:
+                if channel in self._mode_channels:
+                    self.mode_estimator.add_run(channel, np.array((stamp,), dtype=np.int64),
+                                                np.array((x,)))
             self.gate.take(stamp, samples)
             self._taken(role, receive_ns, stamp, len(verdict.outliers), verdict.outliers)
         else:
@@ -221,6 +270,13 @@ class InputDispatcher:
         if self.estimator.resets != self._gate_resets:
             self._gate_resets = self.estimator.resets
             self.gate.reset()
+        self._follow_mode_restarts()
+
+    def _follow_mode_restarts(self) -> None:
+        """The estimator restarted: so does the mode estimator (its window's past is gone)."""
+        if self.estimator.resets != self._mode_resets:
+            self._mode_resets = self.estimator.resets
+            self.mode_estimator.reset()
 
     def takes_columns(self, inp: Input, bulk: BulkSamples, receive_ns: NDArray) -> bool:
         """Whether :meth:`feed_samples` would take each message of this batch of ``inp``.
@@ -244,14 +300,24 @@ class InputDispatcher:
         self._judged[inp.role] = (bulk, judged)  # for feed_columns
         return True
 
-    def feed_columns(self, inp: Input, bulk: BulkSamples, receive_ns: NDArray
+    def feed_columns(self, inp: Input, bulk: BulkSamples, receive_ns: NDArray,
+                     carried: Mapping[str, NDArray] | None = None
                      ) -> dict[str, tuple[NDArray, NDArray]]:
-        """:meth:`feed_samples` for a batch :meth:`takes_columns` takes: per channel value, rate."""
+        """:meth:`feed_samples` for a batch :meth:`takes_columns` takes: per channel value, rate.
+
+        ``carried``: channel -> a value per message for the mode estimator alone.
+        """
         role = inp.role
         judged_for, judged = self._judged.pop(role)
         assert judged_for is bulk, "feed_columns without takes_columns on the same batch"
         traces = {c: self.estimator.update_run(c, bulk.stamps, judged[c][0])
                   for c in bulk.columns}
+        for c in bulk.columns:
+            if c in self._mode_channels:
+                self.mode_estimator.add_run(c, bulk.stamps, judged[c][0])
+        for c, v in (carried or {}).items():
+            if c in self._mode_channels:
+                self.mode_estimator.add_run(c, bulk.stamps, v)
         for c, v in bulk.columns.items():
             self.gate.take_run(c, bulk.stamps, v)
         replaced = [(c, r) for c, (_, r) in judged.items() if r.any()]
@@ -282,6 +348,9 @@ class InputDispatcher:
         self.rejected_by = {role: dict(kinds) for role, kinds in other.rejected_by.items()}
         self.gate.keep_state_of(other.gate)
         self._gate_resets = other._gate_resets
+        if other.mode_estimator.settings == self.mode_estimator.settings:
+            self.mode_estimator = other.mode_estimator  # the window goes on
+        self._mode_resets = other._mode_resets
 
     def _refused(self, role: str, why: str) -> None:
         self.refused_run[role] += 1
