@@ -21,7 +21,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.linalg
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
@@ -29,7 +28,7 @@ if TYPE_CHECKING:
 __all__ = ["DrivelineModeEstimator", "ModeEstimatorSettings", "ObservedMode"]
 
 _NS_PER_S = 1_000_000_000
-_MAX_CONDITION = 1.0e8  # regressor condition number above which the fit is not trusted
+_MAX_CONDITION = 1.0e10  # condition number of Phi' Phi above which the fit is not trusted
 
 
 @dataclass(frozen=True)
@@ -46,7 +45,7 @@ class ModeEstimatorSettings:
     """estimator channels used, the first required (the amplitude is in its unit)"""
     sample_hz: float = 100.0
     """rate the channels are averaged down to before the fit (Hz; bins on the stamps' clock)"""
-    ar_order: int = 6
+    ar_order: int = 10
     """order of the multichannel autoregressive model (lags of 1 / sample_hz)"""
     min_fill: float = 0.95
     """part of the window that must be covered by every channel's samples"""
@@ -307,39 +306,43 @@ def _fit(settings: ModeEstimatorSettings, bins: dict[str, NDArray], end_ns: int
     p = settings.ar_order
     if n - p <= 2 * c * p:
         raise _UnusableError(f"window too short for order {p} ({n} samples)")
-    # y_k = sum_i A_i y_{k-i} + e_k as Y = Phi Theta + E, Theta's rows lag 1's c then lag 2's
+    # y_k = sum_i A_i y_{k-i} + e_k as Y = Phi Theta + E, Theta's rows lag 1's c then lag 2's;
+    # the normal equations: the data are scaled to unit variance, so Phi' Phi is well posed
+    # wherever the channels are not collinear (the eigenvalue test below says when not)
     phi = np.hstack([d[p - i:n - i] for i in range(1, p + 1)])
     target = d[p:]
-    q, r = np.linalg.qr(phi)
-    diag = np.abs(np.diag(r))
-    if diag.min() <= diag.max() / _MAX_CONDITION:
+    gram = phi.T @ phi
+    w_gram = np.linalg.eigvalsh(gram)
+    if not w_gram[0] > w_gram[-1] / _MAX_CONDITION:
         raise _UnusableError("fit ill-conditioned")
-    theta = scipy.linalg.solve_triangular(r, q.T @ target)
+    p_cov = np.linalg.inv(gram)  # (Phi' Phi)^-1
+    theta = p_cov @ (phi.T @ target)
     resid = target - phi @ theta
     sigma = resid.T @ resid / (target.shape[0] - c * p)
-    r_inv = scipy.linalg.solve_triangular(r, np.eye(c * p))
-    p_cov = r_inv @ r_inv.T  # (Phi' Phi)^-1
     companion = np.zeros((c * p, c * p))
     companion[:c] = theta.T
     companion[c:, :-c] = np.eye(c * (p - 1))
-    z, vl, vr = scipy.linalg.eig(companion, left=True, right=True)
+    z = np.linalg.eigvals(companion)
     lam = np.log(z.astype(complex)) / dt
     lo, hi = settings.band_hz
     f = lam.imag / (2.0 * math.pi)
     in_band = np.flatnonzero((f >= lo) & (f <= hi))
     if not in_band.size:
         raise _UnusableError(f"no mode in {lo:g}-{hi:g} Hz")
+    lags = [theta[k * c:(k + 1) * c].T for k in range(p)]  # A_1 ... A_p
+    vectors = [_eigenvectors(lags, complex(z[i])) for i in in_band]
     # the in-band pole that dominates the first channel's spectrum: its residue's power in
     # that channel over its distance from the unit circle (the peak of its resonance)
-    norm = np.einsum("ij,ij->j", vl.conj(), vr)
     peak = []
-    for i in in_band:
-        residue = np.outer(vr[:c, i], vl[:c, i].conj()) / norm[i]
+    for i, (ul, vr) in zip(in_band, vectors, strict=True):
+        residue = np.outer(vr[:c], ul[:c])
         power = (residue @ sigma @ residue.conj().T)[0, 0].real
         peak.append(power / max(abs(1.0 - abs(z[i])), 1e-12) ** 2)
-    i = int(in_band[int(np.argmax(peak))])
-    # delta method: dz/dA[r, s] = conj(vl[r]) vr[s] / (vl^H vr); A[r, s] = Theta[s, r], r < c
-    g = np.outer(vr[:, i], vl[:c, i].conj()) / norm[i]  # dz/dTheta, (c p, c)
+    best = int(np.argmax(peak))
+    i = int(in_band[best])
+    ul, vr = vectors[best]
+    # delta method: dz/dA[r, s] = u^H[r] v[s] (u^H v = 1); A[r, s] = Theta[s, r] for r < c
+    g = np.outer(vr, ul[:c])  # dz/dTheta, (c p, c)
     dlam = 1.0 / (z[i] * dt)  # d lambda / dz
     gl = g * dlam  # d lambda / dTheta
     grads = (gl.real, gl.imag)
@@ -360,15 +363,41 @@ def _fit(settings: ModeEstimatorSettings, bins: dict[str, NDArray], end_ns: int
         amplitude=amplitude, status="", window_end_ns=end_ns)
 
 
+def _eigenvectors(lags: list[NDArray], z: complex) -> tuple[NDArray, NDArray]:
+    """The companion matrix's left (as u^H) and right eigenvectors at its eigenvalue ``z``.
+
+    From the null vectors of P(z) = z^p I - sum_k A_k z^(p-k) (c x c): the right one is
+    (z^(p-1) v, ..., z v, v), the left one's blocks follow u_(k+1)^H = z u_k^H - u_1^H A_k;
+    scaled so that u^H v = 1. Cheaper than the full eigendecomposition of the companion.
+    """
+    p, c = len(lags), lags[0].shape[0]
+    poly = z**p * np.eye(c, dtype=complex)
+    for k, a in enumerate(lags, start=1):
+        poly -= a * z ** (p - k)
+    u_svd, _, vh = np.linalg.svd(poly)
+    v = vh[-1].conj()
+    right = np.concatenate([v * z ** (p - k) for k in range(1, p + 1)])
+    first = u_svd[:, -1].conj()
+    blocks = [first]
+    for a in lags[:-1]:
+        blocks.append(z * blocks[-1] - first @ a)
+    left = np.concatenate(blocks)
+    return left / (left @ right), right
+
+
 def _band_amplitude(x: NDArray, settings: ModeEstimatorSettings) -> float:
-    """sqrt(2) x the RMS of ``x`` (bin means) within the band, the bins' averaging undone."""
+    """sqrt(2) x the RMS of ``x`` (bin means) within the band, the bins' averaging undone.
+
+    The window's straight line is taken out first, so that the slow manoeuvre's trend does
+    not leak into the band.
+    """
     m = x.size
     t = np.arange(m) - (m - 1) / 2.0
-    coef = np.polynomial.polynomial.polyfit(t, x, 2)
-    spectrum = np.fft.rfft(x - np.polynomial.polynomial.polyval(t, coef))
+    slope = float(t @ x) / float(t @ t)
+    spectrum = np.fft.rfft(x - x.mean() - slope * t)
     freqs = np.fft.rfftfreq(m, 1.0 / settings.sample_hz)
     lo, hi = settings.band_hz
     k = (freqs >= lo) & (freqs <= hi)
     gain = np.sinc(freqs[k] / settings.sample_hz)  # a bin's mean of a sinusoid
-    power = 2.0 * np.sum(np.abs(spectrum[k] / gain) ** 2) / m**2
+    power = 2.0 * float(np.sum(np.abs(spectrum[k] / gain) ** 2)) / m**2
     return math.sqrt(2.0 * power)
