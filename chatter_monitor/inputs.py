@@ -243,14 +243,12 @@ class InputDispatcher:
                 continue
             self._follow_mode_restarts()
             if channel in self._mode_channels:
-                self.mode_estimator.add_run(channel, np.array((stamp,), dtype=np.int64),
-                                            np.array((x,)))
+                self.mode_estimator.add_sample(channel, stamp, x)
         if accepted:
             self._follow_restarts()
             for channel, x in carried:
                 if channel in self._mode_channels:
-                    self.mode_estimator.add_run(channel, np.array((stamp,), dtype=np.int64),
-                                                np.array((x,)))
+                    self.mode_estimator.add_sample(channel, stamp, x)
             self.gate.take(stamp, samples)
             self._taken(role, receive_ns, stamp, len(verdict.outliers), verdict.outliers)
         else:

@@ -130,12 +130,12 @@ class _Samples:
     def append(self, stamps: NDArray, values: NDArray, keep_after_ns: int) -> None:
         k = stamps.size
         if self.n + k > self.stamps.size:
-            self._make_room(k, keep_after_ns)
+            self.make_room(k, keep_after_ns)
         self.stamps[self.n:self.n + k] = stamps
         self.values[self.n:self.n + k] = values
         self.n += k
 
-    def _make_room(self, k: int, keep_after_ns: int) -> None:
+    def make_room(self, k: int, keep_after_ns: int) -> None:
         """Drop what is older than ``keep_after_ns``, then grow if that is not enough."""
         lo = self.lo + int(np.searchsorted(self.stamps[self.lo:self.n], keep_after_ns,
                                            side="right"))
@@ -221,6 +221,22 @@ class DrivelineModeEstimator:
                 if not stamps.size:
                     return
         buf.append(stamps, vals, int(stamps[-1]) - self._keep_ns)
+
+    def add_sample(self, channel: str, stamp_ns: int, value: float) -> None:
+        """:meth:`add_run` for one sample (the node's path: a message at a time)."""
+        buf = self._samples.get(channel)
+        if buf is None:
+            return
+        n = buf.n
+        if not (math.isfinite(value) and (n == buf.lo or stamp_ns > buf.stamps[n - 1])):
+            self.dropped += 1
+            return
+        if n == buf.stamps.size:
+            buf.make_room(1, stamp_ns - self._keep_ns)
+            n = buf.n
+        buf.stamps[n] = stamp_ns
+        buf.values[n] = value
+        buf.n = n + 1
 
     def estimate(self, now_ns: int) -> ObservedMode:
         """The fit for the latest update instant at or before ``now_ns`` (cached per instant).

@@ -40,7 +40,7 @@ def fed(run, settings=None):
     return est
 
 
-def estimates_fed_in_pieces(run, cuts):
+def estimates_fed_in_pieces(run, cuts, one_sample=False):
     """Fed in the pieces ``cuts`` makes, estimated as a node would at each 0.1 s cycle."""
     t = run.stamps_ns
     cycles = np.flatnonzero(np.diff(t // 10**8)) + 1  # the first sample of each 0.1 s
@@ -48,7 +48,11 @@ def estimates_fed_in_pieces(run, cuts):
     est, out = DrivelineModeEstimator(), []
     for a, b in itertools.pairwise(edges):
         for c, v in run.channels.items():
-            est.add_run(c, t[a:b], v[a:b])
+            if one_sample:
+                assert b == a + 1
+                est.add_sample(c, int(t[a]), float(v[a]))
+            else:
+                est.add_run(c, t[a:b], v[a:b])
         if b in set(cycles.tolist()):
             out.append(est.estimate(int(t[b]) - 1))
     return out
@@ -60,6 +64,7 @@ def test_the_estimate_does_not_depend_on_how_the_samples_were_split(stable_run):
     by_cycle = estimates_fed_in_pieces(stable_run, [])
     assert sum(m.usable for m in by_cycle) > 40
     assert estimates_fed_in_pieces(stable_run, range(n)) == by_cycle  # bit for bit
+    assert estimates_fed_in_pieces(stable_run, range(n), one_sample=True) == by_cycle
     assert estimates_fed_in_pieces(stable_run, rng.integers(0, n, 200).tolist()) == by_cycle
 
 
@@ -173,9 +178,11 @@ def test_bad_samples_are_dropped_and_counted_the_good_kept(stable_run):
     bad[100] = math.nan
     est.add_run("wheel_speed", t[:1000], bad[:1000])
     est.add_run("wheel_speed", t[990:995], v[990:995])  # already seen: out of order
+    est.add_sample("wheel_speed", int(t[999]), float(v[999]))  # a duplicate
+    est.add_sample("wheel_speed", int(t[2000]), math.inf)  # not finite
     est.add_run("wheel_speed", t[1000:], v[1000:])
     est.add_run("no_such_channel", t, v)  # not used: ignored
-    assert est.dropped == 6
+    assert est.dropped == 8
     now = int(t[-1])
     assert est.estimate(now) == clean.estimate(now)  # the NaN is long out of the window
 
