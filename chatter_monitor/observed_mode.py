@@ -242,9 +242,12 @@ class DrivelineModeEstimator:
         """The fit for the latest update instant at or before ``now_ns`` (cached per instant).
 
         Its window ends ``arrival_margin_s`` before the instant; samples stamped after that
-        end (fed early, as the bag analysis does) do not change it.
+        end (fed early, as the bag analysis does) do not change it. A ``now_ns`` before the
+        last instant (time went back) forgets every sample first, as :meth:`reset`.
         """
         instant = (int(now_ns) // self._period_ns) * self._period_ns
+        if self._last_instant is not None and instant < self._last_instant:
+            self.reset()  # time went back (a replay looping): those samples are another run's
         if instant != self._last_instant:
             self._last_instant = instant
             self._last = self.fit(instant - self._margin_ns)

@@ -100,11 +100,20 @@ def test_the_fit_is_redone_only_at_update_instants(stable_run):
     fits = est.fits
     assert est.estimate(t + 99_999_999) is first
     assert est.fits == fits
-    later = est.estimate(t - 10**8)
+    later = est.estimate(t + 10**8)
     assert est.fits == fits + 1
     margin = 20_000_000  # arrival_margin_s
-    assert later.window_end_ns == t - 10**8 - margin
+    assert later.window_end_ns == t + 10**8 - margin
     assert first.window_end_ns == t - margin
+
+
+def test_time_going_back_forgets_the_samples(stable_run):
+    est = fed(stable_run)
+    t = int(stable_run.stamps_ns[-1])
+    assert est.estimate(t).usable
+    back = est.estimate(t - 10**9)  # a replay looping: the samples are another pass's
+    assert back.status == "no wheel_speed samples"
+    assert back.window_end_ns == (t - 10**9) // 10**8 * 10**8 - 20_000_000
 
 
 def test_samples_stamped_after_the_window_do_not_change_it(stable_run):
