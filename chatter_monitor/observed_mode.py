@@ -170,9 +170,10 @@ class DrivelineModeEstimator:
         self._bin_ns = round(_NS_PER_S / s.sample_hz)
         self._window_ns = s.bins * self._bin_ns
         self._margin_ns = round(s.arrival_margin_s * _NS_PER_S)
-        # kept behind the newest sample: a window and then some, for callers that feed a
-        # stretch of samples before the cycles inside it (the bag analysis's blocks)
-        self._keep_ns = 2 * self._window_ns + self._margin_ns + 10 * self._period_ns
+        # kept behind the first sample of each new run: a window and then some, so that a
+        # caller may feed a stretch of samples before the cycles inside it (the bag
+        # analysis's blocks, however long)
+        self._keep_ns = self._window_ns + self._margin_ns + 10 * self._period_ns
         self._samples: dict[str, _Samples] = {c: _Samples() for c in s.channels}
         self.dropped = 0
         """samples not taken: not finite, or not after the channel's last"""
@@ -220,7 +221,7 @@ class DrivelineModeEstimator:
                 stamps, vals = stamps[ok], vals[ok]
                 if not stamps.size:
                     return
-        buf.append(stamps, vals, int(stamps[-1]) - self._keep_ns)
+        buf.append(stamps, vals, int(stamps[0]) - self._keep_ns)
 
     def add_sample(self, channel: str, stamp_ns: int, value: float) -> None:
         """:meth:`add_run` for one sample (the node's path: a message at a time)."""

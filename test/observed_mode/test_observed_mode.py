@@ -122,7 +122,8 @@ def test_samples_stamped_after_the_window_do_not_change_it(stable_run):
     now = int(t[3000])
     early = DrivelineModeEstimator()
     for c, v in stable_run.channels.items():
-        early.add_run(c, t, v)
+        early.add_run(c, t[:2800], v[:2800])  # fills the first buffer: room is made later
+        early.add_run(c, t[2800:], v[2800:])  # a block of 2.8 s, fed before its cycles
     on_time = DrivelineModeEstimator()
     for c, v in stable_run.channels.items():
         on_time.add_run(c, t[t <= now], v[t <= now])
