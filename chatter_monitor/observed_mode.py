@@ -332,10 +332,15 @@ def _fit(settings: ModeEstimatorSettings, bins: dict[str, NDArray], end_ns: int
     phi = np.hstack([d[p - i:n - i] for i in range(1, p + 1)])
     target = d[p:]
     gram = phi.T @ phi
-    w_gram = np.linalg.eigvalsh(gram)
-    if not w_gram[0] > w_gram[-1] / _MAX_CONDITION:
+    try:
+        chol = np.linalg.cholesky(gram)
+    except np.linalg.LinAlgError:
+        raise _UnusableError("fit ill-conditioned") from None
+    diag = np.diag(chol)
+    if not diag.min() ** 2 > diag.max() ** 2 / _MAX_CONDITION:
         raise _UnusableError("fit ill-conditioned")
-    p_cov = np.linalg.inv(gram)  # (Phi' Phi)^-1
+    chol_inv = np.linalg.inv(chol)
+    p_cov = chol_inv.T @ chol_inv  # (Phi' Phi)^-1
     theta = p_cov @ (phi.T @ target)
     resid = target - phi @ theta
     sigma = resid.T @ resid / (target.shape[0] - c * p)
@@ -349,7 +354,7 @@ def _fit(settings: ModeEstimatorSettings, bins: dict[str, NDArray], end_ns: int
     in_band = np.flatnonzero((f >= lo) & (f <= hi))
     if not in_band.size:
         raise _UnusableError(f"no mode in {lo:g}-{hi:g} Hz")
-    lags = [theta[k * c:(k + 1) * c].T for k in range(p)]  # A_1 ... A_p
+    lags = theta.reshape(p, c, c).transpose(0, 2, 1)  # A_1 ... A_p, (p, c, c)
     vectors = [_eigenvectors(lags, complex(z[i])) for i in in_band]
     # the in-band pole that dominates the first channel's spectrum: its residue's power in
     # that channel over its distance from the unit circle (the peak of its resonance)
@@ -383,25 +388,24 @@ def _fit(settings: ModeEstimatorSettings, bins: dict[str, NDArray], end_ns: int
         amplitude=amplitude, status="", window_end_ns=end_ns)
 
 
-def _eigenvectors(lags: list[NDArray], z: complex) -> tuple[NDArray, NDArray]:
+def _eigenvectors(lags: NDArray, z: complex) -> tuple[NDArray, NDArray]:
     """The companion matrix's left (as u^H) and right eigenvectors at its eigenvalue ``z``.
 
-    From the null vectors of P(z) = z^p I - sum_k A_k z^(p-k) (c x c): the right one is
-    (z^(p-1) v, ..., z v, v), the left one's blocks follow u_(k+1)^H = z u_k^H - u_1^H A_k;
-    scaled so that u^H v = 1. Cheaper than the full eigendecomposition of the companion.
+    From the null vectors of P(z) = z^p I - sum_k A_k z^(p-k) (c x c; ``lags`` is A_1 ... A_p
+    as (p, c, c)): the right one is (z^(p-1) v, ..., z v, v), the left one's blocks follow
+    u_(k+1)^H = z u_k^H - u_1^H A_k, i.e. z^k (u_1^H - sum_(j<=k) z^-j u_1^H A_j); scaled so
+    that u^H v = 1. Cheaper than the full eigendecomposition of the companion.
     """
-    p, c = len(lags), lags[0].shape[0]
-    poly = z**p * np.eye(c, dtype=complex)
-    for k, a in enumerate(lags, start=1):
-        poly -= a * z ** (p - k)
+    p, c = lags.shape[0], lags.shape[1]
+    k = np.arange(1, p + 1)
+    poly = z**p * np.eye(c) - np.tensordot(z ** (p - k), lags, axes=1)
     u_svd, _, vh = np.linalg.svd(poly)
     v = vh[-1].conj()
-    right = np.concatenate([v * z ** (p - k) for k in range(1, p + 1)])
+    right = np.outer(z ** (p - k), v).ravel()
     first = u_svd[:, -1].conj()
-    blocks = [first]
-    for a in lags[:-1]:
-        blocks.append(z * blocks[-1] - first @ a)
-    left = np.concatenate(blocks)
+    through = first @ lags[:-1]  # u_1^H A_j, j = 1 ... p - 1, (p - 1, c)
+    partial = first - np.cumsum(z ** -k[:-1, None] * through, axis=0)
+    left = np.concatenate([first, (z ** k[:-1, None] * partial).ravel()])
     return left / (left @ right), right
 
 

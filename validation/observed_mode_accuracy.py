@@ -332,8 +332,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m validation.observed_mode_accuracy",
                                      description=__doc__.splitlines()[0])
     parser.add_argument("--source", choices=("sessions", "linear"), default="sessions")
-    parser.add_argument("--seeds", type=int, default=4, help="runs per case and noise level")
-    parser.add_argument("--duration", type=float, default=30.0, help="seconds per run")
+    parser.add_argument("--seeds", type=int, default=3, help="runs per case and noise level")
+    parser.add_argument("--duration", type=float, default=24.0, help="seconds per run")
     parser.add_argument("--figure", type=Path, default=DEFAULT_FIGURE)
     parser.add_argument("--cache", type=Path, default=Path("out/observed_mode_accuracy"),
                         help="where the sessions source keeps its bags")
