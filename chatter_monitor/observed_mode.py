@@ -16,6 +16,7 @@ on how the samples were split into :meth:`DrivelineModeEstimator.add_run` calls.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -56,6 +57,9 @@ class ModeEstimatorSettings:
     it have arrived when the instant passes (s; more than the inputs' latency)"""
 
     def __post_init__(self) -> None:
+        # a list from a parameter file is taken as the tuple it stands for
+        object.__setattr__(self, "band_hz", tuple(float(b) for b in self.band_hz))
+        object.__setattr__(self, "channels", tuple(self.channels))
         lo, hi = self.band_hz
         problems = [
             f"window_s = {self.window_s!r} must be > 0" if not self.window_s > 0 else "",
@@ -398,7 +402,7 @@ def _eigenvectors(lags: NDArray, z: complex) -> tuple[NDArray, NDArray]:
     """
     p, c = lags.shape[0], lags.shape[1]
     k = np.arange(1, p + 1)
-    poly = z**p * np.eye(c) - np.tensordot(z ** (p - k), lags, axes=1)
+    poly = z**p * np.eye(c) - (z ** (p - k) @ lags.reshape(p, c * c)).reshape(c, c)
     u_svd, _, vh = np.linalg.svd(poly)
     v = vh[-1].conj()
     right = np.outer(z ** (p - k), v).ravel()
@@ -419,9 +423,15 @@ def _band_amplitude(x: NDArray, settings: ModeEstimatorSettings) -> float:
     t = np.arange(m) - (m - 1) / 2.0
     slope = float(t @ x) / float(t @ t)
     spectrum = np.fft.rfft(x - x.mean() - slope * t)
-    freqs = np.fft.rfftfreq(m, 1.0 / settings.sample_hz)
-    lo, hi = settings.band_hz
-    k = (freqs >= lo) & (freqs <= hi)
-    gain = np.sinc(freqs[k] / settings.sample_hz)  # a bin's mean of a sinusoid
-    power = 2.0 * float(np.sum(np.abs(spectrum[k] / gain) ** 2)) / m**2
+    rows, gain = _band_bins(m, settings.sample_hz, settings.band_hz)
+    power = 2.0 * float(np.sum(np.abs(spectrum[rows] / gain) ** 2)) / m**2
     return math.sqrt(2.0 * power)
+
+
+@functools.lru_cache(maxsize=8)
+def _band_bins(m: int, sample_hz: float, band_hz: tuple[float, float]) -> tuple[slice, NDArray]:
+    """The FFT bins of ``m`` samples within the band, and a bin mean's gain at each."""
+    freqs = np.fft.rfftfreq(m, 1.0 / sample_hz)
+    inside = np.flatnonzero((freqs >= band_hz[0]) & (freqs <= band_hz[1]))
+    rows = slice(int(inside[0]), int(inside[-1]) + 1) if inside.size else slice(0, 0)
+    return rows, np.sinc(freqs[rows] / sample_hz)  # a bin's mean of a sinusoid

@@ -224,3 +224,10 @@ def test_settings_out_of_range_are_refused_by_name():
         ModeEstimatorSettings(band_hz=(22.0, 17.0))
     with pytest.raises(ValueError, match="ar_order"):
         ModeEstimatorSettings(ar_order=1)
+
+
+def test_settings_from_lists_are_tuples():
+    s = ModeEstimatorSettings(band_hz=[17, 22], channels=["wheel_speed"])
+    assert s.band_hz == (17.0, 22.0)
+    assert s.channels == ("wheel_speed",)
+    assert s == ModeEstimatorSettings(channels=("wheel_speed",))
