@@ -49,7 +49,8 @@ class ModeEstimatorSettings:
     ar_order: int = 10
     """order of the multichannel autoregressive model (lags of 1 / sample_hz)"""
     min_fill: float = 0.95
-    """part of the window that must be covered by every channel's samples"""
+    """part of the window the first channel's samples must cover (the others join where
+    they cover the same part)"""
     max_gap_s: float = 0.05
     """longest run without samples in a channel that is bridged by interpolation (s)"""
     arrival_margin_s: float = 0.02
@@ -288,27 +289,41 @@ class _UnusableError(Exception):
 
 
 def _filled(settings: ModeEstimatorSettings, bins: dict[str, NDArray]) -> NDArray:
-    """The bins as an (m, channels) array over the part every channel covers, gaps bridged."""
+    """The bins as an (m, channels) array, gaps bridged: the first channel, then the others.
+
+    The others join where they cover the first's part of the window without a gap longer
+    than ``max_gap_s``. The first channel's shortfalls are the window's status; another channel's only leave it
+    out of the fit (what the others measured still counts).
+    """
     first = settings.channels[0]
     if first not in bins:
         raise _UnusableError(f"no {first} samples")
     m = settings.bins
-    have = {c: np.flatnonzero(np.isfinite(b)) for c, b in bins.items()}
-    start = max(int(h[0]) for h in have.values())
-    covered = (m - start) / settings.sample_hz
-    if covered < settings.min_fill * settings.window_s - 1e-9:
-        raise _UnusableError(f"window not full ({covered:.1f} of {settings.window_s:.1f} s)")
     max_gap = settings.max_gap_s * settings.sample_hz + 1e-9
+    need = settings.min_fill * settings.window_s - 1e-9
+    start = -1
     columns = []
     for c in settings.channels:
         if c not in bins:
             continue
-        h = have[c][have[c] >= start]
+        b = bins[c]
+        h = np.flatnonzero(np.isfinite(b))
+        if c == first:
+            start = int(h[0])
+            covered = (m - start) / settings.sample_hz
+            if covered < need:
+                raise _UnusableError(f"window not full ({covered:.1f} of "
+                                     f"{settings.window_s:.1f} s)")
+        elif h[0] > start + max_gap:
+            continue  # starts too late
+        h = h[h >= start]
         edges = np.concatenate([[start - 1], h, [m]])
         gap = int(np.max(np.diff(edges))) - 1
         if gap > max_gap:
-            raise _UnusableError(f"a {gap / settings.sample_hz:.2f} s gap in the {c} samples")
-        b = bins[c]
+            if c == first:
+                raise _UnusableError(f"a {gap / settings.sample_hz:.2f} s gap in the {c} "
+                                     "samples")
+            continue
         columns.append(np.interp(np.arange(start, m), h, b[h]) if h.size < m - start
                        else b[start:])
     return np.column_stack(columns)

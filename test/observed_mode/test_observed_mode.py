@@ -160,18 +160,32 @@ def test_the_other_channels_are_optional(stable_run):
     assert abs(m.frequency_hz - stable_run.frequency_hz) < 4.0 * m.frequency_hz_se
 
 
-def test_a_gap_in_a_channel_makes_the_window_unusable(stable_run):
+def with_gap(run, channel):
     est = DrivelineModeEstimator()
-    t = stable_run.stamps_ns
+    t = run.stamps_ns
     keep = (t < t[-1] - 2 * 10**9) | (t > t[-1] - 17 * 10**8)  # 0.3 s missing
-    for c, v in stable_run.channels.items():
-        if c == "fz":
+    for c, v in run.channels.items():
+        if c == channel:
             est.add_run(c, t[keep], v[keep])
         else:
             est.add_run(c, t, v)
-    m = est.estimate(int(t[-1]))
+    return est.estimate(int(t[-1]))
+
+
+def test_a_gap_in_the_wheel_speed_makes_the_window_unusable(stable_run):
+    m = with_gap(stable_run, "wheel_speed")
     assert m.status.startswith("a 0.3")
-    assert m.status.endswith("s gap in the fz samples")
+    assert m.status.endswith("s gap in the wheel_speed samples")
+
+
+def test_a_gap_in_another_channel_leaves_it_out_of_the_fit(stable_run):
+    m = with_gap(stable_run, "fz")
+    assert m.usable, m.status
+    est = DrivelineModeEstimator(ModeEstimatorSettings(channels=("wheel_speed",
+                                                                 "swingarm_angle")))
+    for c, v in stable_run.channels.items():
+        est.add_run(c, stable_run.stamps_ns, v)
+    assert est.estimate(int(stable_run.stamps_ns[-1])) == m  # what the other two give
 
 
 def test_a_band_without_the_mode_says_so(stable_run):
