@@ -292,8 +292,8 @@ def _filled(settings: ModeEstimatorSettings, bins: dict[str, NDArray]) -> NDArra
     """The bins as an (m, channels) array, gaps bridged: the first channel, then the others.
 
     The others join where they cover the first's part of the window without a gap longer
-    than ``max_gap_s``. The first channel's shortfalls are the window's status; another channel's only leave it
-    out of the fit (what the others measured still counts).
+    than ``max_gap_s``. The first channel's shortfalls are the window's status; another
+    channel's only leave it out of the fit (what the others measured still counts).
     """
     first = settings.channels[0]
     if first not in bins:
