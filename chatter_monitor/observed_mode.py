@@ -46,7 +46,7 @@ class ModeEstimatorSettings:
     """estimator channels used, the first required (the amplitude is in its unit)"""
     sample_hz: float = 100.0
     """rate the channels are averaged down to before the fit (Hz; bins on the stamps' clock)"""
-    ar_order: int = 10
+    ar_order: int = 12
     """order of the multichannel autoregressive model (lags of 1 / sample_hz)"""
     min_fill: float = 0.95
     """part of the window the first channel's samples must cover (the others join where
