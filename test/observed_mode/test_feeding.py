@@ -128,3 +128,14 @@ def test_a_restart_of_the_estimator_restarts_the_mode_estimator(messages):
     assert d.estimator.resets == 1
     m = d.mode_estimator.estimate(back + 10**8)
     assert m.status.startswith("window not full")
+
+
+def test_a_re_set_dispatcher_keeps_the_window_when_the_settings_stay(messages):
+    run, susp, _ = messages
+    d = InputDispatcher(load_node_config())
+    deser = TS.deserialize_cdr
+    for k, t in enumerate(run.stamps_ns.tolist()):
+        d.feed("suspension", deser(susp[k], "sensor_msgs/msg/JointState"), t)
+    again = InputDispatcher(load_node_config(), estimator=d.estimator)
+    again.keep_state_of(d)
+    assert again.mode_estimator is d.mode_estimator
