@@ -15,6 +15,8 @@ if TYPE_CHECKING:
     from chatter_monitor.online import CycleResult
 
 __all__ = [
+    "OBSERVED_KEYS",
+    "OBSERVED_TOPICS",
     "OPERATING_POINT_KEYS",
     "STATUS_NAME",
     "RateMeter",
@@ -35,6 +37,28 @@ OPERATING_POINT_KEYS = (
     ("wheel_speed", "operating point wheel speed (rad/s)"),
 )
 """OperatingPoint field -> key (SAE axes, the model's units)."""
+
+OBSERVED_TOPICS = (
+    ("driveline/observed/frequency_hz", "frequency_hz"),
+    ("driveline/observed/frequency_hz_se", "frequency_hz_se"),
+    ("driveline/observed/damping_ratio", "damping_ratio"),
+    ("driveline/observed/damping_ratio_se", "damping_ratio_se"),
+    ("driveline/observed/real_part", "real_part"),
+    ("driveline/observed/real_part_se", "real_part_se"),
+)
+"""The observed mode's std_msgs/Float64 topics under the node's name (``~/``) -> the
+ObservedMode field each carries (NaN when not usable: ``observed mode`` says why)."""
+
+OBSERVED_KEYS = (
+    ("frequency_hz", "observed frequency (Hz)"),
+    ("frequency_hz_se", "observed frequency se (Hz)"),
+    ("damping_ratio", "observed damping ratio"),
+    ("damping_ratio_se", "observed damping ratio se"),
+    ("real_part", "observed real part (1/s)"),
+    ("real_part_se", "observed real part se (1/s)"),
+    ("amplitude", "observed ringing amplitude (rad/s)"),
+)
+"""ObservedMode field -> key; then ``observed mode``: ``ok`` or why the estimate is unusable."""
 
 
 def format_number(value: float | None) -> str:
@@ -91,6 +115,11 @@ def driveline_key_values(
         ("chatter risk basis", r.risk_basis if r else ""),
         ("critical speed search", r.crossing if r else ""),
     ]
+    mode = r.observed if r else None
+    out += [(key, format_number(getattr(mode, name) if mode else nan))
+            for name, key in OBSERVED_KEYS]
+    out.append(("observed mode", "not estimated" if mode is None
+                 else "ok" if mode.usable else mode.status))
     op = estimate.op if estimate else None
     out += [(key, format_number(getattr(op, name)) if op else "none")
             for name, key in OPERATING_POINT_KEYS]

@@ -32,6 +32,7 @@ if TYPE_CHECKING:
 
     from chatter_monitor.estimator import Estimate
     from chatter_monitor.model.parameters import MotorcycleParameters
+    from chatter_monitor.observed_mode import ObservedMode
 
 __all__ = ["STATUSES", "CycleResult", "OnlineAnalyzer", "WarmStart", "failure_status"]
 
@@ -78,6 +79,8 @@ class CycleResult:
     crossing: str = ""
     """the critical-speed search's result (critical_speed.Crossing value)"""
     report: PointReport | None = field(default=None, repr=False)
+    observed: ObservedMode | None = field(default=None, repr=False)
+    """the driveline mode as observed in the signals at this cycle (None: not estimated)"""
 
     @property
     def analysed(self) -> bool:
@@ -165,23 +168,29 @@ class OnlineAnalyzer:
         if point is not None:
             self._risk_sd = self._real_part_sd(point)
 
-    def cycle(self, estimate: Estimate) -> CycleResult:
-        """Analyse the estimator's current operating point."""
+    def cycle(self, estimate: Estimate, observed: ObservedMode | None = None) -> CycleResult:
+        """Analyse the estimator's current operating point; the result carries ``observed``.
+
+        ``observed``: the mode estimator's figures at this cycle
+        (``InputDispatcher.mode_estimator.estimate(t_ns)``), for the verdict.
+        """
         self.finish()  # what the previous cycle's caller left for later
         self._cycles += 1
         op = estimate.op
         if op is None:
-            return CycleResult("invalid_input", "no data yet on " + ", ".join(estimate.missing))
+            return CycleResult("invalid_input", "no data yet on " + ", ".join(estimate.missing),
+                               observed=observed)
         if estimate.settling:
-            return CycleResult("settling", estimate.settling)
+            return CycleResult("settling", estimate.settling, observed=observed)
         if math.isfinite(op.fz) and op.fz >= 0.0:
             return CycleResult("no_contact", f"rear wheel unloaded (Fz = {op.fz:+.1f} N): no "
-                                             "contact, no driveline mode to judge")
+                                             "contact, no driveline mode to judge",
+                               observed=observed)
         try:
             point = self._model.analyse(op, previous=self._point)
         except _EXPECTED_FAILURES as err:
             status, reason = failure_status(err) or ("solver_failed", str(err))
-            return CycleResult(status, reason)
+            return CycleResult(status, reason, observed=observed)
         self._point = point
         report = point.report  # built on first use
         try:
@@ -191,7 +200,8 @@ class OnlineAnalyzer:
         except _EXPECTED_FAILURES as err:
             self._warm.forget()
             self._slope = None
-            return CycleResult("solver_failed", f"critical speed search: {err}")
+            return CycleResult("solver_failed", f"critical speed search: {err}",
+                               observed=observed)
         self._warm.remember(self._cycles, crit.crossing, crit.speed)
         risk = self._risk(point, point.real_part)
         status, reason = "ok", ""
@@ -205,7 +215,7 @@ class OnlineAnalyzer:
             critical_speed=_NAN if crit.speed is None else crit.speed,
             speed_margin=_NAN if crit.speed_margin is None else crit.speed_margin,
             chatter_risk=risk, risk_basis=self._sd_basis, crossing=crit.crossing.value,
-            report=report,
+            report=report, observed=observed,
         )
 
     def _real_part_sd(self, point: AnalysedPoint) -> float:
