@@ -5,7 +5,11 @@ alternating rounds) and *interleaved* (one eigvals call, then one step of the pa
 headline ratio is the stricter of the two. The point is :meth:`PointModel.analyse` warm from
 the previous cycle; the cycle is :meth:`OnlineAnalyzer.cycle`, amortised over blocks of
 ``risk_every`` cycles, through the reference region at 100 Hz and on the straight before it
-(stable at every speed: every cycle searches the whole speed range).
+(stable at every speed: every cycle searches the whole speed range). The observed mode's
+estimator (:class:`~chatter_monitor.observed_mode.DrivelineModeEstimator`) is timed on its
+own, on a driveline ringing in sensor noise at the bundled sessions' rates: one refit of a
+full window, and its share of a cycle (feeding a message at a time, as the node does, and a
+refit every ``update_hz``); the node cycle's share of the period counts both.
 """
 
 from __future__ import annotations
@@ -48,8 +52,12 @@ ROWS = (
     Row("online_cycle_amortised_us", "node cycle, amortised with the risk refresh", "us"),
     Row("online_cycle_p99_us", "node cycle, p99 (risk refresh or full search)", "us"),
     Row("online_full_ratio", "node cycle amortised / eigvals floor (stricter)", "x", "<= 25"),
-    Row("online_share_at_100hz_percent", "share of the 10 ms period at rate_hz 100 (worse)",
-        "%", "< 5"),
+    Row("online_mode_fit_us", "mode estimator: one refit of a full window, median", "us"),
+    Row("online_mode_fit_p99_us", "mode estimator: one refit, p99", "us"),
+    Row("online_mode_cycle_us", "mode estimator per node cycle (feeding + refits), amortised",
+        "us"),
+    Row("online_share_at_100hz_percent",
+        "share of the 10 ms period at rate_hz 100, with the mode estimator (worse)", "%", "< 5"),
     Row("online_share_region_percent", "  braking region", "%"),
     Row("online_share_straight_percent", "  straight (stable throughout: full search)", "%"),
     Row("online_cycle_straight_amortised_us", "node cycle on the straight, amortised", "us"),
@@ -134,9 +142,76 @@ def run(settings: Settings | None = None) -> dict[str, Any]:
     )
     out["online_full_ratio"] = max(out["online_full_ratio_steady"],
                                    out["online_full_ratio_interleaved"])
-    out["online_share_at_100hz_percent"] = max(out["online_share_region_percent"],
-                                               out["online_share_straight_percent"])
+    out.update(_mode_estimator(settings))
+    mode_share = 100.0 * out["online_mode_cycle_us"] * 1e-6 * settings.rate_hz
+    out["online_share_at_100hz_percent"] = mode_share + max(
+        out["online_share_region_percent"], out["online_share_straight_percent"])
     return out
+
+
+_MODE_RATE_HZ = 500.0
+"""the bundled sessions' suspension and tyre-force rate: a sample per channel per message"""
+
+
+def _ringing(n: int, rate_hz: float, seed: int = 7) -> np.ndarray:
+    """(n, 3) samples of wheel speed, swingarm angle and Fz: a ringing driveline plus noise.
+
+    An 18.7 Hz mode with 1 % damping driven by white noise, and each sensor's noise
+    (bags/README.md).
+    """
+    rng = np.random.default_rng(seed)
+    dt = 1.0 / rate_hz
+    w = 2.0 * math.pi * 18.7
+    r = math.exp(-0.01 * w * dt)
+    a1, a2 = 2.0 * r * math.cos(w * dt * math.sqrt(1.0 - 1e-4)), -r * r
+    drive = rng.standard_normal(n)
+    x = np.zeros(n)
+    for k in range(2, n):
+        x[k] = a1 * x[k - 1] + a2 * x[k - 2] + drive[k]
+    x *= 0.1 / x.std()  # ~0.1 rad/s of wheel-speed ringing
+    gains, offsets, noise = (1.0, 2e-3, 150.0), (150.0, 0.05, -1500.0), (0.02, 2e-5, 2.0)
+    return np.column_stack([off + g * x + sd * rng.standard_normal(n)
+                            for g, off, sd in zip(gains, offsets, noise, strict=True)])
+
+
+def _mode_estimator(settings: Settings) -> dict[str, float]:
+    """The mode estimator's refit and per-cycle cost (node defaults, see the module doc)."""
+    from chatter_monitor.node_config import config_from_values
+    from chatter_monitor.observed_mode import DrivelineModeEstimator
+
+    mode_settings = config_from_values({}).observed_mode
+    channels = mode_settings.channels
+    per_cycle = round(_MODE_RATE_HZ / settings.rate_hz)  # messages of each input per cycle
+    seconds = mode_settings.window_s + settings.scale(20, 4)
+    n = round(seconds * _MODE_RATE_HZ)
+    data = _ringing(n, _MODE_RATE_HZ)
+    stamps = np.arange(n, dtype=np.int64) * round(1e9 / _MODE_RATE_HZ) + 1_700_000_000 * 10**9
+    clock = time.perf_counter
+    fits: list[float] = []
+    cycles: list[float] = []
+    est = DrivelineModeEstimator(mode_settings)
+    period_ns = round(1e9 / settings.rate_hz)
+    one = np.empty(1, dtype=np.int64), np.empty(1)
+    fill = round(mode_settings.window_s * _MODE_RATE_HZ)
+    for j, c in enumerate(channels):  # a full window first, as a block
+        est.add_run(c, stamps[:fill], data[:fill, j])
+    last = None
+    for k in range(fill, n - per_cycle + 1, per_cycle):
+        t0 = clock()
+        for i in range(k, k + per_cycle):  # a message at a time, as the node takes them
+            for j, c in enumerate(channels):
+                one[0][0], one[1][0] = stamps[i], data[i, j]
+                est.add_run(c, one[0], one[1])
+        t1 = clock()
+        mode = est.estimate(int(stamps[k + per_cycle - 1]) + period_ns // 2)
+        t2 = clock()
+        cycles.append(t2 - t0)
+        if mode.window_end_ns != last:  # a refit
+            fits.append(t2 - t1)
+            last = mode.window_end_ns
+    return {"online_mode_fit_us": median(fits) * 1e6,
+            "online_mode_fit_p99_us": percentile(fits, 99) * 1e6,
+            "online_mode_cycle_us": float(np.mean(cycles)) * 1e6}
 
 
 def _time_cycles(cycle: Callable[[Any], object], estimates: list[Any], block: int,

@@ -14,9 +14,10 @@ from typing import Any
 
 import yaml
 
-from chatter_monitor.estimator import EstimatorSettings
+from chatter_monitor.estimator import CHANNELS, EstimatorSettings
 from chatter_monitor.health import Thresholds
 from chatter_monitor.input_gate import DEFAULT_LIMITS, GateSettings, Limits
+from chatter_monitor.observed_mode import ModeEstimatorSettings
 from msg_adapters import ROLES
 
 __all__ = [
@@ -28,6 +29,7 @@ __all__ = [
     "ParameterSpec",
     "config_from_values",
     "load_node_config",
+    "observed_mode_settings",
 ]
 
 
@@ -138,6 +140,42 @@ def _input_sds() -> list[ParameterSpec]:
             for name, (sd, unit, why, hi) in defaults.items()]
 
 
+def _observed_mode() -> list[ParameterSpec]:
+    """``observed_mode.*``: the driveline mode estimator's settings (docs/observed_mode.md)."""
+    d = ModeEstimatorSettings()
+    return [
+        ParameterSpec("observed_mode.window_s", d.window_s,
+                      "sliding window the observed driveline mode is fitted over (s)",
+                      0.5, 60.0),
+        ParameterSpec("observed_mode.band_min_hz", d.band_hz[0],
+                      "lowest damped frequency the driveline mode is looked for at (Hz)",
+                      1.0, 200.0),
+        ParameterSpec("observed_mode.band_max_hz", d.band_hz[1],
+                      "highest damped frequency the driveline mode is looked for at (Hz)",
+                      1.0, 200.0),
+        ParameterSpec("observed_mode.update_hz", d.update_hz,
+                      "refits per second, at instants k / update_hz of the stamps' clock (a "
+                      "cycle between them reuses the last fit)", 0.1, 100.0),
+        ParameterSpec("observed_mode.channels", ",".join(d.channels),
+                      "comma-separated estimator channels the mode is fitted to, the first "
+                      "required (the ringing amplitude is in its unit)"),
+        ParameterSpec("observed_mode.sample_hz", d.sample_hz,
+                      "rate the channels are averaged down to before the fit (Hz)",
+                      10.0, 1000.0),
+        ParameterSpec("observed_mode.ar_order", d.ar_order,
+                      "order of the multichannel autoregressive model (lags of 1 / sample_hz)",
+                      2, 50),
+        ParameterSpec("observed_mode.min_fill", d.min_fill,
+                      "part of the window every channel's samples must cover", 0.1, 1.0),
+        ParameterSpec("observed_mode.max_gap_s", d.max_gap_s,
+                      "longest run without samples in a channel bridged by interpolation (s)",
+                      0.0, 1.0),
+        ParameterSpec("observed_mode.arrival_margin_s", d.arrival_margin_s,
+                      "the window ends this long before the update instant, so that its "
+                      "samples have arrived (s; more than the inputs' latency)", 0.0, 1.0),
+    ]
+
+
 def _threshold(name: str, description: str, lo: float, hi: float) -> ParameterSpec:
     """``thresholds.<name>``, its default the :class:`~chatter_monitor.health.Thresholds` one."""
     return ParameterSpec(f"thresholds.{name}", getattr(Thresholds, name), description, lo, hi)
@@ -162,6 +200,7 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   "events or single_threaded",
                   choices=EXECUTOR_CHOICES),
     *_inputs(),
+    *_observed_mode(),
     ParameterSpec("estimator.cutoff_hz", 2.0,
                   "corner of each low-pass section that keeps the slow part (Hz)", 0.05, 8.0),
     ParameterSpec("estimator.order", 4, "number of low-pass sections", 1, 8),
@@ -190,6 +229,35 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     _threshold("hysteresis_damping_ratio", "band that clears a damping WARN", 0.0, 1.0),
     _threshold("hysteresis_chatter_risk", "band that clears a risk WARN", 0.0, 1.0),
     _threshold("hysteresis_real_part", "band that clears an ERROR (1/s)", 0.0, 10.0),
+    _threshold("observed_growth_sigma",
+               "ERROR chatter observed when the observed damping ratio is this many of its "
+               "standard errors below zero", 0.5, 20.0),
+    _threshold("hysteresis_observed_growth_sigma",
+               "the growth ERROR holds until the damping ratio is this many standard errors "
+               "less below zero", 0.0, 20.0),
+    _threshold("observed_chatter_amplitude",
+               "ERROR chatter observed when the driveline rings above this with a negative "
+               "damping ratio, held while it rings above it (rad/s of wheel speed)",
+               1e-3, 1000.0),
+    _threshold("hysteresis_observed_amplitude",
+               "band below the chatter amplitude that ends the hold (rad/s)", 0.0, 1000.0),
+    _threshold("observed_damping_warn", "WARN below this observed damping ratio", -1.0, 1.0),
+    _threshold("hysteresis_observed_damping",
+               "band that clears an observed-damping WARN, the trend's too", 0.0, 1.0),
+    _threshold("observed_trend_window_s",
+               "the usable observed estimates of the last so many seconds make the damping "
+               "trend (s)", 0.5, 120.0),
+    _threshold("observed_trend_horizon_s",
+               "WARN when the observed damping trend reaches zero within this (s)",
+               0.0, 60.0),
+    _threshold("disagreement_sigma",
+               "WARN model disagrees with the data when the model's driveline real part or "
+               "frequency is more than this many observed standard errors off", 0.5, 100.0),
+    _threshold("hysteresis_disagreement_sigma",
+               "the disagreement ends when back within this many standard errors less",
+               0.0, 100.0),
+    _threshold("disagreement_s",
+               "for longer than this (s) before the disagreement WARN", 0.0, 600.0),
 )
 """Every parameter of chatter_monitor_node."""
 
@@ -240,6 +308,11 @@ class NodeConfig:
         return EstimatorSettings(**self._section("estimator."))
 
     @property
+    def observed_mode(self) -> ModeEstimatorSettings:
+        """The driveline mode estimator's settings (``observed_mode.*``)."""
+        return observed_mode_settings(self.values)
+
+    @property
     def gate(self) -> GateSettings:
         """The input gate's limits and Hampel window (``limits.*``)."""
         v = self.values
@@ -264,6 +337,18 @@ class NodeConfig:
         """The critical-speed search range (m/s)."""
         return (float(self.values["analysis.speed_min"]),
                 float(self.values["analysis.speed_max"]))
+
+
+def observed_mode_settings(values: Mapping[str, Any]) -> ModeEstimatorSettings:
+    """ModeEstimatorSettings from ``observed_mode.*`` values; ValueError if they do not fit."""
+    s = {k[len("observed_mode."):]: v for k, v in values.items()
+         if k.startswith("observed_mode.")}
+    channels = tuple(c.strip() for c in str(s.pop("channels")).split(",") if c.strip())
+    if unknown := [c for c in channels if c not in CHANNELS]:
+        raise ValueError(f"'observed_mode.channels': unknown channel {', '.join(unknown)} "
+                         f"(the estimator's: {', '.join(CHANNELS)})")
+    band = (float(s.pop("band_min_hz")), float(s.pop("band_max_hz")))
+    return ModeEstimatorSettings(band_hz=band, channels=channels, **s)
 
 
 def check_value(name: str, value: Any) -> str | None:
@@ -301,6 +386,10 @@ def config_from_values(values: Mapping[str, Any], where: str = "parameters") -> 
     for q in DEFAULT_LIMITS:
         if merged[f"limits.{q}.min"] >= merged[f"limits.{q}.max"]:
             raise ValueError(f"{where}: 'limits.{q}.min' must be below 'limits.{q}.max'")
+    try:
+        observed_mode_settings(merged)
+    except ValueError as err:
+        raise ValueError(f"{where}: observed_mode: {err}") from err
     return NodeConfig(merged)
 
 

@@ -36,6 +36,17 @@
         type: "sensor_msgs/msg/JointState"  # message type of the wheel_speed input (see msg_adapters)
         timeout: 0.5  # the wheel_speed input is STALE when older than this (s)
         joint: "rear_wheel"  # JointState joint whose velocity is the rear wheel's spin (rad/s)
+    observed_mode:
+      window_s: 4.0  # sliding window the observed driveline mode is fitted over (s)
+      band_min_hz: 17.0  # lowest damped frequency the driveline mode is looked for at (Hz)
+      band_max_hz: 22.0  # highest damped frequency the driveline mode is looked for at (Hz)
+      update_hz: 10.0  # refits per second, at instants k / update_hz of the stamps' clock (a cycle between them reuses the last fit)
+      channels: "wheel_speed,swingarm_angle,fz"  # comma-separated estimator channels the mode is fitted to, the first required (the ringing amplitude is in its unit)
+      sample_hz: 100.0  # rate the channels are averaged down to before the fit (Hz)
+      ar_order: 10  # order of the multichannel autoregressive model (lags of 1 / sample_hz)
+      min_fill: 0.95  # part of the window every channel's samples must cover
+      max_gap_s: 0.05  # longest run without samples in a channel bridged by interpolation (s)
+      arrival_margin_s: 0.02  # the window ends this long before the update instant, so that its samples have arrived (s; more than the inputs' latency)
     estimator:
       cutoff_hz: 2.0  # corner of each low-pass section that keeps the slow part (Hz)
       order: 4  # number of low-pass sections
@@ -107,3 +118,14 @@
       hysteresis_damping_ratio: 0.001  # band that clears a damping WARN
       hysteresis_chatter_risk: 0.05  # band that clears a risk WARN
       hysteresis_real_part: 0.05  # band that clears an ERROR (1/s)
+      observed_growth_sigma: 3.0  # ERROR chatter observed when the observed damping ratio is this many of its standard errors below zero
+      hysteresis_observed_growth_sigma: 1.0  # the growth ERROR holds until the damping ratio is this many standard errors less below zero
+      observed_chatter_amplitude: 0.5  # ERROR chatter observed when the driveline rings above this with a negative damping ratio, held while it rings above it (rad/s of wheel speed)
+      hysteresis_observed_amplitude: 0.1  # band below the chatter amplitude that ends the hold (rad/s)
+      observed_damping_warn: 0.005  # WARN below this observed damping ratio
+      hysteresis_observed_damping: 0.001  # band that clears an observed-damping WARN, the trend's too
+      observed_trend_window_s: 4.0  # the usable observed estimates of the last so many seconds make the damping trend (s)
+      observed_trend_horizon_s: 2.0  # WARN when the observed damping trend reaches zero within this (s)
+      disagreement_sigma: 4.0  # WARN model disagrees with the data when the model's driveline real part or frequency is more than this many observed standard errors off
+      hysteresis_disagreement_sigma: 1.0  # the disagreement ends when back within this many standard errors less
+      disagreement_s: 1.0  # for longer than this (s) before the disagreement WARN

@@ -35,7 +35,12 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 
 from chatter_monitor.config_paths import reference_parameters_path
-from chatter_monitor.driveline_status import STATUS_NAME, RateMeter, driveline_key_values
+from chatter_monitor.driveline_status import (
+    OBSERVED_TOPICS,
+    STATUS_NAME,
+    RateMeter,
+    driveline_key_values,
+)
 from chatter_monitor.health import HealthMonitor, Level
 from chatter_monitor.inputs import REJECTION_LABELS, InputDispatcher
 from chatter_monitor.model import ParameterError, load_parameters
@@ -45,6 +50,7 @@ from chatter_monitor.node_config import (
     NodeConfigError,
     config_from_values,
 )
+from chatter_monitor.observed_mode import ObservedMode
 from chatter_monitor.online import CycleResult, OnlineAnalyzer
 from chatter_monitor.ros.executor import make_executor, spin_until
 from chatter_monitor.ros.parameters import PARAMETER_NAMES, declare_parameters
@@ -60,8 +66,8 @@ if TYPE_CHECKING:
     from chatter_monitor.estimator import Estimate
     from chatter_monitor.model import MotorcycleParameters
 
-__all__ = ["FIGURE_TOPICS", "NODE_NAME", "ChatterMonitorNode", "diagnostic_array", "main",
-           "message_class"]
+__all__ = ["FIGURE_TOPICS", "NODE_NAME", "OBSERVED_FIGURE_TOPICS", "ChatterMonitorNode",
+           "diagnostic_array", "main", "message_class"]
 
 NODE_NAME = "chatter_monitor"
 
@@ -74,6 +80,9 @@ FIGURE_TOPICS = (
     ("~/chatter_risk", "chatter_risk"),
 )
 """Published every cycle as std_msgs/Float64: topic -> CycleResult field (NaN: see status)."""
+OBSERVED_FIGURE_TOPICS = tuple((f"~/{suffix}", name) for suffix, name in OBSERVED_TOPICS)
+"""Published every cycle as std_msgs/Float64: topic -> ObservedMode field (NaN: not usable,
+the ``observed mode`` key-value says why)."""
 
 _MAX_LOGGED_ERRORS = 100
 """distinct problems logged (once each) before the log falls silent; the counts go on"""
@@ -180,6 +189,9 @@ class ChatterMonitorNode(Node):
 
         self._figure_publishers: list[tuple[str, Publisher]] = [
             (field, self.create_publisher(Float64, topic, 10)) for topic, field in FIGURE_TOPICS]
+        self._observed_publishers: list[tuple[str, Publisher]] = [
+            (field, self.create_publisher(Float64, topic, 10))
+            for topic, field in OBSERVED_FIGURE_TOPICS]
         self._diagnostics_publisher = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         qos = input_qos(self.config["qos.reliability"], self.config["qos.depth"])
         # raw: the dispatcher reads fixed-layout messages straight from their CDR bytes (a
@@ -364,18 +376,26 @@ class ChatterMonitorNode(Node):
         start = time.perf_counter()
         if self._dispatcher.estimator.follow_clock(t_ns):
             self._log_reset("on the node's clock")
-        estimate = self._dispatcher.estimator.estimate(t_ns)
+        dispatcher = self._dispatcher
+        estimate = dispatcher.estimator.estimate(t_ns)
         try:
-            result = self._analyzer.cycle(estimate)
+            observed = dispatcher.mode_estimator.estimate(t_ns)
+        except Exception as err:  # an unforeseen estimator failure is a status too
+            self._internal_error("mode estimator", err)
+            observed = ObservedMode.unusable(f"internal error: {type(err).__name__}: {err}")
+        try:
+            result = self._analyzer.cycle(estimate, observed)
         except Exception as err:  # an unforeseen model failure is a status too
             self._internal_error("analysis", err)
-            result = CycleResult("solver_failed", f"internal error: {type(err).__name__}: {err}")
-        dispatcher = self._dispatcher
+            result = CycleResult("solver_failed", f"internal error: {type(err).__name__}: {err}",
+                                 observed=observed)
         ages = dispatcher.ages(estimate)
         level, message = self._health.update(result, ages, dispatcher.timeouts(),
-                                             self._input_notes(), dispatcher.faults())
+                                             self._input_notes(), dispatcher.faults(), t_ns)
         for field, publisher in self._figure_publishers:
             publisher.publish(float64_cdr(float(getattr(result, field))))  # no msg object
+        for field, publisher in self._observed_publishers:
+            publisher.publish(float64_cdr(float(getattr(observed, field))))
         self._estimate, self._result, self._ages = estimate, result, ages
         self._cycles += 1
         if level != self._level:

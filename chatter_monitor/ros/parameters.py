@@ -20,7 +20,7 @@ PARAMETER_NAMES = frozenset(spec.name for spec in PARAMETERS)
 
 def is_read_only(name: str) -> bool:
     """Whether parameter ``name`` is fixed once the node runs (docs/node.md says why)."""
-    if name == "executor" or name.startswith(("qos.", "estimator.")):
+    if name == "executor" or name.startswith(("qos.", "estimator.", "observed_mode.")):
         return True
     return name.startswith("inputs.") and name.endswith((".topic", ".type"))
 
