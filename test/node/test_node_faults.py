@@ -432,7 +432,7 @@ def test_an_exception_in_a_callback_is_counted_not_fatal(domain_id, op):
     try:
         node = ChatterMonitorNode(context=context)
 
-        def broken(estimate):
+        def broken(estimate, observed=None):
             raise KeyError("a bug")
 
         node._analyzer.cycle = broken
