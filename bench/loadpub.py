@@ -1,11 +1,11 @@
 """The node benchmark's load: the four inputs at a fixed rate each, from a process of its own.
 
 ``python -m bench.loadpub --rate 1000 --duration 60 --warmup 10`` publishes the node's default
-inputs on an absolute schedule (a stall over 0.1 s restarts it), each stamped with its send
-time (``time.time_ns()``) and holding the reference region's middle point with small noise.
-Once every topic has a subscriber (and :data:`SETTLE_S` more) it prints ``READY``,
-``START <ns>``, ``WARM <ns>``, ``END <ns>``, then a JSON line: messages sent per role,
-schedule restarts and the gaps between ticks.
+inputs (the suspension's JointState with the rear wheel's spin too) on an absolute schedule (a
+stall over 0.1 s restarts it), each stamped with its send time (``time.time_ns()``) and holding
+the reference region's middle point with small noise. Once every topic has a subscriber (and
+:data:`SETTLE_S` more) it prints ``READY``, ``START <ns>``, ``WARM <ns>``, ``END <ns>``, then
+a JSON line: messages sent per role, schedule restarts and the gaps between ticks.
 """
 
 from __future__ import annotations
@@ -62,7 +62,8 @@ def main(argv: list[str] | None = None) -> int:
     pubs = [node.create_publisher(cls, topic, qos) for topic, cls in inputs.values()]
     speed, imu, joint, wrench = msgs = [cls() for _, cls in inputs.values()]
     sends = [(msg, pub.publish) for msg, pub in zip(msgs, pubs, strict=True)]
-    joint.name = ["swingarm"]
+    joint.name = ["swingarm", "rear_wheel"]  # the wheel spin feeds the mode estimator
+    wheel_speed = op.speed / 0.32  # rad/s: about a racing rear tyre's rolling radius
     imu.orientation.x, imu.orientation.w = math.sin(op.roll / 2.0), math.cos(op.roll / 2.0)
     force = wrench.wrench.force
     try:
@@ -102,7 +103,8 @@ def main(argv: list[str] | None = None) -> int:
             n = noise[sent & 4095]
             speed.twist.linear.x = op.speed + 0.05 * n[0]
             imu.angular_velocity.z = -(yaw_rate + 0.002 * n[1])
-            joint.position = [op.swingarm_angle + 2e-5 * n[2]]
+            joint.position = [op.swingarm_angle + 2e-5 * n[2], 0.0]
+            joint.velocity = [0.0, wheel_speed + 0.02 * n[0]]
             force.x, force.y, force.z = (op.fx + 2.0 * n[3], -(op.fy + 2.0 * n[4]),
                                          -(op.fz + 2.0 * n[5]))
             ticks.append(clock())

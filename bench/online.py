@@ -56,6 +56,7 @@ ROWS = (
     Row("online_mode_fit_p99_us", "mode estimator: one refit, p99", "us"),
     Row("online_mode_cycle_us", "mode estimator per node cycle (feeding + refits), amortised",
         "us"),
+    Row("online_mode_cycle_ratio", "  / eigvals floor (steady)", "x"),
     Row("online_share_at_100hz_percent",
         "share of the 10 ms period at rate_hz 100, with the mode estimator (worse)", "%", "< 5"),
     Row("online_share_region_percent", "  braking region", "%"),
@@ -143,6 +144,7 @@ def run(settings: Settings | None = None) -> dict[str, Any]:
     out["online_full_ratio"] = max(out["online_full_ratio_steady"],
                                    out["online_full_ratio_interleaved"])
     out.update(_mode_estimator(settings))
+    out["online_mode_cycle_ratio"] = out["online_mode_cycle_us"] * 1e-6 / floor
     mode_share = 100.0 * out["online_mode_cycle_us"] * 1e-6 * settings.rate_hz
     out["online_share_at_100hz_percent"] = mode_share + max(
         out["online_share_region_percent"], out["online_share_straight_percent"])
