@@ -21,7 +21,7 @@ if TYPE_CHECKING:
     from chatter_monitor.observed_mode import ObservedMode
     from chatter_monitor.online import CycleResult
 
-__all__ = ["DampingTrend", "HealthMonitor", "Level", "Thresholds"]
+__all__ = ["DampingTrend", "HealthMonitor", "Level", "ModelHistory", "Thresholds"]
 
 
 class Level(enum.IntEnum):
@@ -67,6 +67,9 @@ class Thresholds:
     """(back within this many se less ends it) ..."""
     disagreement_s: float = 1.0
     """... for longer than this (s): WARN"""
+    observed_window_s: float = 4.0
+    """the observed mode's window (s; ``observed_mode.window_s``, not a ``thresholds.*``
+    parameter): the model's figures are averaged over the same span before they are compared"""
 
 
 class DampingTrend:
@@ -122,6 +125,50 @@ class DampingTrend:
         return z_bar + slope * dt, math.sqrt(1.0 / sw + dt * dt / sxx)
 
 
+class ModelHistory:
+    """The model's driveline figures over the recent cycles, averaged over an observed window.
+
+    An observed estimate stands for its whole window (centred half a window behind its end);
+    the model's figure at the cycle is for that instant. Comparing the two while the operating
+    point moves would find them apart by the change alone, so the model is averaged over the
+    window's cycles first.
+    """
+
+    def __init__(self) -> None:
+        self._cycles: deque[tuple[int, float, float]] = deque()  # (t_ns, real part, freq)
+        self._mean: tuple[int, float, float, float] | None = None  # (end, span, re, f)
+
+    def clear(self) -> None:
+        """Forget every cycle (the clock went back)."""
+        self._cycles.clear()
+        self._mean = None
+
+    def add(self, t_ns: int, real_part: float, frequency_hz: float, keep_s: float) -> None:
+        """Take one analysed cycle's figures; drop those older than ``keep_s`` before it."""
+        if math.isfinite(real_part) and math.isfinite(frequency_hz):
+            self._cycles.append((t_ns, real_part, frequency_hz))
+        oldest = t_ns - round(keep_s * 1e9)
+        while self._cycles and self._cycles[0][0] < oldest:
+            self._cycles.popleft()
+
+    def mean(self, end_ns: int, window_s: float) -> tuple[float, float, float]:
+        """(part of the window covered, mean real part, mean frequency) over (end - window, end].
+
+        The coverage is 0 and the figures NaN without a cycle in the window.
+        """
+        if self._mean is not None and self._mean[0] == end_ns:
+            return self._mean[1:]
+        start = end_ns - round(window_s * 1e9)
+        inside = [(t, re, f) for t, re, f in self._cycles if start < t <= end_ns]
+        if not inside:
+            return 0.0, math.nan, math.nan
+        span = (inside[-1][0] - inside[0][0]) * 1e-9 / window_s
+        n = len(inside)
+        got = (span, sum(c[1] for c in inside) / n, sum(c[2] for c in inside) / n)
+        self._mean = (end_ns, *got)
+        return got
+
+
 class HealthMonitor:
     """Turns each cycle's result and the inputs' ages into a level and a message."""
 
@@ -131,6 +178,7 @@ class HealthMonitor:
         self.level = Level.STALE
         self.message = "no data yet"
         self.trend = DampingTrend()
+        self.model_history = ModelHistory()
         self._last_usable_ns: int | None = None
         """the cycle time of the last usable observed estimate"""
         self._apart_since_ns: int | None = None
@@ -217,6 +265,9 @@ class HealthMonitor:
         if now is not None and self._last_t_ns is not None and now < self._last_t_ns:
             self._forget_observed()  # the clock went back: a replay restarted
         self._last_t_ns = now
+        if now is not None and result.analysed:
+            self.model_history.add(now, result.real_part, result.frequency_hz,
+                                   t.observed_window_s + 1.0)
         if not mode.usable:
             self._apart_since_ns = None
             self._active.discard("disagree")
@@ -269,14 +320,16 @@ class HealthMonitor:
     def _disagreement(self, result: CycleResult, mode: ObservedMode, now: int | None) -> str:
         """WARN text when model and observation are apart long enough, else ''."""
         t = self.thresholds
-        if not result.analysed or now is None:
+        end = mode.window_end_ns
+        covered, real_part, frequency_hz = ((0.0, math.nan, math.nan) if end is None else
+                                            self.model_history.mean(end, t.observed_window_s))
+        if not result.analysed or now is None or covered < 0.5:
             self._apart_since_ns = None
             self._active.discard("disagree")
             return ""
         gaps = [(abs(obs - model) / se, name, model, obs, se, unit) for name, model, obs, se, unit
-                in (("real part", result.real_part, mode.real_part, mode.real_part_se, "1/s"),
-                    ("frequency", result.frequency_hz, mode.frequency_hz,
-                     mode.frequency_hz_se, "Hz"))
+                in (("real part", real_part, mode.real_part, mode.real_part_se, "1/s"),
+                    ("frequency", frequency_hz, mode.frequency_hz, mode.frequency_hz_se, "Hz"))
                 if se > 0.0 and math.isfinite(obs - model)]
         if not gaps:
             self._apart_since_ns = None
@@ -296,12 +349,13 @@ class HealthMonitor:
             return ""
         self._active.add("disagree")
         sigmas, name, model, obs, se, unit = worst
-        return (f"model disagrees with the data: {name} {model:+.3g} {unit} (model) against "
-                f"{obs:+.3g} +- {se:.2g} {unit} (observed), {sigmas:.1f} se apart for "
-                f"{apart_s:.1f} s")
+        return (f"model disagrees with the data: {name} {model:+.3g} {unit} (model, over the "
+                f"window) against {obs:+.3g} +- {se:.2g} {unit} (observed), {sigmas:.1f} se "
+                f"apart for {apart_s:.1f} s")
 
     def _forget_observed(self) -> None:
         self.trend.clear()
+        self.model_history.clear()
         self._last_usable_ns = None
         self._apart_since_ns = None
         for name in ("chatter", "observed damping", "observed trend", "disagree"):

@@ -330,7 +330,8 @@ class NodeConfig:
     @property
     def thresholds(self) -> Thresholds:
         """The health levels' thresholds and hysteresis (``thresholds.*``)."""
-        return Thresholds(**self._section("thresholds."))
+        return Thresholds(**self._section("thresholds."),
+                          observed_window_s=float(self.values["observed_mode.window_s"]))
 
     @property
     def speed_range(self) -> tuple[float, float]:

@@ -175,30 +175,63 @@ def test_the_trend_line_and_its_standard_error_are_the_weighted_fit():
     assert se == pytest.approx(0.01 * math.sqrt(1 / 3 + 2.0))
 
 
+WINDOW = round(10 * T.observed_window_s)  # cycles at 10 Hz in an observed window
+
+
+def _agreeing_window(monitor):
+    """A window of cycles in which the model and the observation agree."""
+    for k in range(1, WINDOW + 1):
+        assert _judge(monitor, k, Mode())[0] is Level.OK
+    return WINDOW + 1
+
+
 def test_model_and_observation_apart_longer_than_the_time_warn_then_clear():
     monitor = HealthMonitor()
-    # the model says -0.6 1/s, the data +3.0 +- 0.2: 18 se apart; growing strongly too, but
-    # here the ringing is tiny and its se large, so only the disagreement speaks
+    k0 = _agreeing_window(monitor)
+    # the model says -2.35 1/s, the data +0.15 +- 0.25: 10 se apart (the damping is the
+    # observed one's, well above the WARN level and with a wide se: only the disagreement)
     apart = Mode(real_part=-2.35 + 10 * 0.25, damping_ratio=0.015, damping_ratio_se=0.01)
     steps = round(10 * T.disagreement_s)
-    for k in range(1, steps + 1):
+    for k in range(k0, k0 + steps):
         assert _judge(monitor, k, apart)[0] is Level.OK  # not yet for long enough
-    level, message = _judge(monitor, steps + 1, apart)
+    level, message = _judge(monitor, k0 + steps, apart)
     assert level is Level.WARN
     assert message.startswith("model disagrees with the data: real part")
     # within k - hysteresis se: cleared
     near = Mode(real_part=-2.35 + (T.disagreement_sigma - 1.5 * T.hysteresis_disagreement_sigma)
                 * 0.25, damping_ratio=0.015, damping_ratio_se=0.01)
-    assert _judge(monitor, steps + 2, near)[0] is Level.OK
+    assert _judge(monitor, k0 + steps + 1, near)[0] is Level.OK
 
 
 def test_a_short_disagreement_does_not_warn():
     monitor = HealthMonitor()
+    k0 = _agreeing_window(monitor)
     apart = Mode(frequency_hz=18.7 + 10 * 0.02)
-    for k in range(1, round(10 * T.disagreement_s) - 1):
+    steps = round(10 * T.disagreement_s) - 1
+    for k in range(k0, k0 + steps):
         assert _judge(monitor, k, apart)[0] is Level.OK
-    assert _judge(monitor, 20, Mode())[0] is Level.OK
-    for k in range(21, 21 + round(10 * T.disagreement_s) - 1):
+    assert _judge(monitor, k0 + steps, Mode())[0] is Level.OK
+    for k in range(k0 + steps + 1, k0 + 2 * steps + 1):
+        assert _judge(monitor, k, apart)[0] is Level.OK
+
+
+def test_the_model_is_compared_over_the_observed_window_not_at_its_end():
+    """A model real part falling by 1 1/s per second: the observation, the window's mean,
+    is 2 1/s (8 se) off the model's latest figure, but agrees with its mean over the window."""
+    monitor = HealthMonitor()
+    half = T.observed_window_s / 2
+    for k in range(1, 3 * WINDOW):
+        t_s = k / 10
+        model = -2.0 - 1.0 * t_s
+        observed = Mode(real_part=-2.0 - 1.0 * (t_s - half), real_part_se=0.25)
+        level, message = _judge(monitor, k, observed, real_part=model)
+        assert level is Level.OK, (t_s, message)
+
+
+def test_no_disagreement_before_the_model_covers_half_the_window():
+    monitor = HealthMonitor()
+    apart = Mode(real_part=+3.0, damping_ratio=0.015, damping_ratio_se=0.01)
+    for k in range(1, WINDOW // 2):
         assert _judge(monitor, k, apart)[0] is Level.OK
 
 
