@@ -23,10 +23,16 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64
 
+from chatter_monitor.bag import AnalysisSettings
+from chatter_monitor.bag.end_to_end import write_parameters
 from chatter_monitor.bag.live import INPUT_TOPICS, executable, stop_process
+from chatter_monitor.bag.pipeline import read_setup
+from chatter_monitor.bag.reader import BagReader
 from chatter_monitor.driveline_status import OBSERVED_KEYS, OBSERVED_TOPICS, STATUS_NAME
 
-BAG = Path(__file__).resolve().parents[2] / "bags" / "braking_turn_chatter"
+BAGS = Path(__file__).resolve().parents[2] / "bags"
+BAG = BAGS / "braking_turn_chatter"
+STABLE_BAG = BAGS / "braking_turn_stable"
 ERROR = 2
 KEY_OF = dict(OBSERVED_KEYS)
 
@@ -90,13 +96,17 @@ def listener(domain_id):
         side.close()
 
 
-def test_the_observed_mode_is_nan_with_a_reason_until_the_window_fills_then_finite(
-        listener, start_node, domain_id, tmp_path):
-    if not (BAG / "metadata.yaml").is_file():
+def replay_into_node(bag, listener, start_node, domain_id, tmp_path):
+    """Play ``bag`` into a fresh node on sim time; (figures by field, diagnostics) it sent."""
+    if not (bag / "metadata.yaml").is_file():
         pytest.skip("bundled bag missing (make bags)")
-    # the bundled parameters: the wheel spin comes from the suspension's JointState
+    with BagReader(bag) as reader:  # the session's own motorcycle, as the bag analysis takes
+        setup, _ = read_setup(reader)
+    motorcycle = tmp_path / "motorcycle_parameters.yaml"
+    assert write_parameters(motorcycle, AnalysisSettings.load().parameters_for(setup, bag))
+    # the bundled node parameters: the wheel spin comes from the suspension's JointState
     node = start_node({"use_sim_time": True, "qos.reliability": "reliable", "qos.depth": 1000,
-                       "rate_hz": 50.0})
+                       "rate_hz": 50.0, "motorcycle_params": str(motorcycle)})
     deadline = time.monotonic() + DISCOVERY_TIMEOUT_S
     while not listener.hears_the_node():
         assert time.monotonic() < deadline, node.log()[-2000:]
@@ -105,7 +115,7 @@ def test_the_observed_mode_is_nan_with_a_reason_until_the_window_fills_then_fini
                ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     with (tmp_path / "replay.log").open("w") as out:
         # slower than the bag's time: the node keeps up on a loaded machine too
-        replay = subprocess.Popen([str(executable("chatter_replay")), str(BAG), "--rate",
+        replay = subprocess.Popen([str(executable("chatter_replay")), str(bag), "--rate",
                                    "0.4", "--wait-for", *INPUT_TOPICS, "/clock"],
                                   env=env, stdout=out, stderr=subprocess.STDOUT)
         try:
@@ -114,8 +124,13 @@ def test_the_observed_mode_is_nan_with_a_reason_until_the_window_fills_then_fini
             assert stop_process(replay) == 0, (tmp_path / "replay.log").read_text()[-2000:]
     time.sleep(1.5)  # the last cycles' messages
     with listener.lock:
-        figures = {name: list(values) for name, values in listener.figures.items()}
-        diagnostics = list(listener.diagnostics)
+        return ({name: list(values) for name, values in listener.figures.items()},
+                list(listener.diagnostics))
+
+
+def test_the_observed_mode_is_nan_with_a_reason_until_the_window_fills_then_finite(
+        listener, start_node, domain_id, tmp_path):
+    figures, diagnostics = replay_into_node(BAG, listener, start_node, domain_id, tmp_path)
 
     counts = {name: len(values) for name, values in figures.items()}
     assert len(set(counts.values())) == 1, counts  # every topic every cycle
@@ -147,3 +162,15 @@ def test_the_observed_mode_is_nan_with_a_reason_until_the_window_fills_then_fini
     first = next(i for i, d in enumerate(diagnostics) if d[1].startswith("chatter observed"))
     assert all(d[0] == ERROR and d[1].startswith("chatter observed")
                for d in diagnostics[first:]), [d[1] for d in diagnostics[first:]]
+
+
+def test_a_stable_session_replayed_raises_no_chatter_and_no_error(
+        listener, start_node, domain_id, tmp_path):
+    _, diagnostics = replay_into_node(STABLE_BAG, listener, start_node, domain_id,
+                                      tmp_path)
+    assert diagnostics
+    assert not [d[1] for d in diagnostics if d[0] == ERROR or "chatter observed" in d[1]]
+    usable = [d for d in diagnostics if d[2].get("observed mode") == "ok"]
+    assert usable  # the verdict had estimates to judge
+    assert all(float(d[2][KEY_OF["damping_ratio"]]) > -3 * float(
+        d[2][KEY_OF["damping_ratio_se"]]) for d in usable)
