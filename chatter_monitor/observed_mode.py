@@ -16,6 +16,7 @@ on how the samples were split into :meth:`DrivelineModeEstimator.add_run` calls.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -48,7 +49,8 @@ class ModeEstimatorSettings:
     ar_order: int = 10
     """order of the multichannel autoregressive model (lags of 1 / sample_hz)"""
     min_fill: float = 0.95
-    """part of the window that must be covered by every channel's samples"""
+    """part of the window the first channel's samples must cover (the others join where
+    they cover the same part)"""
     max_gap_s: float = 0.05
     """longest run without samples in a channel that is bridged by interpolation (s)"""
     arrival_margin_s: float = 0.02
@@ -56,6 +58,9 @@ class ModeEstimatorSettings:
     it have arrived when the instant passes (s; more than the inputs' latency)"""
 
     def __post_init__(self) -> None:
+        # a list from a parameter file is taken as the tuple it stands for
+        object.__setattr__(self, "band_hz", tuple(float(b) for b in self.band_hz))
+        object.__setattr__(self, "channels", tuple(self.channels))
         lo, hi = self.band_hz
         problems = [
             f"window_s = {self.window_s!r} must be > 0" if not self.window_s > 0 else "",
@@ -130,12 +135,12 @@ class _Samples:
     def append(self, stamps: NDArray, values: NDArray, keep_after_ns: int) -> None:
         k = stamps.size
         if self.n + k > self.stamps.size:
-            self._make_room(k, keep_after_ns)
+            self.make_room(k, keep_after_ns)
         self.stamps[self.n:self.n + k] = stamps
         self.values[self.n:self.n + k] = values
         self.n += k
 
-    def _make_room(self, k: int, keep_after_ns: int) -> None:
+    def make_room(self, k: int, keep_after_ns: int) -> None:
         """Drop what is older than ``keep_after_ns``, then grow if that is not enough."""
         lo = self.lo + int(np.searchsorted(self.stamps[self.lo:self.n], keep_after_ns,
                                            side="right"))
@@ -170,9 +175,10 @@ class DrivelineModeEstimator:
         self._bin_ns = round(_NS_PER_S / s.sample_hz)
         self._window_ns = s.bins * self._bin_ns
         self._margin_ns = round(s.arrival_margin_s * _NS_PER_S)
-        # kept behind the newest sample: a window and then some, for callers that feed a
-        # stretch of samples before the cycles inside it (the bag analysis's blocks)
-        self._keep_ns = 2 * self._window_ns + self._margin_ns + 10 * self._period_ns
+        # kept behind the first sample of each new run: a window and then some, so that a
+        # caller may feed a stretch of samples before the cycles inside it (the bag
+        # analysis's blocks, however long)
+        self._keep_ns = self._window_ns + self._margin_ns + 10 * self._period_ns
         self._samples: dict[str, _Samples] = {c: _Samples() for c in s.channels}
         self.dropped = 0
         """samples not taken: not finite, or not after the channel's last"""
@@ -220,15 +226,34 @@ class DrivelineModeEstimator:
                 stamps, vals = stamps[ok], vals[ok]
                 if not stamps.size:
                     return
-        buf.append(stamps, vals, int(stamps[-1]) - self._keep_ns)
+        buf.append(stamps, vals, int(stamps[0]) - self._keep_ns)
+
+    def add_sample(self, channel: str, stamp_ns: int, value: float) -> None:
+        """:meth:`add_run` for one sample (the node's path: a message at a time)."""
+        buf = self._samples.get(channel)
+        if buf is None:
+            return
+        n = buf.n
+        if not (math.isfinite(value) and (n == buf.lo or stamp_ns > buf.stamps[n - 1])):
+            self.dropped += 1
+            return
+        if n == buf.stamps.size:
+            buf.make_room(1, stamp_ns - self._keep_ns)
+            n = buf.n
+        buf.stamps[n] = stamp_ns
+        buf.values[n] = value
+        buf.n = n + 1
 
     def estimate(self, now_ns: int) -> ObservedMode:
         """The fit for the latest update instant at or before ``now_ns`` (cached per instant).
 
         Its window ends ``arrival_margin_s`` before the instant; samples stamped after that
-        end (fed early, as the bag analysis does) do not change it.
+        end (fed early, as the bag analysis does) do not change it. A ``now_ns`` before the
+        last instant (time went back) forgets every sample first, as :meth:`reset`.
         """
         instant = (int(now_ns) // self._period_ns) * self._period_ns
+        if self._last_instant is not None and instant < self._last_instant:
+            self.reset()  # time went back (a replay looping): those samples are another run's
         if instant != self._last_instant:
             self._last_instant = instant
             self._last = self.fit(instant - self._margin_ns)
@@ -264,27 +289,41 @@ class _UnusableError(Exception):
 
 
 def _filled(settings: ModeEstimatorSettings, bins: dict[str, NDArray]) -> NDArray:
-    """The bins as an (m, channels) array over the part every channel covers, gaps bridged."""
+    """The bins as an (m, channels) array, gaps bridged: the first channel, then the others.
+
+    The others join where they cover the first's part of the window without a gap longer
+    than ``max_gap_s``. The first channel's shortfalls are the window's status; another
+    channel's only leave it out of the fit (what the others measured still counts).
+    """
     first = settings.channels[0]
     if first not in bins:
         raise _UnusableError(f"no {first} samples")
     m = settings.bins
-    have = {c: np.flatnonzero(np.isfinite(b)) for c, b in bins.items()}
-    start = max(int(h[0]) for h in have.values())
-    covered = (m - start) / settings.sample_hz
-    if covered < settings.min_fill * settings.window_s - 1e-9:
-        raise _UnusableError(f"window not full ({covered:.1f} of {settings.window_s:.1f} s)")
     max_gap = settings.max_gap_s * settings.sample_hz + 1e-9
+    need = settings.min_fill * settings.window_s - 1e-9
+    start = -1
     columns = []
     for c in settings.channels:
         if c not in bins:
             continue
-        h = have[c][have[c] >= start]
+        b = bins[c]
+        h = np.flatnonzero(np.isfinite(b))
+        if c == first:
+            start = int(h[0])
+            covered = (m - start) / settings.sample_hz
+            if covered < need:
+                raise _UnusableError(f"window not full ({covered:.1f} of "
+                                     f"{settings.window_s:.1f} s)")
+        elif h[0] > start + max_gap:
+            continue  # starts too late
+        h = h[h >= start]
         edges = np.concatenate([[start - 1], h, [m]])
         gap = int(np.max(np.diff(edges))) - 1
         if gap > max_gap:
-            raise _UnusableError(f"a {gap / settings.sample_hz:.2f} s gap in the {c} samples")
-        b = bins[c]
+            if c == first:
+                raise _UnusableError(f"a {gap / settings.sample_hz:.2f} s gap in the {c} "
+                                     "samples")
+            continue
         columns.append(np.interp(np.arange(start, m), h, b[h]) if h.size < m - start
                        else b[start:])
     return np.column_stack(columns)
@@ -312,10 +351,15 @@ def _fit(settings: ModeEstimatorSettings, bins: dict[str, NDArray], end_ns: int
     phi = np.hstack([d[p - i:n - i] for i in range(1, p + 1)])
     target = d[p:]
     gram = phi.T @ phi
-    w_gram = np.linalg.eigvalsh(gram)
-    if not w_gram[0] > w_gram[-1] / _MAX_CONDITION:
+    try:
+        chol = np.linalg.cholesky(gram)
+    except np.linalg.LinAlgError:
+        raise _UnusableError("fit ill-conditioned") from None
+    diag = np.diag(chol)
+    if not diag.min() ** 2 > diag.max() ** 2 / _MAX_CONDITION:
         raise _UnusableError("fit ill-conditioned")
-    p_cov = np.linalg.inv(gram)  # (Phi' Phi)^-1
+    chol_inv = np.linalg.inv(chol)
+    p_cov = chol_inv.T @ chol_inv  # (Phi' Phi)^-1
     theta = p_cov @ (phi.T @ target)
     resid = target - phi @ theta
     sigma = resid.T @ resid / (target.shape[0] - c * p)
@@ -329,7 +373,7 @@ def _fit(settings: ModeEstimatorSettings, bins: dict[str, NDArray], end_ns: int
     in_band = np.flatnonzero((f >= lo) & (f <= hi))
     if not in_band.size:
         raise _UnusableError(f"no mode in {lo:g}-{hi:g} Hz")
-    lags = [theta[k * c:(k + 1) * c].T for k in range(p)]  # A_1 ... A_p
+    lags = theta.reshape(p, c, c).transpose(0, 2, 1)  # A_1 ... A_p, (p, c, c)
     vectors = [_eigenvectors(lags, complex(z[i])) for i in in_band]
     # the in-band pole that dominates the first channel's spectrum: its residue's power in
     # that channel over its distance from the unit circle (the peak of its resonance)
@@ -363,25 +407,24 @@ def _fit(settings: ModeEstimatorSettings, bins: dict[str, NDArray], end_ns: int
         amplitude=amplitude, status="", window_end_ns=end_ns)
 
 
-def _eigenvectors(lags: list[NDArray], z: complex) -> tuple[NDArray, NDArray]:
+def _eigenvectors(lags: NDArray, z: complex) -> tuple[NDArray, NDArray]:
     """The companion matrix's left (as u^H) and right eigenvectors at its eigenvalue ``z``.
 
-    From the null vectors of P(z) = z^p I - sum_k A_k z^(p-k) (c x c): the right one is
-    (z^(p-1) v, ..., z v, v), the left one's blocks follow u_(k+1)^H = z u_k^H - u_1^H A_k;
-    scaled so that u^H v = 1. Cheaper than the full eigendecomposition of the companion.
+    From the null vectors of P(z) = z^p I - sum_k A_k z^(p-k) (c x c; ``lags`` is A_1 ... A_p
+    as (p, c, c)): the right one is (z^(p-1) v, ..., z v, v), the left one's blocks follow
+    u_(k+1)^H = z u_k^H - u_1^H A_k, i.e. z^k (u_1^H - sum_(j<=k) z^-j u_1^H A_j); scaled so
+    that u^H v = 1. Cheaper than the full eigendecomposition of the companion.
     """
-    p, c = len(lags), lags[0].shape[0]
-    poly = z**p * np.eye(c, dtype=complex)
-    for k, a in enumerate(lags, start=1):
-        poly -= a * z ** (p - k)
+    p, c = lags.shape[0], lags.shape[1]
+    k = np.arange(1, p + 1)
+    poly = z**p * np.eye(c) - (z ** (p - k) @ lags.reshape(p, c * c)).reshape(c, c)
     u_svd, _, vh = np.linalg.svd(poly)
     v = vh[-1].conj()
-    right = np.concatenate([v * z ** (p - k) for k in range(1, p + 1)])
+    right = np.outer(z ** (p - k), v).ravel()
     first = u_svd[:, -1].conj()
-    blocks = [first]
-    for a in lags[:-1]:
-        blocks.append(z * blocks[-1] - first @ a)
-    left = np.concatenate(blocks)
+    through = first @ lags[:-1]  # u_1^H A_j, j = 1 ... p - 1, (p - 1, c)
+    partial = first - np.cumsum(z ** -k[:-1, None] * through, axis=0)
+    left = np.concatenate([first, (z ** k[:-1, None] * partial).ravel()])
     return left / (left @ right), right
 
 
@@ -395,9 +438,15 @@ def _band_amplitude(x: NDArray, settings: ModeEstimatorSettings) -> float:
     t = np.arange(m) - (m - 1) / 2.0
     slope = float(t @ x) / float(t @ t)
     spectrum = np.fft.rfft(x - x.mean() - slope * t)
-    freqs = np.fft.rfftfreq(m, 1.0 / settings.sample_hz)
-    lo, hi = settings.band_hz
-    k = (freqs >= lo) & (freqs <= hi)
-    gain = np.sinc(freqs[k] / settings.sample_hz)  # a bin's mean of a sinusoid
-    power = 2.0 * float(np.sum(np.abs(spectrum[k] / gain) ** 2)) / m**2
+    rows, gain = _band_bins(m, settings.sample_hz, settings.band_hz)
+    power = 2.0 * float(np.sum(np.abs(spectrum[rows] / gain) ** 2)) / m**2
     return math.sqrt(2.0 * power)
+
+
+@functools.lru_cache(maxsize=8)
+def _band_bins(m: int, sample_hz: float, band_hz: tuple[float, float]) -> tuple[slice, NDArray]:
+    """The FFT bins of ``m`` samples within the band, and a bin mean's gain at each."""
+    freqs = np.fft.rfftfreq(m, 1.0 / sample_hz)
+    inside = np.flatnonzero((freqs >= band_hz[0]) & (freqs <= band_hz[1]))
+    rows = slice(int(inside[0]), int(inside[-1]) + 1) if inside.size else slice(0, 0)
+    return rows, np.sinc(freqs[rows] / sample_hz)  # a bin's mean of a sinusoid

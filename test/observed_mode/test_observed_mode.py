@@ -40,7 +40,7 @@ def fed(run, settings=None):
     return est
 
 
-def estimates_fed_in_pieces(run, cuts):
+def estimates_fed_in_pieces(run, cuts, one_sample=False):
     """Fed in the pieces ``cuts`` makes, estimated as a node would at each 0.1 s cycle."""
     t = run.stamps_ns
     cycles = np.flatnonzero(np.diff(t // 10**8)) + 1  # the first sample of each 0.1 s
@@ -48,7 +48,11 @@ def estimates_fed_in_pieces(run, cuts):
     est, out = DrivelineModeEstimator(), []
     for a, b in itertools.pairwise(edges):
         for c, v in run.channels.items():
-            est.add_run(c, t[a:b], v[a:b])
+            if one_sample:
+                assert b == a + 1
+                est.add_sample(c, int(t[a]), float(v[a]))
+            else:
+                est.add_run(c, t[a:b], v[a:b])
         if b in set(cycles.tolist()):
             out.append(est.estimate(int(t[b]) - 1))
     return out
@@ -60,6 +64,7 @@ def test_the_estimate_does_not_depend_on_how_the_samples_were_split(stable_run):
     by_cycle = estimates_fed_in_pieces(stable_run, [])
     assert sum(m.usable for m in by_cycle) > 40
     assert estimates_fed_in_pieces(stable_run, range(n)) == by_cycle  # bit for bit
+    assert estimates_fed_in_pieces(stable_run, range(n), one_sample=True) == by_cycle
     assert estimates_fed_in_pieces(stable_run, rng.integers(0, n, 200).tolist()) == by_cycle
 
 
@@ -95,11 +100,20 @@ def test_the_fit_is_redone_only_at_update_instants(stable_run):
     fits = est.fits
     assert est.estimate(t + 99_999_999) is first
     assert est.fits == fits
-    later = est.estimate(t - 10**8)
+    later = est.estimate(t + 10**8)
     assert est.fits == fits + 1
     margin = 20_000_000  # arrival_margin_s
-    assert later.window_end_ns == t - 10**8 - margin
+    assert later.window_end_ns == t + 10**8 - margin
     assert first.window_end_ns == t - margin
+
+
+def test_time_going_back_forgets_the_samples(stable_run):
+    est = fed(stable_run)
+    t = int(stable_run.stamps_ns[-1])
+    assert est.estimate(t).usable
+    back = est.estimate(t - 10**9)  # a replay looping: the samples are another pass's
+    assert back.status == "no wheel_speed samples"
+    assert back.window_end_ns == (t - 10**9) // 10**8 * 10**8 - 20_000_000
 
 
 def test_samples_stamped_after_the_window_do_not_change_it(stable_run):
@@ -108,7 +122,8 @@ def test_samples_stamped_after_the_window_do_not_change_it(stable_run):
     now = int(t[3000])
     early = DrivelineModeEstimator()
     for c, v in stable_run.channels.items():
-        early.add_run(c, t, v)
+        early.add_run(c, t[:2800], v[:2800])  # fills the first buffer: room is made later
+        early.add_run(c, t[2800:], v[2800:])  # a block of 2.8 s, fed before its cycles
     on_time = DrivelineModeEstimator()
     for c, v in stable_run.channels.items():
         on_time.add_run(c, t[t <= now], v[t <= now])
@@ -145,18 +160,32 @@ def test_the_other_channels_are_optional(stable_run):
     assert abs(m.frequency_hz - stable_run.frequency_hz) < 4.0 * m.frequency_hz_se
 
 
-def test_a_gap_in_a_channel_makes_the_window_unusable(stable_run):
+def with_gap(run, channel):
     est = DrivelineModeEstimator()
-    t = stable_run.stamps_ns
+    t = run.stamps_ns
     keep = (t < t[-1] - 2 * 10**9) | (t > t[-1] - 17 * 10**8)  # 0.3 s missing
-    for c, v in stable_run.channels.items():
-        if c == "fz":
+    for c, v in run.channels.items():
+        if c == channel:
             est.add_run(c, t[keep], v[keep])
         else:
             est.add_run(c, t, v)
-    m = est.estimate(int(t[-1]))
+    return est.estimate(int(t[-1]))
+
+
+def test_a_gap_in_the_wheel_speed_makes_the_window_unusable(stable_run):
+    m = with_gap(stable_run, "wheel_speed")
     assert m.status.startswith("a 0.3")
-    assert m.status.endswith("s gap in the fz samples")
+    assert m.status.endswith("s gap in the wheel_speed samples")
+
+
+def test_a_gap_in_another_channel_leaves_it_out_of_the_fit(stable_run):
+    m = with_gap(stable_run, "fz")
+    assert m.usable, m.status
+    est = DrivelineModeEstimator(ModeEstimatorSettings(channels=("wheel_speed",
+                                                                 "swingarm_angle")))
+    for c, v in stable_run.channels.items():
+        est.add_run(c, stable_run.stamps_ns, v)
+    assert est.estimate(int(stable_run.stamps_ns[-1])) == m  # what the other two give
 
 
 def test_a_band_without_the_mode_says_so(stable_run):
@@ -173,9 +202,11 @@ def test_bad_samples_are_dropped_and_counted_the_good_kept(stable_run):
     bad[100] = math.nan
     est.add_run("wheel_speed", t[:1000], bad[:1000])
     est.add_run("wheel_speed", t[990:995], v[990:995])  # already seen: out of order
+    est.add_sample("wheel_speed", int(t[999]), float(v[999]))  # a duplicate
+    est.add_sample("wheel_speed", int(t[2000]), math.inf)  # not finite
     est.add_run("wheel_speed", t[1000:], v[1000:])
     est.add_run("no_such_channel", t, v)  # not used: ignored
-    assert est.dropped == 6
+    assert est.dropped == 8
     now = int(t[-1])
     assert est.estimate(now) == clean.estimate(now)  # the NaN is long out of the window
 
@@ -207,3 +238,10 @@ def test_settings_out_of_range_are_refused_by_name():
         ModeEstimatorSettings(band_hz=(22.0, 17.0))
     with pytest.raises(ValueError, match="ar_order"):
         ModeEstimatorSettings(ar_order=1)
+
+
+def test_settings_from_lists_are_tuples():
+    s = ModeEstimatorSettings(band_hz=[17, 22], channels=["wheel_speed"])
+    assert s.band_hz == (17.0, 22.0)
+    assert s.channels == ("wheel_speed",)
+    assert s == ModeEstimatorSettings(channels=("wheel_speed",))
