@@ -85,6 +85,7 @@ def test_a_params_file_and_the_command_line_set_values(make_node, tmp_path):
     ("analysis.speed_min", 100.0, "must be below"),  # speed_max is 90 here
     ("inputs.speed.topic", "/other", "read-only"),
     ("estimator.cutoff_hz", 3.0, "read-only"),
+    ("observed_mode.window_s", 2.0, "read-only"),
     ("motorcycle_params", "/no/such/bike.yaml", "/no/such/bike.yaml"),
 ])
 def test_a_bad_runtime_value_is_rejected_with_a_reason_and_changes_nothing(
@@ -111,8 +112,10 @@ def test_a_set_of_changes_applies_as_a_whole_or_not_at_all(make_node):
 
 def test_good_runtime_values_take_effect(make_node):
     node = make_node()
+    mode_estimator = node._dispatcher.mode_estimator
     result = node.set_parameters_atomically([
         Parameter("thresholds.warn_speed_margin", value=20.0),
+        Parameter("thresholds.observed_chatter_amplitude", value=0.8),
         Parameter("rate_hz", value=25.0),
         Parameter("diagnostics_period", value=0.5),
         Parameter("analysis.risk_every", value=3),
@@ -120,6 +123,10 @@ def test_good_runtime_values_take_effect(make_node):
         Parameter("inputs.tyre_force.timeout", value=0.2)])
     assert result.successful, result.reason
     assert node._health.thresholds.warn_speed_margin == 20.0
+    assert node._health.thresholds.observed_chatter_amplitude == 0.8
+    assert node._health.thresholds.observed_window_s == node.config.observed_mode.window_s
+    # a new dispatcher for the new offset, the observed mode's window going on in it
+    assert node._dispatcher.mode_estimator is mode_estimator
     assert node._cycle_timer.timer_period_ns == 40_000_000
     assert node._diagnostics_timer.timer_period_ns == 500_000_000
     assert node._analyzer.risk_every == 3

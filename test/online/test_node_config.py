@@ -66,3 +66,27 @@ def test_node_section_overrides_the_wildcard(tmp_path):
 def test_unreadable_parameter_file_is_a_clear_error(tmp_path):
     with pytest.raises(ValueError, match="cannot read"):
         load_node_config(tmp_path / "absent.yaml")
+
+
+def test_the_observed_mode_parameters_make_the_estimator_settings():
+    config = config_from_values({"observed_mode.window_s": 2.0,
+                                 "observed_mode.band_min_hz": 16.0,
+                                 "observed_mode.channels": " wheel_speed , fz ",
+                                 "observed_mode.ar_order": 8})
+    settings = config.observed_mode
+    assert (settings.window_s, settings.band_hz, settings.channels, settings.ar_order) == (
+        2.0, (16.0, 22.0), ("wheel_speed", "fz"), 8)
+    # the verdict compares the model over the same window
+    assert config.thresholds.observed_window_s == 2.0
+
+
+@pytest.mark.parametrize(("values", "why"), [
+    ({"observed_mode.band_min_hz": 23.0}, "band_hz"),
+    ({"observed_mode.band_max_hz": 60.0}, "sample_hz"),
+    ({"observed_mode.channels": "wheel_speed,torque"}, "unknown channel torque"),
+    ({"observed_mode.channels": " , "}, "at least one channel"),
+    ({"observed_mode.ar_order": 1}, "outside"),
+])
+def test_observed_mode_settings_that_do_not_fit_are_refused_naming_them(values, why):
+    with pytest.raises(ValueError, match=why):
+        config_from_values(values)
