@@ -43,7 +43,7 @@
       update_hz: 10.0  # refits per second, at instants k / update_hz of the stamps' clock (a cycle between them reuses the last fit)
       channels: "wheel_speed,swingarm_angle,fz"  # comma-separated estimator channels the mode is fitted to, the first required (the ringing amplitude is in its unit)
       sample_hz: 100.0  # rate the channels are averaged down to before the fit (Hz)
-      ar_order: 10  # order of the multichannel autoregressive model (lags of 1 / sample_hz)
+      ar_order: 12  # order of the multichannel autoregressive model (lags of 1 / sample_hz)
       min_fill: 0.95  # part of the window every channel's samples must cover
       max_gap_s: 0.05  # longest run without samples in a channel bridged by interpolation (s)
       arrival_margin_s: 0.02  # the window ends this long before the update instant, so that its samples have arrived (s; more than the inputs' latency)
