@@ -93,7 +93,7 @@ def test_a_bag_with_a_lost_span_replayed_settles_where_the_offline_analysis_does
         tmp_path, domain_id, monkeypatch):
     """The bundled chatter session without 7.30-8.76 s (all topics), replayed into the
     installed node at half speed and analysed offline: the same level changes at the same
-    cycles, the settling after the gap among them, and the same restarts counted."""
+    cycles, the settling after the gap, and the same restarts counted."""
     source = Path(__file__).resolve().parents[2] / "bags" / "braking_turn_chatter"
     if not (source / "metadata.yaml").is_file():
         pytest.skip("bundled bag missing (make bags)")
@@ -114,8 +114,15 @@ def test_a_bag_with_a_lost_span_replayed_settles_where_the_offline_analysis_does
     got = [(d.t_ns, d.level, d.message) for d in live.level_changes()
            if d.t_ns >= run.rows[0].t_ns]
     assert [g[:2] for g in got] == [e[:2] for e in expected], (got, expected)
-    after_gap = [m for _, level, m in got if "restarted after a" in m]
-    assert len(after_gap) == 1, got
-    assert after_gap[0].startswith("settling: ")
+    # after the gap the estimator restarts and the cycles settle; the chatter the data showed
+    # until the gap is held through it (the observed mode's window refills), so the level
+    # stays ERROR and the settling is in the cycle's status
+    settling = [d for d in live.diagnostics
+                if "restarted after a" in d.values.get("cycle reason", "")]
+    assert settling, got
+    assert all(d.values["cycle status"] == "settling" for d in settling)
+    held = [t for t, _, m in got if m.startswith("chatter observed (held: ")]
+    assert held, got
+    assert held[0] >= settling[0].t_ns - 1_000_000_000, got
     assert int(live.diagnostics[-1].values["estimator gap restarts"]) == \
         run.estimator_gap_restarts == 7
