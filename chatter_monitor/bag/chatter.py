@@ -1,8 +1,13 @@
-"""Observed chatter: the 17-22 Hz band power of the raw signals, and an onset detector.
+"""Observed chatter: the 17-22 Hz band amplitude of the raw signals, and an onset detector.
 
 What the data show, to set against what the model predicted (the method:
-docs/offline_analysis.md, "Observed chatter"); the growth of the first interval is fitted
-(:func:`chatter_monitor.model.simulate.fit_oscillation`) against the driveline mode's. The
+docs/offline_analysis.md, "Observed chatter"). A signal chatters where its band amplitude
+stays above a threshold in its own unit (the wheel speed's is the node's
+``thresholds.observed_chatter_amplitude``) and the rise into it is a growth (fitted by
+:func:`chatter_monitor.model.simulate.fit_oscillation`): never relative to the session's own
+quiet level, which a road-excited session does not have. The report's observed chatter also
+holds where the node's verdict does ("chatter observed": the observed mode's significant
+growth, :mod:`chatter_monitor.observed_mode`); :func:`with_verdict` joins the two. The
 envelope is computed a block of the grid at a time (:class:`_Envelope`) and only its
 decimation to ``envelope_rate_hz`` is kept, so memory does not grow with the session. No ROS
 here.
@@ -33,6 +38,7 @@ __all__ = [
     "intervals_above",
     "observe_chatter",
     "signal_gaps",
+    "with_verdict",
 ]
 
 Interval = tuple[float, float]
@@ -59,9 +65,12 @@ class DetectorSettings:
     window_s: float = 0.25
     """RMS window (s): about five driveline periods"""
     quiet_window_s: float = 2.0
-    """length of the stretches whose median envelope may be the quiet level (s)"""
-    threshold_ratio: float = 4.0
-    """chatter where the envelope exceeds this many times the quiet level (12 dB)"""
+    """length of the stretches whose median envelope may be the quiet level (s): the
+    figure's reference, not the threshold"""
+    thresholds: Mapping[str, float] = field(default_factory=lambda: {"wheel_speed": 0.5})
+    """band amplitude (the signal's unit) above which a growing signal chatters; the wheel
+    speed's is the node's ``thresholds.observed_chatter_amplitude``. A signal without one is
+    described (envelope, peak), not judged"""
     min_duration_s: float = 1.0
     """shortest sustained excess that counts as chatter (s)"""
     sustain_ratio: float = 0.8
@@ -69,11 +78,8 @@ class DetectorSettings:
     part of its largest since (a steady decay that fast, about 0.22 1/s, is a ringing)"""
     merge_gap_s: float = 0.2
     """intervals closer than this merge (s)"""
-    min_signals: int = 2
-    """signals that must chatter at once for the session to (all when fewer are there)"""
-    floors: Mapping[str, float] = field(default_factory=lambda: {
-        "swingarm_angle": 2e-5, "wheel_speed": 0.02, "fz": 0.5})
-    """absolute amplitude below which a signal is never said to chatter (its unit)"""
+    min_signals: int = 1
+    """judged signals that must chatter at once for the session to (all when fewer are)"""
     envelope_rate_hz: float = 100.0
     """rate of the envelope kept for the report and the figure"""
     gap_s: float = 0.1
@@ -90,11 +96,14 @@ class SignalChatter(NamedTuple):
     amplitude: NDArray
     """band amplitude envelope (signal unit)"""
     quiet_level: float
+    """the lowest median of the envelope over ``quiet_window_s`` (the figure's reference)"""
     threshold: float
+    """the amplitude threshold (signal unit); NaN: the signal is not judged"""
     intervals: tuple[Interval, ...]
     """chatter intervals (s)"""
     transients: tuple[Interval, ...]
-    """excursions above the threshold that died out (ringing), not chatter (s)"""
+    """excursions above the threshold that died out (ringing) or did not rise as a
+    growth, not chatter (s)"""
     peak_amplitude: float
     peak_time_s: float
     sample_rate_hz: float
@@ -127,16 +136,31 @@ class ObservedChatter(NamedTuple):
 
     signals: dict[str, SignalChatter]
     intervals: tuple[Interval, ...]
-    """where at least ``min_signals`` signals chatter (s)"""
+    """the session's chatter (s): where at least ``min_signals`` judged signals chatter, or
+    the verdict held "chatter observed" (:func:`with_verdict`)"""
     settings: DetectorSettings
     skipped: dict[str, str]
     """signals not used, with why"""
     growth: GrowthFit | None = None
+    verdict_intervals: tuple[Interval, ...] = ()
+    """where the node's verdict held "chatter observed" (s): the observed mode's growth"""
+    envelope_intervals: tuple[Interval, ...] = ()
+    """where the signals' band amplitude rule found chatter (s)"""
 
     @property
     def onset_s(self) -> float | None:
         """The observed chatter onset (s), None when none is observed."""
         return self.intervals[0][0] if self.intervals else None
+
+    @property
+    def onset_rule(self) -> str | None:
+        """Which rule the onset comes from: ``observed mode`` or ``band amplitude``."""
+        onset = self.onset_s
+        if onset is None:
+            return None
+        if self.verdict_intervals and self.verdict_intervals[0][0] <= onset + 1e-9:
+            return "observed mode"
+        return "band amplitude"
 
 
 def _differences(t_s: NDArray) -> Iterator[tuple[int, NDArray]]:
@@ -516,12 +540,18 @@ def _signal_chatter(name: str, unit: str, t_s: NDArray, x: NDArray,
     level = None if short else quiet.lowest
     if level is None:  # as quiet_level: the whole envelope's median
         level = float(np.nanmedian(env.amplitude(0, env.n)))
-    threshold = max(settings.threshold_ratio * level, float(settings.floors.get(name, 0.0)))
-    # second pass: the runs above the threshold
-    excess = _merge_runs(_runs_above(env, threshold), settings.min_duration_s,
-                         settings.merge_gap_s)
-    intervals, transients = _split_env(env, excess, settings.min_duration_s,
-                                       settings.sustain_ratio)
+    threshold = float(settings.thresholds.get(name, math.nan))
+    intervals: tuple[Interval, ...] = ()
+    transients: tuple[Interval, ...] = ()
+    if math.isfinite(threshold):  # second pass: the runs above the threshold
+        excess = _merge_runs(_runs_above(env, threshold), settings.min_duration_s,
+                             settings.merge_gap_s)
+        intervals, transients = _split_env(env, excess, settings.min_duration_s,
+                                           settings.sustain_ratio)
+        growing = [iv for iv in intervals if _grows(name, env, level, iv)]
+        transients = tuple(sorted((*transients, *(iv for iv in intervals
+                                                  if iv not in growing))))
+        intervals = tuple(growing)
     if as_given:  # sorted already: the gaps are the envelope's
         gaps = env.gaps
     else:
@@ -532,8 +562,19 @@ def _signal_chatter(name: str, unit: str, t_s: NDArray, x: NDArray,
                          transients, peak, env.at(k_peak), env.fs, gaps)
 
 
+def _grows(name: str, env: _Envelope, quiet: float, interval: Interval) -> bool:
+    """Whether the rise into ``interval`` is a growth: not fitted as a decay.
+
+    A rise too quick to fit (under 32 samples from twice the quiet level to 30 % of the
+    peak) is faster than any ringing of the mode: a growth.
+    """
+    fit = _growth(name, env, quiet, interval)
+    return fit is None or fit.growth_rate > 0.0
+
+
 def _combined(signals: Mapping[str, SignalChatter], settings: DetectorSettings
               ) -> tuple[Interval, ...]:
+    signals = {n: s for n, s in signals.items() if math.isfinite(s.threshold)}
     if not signals:
         return ()
     need = min(settings.min_signals, len(signals))
@@ -550,7 +591,7 @@ def _combined(signals: Mapping[str, SignalChatter], settings: DetectorSettings
     return intervals_above(grid, count >= need, settings.min_duration_s, settings.merge_gap_s)
 
 
-def _growth(name: str, env: _Envelope, sc: SignalChatter, interval: Interval
+def _growth(name: str, env: _Envelope, quiet: float, interval: Interval
             ) -> GrowthFit | None:
     """Fit the rise into the first interval: from twice the quiet level to 30 % of the peak."""
     start, end = interval
@@ -571,7 +612,7 @@ def _growth(name: str, env: _Envelope, sc: SignalChatter, interval: Interval
             amp = amp[:top[0]]
         elif i + amp.size > k_peak:  # none (a NaN peak): up to the peak, excluded
             amp = amp[:-1]
-        low = np.flatnonzero(amp <= 2.0 * sc.quiet_level)
+        low = np.flatnonzero(amp <= 2.0 * quiet)
         gap = np.flatnonzero(~np.isfinite(amp))
         k_low = i + int(low[-1]) if low.size else k_low
         k_gap = i + int(gap[-1]) if gap.size else k_gap
@@ -598,10 +639,10 @@ def observe_chatter(signals: Mapping[str, tuple[ArrayLike, ArrayLike, str]],
     Parameters
     ----------
     signals
-        name -> (times (s), values, unit); names ``swingarm_angle``, ``wheel_speed``, ``fz``
-        get their floors from the settings. Each signal is looked up when it is analysed
-        (and the growth's again after): a mapping that makes the arrays on demand keeps
-        one signal's in memory at a time.
+        name -> (times (s), values, unit); a name with a threshold in the settings
+        (``wheel_speed``'s by default) is judged, the others described. Each signal is
+        looked up when it is analysed (and the growth's again after): a mapping that makes
+        the arrays on demand keeps one signal's in memory at a time.
     """
     settings = settings or DetectorSettings()
     out: dict[str, SignalChatter] = {}
@@ -624,8 +665,23 @@ def observe_chatter(signals: Mapping[str, tuple[ArrayLike, ArrayLike, str]],
             own = next((iv for iv in sc.intervals if iv[1] >= first[0]), None)
             if own is not None:
                 t_s, x, _ = signals[name]
-                growth = _growth(name, _Envelope(*_clean(t_s, x)[:2], settings), sc, own)
+                growth = _growth(name, _Envelope(*_clean(t_s, x)[:2], settings),
+                                 sc.quiet_level, own)
                 del t_s, x
                 if growth is not None:
                     break
-    return ObservedChatter(out, intervals, settings, skipped, growth)
+    return ObservedChatter(out, intervals, settings, skipped, growth,
+                           envelope_intervals=intervals)
+
+
+def with_verdict(observed: ObservedChatter, verdict: tuple[Interval, ...]) -> ObservedChatter:
+    """``observed`` with the verdict's "chatter observed" intervals joined to its own."""
+    runs = sorted((*observed.envelope_intervals, *verdict))
+    merged: list[list[float]] = []
+    for a, b in runs:
+        if merged and a <= merged[-1][1] + observed.settings.merge_gap_s:
+            merged[-1][1] = max(merged[-1][1], b)
+        else:
+            merged.append([a, b])
+    return observed._replace(intervals=tuple((a, b) for a, b in merged),
+                             verdict_intervals=tuple(verdict))

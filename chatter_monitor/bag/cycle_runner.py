@@ -17,12 +17,12 @@ from __future__ import annotations
 
 import contextlib
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
 import numpy as np
 
-from chatter_monitor.bag.cycles import OP_FIELDS, CycleRow, CycleTable
+from chatter_monitor.bag.cycles import OBSERVED_FIELDS, OP_FIELDS, CycleRow, CycleTable
 from chatter_monitor.health import HealthMonitor, Level
 from chatter_monitor.model.analysis import analyse_points, driveline_real_parts
 from chatter_monitor.model.critical_speed import (
@@ -54,8 +54,10 @@ if TYPE_CHECKING:
     from chatter_monitor.model.equilibrium import Equilibria
     from chatter_monitor.model.point_analysis import AnalysedPoint
     from chatter_monitor.node_config import NodeConfig
+    from chatter_monitor.observed_mode import ObservedMode
 
 __all__ = [
+    "CHATTER_OBSERVED",
     "BlockCycles",
     "BlockResult",
     "CycleInput",
@@ -63,6 +65,7 @@ __all__ = [
     "CycleSink",
     "InputCounts",
     "LevelChange",
+    "observed_values",
 ]
 
 _BLOCK = 1024  # cycles evaluated together: ~20 s of bag time at 50 Hz
@@ -71,6 +74,8 @@ _SECANT_ITERATIONS = 12
 _ROOT_TOL = 1e-5  # m/s: the secant's last step
 _NAN = math.nan
 _MODE_NAN = (_NAN,) * 9
+CHATTER_OBSERVED = "chatter observed"
+"""how the verdict's message starts when the observed mode's growth holds the ERROR"""
 
 
 class LevelChange(NamedTuple):
@@ -103,6 +108,8 @@ class CycleInput(NamedTuple):
     counts: InputCounts
     faulty: dict[str, str] | None = None
     """role -> why it is faulty (InputDispatcher.faulty); None: none is"""
+    observed: ObservedMode | None = None
+    """the driveline mode as observed (the InputDispatcher's mode estimator at ``t_ns``)"""
 
 
 class CycleSink(Protocol):
@@ -428,15 +435,32 @@ class _Evaluator:
                             None if math.isnan(speed) else speed)
 
 
-def _row(t_ns: int, estimate: Estimate, result: BlockResult, level: Level) -> CycleRow:
-    op = estimate.op
+_NO_OBSERVATION = (*(_NAN,) * len(OBSERVED_FIELDS), "no observed mode", -1)
+
+
+def observed_values(observed: ObservedMode | None) -> tuple[Any, ...]:
+    """A row's ``observed_*`` figures, status text and window end.
+
+    The figures as the node publishes them; the text ``ok`` when usable (the ``observed
+    mode`` key-value).
+    """
+    if observed is None:
+        return _NO_OBSERVATION
+    end = -1 if observed.window_end_ns is None else int(observed.window_end_ns)
+    return (*(float(getattr(observed, f)) for f in OBSERVED_FIELDS),
+            "ok" if observed.usable else observed.status, end)
+
+
+def _row(inp: CycleInput, result: BlockResult, level: Level, chatter: bool) -> CycleRow:
+    op = inp.estimate.op
     op_values = [_NAN] * len(OP_FIELDS)
     if op is not None:
         op_values = [_NAN if getattr(op, f) is None else float(getattr(op, f))
                      for f in OP_FIELDS]
-    return CycleRow(t_ns, int(level), result.status, bool(estimate.quasistatic), *op_values,
-                    *result.modes, result.critical_speed, result.speed_margin,
-                    result.chatter_risk, result.crossing)
+    return CycleRow(inp.t_ns, int(level), result.status, bool(inp.estimate.quasistatic),
+                    *op_values, *result.modes, result.critical_speed, result.speed_margin,
+                    result.chatter_risk, result.crossing, *observed_values(inp.observed),
+                    chatter)
 
 
 class BlockCycles:
@@ -480,13 +504,17 @@ class BlockCycles:
         results = self._evaluator.block([inp.estimate for inp in block])
         health, timeouts, sink = self._health, self._timeouts, self._sink
         for inp, result in zip(block, results, strict=True):
-            level, message = health.update(result, inp.ages, timeouts, faulty=inp.faulty)
+            if inp.observed is not None:  # the node's result carries it to the verdict
+                result = replace(result, observed=inp.observed)
+            level, message = health.update(result, inp.ages, timeouts, faulty=inp.faulty,
+                                           t_ns=inp.t_ns)
             changed = level != self._previous
             if changed:
                 self.level_changes.append(LevelChange(inp.t_ns, self._previous, level,
                                                       message))
                 self._previous = level
-            self.rows.append(_row(inp.t_ns, inp.estimate, result, level))
+            chatter = level is Level.ERROR and message.startswith(CHATTER_OBSERVED)
+            self.rows.append(_row(inp, result, level, chatter))
             if sink is not None:
                 sink.cycle(inp, result, level, message, changed)
 

@@ -8,6 +8,7 @@ indexing. No ROS here.
 
 from __future__ import annotations
 
+import math
 import tempfile
 from array import array
 from typing import IO, TYPE_CHECKING, NamedTuple, overload
@@ -19,10 +20,14 @@ if TYPE_CHECKING:
 
     from numpy.typing import NDArray
 
-__all__ = ["CYCLE_FIELDS", "OP_FIELDS", "CycleRow", "CycleTable", "FileColumn"]
+__all__ = ["CYCLE_FIELDS", "OBSERVED_FIELDS", "OP_FIELDS", "CycleRow", "CycleTable",
+           "FileColumn"]
 
 OP_FIELDS = ("speed", "roll", "yaw_rate", "swingarm_angle", "fx", "fy", "fz", "wheel_speed")
 """The estimated operating point's fields in a row (SAE, SI; NaN when unknown)."""
+OBSERVED_FIELDS = ("frequency_hz", "frequency_hz_se", "damping_ratio", "damping_ratio_se",
+                   "real_part", "real_part_se", "amplitude")
+"""The observed driveline mode's figures (ObservedMode's fields), ``observed_<field>`` in a row."""
 
 
 class CycleRow(NamedTuple):
@@ -53,6 +58,21 @@ class CycleRow(NamedTuple):
     speed_margin: float
     chatter_risk: float
     crossing: str
+    observed_frequency_hz: float = math.nan
+    observed_frequency_hz_se: float = math.nan
+    observed_damping_ratio: float = math.nan
+    observed_damping_ratio_se: float = math.nan
+    observed_real_part: float = math.nan
+    """1/s"""
+    observed_real_part_se: float = math.nan
+    observed_amplitude: float = math.nan
+    """the mode's ringing amplitude in the window (rad/s of wheel speed)"""
+    observed_mode: str = ""
+    """``ok``, or why the observed figures are NaN (the estimator's status)"""
+    observed_window_end_ns: int = -1
+    """the end of the window the observed figures were fitted over; -1: no window"""
+    observed_chatter: bool = False
+    """the verdict holds "chatter observed" this cycle"""
 
 
 CYCLE_FIELDS: tuple[str, ...] = CycleRow._fields
@@ -118,10 +138,12 @@ class FileColumn:
         return np.concatenate(parts)
 
 
-_TEXT = ("status", "crossing")
-_TYPECODES = {"t_ns": "q", "level": "b", "quasistatic": "b", "status": "H", "crossing": "H"}
-_QUASISTATIC = CYCLE_FIELDS.index("quasistatic")
-_DTYPES = {"t_ns": np.int64, "level": np.int64, "quasistatic": bool}
+_TEXT = ("status", "crossing", "observed_mode")
+_TYPECODES = {"t_ns": "q", "level": "b", "quasistatic": "b", "status": "H", "crossing": "H",
+              "observed_mode": "I", "observed_window_end_ns": "q", "observed_chatter": "b"}
+_BOOLEANS = tuple(CYCLE_FIELDS.index(name) for name in ("quasistatic", "observed_chatter"))
+_DTYPES = {"t_ns": np.int64, "level": np.int64, "quasistatic": bool,
+           "observed_window_end_ns": np.int64, "observed_chatter": bool}
 _HELD = 4096
 """rows held in memory before they are written to the columns' files"""
 
@@ -173,7 +195,8 @@ class CycleTable:
         values = [column.read(k, k + 1)[0].item() for column in self._order]
         for i, name in zip(self._text_at, _TEXT, strict=True):
             values[i] = self._texts[name][values[i]]
-        values[_QUASISTATIC] = bool(values[_QUASISTATIC])
+        for i in _BOOLEANS:
+            values[i] = bool(values[i])
         return CycleRow(*values)
 
     def __iter__(self) -> Iterator[CycleRow]:

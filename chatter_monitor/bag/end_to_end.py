@@ -17,7 +17,13 @@ from typing import TYPE_CHECKING, Any
 import yaml
 
 from chatter_monitor.bag import interrupt
-from chatter_monitor.bag.chatter import DetectorSettings, ObservedChatter, observe_chatter
+from chatter_monitor.bag.chatter import (
+    DetectorSettings,
+    ObservedChatter,
+    intervals_above,
+    observe_chatter,
+    with_verdict,
+)
 from chatter_monitor.bag.errors import (
     EXIT_BAD_INPUT,
     EXIT_INCOMPLETE,
@@ -104,12 +110,28 @@ def _missing_signals(run: SessionRun) -> dict[str, str]:
     return out
 
 
-def observe_run(run: SessionRun) -> ObservedChatter:
-    """The observed-chatter detector on a run's raw signals (times in s since the start).
+def detector_settings(run: SessionRun) -> DetectorSettings:
+    """The detector's settings for a run: the wheel speed's threshold is the node's."""
+    amplitude = float(run.settings.config.thresholds.observed_chatter_amplitude)
+    return DetectorSettings(thresholds={"wheel_speed": amplitude})
 
-    A signal with no sample (its input missing) is named in ``skipped`` with why.
+
+def verdict_intervals(run: SessionRun) -> tuple[tuple[float, float], ...]:
+    """Where the verdict held "chatter observed" (the observed mode's growth), as intervals (s)."""
+    if not run.rows:
+        return ()
+    return intervals_above(run.times_s(), run.column("observed_chatter"), 0.0,
+                           1.5 / run.rate_hz)
+
+
+def observe_run(run: SessionRun) -> ObservedChatter:
+    """The observed chatter of a run: the verdict's, and the detector's on its raw signals.
+
+    The detector's times are in s since the start; a signal with no sample (its input
+    missing) is named in ``skipped`` with why.
     """
-    observed = observe_chatter(_SignalsInSeconds(run))
+    observed = observe_chatter(_SignalsInSeconds(run), detector_settings(run))
+    observed = with_verdict(observed, verdict_intervals(run))
     return observed._replace(skipped={**_missing_signals(run), **observed.skipped})
 
 
@@ -282,8 +304,10 @@ def analyse_bag(
         except interrupt.Interrupted:
             _stopped(run, interrupt.requested(), where)
         if observed is None:  # stopped before the detector ran, or in it
-            observed = ObservedChatter({}, (), DetectorSettings(), dict.fromkeys(
-                run.signals, "not observed: the run was interrupted"))
+            observed = with_verdict(ObservedChatter(
+                {}, (), detector_settings(run), dict.fromkeys(
+                    run.signals, "not observed: the run was interrupted")),
+                verdict_intervals(run))
         run.signals = {}  # (interrupted before the detector had them)
         tell("writing the report")
         write_timeline(files.path("timeline.csv"), run, observed)

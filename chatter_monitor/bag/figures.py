@@ -1,6 +1,7 @@
 """The report's figures, PNG, drawn with matplotlib's ``Figure`` (no pyplot, no display).
 
-``modes.png``, ``critical_speed.png`` and ``observed_chatter.png``, as docs/offline_analysis.md
+``modes.png``, ``critical_speed.png``, ``observed_chatter.png`` and ``observed_mode.png``, as
+docs/offline_analysis.md
 lists them. A long session has more points than the figures have pixels: a line against time
 is drawn from each pixel column's first, lowest, highest and last point (:func:`_line`), a
 scatter from the points that show (:func:`_scatter`), so that what a figure holds while it is
@@ -18,7 +19,7 @@ from matplotlib.collections import PolyCollection
 from matplotlib.figure import Figure  # no pyplot: no global state, no display needed
 
 from chatter_monitor.bag.heap import return_freed_memory
-from chatter_monitor.bag.report import predicted_intervals
+from chatter_monitor.bag.report import observed_windows, predicted_intervals
 from chatter_monitor.health import Level
 
 if TYPE_CHECKING:
@@ -31,9 +32,11 @@ if TYPE_CHECKING:
     from chatter_monitor.bag.chatter import ObservedChatter
     from chatter_monitor.bag.pipeline import SessionRun
 
-__all__ = ["FIGURES", "draw_critical_speed", "draw_modes", "draw_observed", "write_figures"]
+__all__ = ["FIGURES", "draw_critical_speed", "draw_modes", "draw_observed",
+           "draw_observed_mode", "write_figures"]
 
-FIGURES = ("modes.png", "critical_speed.png", "observed_chatter.png")
+FIGURES = ("modes.png", "critical_speed.png", "observed_chatter.png", "observed_mode.png")
+_Z90 = 1.6449  # the two-sided 90 % interval of a normal estimate: +- this many se
 _LEVEL_COLOURS = {Level.WARN: "gold", Level.ERROR: "tab:red", Level.STALE: "0.8"}
 _DPI = 100
 _COLUMNS = 2000
@@ -274,28 +277,77 @@ def draw_observed(run: SessionRun, observed: ObservedChatter, path: Path) -> Non
     for ax, name in zip(axes, names, strict=False):
         sc = observed.signals[name]
         _spans(ax, unstable, "tab:red", alpha=0.15, label="predicted unstable (ERROR)")
-        ax.plot(*_line(sc.t_s, sc.power_db()), color="k", lw=0.8, label=f"{name} band power")
-        thr = 20.0 * math.log10(max(sc.threshold, 1e-300) / max(sc.quiet_level, 1e-300))
-        ax.axhline(thr, color="tab:orange", ls="--", lw=1, label="onset threshold")
-        _spans(ax, sc.intervals, "tab:blue", edge=True, ymax=0.06, label="observed chatter")
-        _spans(ax, sc.transients, "0.6", edge=True, ymax=0.06, label="transient (rang down)")
-        ax.set_ylabel(f"{name}\ndB re quiet\n({sc.quiet_level:.3g} {sc.unit})")
+        _spans(ax, observed.verdict_intervals, "tab:purple", alpha=0.12,
+               label="chatter observed (the observed mode's growth)")
+        amplitude = np.where(sc.amplitude > 0.0, sc.amplitude, np.nan)  # a log axis
+        ax.plot(*_line(sc.t_s, amplitude), color="k", lw=0.8, label=f"{name} band amplitude")
+        if math.isfinite(sc.threshold):
+            ax.axhline(sc.threshold, color="tab:orange", ls="--", lw=1,
+                       label=f"threshold {sc.threshold:g} {sc.unit}")
+        ax.axhline(sc.quiet_level, color="0.5", ls=":", lw=1,
+                   label="the session's quietest 2 s (median)")
+        _spans(ax, sc.intervals, "tab:blue", edge=True, ymax=0.06,
+               label="above the threshold, growing")
+        _spans(ax, sc.transients, "0.6", edge=True, ymax=0.06,
+               label="above it, rang down or not growing")
+        ax.set_yscale("log")
+        ax.set_ylabel(f"{name}\namplitude ({sc.unit})")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="upper left")
     onset = observed.onset_s
     head = (f"observed onset {onset:.2f} s" if onset is not None else "no chatter observed")
     pred = f"predicted onset {unstable[0][0]:.2f} s" if unstable else "no instability predicted"
-    axes[0].set_title(f"{_title(run)}: observed {lo:g}-{hi:g} Hz band power; {pred}, {head}")
+    axes[0].set_title(f"{_title(run)}: observed {lo:g}-{hi:g} Hz band amplitude; {pred}, "
+                      f"{head}")
     axes[-1].set_xlabel("time since the bag's start (s)")
     fig.tight_layout()
     _save(fig, path)
 
 
+def draw_observed_mode(run: SessionRun, path: Path) -> None:
+    """observed_mode.png: the driveline mode as observed against the model's prediction.
+
+    Each usable window's figure at the window's centre (a window of T s stands for the
+    mode T/2 before its end) with its 90 % interval; the model's at every cycle.
+    """
+    t = run.times_s()
+    w = observed_windows(run)
+    k = w.cycle[w.usable]
+    centre = w.end_s[w.usable] - 0.5 * run.settings.config.observed_mode.window_s
+    fig = Figure(figsize=(11, 8.5))
+    axes = fig.subplots(3, 1, sharex=True)
+    rows = (("frequency_hz", "frequency (Hz)"), ("damping_ratio", "damping ratio"),
+            ("real_part", "real part (1/s)"))
+    for ax, (name, label) in zip(axes, rows, strict=True):
+        _shade_levels(ax, run)
+        ax.plot(*_line(t, run.column(f"driveline_{name}")), color="tab:red", lw=1.2,
+                label="model (predicted)")
+        obs = run.column(f"observed_{name}")[k]
+        se = run.column(f"observed_{name}_se")[k]
+        ok = np.isfinite(obs) & np.isfinite(se)
+        if np.any(ok):
+            ax.fill_between(centre[ok], obs[ok] - _Z90 * se[ok], obs[ok] + _Z90 * se[ok],
+                            color="tab:blue", alpha=0.25, lw=0, label="observed, 90 % interval")
+            ax.plot(centre[ok], obs[ok], color="tab:blue", lw=1.0, label="observed")
+        if name != "frequency_hz":
+            ax.axhline(0.0, color="k", lw=0.8)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="upper right")
+    usable = int(k.size)
+    axes[0].set_title(f"{_title(run)}: the driveline mode observed ({usable} usable windows of "
+                      f"{w.cycle.size}) and predicted; shading: the level")
+    axes[-1].set_xlabel("time since the bag's start (s); an observed window at its centre")
+    fig.tight_layout()
+    _save(fig, path)
+
+
 def write_figures(run: SessionRun, observed: ObservedChatter, out_dir: Path) -> list[Path]:
-    """Draw all three into ``out_dir``; returns their paths."""
+    """Draw all four into ``out_dir``; returns their paths."""
     paths = [out_dir / name for name in FIGURES]
     for draw in (lambda: draw_modes(run, paths[0]), lambda: draw_critical_speed(run, paths[1]),
-                 lambda: draw_observed(run, observed, paths[2])):
+                 lambda: draw_observed(run, observed, paths[2]),
+                 lambda: draw_observed_mode(run, paths[3])):
         draw()
         # a figure and its canvas (the pixels, the renderer) refer to each other: only the
         # collector frees them, and the heap keeps their pages until it is trimmed

@@ -23,7 +23,8 @@ __all__ = ["OUTPUT_NAMES", "RESULTS_DIR", "SUMMARY", "TEMP_PREFIX", "ReportFiles
 SUMMARY = "summary.json"
 RESULTS_DIR = "results"
 OUTPUT_NAMES = (SUMMARY, "timeline.csv", "modes.png", "critical_speed.png",
-                "observed_chatter.png", "motorcycle_parameters.yaml", RESULTS_DIR)
+                "observed_chatter.png", "observed_mode.png", "motorcycle_parameters.yaml",
+                RESULTS_DIR)
 """Every file (and the results folder) a report folder can hold."""
 TEMP_PREFIX = ".chatter_analyze-partial-"
 

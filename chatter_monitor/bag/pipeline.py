@@ -47,7 +47,7 @@ from msg_adapters import AdapterError, adapter_for, normalise_type_name
 from msg_adapters.cdr import BulkAdapter, BulkSamples, bulk_adapter, float64_multiarray_rows
 
 if TYPE_CHECKING:
-    from collections.abc import Callable, Iterator
+    from collections.abc import Callable, Iterable, Iterator
     from contextlib import AbstractContextManager
 
     from numpy.typing import NDArray
@@ -56,6 +56,7 @@ if TYPE_CHECKING:
     from chatter_monitor.inputs import Input
     from chatter_monitor.model import MotorcycleParameters
     from chatter_monitor.node_config import NodeConfig
+    from chatter_monitor.observed_mode import DrivelineModeEstimator
 
 __all__ = [
     "CYCLE_FIELDS",
@@ -427,6 +428,43 @@ def _plan_topics(info: BagInfo, dispatcher: InputDispatcher
         else:
             uses[name] = "unknown, not analysed"
     return {t: tuple(i) for t, i in feeds.items()}, missing, uses
+
+
+class _ObservedFeed:
+    """A block's samples for the mode estimator, fed up to each cycle instant in turn.
+
+    The node's estimator has, at a cycle, the samples of the messages received before it:
+    so the block's are fed a cycle at a time (the estimator's fit does not depend on how
+    its samples were split), not as the block's whole columns.
+    """
+
+    def __init__(self, mode_estimator: DrivelineModeEstimator) -> None:
+        self.mode_estimator = mode_estimator
+        self.runs: list[tuple[str, NDArray, NDArray, list[int]]] = []
+        self.fed: list[int] = []
+
+    def add(self, runs: Iterable[tuple[str, NDArray, NDArray]], before: NDArray) -> None:
+        """An input's (channel, stamps, values) and its messages before each instant."""
+        counts = before.tolist()
+        for channel, stamps, values in runs:
+            self.runs.append((channel, stamps, values, counts))
+            self.fed.append(0)
+
+    def _feed(self, j: int, n: int) -> None:
+        channel, stamps, values, _ = self.runs[j]
+        if n > self.fed[j]:
+            self.mode_estimator.add_run(channel, stamps[self.fed[j]:n], values[self.fed[j]:n])
+            self.fed[j] = n
+
+    def up_to(self, k: int) -> None:
+        """Feed the samples of the messages received before instant ``k``."""
+        for j, run in enumerate(self.runs):
+            self._feed(j, run[3][k])
+
+    def rest(self) -> None:
+        """Feed the samples after the block's last instant."""
+        for j, run in enumerate(self.runs):
+            self._feed(j, run[1].size)
 
 
 class _SignalTap:
@@ -821,6 +859,7 @@ def run_session(
         next_cycle, first_log = info.start_ns + period_ns, None
         n_read, last_log = 0, info.start_ns
         estimator = dispatcher.estimator
+        mode_estimator = dispatcher.mode_estimator
 
         def decoded_alone(m: Any) -> Any | None:
             """``m`` decoded on its own, as the node reads it; None (tallied) if it cannot be."""
@@ -843,7 +882,7 @@ def run_session(
                                                 dict(dispatcher.unreadable),
                                                 dict(dispatcher.rejected), estimator.resets,
                                                 estimator.rejected_out_of_order),
-                                    dispatcher.faults()))
+                                    dispatcher.faults(), mode_estimator.estimate(t_ns)))
 
         batches = _Batches(feeds, tap, susp_topic,
                            GROUND_TRUTH_TOPIC if uses.get(GROUND_TRUTH_TOPIC) == "ground truth"
@@ -921,12 +960,14 @@ def run_session(
             instants = np.arange(next_cycle, last_ns + 1, period_ns, dtype=np.int64)
             next_cycle += instants.size * period_ns
             changes = []  # per input: its messages before each instant, the last one's state
+            observed = _ObservedFeed(mode_estimator)
             for inp, d, receive in batch:
-                traces = dispatcher.feed_columns(inp, d, receive)
+                traces = dispatcher.feed_columns(inp, d, receive, observe=False)
                 for channel, values in d.columns.items():
                     if channel in tap.units:
                         tap.extend(channel, d.stamps, values)
                 before = np.searchsorted(receive, instants)
+                observed.add(dispatcher.observed_runs(inp), before)
                 last = np.maximum(before - 1, 0)
                 changes.append((inp.role, before.tolist(), receive[last].tolist(),
                                 d.stamps[last].tolist(), [(c, v[last].tolist(), r[last].tolist())
@@ -944,7 +985,9 @@ def run_session(
                         got[role] = receive[k]
                         for channel, values, rates in channels:
                             state[channel] = (values[k], rates[k], stamps[k])
+                observed.up_to(k)
                 do_cycle(t_ns, state, got, counts)
+            observed.rest()
             for topic in batches.times:
                 if topic not in feeds:
                     for m in block.topic_messages(topic):

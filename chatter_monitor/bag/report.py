@@ -10,11 +10,12 @@ import csv
 import json
 import math
 from collections import Counter
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
 from chatter_monitor.bag.chatter import intervals_above
+from chatter_monitor.bag.cycles import OBSERVED_FIELDS
 from chatter_monitor.bag.pipeline import CYCLE_FIELDS, OP_FIELDS
 from chatter_monitor.health import Level
 from chatter_monitor.model import MODE_NAMES
@@ -34,6 +35,9 @@ __all__ = [
     "SUMMARY_VERSION",
     "TIMELINE_COLUMNS",
     "ground_truth_errors",
+    "model_vs_observed",
+    "observed_mode_summary",
+    "observed_windows",
     "predicted_intervals",
     "settling_intervals",
     "summarise",
@@ -48,9 +52,11 @@ GROUND_TRUTH_FIELDS = ("speed", "roll", "swingarm_angle", "fx", "fy", "fz", "yaw
 
 _MODE_COLUMNS = tuple(f"{m}_{q}" for m in MODE_NAMES
                       for q in ("frequency_hz", "damping_ratio", "real_part"))
+_OBSERVED_COLUMNS = (*(f"observed_{f}" for f in OBSERVED_FIELDS), "observed_mode",
+                     "observed_window_end_s", "observed_chatter")
 TIMELINE_COLUMNS = ("time_s", "t_ns", "level", "status", "quasistatic", *OP_FIELDS,
                     *_MODE_COLUMNS, "critical_speed", "speed_margin", "chatter_risk",
-                    "crossing")
+                    "crossing", *_OBSERVED_COLUMNS)
 """timeline.csv's fixed columns; then ``observed_<signal>_amplitude`` per observed signal
 and ``true_<field>`` per ground-truth field, when there are any."""
 
@@ -152,6 +158,115 @@ def ground_truth_errors(run: SessionRun, delay_s: float = 0.0) -> dict[str, Any]
             "fields": fields}
 
 
+class ObservedWindows(NamedTuple):
+    """The distinct fits of the observed mode over a session: one per window, usable or not.
+
+    A fit is reused by the cycles until the next update instant, so a window's figures are
+    taken once, at the first cycle that has them.
+    """
+
+    cycle: NDArray
+    """index of the first cycle with each window"""
+    end_s: NDArray
+    """window end, s since the bag's start"""
+    usable: NDArray
+    """bool"""
+    status: NDArray
+    """the ``observed_mode`` text (object)"""
+
+
+def observed_windows(run: SessionRun) -> ObservedWindows:
+    """The session's distinct observed-mode windows (:class:`ObservedWindows`)."""
+    if not run.rows:
+        empty = np.zeros(0)
+        return ObservedWindows(empty.astype(np.int64), empty, empty.astype(bool),
+                               empty.astype(object))
+    end = run.column("observed_window_end_ns")
+    new = np.r_[True, end[1:] != end[:-1]] & (end >= 0)
+    first = np.flatnonzero(new)
+    status = run.column("observed_mode")[first]
+    return ObservedWindows(first, (end[first] - run.info.start_ns) * 1e-9,
+                           status == "ok", status)
+
+
+def _stats(x: NDArray) -> dict[str, float | None]:
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return {"median": None, "min": None, "max": None}
+    return {"median": float(np.median(x)), "min": float(np.min(x)), "max": float(np.max(x))}
+
+
+def _median(x: NDArray) -> float | None:
+    x = x[np.isfinite(x)]
+    return float(np.median(x)) if x.size else None
+
+
+def _unusable_reason(status: str) -> str:
+    """A status text without its figures: "window not full (1.2 of 4.0 s)" -> "window not full"."""
+    return status.split(" (")[0].split(":")[0]
+
+
+def observed_mode_summary(run: SessionRun) -> dict[str, Any]:
+    """summary.json ``observed_mode``: the estimator's settings and per-window statistics."""
+    st = run.settings.config.observed_mode
+    w = observed_windows(run)
+    k = w.cycle[w.usable]
+    figures: dict[str, Any] = {}
+    for name in ("frequency_hz", "damping_ratio", "real_part"):
+        figures[name] = {**_stats(run.column(f"observed_{name}")[k]),
+                         "median_se": _median(run.column(f"observed_{name}_se")[k])}
+    amplitude = run.column("observed_amplitude")[k]
+    first_usable = w.end_s[w.usable][0] if k.size else None
+    return {
+        "settings": {"window_s": st.window_s, "band_hz": list(st.band_hz),
+                     "update_hz": st.update_hz, "channels": list(st.channels)},
+        "windows": int(w.cycle.size),
+        "usable_windows": int(k.size),
+        "first_usable_s": _t(first_usable),
+        "unusable": dict(Counter(_unusable_reason(str(x)) for x in w.status[~w.usable])),
+        **figures,
+        "amplitude": _stats(amplitude),
+        "chatter_observed_cycles": int(np.count_nonzero(run.column("observed_chatter")))
+        if run.rows else 0,
+    }
+
+
+def model_vs_observed(run: SessionRun) -> dict[str, Any]:
+    """summary.json ``model_vs_observed``: observed minus predicted over the usable windows.
+
+    Each window is set against the model's figures at the cycle nearest its centre (a
+    window of T s stands for the mode T/2 before its end); a window whose cycle there has no
+    model figures is left out. Per figure: ``bias`` (mean of observed minus predicted),
+    ``rms_se`` (the RMS of that difference in the window's standard errors: about 1 when
+    model and data agree within the estimator's uncertainty), ``within_90_percent`` (the
+    part within 1.645 se), ``windows`` compared.
+    """
+    w = observed_windows(run)
+    out: dict[str, Any] = {"windows": 0}
+    if not run.rows or not np.any(w.usable):
+        return out
+    window_s = run.settings.config.observed_mode.window_s
+    t = run.times_s()
+    centre = w.end_s[w.usable] - 0.5 * window_s
+    at = np.clip(np.searchsorted(t, centre), 0, t.size - 1)
+    k = w.cycle[w.usable]
+    compared = 0
+    for name in ("frequency_hz", "damping_ratio", "real_part"):
+        obs = run.column(f"observed_{name}")[k]
+        se = run.column(f"observed_{name}_se")[k]
+        pred = run.column(f"driveline_{name}")[at]
+        ok = np.isfinite(obs) & np.isfinite(se) & (se > 0.0) & np.isfinite(pred)
+        d, z = obs[ok] - pred[ok], (obs[ok] - pred[ok]) / se[ok]
+        compared = max(compared, int(ok.sum()))
+        out[name] = {"windows": int(ok.sum()),
+                     "bias": float(np.mean(d)) if d.size else None,
+                     "rms_se": float(np.sqrt(np.mean(z * z))) if z.size else None,
+                     "within_90_percent": float(np.mean(np.abs(z) <= 1.645))
+                     if z.size else None}
+    out["windows"] = compared
+    return out
+
+
 def _observed(observed: ObservedChatter) -> dict[str, Any]:
     st = observed.settings
     signals = {}
@@ -170,11 +285,14 @@ def _observed(observed: ObservedChatter) -> dict[str, Any]:
                   "frequency_hz": g.frequency_hz, "growth_rate": g.growth_rate}
     return {
         "onset_s": _t(observed.onset_s),
+        "onset_rule": observed.onset_rule,
         "intervals_s": _spans(observed.intervals),
+        "verdict_intervals_s": _spans(observed.verdict_intervals),
+        "envelope_intervals_s": _spans(observed.envelope_intervals),
         "signals": signals, "skipped_signals": observed.skipped, "growth": growth,
         "detector": {"band_hz": list(st.band_hz), "window_s": st.window_s,
                      "quiet_window_s": st.quiet_window_s,
-                     "threshold_ratio": st.threshold_ratio,
+                     "thresholds": dict(st.thresholds),
                      "min_duration_s": st.min_duration_s, "sustain_ratio": st.sustain_ratio,
                      "min_signals": st.min_signals},
     }
@@ -332,6 +450,8 @@ def summarise(run: SessionRun, observed: ObservedChatter,
         },
         "critical_speed_vs_roll": _critical_speed_vs_roll(run),
         "observed": _observed(observed),
+        "observed_mode": observed_mode_summary(run),
+        "model_vs_observed": model_vs_observed(run),
         "comparison": {"predicted_onset_s": _t(onset_pred), "observed_onset_s": _t(onset_obs),
                        "lead_time_s": _t(lead),
                        "warn_lead_time_s": _t(None if first_warn is None or onset_obs is None
@@ -354,7 +474,8 @@ def summarise(run: SessionRun, observed: ObservedChatter,
 
 def _timeline_names(run: SessionRun, observed: ObservedChatter) -> list[str]:
     """timeline.csv's header: the fixed columns, then the observed and true ones."""
-    names = ["time_s", *CYCLE_FIELDS, *(f"observed_{n}_amplitude" for n in observed.signals)]
+    names = ["time_s", *(f for f in CYCLE_FIELDS if f != "observed_window_end_ns"),
+             *(f"observed_{n}_amplitude" for n in observed.signals)]
     if run.ground_truth is not None and run.rows:
         names += [f"true_{label}" for label in run.ground_truth.labels]
     return [*TIMELINE_COLUMNS, *(n for n in names if n not in TIMELINE_COLUMNS)]
@@ -384,6 +505,9 @@ def _timeline_chunks(run: SessionRun, observed: ObservedChatter, size: int
                                     for name in CYCLE_FIELDS}
         t = (cols["t_ns"] - run.info.start_ns) * 1e-9
         cols["time_s"] = t
+        end = cols.pop("observed_window_end_ns")
+        cols["observed_window_end_s"] = np.where(end >= 0, (end - run.info.start_ns) * 1e-9,
+                                                 np.nan)
         cols["level"] = np.asarray([Level(int(v)).name for v in cols["level"]], dtype=object)
         for name, sc in observed.signals.items():
             cols[f"observed_{name}_amplitude"] = np.interp(t, sc.t_s, sc.amplitude,

@@ -30,6 +30,7 @@ __all__ = [
     "DIAGNOSTICS_TOPIC",
     "FIGURE_TOPICS",
     "NODE_NAME",
+    "OBSERVED_TOPICS",
     "STATUS_NAME",
     "ResultsWriter",
 ]
@@ -46,6 +47,11 @@ FIGURE_TOPICS = {
     f"/{NODE_NAME}/chatter_risk": "chatter_risk",
 }
 """The node's std_msgs/Float64 outputs -> the CycleResult field each carries."""
+OBSERVED_TOPICS = {f"/{NODE_NAME}/driveline/observed/{name}": name
+                   for name in ("frequency_hz", "frequency_hz_se", "damping_ratio",
+                                "damping_ratio_se", "real_part", "real_part_se")}
+"""The node's observed-mode std_msgs/Float64 outputs -> the ObservedMode field each carries
+(NaN when the window is not usable)."""
 
 
 class ResultsWriter:
@@ -83,12 +89,14 @@ class ResultsWriter:
 
     def __enter__(self) -> ResultsWriter:
         self._writer.open()
-        for topic in FIGURE_TOPICS:
+        for topic in (*FIGURE_TOPICS, *OBSERVED_TOPICS):
             self._conns[topic] = self._writer.add_connection(
                 topic, "std_msgs/msg/Float64", typestore=self._ts)
         self._conns[DIAGNOSTICS_TOPIC] = self._writer.add_connection(
             DIAGNOSTICS_TOPIC, "diagnostic_msgs/msg/DiagnosticArray", typestore=self._ts)
         self._figures = [(self._conns[topic], attr) for topic, attr in FIGURE_TOPICS.items()]
+        self._observed = [(self._conns[topic], attr)
+                          for topic, attr in OBSERVED_TOPICS.items()]
         return self
 
     @property
@@ -96,7 +104,7 @@ class ResultsWriter:
         """Messages written per topic ({} before the bag is open)."""
         if not self._conns:
             return {}
-        return {**dict.fromkeys(FIGURE_TOPICS, self._cycles),
+        return {**dict.fromkeys((*FIGURE_TOPICS, *OBSERVED_TOPICS), self._cycles),
                 DIAGNOSTICS_TOPIC: self._diagnostics}
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
@@ -111,6 +119,10 @@ class ResultsWriter:
         write = self._writer.write
         for connection, attr in self._figures:
             write(connection, t_ns, float64_cdr(float(getattr(result, attr))))
+        observed = inp.observed
+        for connection, attr in self._observed:
+            value = math.nan if observed is None else float(getattr(observed, attr))
+            write(connection, t_ns, float64_cdr(value))
         periodic = self._last_diag is None or t_ns - self._last_diag >= self.period_ns
         if not (changed or periodic):
             return

@@ -59,7 +59,7 @@ def test_noise_alone_is_not_chatter():
 def test_a_growing_oscillation_is_found_where_it_crosses_the_threshold():
     t, n = noisy(10.0, 2e-5, seed=3)
     x = n + growing(t, onset=5.0, growth=3.0, limit=2e-3)
-    settings = DetectorSettings()
+    settings = DetectorSettings(thresholds={"swingarm_angle": 1e-4})
     sc = observe_chatter({"swingarm_angle": (t, x, "rad")}, settings).signals["swingarm_angle"]
     # where the envelope first exceeds the threshold and stays: amplitude = threshold
     assert sc.onset_s is not None
@@ -74,9 +74,11 @@ def test_the_session_chatters_where_two_signals_do_and_its_growth_is_fitted():
     _, n2 = noisy(10.0, 0.02, seed=5)
     _, n3 = noisy(10.0, 2.0, seed=6)
     osc = growing(t, onset=5.0, growth=2.5, limit=1.0)
+    settings = DetectorSettings(thresholds={"swingarm_angle": 1e-4, "wheel_speed": 0.1,
+                                            "fz": 8.0}, min_signals=2)
     obs = observe_chatter({"swingarm_angle": (t, n1 + 2e-3 * osc, "rad"),
                            "wheel_speed": (t, n2 + 3.0 * osc, "rad/s"),
-                           "fz": (t, n3, "N")})
+                           "fz": (t, n3, "N")}, settings)
     assert obs.signals["fz"].intervals == ()
     assert obs.onset_s is not None
     first_two = sorted(s.onset_s for s in obs.signals.values() if s.onset_s is not None)
@@ -90,7 +92,9 @@ def test_a_ringing_that_dies_out_is_a_transient_not_chatter():
     t, n = noisy(10.0, 2e-5, seed=7)
     ring = np.where(t > 4.0, 1e-3 * np.exp(-1.0 * (t - 4.0)), 0.0) * np.sin(
         2 * math.pi * 19.0 * t)
-    sc = observe_chatter({"swingarm_angle": (t, n + ring, "rad")}).signals["swingarm_angle"]
+    sc = observe_chatter({"swingarm_angle": (t, n + ring, "rad")},
+                         DetectorSettings(thresholds={"swingarm_angle": 1e-4})
+                         ).signals["swingarm_angle"]
     assert sc.intervals == ()
     assert len(sc.transients) == 1
     # zero-phase filtering spreads an abrupt start back by about the band's 1/width

@@ -11,6 +11,7 @@ import itertools
 import math
 import weakref
 from collections.abc import Mapping
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -124,12 +125,21 @@ def _ref_decimate(grid, amplitude, rate_hz):
 def _ref_signal_chatter(name, unit, t_s, x, settings):
     grid, band, amplitude, fs = _ref_band_envelope(t_s, x, settings)
     quiet = _ref_quiet_level(grid, amplitude, settings.quiet_window_s)
-    threshold = max(settings.threshold_ratio * quiet, float(settings.floors.get(name, 0.0)))
-    excess = _ref_intervals_above(grid, amplitude > threshold, settings.min_duration_s,
-                                  settings.merge_gap_s)
-    intervals, transients = _ref_split_sustained(grid, amplitude, excess,
-                                                 settings.min_duration_s,
-                                                 settings.sustain_ratio)
+    threshold = float(settings.thresholds.get(name, math.nan))
+    intervals, transients = (), ()
+    if math.isfinite(threshold):  # judged: above the threshold, sustained, and growing
+        excess = _ref_intervals_above(grid, amplitude > threshold, settings.min_duration_s,
+                                      settings.merge_gap_s)
+        intervals, transients = _ref_split_sustained(grid, amplitude, excess,
+                                                     settings.min_duration_s,
+                                                     settings.sustain_ratio)
+        quiet_only = SimpleNamespace(quiet_level=quiet)
+        growing = tuple(iv for iv in intervals if (
+            g := _ref_growth(name, (grid, band, amplitude), quiet_only, iv)) is None
+            or g.growth_rate > 0.0)
+        transients = tuple(sorted((*transients, *(iv for iv in intervals
+                                                  if iv not in growing))))
+        intervals = growing
     k = int(np.nanargmax(amplitude))
     t_env, env = _ref_decimate(grid, amplitude, settings.envelope_rate_hz)
     gaps = _ref_gaps(np.sort(np.asarray(t_s, dtype=float)), settings.gap_s)
@@ -139,6 +149,7 @@ def _ref_signal_chatter(name, unit, t_s, x, settings):
 
 
 def _ref_combined(signals, settings):
+    signals = {n: s for n, s in signals.items() if math.isfinite(s.threshold)}
     if not signals:
         return ()
     need = min(settings.min_signals, len(signals))
@@ -202,7 +213,8 @@ def _reference(signals, settings=None):
                 growth = _ref_growth(name, bands[name], sc, own)
                 if growth is not None:
                     break
-    return ObservedChatter(out, intervals, settings, skipped, growth)
+    return ObservedChatter(out, intervals, settings, skipped, growth,
+                           envelope_intervals=intervals)
 
 
 # --- sessions ------------------------------------------------------------------------------
@@ -241,6 +253,12 @@ def long_session(duration=420.0, seed=11):
         "fz": (t, 2.0 * rng.standard_normal(t.size) + 40.0 * ring - 1500.0
                + 300.0 * np.sin(0.2 * t), "N"),
     }
+
+
+JUDGED = DetectorSettings(thresholds={"swingarm_angle": 8e-5, "wheel_speed": 0.5, "fz": 3.0},
+                          min_signals=2)
+"""every signal judged (the default judges the wheel speed alone), two at once for the
+session: so that the sessions exercise each signal's intervals, transients and growth"""
 
 
 def _scale(x):
@@ -318,7 +336,7 @@ def _assert_same(got: ObservedChatter, want: ObservedChatter):
 
 def test_the_detector_by_blocks_gives_the_same_answers_on_a_long_session():
     signals = long_session()
-    want = _reference(signals)
+    want = _reference(signals, JUDGED)
     # what the session was made to show, so that the comparison compares something
     boundary = 3.25 + 65540 / FS
     assert want.onset_s is not None
@@ -327,7 +345,7 @@ def test_the_detector_by_blocks_gives_the_same_answers_on_a_long_session():
     assert want.signals["fz"].transients
     assert not want.signals["fz"].intervals
     assert want.signals["fz"].gaps
-    _assert_same(observe_chatter(signals), want)
+    _assert_same(observe_chatter(signals, JUDGED), want)
 
 
 def short_chatter_session():
@@ -342,7 +360,7 @@ def short_chatter_session():
 
 def test_the_detector_gives_exactly_the_same_answers_on_a_short_session():
     signals = short_chatter_session()
-    got, want = observe_chatter(signals), _reference(signals)
+    got, want = observe_chatter(signals, JUDGED), _reference(signals, JUDGED)
     assert want.growth is not None
     assert got.intervals == want.intervals
     assert got.growth == want.growth

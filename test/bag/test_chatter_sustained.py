@@ -31,8 +31,13 @@ def limit_cycle(t, start, end, peak, level, rise=0.15, settle=0.6):
     return env * np.sin(2 * math.pi * F * t)
 
 
+THRESHOLDS = {"wheel_speed": 0.5, "swingarm_angle": 2e-5}
+"""the wheel speed's is the node's default; the swingarm angle's for these signals"""
+
+
 def one(name, t, x, unit):
-    return observe_chatter({name: (t, x, unit)}).signals[name]
+    settings = DetectorSettings(thresholds=THRESHOLDS)
+    return observe_chatter({name: (t, x, unit)}, settings).signals[name]
 
 
 def test_a_limit_cycle_after_an_overshoot_is_chatter_not_a_transient():
