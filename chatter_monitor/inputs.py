@@ -129,6 +129,8 @@ class InputDispatcher:
         self.mode_estimator = DrivelineModeEstimator(getattr(config, "observed_mode", None))
         self._mode_channels = frozenset(self.mode_estimator.settings.channels)
         self._mode_resets = self.estimator.resets
+        self._mode_runs: dict[str, list[tuple[str, NDArray, NDArray]]] = {}
+        """role -> the mode estimator's samples of a batch fed with ``observe`` off"""
         # with no wheel_speed input, the wheel spin the suspension's JointState carries feeds
         # the mode estimator alone (the operating point's inputs stay as configured)
         self.carried_wheel: tuple[Adapter, dict[str, Any]] | None = None
@@ -299,23 +301,27 @@ class InputDispatcher:
         return True
 
     def feed_columns(self, inp: Input, bulk: BulkSamples, receive_ns: NDArray,
-                     carried: Mapping[str, NDArray] | None = None
+                     carried: Mapping[str, NDArray] | None = None, *, observe: bool = True
                      ) -> dict[str, tuple[NDArray, NDArray]]:
         """:meth:`feed_samples` for a batch :meth:`takes_columns` takes: per channel value, rate.
 
         ``carried``: channel -> a value per message for the mode estimator alone.
+        ``observe`` off: the mode estimator's samples are kept for :meth:`observed_runs`
+        instead (the bag analysis feeds them up to each cycle instant, as the node has them).
         """
         role = inp.role
         judged_for, judged = self._judged.pop(role)
         assert judged_for is bulk, "feed_columns without takes_columns on the same batch"
         traces = {c: self.estimator.update_run(c, bulk.stamps, judged[c][0])
                   for c in bulk.columns}
-        for c in bulk.columns:
-            if c in self._mode_channels:
-                self.mode_estimator.add_run(c, bulk.stamps, judged[c][0])
-        for c, v in (carried or {}).items():
-            if c in self._mode_channels:
-                self.mode_estimator.add_run(c, bulk.stamps, v)
+        runs = [(c, bulk.stamps, judged[c][0]) for c in bulk.columns]
+        runs += [(c, bulk.stamps, v) for c, v in (carried or {}).items()]
+        runs = [run for run in runs if run[0] in self._mode_channels]
+        if observe:
+            for run in runs:
+                self.mode_estimator.add_run(*run)
+        else:
+            self._mode_runs[role] = runs
         for c, v in bulk.columns.items():
             self.gate.take_run(c, bulk.stamps, v)
         replaced = [(c, r) for c, (_, r) in judged.items() if r.any()]
@@ -325,6 +331,10 @@ class InputDispatcher:
                     sum(int(r.sum()) for _, r in replaced),
                     [c for c, r in replaced if r[last]])  # the last such message's channels
         return traces
+
+    def observed_runs(self, inp: Input) -> list[tuple[str, NDArray, NDArray]]:
+        """(channel, stamps, values) for the mode estimator that :meth:`feed_columns` kept."""
+        return self._mode_runs.pop(inp.role, [])
 
     def _taken(self, role: str, receive_ns: int, stamp: int, outliers: int,
                replaced: Sequence[str]) -> None:

@@ -917,7 +917,10 @@ def run_session(
                 if decoded is None:
                     fed = dispatcher.feed(inp.role, msg, t_ns)
                 else:
-                    fed = dispatcher.feed_samples(inp, *decoded[k].sample(at), t_ns)
+                    carried: tuple[tuple[str, float], ...] = ()
+                    if inp.role == "suspension" and dispatcher.carried_wheel is not None:
+                        carried = (("wheel_speed", decoded[-1].sample(at)[1][0][1]),)
+                    fed = dispatcher.feed_samples(inp, *decoded[k].sample(at), t_ns, carried)
                 if fed.note:
                     run.notes.append(fed.note)
                 if fed.error and dispatcher.unreadable[inp.role] == 1:
@@ -962,7 +965,11 @@ def run_session(
             changes = []  # per input: its messages before each instant, the last one's state
             observed = _ObservedFeed(mode_estimator)
             for inp, d, receive in batch:
-                traces = dispatcher.feed_columns(inp, d, receive, observe=False)
+                carried = None
+                if inp.role == "suspension" and dispatcher.carried_wheel is not None:
+                    wheel = batches.bulk[inp.topic][-1]  # type: ignore[index]
+                    carried = {"wheel_speed": wheel.columns["wheel_speed"]}
+                traces = dispatcher.feed_columns(inp, d, receive, carried, observe=False)
                 for channel, values in d.columns.items():
                     if channel in tap.units:
                         tap.extend(channel, d.stamps, values)
