@@ -40,21 +40,21 @@ OBSERVED_KEYS = {"observed frequency (Hz)": "observed_frequency_hz",
 
 
 @pytest.fixture(scope="module")
-def wheel_settings(tmp_path_factory):
-    """The node's parameters with the wheel speed taken from the suspension's JointState."""
+def wheel_settings():
+    """The node's parameters: the wheel spin the suspension's JointState carries observed."""
+    return AnalysisSettings.load()
+
+
+@pytest.fixture(scope="module")
+def no_wheel_settings(tmp_path_factory):
+    """The node's parameters with a wheel joint the bags do not have."""
     from chatter_monitor.config_paths import config_file
 
     text = config_file("chatter_monitor.yaml").read_text(encoding="utf-8")
-    lines, section = [], None
-    for line in text.splitlines():
-        stripped = line.strip()
-        if stripped.endswith(":") and not stripped.startswith("#"):
-            section = stripped[:-1]
-        if section == "wheel_speed" and stripped.startswith("topic:"):
-            line = line[:len(line) - len(line.lstrip())] + 'topic: "/rear_suspension/joint_states"'
-        lines.append(line)
-    path = tmp_path_factory.mktemp("config") / "wheel_speed.yaml"
-    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    assert 'joint: "rear_wheel"' in text
+    path = tmp_path_factory.mktemp("config") / "no_wheel.yaml"
+    path.write_text(text.replace('joint: "rear_wheel"', 'joint: "no_such_wheel"'),
+                    encoding="utf-8")
     return AnalysisSettings.load(path)
 
 
@@ -97,11 +97,9 @@ def test_the_observed_mode_read_in_bulk_is_the_node_path_bit_for_bit(chatter_bag
     assert_same_run(bulk, run_session(chatter_bag_path, wheel_settings))
 
 
-def test_without_a_wheel_speed_the_cycles_say_why_there_is_no_observed_mode(chatter_bag_path,
-                                                                            settings):
-    if settings.config["inputs.wheel_speed.topic"]:
-        pytest.skip("the bundled parameter file takes the wheel speed")
-    run = run_session(chatter_bag_path, settings)
+def test_without_a_wheel_speed_the_cycles_say_why_there_is_no_observed_mode(
+        chatter_bag_path, no_wheel_settings):
+    run = run_session(chatter_bag_path, no_wheel_settings)
     assert set(run.column("observed_mode").tolist()) == {"no wheel_speed samples"}
     assert np.all(np.isnan(run.column("observed_frequency_hz")))
     assert not np.any(run.column("observed_chatter"))
