@@ -182,6 +182,9 @@ def headline(summary: dict[str, Any]) -> dict[str, Any]:
                                 if k["reason"].startswith(("lost", "undecodable"))),
         "predicted_onset_s": summary["comparison"]["predicted_onset_s"],
         "observed_onset_s": summary["comparison"]["observed_onset_s"],
+        "observed_onset_rule": summary["observed"]["onset_rule"],
+        "observed_usable_windows": summary["observed_mode"]["usable_windows"],
+        "observed_windows": summary["observed_mode"]["windows"],
         "lead_time_s": summary["comparison"]["lead_time_s"],
         "first_warn_s": pred["first_warn_s"],
         "min_speed_margin": None if margin is None else margin["value"],
@@ -220,7 +223,11 @@ def headline_text(o: BagOutcome) -> str:
         f"  session         {h['duration_s']:.1f} s{read_to}, {h['cycles']} cycles, analysed "
         f"in {h['wall_time_s']:.1f} s ({speed:.1f}x real time)",
         f"  predicted onset {_s(h['predicted_onset_s'])}   observed onset "
-        f"{_s(h['observed_onset_s'])}   lead time {lead_text}",
+        f"{_s(h['observed_onset_s'])}"
+        + (f" ({h['observed_onset_rule']})" if h.get("observed_onset_rule") else "")
+        + f"   lead time {lead_text}",
+        f"  observed mode   {h.get('observed_usable_windows', 0)} of "
+        f"{h.get('observed_windows', 0)} windows usable",
         f"  verdict         {h['verdict']}",
     ]
     gap = h.get("observed_onset_after_gap_s")

@@ -4,7 +4,8 @@ The node (installed executable, use_sim_time, reliable inputs so that none is lo
 the bag from chatter_replay at half speed (room for it on a 2-core machine; in sim time
 the speed does not change what it computes); its /diagnostics are compared with the
 offline analysis of the same bag with the same motorcycle parameters: the same level
-changes within one cycle, and the same driveline figures within 1 %.
+changes within one cycle, the same driveline figures within 1 %, and the same driveline mode
+as observed (the mode estimator's figures and status) as the offline cycle it came from.
 """
 
 import bisect
@@ -21,6 +22,12 @@ CYCLE_NS = 20_000_000  # 50 Hz
 FIGURES = {"driveline frequency (Hz)": "driveline_frequency_hz",
            "driveline damping ratio (-)": "driveline_damping_ratio",
            "driveline real part (1/s)": "driveline_real_part"}
+OBSERVED = {"observed frequency (Hz)": "observed_frequency_hz",
+            "observed frequency se (Hz)": "observed_frequency_hz_se",
+            "observed damping ratio": "observed_damping_ratio",
+            "observed damping ratio se": "observed_damping_ratio_se",
+            "observed real part (1/s)": "observed_real_part",
+            "observed real part se (1/s)": "observed_real_part_se"}
 OPERATING_POINT = {"operating point speed (m/s)": "speed", "operating point roll (rad)": "roll",
                    "operating point swingarm angle (rad)": "swingarm_angle",
                    "operating point fx (N)": "fx", "operating point fy (N)": "fy",
@@ -83,6 +90,41 @@ def test_the_same_driveline_figures_within_one_percent(offline, live):
     assert compared >= 10  # one a second over the 11 s bag, and the level changes
 
 
+def _same_observed(values, row):
+    """The status's observed figures and ``observed mode`` are those of offline ``row``."""
+    if values["observed mode"] != row.observed_mode:
+        return False
+    for key, col in OBSERVED.items():
+        live_value, offline = float(values[key]), getattr(row, col)
+        if math.isnan(live_value) != math.isnan(offline):
+            return False
+        if not math.isnan(offline) and live_value != pytest.approx(offline, rel=1e-9,
+                                                                    abs=1e-12):
+            return False
+    return True
+
+
+def test_the_same_observed_mode_as_offline(offline, live):
+    run, _ = offline
+    rows = run.rows
+    times = [r.t_ns for r in rows]
+    compared = usable = 0
+    for d in live.diagnostics:
+        if "observed mode" not in d.values or d.t_ns < times[0]:
+            continue
+        # the node's last cycle's estimate: that of an offline cycle around the stamp (a
+        # fit is redone at each update instant, so those around agree but at one)
+        k = bisect.bisect_right(times, d.t_ns) - 1
+        around = [rows[i] for i in (k - 1, k, k + 1) if 0 <= i < len(rows)]
+        assert any(_same_observed(d.values, r) for r in around), (
+            d.t_ns, {k: d.values[k] for k in (*OBSERVED, "observed mode")},
+            [(r.t_ns, r.observed_mode, r.observed_frequency_hz) for r in around])
+        compared += 1
+        usable += d.values["observed mode"] == "ok"
+    assert compared >= 10
+    assert usable >= 3  # figures compared, not only the window filling
+
+
 def test_the_node_heard_every_message(bag, live):
     from chatter_monitor.bag import BagReader
 
@@ -135,6 +177,7 @@ def test_a_replay_faster_than_the_node_gives_the_offline_cycles(bag, offline):
         for key, col in OPERATING_POINT.items():
             assert float(d.values[key]) == pytest.approx(getattr(rows[d.t_ns], col),
                                                          rel=1e-12, abs=1e-12), (key, d.t_ns)
+        assert _same_observed(d.values, rows[d.t_ns]), d.t_ns  # the window filling
         if rows[d.t_ns].status == "settling":  # no figures yet, live or offline
             assert all(math.isnan(float(d.values[key])) for key in FIGURES)
             continue
