@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
+from chatter_monitor.driveline_status import OBSERVED_TOPICS as OBSERVED_SUFFIXES
 from chatter_monitor.driveline_status import STATUS_NAME, RateMeter, driveline_key_values
 from msg_adapters.cdr import float64_cdr
 
@@ -47,9 +48,7 @@ FIGURE_TOPICS = {
     f"/{NODE_NAME}/chatter_risk": "chatter_risk",
 }
 """The node's std_msgs/Float64 outputs -> the CycleResult field each carries."""
-OBSERVED_TOPICS = {f"/{NODE_NAME}/driveline/observed/{name}": name
-                   for name in ("frequency_hz", "frequency_hz_se", "damping_ratio",
-                                "damping_ratio_se", "real_part", "real_part_se")}
+OBSERVED_TOPICS = {f"/{NODE_NAME}/{suffix}": name for suffix, name in OBSERVED_SUFFIXES}
 """The node's observed-mode std_msgs/Float64 outputs -> the ObservedMode field each carries
 (NaN when the window is not usable)."""
 
