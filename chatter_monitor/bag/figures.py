@@ -335,8 +335,8 @@ def draw_observed_mode(run: SessionRun, path: Path) -> None:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="upper right")
     usable = int(k.size)
-    axes[0].set_title(f"{_title(run)}: the driveline mode observed ({usable} usable windows of "
-                      f"{w.cycle.size}) and predicted; shading: the level")
+    axes[0].set_title(f"{_title(run)}: driveline mode observed ({usable} of {w.cycle.size} "
+                      "windows usable) and predicted; shading: the level")
     axes[-1].set_xlabel("time since the bag's start (s); an observed window at its centre")
     fig.tight_layout()
     _save(fig, path)
