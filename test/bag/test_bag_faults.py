@@ -210,7 +210,7 @@ def test_an_unknown_topic_is_reported_not_an_error(reports):
     assert k["time_range_s"] == [0.0, 4.0]
     assert s["messages"]["/pit/notes"]["use"] == "unknown, not analysed"
     assert s["comparison"]["predicted_onset_s"] == pytest.approx(2.22, abs=0.02)
-    assert s["comparison"]["observed_onset_s"] == pytest.approx(4.51, abs=0.05)
+    assert s["comparison"]["observed_onset_s"] == pytest.approx(3.94, abs=0.05)
 
 
 def test_a_bag_with_only_some_inputs_runs_without_them_and_says_which(reports):

@@ -13,7 +13,7 @@ from rosbags.highlevel import AnyReader
 
 from chatter_monitor.bag import analyse_bag
 from chatter_monitor.bag.report import TIMELINE_COLUMNS
-from chatter_monitor.bag.results import DIAGNOSTICS_TOPIC, FIGURE_TOPICS
+from chatter_monitor.bag.results import DIAGNOSTICS_TOPIC, FIGURE_TOPICS, OBSERVED_TOPICS
 from chatter_monitor.model import load_parameters
 
 SUMMARY_KEYS = {
@@ -21,7 +21,7 @@ SUMMARY_KEYS = {
     "messages", "inputs", "cycles", "prediction", "critical_speed_vs_roll", "observed",
     "comparison", "level_changes", "ground_truth", "notes", "outputs", "wall_time_s",
     "results_counts", "interrupted", "index", "skipped", "lost_storage", "inputs_missing",
-    "unknown_topics", "analysed_until_s", "stopped_at_s",
+    "unknown_topics", "analysed_until_s", "stopped_at_s", "observed_mode", "model_vs_observed",
 }
 
 
@@ -74,7 +74,8 @@ def test_timeline_has_one_row_per_cycle_and_the_level_changes_agree(report):
 
 def test_figures_are_png(report):
     out, _s = report
-    for name in ("modes.png", "critical_speed.png", "observed_chatter.png"):
+    for name in ("modes.png", "critical_speed.png", "observed_chatter.png",
+                 "observed_mode.png"):
         data = (out / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n"
         assert len(data) > 10_000
@@ -105,8 +106,9 @@ def test_results_bag_reads_back_the_same_with_rosbags_and_mcap_ros2(report):
     assert sorted((t, n, _plain(t, m)) for t, n, m in a) == sorted(
         (t, n, _plain(t, m)) for t, n, m in b)
     cycles = s["cycles"]["count"]
-    counts = {t: sum(1 for x in a if x[0] == t) for t in (*FIGURE_TOPICS, DIAGNOSTICS_TOPIC)}
-    assert all(counts[t] == cycles for t in FIGURE_TOPICS)
+    counts = {t: sum(1 for x in a if x[0] == t)
+              for t in (*FIGURE_TOPICS, *OBSERVED_TOPICS, DIAGNOSTICS_TOPIC)}
+    assert all(counts[t] == cycles for t in (*FIGURE_TOPICS, *OBSERVED_TOPICS))
     assert counts == s["results_counts"]
     # a status on every level change, and at least one a second
     assert counts[DIAGNOSTICS_TOPIC] >= len(s["level_changes"])

@@ -25,6 +25,8 @@ def _reference_timeline(path, run, observed):
     cols = {"time_s": t}
     for name in CYCLE_FIELDS:
         cols[name] = run.column(name)
+    end = cols.pop("observed_window_end_ns")
+    cols["observed_window_end_s"] = np.where(end >= 0, (end - run.info.start_ns) * 1e-9, np.nan)
     cols["level"] = np.asarray([Level(int(v)).name for v in cols["level"]], dtype=object)
     for name, sc in observed.signals.items():
         cols[f"observed_{name}_amplitude"] = np.interp(t, sc.t_s, sc.amplitude,

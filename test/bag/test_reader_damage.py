@@ -127,7 +127,9 @@ def test_a_cut_at_47_percent_gives_the_lost_time_range(tmp_path):
     read = max(a.last_ns for a in run.accounts.values() if a.last_ns is not None)
     assert span.kind == "cut"
     assert span.start_ns is not None
-    assert span.start_ns <= read + 1
+    # the lost range starts at or before the first message not read (a cut may fall
+    # between chunks: then right after the last message read)
+    assert span.start_ns <= min(t for _, t in source_messages() if t > read)
     assert span.end_ns == source_messages()[-1][1]  # the end metadata.yaml gives
     [problem] = [p for p in run.problems if p.startswith("lost:")]
     assert "?" not in problem
