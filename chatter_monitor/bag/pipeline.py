@@ -456,10 +456,15 @@ class _ObservedFeed:
             self.mode_estimator.add_run(channel, stamps[self.fed[j]:n], values[self.fed[j]:n])
             self.fed[j] = n
 
-    def up_to(self, k: int) -> None:
-        """Feed the samples of the messages received before instant ``k``."""
-        for j, run in enumerate(self.runs):
-            self._feed(j, run[3][k])
+    def up_to(self, k: int, refits: bool = True) -> None:
+        """Feed the samples of the messages received before instant ``k``.
+
+        Only where the estimator refits there (``refits``): a cycle between its update
+        instants returns the last fit whatever it holds, so its samples wait for the next.
+        """
+        if refits:
+            for j, run in enumerate(self.runs):
+                self._feed(j, run[3][k])
 
     def rest(self) -> None:
         """Feed the samples after the block's last instant."""
@@ -984,6 +989,9 @@ def run_session(
                 receive = batches.times[susp_topic]
                 tap.extend("wheel_speed", np.where(wheel.stamps > 0, wheel.stamps, receive),
                            wheel.columns["wheel_speed"])
+            # the cycles at which the mode estimator refits (a new update instant)
+            update = round(1e9 / mode_estimator.settings.update_hz)
+            refits = np.diff(instants // update, prepend=-1).astype(bool).tolist()
             for k, t_ns in enumerate(instants.tolist()):
                 state, got, counts = dict(held), dict(arrived), dict(received)
                 for role, before, receive, stamps, channels in changes:
@@ -992,7 +1000,7 @@ def run_session(
                         got[role] = receive[k]
                         for channel, values, rates in channels:
                             state[channel] = (values[k], rates[k], stamps[k])
-                observed.up_to(k)
+                observed.up_to(k, refits[k])
                 do_cycle(t_ns, state, got, counts)
             observed.rest()
             for topic in batches.times:
