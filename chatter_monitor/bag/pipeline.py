@@ -47,7 +47,7 @@ from msg_adapters import AdapterError, adapter_for, normalise_type_name
 from msg_adapters.cdr import BulkAdapter, BulkSamples, bulk_adapter, float64_multiarray_rows
 
 if TYPE_CHECKING:
-    from collections.abc import Callable, Iterator
+    from collections.abc import Callable, Iterable, Iterator
     from contextlib import AbstractContextManager
 
     from numpy.typing import NDArray
@@ -56,6 +56,7 @@ if TYPE_CHECKING:
     from chatter_monitor.inputs import Input
     from chatter_monitor.model import MotorcycleParameters
     from chatter_monitor.node_config import NodeConfig
+    from chatter_monitor.observed_mode import DrivelineModeEstimator
 
 __all__ = [
     "CYCLE_FIELDS",
@@ -427,6 +428,48 @@ def _plan_topics(info: BagInfo, dispatcher: InputDispatcher
         else:
             uses[name] = "unknown, not analysed"
     return {t: tuple(i) for t, i in feeds.items()}, missing, uses
+
+
+class _ObservedFeed:
+    """A block's samples for the mode estimator, fed up to each cycle instant in turn.
+
+    The node's estimator has, at a cycle, the samples of the messages received before it:
+    so the block's are fed a cycle at a time (the estimator's fit does not depend on how
+    its samples were split), not as the block's whole columns.
+    """
+
+    def __init__(self, mode_estimator: DrivelineModeEstimator) -> None:
+        self.mode_estimator = mode_estimator
+        self.runs: list[tuple[str, NDArray, NDArray, list[int]]] = []
+        self.fed: list[int] = []
+
+    def add(self, runs: Iterable[tuple[str, NDArray, NDArray]], before: NDArray) -> None:
+        """An input's (channel, stamps, values) and its messages before each instant."""
+        counts = before.tolist()
+        for channel, stamps, values in runs:
+            self.runs.append((channel, stamps, values, counts))
+            self.fed.append(0)
+
+    def _feed(self, j: int, n: int) -> None:
+        channel, stamps, values, _ = self.runs[j]
+        if n > self.fed[j]:
+            self.mode_estimator.add_run(channel, stamps[self.fed[j]:n], values[self.fed[j]:n])
+            self.fed[j] = n
+
+    def up_to(self, k: int, refits: bool = True) -> None:
+        """Feed the samples of the messages received before instant ``k``.
+
+        Only where the estimator refits there (``refits``): a cycle between its update
+        instants returns the last fit whatever it holds, so its samples wait for the next.
+        """
+        if refits:
+            for j, run in enumerate(self.runs):
+                self._feed(j, run[3][k])
+
+    def rest(self) -> None:
+        """Feed the samples after the block's last instant."""
+        for j, run in enumerate(self.runs):
+            self._feed(j, run[1].size)
 
 
 class _SignalTap:
@@ -821,6 +864,7 @@ def run_session(
         next_cycle, first_log = info.start_ns + period_ns, None
         n_read, last_log = 0, info.start_ns
         estimator = dispatcher.estimator
+        mode_estimator = dispatcher.mode_estimator
 
         def decoded_alone(m: Any) -> Any | None:
             """``m`` decoded on its own, as the node reads it; None (tallied) if it cannot be."""
@@ -843,7 +887,7 @@ def run_session(
                                                 dict(dispatcher.unreadable),
                                                 dict(dispatcher.rejected), estimator.resets,
                                                 estimator.rejected_out_of_order),
-                                    dispatcher.faults()))
+                                    dispatcher.faults(), mode_estimator.estimate(t_ns)))
 
         batches = _Batches(feeds, tap, susp_topic,
                            GROUND_TRUTH_TOPIC if uses.get(GROUND_TRUTH_TOPIC) == "ground truth"
@@ -878,7 +922,10 @@ def run_session(
                 if decoded is None:
                     fed = dispatcher.feed(inp.role, msg, t_ns)
                 else:
-                    fed = dispatcher.feed_samples(inp, *decoded[k].sample(at), t_ns)
+                    carried: tuple[tuple[str, float], ...] = ()
+                    if inp.role == "suspension" and dispatcher.carried_wheel is not None:
+                        carried = (("wheel_speed", decoded[-1].sample(at)[1][0][1]),)
+                    fed = dispatcher.feed_samples(inp, *decoded[k].sample(at), t_ns, carried)
                 if fed.note:
                     run.notes.append(fed.note)
                 if fed.error and dispatcher.unreadable[inp.role] == 1:
@@ -921,12 +968,18 @@ def run_session(
             instants = np.arange(next_cycle, last_ns + 1, period_ns, dtype=np.int64)
             next_cycle += instants.size * period_ns
             changes = []  # per input: its messages before each instant, the last one's state
+            observed = _ObservedFeed(mode_estimator)
             for inp, d, receive in batch:
-                traces = dispatcher.feed_columns(inp, d, receive)
+                carried = None
+                if inp.role == "suspension" and dispatcher.carried_wheel is not None:
+                    wheel = batches.bulk[inp.topic][-1]  # type: ignore[index]
+                    carried = {"wheel_speed": wheel.columns["wheel_speed"]}
+                traces = dispatcher.feed_columns(inp, d, receive, carried, observe=False)
                 for channel, values in d.columns.items():
                     if channel in tap.units:
                         tap.extend(channel, d.stamps, values)
                 before = np.searchsorted(receive, instants)
+                observed.add(dispatcher.observed_runs(inp), before)
                 last = np.maximum(before - 1, 0)
                 changes.append((inp.role, before.tolist(), receive[last].tolist(),
                                 d.stamps[last].tolist(), [(c, v[last].tolist(), r[last].tolist())
@@ -936,6 +989,9 @@ def run_session(
                 receive = batches.times[susp_topic]
                 tap.extend("wheel_speed", np.where(wheel.stamps > 0, wheel.stamps, receive),
                            wheel.columns["wheel_speed"])
+            # the cycles at which the mode estimator refits (a new update instant)
+            update = round(1e9 / mode_estimator.settings.update_hz)
+            refits = np.diff(instants // update, prepend=-1).astype(bool).tolist()
             for k, t_ns in enumerate(instants.tolist()):
                 state, got, counts = dict(held), dict(arrived), dict(received)
                 for role, before, receive, stamps, channels in changes:
@@ -944,7 +1000,9 @@ def run_session(
                         got[role] = receive[k]
                         for channel, values, rates in channels:
                             state[channel] = (values[k], rates[k], stamps[k])
+                observed.up_to(k, refits[k])
                 do_cycle(t_ns, state, got, counts)
+            observed.rest()
             for topic in batches.times:
                 if topic not in feeds:
                     for m in block.topic_messages(topic):
