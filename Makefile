@@ -22,7 +22,7 @@ STAMP = $(VENV)/.installed
 LAYOUT_STAMP = $(VENV)/.ament_layout
 CONFIG_FILES := $(shell find config -type f 2>/dev/null)
 
-.PHONY: venv demo test lint bench soak figures bags clean distclean
+.PHONY: venv demo test lint bench soak figures accuracy bags clean distclean
 
 venv: $(STAMP) $(LAYOUT_STAMP)
 
@@ -69,9 +69,15 @@ soak: venv
 figures: venv
 	$(PY) -m validation
 
+# The observed-mode estimator against the truth (docs/observed_mode.md): held operating
+# points ridden on the bundled road, the table printed, the figure drawn. About 25 minutes
+# the first time; the rides are kept in out/observed_mode_accuracy/.
+accuracy: venv
+	$(PY) -m validation.observed_mode_accuracy
+
 # The bundled sessions (bags/README.md), regenerated bit for bit from the manoeuvre files and
 # their seeds: braking_turn with the chatter setup and with the stabilising change, and
-# straight_braking. About a minute.
+# straight_braking, on the manoeuvre files' road. About 8 minutes (the road's sums of cosines).
 bags: venv
 	$(VENV)/bin/chatter_simulate config/manoeuvres/braking_turn.yaml \
 	    --out bags/braking_turn_chatter --force

@@ -5,6 +5,7 @@ when it cannot run), ``ROWS`` (:class:`~bench.common.Row`) and ``run(settings) -
 :class:`~bench.common.PartUnavailable`). docs/performance.md says what each measures.
 """
 
+import chatter_monitor  # noqa: F401  (first: one BLAS thread, as the node and the tools run)
 from bench.common import PartUnavailable, Row, Settings
 
 __all__ = ["PARTS", "PartUnavailable", "Row", "Settings"]

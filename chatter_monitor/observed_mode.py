@@ -40,7 +40,7 @@ class ModeEstimatorSettings:
     """sliding window (s)"""
     band_hz: tuple[float, float] = (17.0, 22.0)
     """where the driveline mode is looked for (damped frequency, Hz)"""
-    update_hz: float = 10.0
+    update_hz: float = 5.0
     """how often the fit is redone (Hz); a cycle between update instants reuses the last fit"""
     channels: tuple[str, ...] = ("wheel_speed", "swingarm_angle", "fz")
     """estimator channels used, the first required (the amplitude is in its unit)"""

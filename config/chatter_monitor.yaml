@@ -40,7 +40,7 @@
       window_s: 4.0  # sliding window the observed driveline mode is fitted over (s)
       band_min_hz: 17.0  # lowest damped frequency the driveline mode is looked for at (Hz)
       band_max_hz: 22.0  # highest damped frequency the driveline mode is looked for at (Hz)
-      update_hz: 10.0  # refits per second, at instants k / update_hz of the stamps' clock (a cycle between them reuses the last fit)
+      update_hz: 5.0  # refits per second, at instants k / update_hz of the stamps' clock (a cycle between them reuses the last fit)
       channels: "wheel_speed,swingarm_angle,fz"  # comma-separated estimator channels the mode is fitted to, the first required (the ringing amplitude is in its unit)
       sample_hz: 100.0  # rate the channels are averaged down to before the fit (Hz)
       ar_order: 12  # order of the multichannel autoregressive model (lags of 1 / sample_hz)
