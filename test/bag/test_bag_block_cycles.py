@@ -55,8 +55,8 @@ def _node_rows(run, inputs, settings):
     timeouts = InputDispatcher(config).timeouts()
     rows = []
     for inp in inputs:
-        r = analyzer.cycle(inp.estimate)
-        level, _ = health.update(r, inp.ages, timeouts)
+        r = analyzer.cycle(inp.estimate, inp.observed)
+        level, _ = health.update(r, inp.ages, timeouts, faulty=inp.faulty, t_ns=inp.t_ns)
         modes = [math.nan] * 9
         if r.report is not None:
             modes = [x for name in MODE_NAMES for m in [r.report.modes.by_name(name)]

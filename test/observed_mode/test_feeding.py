@@ -126,7 +126,11 @@ def test_a_restart_of_the_estimator_restarts_the_mode_estimator(messages):
     back = int(run.stamps_ns[0])  # time goes back 5 s: a replay looping
     d.feed("suspension", deser(susp[0], "sensor_msgs/msg/JointState"), back)
     assert d.estimator.resets == 1
-    m = d.mode_estimator.estimate(back + 10**8)
+    # the first update instant whose window (it ends arrival_margin_s before the instant)
+    # holds the sample fed after the restart
+    settings = d.mode_estimator.settings
+    m = d.mode_estimator.estimate(back + round(1e9 / settings.update_hz)
+                                  + round(1e9 * settings.arrival_margin_s))
     assert m.status.startswith("window not full")
 
 

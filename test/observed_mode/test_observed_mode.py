@@ -95,25 +95,27 @@ def test_a_growing_mode_gives_a_negative_damping_ratio(growing_run):
 
 def test_the_fit_is_redone_only_at_update_instants(stable_run):
     est = fed(stable_run)
-    t = int(stable_run.stamps_ns[-1]) // 10**8 * 10**8
+    period = round(1e9 / est.settings.update_hz)
+    t = int(stable_run.stamps_ns[-1]) // period * period
     first = est.estimate(t + 1)
     fits = est.fits
-    assert est.estimate(t + 99_999_999) is first
+    assert est.estimate(t + period - 1) is first
     assert est.fits == fits
-    later = est.estimate(t + 10**8)
+    later = est.estimate(t + period)
     assert est.fits == fits + 1
     margin = 20_000_000  # arrival_margin_s
-    assert later.window_end_ns == t + 10**8 - margin
+    assert later.window_end_ns == t + period - margin
     assert first.window_end_ns == t - margin
 
 
 def test_time_going_back_forgets_the_samples(stable_run):
     est = fed(stable_run)
+    period = round(1e9 / est.settings.update_hz)
     t = int(stable_run.stamps_ns[-1])
     assert est.estimate(t).usable
     back = est.estimate(t - 10**9)  # a replay looping: the samples are another pass's
     assert back.status == "no wheel_speed samples"
-    assert back.window_end_ns == (t - 10**9) // 10**8 * 10**8 - 20_000_000
+    assert back.window_end_ns == (t - 10**9) // period * period - 20_000_000
 
 
 def test_samples_stamped_after_the_window_do_not_change_it(stable_run):
