@@ -1,15 +1,16 @@
 """The verdict's observed-mode rules: each fires and clears, holds, and has its hysteresis.
 
-The observed mode is a minimal stand-in with the estimator's interface (the figures the rules
-read), so that each rule can be driven to its threshold and back.
+The observed mode is the estimator's own ObservedMode with figures chosen so that each rule
+can be driven to its threshold and back.
 """
 
+import functools
 import math
-from dataclasses import dataclass
 
 import pytest
 
 from chatter_monitor.health import DampingTrend, HealthMonitor, Level, Thresholds
+from chatter_monitor.observed_mode import ObservedMode
 from chatter_monitor.online import CycleResult
 
 TIMEOUTS = {"speed": 0.5}
@@ -18,23 +19,11 @@ SECOND = 1_000_000_000
 T = Thresholds()
 
 
-@dataclass(frozen=True)
-class Mode:
-    """The figures of chatter_monitor.observed_mode.ObservedMode the verdict reads."""
-
-    frequency_hz: float = 18.7
-    frequency_hz_se: float = 0.02
-    damping_ratio: float = 0.02
-    damping_ratio_se: float = 0.002
-    real_part: float = -2.35
-    real_part_se: float = 0.25
-    amplitude: float = 0.1
-    status: str = ""
-    window_end_ns: int | None = 0
-
-    @property
-    def usable(self) -> bool:
-        return self.status == ""
+Mode = functools.partial(
+    ObservedMode, frequency_hz=18.7, frequency_hz_se=0.02, damping_ratio=0.02,
+    damping_ratio_se=0.002, real_part=-2.35, real_part_se=0.25, amplitude=0.1, status="",
+    window_end_ns=0)
+"""An ObservedMode: a stable, lightly ringing driveline unless the keywords say otherwise."""
 
 
 def _result(mode=None, real_part=-2.35, damping=0.02, analysed=True):
